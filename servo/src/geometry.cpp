@@ -1,0 +1,116 @@
+#include "siftservo/servo/geometry.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace siftservo::servo {
+
+void Intrinsics::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("Intrinsics: " + what); };
+  if (!(std::isfinite(fx) && fx > 0.0)) fail("fx must be finite and > 0, got " + std::to_string(fx));
+  if (!(std::isfinite(fy) && fy > 0.0)) fail("fy must be finite and > 0, got " + std::to_string(fy));
+  if (!std::isfinite(cx) || !std::isfinite(cy)) fail("cx, cy must be finite");
+  if (width <= 0 || height <= 0)
+    fail("width and height must be > 0, got " + std::to_string(width) + "x" + std::to_string(height));
+  // The paper's moments use one focal length lambda for u and v.
+  if (std::abs(fx - fy) > 1e-6 * fx)
+    fail("square pixels required (fx == fy), got fx=" + std::to_string(fx) + " fy=" + std::to_string(fy));
+}
+
+Eigen::Matrix3d Intrinsics::matrix() const {
+  Eigen::Matrix3d K;
+  K << fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0;
+  return K;
+}
+
+double wrap_angle(double angle) {
+  constexpr double kPi = std::numbers::pi;
+  double a = std::remainder(angle, 2.0 * kPi);  // in [-pi, pi]
+  if (a <= -kPi) a += 2.0 * kPi;
+  return a;
+}
+
+CircularMean circular_mean(std::span<const double> angles) {
+  double s = 0.0;
+  double c = 0.0;
+  for (double a : angles) {
+    s += std::sin(a);
+    c += std::cos(a);
+  }
+  return {std::atan2(s, c), std::hypot(s, c)};
+}
+
+double robust_circular_mean(std::span<const double> angles, double inlier_tolerance) {
+  if (angles.empty()) return 0.0;
+  // Start from the angle with the most neighbours within the tolerance (a mode estimate),
+  // then refine by the circular mean of the inliers.
+  std::size_t best = 0;
+  std::size_t best_count = 0;
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    std::size_t count = 0;
+    for (double b : angles)
+      if (std::abs(wrap_angle(b - angles[i])) <= inlier_tolerance) ++count;
+    if (count > best_count) {
+      best_count = count;
+      best = i;
+    }
+  }
+  double estimate = angles[best];
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    double s = 0.0;
+    double c = 0.0;
+    for (double b : angles) {
+      double d = wrap_angle(b - estimate);
+      if (std::abs(d) <= inlier_tolerance) {
+        s += std::sin(d);
+        c += std::cos(d);
+      }
+    }
+    estimate = wrap_angle(estimate + std::atan2(s, c));
+  }
+  return estimate;
+}
+
+Eigen::Matrix2d rotation2d(double angle) {
+  const double c = std::cos(angle);
+  const double s = std::sin(angle);
+  Eigen::Matrix2d r;
+  r << c, -s, s, c;
+  return r;
+}
+
+Eigen::Matrix3d rotation_x(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
+Eigen::Matrix3d rotation_y(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
+Eigen::Matrix3d rotation_z(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& t) {
+  Eigen::Matrix3d m;
+  m << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
+  return m;
+}
+
+Eigen::Isometry3d integrate_twist(const Eigen::Isometry3d& X_WC, const Vector6d& twist, double dt) {
+  // Exponential map of se(3): rotation by Rodrigues, translation by the left Jacobian V.
+  const Eigen::Vector3d v = twist.head<3>() * dt;
+  const Eigen::Vector3d w = twist.tail<3>() * dt;
+  const double theta = w.norm();
+  const Eigen::Matrix3d W = skew(w);
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d V = Eigen::Matrix3d::Identity();
+  if (theta > 1e-12) {
+    const double a = std::sin(theta) / theta;
+    const double b = (1.0 - std::cos(theta)) / (theta * theta);
+    const double c = (theta - std::sin(theta)) / (theta * theta * theta);
+    R += a * W + b * W * W;
+    V += b * W + c * W * W;
+  } else {
+    R += W + 0.5 * W * W;
+    V += 0.5 * W;
+  }
+  Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+  step.linear() = R;
+  step.translation() = V * v;
+  return X_WC * step;
+}
+
+}  // namespace siftservo::servo

@@ -1,0 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# siftservo_add_test(NAME name SOURCES ... LIBS ... LABELS ...)
+# One gtest executable per call; every test case is registered with CTest under the labels given
+# (unit, render, e2e, slow). The default suite runs all labels; slow ones are kept lean.
+function(siftservo_add_test)
+  cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main siftservo_warnings)
+  target_compile_definitions(${T_NAME} PRIVATE
+    SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SIFTSERVO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+foreach(dir servo synth sim app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

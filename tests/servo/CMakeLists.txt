@@ -1,0 +1,3 @@
+siftservo_add_test(NAME servo_math_tests
+  SOURCES test_geometry.cpp test_moments.cpp test_interaction.cpp test_controller.cpp
+  LIBS servo synth LABELS unit)
