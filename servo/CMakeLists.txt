@@ -4,6 +4,7 @@ add_library(servo
   src/moments.cpp
   src/interaction.cpp
   src/controller.cpp
+  src/sift_extractor.cpp
 )
 add_library(siftservo::servo ALIAS servo)
 target_include_directories(servo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
