@@ -1,0 +1,28 @@
+# sim: the simulated world (Bullet), textured meshes (assimp), offscreen rendering (EGL + OpenGL),
+# scene files (yaml-cpp), frame dumps and videos. Knows nothing of servoing: never links servo.
+set(OpenGL_GL_PREFERENCE GLVND)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(assimp REQUIRED)
+find_package(yaml-cpp REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/BulletTarget.cmake)
+
+add_library(sim
+  src/types.cpp
+  src/mesh.cpp
+  src/egl_renderer.cpp
+  src/fake_renderer.cpp
+)
+add_library(siftservo::sim ALIAS sim)
+target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_include_directories(sim SYSTEM PRIVATE /usr/include/stb)
+target_link_libraries(sim
+  PUBLIC Eigen3::Eigen opencv_core
+  PRIVATE siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
+          opencv_imgproc opencv_imgcodecs siftservo_warnings)
+# Where the generated assets land (assets/CMakeLists.txt); scene files resolve `asset:` names there.
+target_compile_definitions(sim PRIVATE
+  SIFTSERVO_DEFAULT_ASSET_DIR="${PROJECT_BINARY_DIR}/assets")
+if(TARGET siftservo_assets)
+  add_dependencies(sim siftservo_assets)
+endif()

@@ -1,0 +1,93 @@
+// Triangle meshes with materials, as loaded from files (assimp) or built procedurally.
+//
+// A Model is immutable once built and shared by std::shared_ptr<const Model> between the world
+// (collision shapes) and the renderer (GPU buffers, cached per model id).
+// Texture coordinates: (s, t) with t = 0 at the TOP row of the texture image (cv::Mat row 0);
+// the loader converts file conventions (OBJ/Collada/glTF) to this one.
+#pragma once
+
+#include "siftservo/sim/types.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace siftservo::sim {
+
+/// Error for model files that cannot be used; the message starts with the file path.
+class ModelError : public SimError {
+ public:
+  using SimError::SimError;
+};
+
+/// Surface appearance for the Phong shader.
+struct Material {
+  std::string name;
+  Eigen::Vector3f diffuse{0.8F, 0.8F, 0.8F};   ///< RGB in [0, 1]; multiplies the texture
+  Eigen::Vector3f specular{0.2F, 0.2F, 0.2F};  ///< RGB in [0, 1]
+  float shininess = 32.0F;                     ///< Phong exponent
+  bool unlit = false;       ///< true: colour = texture * diffuse, no lighting, no noise-free change
+  cv::Mat texture;          ///< 8-bit BGR (CV_8UC3), row 0 at t = 0; empty for none
+  std::string texture_source;  ///< file or "embedded:N", for reports
+};
+
+/// One mesh with one material. Arrays are flat: 3 floats per position/normal, 2 per uv.
+struct SubMesh {
+  std::string name;
+  std::vector<float> positions;  ///< [m] in the model frame, 3 per vertex
+  std::vector<float> normals;    ///< unit, 3 per vertex
+  std::vector<float> uvs;        ///< 2 per vertex, or empty (no texture coordinates)
+  std::vector<std::uint32_t> indices;  ///< 3 per triangle
+  int material = 0;              ///< index into Model::materials
+  [[nodiscard]] std::size_t vertex_count() const { return positions.size() / 3; }
+};
+
+/// Several meshes and materials in one model frame O.
+struct Model {
+  std::string source;                 ///< file it came from, or a description
+  std::vector<SubMesh> meshes;
+  std::vector<Material> materials;
+  Eigen::AlignedBox3d bounds;         ///< of all vertices, model frame [m]
+  std::vector<std::string> warnings;  ///< non-fatal problems met while loading
+  std::uint64_t id = 0;               ///< unique per built model (renderer cache key)
+
+  /// Recomputes bounds, assigns a fresh id, and checks the model: throws ModelError when empty,
+  /// when a vertex is not finite, when an index is out of range or arrays are inconsistent.
+  void finalize();
+  /// All vertex positions in the model frame (for collision hulls).
+  [[nodiscard]] std::vector<Eigen::Vector3d> all_positions() const;
+};
+
+/// Up axis of the file's coordinates; models are returned Z-up.
+enum class UpAxis { Z, Y };
+
+struct LoadOptions {
+  double scale = 1.0;        ///< file units to metres (e.g. 0.001 for millimetre files)
+  UpAxis up_axis = UpAxis::Z;
+  bool recentre = false;     ///< move the model origin to the centre of its bounding box
+  Eigen::Vector3f fallback_colour{1.0F, 0.0F, 1.0F};  ///< used when a texture cannot be read
+};
+
+/// Loads OBJ+MTL, glTF/GLB (embedded textures too), PLY, Collada and the other formats assimp
+/// reads. Throws ModelError naming the file and the problem. Non-fatal problems (a missing
+/// texture, texture without uvs) end in Model::warnings and are printed to stderr.
+[[nodiscard]] std::shared_ptr<const Model> load_model(const std::filesystem::path& path,
+                                                      const LoadOptions& options = {});
+
+/// Box centred at the origin, size [m] along x, y, z, one material.
+[[nodiscard]] std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size,
+                                                          const Material& material);
+/// Square in the model's z = 0 plane, side [m], normal +z, texture spanning it (s along +x,
+/// t along -y, so the image reads upright when seen from +z with the camera's y pointing -y).
+[[nodiscard]] std::shared_ptr<const Model> make_quad_model(double side, const Material& material);
+
+/// Reads an image file to 8-bit BGR: OpenCV first, stb_image (TGA, ...) second; empty on failure.
+[[nodiscard]] cv::Mat read_texture_file(const std::filesystem::path& path);
+
+}  // namespace siftservo::sim

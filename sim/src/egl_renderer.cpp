@@ -1,0 +1,619 @@
+// EglRenderer: headless OpenGL through EGL (device platform, then Mesa surfaceless).
+#include "siftservo/sim/renderer.hpp"
+
+#define GL_GLEXT_PROTOTYPES
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GL/glcorearb.h>
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <unordered_map>
+#include <utility>
+
+namespace siftservo::sim {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// RAII owners for EGL and GL objects.
+
+std::string egl_error_text();
+
+/// EGL returns the same display for the same platform and device: several renderers share it, so
+/// it is initialised once and terminated when the last user goes.
+std::mutex display_mutex;
+std::map<EGLDisplay, int> display_users;
+
+bool acquire_display(EGLDisplay display) {
+  std::lock_guard<std::mutex> lock(display_mutex);
+  int& users = display_users[display];
+  if (users == 0) {
+    EGLint major = 0;
+    EGLint minor = 0;
+    if (eglInitialize(display, &major, &minor) != EGL_TRUE) {
+      display_users.erase(display);
+      return false;
+    }
+  }
+  ++users;
+  return true;
+}
+
+void release_display(EGLDisplay display) {
+  std::lock_guard<std::mutex> lock(display_mutex);
+  auto it = display_users.find(display);
+  if (it == display_users.end()) return;
+  if (--it->second == 0) {
+    eglTerminate(display);
+    display_users.erase(it);
+  }
+}
+
+/// An initialised EGL display and a current-able context on it.
+class EglContext {
+ public:
+  EglContext() = default;
+  EglContext(EGLDisplay display, EGLContext context) : display_(display), context_(context) {}
+  EglContext(const EglContext&) = delete;
+  EglContext& operator=(const EglContext&) = delete;
+  EglContext(EglContext&& other) noexcept { *this = std::move(other); }
+  EglContext& operator=(EglContext&& other) noexcept {
+    std::swap(display_, other.display_);
+    std::swap(context_, other.context_);
+    return *this;
+  }
+  ~EglContext() {
+    if (display_ == EGL_NO_DISPLAY) return;
+    if (context_ != EGL_NO_CONTEXT) {
+      if (eglGetCurrentContext() == context_)
+        eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      eglDestroyContext(display_, context_);
+    }
+    release_display(display_);
+  }
+  void make_current() const {
+    if (eglGetCurrentContext() != context_ &&
+        eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_) != EGL_TRUE)
+      throw RenderContextError("EGL: eglMakeCurrent failed (" + egl_error_text() + ")");
+  }
+  [[nodiscard]] bool valid() const { return context_ != EGL_NO_CONTEXT; }
+
+ private:
+  EGLDisplay display_ = EGL_NO_DISPLAY;
+  EGLContext context_ = EGL_NO_CONTEXT;
+};
+
+/// A GL name with its delete function.
+template <void (*Delete)(GLuint)>
+class GlName {
+ public:
+  GlName() = default;
+  explicit GlName(GLuint name) : name_(name) {}
+  GlName(const GlName&) = delete;
+  GlName& operator=(const GlName&) = delete;
+  GlName(GlName&& other) noexcept : name_(std::exchange(other.name_, 0)) {}
+  GlName& operator=(GlName&& other) noexcept {
+    std::swap(name_, other.name_);
+    return *this;
+  }
+  ~GlName() {
+    if (name_ != 0) Delete(name_);
+  }
+  [[nodiscard]] GLuint get() const { return name_; }
+
+ private:
+  GLuint name_ = 0;
+};
+
+void delete_buffer(GLuint n) { glDeleteBuffers(1, &n); }
+void delete_vertex_array(GLuint n) { glDeleteVertexArrays(1, &n); }
+void delete_texture(GLuint n) { glDeleteTextures(1, &n); }
+void delete_framebuffer(GLuint n) { glDeleteFramebuffers(1, &n); }
+void delete_renderbuffer(GLuint n) { glDeleteRenderbuffers(1, &n); }
+void delete_program(GLuint n) { glDeleteProgram(n); }
+void delete_shader(GLuint n) { glDeleteShader(n); }
+
+using GlBuffer = GlName<delete_buffer>;
+using GlVertexArray = GlName<delete_vertex_array>;
+using GlTexture = GlName<delete_texture>;
+using GlFramebuffer = GlName<delete_framebuffer>;
+using GlRenderbuffer = GlName<delete_renderbuffer>;
+using GlProgram = GlName<delete_program>;
+using GlShader = GlName<delete_shader>;
+
+GLuint gen_buffer() { GLuint n = 0; glGenBuffers(1, &n); return n; }
+GLuint gen_vertex_array() { GLuint n = 0; glGenVertexArrays(1, &n); return n; }
+GLuint gen_texture() { GLuint n = 0; glGenTextures(1, &n); return n; }
+
+// ---------------------------------------------------------------------------------------------
+// Context creation.
+
+std::string egl_error_text() {
+  std::ostringstream os;
+  os << "EGL error 0x" << std::hex << eglGetError();
+  return os.str();
+}
+
+/// Initialises a display and makes a core-profile context; empty on failure, reason in `why`.
+EglContext make_context(EGLDisplay display, std::string& why) {
+  if (display == EGL_NO_DISPLAY) {
+    why = "no display";
+    return {};
+  }
+  if (!acquire_display(display)) {
+    why = "eglInitialize failed (" + egl_error_text() + ")";
+    return {};
+  }
+  if (eglBindAPI(EGL_OPENGL_API) != EGL_TRUE) {
+    why = "eglBindAPI(EGL_OPENGL_API) failed (" + egl_error_text() + ")";
+    release_display(display);
+    return {};
+  }
+  // Offscreen only: no window or pbuffer surface is needed, the renderer draws into an FBO.
+  const EGLint config_attribs[] = {EGL_SURFACE_TYPE, 0, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
+                                   EGL_NONE};
+  EGLConfig config = nullptr;
+  EGLint count = 0;
+  if (eglChooseConfig(display, config_attribs, &config, 1, &count) != EGL_TRUE || count < 1) {
+    why = "no EGL config with OpenGL support (" + egl_error_text() + ")";
+    release_display(display);
+    return {};
+  }
+  const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
+                                    EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+  EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attribs);
+  if (context == EGL_NO_CONTEXT) {
+    why = "eglCreateContext (OpenGL 3.3 core) failed (" + egl_error_text() + ")";
+    release_display(display);
+    return {};
+  }
+  EglContext owned(display, context);
+  if (eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context) != EGL_TRUE) {
+    why = "eglMakeCurrent without surface failed (" + egl_error_text() + ")";
+    return {};
+  }
+  return owned;
+}
+
+/// EGL device platform first (a GPU, or Mesa's software device), Mesa surfaceless second.
+EglContext create_headless_context(std::string& platform) {
+  std::string report;
+  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+      eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  auto query_devices =
+      reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+  if (get_platform_display == nullptr) {
+    throw RenderContextError(
+        "EGL: eglGetPlatformDisplayEXT is not available (EGL_EXT_platform_base missing); "
+        "neither the device nor the surfaceless platform can be used");
+  }
+  // 1. Device platform.
+  if (query_devices != nullptr) {
+    std::array<EGLDeviceEXT, 16> devices{};
+    EGLint count = 0;
+    if (query_devices(static_cast<EGLint>(devices.size()), devices.data(), &count) == EGL_TRUE &&
+        count > 0) {
+      for (EGLint i = 0; i < count; ++i) {
+        std::string why;
+        EGLDisplay display = get_platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+        EglContext context = make_context(display, why);
+        if (context.valid()) {
+          platform = "EGL device " + std::to_string(i);
+          return context;
+        }
+        report += "device " + std::to_string(i) + ": " + why + "; ";
+      }
+    } else {
+      report += "device platform: no EGL devices (" + egl_error_text() + "); ";
+    }
+  } else {
+    report += "device platform: eglQueryDevicesEXT not available; ";
+  }
+  // 2. Mesa surfaceless platform.
+  {
+    std::string why;
+    EGLDisplay display =
+        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EglContext context = make_context(display, why);
+    if (context.valid()) {
+      platform = "EGL surfaceless";
+      return context;
+    }
+    report += "surfaceless platform: " + why;
+  }
+  throw RenderContextError("EGL: no headless OpenGL context could be made: " + report);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shaders.
+
+constexpr const char* kMeshVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+uniform mat4 u_clip_from_model;
+uniform mat4 u_world_from_model;
+uniform mat3 u_normal_to_world;
+out vec3 v_position_W;
+out vec3 v_normal_W;
+out vec2 v_uv;
+void main() {
+  v_position_W = (u_world_from_model * vec4(a_position, 1.0)).xyz;
+  v_normal_W = u_normal_to_world * a_normal;
+  v_uv = a_uv;
+  gl_Position = u_clip_from_model * vec4(a_position, 1.0);
+}
+)";
+
+constexpr const char* kMeshFragmentShader = R"(#version 330 core
+in vec3 v_position_W;
+in vec3 v_normal_W;
+in vec2 v_uv;
+uniform sampler2D u_texture;
+uniform int u_has_texture;
+uniform int u_unlit;
+uniform vec3 u_diffuse;
+uniform vec3 u_specular;
+uniform float u_shininess;
+uniform vec3 u_ambient;
+uniform vec3 u_camera_W;
+uniform int u_light_count;
+uniform vec3 u_light_direction_W[8];
+uniform vec3 u_light_colour[8];
+out vec4 frag_colour;
+void main() {
+  vec3 albedo = u_diffuse;
+  if (u_has_texture != 0) albedo *= texture(u_texture, v_uv).rgb;
+  if (u_unlit != 0) { frag_colour = vec4(albedo, 1.0); return; }
+  vec3 n = normalize(v_normal_W);
+  vec3 v = normalize(u_camera_W - v_position_W);
+  if (dot(n, v) < 0.0) n = -n;  // two-sided lighting
+  vec3 colour = u_ambient * albedo;
+  for (int i = 0; i < u_light_count; ++i) {
+    vec3 l = -normalize(u_light_direction_W[i]);
+    float n_dot_l = max(dot(n, l), 0.0);
+    colour += albedo * u_light_colour[i] * n_dot_l;
+    if (n_dot_l > 0.0) {
+      vec3 h = normalize(l + v);
+      colour += u_specular * u_light_colour[i] * pow(max(dot(n, h), 0.0), u_shininess);
+    }
+  }
+  frag_colour = vec4(colour, 1.0);
+}
+)";
+
+constexpr const char* kBackgroundVertexShader = R"(#version 330 core
+out vec2 v_uv;
+void main() {
+  // One triangle covering the screen; uv (0,0) at the top-left of the image.
+  vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
+  v_uv = vec2(0.5 * (p.x + 1.0), 1.0 - 0.5 * (p.y + 1.0));
+  gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+
+constexpr const char* kBackgroundFragmentShader = R"(#version 330 core
+in vec2 v_uv;
+uniform sampler2D u_texture;
+out vec4 frag_colour;
+void main() { frag_colour = vec4(texture(u_texture, v_uv).rgb, 1.0); }
+)";
+
+GlShader compile_shader(GLenum type, const char* source) {
+  GlShader shader(glCreateShader(type));
+  glShaderSource(shader.get(), 1, &source, nullptr);
+  glCompileShader(shader.get());
+  GLint ok = 0;
+  glGetShaderiv(shader.get(), GL_COMPILE_STATUS, &ok);
+  if (ok == 0) {
+    std::array<char, 4096> log{};
+    glGetShaderInfoLog(shader.get(), static_cast<GLsizei>(log.size()), nullptr, log.data());
+    throw RenderContextError(std::string("GL: shader compilation failed: ") + log.data());
+  }
+  return shader;
+}
+
+GlProgram link_program(const char* vertex, const char* fragment) {
+  GlShader vs = compile_shader(GL_VERTEX_SHADER, vertex);
+  GlShader fs = compile_shader(GL_FRAGMENT_SHADER, fragment);
+  GlProgram program(glCreateProgram());
+  glAttachShader(program.get(), vs.get());
+  glAttachShader(program.get(), fs.get());
+  glLinkProgram(program.get());
+  GLint ok = 0;
+  glGetProgramiv(program.get(), GL_LINK_STATUS, &ok);
+  if (ok == 0) {
+    std::array<char, 4096> log{};
+    glGetProgramInfoLog(program.get(), static_cast<GLsizei>(log.size()), nullptr, log.data());
+    throw RenderContextError(std::string("GL: program link failed: ") + log.data());
+  }
+  return program;
+}
+
+/// Uploads an 8-bit BGR image as a mipmapped RGB texture (row 0 at t = 0).
+GlTexture upload_texture(const cv::Mat& image, GLint wrap) {
+  cv::Mat bgr = image.isContinuous() ? image : image.clone();
+  GlTexture texture(gen_texture());
+  glBindTexture(GL_TEXTURE_2D, texture.get());
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, bgr.cols, bgr.rows, 0, GL_BGR, GL_UNSIGNED_BYTE,
+               bgr.data);
+  glGenerateMipmap(GL_TEXTURE_2D);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
+  return texture;
+}
+
+Eigen::Matrix4f to_float(const Eigen::Matrix4d& m) { return m.cast<float>(); }
+
+}  // namespace
+
+// -----------------------------------------------------------------------------------------------
+
+struct EglRenderer::Impl {
+  struct GpuMesh {
+    GlVertexArray vao;
+    GlBuffer vertices;
+    GlBuffer indices;
+    GLsizei index_count = 0;
+    int material = 0;
+    bool has_uvs = false;
+  };
+  struct GpuModel {
+    std::weak_ptr<const Model> model;
+    std::vector<GpuMesh> meshes;
+    std::vector<GlTexture> textures;  ///< one per material, 0 for none
+  };
+  struct MeshUniforms {
+    GLint clip_from_model, world_from_model, normal_to_world, texture, has_texture, unlit,
+        diffuse, specular, shininess, ambient, camera_W, light_count, light_direction_W,
+        light_colour;
+  };
+
+  // Declared first: destroyed last, after every GL object below.
+  EglContext context;
+  std::string platform;
+  std::string gl_description;
+  GlProgram mesh_program;
+  GlProgram background_program;
+  GlVertexArray empty_vao;
+  MeshUniforms u{};
+  GLint background_texture_uniform = -1;
+  GlFramebuffer framebuffer;
+  GlRenderbuffer colour_buffer;
+  GlRenderbuffer depth_buffer;
+  int fbo_width = 0;
+  int fbo_height = 0;
+  std::unordered_map<std::uint64_t, GpuModel> models;
+
+  Impl() {
+    context = create_headless_context(platform);
+    const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+    gl_description = platform + ", " + (renderer ? renderer : "?") + ", " + (version ? version : "?");
+    mesh_program = link_program(kMeshVertexShader, kMeshFragmentShader);
+    background_program = link_program(kBackgroundVertexShader, kBackgroundFragmentShader);
+    const GLuint p = mesh_program.get();
+    u = MeshUniforms{glGetUniformLocation(p, "u_clip_from_model"),
+                     glGetUniformLocation(p, "u_world_from_model"),
+                     glGetUniformLocation(p, "u_normal_to_world"),
+                     glGetUniformLocation(p, "u_texture"),
+                     glGetUniformLocation(p, "u_has_texture"),
+                     glGetUniformLocation(p, "u_unlit"),
+                     glGetUniformLocation(p, "u_diffuse"),
+                     glGetUniformLocation(p, "u_specular"),
+                     glGetUniformLocation(p, "u_shininess"),
+                     glGetUniformLocation(p, "u_ambient"),
+                     glGetUniformLocation(p, "u_camera_W"),
+                     glGetUniformLocation(p, "u_light_count"),
+                     glGetUniformLocation(p, "u_light_direction_W"),
+                     glGetUniformLocation(p, "u_light_colour")};
+    background_texture_uniform = glGetUniformLocation(background_program.get(), "u_texture");
+    empty_vao = GlVertexArray(gen_vertex_array());
+  }
+
+  ~Impl() {
+    // GL objects are deleted by their owners; the context must be current for that.
+    try {
+      context.make_current();
+    } catch (...) {
+    }
+    models.clear();
+  }
+
+  void ensure_framebuffer(int width, int height) {
+    if (framebuffer.get() != 0 && width == fbo_width && height == fbo_height) return;
+    GLuint names[3] = {0, 0, 0};
+    glGenFramebuffers(1, &names[0]);
+    glGenRenderbuffers(2, &names[1]);
+    framebuffer = GlFramebuffer(names[0]);
+    colour_buffer = GlRenderbuffer(names[1]);
+    depth_buffer = GlRenderbuffer(names[2]);
+    glBindRenderbuffer(GL_RENDERBUFFER, colour_buffer.get());
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_buffer.get());
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer.get());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              colour_buffer.get());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              depth_buffer.get());
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE)
+      throw RenderContextError("GL: framebuffer incomplete (status " + std::to_string(status) + ")");
+    fbo_width = width;
+    fbo_height = height;
+  }
+
+  const GpuModel& upload(const std::shared_ptr<const Model>& model) {
+    auto it = models.find(model->id);
+    if (it != models.end()) return it->second;
+    GpuModel gpu;
+    gpu.model = model;
+    for (const Material& material : model->materials)
+      gpu.textures.push_back(material.texture.empty() ? GlTexture()
+                                                      : upload_texture(material.texture, GL_REPEAT));
+    for (const SubMesh& mesh : model->meshes) {
+      GpuMesh g;
+      const std::size_t n = mesh.vertex_count();
+      std::vector<float> interleaved(8 * n, 0.0F);
+      for (std::size_t v = 0; v < n; ++v) {
+        for (int k = 0; k < 3; ++k) {
+          interleaved[8 * v + k] = mesh.positions[3 * v + k];
+          interleaved[8 * v + 3 + k] = mesh.normals[3 * v + k];
+        }
+        if (!mesh.uvs.empty()) {
+          interleaved[8 * v + 6] = mesh.uvs[2 * v];
+          interleaved[8 * v + 7] = mesh.uvs[2 * v + 1];
+        }
+      }
+      g.vao = GlVertexArray(gen_vertex_array());
+      g.vertices = GlBuffer(gen_buffer());
+      g.indices = GlBuffer(gen_buffer());
+      glBindVertexArray(g.vao.get());
+      glBindBuffer(GL_ARRAY_BUFFER, g.vertices.get());
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)),
+                   interleaved.data(), GL_STATIC_DRAW);
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.get());
+      glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                   static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
+                   mesh.indices.data(), GL_STATIC_DRAW);
+      const auto stride = static_cast<GLsizei>(8 * sizeof(float));
+      glEnableVertexAttribArray(0);
+      glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
+      glEnableVertexAttribArray(1);
+      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                            reinterpret_cast<const void*>(3 * sizeof(float)));
+      glEnableVertexAttribArray(2);
+      glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                            reinterpret_cast<const void*>(6 * sizeof(float)));
+      glBindVertexArray(0);
+      g.index_count = static_cast<GLsizei>(mesh.indices.size());
+      g.material = mesh.material;
+      g.has_uvs = !mesh.uvs.empty();
+      gpu.meshes.push_back(std::move(g));
+    }
+    return models.emplace(model->id, std::move(gpu)).first->second;
+  }
+
+  void drop_expired_models() {
+    for (auto it = models.begin(); it != models.end();) {
+      if (it->second.model.expired())
+        it = models.erase(it);
+      else
+        ++it;
+    }
+  }
+
+  cv::Mat render(const SceneView& view) {
+    view.camera.validate();
+    context.make_current();
+    drop_expired_models();
+    const int W = view.camera.width;
+    const int H = view.camera.height;
+    ensure_framebuffer(W, H);
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer.get());
+    glViewport(0, 0, W, H);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    glDisable(GL_MULTISAMPLE);
+    const cv::Vec3b bg = view.background_colour;
+    glClearColor(bg[2] / 255.0F, bg[1] / 255.0F, bg[0] / 255.0F, 1.0F);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+    // Background texture, stretched over the image, behind everything.
+    GlTexture background;
+    if (!view.background_texture.empty()) {
+      if (view.background_texture.type() != CV_8UC3)
+        throw SimError("SceneView: background_texture must be 8-bit BGR (CV_8UC3)");
+      background = upload_texture(view.background_texture, GL_CLAMP_TO_EDGE);
+      glDisable(GL_DEPTH_TEST);
+      glUseProgram(background_program.get());
+      glActiveTexture(GL_TEXTURE0);
+      glBindTexture(GL_TEXTURE_2D, background.get());
+      glUniform1i(background_texture_uniform, 0);
+      glBindVertexArray(empty_vao.get());
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+
+    // Meshes.
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glUseProgram(mesh_program.get());
+    const Eigen::Matrix4d P = gl_projection_from_pinhole(view.camera);
+    const Eigen::Matrix4d X_CW = view.X_WC.inverse().matrix();
+    const Eigen::Vector3f camera_W = view.X_WC.translation().cast<float>();
+    glUniform3fv(u.camera_W, 1, camera_W.data());
+    const Eigen::Vector3f ambient = view.ambient.cast<float>();
+    glUniform3fv(u.ambient, 1, ambient.data());
+    const int light_count = std::min<int>(static_cast<int>(view.lights.size()), 8);
+    std::array<float, 24> directions{};
+    std::array<float, 24> colours{};
+    for (int i = 0; i < light_count; ++i) {
+      const Light& light = view.lights[static_cast<std::size_t>(i)];
+      for (int k = 0; k < 3; ++k) {
+        directions[static_cast<std::size_t>(3 * i + k)] = static_cast<float>(light.direction_W[k]);
+        colours[static_cast<std::size_t>(3 * i + k)] =
+            static_cast<float>(light.colour[k] * light.intensity);
+      }
+    }
+    glUniform1i(u.light_count, light_count);
+    glUniform3fv(u.light_direction_W, 8, directions.data());
+    glUniform3fv(u.light_colour, 8, colours.data());
+    glUniform1i(u.texture, 0);
+    glActiveTexture(GL_TEXTURE0);
+    for (const DrawItem& item : view.items) {
+      if (!item.model) continue;
+      const GpuModel& gpu = upload(item.model);
+      const Eigen::Matrix4f clip_from_model = to_float(P * X_CW * item.X_WO.matrix());
+      const Eigen::Matrix4f world_from_model = to_float(item.X_WO.matrix());
+      const Eigen::Matrix3f normal_to_world =
+          item.X_WO.linear().inverse().transpose().cast<float>();
+      glUniformMatrix4fv(u.clip_from_model, 1, GL_FALSE, clip_from_model.data());
+      glUniformMatrix4fv(u.world_from_model, 1, GL_FALSE, world_from_model.data());
+      glUniformMatrix3fv(u.normal_to_world, 1, GL_FALSE, normal_to_world.data());
+      for (const GpuMesh& mesh : gpu.meshes) {
+        const Material& material = item.model->materials[static_cast<std::size_t>(mesh.material)];
+        const GLuint texture = gpu.textures[static_cast<std::size_t>(mesh.material)].get();
+        const bool textured = texture != 0 && mesh.has_uvs;
+        glBindTexture(GL_TEXTURE_2D, textured ? texture : 0);
+        glUniform1i(u.has_texture, textured ? 1 : 0);
+        glUniform1i(u.unlit, material.unlit ? 1 : 0);
+        glUniform3fv(u.diffuse, 1, material.diffuse.data());
+        glUniform3fv(u.specular, 1, material.specular.data());
+        glUniform1f(u.shininess, material.shininess);
+        glBindVertexArray(mesh.vao.get());
+        glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+      }
+    }
+    glBindVertexArray(0);
+
+    // Readback: GL rows are bottom-up, the image's top-down.
+    cv::Mat bottom_up(H, W, CV_8UC3);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, W, H, GL_BGR, GL_UNSIGNED_BYTE, bottom_up.data);
+    const GLenum error = glGetError();
+    if (error != GL_NO_ERROR)
+      throw SimError("GL: error " + std::to_string(error) + " while rendering a frame");
+    cv::Mat image;
+    cv::flip(bottom_up, image, 0);
+    add_gaussian_noise(image, view.noise_sigma, view.noise_seed);
+    return image;
+  }
+};
+
+EglRenderer::EglRenderer() : impl_(std::make_unique<Impl>()) {}
+EglRenderer::~EglRenderer() = default;
+cv::Mat EglRenderer::render(const SceneView& view) { return impl_->render(view); }
+std::string EglRenderer::description() const { return impl_->gl_description; }
+
+}  // namespace siftservo::sim
