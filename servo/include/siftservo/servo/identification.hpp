@@ -1,0 +1,74 @@
+// Automatic identification of robust SIFT features (paper section II): reject ambiguous
+// candidates, verify the rest in views at known poses by keypoint orientation and the epipolar
+// constraint, keep those that pass in enough views.
+#pragma once
+
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/types.hpp"
+
+#include <Eigen/Geometry>
+
+#include <numbers>
+#include <vector>
+
+namespace siftservo::servo {
+
+/// Features of one verification view and where it was taken.
+struct VerificationView {
+  KeypointSet keypoints;
+  /// Pose of the view camera in the reference camera frame: p_R = X_RV * p_V [m].
+  Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();
+};
+
+/// The same, as an image still to be processed by a SiftExtractor.
+struct VerificationImage {
+  cv::Mat image;
+  Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();
+};
+
+struct IdentificationOptions {
+  // Stage (a): ambiguity. Candidates i, j (both) are rejected when their descriptor distance
+  // d_ij < max(ambiguity_distance, ambiguity_median_ratio * median_k(nn_k)), nn_k being each
+  // candidate's distance to its nearest other candidate. The ratio form is independent of the
+  // descriptor scale (OpenCV's SIFT rows have norm ~512, unit vectors norm 1).
+  double ambiguity_distance = 0.0;      ///< absolute L2 threshold (0 = off)
+  double ambiguity_median_ratio = 0.5;  ///< share of the median nearest-neighbour distance (0 = off)
+
+  // Stage (b): verification in each view.
+  double match_ratio = 0.8;  ///< Lowe ratio for matching candidates into a view
+  double orientation_tolerance = 20.0 * std::numbers::pi / 180.0;  ///< [rad]
+  double epipolar_threshold = 2.0;  ///< largest distance to the epipolar line [px]
+
+  // Stage (c): a candidate is kept when it passed in at least this share of the views.
+  double min_view_share = 0.75;
+};
+
+/// Runs stages (a)-(c) on the candidates `reference` (features of the reference image) and the
+/// verification views (same camera `intrinsics`). Returns the verified features in candidate
+/// order with their stats and the report. Deterministic. Without views, stage (c) keeps every
+/// candidate that survived stage (a). Throws std::invalid_argument on inconsistent input
+/// (descriptor rows vs keypoints, non-positive z_ref, options out of range).
+///
+/// Epipolar geometry: P_V = R P_R + t with R = R_RV^T, t = -R_RV^T t_RV; E = [t]x R;
+/// F = K^-T E K^-1 on pixel coordinates (u + cx, v + cy); the distance is that of the view point to
+/// the line F x_R. For a view with (almost) no translation (|t| < 1e-9 m) the constraint becomes
+/// the homography K R K^-1 and the distance is that to the predicted point.
+[[nodiscard]] ReferenceModel identify_features(const KeypointSet& reference,
+                                               const Intrinsics& intrinsics, double z_ref,
+                                               const std::vector<VerificationView>& views,
+                                               const IdentificationOptions& options = {});
+
+/// The same, extracting the features of the reference and view images with `extractor`.
+[[nodiscard]] ReferenceModel identify_features(const cv::Mat& reference_image,
+                                               const Intrinsics& intrinsics, double z_ref,
+                                               const std::vector<VerificationImage>& views,
+                                               const SiftExtractor& extractor,
+                                               const IdentificationOptions& options = {});
+
+/// Distance [px] of view pixel x_V from the epipolar line of reference pixel x_R, for the view at
+/// pose X_RV (see identify_features for the conventions). Exposed for tests and diagnostics.
+[[nodiscard]] double epipolar_distance(const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V,
+                                       const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics);
+
+}  // namespace siftservo::servo

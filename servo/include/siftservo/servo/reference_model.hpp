@@ -1,0 +1,66 @@
+// The reference model of one object (paper section II): the SIFT features verified at the taught
+// reference pose, the reference depth z*, and what the automatic identification rejected and why.
+// Saved to and loaded from a versioned text file, see docs/reference-model-format.md.
+#pragma once
+
+#include "siftservo/servo/types.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace siftservo::servo {
+
+/// What one verification view did to the candidates that reached it.
+struct ViewReport {
+  int matched = 0;               ///< candidates matched into the view (ratio test + uniqueness)
+  int rejected_orientation = 0;  ///< ... of those, inconsistent with the view's overall rotation
+  int rejected_epipolar = 0;     ///< ... of the rest, farther than the threshold from the epipolar line
+  int passed = 0;                ///< matched - rejected_orientation - rejected_epipolar
+  double rotation = 0.0;         ///< the view's overall keypoint rotation [rad]
+};
+
+/// Counts per identification stage (the paper's Fig. 2: dots -> 26 -> 16).
+struct IdentificationReport {
+  int candidates = 0;          ///< features extracted in the reference image
+  int after_ambiguity = 0;     ///< ... not too similar to another candidate (stage a)
+  int after_verification = 0;  ///< ... that passed in enough verification views (stage c)
+  std::vector<ViewReport> views;  ///< one per verification view, in the given order (stage b)
+};
+
+/// Per-feature record of the verification.
+struct FeatureStats {
+  int candidate_index = -1;  ///< row of this feature in the candidate (reference image) set
+  int views_matched = 0;     ///< verification views in which it was matched
+  int views_passed = 0;      ///< ... and passed the orientation and epipolar checks
+};
+
+/// Thrown by ReferenceModel::load (and save) for any file problem; the message names the file,
+/// the line (where there is one) and the problem.
+class ModelFileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ReferenceModel {
+  Intrinsics intrinsics;     ///< camera of the reference image
+  double z_ref = 0.0;        ///< reference depth z* of the object plane [m]
+  KeypointSet features;      ///< the verified features, in candidate order
+  std::vector<FeatureStats> stats;  ///< one per feature
+  IdentificationReport report;
+
+  /// Writes the model in format version 1; the round trip through load() is bit exact.
+  /// Throws ModelFileError when the file cannot be written.
+  void save(const std::filesystem::path& path) const;
+
+  /// Reads a model written by save(). Throws ModelFileError naming the file, line and problem:
+  /// missing file, wrong header or version, truncated or malformed lines, non-finite numbers,
+  /// wrong descriptor length, inconsistent counts.
+  [[nodiscard]] static ReferenceModel load(const std::filesystem::path& path);
+};
+
+/// Current file format version written by ReferenceModel::save.
+inline constexpr int kReferenceModelFormatVersion = 1;
+
+}  // namespace siftservo::servo

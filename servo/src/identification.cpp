@@ -1,0 +1,238 @@
+#include "siftservo/servo/identification.hpp"
+
+#include "siftservo/servo/matcher.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace siftservo::servo {
+namespace {
+
+double wrap_to_pi(double angle) {
+  double wrapped = std::remainder(angle, 2.0 * std::numbers::pi);
+  if (wrapped <= -std::numbers::pi) wrapped += 2.0 * std::numbers::pi;
+  return wrapped;
+}
+
+Eigen::Matrix3d camera_matrix(const Intrinsics& K) {
+  Eigen::Matrix3d matrix;
+  matrix << K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0;
+  return matrix;
+}
+
+Eigen::Matrix3d skew_matrix(const Eigen::Vector3d& t) {
+  Eigen::Matrix3d m;
+  m << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
+  return m;
+}
+
+// The view's epipolar relation to the reference camera: fundamental matrix or, for a view
+// without translation, the infinite homography.
+struct EpipolarGeometry {
+  bool pure_rotation = false;
+  Eigen::Matrix3d matrix;  // F (x_V^T F x_R = 0) or H (x_V ~ H x_R)
+};
+
+EpipolarGeometry make_geometry(const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics) {
+  const Eigen::Matrix3d R = X_RV.linear().transpose();     // R_VR
+  const Eigen::Vector3d t = -R * X_RV.translation();       // t_VR: P_V = R P_R + t
+  const Eigen::Matrix3d K = camera_matrix(intrinsics);
+  const Eigen::Matrix3d K_inv = K.inverse();
+  EpipolarGeometry geometry;
+  if (t.norm() < 1e-9) {
+    geometry.pure_rotation = true;
+    geometry.matrix = K * R * K_inv;
+  } else {
+    const Eigen::Matrix3d E = skew_matrix(t) * R;
+    geometry.matrix = K_inv.transpose() * E * K_inv;
+  }
+  return geometry;
+}
+
+double distance_to(const EpipolarGeometry& geometry, const Eigen::Vector2d& x_R,
+                   const Eigen::Vector2d& x_V) {
+  const Eigen::Vector3d reference(x_R.x(), x_R.y(), 1.0);
+  if (geometry.pure_rotation) {
+    const Eigen::Vector3d predicted = geometry.matrix * reference;
+    if (!(std::abs(predicted.z()) > 0.0)) return std::numeric_limits<double>::infinity();
+    return (predicted.hnormalized() - x_V).norm();
+  }
+  const Eigen::Vector3d line = geometry.matrix * reference;
+  const double norm = line.head<2>().norm();
+  if (!(norm > 0.0)) return std::numeric_limits<double>::infinity();
+  return std::abs(line.dot(Eigen::Vector3d(x_V.x(), x_V.y(), 1.0))) / norm;
+}
+
+void check_input(const KeypointSet& set, const char* what) {
+  if (set.descriptors.rows != static_cast<int>(set.size()) ||
+      (set.size() > 0 && set.descriptors.type() != CV_32F)) {
+    std::ostringstream message;
+    message << "identify_features: " << what << " has " << set.size() << " keypoints but "
+            << set.descriptors.rows << " descriptor rows of type "
+            << cv::typeToString(set.descriptors.type());
+    throw std::invalid_argument(message.str());
+  }
+}
+
+// Stage (a): flags the candidates that have a too similar partner.
+std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const IdentificationOptions& options) {
+  const int n = descriptors.rows;
+  std::vector<bool> ambiguous(static_cast<std::size_t>(n), false);
+  if (n < 2) return ambiguous;
+  // All pairwise distances (the candidate set is a few hundred at most).
+  cv::Mat distances(n, n, CV_64F);
+  for (int i = 0; i < n; ++i) {
+    distances.at<double>(i, i) = 0.0;
+    for (int j = i + 1; j < n; ++j) {
+      const double d = cv::norm(descriptors.row(i), descriptors.row(j), cv::NORM_L2);
+      distances.at<double>(i, j) = d;
+      distances.at<double>(j, i) = d;
+    }
+  }
+  // Threshold from the absolute option and the median nearest-neighbour distance.
+  std::vector<double> nearest(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i != j) nearest[static_cast<std::size_t>(i)] =
+          std::min(nearest[static_cast<std::size_t>(i)], distances.at<double>(i, j));
+    }
+  }
+  std::vector<double> sorted = nearest;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t half = sorted.size() / 2;
+  const double median =
+      sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
+  const double threshold = std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
+  // Both members of every too-close pair go.
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (distances.at<double>(i, j) < threshold) {
+        ambiguous[static_cast<std::size_t>(i)] = true;
+        ambiguous[static_cast<std::size_t>(j)] = true;
+      }
+    }
+  }
+  return ambiguous;
+}
+
+KeypointSet subset(const KeypointSet& set, const std::vector<int>& rows) {
+  KeypointSet result;
+  result.descriptors = cv::Mat(static_cast<int>(rows.size()),
+                               set.descriptors.cols > 0 ? set.descriptors.cols : 128, CV_32F);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    result.keypoints.push_back(set.keypoints[static_cast<std::size_t>(rows[k])]);
+    set.descriptors.row(rows[k]).copyTo(result.descriptors.row(static_cast<int>(k)));
+  }
+  return result;
+}
+
+}  // namespace
+
+double epipolar_distance(const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V,
+                         const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics) {
+  return distance_to(make_geometry(X_RV, intrinsics), x_R, x_V);
+}
+
+ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics& intrinsics,
+                                 double z_ref, const std::vector<VerificationView>& views,
+                                 const IdentificationOptions& options) {
+  // Input checks, printing the offending values.
+  if (!(z_ref > 0.0) || !std::isfinite(z_ref) || options.ambiguity_distance < 0.0 ||
+      options.ambiguity_median_ratio < 0.0 || !(options.match_ratio > 0.0) ||
+      !(options.orientation_tolerance >= 0.0) || !(options.epipolar_threshold >= 0.0) ||
+      !(options.min_view_share >= 0.0 && options.min_view_share <= 1.0)) {
+    std::ostringstream message;
+    message << "identify_features: invalid input: z_ref=" << z_ref
+            << " ambiguity_distance=" << options.ambiguity_distance
+            << " ambiguity_median_ratio=" << options.ambiguity_median_ratio
+            << " match_ratio=" << options.match_ratio
+            << " orientation_tolerance=" << options.orientation_tolerance
+            << " epipolar_threshold=" << options.epipolar_threshold
+            << " min_view_share=" << options.min_view_share;
+    throw std::invalid_argument(message.str());
+  }
+  check_input(reference, "the reference set");
+  for (const VerificationView& view : views) check_input(view.keypoints, "a verification view");
+
+  ReferenceModel model;
+  model.intrinsics = intrinsics;
+  model.z_ref = z_ref;
+  model.report.candidates = static_cast<int>(reference.size());
+
+  // Stage (a): drop ambiguous candidates.
+  const std::vector<bool> ambiguous = find_ambiguous(reference.descriptors, options);
+  std::vector<int> kept;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    if (!ambiguous[i]) kept.push_back(static_cast<int>(i));
+  }
+  model.report.after_ambiguity = static_cast<int>(kept.size());
+  const KeypointSet candidates = subset(reference, kept);
+
+  // Stage (b): verify in each view by orientation and the epipolar constraint.
+  std::vector<FeatureStats> stats(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) stats[k].candidate_index = kept[k];
+  MatcherOptions matcher_options;
+  matcher_options.ratio = options.match_ratio;
+  matcher_options.orientation_filter = false;  // applied below, so that it can be counted
+  matcher_options.orientation_tolerance = options.orientation_tolerance;
+  const Matcher matcher(matcher_options);
+  for (const VerificationView& view : views) {
+    ViewReport view_report;
+    const MatchResult matched = matcher.match(candidates, view.keypoints);
+    view_report.matched = static_cast<int>(matched.matches.size());
+    view_report.rotation = matched.report.rotation;
+    const EpipolarGeometry geometry = make_geometry(view.X_RV, intrinsics);
+    for (const Match& m : matched.matches) {
+      const Keypoint& r = candidates.keypoints[static_cast<std::size_t>(m.reference)];
+      const Keypoint& q = view.keypoints.keypoints[static_cast<std::size_t>(m.current)];
+      FeatureStats& feature = stats[static_cast<std::size_t>(m.reference)];
+      ++feature.views_matched;
+      if (std::abs(wrap_to_pi(q.phi - r.phi - view_report.rotation)) > options.orientation_tolerance) {
+        ++view_report.rejected_orientation;
+        continue;
+      }
+      const Eigen::Vector2d x_R(r.u + intrinsics.cx, r.v + intrinsics.cy);
+      const Eigen::Vector2d x_V(q.u + intrinsics.cx, q.v + intrinsics.cy);
+      if (!(distance_to(geometry, x_R, x_V) <= options.epipolar_threshold)) {
+        ++view_report.rejected_epipolar;
+        continue;
+      }
+      ++view_report.passed;
+      ++feature.views_passed;
+    }
+    model.report.views.push_back(view_report);
+  }
+
+  // Stage (c): keep candidates that passed in enough views (all of them without views).
+  const double required = options.min_view_share * static_cast<double>(views.size());
+  std::vector<int> verified;
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    if (static_cast<double>(stats[k].views_passed) >= required - 1e-9) {
+      verified.push_back(static_cast<int>(k));
+      model.stats.push_back(stats[k]);
+    }
+  }
+  model.features = subset(candidates, verified);
+  model.report.after_verification = static_cast<int>(verified.size());
+  return model;
+}
+
+ReferenceModel identify_features(const cv::Mat& reference_image, const Intrinsics& intrinsics,
+                                 double z_ref, const std::vector<VerificationImage>& views,
+                                 const SiftExtractor& extractor,
+                                 const IdentificationOptions& options) {
+  std::vector<VerificationView> extracted;
+  extracted.reserve(views.size());
+  for (const VerificationImage& view : views) {
+    extracted.push_back(VerificationView{extractor.extract(view.image, intrinsics), view.X_RV});
+  }
+  return identify_features(extractor.extract(reference_image, intrinsics), intrinsics, z_ref,
+                           extracted, options);
+}
+
+}  // namespace siftservo::servo
