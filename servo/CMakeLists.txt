@@ -7,6 +7,7 @@ add_library(servo
   src/sift_extractor.cpp
   src/matcher.cpp
   src/identification.cpp
+  src/reference_model.cpp
 )
 add_library(siftservo::servo ALIAS servo)
 target_include_directories(servo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

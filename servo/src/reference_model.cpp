@@ -1,0 +1,288 @@
+// Save and load of the reference model, format version 1 (docs/reference-model-format.md).
+#include "siftservo/servo/reference_model.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+
+namespace siftservo::servo {
+namespace {
+
+constexpr std::string_view kMagic = "siftservo-reference-model";
+constexpr int kDescriptorLength = 128;
+
+// --- writing: locale-independent, 17 significant digits for doubles and 9 for floats -----------
+
+std::string format_double(double value) {
+  char buffer[64];
+  const auto [end, error] =
+      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 17);
+  return error == std::errc() ? std::string(buffer, end) : std::string("nan");
+}
+
+std::string format_float(float value) {
+  char buffer[64];
+  const auto [end, error] =
+      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 9);
+  return error == std::errc() ? std::string(buffer, end) : std::string("nan");
+}
+
+// --- reading: one record (non-blank, non-comment line) at a time, with its line number -------
+
+class RecordReader {
+ public:
+  explicit RecordReader(const std::filesystem::path& path) : path_(path), stream_(path) {
+    if (!stream_) fail_file("cannot open file for reading");
+  }
+
+  [[noreturn]] void fail_file(const std::string& problem) const {
+    throw ModelFileError(path_.string() + ": " + problem);
+  }
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw ModelFileError(path_.string() + ":" + std::to_string(line_number_) + ": " + problem);
+  }
+
+  // Reads the next record; when `keyword` is given, checks its first token.
+  const std::vector<std::string>& next(std::string_view keyword) {
+    std::string line;
+    while (std::getline(stream_, line)) {
+      ++line_number_;
+      // getline stops at the end of the file without a newline: the line was cut off.
+      incomplete_line_ = stream_.eof();
+      tokens_.clear();
+      std::istringstream split(line);
+      for (std::string token; split >> token;) tokens_.push_back(token);
+      if (tokens_.empty() || tokens_.front().front() == '#') continue;
+      if (!keyword.empty() && tokens_.front() != keyword) {
+        fail("expected '" + std::string(keyword) + "', found '" + tokens_.front() + "'");
+      }
+      return tokens_;
+    }
+    ++line_number_;
+    if (keyword.empty()) fail("empty file: expected the header line");
+    fail("truncated file: expected '" + std::string(keyword) + "' but the file ended");
+  }
+
+  // Checks the current record's token count (keyword included).
+  void expect_size(std::size_t count) const {
+    if (tokens_.size() != count) {
+      if (incomplete_line_) {
+        fail("truncated file: the last line stops after " + std::to_string(tokens_.size() - 1) +
+             " of the " + std::to_string(count - 1) + " values of '" + tokens_.front() + "'");
+      }
+      fail("'" + tokens_.front() + "' needs " + std::to_string(count - 1) + " values, found " +
+           std::to_string(tokens_.size() - 1) + " (truncated or malformed line)");
+    }
+  }
+
+  [[nodiscard]] double to_double(std::size_t index, std::string_view field) const {
+    double value = 0.0;
+    parse(index, field, value);
+    return value;
+  }
+  [[nodiscard]] float to_float(std::size_t index, std::string_view field) const {
+    float value = 0.0F;
+    parse(index, field, value);
+    return value;
+  }
+  [[nodiscard]] int to_int(std::size_t index, std::string_view field, int minimum) const {
+    int value = 0;
+    parse(index, field, value);
+    if (value < minimum) {
+      fail(std::string(field) + " must be at least " + std::to_string(minimum) + ", found " +
+           std::to_string(value));
+    }
+    return value;
+  }
+
+  [[nodiscard]] bool incomplete_line() const { return incomplete_line_; }
+
+  [[nodiscard]] bool at_end() {
+    std::string line;
+    while (std::getline(stream_, line)) {
+      ++line_number_;
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return false;
+    }
+    return true;
+  }
+
+ private:
+  template <typename T>
+  void parse(std::size_t index, std::string_view field, T& value) const {
+    const std::string& token = tokens_.at(index);
+    const char* begin = token.data();
+    const char* end = token.data() + token.size();
+    const auto [stop, error] = std::from_chars(begin, end, value);
+    if (error != std::errc() || stop != end) {
+      fail("cannot read " + std::string(field) + " from '" + token + "'");
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) fail("NaN or infinite " + std::string(field) + ": '" + token + "'");
+    }
+  }
+
+  std::filesystem::path path_;
+  std::ifstream stream_;
+  int line_number_ = 0;
+  bool incomplete_line_ = false;
+  std::vector<std::string> tokens_;
+};
+
+}  // namespace
+
+void ReferenceModel::save(const std::filesystem::path& path) const {
+  const std::size_t count = features.size();
+  if (features.descriptors.rows != static_cast<int>(count) || stats.size() != count ||
+      (count > 0 && (features.descriptors.cols != kDescriptorLength ||
+                     features.descriptors.type() != CV_32F))) {
+    throw ModelFileError(path.string() + ": cannot save an inconsistent model (" +
+                         std::to_string(count) + " features, " +
+                         std::to_string(features.descriptors.rows) + "x" +
+                         std::to_string(features.descriptors.cols) + " descriptors, " +
+                         std::to_string(stats.size()) + " stats)");
+  }
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw ModelFileError(path.string() + ": cannot open file for writing");
+
+  // Header and model-level values.
+  out << kMagic << ' ' << kReferenceModelFormatVersion << '\n';
+  out << "# docs/reference-model-format.md; lengths in px (u, v relative to the principal point), "
+         "angles in rad, z_ref in m\n";
+  out << "intrinsics " << format_double(intrinsics.fx) << ' ' << format_double(intrinsics.fy) << ' '
+      << format_double(intrinsics.cx) << ' ' << format_double(intrinsics.cy) << ' '
+      << intrinsics.width << ' ' << intrinsics.height << '\n';
+  out << "z_ref " << format_double(z_ref) << '\n';
+
+  // The identification report.
+  out << "report " << report.candidates << ' ' << report.after_ambiguity << ' '
+      << report.after_verification << ' ' << report.views.size() << '\n';
+  for (const ViewReport& view : report.views) {
+    out << "view " << view.matched << ' ' << view.rejected_orientation << ' '
+        << view.rejected_epipolar << ' ' << view.passed << ' ' << format_double(view.rotation)
+        << '\n';
+  }
+
+  // One line per feature: keypoint, stats, descriptor.
+  out << "features " << count << ' ' << kDescriptorLength << '\n';
+  for (std::size_t i = 0; i < count; ++i) {
+    const Keypoint& kp = features.keypoints[i];
+    const FeatureStats& s = stats[i];
+    out << "feature " << format_double(kp.u) << ' ' << format_double(kp.v) << ' '
+        << format_double(kp.phi) << ' ' << format_double(kp.sigma) << ' '
+        << format_float(kp.response) << ' ' << kp.octave << ' ' << s.candidate_index << ' '
+        << s.views_matched << ' ' << s.views_passed;
+    const float* row = features.descriptors.ptr<float>(static_cast<int>(i));
+    for (int j = 0; j < kDescriptorLength; ++j) out << ' ' << format_float(row[j]);
+    out << '\n';
+  }
+  out << "end\n";
+  out.flush();
+  if (!out) throw ModelFileError(path.string() + ": write failed");
+}
+
+ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
+  RecordReader reader(path);
+  ReferenceModel model;
+
+  // Header: magic and version.
+  {
+    const auto& header = reader.next("");
+    if (header.front() != kMagic) {
+      reader.fail("not a reference model: the header must be '" + std::string(kMagic) + " " +
+                  std::to_string(kReferenceModelFormatVersion) + "'");
+    }
+    reader.expect_size(2);
+    const int version = reader.to_int(1, "format version", 0);
+    if (version != kReferenceModelFormatVersion) {
+      reader.fail("unsupported format version " + std::to_string(version) + " (this build reads " +
+                  std::to_string(kReferenceModelFormatVersion) + ")");
+    }
+  }
+
+  // Intrinsics and reference depth.
+  reader.next("intrinsics");
+  reader.expect_size(7);
+  model.intrinsics.fx = reader.to_double(1, "fx");
+  model.intrinsics.fy = reader.to_double(2, "fy");
+  model.intrinsics.cx = reader.to_double(3, "cx");
+  model.intrinsics.cy = reader.to_double(4, "cy");
+  model.intrinsics.width = reader.to_int(5, "width", 1);
+  model.intrinsics.height = reader.to_int(6, "height", 1);
+  if (!(model.intrinsics.fx > 0.0) || !(model.intrinsics.fy > 0.0)) {
+    reader.fail("focal lengths must be positive");
+  }
+  reader.next("z_ref");
+  reader.expect_size(2);
+  model.z_ref = reader.to_double(1, "z_ref");
+  if (!(model.z_ref > 0.0)) reader.fail("z_ref must be positive");
+
+  // Identification report.
+  reader.next("report");
+  reader.expect_size(5);
+  model.report.candidates = reader.to_int(1, "candidates", 0);
+  model.report.after_ambiguity = reader.to_int(2, "after_ambiguity", 0);
+  model.report.after_verification = reader.to_int(3, "after_verification", 0);
+  const int view_count = reader.to_int(4, "view count", 0);
+  for (int k = 0; k < view_count; ++k) {
+    reader.next("view");
+    reader.expect_size(6);
+    ViewReport view;
+    view.matched = reader.to_int(1, "matched", 0);
+    view.rejected_orientation = reader.to_int(2, "rejected_orientation", 0);
+    view.rejected_epipolar = reader.to_int(3, "rejected_epipolar", 0);
+    view.passed = reader.to_int(4, "passed", 0);
+    view.rotation = reader.to_double(5, "rotation");
+    model.report.views.push_back(view);
+  }
+
+  // Features.
+  reader.next("features");
+  reader.expect_size(3);
+  const int count = reader.to_int(1, "feature count", 0);
+  const int length = reader.to_int(2, "descriptor length", 0);
+  if (length != kDescriptorLength) {
+    reader.fail("wrong descriptor length " + std::to_string(length) + " (expected " +
+                std::to_string(kDescriptorLength) + ")");
+  }
+  model.features.descriptors = cv::Mat(count, kDescriptorLength, CV_32F);
+  for (int i = 0; i < count; ++i) {
+    const auto& tokens = reader.next("feature");
+    if (tokens.size() != 10U + kDescriptorLength) {
+      if (tokens.size() > 10U && !reader.incomplete_line()) {
+        reader.fail("wrong descriptor length " + std::to_string(tokens.size() - 10U) +
+                    " in feature " + std::to_string(i) + " (expected " +
+                    std::to_string(kDescriptorLength) + ")");
+      }
+      reader.expect_size(10U + kDescriptorLength);
+    }
+    Keypoint kp;
+    kp.u = reader.to_double(1, "u");
+    kp.v = reader.to_double(2, "v");
+    kp.phi = reader.to_double(3, "phi");
+    kp.sigma = reader.to_double(4, "sigma");
+    kp.response = reader.to_float(5, "response");
+    kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+    FeatureStats s;
+    s.candidate_index = reader.to_int(7, "candidate_index", 0);
+    s.views_matched = reader.to_int(8, "views_matched", 0);
+    s.views_passed = reader.to_int(9, "views_passed", 0);
+    float* row = model.features.descriptors.ptr<float>(i);
+    for (int j = 0; j < kDescriptorLength; ++j) {
+      row[j] = reader.to_float(10U + static_cast<std::size_t>(j), "descriptor value");
+    }
+    model.features.keypoints.push_back(kp);
+    model.stats.push_back(s);
+  }
+
+  // Terminator: guards against files cut exactly at a line boundary.
+  reader.next("end");
+  reader.expect_size(1);
+  if (!reader.at_end()) reader.fail("unexpected content after 'end'");
+  return model;
+}
+
+}  // namespace siftservo::servo

@@ -1,0 +1,242 @@
+// Tests of ReferenceModel save/load: a bit-exact round trip and diagnostics for broken files.
+#include "siftservo/servo/reference_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+namespace siftservo::servo::test {
+
+cv::Mat random_descriptors(int n, cv::RNG& rng);  // test_matcher.cpp
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A model with awkward values: non-terminating decimals, tiny and huge magnitudes, negatives.
+ReferenceModel make_model(int n) {
+  cv::RNG rng(42);
+  ReferenceModel model;
+  model.intrinsics = Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
+  model.z_ref = 0.13 + 1.0 / 3.0 * 1e-9;
+  model.features.descriptors = random_descriptors(n, rng) * 512.0F / 3.0F;
+  for (int i = 0; i < n; ++i) {
+    Keypoint kp;
+    kp.u = rng.uniform(-160.0, 160.0) / 3.0;
+    kp.v = -rng.uniform(-120.0, 120.0) * std::numbers::pi;
+    kp.phi = rng.uniform(-std::numbers::pi, std::numbers::pi);
+    kp.sigma = std::exp(rng.uniform(-2.0, 3.0));
+    kp.response = static_cast<float>(rng.uniform(0.0, 0.1)) / 7.0F;
+    kp.octave = (i * 65536 + 255) * (i % 2 == 0 ? 1 : -1);
+    model.features.keypoints.push_back(kp);
+    model.stats.push_back(FeatureStats{3 * i + 1, 8, 6 + i % 3});
+  }
+  model.features.keypoints.front().u = std::numeric_limits<double>::denorm_min();
+  model.features.keypoints.back().v = -std::numeric_limits<double>::max();
+  model.features.descriptors.at<float>(0, 0) = std::numeric_limits<float>::min();
+  model.report.candidates = 120;
+  model.report.after_ambiguity = 26;
+  model.report.after_verification = n;
+  for (int k = 0; k < 3; ++k) {
+    model.report.views.push_back(ViewReport{20 + k, k, 2 * k, 20 - 2 * k, 0.1 * k - 1.0 / 3.0});
+  }
+  return model;
+}
+
+fs::path temp_file(const std::string& name) {
+  return fs::temp_directory_path() / ("siftservo_test_" + std::to_string(::getpid()) + "_" + name);
+}
+
+std::string read_all(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void write_all(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::trunc);
+  out << text;
+}
+
+// Loads `path` and returns the ModelFileError message ("" when nothing was thrown).
+std::string load_error(const fs::path& path) {
+  try {
+    (void)ReferenceModel::load(path);
+  } catch (const ModelFileError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
+  const ReferenceModel model = make_model(16);
+  const fs::path path = temp_file("roundtrip.txt");
+  model.save(path);
+  const ReferenceModel loaded = ReferenceModel::load(path);
+
+  EXPECT_TRUE(same_bits(loaded.intrinsics.fx, model.intrinsics.fx));
+  EXPECT_TRUE(same_bits(loaded.intrinsics.fy, model.intrinsics.fy));
+  EXPECT_TRUE(same_bits(loaded.intrinsics.cx, model.intrinsics.cx));
+  EXPECT_TRUE(same_bits(loaded.intrinsics.cy, model.intrinsics.cy));
+  EXPECT_EQ(loaded.intrinsics.width, 320);
+  EXPECT_EQ(loaded.intrinsics.height, 240);
+  EXPECT_TRUE(same_bits(loaded.z_ref, model.z_ref));
+  EXPECT_EQ(loaded.report.candidates, 120);
+  EXPECT_EQ(loaded.report.after_ambiguity, 26);
+  EXPECT_EQ(loaded.report.after_verification, 16);
+  ASSERT_EQ(loaded.report.views.size(), 3U);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(loaded.report.views[k].matched, model.report.views[k].matched);
+    EXPECT_EQ(loaded.report.views[k].rejected_orientation, model.report.views[k].rejected_orientation);
+    EXPECT_EQ(loaded.report.views[k].rejected_epipolar, model.report.views[k].rejected_epipolar);
+    EXPECT_EQ(loaded.report.views[k].passed, model.report.views[k].passed);
+    EXPECT_TRUE(same_bits(loaded.report.views[k].rotation, model.report.views[k].rotation));
+  }
+  ASSERT_EQ(loaded.features.size(), 16U);
+  ASSERT_EQ(loaded.stats.size(), 16U);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const Keypoint& a = model.features.keypoints[i];
+    const Keypoint& b = loaded.features.keypoints[i];
+    EXPECT_TRUE(same_bits(a.u, b.u)) << i;
+    EXPECT_TRUE(same_bits(a.v, b.v)) << i;
+    EXPECT_TRUE(same_bits(a.phi, b.phi)) << i;
+    EXPECT_TRUE(same_bits(a.sigma, b.sigma)) << i;
+    EXPECT_EQ(std::memcmp(&a.response, &b.response, sizeof(float)), 0) << i;
+    EXPECT_EQ(a.octave, b.octave);
+    EXPECT_EQ(loaded.stats[i].candidate_index, model.stats[i].candidate_index);
+    EXPECT_EQ(loaded.stats[i].views_matched, model.stats[i].views_matched);
+    EXPECT_EQ(loaded.stats[i].views_passed, model.stats[i].views_passed);
+  }
+  ASSERT_EQ(loaded.features.descriptors.type(), CV_32F);
+  ASSERT_EQ(loaded.features.descriptors.size(), model.features.descriptors.size());
+  EXPECT_EQ(std::memcmp(loaded.features.descriptors.data, model.features.descriptors.data,
+                        16 * 128 * sizeof(float)),
+            0);
+  // Saving the loaded model reproduces the file byte for byte.
+  const fs::path again = temp_file("roundtrip2.txt");
+  loaded.save(again);
+  EXPECT_EQ(read_all(path), read_all(again));
+  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 1\n", 0), 0U);
+  fs::remove(path);
+  fs::remove(again);
+}
+
+TEST(ReferenceModel, EmptyModelRoundTrips) {
+  ReferenceModel model;
+  model.z_ref = 0.2;
+  const fs::path path = temp_file("empty.txt");
+  model.save(path);
+  const ReferenceModel loaded = ReferenceModel::load(path);
+  EXPECT_EQ(loaded.features.size(), 0U);
+  EXPECT_EQ(loaded.z_ref, 0.2);
+  fs::remove(path);
+}
+
+TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
+  const fs::path good = temp_file("good.txt");
+  make_model(4).save(good);
+  const std::string text = read_all(good);
+  const fs::path bad = temp_file("bad.txt");
+  const std::string name = bad.string();
+
+  // Missing file.
+  fs::remove(bad);
+  std::string message = load_error(bad);
+  EXPECT_NE(message.find(name), std::string::npos) << message;
+  EXPECT_NE(message.find("cannot open"), std::string::npos) << message;
+
+  // Wrong header and wrong version (line 1).
+  write_all(bad, "something-else 1\n" + text.substr(text.find('\n') + 1));
+  message = load_error(bad);
+  EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
+  EXPECT_NE(message.find("header"), std::string::npos) << message;
+  std::string versioned = text;
+  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 2");
+  write_all(bad, versioned);
+  message = load_error(bad);
+  EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
+  EXPECT_NE(message.find("version 2"), std::string::npos) << message;
+
+  // Empty file.
+  write_all(bad, "");
+  EXPECT_NE(load_error(bad).find("empty"), std::string::npos);
+
+  // Truncated: cut in the middle of the second feature line, and cut at a line boundary.
+  std::size_t second_feature = text.find("\nfeature ", text.find("\nfeature ") + 1) + 1;
+  const std::size_t feature_line = static_cast<std::size_t>(
+      std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(second_feature), '\n') + 1);
+  write_all(bad, text.substr(0, second_feature + 200));
+  message = load_error(bad);
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find("truncated"), std::string::npos) << message;
+  write_all(bad, text.substr(0, text.rfind("end\n")));
+  message = load_error(bad);
+  EXPECT_NE(message.find("truncated"), std::string::npos) << message;
+  EXPECT_NE(message.find("'end'"), std::string::npos) << message;
+
+  // NaN in z_ref (line 4: header, comment, intrinsics, z_ref).
+  std::string with_nan = text;
+  const std::size_t z = with_nan.find("\nz_ref ") + 1;
+  with_nan.replace(z, with_nan.find('\n', z) - z, "z_ref nan");
+  write_all(bad, with_nan);
+  message = load_error(bad);
+  EXPECT_NE(message.find(name + ":4:"), std::string::npos) << message;
+  EXPECT_NE(message.find("NaN"), std::string::npos) << message;
+
+  // NaN inside a descriptor.
+  std::string nan_descriptor = text;
+  const std::size_t line_end = nan_descriptor.find('\n', second_feature);
+  const std::size_t last_value = nan_descriptor.rfind(' ', line_end) + 1;
+  nan_descriptor.replace(last_value, line_end - last_value, "-nan");
+  write_all(bad, nan_descriptor);
+  message = load_error(bad);
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find("NaN"), std::string::npos) << message;
+
+  // Wrong descriptor length: header field and one short feature line.
+  std::string length = text;
+  length.replace(length.find(" 128\n"), 5, " 64\n");
+  write_all(bad, length);
+  EXPECT_NE(load_error(bad).find("descriptor length 64"), std::string::npos);
+  std::string short_line = text;
+  short_line.erase(short_line.rfind(' ', short_line.find('\n', second_feature)),
+                   short_line.find('\n', second_feature) -
+                       short_line.rfind(' ', short_line.find('\n', second_feature)));
+  write_all(bad, short_line);
+  message = load_error(bad);
+  EXPECT_NE(message.find("descriptor length 127"), std::string::npos) << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+
+  // Garbage after the end.
+  write_all(bad, text + "feature 1 2 3\n");
+  EXPECT_NE(load_error(bad).find("after 'end'"), std::string::npos);
+
+  // The good file still loads.
+  EXPECT_EQ(load_error(good), "");
+  fs::remove(good);
+  fs::remove(bad);
+}
+
+TEST(ReferenceModel, SavingAnInconsistentModelThrows) {
+  ReferenceModel model = make_model(3);
+  model.stats.pop_back();
+  EXPECT_THROW(model.save(temp_file("inconsistent.txt")), ModelFileError);
+  EXPECT_THROW(make_model(2).save("/nonexistent-dir/x/model.txt"), ModelFileError);
+}
+
+}  // namespace siftservo::servo::test
