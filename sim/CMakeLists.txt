@@ -9,6 +9,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/BulletTarget.cmake)
 add_library(sim
   src/types.cpp
   src/mesh.cpp
+  src/model_loader.cpp
   src/egl_renderer.cpp
   src/fake_renderer.cpp
 )

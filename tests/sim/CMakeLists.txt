@@ -1,4 +1,7 @@
 # sim tests. `render`: need an EGL context (llvmpipe in CI); `unit`: no GL.
 siftservo_add_test(NAME sim_render_tests
-  SOURCES test_projection.cpp
-  LIBS sim LABELS render)
+  SOURCES test_projection.cpp test_assets_render.cpp
+  LIBS sim opencv_features2d opencv_imgproc opencv_imgcodecs LABELS render)
+if(TARGET siftservo_assets)
+  add_dependencies(sim_render_tests siftservo_assets)
+endif()

@@ -1,0 +1,180 @@
+// load_model: assimp import, checks, conversion to sim::Model.
+#include "siftservo/sim/mesh.hpp"
+
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+namespace siftservo::sim {
+
+namespace {
+
+/// Decodes an assimp embedded texture (compressed file bytes, or raw BGRA texels).
+cv::Mat decode_embedded(const aiTexture* texture) {
+  if (texture->mHeight == 0) {
+    const cv::Mat bytes(1, static_cast<int>(texture->mWidth), CV_8UC1,
+                        const_cast<aiTexel*>(texture->pcData));
+    cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    return image;
+  }
+  cv::Mat bgra(static_cast<int>(texture->mHeight), static_cast<int>(texture->mWidth), CV_8UC4,
+               const_cast<aiTexel*>(texture->pcData));  // aiTexel is b, g, r, a
+  cv::Mat bgr;
+  cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
+  return bgr;
+}
+
+std::string strip_prefix(std::string s) {
+  // Some exporters write "file://" or Windows separators.
+  if (s.rfind("file://", 0) == 0) s = s.substr(7);
+  for (char& c : s)
+    if (c == '\\') c = '/';
+  return s;
+}
+
+}  // namespace
+
+std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const LoadOptions& options) {
+  const std::string file = path.string();
+  auto fail = [&](const std::string& what) -> void { throw ModelError(file + ": " + what); };
+  if (!std::isfinite(options.scale) || options.scale <= 0.0)
+    fail("load option scale must be finite and > 0 (got " + std::to_string(options.scale) + ")");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) fail("file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) fail("not a regular file");
+
+  // Import: triangulate, per-vertex normals where missing, uv origin at the top-left.
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
+                         aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs |
+                         aiProcess_SortByPType | aiProcess_PreTransformVertices |
+                         aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(file, flags);
+  if (scene == nullptr) fail(std::string("cannot be read: ") + importer.GetErrorString());
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0U || scene->mNumMeshes == 0)
+    fail("empty mesh: the file holds no triangle meshes");
+
+  auto model = std::make_shared<Model>();
+  model->source = file;
+  auto warn = [&](const std::string& what) {
+    model->warnings.push_back(file + ": " + what);
+    std::cerr << "warning: " << file << ": " << what << '\n';
+  };
+
+  // Materials and their diffuse textures (file next to the model, or embedded).
+  const std::filesystem::path dir = path.parent_path();
+  for (unsigned m = 0; m < scene->mNumMaterials; ++m) {
+    const aiMaterial* am = scene->mMaterials[m];
+    Material material;
+    aiString name;
+    if (am->Get(AI_MATKEY_NAME, name) == AI_SUCCESS) material.name = name.C_Str();
+    aiColor4D colour;
+    if (aiGetMaterialColor(am, AI_MATKEY_COLOR_DIFFUSE, &colour) == AI_SUCCESS)
+      material.diffuse = Eigen::Vector3f(colour.r, colour.g, colour.b);
+    if (aiGetMaterialColor(am, AI_MATKEY_COLOR_SPECULAR, &colour) == AI_SUCCESS)
+      material.specular = Eigen::Vector3f(colour.r, colour.g, colour.b).cwiseMin(1.0F);
+    float shininess = 0.0F;
+    if (am->Get(AI_MATKEY_SHININESS, shininess) == AI_SUCCESS && shininess > 0.0F)
+      material.shininess = shininess;
+    aiString texture_path;
+    bool has_texture = am->GetTexture(aiTextureType_DIFFUSE, 0, &texture_path) == AI_SUCCESS;
+    if (!has_texture) has_texture = am->GetTexture(aiTextureType_BASE_COLOR, 0, &texture_path) == AI_SUCCESS;
+    if (has_texture) {
+      const std::string ref = strip_prefix(texture_path.C_Str());
+      if (const aiTexture* embedded = scene->GetEmbeddedTexture(texture_path.C_Str())) {
+        material.texture = decode_embedded(embedded);
+        material.texture_source = "embedded:" + ref;
+      } else {
+        std::filesystem::path tex_path(ref);
+        if (tex_path.is_relative()) tex_path = dir / tex_path;
+        material.texture = read_texture_file(tex_path);
+        material.texture_source = tex_path.string();
+      }
+      if (material.texture.empty()) {
+        warn("material '" + material.name + "': texture '" + ref +
+             "' is missing or unreadable; using the fallback colour");
+        material.diffuse = options.fallback_colour;
+      } else {
+        // A texture replaces the diffuse colour unless the file gave a tint explicitly.
+        if (material.diffuse.minCoeff() <= 0.0F) material.diffuse = Eigen::Vector3f::Ones();
+      }
+    }
+    model->materials.push_back(std::move(material));
+  }
+
+  // Meshes: positions to metres and Z up.
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  if (options.up_axis == UpAxis::Y) R << 1, 0, 0, 0, 0, -1, 0, 1, 0;  // file +y -> world +z
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh* am = scene->mMeshes[i];
+    if ((am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) == 0U) continue;
+    SubMesh mesh;
+    mesh.name = am->mName.C_Str();
+    mesh.material = static_cast<int>(am->mMaterialIndex);
+    const std::string where = "mesh " + std::to_string(i) + " '" + mesh.name + "'";
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        std::ostringstream os;
+        os << where << ": vertex " << v << " is not finite (" << p.x << ", " << p.y << ", " << p.z << ")";
+        fail(os.str());
+      }
+      const Eigen::Vector3d q = options.scale * (R * Eigen::Vector3d(p.x, p.y, p.z));
+      Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+      if (am->HasNormals())
+        n = R * Eigen::Vector3d(am->mNormals[v].x, am->mNormals[v].y, am->mNormals[v].z);
+      if (!n.allFinite() || n.norm() < 1e-12) n = Eigen::Vector3d::UnitZ();
+      n.normalize();
+      for (int k = 0; k < 3; ++k) {
+        mesh.positions.push_back(static_cast<float>(q[k]));
+        mesh.normals.push_back(static_cast<float>(n[k]));
+      }
+    }
+    if (am->HasTextureCoords(0)) {
+      for (unsigned v = 0; v < am->mNumVertices; ++v) {
+        mesh.uvs.push_back(am->mTextureCoords[0][v].x);
+        mesh.uvs.push_back(am->mTextureCoords[0][v].y);
+      }
+    } else if (mesh.material < static_cast<int>(model->materials.size()) &&
+               !model->materials[static_cast<std::size_t>(mesh.material)].texture.empty()) {
+      warn(where + ": has a texture but no texture coordinates (no UVs); drawn in the material colour");
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (unsigned k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= am->mNumVertices)
+          fail(where + ": face " + std::to_string(f) + " index " + std::to_string(face.mIndices[k]) +
+               " out of range (" + std::to_string(am->mNumVertices) + " vertices)");
+        mesh.indices.push_back(face.mIndices[k]);
+      }
+    }
+    if (mesh.indices.empty()) continue;
+    model->meshes.push_back(std::move(mesh));
+  }
+  if (model->meshes.empty()) fail("empty mesh: no triangles");
+
+  if (options.recentre) {
+    Eigen::AlignedBox3d box;
+    for (const SubMesh& mesh : model->meshes)
+      for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
+        box.extend(Eigen::Vector3d(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]));
+    const Eigen::Vector3d c = box.center();
+    for (SubMesh& mesh : model->meshes)
+      for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
+        for (int k = 0; k < 3; ++k)
+          mesh.positions[3 * v + static_cast<std::size_t>(k)] -= static_cast<float>(c[k]);
+  }
+  model->finalize();  // its errors name the file (model->source)
+  return model;
+}
+
+}  // namespace siftservo::sim
