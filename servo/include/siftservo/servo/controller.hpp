@@ -1,0 +1,112 @@
+// Visual servo controllers over a matched subset of SIFT features (section IV of the paper) and the
+// classical point-feature baseline. Each step maps the current frame's matched keypoints to a camera
+// twist in the camera frame, plus diagnostics.
+//
+//  - kJacobian  : exact inverse-Jacobian controller (eq 13) over (f_x, f_y, f_z_d, f_alpha, f_beta,
+//                 f_gamma), the interaction matrix evaluated online with one depth for all features
+//                 recovered from their scales (eq 9).
+//  - kDecoupled : one feature per degree of freedom (f_x, f_y, f_z_sigma, f_alpha, f_beta, f_gamma),
+//                 constant gains, per-axis saturation. The gains are normalised by the nominal
+//                 diagonal of the interaction matrix at the reference pose (the paper's K_x..K_gamma),
+//                 evaluated on the reference side of the current subset at z_ref, so a gain of 0.2
+//                 removes about 20 % of each error per step whatever subset is matched.
+//  - kWeighted  : kDecoupled with the dynamically weighted centroid (eq 15-18) for x and y.
+//  - kPoint     : classical IBVS on the matched points (pseudo-inverse of the stacked 2n x 6
+//                 interaction matrix), the depth of each point from its scale, the matrix at the
+//                 current, the desired or the mean of both.
+#pragma once
+
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/servo/types.hpp"
+
+#include <array>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace siftservo::servo {
+
+enum class ControllerKind { kJacobian, kDecoupled, kWeighted, kPoint };
+enum class PointJacobian { kCurrent, kDesired, kMean };
+
+const char* controller_name(ControllerKind kind);
+/// Parses "jacobian", "decoupled", "weighted", "point"; std::nullopt otherwise.
+std::optional<ControllerKind> parse_controller(const std::string& name);
+
+/// Coarse-to-fine feature budget: few features while the error is large, more near convergence.
+/// Disabled when max_features == 0. The number used is interpolated between min_features (at a
+/// normalised error >= coarse_error) and max_features (at zero error); features are taken in
+/// reference order (the reference model ranks its features by stability).
+struct FeatureBudget {
+  int min_features = 8;
+  int max_features = 0;
+  double coarse_error = 1.0;  ///< normalised error (see Diagnostics::normalised_error)
+};
+
+struct ControllerOptions {
+  ControllerKind kind = ControllerKind::kDecoupled;
+  /// Per-axis gains (x, y, z, alpha, beta, gamma), fraction of each error removed per step for the
+  /// moment controllers; the first entry is the scalar gain of kPoint.
+  Vector6d gains = (Vector6d() << 0.25, 0.25, 0.25, 0.25, 0.25, 0.25).finished();
+  /// Per-axis saturation of the twist (m and rad per step); <= 0 disables an axis' limit.
+  Vector6d saturation = (Vector6d() << 0.01, 0.01, 0.01, 0.08, 0.08, 0.08).finished();
+  /// Degrees of freedom the arm can move; masked axes get zero twist.
+  std::array<bool, 6> dof_mask{true, true, true, true, true, true};
+  /// 5-DOF arms (the paper's KATANA): omega_alpha and omega_beta are aggregated into one rotation
+  /// about aggregate_axis, a unit axis of the camera's xy plane (the projection of the 2D command
+  /// onto it).
+  bool aggregate_alpha_beta = false;
+  Eigen::Vector2d aggregate_axis = Eigen::Vector2d::UnitX();
+  PointJacobian point_jacobian = PointJacobian::kMean;
+  FeatureBudget budget{};
+  MomentOptions moments{};
+};
+
+/// What one step used and found.
+struct Diagnostics {
+  int matched = 0;   ///< matches handed in
+  int used = 0;      ///< features used after the budget and validity checks
+  int invalid = 0;   ///< matches dropped for NaN/inf values or bad indices
+  Vector6d feature_error = Vector6d::Zero();  ///< error of the feature driving each axis
+  std::array<bool, 6> axis_controlled{};      ///< axis had a valid feature (and is not masked)
+  std::array<std::string, 6> reason{};        ///< why an axis is not controlled
+  double condition_number = 0.0;  ///< of the inverted interaction matrix (0 where none is used)
+  double depth_estimate = 0.0;    ///< [m] eq 9
+  double normalised_error = 0.0;  ///< max over axes of |e_k / D_kk| in m and rad (a task-space proxy)
+  double point_error_rms = 0.0;   ///< [px] rms of (u - u^, v - v^) over the subset
+  std::string status;             ///< "ok", "hold: ..." when the twist is zero
+};
+
+struct ControlOutput {
+  Twist twist;
+  Diagnostics diagnostics;
+  Moments moments;
+};
+
+class Controller {
+ public:
+  /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
+  Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+
+  /// One control step for the matched subset of the current frame. Never throws for degenerate
+  /// input: no or too few matches give zero twist on the axes that cannot be controlled.
+  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current);
+
+  [[nodiscard]] const ControllerOptions& options() const { return options_; }
+  void reset() { last_normalised_error_.reset(); }
+
+ private:
+  ControlOutput step_moments(std::span<const Match> matches, std::span<const Keypoint> current);
+  ControlOutput step_points(std::span<const Match> matches, std::span<const Keypoint> current);
+  std::vector<Match> apply_budget(std::span<const Match> matches) const;
+  void finish(ControlOutput& out) const;
+
+  ControllerOptions options_;
+  std::vector<Keypoint> reference_;
+  double z_ref_;
+  double lambda_;
+  std::optional<double> last_normalised_error_;
+};
+
+}  // namespace siftservo::servo

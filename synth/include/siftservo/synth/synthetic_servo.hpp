@@ -1,0 +1,74 @@
+// The closed servo loop over the synthetic planar scene: observe -> match by id -> controller ->
+// twist -> integrate the camera pose. Optional pixel noise and random per-step dropout.
+//
+// Task space (the paper's Fig. 1): coordinates of the current camera relative to the reference
+// camera in the task frame T, whose x axis is the camera's x, whose z axis points away from the
+// object (the manipulator's vertical) and y = z cross x (= -camera y). So dz > 0 is farther from
+// the object. Orientation: R_T = Rz(gamma) Ry(beta) Rx(alpha), all about T's axes at the camera.
+#pragma once
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/synth/planar_scene.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace siftservo::synth {
+
+/// Task-space displacement of the camera from the reference: mm and degrees.
+struct TaskError {
+  double x_mm = 0.0, y_mm = 0.0, z_mm = 0.0;
+  double alpha_deg = 0.0, beta_deg = 0.0, gamma_deg = 0.0;
+  [[nodiscard]] double max_translation_mm() const;
+  [[nodiscard]] double max_rotation_deg() const;
+};
+
+/// X_RC (camera in the reference camera frame) from a task-space displacement (m, rad).
+Eigen::Isometry3d pose_from_task(double dx, double dy, double dz, double alpha, double beta, double gamma);
+/// The task-space displacement of X_RC.
+TaskError task_error(const Eigen::Isometry3d& X_RC);
+
+struct SyntheticNoise {
+  double pixel = 0.0;    ///< [px] std of Gaussian noise on u and v. Orientation and scale noise
+                         ///< follow from it: std(phi) = pixel / sigma rad, std(sigma) = pixel px.
+  double dropout = 0.0;  ///< probability that a matched feature is lost in a step
+};
+
+struct SyntheticRunOptions {
+  PlanarSceneOptions scene{};
+  servo::ControllerOptions controller{};
+  SyntheticNoise noise{};
+  /// Start displacement (m, rad): the paper's dx=-50 mm, dy=-60 mm, dz=+50 mm, dalpha=23 deg, dgamma=-60 deg.
+  double start[6] = {-0.050, -0.060, 0.050, 23.0 * 3.14159265358979323846 / 180.0, 0.0,
+                     -60.0 * 3.14159265358979323846 / 180.0};
+  int max_iterations = 400;
+  std::uint64_t seed = 1;
+  /// Converged when the final task error is within these (mm, deg).
+  double tolerance_mm = 1.0;
+  double tolerance_deg = 0.5;
+};
+
+struct SyntheticIteration {
+  int iteration = 0;
+  TaskError task;
+  servo::Diagnostics diagnostics;
+  servo::Twist twist;
+};
+
+struct SyntheticResult {
+  bool converged = false;
+  int iterations = 0;
+  int iterations_to_tolerance = -1;  ///< first iteration within 1 mm / 0.5 deg (-1: never)
+  TaskError final_error;
+  int min_features_used = 0;
+  std::string failure;  ///< empty on success
+  std::vector<SyntheticIteration> log;
+};
+
+/// Runs the loop; `progress` (if set) is called after every iteration.
+SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
+                                    const std::function<void(const SyntheticIteration&)>& progress = {});
+
+}  // namespace siftservo::synth

@@ -1,0 +1,117 @@
+#include "siftservo/synth/synthetic_servo.hpp"
+
+#include "siftservo/servo/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace siftservo::synth {
+
+namespace {
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+// The task frame T expressed in the camera frame: x_T = x_C, y_T = -y_C, z_T = -z_C.
+const Eigen::Matrix3d& task_from_camera() {
+  static const Eigen::Matrix3d C = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  return C;
+}
+
+// Bit-reproducible standard normal (Box-Muller over the raw engine output).
+double unit_uniform(std::mt19937_64& rng) { return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+double normal(std::mt19937_64& rng) {
+  const double a = unit_uniform(rng);
+  const double b = unit_uniform(rng);
+  return std::sqrt(-2.0 * std::log(a)) * std::cos(2.0 * std::numbers::pi * b);
+}
+}  // namespace
+
+double TaskError::max_translation_mm() const { return std::max({std::abs(x_mm), std::abs(y_mm), std::abs(z_mm)}); }
+double TaskError::max_rotation_deg() const {
+  return std::max({std::abs(alpha_deg), std::abs(beta_deg), std::abs(gamma_deg)});
+}
+
+Eigen::Isometry3d pose_from_task(double dx, double dy, double dz, double alpha, double beta, double gamma) {
+  const Eigen::Matrix3d& C = task_from_camera();
+  const Eigen::Matrix3d R_T = servo::rotation_z(gamma) * servo::rotation_y(beta) * servo::rotation_x(alpha);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = C * R_T * C;  // C is its own inverse
+  X.translation() = C * Eigen::Vector3d(dx, dy, dz);
+  return X;
+}
+
+TaskError task_error(const Eigen::Isometry3d& X_RC) {
+  const Eigen::Matrix3d& C = task_from_camera();
+  const Eigen::Matrix3d R = C * X_RC.linear() * C;
+  const Eigen::Vector3d t = C * X_RC.translation();
+  // R = Rz(g) Ry(b) Rx(a): b = -asin(R20), a = atan2(R21, R22), g = atan2(R10, R00).
+  TaskError e;
+  e.x_mm = 1000.0 * t.x();
+  e.y_mm = 1000.0 * t.y();
+  e.z_mm = 1000.0 * t.z();
+  e.beta_deg = -std::asin(std::clamp(R(2, 0), -1.0, 1.0)) * kRadToDeg;
+  e.alpha_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
+  e.gamma_deg = std::atan2(R(1, 0), R(0, 0)) * kRadToDeg;
+  return e;
+}
+
+SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
+                                    const std::function<void(const SyntheticIteration&)>& progress) {
+  SyntheticResult result;
+  const PlanarScene scene(options.scene);
+  const double lambda = options.scene.intrinsics.lambda();
+
+  // Teach: the reference view's keypoints are the reference model (ids map points to features).
+  const Observation reference = scene.observe(Eigen::Isometry3d::Identity());
+  std::vector<int> reference_index(scene.points().size(), -1);
+  for (std::size_t i = 0; i < reference.ids.size(); ++i) reference_index[static_cast<std::size_t>(reference.ids[i])] = static_cast<int>(i);
+  servo::Controller controller(options.controller, reference.keypoints, options.scene.z_ref, lambda);
+
+  std::mt19937_64 rng(options.seed);
+  Eigen::Isometry3d X_RC = pose_from_task(options.start[0], options.start[1], options.start[2],
+                                          options.start[3], options.start[4], options.start[5]);
+  result.min_features_used = static_cast<int>(reference.keypoints.size());
+  for (int k = 0; k < options.max_iterations; ++k) {
+    // Observe, corrupt, match by ground-truth id (the matcher is tested on its own).
+    Observation obs = scene.observe(X_RC);
+    std::vector<servo::Match> matches;
+    for (std::size_t i = 0; i < obs.ids.size(); ++i) {
+      const bool drop = options.noise.dropout > 0.0 && unit_uniform(rng) < options.noise.dropout;
+      servo::Keypoint& kp = obs.keypoints[i];
+      if (options.noise.pixel > 0.0) {
+        kp.u += options.noise.pixel * normal(rng);
+        kp.v += options.noise.pixel * normal(rng);
+        kp.phi = servo::wrap_angle(kp.phi + options.noise.pixel / kp.sigma * normal(rng));
+        kp.sigma = std::max(0.1, kp.sigma + options.noise.pixel * normal(rng));
+      }
+      const int ref = reference_index[static_cast<std::size_t>(obs.ids[i])];
+      if (!drop && ref >= 0) matches.push_back({ref, static_cast<int>(i), 0.0F});
+    }
+    const servo::ControlOutput out = controller.step(matches, obs.keypoints);
+
+    SyntheticIteration it;
+    it.iteration = k;
+    it.task = task_error(X_RC);
+    it.diagnostics = out.diagnostics;
+    it.twist = out.twist;
+    result.min_features_used = std::min(result.min_features_used, out.diagnostics.used);
+    if (result.iterations_to_tolerance < 0 && it.task.max_translation_mm() < 1.0 && it.task.max_rotation_deg() < 0.5)
+      result.iterations_to_tolerance = k;
+    if (progress) progress(it);
+    result.log.push_back(it);
+
+    X_RC = servo::integrate_twist(X_RC, out.twist.value, 1.0);
+    result.iterations = k + 1;
+  }
+  result.final_error = task_error(X_RC);
+  result.converged = result.final_error.max_translation_mm() <= options.tolerance_mm &&
+                     result.final_error.max_rotation_deg() <= options.tolerance_deg;
+  if (!result.converged) {
+    const bool lost = !result.log.empty() && result.log.back().diagnostics.used == 0;
+    result.failure = lost ? "all features lost from view" : "task error above tolerance after the last iteration";
+  }
+  return result;
+}
+
+}  // namespace siftservo::synth

@@ -1,0 +1,177 @@
+// Controllers: signs, options (mask, aggregation, saturation, budget) and degenerate input.
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/synth/planar_scene.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <numbers>
+
+namespace siftservo::servo {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+const ControllerKind kAll[] = {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
+                               ControllerKind::kPoint};
+
+struct Fixture {
+  synth::PlanarScene scene{synth::PlanarSceneOptions{}};
+  synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
+
+  ControlOutput step(ControllerOptions o, const Eigen::Isometry3d& X, std::size_t keep = 1000) {
+    Controller c(o, ref.keypoints, 0.13, 300.0);
+    const synth::Observation cur = scene.observe(X);
+    auto matches = test::match_by_id(ref, cur);
+    if (matches.size() > keep) matches.resize(keep);
+    return c.step(matches, cur.keypoints);
+  }
+};
+
+TEST(Controller, TwistOpposesTheDisplacementOnEveryAxis) {
+  // A small displacement along one camera axis yields a twist that moves back along that axis.
+  Fixture f;
+  for (ControllerKind kind : kAll) {
+    for (int axis = 0; axis < 6; ++axis) {
+      Vector6d d = Vector6d::Zero();
+      d(axis) = axis < 3 ? 0.004 : 2.0 * kDeg;
+      const Eigen::Isometry3d X = integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0);
+      ControllerOptions o;
+      o.kind = kind;
+      const ControlOutput out = f.step(o, X);
+      ASSERT_EQ(out.diagnostics.status, "ok") << controller_name(kind);
+      EXPECT_LT(out.twist.value(axis) * d(axis), 0.0) << controller_name(kind) << " axis " << axis;
+      // Mostly along that axis: the correction removes at least 10 % of the displacement.
+      EXPECT_GT(-out.twist.value(axis) / d(axis), 0.1) << controller_name(kind) << " axis " << axis;
+    }
+  }
+}
+
+TEST(Controller, NoMatchesHoldsStill) {
+  Fixture f;
+  for (ControllerKind kind : kAll) {
+    ControllerOptions o;
+    o.kind = kind;
+    Controller c(o, f.ref.keypoints, 0.13, 300.0);
+    const ControlOutput out = c.step({}, {});
+    EXPECT_TRUE(out.twist.value.isZero()) << controller_name(kind);
+    EXPECT_EQ(out.diagnostics.status.rfind("hold", 0), 0U) << out.diagnostics.status;
+    EXPECT_EQ(out.diagnostics.used, 0);
+    for (const auto& r : out.diagnostics.reason) EXPECT_FALSE(r.empty());
+  }
+}
+
+TEST(Controller, OneAndTwoMatchesControlOnlyWhatTheyCan) {
+  Fixture f;
+  const Eigen::Isometry3d X = synth::pose_from_task(0.01, 0.01, 0.01, 0.05, 0.05, 0.2);
+  for (ControllerKind kind : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted}) {
+    ControllerOptions o;
+    o.kind = kind;
+    const ControlOutput one = f.step(o, X, 1);
+    EXPECT_EQ(one.diagnostics.used, 1);
+    EXPECT_TRUE(one.twist.value.allFinite());
+    EXPECT_EQ(one.twist.value(kAlpha), 0.0) << controller_name(kind);
+    EXPECT_EQ(one.twist.value(kBeta), 0.0);
+    EXPECT_FALSE(one.diagnostics.axis_controlled[kAlpha]);
+    EXPECT_NE(one.diagnostics.reason[kAlpha].find("3 or more"), std::string::npos) << one.diagnostics.reason[kAlpha];
+    EXPECT_NE(one.twist.value(kX), 0.0);
+    EXPECT_NE(one.twist.value(kGamma), 0.0);
+    const ControlOutput two = f.step(o, X, 2);
+    EXPECT_EQ(two.twist.value(kAlpha), 0.0);
+    EXPECT_TRUE(two.diagnostics.axis_controlled[kZ]) << controller_name(kind);
+  }
+  ControllerOptions o;
+  o.kind = ControllerKind::kPoint;
+  const ControlOutput two = f.step(o, X, 2);
+  EXPECT_TRUE(two.twist.value.isZero());
+  EXPECT_NE(two.diagnostics.status.find("3 or more"), std::string::npos);
+}
+
+TEST(Controller, CollinearAndNonFiniteInput) {
+  std::vector<Keypoint> line(8);
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    line[i].u = -40.0 + 10.0 * static_cast<double>(i);
+    line[i].v = 0.5 * line[i].u;
+    line[i].sigma = 3.0;
+  }
+  std::vector<Match> matches;
+  for (int i = 0; i < 8; ++i) matches.push_back({i, i, 0.F});
+  std::vector<Keypoint> cur = line;
+  for (auto& k : cur) k.u += 3.0;
+  for (ControllerKind kind : kAll) {
+    ControllerOptions o;
+    o.kind = kind;
+    Controller c(o, line, 0.13, 300.0);
+    const ControlOutput out = c.step(matches, cur);
+    EXPECT_TRUE(out.twist.value.allFinite()) << controller_name(kind);
+    if (kind != ControllerKind::kPoint) {
+      EXPECT_EQ(out.twist.value(kAlpha), 0.0);
+      EXPECT_NE(out.diagnostics.reason[kAlpha].find("collinear"), std::string::npos);
+    } else {
+      EXPECT_TRUE(out.twist.value.isZero());  // rank-deficient stack: hold
+    }
+    // NaN and infinite values are dropped and counted, never propagated.
+    std::vector<Keypoint> bad = cur;
+    bad[0].u = std::numeric_limits<double>::quiet_NaN();
+    bad[1].sigma = std::numeric_limits<double>::infinity();
+    const ControlOutput b = c.step(matches, bad);
+    EXPECT_EQ(b.diagnostics.invalid, 2);
+    EXPECT_TRUE(b.twist.value.allFinite());
+  }
+}
+
+TEST(Controller, MaskAggregationAndSaturation) {
+  Fixture f;
+  const Eigen::Isometry3d X = synth::pose_from_task(-0.05, -0.06, 0.05, 23 * kDeg, 5 * kDeg, -60 * kDeg);
+  for (ControllerKind kind : kAll) {
+    ControllerOptions o;
+    o.kind = kind;
+    o.saturation << 0.002, 0.002, 0.002, 0.01, 0.01, 0.01;
+    o.dof_mask = {true, true, true, true, false, true};
+    const ControlOutput out = f.step(o, X);
+    EXPECT_EQ(out.twist.value(kBeta), 0.0) << controller_name(kind);
+    EXPECT_FALSE(out.diagnostics.axis_controlled[kBeta]);
+    for (int k = 0; k < 6; ++k) EXPECT_LE(std::abs(out.twist.value(k)), o.saturation(k) + 1e-15);
+    ControllerOptions a;
+    a.kind = kind;
+    a.aggregate_alpha_beta = true;
+    a.aggregate_axis = Eigen::Vector2d(1.0, 1.0);
+    const ControlOutput agg = f.step(a, X);
+    EXPECT_NEAR(agg.twist.value(kAlpha), agg.twist.value(kBeta), 1e-15) << controller_name(kind);
+  }
+}
+
+TEST(Controller, CoarseToFineBudget) {
+  Fixture f;
+  ControllerOptions o;
+  o.budget = {6, 40, 0.05};
+  Controller c(o, f.ref.keypoints, 0.13, 300.0);
+  const Eigen::Isometry3d far = synth::pose_from_task(-0.05, -0.06, 0.05, 0.3, 0.0, -1.0);
+  const synth::Observation cur = f.scene.observe(far);
+  const auto matches = test::match_by_id(f.ref, cur);
+  ASSERT_GT(matches.size(), 40U);
+  EXPECT_EQ(c.step(matches, cur.keypoints).diagnostics.used, 6);  // first step: coarse
+  EXPECT_EQ(c.step(matches, cur.keypoints).diagnostics.used, 6);  // still a large error
+  const synth::Observation at = f.scene.observe(Eigen::Isometry3d::Identity());
+  const auto all = test::match_by_id(f.ref, at);
+  c.step(all, at.keypoints);  // zero error recorded
+  EXPECT_EQ(c.step(all, at.keypoints).diagnostics.used, 40);
+}
+
+TEST(Controller, RejectsBadConstruction) {
+  ControllerOptions o;
+  EXPECT_THROW(Controller(o, {}, 0.0, 300.0), std::invalid_argument);
+  EXPECT_THROW(Controller(o, {}, std::numeric_limits<double>::quiet_NaN(), 300.0), std::invalid_argument);
+  o.gains(2) = -1.0;
+  EXPECT_THROW(Controller(o, {}, 0.13, 300.0), std::invalid_argument);
+}
+
+TEST(Controller, ParseNames) {
+  for (ControllerKind kind : kAll) EXPECT_EQ(parse_controller(controller_name(kind)), kind);
+  EXPECT_FALSE(parse_controller("pid").has_value());
+}
+
+}  // namespace
+}  // namespace siftservo::servo

@@ -1,0 +1,70 @@
+#include "siftservo/servo/geometry.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <vector>
+
+namespace siftservo::servo {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Geometry, WrapAngleIntoHalfOpenInterval) {
+  EXPECT_DOUBLE_EQ(wrap_angle(kPi), kPi);
+  EXPECT_DOUBLE_EQ(wrap_angle(-kPi), kPi);
+  EXPECT_NEAR(wrap_angle(3.0 * kPi / 2.0), -kPi / 2.0, 1e-15);
+  EXPECT_NEAR(wrap_angle(-5.0 * kPi / 2.0), -kPi / 2.0, 1e-15);
+  EXPECT_NEAR(wrap_angle(0.1 + 20.0 * kPi), 0.1, 1e-12);
+}
+
+TEST(Geometry, CircularMeanAcrossTheSeam) {
+  const std::vector<double> a{kPi - 0.1, -kPi + 0.1, kPi - 0.05, -kPi + 0.05};
+  const CircularMean m = circular_mean(a);
+  EXPECT_NEAR(std::abs(wrap_angle(m.mean - kPi)), 0.0, 1e-12);
+  EXPECT_GT(m.resultant, 3.9);
+  const std::vector<double> opposite{0.0, kPi};
+  EXPECT_LT(circular_mean(opposite).resultant, 1e-12);
+}
+
+TEST(Geometry, RobustCircularMeanIgnoresOutliers) {
+  std::vector<double> a{0.50, 0.52, 0.48, 0.51, 0.49, -2.0, 2.5};
+  EXPECT_NEAR(robust_circular_mean(a, 0.2), 0.50, 1e-3);
+}
+
+TEST(Geometry, Rotation2dTurnsUTowardsV) {
+  const Eigen::Vector2d p = rotation2d(kPi / 2.0) * Eigen::Vector2d(1.0, 0.0);
+  EXPECT_NEAR(p.x(), 0.0, 1e-15);
+  EXPECT_NEAR(p.y(), 1.0, 1e-15);
+}
+
+TEST(Geometry, IntegrateTwistMatchesExponentialMap) {
+  // A pure rotation about z and a pure translation compose as expected; small steps converge to
+  // the same pose as one large step of the exponential map.
+  Vector6d twist;
+  twist << 0.01, -0.02, 0.03, 0.1, -0.2, 0.3;
+  const Eigen::Isometry3d one = integrate_twist(Eigen::Isometry3d::Identity(), twist, 1.0);
+  Eigen::Isometry3d many = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 1000; ++i) many = integrate_twist(many, twist, 1e-3);
+  EXPECT_LT((one.matrix() - many.matrix()).norm(), 1e-9);
+  Vector6d rz = Vector6d::Zero();
+  rz(5) = kPi / 2.0;
+  const Eigen::Isometry3d r = integrate_twist(Eigen::Isometry3d::Identity(), rz, 1.0);
+  EXPECT_LT((r.linear() - rotation_z(kPi / 2.0)).norm(), 1e-12);
+}
+
+TEST(Geometry, IntrinsicsValidation) {
+  Intrinsics k;
+  EXPECT_NO_THROW(k.validate());
+  k.fy = 310.0;
+  EXPECT_THROW(k.validate(), std::invalid_argument);
+  k = Intrinsics{};
+  k.fx = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(k.validate(), std::invalid_argument);
+  k = Intrinsics{};
+  k.width = 0;
+  EXPECT_THROW(k.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace siftservo::servo

@@ -1,0 +1,208 @@
+// The visual moments of section III against independent computations on synthetic projections.
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/synth/planar_scene.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+
+namespace siftservo::servo {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Moments moments_at(const synth::PlanarScene& scene, const Eigen::Isometry3d& X_RC) {
+  const synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
+  const synth::Observation cur = scene.observe(X_RC);
+  const auto matches = test::match_by_id(ref, cur);
+  return compute_moments(ref.keypoints, cur.keypoints, matches, scene.options().z_ref);
+}
+
+std::vector<Keypoint> random_keypoints(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> pos(-100.0, 100.0);
+  std::uniform_real_distribution<double> ang(-std::numbers::pi, std::numbers::pi);
+  std::uniform_real_distribution<double> scale(2.0, 9.0);
+  std::vector<Keypoint> k(static_cast<std::size_t>(n));
+  for (auto& p : k) {
+    p.u = pos(rng);
+    p.v = 0.75 * pos(rng);
+    p.phi = ang(rng);
+    p.sigma = scale(rng);
+  }
+  return k;
+}
+
+TEST(Moments, ImageRotationIsRecoveredAndDerotated) {
+  // Current = reference rotated by theta about the principal point (points and orientations).
+  const auto ref = random_keypoints(40, 3);
+  for (double theta : {-170.0 * kDeg, -60.0 * kDeg, 5.0 * kDeg, 100.0 * kDeg, 179.0 * kDeg}) {
+    std::vector<Keypoint> cur = ref;
+    const Eigen::Matrix2d R = rotation2d(theta);
+    for (auto& k : cur) {
+      const Eigen::Vector2d p = R * Eigen::Vector2d(k.u, k.v);
+      k.u = p.x();
+      k.v = p.y();
+      k.phi = wrap_angle(k.phi + theta);
+    }
+    const Moments m = compute_moments_aligned(ref, cur, 0.13);
+    EXPECT_NEAR(m.delta_gamma, wrap_angle(-theta), 1e-12);
+    // eq 4 as printed (difference of the two circular means) agrees for a rigid rotation.
+    EXPECT_NEAR(wrap_angle(m.reference.f_gamma - m.current.f_gamma), wrap_angle(-theta), 1e-9);
+    EXPECT_NEAR(m.error[static_cast<int>(Feature::kGamma)], wrap_angle(theta), 1e-12);
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      EXPECT_NEAR(m.derotated[i].x(), ref[i].u, 1e-9);
+      EXPECT_NEAR(m.derotated[i].y(), ref[i].v, 1e-9);
+    }
+    for (Feature f : {Feature::kX, Feature::kY, Feature::kXWeighted, Feature::kYWeighted, Feature::kZSigma,
+                      Feature::kZDistance, Feature::kAlpha, Feature::kBeta})
+      EXPECT_NEAR(m.error[static_cast<int>(f)], 0.0, 1e-8) << feature_name(f);
+  }
+}
+
+TEST(Moments, CameraRollRotatesOrientationsTheOtherWay) {
+  // Rolling the camera by +g about its optical axis turns the image content by -g, so
+  // Delta f_gamma = f^ - f = +g and e_gamma = -g (pinned sign convention).
+  synth::PlanarScene scene({});
+  for (double g : {-60.0 * kDeg, 10.0 * kDeg, 45.0 * kDeg}) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = rotation_z(g);
+    const Moments m = moments_at(scene, X);
+    ASSERT_GT(m.n, 10);
+    EXPECT_NEAR(m.delta_gamma, g, 1e-12);
+    EXPECT_NEAR(m.error[static_cast<int>(Feature::kX)], 0.0, 1e-9);
+    EXPECT_NEAR(m.error[static_cast<int>(Feature::kY)], 0.0, 1e-9);
+  }
+}
+
+TEST(Moments, ScaleAndDistanceFollowDepth) {
+  // Fronto-parallel plane seen from farther away: sigma and pair distances scale with z^/z (eq 7, 8)
+  // and eq 9 recovers the depth exactly.
+  synth::PlanarScene scene({});
+  for (double z : {0.10, 0.18, 0.26}) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation().z() = 0.13 - z;
+    const Moments m = moments_at(scene, X);
+    ASSERT_GT(m.n, 10);
+    EXPECT_NEAR(m.depth_estimate, z, 1e-12);
+    EXPECT_NEAR(m.current.f_z_sigma / m.reference.f_z_sigma, 0.13 / z, 1e-12);
+    EXPECT_NEAR(m.current.f_z_d / m.reference.f_z_d, 0.13 / z, 1e-12);
+    // Pure scaling about the principal point leaves f_alpha proportional too.
+    EXPECT_NEAR(m.current.f_alpha, m.reference.f_alpha * 0.13 / z, 1e-8 * std::abs(m.reference.f_alpha) + 1e-9);
+  }
+}
+
+TEST(Moments, PairFeaturesMatchHandComputation) {
+  // A square of side 2 centred at the principal point (Fig. 6 of the paper).
+  std::vector<Keypoint> sq(4);
+  const double pts[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  for (int i = 0; i < 4; ++i) {
+    sq[static_cast<std::size_t>(i)].u = pts[i][0];
+    sq[static_cast<std::size_t>(i)].v = pts[i][1];
+    sq[static_cast<std::size_t>(i)].sigma = 2.0;
+  }
+  const Moments m = compute_moments_aligned(sq, sq, 0.13);
+  EXPECT_NEAR(m.current.f_z_d, (4.0 * 2.0 + 2.0 * 2.0 * std::sqrt(2.0)) / 6.0, 1e-12);
+  EXPECT_NEAR(m.current.f_alpha, 0.0, 1e-12);
+  // Tilt-like distortion: top edge (v = -1) stretched to length 3, bottom kept at 2.
+  std::vector<Keypoint> cur = sq;
+  cur[0].u = -1.5;
+  cur[1].u = 1.5;
+  const Moments t = compute_moments_aligned(sq, cur, 0.13);
+  // Independent evaluation of eq 10: sum over unordered pairs of -(v^_i + v^_j)(l_ij - f_zd) / 6.
+  double fzd = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      fzd += std::hypot(cur[static_cast<std::size_t>(j)].u - cur[static_cast<std::size_t>(i)].u,
+                        cur[static_cast<std::size_t>(j)].v - cur[static_cast<std::size_t>(i)].v) / 6.0;
+  double fa = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      if (i == j) continue;
+      const auto& a = cur[static_cast<std::size_t>(i)];
+      const auto& b = cur[static_cast<std::size_t>(j)];
+      fa += 0.5 * -(sq[static_cast<std::size_t>(i)].v + sq[static_cast<std::size_t>(j)].v) *
+            (std::hypot(a.u - b.u, a.v - b.v) - fzd) / 6.0;
+    }
+  EXPECT_NEAR(t.current.f_z_d, fzd, 1e-12);
+  EXPECT_NEAR(t.current.f_alpha, fa, 1e-12);
+  EXPECT_GT(t.current.f_alpha, 0.0);  // the upper line (v < 0) got longer: positive f_alpha
+}
+
+TEST(Moments, WeightedCentroidIsTheMinimalChangeSatisfyingEq16) {
+  const auto ref = random_keypoints(30, 7);
+  std::vector<Keypoint> cur = ref;
+  for (auto& k : cur) {
+    k.u = 0.9 * k.u + 25.0;  // shifted and scaled: the centroid is off the principal point
+    k.v = 0.9 * k.v - 12.0;
+  }
+  const Moments m = compute_moments_aligned(ref, cur, 0.13);
+  const std::size_t n = cur.size();
+  ASSERT_EQ(m.weights_x.size(), n);
+  // Independent solution: project the uniform weights onto the plane u^T w = 0.
+  Eigen::VectorXd u(static_cast<Eigen::Index>(n));
+  for (std::size_t i = 0; i < n; ++i) u(static_cast<Eigen::Index>(i)) = m.derotated[i].x();
+  const Eigen::VectorXd uniform = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), 1.0 / static_cast<double>(n));
+  Eigen::VectorXd w = uniform - u * (u.dot(uniform) / u.squaredNorm());
+  w /= w.sum();
+  double constraint = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_NEAR(m.weights_x[i], w(static_cast<Eigen::Index>(i)), 1e-12);
+    constraint += m.weights_x[i] * m.derotated[i].x();
+  }
+  EXPECT_NEAR(constraint, 0.0, 1e-9);  // eq 16: sum w_i u_i = 0, the weighted centroid is at the origin
+}
+
+TEST(Moments, DegenerateSubsetsAreReportedNotFatal) {
+  const auto ref = random_keypoints(5, 11);
+  // No features.
+  Moments m = compute_moments_aligned({}, {}, 0.13);
+  EXPECT_EQ(m.n, 0);
+  for (int f = 0; f < kFeatureCount; ++f) EXPECT_FALSE(m.valid[static_cast<std::size_t>(f)]);
+  // One feature: centroid, scale and orientation only.
+  m = compute_moments_aligned(std::span(ref).first(1), std::span(ref).first(1), 0.13);
+  EXPECT_TRUE(m.valid[static_cast<int>(Feature::kX)]);
+  EXPECT_TRUE(m.valid[static_cast<int>(Feature::kZSigma)]);
+  EXPECT_TRUE(m.valid[static_cast<int>(Feature::kGamma)]);
+  EXPECT_FALSE(m.valid[static_cast<int>(Feature::kZDistance)]);
+  EXPECT_FALSE(m.valid[static_cast<int>(Feature::kAlpha)]);
+  EXPECT_FALSE(m.valid[static_cast<int>(Feature::kXWeighted)]);
+  EXPECT_FALSE(m.reason[static_cast<int>(Feature::kAlpha)].empty());
+  // Two features: f_z_d but no alpha/beta.
+  m = compute_moments_aligned(std::span(ref).first(2), std::span(ref).first(2), 0.13);
+  EXPECT_TRUE(m.valid[static_cast<int>(Feature::kZDistance)]);
+  EXPECT_FALSE(m.valid[static_cast<int>(Feature::kBeta)]);
+  // Collinear points.
+  std::vector<Keypoint> line(6);
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    line[i].u = 10.0 * static_cast<double>(i);
+    line[i].v = 5.0 * static_cast<double>(i);
+    line[i].sigma = 3.0;
+  }
+  m = compute_moments_aligned(line, line, 0.13);
+  EXPECT_FALSE(m.valid[static_cast<int>(Feature::kAlpha)]);
+  EXPECT_NE(m.reason[static_cast<int>(Feature::kAlpha)].find("collinear"), std::string::npos);
+  // NaN, infinity and a zero scale are dropped and counted.
+  std::vector<Keypoint> bad = ref;
+  bad[0].u = std::numeric_limits<double>::quiet_NaN();
+  bad[1].sigma = 0.0;
+  bad[2].phi = std::numeric_limits<double>::infinity();
+  m = compute_moments_aligned(ref, bad, 0.13);
+  EXPECT_EQ(m.n, 2);
+  EXPECT_EQ(m.invalid, 3);
+  for (int f = 0; f < kFeatureCount; ++f) EXPECT_TRUE(std::isfinite(m.error[static_cast<std::size_t>(f)]));
+  // Out-of-range match indices are dropped too.
+  const std::vector<Match> matches{{0, 0, 0.F}, {9, 1, 0.F}, {1, -1, 0.F}};
+  m = compute_moments(ref, ref, matches, 0.13);
+  EXPECT_EQ(m.n, 1);
+  EXPECT_EQ(m.invalid, 2);
+}
+
+}  // namespace
+}  // namespace siftservo::servo
