@@ -232,12 +232,17 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   IdentificationOptions lenient;
   lenient.min_view_share = 0.25;
   EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, lenient).report.after_verification, 56);
-  // Without the ambiguity test the twins survive stage (a); the ratio test in the views then
-  // rejects them, since each twin has two equally close view keypoints.
+  // Without the ambiguity test the twins survive stage (a) and then compete for the same view
+  // keypoints: uniqueness keeps one of each pair per view, possibly on its twin's keypoint (the
+  // confusion that stage (a) avoids).
   IdentificationOptions no_ambiguity;
   no_ambiguity.ambiguity_median_ratio = 0.0;
   const ReferenceModel loose = identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
   EXPECT_EQ(loose.report.after_ambiguity, 60);
+  for (const ViewReport& view : loose.report.views) {
+    EXPECT_GE(view.matched, 56);
+    EXPECT_LE(view.matched, 58);
+  }
   // An absolute threshold larger than every distance rejects everything.
   IdentificationOptions absolute;
   absolute.ambiguity_median_ratio = 0.0;

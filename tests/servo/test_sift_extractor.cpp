@@ -195,6 +195,17 @@ TEST(SiftExtractor, SameImageGivesIdenticalOutput) {
     EXPECT_EQ(a.keypoints[i].response, b.keypoints[i].response);
   }
   EXPECT_EQ(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF), 0.0);
+  // One thread gives the same as the default thread count.
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const KeypointSet single = extractor.extract(image, K);
+  cv::setNumThreads(threads);
+  ASSERT_EQ(single.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(single.keypoints[i].u, a.keypoints[i].u);
+    EXPECT_EQ(single.keypoints[i].phi, a.keypoints[i].phi);
+  }
+  EXPECT_EQ(cv::norm(a.descriptors, single.descriptors, cv::NORM_INF), 0.0);
   // Gray input gives the same as its BGR source (converted the same way).
   cv::Mat gray;
   cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
