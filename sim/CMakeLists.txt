@@ -12,6 +12,7 @@ add_library(sim
   src/model_loader.cpp
   src/egl_renderer.cpp
   src/fake_renderer.cpp
+  src/world.cpp
 )
 add_library(siftservo::sim ALIAS sim)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

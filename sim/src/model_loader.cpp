@@ -58,7 +58,13 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
                          aiProcess_SortByPType | aiProcess_PreTransformVertices |
                          aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(file, flags);
-  if (scene == nullptr) fail(std::string("cannot be read: ") + importer.GetErrorString());
+  if (scene == nullptr) {
+    const std::string error = importer.GetErrorString();
+    if (error.find("no faces") != std::string::npos || error.find("no vertices") != std::string::npos ||
+        error.find("No meshes") != std::string::npos)
+      fail("empty mesh: no triangles (" + error + ")");
+    fail("cannot be read: " + error);
+  }
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0U || scene->mNumMeshes == 0)
     fail("empty mesh: the file holds no triangle meshes");
 

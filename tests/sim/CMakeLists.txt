@@ -5,3 +5,9 @@ siftservo_add_test(NAME sim_render_tests
 if(TARGET siftservo_assets)
   add_dependencies(sim_render_tests siftservo_assets)
 endif()
+siftservo_add_test(NAME sim_unit_tests
+  SOURCES test_world.cpp test_model_loading.cpp
+  LIBS sim opencv_imgcodecs LABELS unit)
+if(TARGET siftservo_assets)
+  add_dependencies(sim_unit_tests siftservo_assets)
+endif()

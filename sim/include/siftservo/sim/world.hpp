@@ -1,0 +1,123 @@
+// The simulated world: Bullet rigid-body dynamics with a static table, dynamic objects,
+// scripted occluders and an eye-in-hand camera mounted on a body.
+//
+// Deterministic: the same description and the same sequence of calls give the same poses bit for
+// bit (single-threaded Bullet, fixed step, bodies added in description order).
+// Bullet stays behind the pimpl; this header needs only Eigen.
+#pragma once
+
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/types.hpp"
+
+#include <Eigen/Geometry>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace siftservo::sim {
+
+/// Collision geometry of a body, in its model frame O (the mesh origin).
+struct CollisionShape {
+  enum class Kind {
+    ConvexHull,  ///< simplified convex hull of the mesh vertices (default)
+    Box,         ///< axis-aligned box: `size` if given, else the mesh bounding box (centred at O)
+    Cylinder,    ///< axis along z: `size` (diameter x, -, height z), else from the bounding box
+  };
+  Kind kind = Kind::ConvexHull;
+  std::optional<Eigen::Vector3d> size;  ///< [m]
+};
+
+/// A dynamic rigid object. The model frame is used as the body frame; put the model origin at
+/// the centre of mass (the generated assets have it at their bounding-box centre).
+struct ObjectDescription {
+  std::string name;
+  std::shared_ptr<const Model> model;  ///< drawn and, for ConvexHull, the collision source
+  CollisionShape shape;
+  double mass = 0.3;         ///< [kg], > 0
+  double friction = 0.6;     ///< Coulomb coefficient, >= 0
+  double restitution = 0.0;  ///< [0, 1]
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  ///< initial pose
+};
+
+/// A keyframe of a scripted occluder: at time t [s] the body is at X_WO.
+struct Keyframe {
+  double t = 0.0;
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+};
+
+/// A body moved by script: poses interpolated between keyframes (linear translation, slerp),
+/// held at the first before its time and at the last after it.
+struct OccluderDescription {
+  std::string name;
+  std::shared_ptr<const Model> model;
+  CollisionShape shape{CollisionShape::Kind::Box, std::nullopt};
+  bool colliding = false;  ///< true: kinematic Bullet body that pushes objects; false: only drawn
+  std::vector<Keyframe> keyframes;  ///< at least one, times strictly increasing
+};
+
+/// The static table: a box whose top face is the plane z = top_height.
+struct TableDescription {
+  Eigen::Vector3d size{1.2, 0.8, 0.03};  ///< [m]
+  double top_height = 0.75;              ///< [m], world z of the top face
+  Eigen::Vector2d centre_xy{0.0, 0.0};   ///< [m]
+  double friction = 0.7;
+  std::shared_ptr<const Model> model;    ///< drawn centred on the table box; null: a plain box
+};
+
+struct WorldDescription {
+  double time_step = 1.0 / 240.0;  ///< [s], fixed
+  Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< [m/s^2]
+  TableDescription table;
+  std::vector<ObjectDescription> objects;
+  std::vector<OccluderDescription> occluders;
+};
+
+/// Pose of an occluder at time t from its keyframes (exposed for tests and renderers).
+[[nodiscard]] Eigen::Isometry3d occluder_pose_at(const std::vector<Keyframe>& keyframes, double t);
+
+class World {
+ public:
+  /// Validates the description (throws SimError naming the object and the value) and builds it.
+  explicit World(const WorldDescription& description);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  /// Advances by `duration` [s] in fixed steps (rounded to whole steps, at least one when > 0).
+  void step(double duration);
+  /// Advances by exactly n fixed steps.
+  void step_n(int n);
+  /// Simulated time [s].
+  [[nodiscard]] double time() const;
+  [[nodiscard]] double time_step() const;
+
+  /// Names of the dynamic objects and occluders, in description order.
+  [[nodiscard]] std::vector<std::string> object_names() const;
+  [[nodiscard]] std::vector<std::string> occluder_names() const;
+  /// Ground-truth pose of a dynamic object or occluder by name; throws SimError if unknown.
+  [[nodiscard]] Eigen::Isometry3d pose(const std::string& name) const;
+  /// Linear velocity [m/s] of a dynamic object (world frame).
+  [[nodiscard]] Eigen::Vector3d linear_velocity(const std::string& name) const;
+  /// Table top height [m].
+  [[nodiscard]] double table_top_height() const;
+
+  /// Places a dynamic object (zero velocity) — e.g. to reset a scenario.
+  void set_pose(const std::string& name, const Eigen::Isometry3d& X_WO);
+
+  /// Mounts the camera on a body ("world" for a fixed camera): X_WC = X_WB * X_BC.
+  void set_camera_mount(const std::string& body, const Eigen::Isometry3d& X_BC);
+  /// Ground-truth camera pose.
+  [[nodiscard]] Eigen::Isometry3d camera_pose() const;
+
+  /// Draw items of the table, objects and occluders at the current poses.
+  [[nodiscard]] std::vector<DrawItem> draw_items() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace siftservo::sim

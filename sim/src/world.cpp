@@ -1,0 +1,383 @@
+// World: Bullet behind a pimpl. Every Bullet object is owned by a std::unique_ptr and removed
+// from the dynamics world before it is deleted.
+#include "siftservo/sim/world.hpp"
+
+#include <BulletCollision/CollisionShapes/btShapeHull.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace siftservo::sim {
+
+namespace {
+
+constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
+
+btTransform to_bullet(const Eigen::Isometry3d& X) {
+  const Eigen::Matrix3d& R = X.linear();
+  btMatrix3x3 basis(static_cast<btScalar>(R(0, 0)), static_cast<btScalar>(R(0, 1)), static_cast<btScalar>(R(0, 2)),
+                    static_cast<btScalar>(R(1, 0)), static_cast<btScalar>(R(1, 1)), static_cast<btScalar>(R(1, 2)),
+                    static_cast<btScalar>(R(2, 0)), static_cast<btScalar>(R(2, 1)), static_cast<btScalar>(R(2, 2)));
+  const Eigen::Vector3d& p = X.translation();
+  return btTransform(basis, btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()),
+                                      static_cast<btScalar>(p.z())));
+}
+
+Eigen::Isometry3d from_bullet(const btTransform& T) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const btMatrix3x3& b = T.getBasis();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = b[r][c];
+  // Re-orthonormalise the float rotation so that callers get a proper rotation matrix.
+  X.linear() = Eigen::Quaterniond(X.linear()).normalized().toRotationMatrix();
+  X.translation() = Eigen::Vector3d(T.getOrigin().x(), T.getOrigin().y(), T.getOrigin().z());
+  return X;
+}
+
+void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
+  const Eigen::Matrix3d R = X.linear();
+  if (!X.matrix().allFinite())
+    throw SimError(where + ": pose is not finite");
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
+    throw SimError(where + ": pose rotation is not a proper rotation matrix");
+}
+
+/// Collision shape for a model and a request.
+std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, const Model* model,
+                                             const std::string& where) {
+  Eigen::Vector3d size;
+  if (request.size) {
+    size = *request.size;
+    if (!size.allFinite() || size.minCoeff() <= 0.0)
+      throw SimError(where + ": shape size must be finite and > 0");
+  } else if (model != nullptr) {
+    size = model->bounds.sizes();
+  } else {
+    throw SimError(where + ": needs a model or a shape size");
+  }
+  std::unique_ptr<btCollisionShape> shape;
+  switch (request.kind) {
+    case CollisionShape::Kind::Box: {
+      auto box = std::make_unique<btBoxShape>(btVector3(static_cast<btScalar>(size.x() / 2), static_cast<btScalar>(size.y() / 2),
+                                                        static_cast<btScalar>(size.z() / 2)));
+      box->setMargin(kCollisionMargin);
+      shape = std::move(box);
+      break;
+    }
+    case CollisionShape::Kind::Cylinder: {
+      auto cylinder = std::make_unique<btCylinderShapeZ>(btVector3(static_cast<btScalar>(size.x() / 2),
+                                                                   static_cast<btScalar>(size.x() / 2),
+                                                                   static_cast<btScalar>(size.z() / 2)));
+      cylinder->setMargin(kCollisionMargin);
+      shape = std::move(cylinder);
+      break;
+    }
+    case CollisionShape::Kind::ConvexHull: {
+      if (model == nullptr) throw SimError(where + ": a convex hull shape needs a model");
+      btConvexHullShape full;
+      for (const Eigen::Vector3d& p : model->all_positions())
+        full.addPoint(btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()), static_cast<btScalar>(p.z())),
+                      false);
+      full.recalcLocalAabb();
+      full.setMargin(0.0F);
+      // Simplify: btShapeHull keeps at most 42 support points.
+      btShapeHull hull(&full);
+      hull.buildHull(0.0F);
+      auto simplified = std::make_unique<btConvexHullShape>(
+          reinterpret_cast<const btScalar*>(hull.getVertexPointer()), hull.numVertices(), sizeof(btVector3));
+      if (hull.numVertices() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
+      simplified->setMargin(kCollisionMargin);
+      shape = std::move(simplified);
+      break;
+    }
+  }
+  return shape;
+}
+
+}  // namespace
+
+Eigen::Isometry3d occluder_pose_at(const std::vector<Keyframe>& keyframes, double t) {
+  if (keyframes.empty()) return Eigen::Isometry3d::Identity();
+  if (t <= keyframes.front().t) return keyframes.front().X_WO;
+  if (t >= keyframes.back().t) return keyframes.back().X_WO;
+  std::size_t k = 1;
+  while (keyframes[k].t < t) ++k;
+  const Keyframe& a = keyframes[k - 1];
+  const Keyframe& b = keyframes[k];
+  return interpolate_pose(a.X_WO, b.X_WO, (t - a.t) / (b.t - a.t));
+}
+
+struct World::Impl {
+  struct Body {
+    std::string name;
+    std::shared_ptr<const Model> model;
+    std::unique_ptr<btCollisionShape> shape;
+    std::unique_ptr<btDefaultMotionState> motion;
+    std::unique_ptr<btRigidBody> body;
+    const OccluderDescription* occluder = nullptr;  // scripted bodies
+  };
+
+  WorldDescription description;
+  // Order matters: the dynamics world is destroyed before its dispatcher, broadphase, solver.
+  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btBroadphaseInterface> broadphase;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  Body table;
+  std::vector<Body> objects;
+  std::vector<Body> occluders;  // all scripted ones; body null when visual-only
+  std::shared_ptr<const Model> table_model;
+  long long steps = 0;
+  std::string mount_body = "world";
+  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
+
+  ~Impl() {
+    if (!world) return;
+    for (Body* b : all_bodies())
+      if (b->body) world->removeRigidBody(b->body.get());
+  }
+
+  std::vector<Body*> all_bodies() {
+    std::vector<Body*> out{&table};
+    for (Body& b : objects) out.push_back(&b);
+    for (Body& b : occluders) out.push_back(&b);
+    return out;
+  }
+
+  [[nodiscard]] double time() const { return static_cast<double>(steps) * description.time_step; }
+
+  const Body* find(const std::string& name) const {
+    for (const Body& b : objects)
+      if (b.name == name) return &b;
+    for (const Body& b : occluders)
+      if (b.name == name) return &b;
+    return nullptr;
+  }
+
+  Eigen::Isometry3d pose_of(const Body& b) const {
+    if (b.occluder != nullptr && !b.body) return occluder_pose_at(b.occluder->keyframes, time());
+    btTransform T;
+    b.motion->getWorldTransform(T);
+    return from_bullet(T);
+  }
+};
+
+namespace {
+
+void validate(const WorldDescription& d) {
+  if (!std::isfinite(d.time_step) || d.time_step <= 0.0 || d.time_step > 0.1)
+    throw SimError("world: time_step must be in (0, 0.1] s (got " + std::to_string(d.time_step) + ")");
+  if (!d.gravity.allFinite()) throw SimError("world: gravity is not finite");
+  if (!d.table.size.allFinite() || d.table.size.minCoeff() <= 0.0)
+    throw SimError("table: size must be finite and > 0");
+  if (!std::isfinite(d.table.top_height) || !d.table.centre_xy.allFinite())
+    throw SimError("table: top_height and centre must be finite");
+  if (!std::isfinite(d.table.friction) || d.table.friction < 0.0) throw SimError("table: friction must be >= 0");
+  std::set<std::string> names{"world", "table"};
+  auto check_name = [&](const std::string& kind, std::size_t i, const std::string& name) {
+    const std::string where = kind + "[" + std::to_string(i) + "]";
+    if (name.empty()) throw SimError(where + ": name is empty");
+    if (!names.insert(name).second) throw SimError(where + " '" + name + "': name is used twice (or reserved)");
+    return where + " '" + name + "'";
+  };
+  for (std::size_t i = 0; i < d.objects.size(); ++i) {
+    const ObjectDescription& o = d.objects[i];
+    const std::string where = check_name("objects", i, o.name);
+    if (!std::isfinite(o.mass) || o.mass <= 0.0)
+      throw SimError(where + ": mass must be finite and > 0 (got " + std::to_string(o.mass) + ")");
+    if (!std::isfinite(o.friction) || o.friction < 0.0)
+      throw SimError(where + ": friction must be >= 0 (got " + std::to_string(o.friction) + ")");
+    if (!std::isfinite(o.restitution) || o.restitution < 0.0 || o.restitution > 1.0)
+      throw SimError(where + ": restitution must be in [0, 1] (got " + std::to_string(o.restitution) + ")");
+    if (!o.model) throw SimError(where + ": no model");
+    check_pose(o.X_WO, where);
+  }
+  for (std::size_t i = 0; i < d.occluders.size(); ++i) {
+    const OccluderDescription& o = d.occluders[i];
+    const std::string where = check_name("occluders", i, o.name);
+    if (o.keyframes.empty()) throw SimError(where + ": needs at least one keyframe");
+    for (std::size_t k = 0; k < o.keyframes.size(); ++k) {
+      const std::string kw = where + " keyframe " + std::to_string(k);
+      if (!std::isfinite(o.keyframes[k].t)) throw SimError(kw + ": time is not finite");
+      if (k > 0 && !(o.keyframes[k].t > o.keyframes[k - 1].t))
+        throw SimError(kw + ": times must increase strictly");
+      check_pose(o.keyframes[k].X_WO, kw);
+    }
+    if (o.colliding && !o.model && !o.shape.size) throw SimError(where + ": colliding needs a model or shape size");
+  }
+}
+
+}  // namespace
+
+World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>()) {
+  validate(description);
+  Impl& w = *impl_;
+  w.description = description;
+  w.configuration = std::make_unique<btDefaultCollisionConfiguration>();
+  w.dispatcher = std::make_unique<btCollisionDispatcher>(w.configuration.get());
+  w.broadphase = std::make_unique<btDbvtBroadphase>();
+  w.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+  w.world = std::make_unique<btDiscreteDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), w.solver.get(),
+                                                      w.configuration.get());
+  const Eigen::Vector3d& g = description.gravity;
+  w.world->setGravity(btVector3(static_cast<btScalar>(g.x()), static_cast<btScalar>(g.y()), static_cast<btScalar>(g.z())));
+
+  // Static table.
+  {
+    const TableDescription& t = description.table;
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(t.centre_xy.x(), t.centre_xy.y(), t.top_height - t.size.z() / 2);
+    w.table.name = "table";
+    w.table.shape = make_shape({CollisionShape::Kind::Box, t.size}, nullptr, "table");
+    w.table.motion = std::make_unique<btDefaultMotionState>(to_bullet(X));
+    btRigidBody::btRigidBodyConstructionInfo info(0.0F, w.table.motion.get(), w.table.shape.get());
+    info.m_friction = static_cast<btScalar>(t.friction);
+    w.table.body = std::make_unique<btRigidBody>(info);
+    w.world->addRigidBody(w.table.body.get());
+    if (t.model) {
+      w.table_model = t.model;
+    } else {
+      Material wood;
+      wood.diffuse = Eigen::Vector3f(0.55F, 0.4F, 0.25F);
+      w.table_model = make_box_model(t.size, wood);
+    }
+  }
+
+  // Dynamic objects, in description order (the order is part of determinism).
+  for (std::size_t i = 0; i < description.objects.size(); ++i) {
+    const ObjectDescription& o = description.objects[i];
+    Impl::Body b;
+    b.name = o.name;
+    b.model = o.model;
+    b.shape = make_shape(o.shape, o.model.get(), "objects[" + std::to_string(i) + "] '" + o.name + "'");
+    btVector3 inertia(0, 0, 0);
+    b.shape->calculateLocalInertia(static_cast<btScalar>(o.mass), inertia);
+    b.motion = std::make_unique<btDefaultMotionState>(to_bullet(o.X_WO));
+    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(o.mass), b.motion.get(), b.shape.get(), inertia);
+    info.m_friction = static_cast<btScalar>(o.friction);
+    info.m_restitution = static_cast<btScalar>(o.restitution);
+    info.m_rollingFriction = 0.001F;
+    info.m_spinningFriction = 0.001F;
+    b.body = std::make_unique<btRigidBody>(info);
+    w.world->addRigidBody(b.body.get());
+    w.objects.push_back(std::move(b));
+  }
+
+  // Occluders: kinematic bodies when colliding, otherwise only drawn.
+  for (std::size_t i = 0; i < description.occluders.size(); ++i) {
+    const OccluderDescription& o = w.description.occluders[i];
+    Impl::Body b;
+    b.name = o.name;
+    b.model = o.model;
+    b.occluder = &o;
+    if (o.colliding) {
+      b.shape = make_shape(o.shape, o.model.get(), "occluders[" + std::to_string(i) + "] '" + o.name + "'");
+      b.motion = std::make_unique<btDefaultMotionState>(to_bullet(occluder_pose_at(o.keyframes, 0.0)));
+      btRigidBody::btRigidBodyConstructionInfo info(0.0F, b.motion.get(), b.shape.get());
+      b.body = std::make_unique<btRigidBody>(info);
+      b.body->setCollisionFlags(b.body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      b.body->setActivationState(DISABLE_DEACTIVATION);
+      w.world->addRigidBody(b.body.get());
+    }
+    w.occluders.push_back(std::move(b));
+  }
+}
+
+World::~World() = default;
+
+void World::step_n(int n) {
+  Impl& w = *impl_;
+  const auto dt = static_cast<btScalar>(w.description.time_step);
+  for (int i = 0; i < n; ++i) {
+    // Kinematic occluders: pose at the end of this step (Bullet derives their velocity).
+    const double t_next = static_cast<double>(w.steps + 1) * w.description.time_step;
+    for (Impl::Body& b : w.occluders)
+      if (b.body) b.motion->setWorldTransform(to_bullet(occluder_pose_at(b.occluder->keyframes, t_next)));
+    w.world->stepSimulation(dt, 0);
+    ++w.steps;
+  }
+}
+
+void World::step(double duration) {
+  if (!std::isfinite(duration) || duration < 0.0)
+    throw SimError("World::step: duration must be finite and >= 0 (got " + std::to_string(duration) + ")");
+  if (duration == 0.0) return;
+  const auto n = static_cast<int>(std::max(1.0, std::round(duration / impl_->description.time_step)));
+  step_n(n);
+}
+
+double World::time() const { return impl_->time(); }
+double World::time_step() const { return impl_->description.time_step; }
+
+std::vector<std::string> World::object_names() const {
+  std::vector<std::string> out;
+  for (const auto& b : impl_->objects) out.push_back(b.name);
+  return out;
+}
+
+std::vector<std::string> World::occluder_names() const {
+  std::vector<std::string> out;
+  for (const auto& b : impl_->occluders) out.push_back(b.name);
+  return out;
+}
+
+Eigen::Isometry3d World::pose(const std::string& name) const {
+  const Impl::Body* b = impl_->find(name);
+  if (b == nullptr) throw SimError("world: no body named '" + name + "'");
+  return impl_->pose_of(*b);
+}
+
+Eigen::Vector3d World::linear_velocity(const std::string& name) const {
+  const Impl::Body* b = impl_->find(name);
+  if (b == nullptr || !b->body) throw SimError("world: no dynamic body named '" + name + "'");
+  const btVector3& v = b->body->getLinearVelocity();
+  return {v.x(), v.y(), v.z()};
+}
+
+double World::table_top_height() const { return impl_->description.table.top_height; }
+
+void World::set_pose(const std::string& name, const Eigen::Isometry3d& X_WO) {
+  check_pose(X_WO, "World::set_pose '" + name + "'");
+  for (auto& b : impl_->objects) {
+    if (b.name != name) continue;
+    const btTransform T = to_bullet(X_WO);
+    b.body->setWorldTransform(T);
+    b.motion->setWorldTransform(T);
+    b.body->setLinearVelocity(btVector3(0, 0, 0));
+    b.body->setAngularVelocity(btVector3(0, 0, 0));
+    b.body->activate(true);
+    return;
+  }
+  throw SimError("World::set_pose: no dynamic object named '" + name + "'");
+}
+
+void World::set_camera_mount(const std::string& body, const Eigen::Isometry3d& X_BC) {
+  check_pose(X_BC, "camera mount");
+  if (body != "world" && impl_->find(body) == nullptr)
+    throw SimError("camera mount: no body named '" + body + "'");
+  impl_->mount_body = body;
+  impl_->X_BC = X_BC;
+}
+
+Eigen::Isometry3d World::camera_pose() const {
+  if (impl_->mount_body == "world") return impl_->X_BC;
+  return pose(impl_->mount_body) * impl_->X_BC;
+}
+
+std::vector<DrawItem> World::draw_items() const {
+  std::vector<DrawItem> items;
+  const TableDescription& t = impl_->description.table;
+  Eigen::Isometry3d X_table = Eigen::Isometry3d::Identity();
+  X_table.translation() = Eigen::Vector3d(t.centre_xy.x(), t.centre_xy.y(), t.top_height - t.size.z() / 2);
+  items.push_back({impl_->table_model, X_table});
+  for (const auto& b : impl_->objects) items.push_back({b.model, impl_->pose_of(b)});
+  for (const auto& b : impl_->occluders)
+    if (b.model) items.push_back({b.model, impl_->pose_of(b)});
+  return items;
+}
+
+}  // namespace siftservo::sim

@@ -1,0 +1,173 @@
+// Model loading: generated and third-party files, and every broken-file case.
+#include "siftservo/sim/mesh.hpp"
+#include "sim_test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+
+namespace siftservo::sim {
+namespace {
+
+std::filesystem::path scratch() {
+  const auto dir = test::output_dir() / "broken";
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::filesystem::path write(const std::string& name, const std::string& text) {
+  const auto path = scratch() / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+/// Loads and expects a ModelError whose message names the file and contains `problem`.
+void expect_model_error(const std::filesystem::path& path, const std::string& problem) {
+  try {
+    (void)load_model(path);
+    FAIL() << "no error for " << path;
+  } catch (const ModelError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+    EXPECT_NE(what.find(problem), std::string::npos) << what;
+  }
+}
+
+/// A textured unit quad in OBJ, using the material file `mtl`.
+std::string quad_obj(const std::string& mtl) {
+  return "mtllib " + mtl +
+         "\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+         "usemtl m\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+}
+
+TEST(ModelLoading, MissingFile) { expect_model_error(scratch() / "does_not_exist.obj", "file not found"); }
+
+TEST(ModelLoading, EmptyMesh) {
+  expect_model_error(write("empty.obj", "# nothing here\n"), "empty");
+  expect_model_error(write("points_only.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "empty");
+}
+
+TEST(ModelLoading, NanVertex) {
+  expect_model_error(write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"), "not finite");
+}
+
+TEST(ModelLoading, FaceIndexOutOfRange) {
+  // assimp rejects out-of-range OBJ indices itself; the message still names the file.
+  try {
+    (void)load_model(write("bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"));
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_index.obj"), std::string::npos) << e.what();
+  }
+  // A PLY whose face references a missing vertex.
+  const auto ply = write("bad_index.ply",
+                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                         "0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n");
+  try {
+    (void)load_model(ply);
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_index.ply"), std::string::npos) << e.what();
+  }
+  // And the model check itself, for models built in code.
+  Model m;
+  m.source = "in-code model";
+  SubMesh s;
+  s.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  s.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+  s.indices = {0, 1, 5};
+  m.meshes.push_back(s);
+  try {
+    m.finalize();
+    FAIL();
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("index 5"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ModelLoading, MissingTextureFallsBackWithWarning) {
+  write("missing_texture.mtl", "newmtl m\nKd 1 1 1\nmap_Kd no_such_texture.png\n");
+  const auto model = load_model(write("missing_texture.obj", quad_obj("missing_texture.mtl")));
+  ASSERT_EQ(model->warnings.size(), 1U);
+  EXPECT_NE(model->warnings[0].find("no_such_texture.png"), std::string::npos) << model->warnings[0];
+  EXPECT_NE(model->warnings[0].find("missing_texture.obj"), std::string::npos);
+  const Material& material = model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material));
+  EXPECT_TRUE(material.texture.empty());
+  EXPECT_EQ(material.diffuse, LoadOptions{}.fallback_colour);
+}
+
+TEST(ModelLoading, TextureWithoutUvsWarns) {
+  const auto dir = scratch() / "nouv";
+  std::filesystem::create_directories(dir);
+  cv::imwrite((dir / "t.png").string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 255, 0)));
+  std::ofstream(dir / "nouv.mtl") << "newmtl m\nKd 1 1 1\nmap_Kd t.png\n";
+  std::ofstream(dir / "nouv.obj") << "mtllib nouv.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n";
+  const auto model = load_model(dir / "nouv.obj");
+  ASSERT_EQ(model->warnings.size(), 1U);
+  EXPECT_NE(model->warnings[0].find("no UVs"), std::string::npos) << model->warnings[0];
+  EXPECT_TRUE(model->meshes.at(0).uvs.empty());
+}
+
+TEST(ModelLoading, GarbageFile) {
+  expect_model_error(write("garbage.glb", "this is not a binary glTF"), "cannot be read");
+}
+
+TEST(ModelLoading, ObjWithTextureLoadsTopLeftUvs) {
+  write("quad.mtl", "newmtl m\nKd 1 1 1\nmap_Kd quad.png\n");
+  cv::Mat tex(8, 8, CV_8UC3, cv::Scalar(255, 0, 0));
+  cv::imwrite((scratch() / "quad.png").string(), tex);
+  const auto model = load_model(write("quad.obj", quad_obj("quad.mtl")));
+  EXPECT_TRUE(model->warnings.empty());
+  ASSERT_FALSE(model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material)).texture.empty());
+  // OBJ vt (0, 0) is the bottom-left; in the model, t = 0 is the top row: vertex 0 has t = 1.
+  const auto& mesh = model->meshes.at(0);
+  bool found = false;
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
+    if (mesh.positions[3 * v] == 0.0F && mesh.positions[3 * v + 1] == 0.0F) {
+      EXPECT_FLOAT_EQ(mesh.uvs[2 * v + 1], 1.0F);
+      found = true;
+    }
+  EXPECT_TRUE(found);
+}
+
+TEST(ModelLoading, ScaleAndUpAxis) {
+  LoadOptions o;
+  o.scale = 0.001;
+  o.up_axis = UpAxis::Y;
+  const auto model = load_model(write("tall.obj", "v 0 0 0\nv 1000 0 0\nv 0 500 0\nf 1 2 3\n"), o);
+  EXPECT_NEAR(model->bounds.max().x(), 1.0, 1e-9);
+  EXPECT_NEAR(model->bounds.max().z(), 0.5, 1e-9);  // file +y is up
+  EXPECT_NEAR(model->bounds.sizes().y(), 0.0, 1e-9);
+  o.scale = -1;
+  EXPECT_THROW((void)load_model(scratch() / "tall.obj", o), ModelError);
+}
+
+TEST(ModelLoading, ThirdPartyModels) {
+  const std::filesystem::path root = "/usr/share/assimp/models";
+  if (!std::filesystem::exists(root)) GTEST_SKIP() << "assimp-testmodels not installed";
+  for (const char* file : {"glTF2/BoxTextured-glTF/BoxTextured.gltf", "glTF2/BoxTextured-glTF-Binary/BoxTextured.glb",
+                           "glTF2/BoxTextured-glTF-Embedded/BoxTextured.gltf", "Collada/duck.dae"}) {
+    const auto model = load_model(root / file);
+    bool textured = false;
+    for (const auto& m : model->materials) textured = textured || !m.texture.empty();
+    EXPECT_TRUE(textured) << file;
+    EXPECT_TRUE(model->warnings.empty()) << file;
+    EXPECT_FALSE(model->meshes.at(0).uvs.empty()) << file;
+  }
+}
+
+TEST(ModelLoading, GeneratedAssetsLoadClean) {
+  const auto catalog = test::read_catalog();
+  ASSERT_FALSE(catalog.empty());
+  for (const auto& e : catalog) {
+    const auto model = load_model(test::asset_dir() / (e.name + ".obj"));
+    EXPECT_TRUE(model->warnings.empty()) << e.name;
+    EXPECT_LT((model->bounds.sizes() - e.size).norm(), 1e-4) << e.name;
+    EXPECT_LT(model->bounds.center().norm(), 1e-4) << e.name;
+  }
+}
+
+}  // namespace
+}  // namespace siftservo::sim
