@@ -39,8 +39,8 @@ struct EpipolarGeometry {
 };
 
 EpipolarGeometry make_geometry(const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics) {
-  const Eigen::Matrix3d R = X_RV.linear().transpose();     // R_VR
-  const Eigen::Vector3d t = -R * X_RV.translation();       // t_VR: P_V = R P_R + t
+  const Eigen::Matrix3d R = X_RV.linear().transpose();  // R_VR
+  const Eigen::Vector3d t = -R * X_RV.translation();    // t_VR: P_V = R P_R + t
   const Eigen::Matrix3d K = camera_matrix(intrinsics);
   const Eigen::Matrix3d K_inv = K.inverse();
   EpipolarGeometry geometry;
@@ -98,8 +98,9 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
   std::vector<double> nearest(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      if (i != j) nearest[static_cast<std::size_t>(i)] =
-          std::min(nearest[static_cast<std::size_t>(i)], distances.at<double>(i, j));
+      if (i != j)
+        nearest[static_cast<std::size_t>(i)] =
+            std::min(nearest[static_cast<std::size_t>(i)], distances.at<double>(i, j));
     }
   }
   std::vector<double> sorted = nearest;
@@ -107,7 +108,8 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
   const std::size_t half = sorted.size() / 2;
   const double median =
       sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
-  const double threshold = std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
+  const double threshold =
+      std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
   // Both members of every too-close pair go.
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
@@ -192,7 +194,8 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
       const Keypoint& q = view.keypoints.keypoints[static_cast<std::size_t>(m.current)];
       FeatureStats& feature = stats[static_cast<std::size_t>(m.reference)];
       ++feature.views_matched;
-      if (std::abs(wrap_to_pi(q.phi - r.phi - view_report.rotation)) > options.orientation_tolerance) {
+      if (std::abs(wrap_to_pi(q.phi - r.phi - view_report.rotation)) >
+          options.orientation_tolerance) {
         ++view_report.rejected_orientation;
         continue;
       }

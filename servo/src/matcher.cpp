@@ -85,8 +85,8 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
   check_set(current, "current");
   if (reference.descriptors.cols != current.descriptors.cols) {
     std::ostringstream message;
-    message << "Matcher::match: descriptor lengths differ: reference "
-            << reference.descriptors.cols << ", current " << current.descriptors.cols;
+    message << "Matcher::match: descriptor lengths differ: reference " << reference.descriptors.cols
+            << ", current " << current.descriptors.cols;
     throw std::invalid_argument(message.str());
   }
 
@@ -135,8 +135,9 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     std::vector<double> differences;
     differences.reserve(matches.size());
     for (const Match& m : matches) {
-      differences.push_back(wrap_to_pi(current.keypoints[static_cast<std::size_t>(m.current)].phi -
-                                       reference.keypoints[static_cast<std::size_t>(m.reference)].phi));
+      differences.push_back(
+          wrap_to_pi(current.keypoints[static_cast<std::size_t>(m.current)].phi -
+                     reference.keypoints[static_cast<std::size_t>(m.reference)].phi));
     }
     result.report.rotation = estimate_rotation(differences, options_.orientation_tolerance);
     result.report.rotation_valid = true;

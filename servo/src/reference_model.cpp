@@ -121,7 +121,8 @@ class RecordReader {
       fail("cannot read " + std::string(field) + " from '" + token + "'");
     }
     if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(value)) fail("NaN or infinite " + std::string(field) + ": '" + token + "'");
+      if (!std::isfinite(value))
+        fail("NaN or infinite " + std::string(field) + ": '" + token + "'");
     }
   }
 
@@ -137,8 +138,8 @@ class RecordReader {
 void ReferenceModel::save(const std::filesystem::path& path) const {
   const std::size_t count = features.size();
   if (features.descriptors.rows != static_cast<int>(count) || stats.size() != count ||
-      (count > 0 && (features.descriptors.cols != kDescriptorLength ||
-                     features.descriptors.type() != CV_32F))) {
+      (count > 0 &&
+       (features.descriptors.cols != kDescriptorLength || features.descriptors.type() != CV_32F))) {
     throw ModelFileError(path.string() + ": cannot save an inconsistent model (" +
                          std::to_string(count) + " features, " +
                          std::to_string(features.descriptors.rows) + "x" +

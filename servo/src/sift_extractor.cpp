@@ -49,9 +49,15 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
   // Convert to 8-bit gray; anything else is a caller error.
   cv::Mat gray;
   switch (image.type()) {
-    case CV_8UC1: gray = image; break;
-    case CV_8UC3: cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY); break;
-    case CV_8UC4: cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY); break;
+    case CV_8UC1:
+      gray = image;
+      break;
+    case CV_8UC3:
+      cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+      break;
+    case CV_8UC4:
+      cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+      break;
     default:
       throw std::invalid_argument("SiftExtractor::extract: unsupported image type " +
                                   cv::typeToString(image.type()) +
@@ -83,8 +89,8 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
 
   // Detect and describe. A fresh detector per call keeps extract() const and reentrant.
   cv::Ptr<cv::SIFT> sift =
-      cv::SIFT::create(options_.max_features, options_.n_octave_layers,
-                       options_.contrast_threshold, options_.edge_threshold, options_.sigma);
+      cv::SIFT::create(options_.max_features, options_.n_octave_layers, options_.contrast_threshold,
+                       options_.edge_threshold, options_.sigma);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   sift->detectAndCompute(gray, mask, keypoints, descriptors);

@@ -15,7 +15,7 @@
 namespace siftservo::servo::test {
 
 cv::Mat make_textured_image(int width, int height, std::uint64_t seed);  // test_sift_extractor.cpp
-cv::Mat random_descriptors(int n, cv::RNG& rng);                           // test_matcher.cpp
+cv::Mat random_descriptors(int n, cv::RNG& rng);                         // test_matcher.cpp
 
 namespace {
 
@@ -48,7 +48,8 @@ std::vector<Eigen::Isometry3d> verification_poses() {
   return poses;
 }
 
-Eigen::Vector2d project(const Eigen::Isometry3d& X_RV, const Eigen::Vector3d& P_R, const Intrinsics& K) {
+Eigen::Vector2d project(const Eigen::Isometry3d& X_RV, const Eigen::Vector3d& P_R,
+                        const Intrinsics& K) {
   const Eigen::Vector3d P_V = X_RV.inverse() * P_R;
   return {K.fx * P_V.x() / P_V.z() + K.cx, K.fy * P_V.y() / P_V.z() + K.cy};
 }
@@ -152,7 +153,8 @@ TEST(Identification, EpipolarDistanceAgreesWithProjectedRay) {
   for (std::size_t k = 0; k < scene.views.size(); ++k) {
     const Eigen::Isometry3d& X_RV = scene.views[k].X_RV;
     for (std::size_t i = 0; i < 10; ++i) {
-      const Eigen::Vector2d x_R(scene.reference.keypoints[i].u + K.cx, scene.reference.keypoints[i].v + K.cy);
+      const Eigen::Vector2d x_R(scene.reference.keypoints[i].u + K.cx,
+                                scene.reference.keypoints[i].v + K.cy);
       // Any point of the reference ray projects onto the epipolar line.
       for (const double depth : {0.5, 1.0, 3.0}) {
         const Eigen::Vector2d x_V = project(X_RV, depth * scene.points[i], K);
@@ -161,8 +163,9 @@ TEST(Identification, EpipolarDistanceAgreesWithProjectedRay) {
     }
     move_off_epipolar_line(scene, 3, static_cast<int>(k), 7.5);
     const Keypoint& kp = scene.views[k].keypoints.keypoints[3];
-    EXPECT_NEAR(epipolar_distance({scene.reference.keypoints[3].u + K.cx, scene.reference.keypoints[3].v + K.cy},
-                                  {kp.u + K.cx, kp.v + K.cy}, X_RV, K),
+    EXPECT_NEAR(epipolar_distance(
+                    {scene.reference.keypoints[3].u + K.cx, scene.reference.keypoints[3].v + K.cy},
+                    {kp.u + K.cx, kp.v + K.cy}, X_RV, K),
                 7.5, 1e-6);
   }
   // Pure rotation: distance to the point predicted by K R K^-1.
@@ -187,7 +190,8 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   for (const int k : {1, 2, 3}) move_off_epipolar_line(scene, 10, k, 15.0);
   move_off_epipolar_line(scene, 20, 5, -9.0);
   // (iii) wrong orientations: feature 40 in views 0-2 (dropped), feature 45 in view 7 (kept).
-  for (const int k : {0, 1, 2}) scene.views[static_cast<std::size_t>(k)].keypoints.keypoints[40].phi += 1.6;
+  for (const int k : {0, 1, 2})
+    scene.views[static_cast<std::size_t>(k)].keypoints.keypoints[40].phi += 1.6;
   scene.views[7].keypoints.keypoints[45].phi -= 1.2;
 
   const ReferenceModel model = identify_features(scene.reference, camera(), kZRef, scene.views);
@@ -217,7 +221,8 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
       EXPECT_LT(model.stats[k - 1].candidate_index, c);
     }
     for (const int rejected : {4, 5, 30, 31, 10, 40}) EXPECT_NE(c, rejected);
-    EXPECT_EQ(model.features.keypoints[k].u, scene.reference.keypoints[static_cast<std::size_t>(c)].u);
+    EXPECT_EQ(model.features.keypoints[k].u,
+              scene.reference.keypoints[static_cast<std::size_t>(c)].u);
     EXPECT_EQ(cv::norm(model.features.descriptors.row(static_cast<int>(k)),
                        scene.reference.descriptors.row(c), cv::NORM_INF),
               0.0);
@@ -228,16 +233,21 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   // Stage (c) share: all views required drops 20 and 45 too; a quarter keeps 10 and 40.
   IdentificationOptions strict;
   strict.min_view_share = 1.0;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, strict).report.after_verification, 52);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, strict)
+                .report.after_verification,
+            52);
   IdentificationOptions lenient;
   lenient.min_view_share = 0.25;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, lenient).report.after_verification, 56);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, lenient)
+                .report.after_verification,
+            56);
   // Without the ambiguity test the twins survive stage (a) and then compete for the same view
   // keypoints: uniqueness keeps one of each pair per view, possibly on its twin's keypoint (the
   // confusion that stage (a) avoids).
   IdentificationOptions no_ambiguity;
   no_ambiguity.ambiguity_median_ratio = 0.0;
-  const ReferenceModel loose = identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
+  const ReferenceModel loose =
+      identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
   EXPECT_EQ(loose.report.after_ambiguity, 60);
   for (const ViewReport& view : loose.report.views) {
     EXPECT_GE(view.matched, 56);
@@ -247,7 +257,9 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   IdentificationOptions absolute;
   absolute.ambiguity_median_ratio = 0.0;
   absolute.ambiguity_distance = 10.0;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, absolute).report.after_ambiguity, 0);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, absolute)
+                .report.after_ambiguity,
+            0);
 }
 
 TEST(Identification, DeterministicAndWithoutViews) {
@@ -266,7 +278,8 @@ TEST(Identification, DeterministicAndWithoutViews) {
   const ReferenceModel empty = identify_features(KeypointSet{}, camera(), kZRef, scene.views);
   EXPECT_EQ(empty.report.candidates, 0);
   EXPECT_EQ(empty.report.after_verification, 0);
-  EXPECT_THROW((void)identify_features(scene.reference, camera(), 0.0, scene.views), std::invalid_argument);
+  EXPECT_THROW((void)identify_features(scene.reference, camera(), 0.0, scene.views),
+               std::invalid_argument);
 }
 
 // Real SIFT: a textured plane at z_ref facing the reference camera, rendered into each view by
@@ -299,7 +312,8 @@ TEST(Identification, RealSiftOnRenderedPlane) {
               report.candidates, report.after_ambiguity, report.after_verification);
   for (const ViewReport& v : report.views) {
     std::printf("  view: matched %d, orientation %d, epipolar %d, passed %d, rotation %.1f deg\n",
-                v.matched, v.rejected_orientation, v.rejected_epipolar, v.passed, v.rotation / kDegree);
+                v.matched, v.rejected_orientation, v.rejected_epipolar, v.passed,
+                v.rotation / kDegree);
   }
   EXPECT_GT(report.candidates, 80);
   EXPECT_LT(report.after_ambiguity, report.candidates);

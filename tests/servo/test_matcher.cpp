@@ -68,8 +68,9 @@ TEST(Matcher, ImageMatchesItsRotatedAndShiftedCopyConsistently) {
   const double s = std::sin(theta);
   const cv::Point2d centre(159.5, 119.5);
   const cv::Point2d shift(12.0, -7.0);
-  const cv::Mat map = (cv::Mat_<double>(2, 3) << c, -s, centre.x + shift.x - c * centre.x + s * centre.y,
-                       s, c, centre.y + shift.y - s * centre.x - c * centre.y);
+  const cv::Mat map =
+      (cv::Mat_<double>(2, 3) << c, -s, centre.x + shift.x - c * centre.x + s * centre.y, s, c,
+       centre.y + shift.y - s * centre.x - c * centre.y);
   cv::Mat moved;
   cv::warpAffine(image, moved, map, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
 
@@ -102,10 +103,11 @@ TEST(Matcher, ImageMatchesItsRotatedAndShiftedCopyConsistently) {
     if (std::hypot(q.u + K.cx - px, q.v + K.cy - py) < 2.0) ++geometric_inliers;
     EXPECT_LE(std::abs(wrap(q.phi - r.phi - result.report.rotation)), 20.0 * kDegree);
   }
-  std::printf("matches: %d candidates, %d after ratio, %d unique, %d consistent, rotation %.2f deg, "
-              "%d within 2 px\n", result.report.candidates, result.report.after_ratio,
-              result.report.after_uniqueness, result.report.after_orientation,
-              result.report.rotation / kDegree, geometric_inliers);
+  std::printf(
+      "matches: %d candidates, %d after ratio, %d unique, %d consistent, rotation %.2f deg, "
+      "%d within 2 px\n",
+      result.report.candidates, result.report.after_ratio, result.report.after_uniqueness,
+      result.report.after_orientation, result.report.rotation / kDegree, geometric_inliers);
   EXPECT_GT(geometric_inliers, static_cast<int>(0.95 * static_cast<double>(result.matches.size())));
 }
 
@@ -178,8 +180,9 @@ TEST(Matcher, RatioTestRejectsAmbiguousAndUniquenessKeepsTheBest) {
 TEST(Matcher, EmptyInputGivesEmptyResult) {
   const SyntheticPair pair = make_pair(10, 0.0, 1);
   const KeypointSet empty;
-  for (const MatchResult& r : {Matcher().match(empty, pair.current), Matcher().match(pair.reference, empty),
-                               Matcher().match(empty, empty)}) {
+  for (const MatchResult& r :
+       {Matcher().match(empty, pair.current), Matcher().match(pair.reference, empty),
+        Matcher().match(empty, empty)}) {
     EXPECT_TRUE(r.matches.empty());
     EXPECT_EQ(r.report.candidates, 0);
     EXPECT_FALSE(r.report.rotation_valid);

@@ -27,7 +27,8 @@ namespace fs = std::filesystem;
 ReferenceModel make_model(int n) {
   cv::RNG rng(42);
   ReferenceModel model;
-  model.intrinsics = Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
+  model.intrinsics =
+      Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
   model.z_ref = 0.13 + 1.0 / 3.0 * 1e-9;
   model.features.descriptors = random_descriptors(n, rng) * 512.0F / 3.0F;
   for (int i = 0; i < n; ++i) {
@@ -102,7 +103,8 @@ TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
   ASSERT_EQ(loaded.report.views.size(), 3U);
   for (std::size_t k = 0; k < 3; ++k) {
     EXPECT_EQ(loaded.report.views[k].matched, model.report.views[k].matched);
-    EXPECT_EQ(loaded.report.views[k].rejected_orientation, model.report.views[k].rejected_orientation);
+    EXPECT_EQ(loaded.report.views[k].rejected_orientation,
+              model.report.views[k].rejected_orientation);
     EXPECT_EQ(loaded.report.views[k].rejected_epipolar, model.report.views[k].rejected_epipolar);
     EXPECT_EQ(loaded.report.views[k].passed, model.report.views[k].passed);
     EXPECT_TRUE(same_bits(loaded.report.views[k].rotation, model.report.views[k].rotation));
@@ -179,10 +181,12 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   // Truncated: cut in the middle of the second feature line, and cut at a line boundary.
   std::size_t second_feature = text.find("\nfeature ", text.find("\nfeature ") + 1) + 1;
   const std::size_t feature_line = static_cast<std::size_t>(
-      std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(second_feature), '\n') + 1);
+      std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(second_feature), '\n') +
+      1);
   write_all(bad, text.substr(0, second_feature + 200));
   message = load_error(bad);
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
+      << message;
   EXPECT_NE(message.find("truncated"), std::string::npos) << message;
   write_all(bad, text.substr(0, text.rfind("end\n")));
   message = load_error(bad);
@@ -205,7 +209,8 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   nan_descriptor.replace(last_value, line_end - last_value, "-nan");
   write_all(bad, nan_descriptor);
   message = load_error(bad);
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
+      << message;
   EXPECT_NE(message.find("NaN"), std::string::npos) << message;
 
   // Wrong descriptor length: header field and one short feature line.
@@ -220,7 +225,8 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   write_all(bad, short_line);
   message = load_error(bad);
   EXPECT_NE(message.find("descriptor length 127"), std::string::npos) << message;
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
+      << message;
 
   // Garbage after the end.
   write_all(bad, text + "feature 1 2 3\n");

@@ -21,9 +21,9 @@ cv::Mat make_textured_image(int width, int height, std::uint64_t seed) {
   // Background: a diagonal colour gradient.
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      image.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(60 + 80 * x / width),
-                                            static_cast<uchar>(70 + 90 * y / height),
-                                            static_cast<uchar>(120 + 60 * (x + y) / (width + height)));
+      image.at<cv::Vec3b>(y, x) = cv::Vec3b(
+          static_cast<uchar>(60 + 80 * x / width), static_cast<uchar>(70 + 90 * y / height),
+          static_cast<uchar>(120 + 60 * (x + y) / (width + height)));
     }
   }
   const auto colour = [&] {
@@ -49,8 +49,8 @@ cv::Mat make_textured_image(int width, int height, std::uint64_t seed) {
       default: {
         std::string text(1, static_cast<char>('A' + rng.uniform(0, 26)));
         text.append(std::to_string(rng.uniform(0, 100)));
-        cv::putText(image, text, a, cv::FONT_HERSHEY_SIMPLEX,
-                    rng.uniform(0.4, 1.2), colour(), 2, cv::LINE_AA);
+        cv::putText(image, text, a, cv::FONT_HERSHEY_SIMPLEX, rng.uniform(0.4, 1.2), colour(), 2,
+                    cv::LINE_AA);
       }
     }
   }
@@ -81,8 +81,8 @@ double wrap(double a) {
 
 struct RotationCheck {
   int pairs = 0;
-  double mean = 0.0;    // circular mean of phi_rotated - phi_original
-  double inliers = 0;   // share of pairs within 10 deg of theta
+  double mean = 0.0;   // circular mean of phi_rotated - phi_original
+  double inliers = 0;  // share of pairs within 10 deg of theta
 };
 
 // Pairs keypoints by predicted position (within 1.5 px) and the closest descriptor among those.
@@ -139,7 +139,8 @@ TEST(SiftExtractor, OrientationFollowsImageRotationFromUTowardsV) {
     EXPECT_NEAR(wrap(check.mean - theta), 0.0, 2.0 * std::numbers::pi / 180.0)
         << "mean phi change " << check.mean * 180.0 / std::numbers::pi << " deg";
     EXPECT_GT(check.inliers, 0.8);
-    std::printf("rotation %.1f deg: %d pairs, mean %.3f deg, inliers %.3f\n", degrees, check.pairs, check.mean * 180.0 / std::numbers::pi, check.inliers);
+    std::printf("rotation %.1f deg: %d pairs, mean %.3f deg, inliers %.3f\n", degrees, check.pairs,
+                check.mean * 180.0 / std::numbers::pi, check.inliers);
   }
 }
 

@@ -1,6 +1,7 @@
 // Matching of reference features to current features (paper section II): nearest neighbours of
 // the descriptors, Lowe's ratio test, one-to-one uniqueness, and the online keypoint-orientation
-// consistency filter ("the change in keypoint orientation ... consistent with the overall rotation").
+// consistency filter ("the change in keypoint orientation ... consistent with the overall
+// rotation").
 #pragma once
 
 #include "siftservo/servo/types.hpp"

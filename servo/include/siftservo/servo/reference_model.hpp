@@ -16,16 +16,16 @@ namespace siftservo::servo {
 struct ViewReport {
   int matched = 0;               ///< candidates matched into the view (ratio test + uniqueness)
   int rejected_orientation = 0;  ///< ... of those, inconsistent with the view's overall rotation
-  int rejected_epipolar = 0;     ///< ... of the rest, farther than the threshold from the epipolar line
+  int rejected_epipolar = 0;     ///< ... of the rest, too far from their epipolar line
   int passed = 0;                ///< matched - rejected_orientation - rejected_epipolar
   double rotation = 0.0;         ///< the view's overall keypoint rotation [rad]
 };
 
 /// Counts per identification stage (the paper's Fig. 2: dots -> 26 -> 16).
 struct IdentificationReport {
-  int candidates = 0;          ///< features extracted in the reference image
-  int after_ambiguity = 0;     ///< ... not too similar to another candidate (stage a)
-  int after_verification = 0;  ///< ... that passed in enough verification views (stage c)
+  int candidates = 0;             ///< features extracted in the reference image
+  int after_ambiguity = 0;        ///< ... not too similar to another candidate (stage a)
+  int after_verification = 0;     ///< ... that passed in enough verification views (stage c)
   std::vector<ViewReport> views;  ///< one per verification view, in the given order (stage b)
 };
 
@@ -44,9 +44,9 @@ class ModelFileError : public std::runtime_error {
 };
 
 struct ReferenceModel {
-  Intrinsics intrinsics;     ///< camera of the reference image
-  double z_ref = 0.0;        ///< reference depth z* of the object plane [m]
-  KeypointSet features;      ///< the verified features, in candidate order
+  Intrinsics intrinsics;            ///< camera of the reference image
+  double z_ref = 0.0;               ///< reference depth z* of the object plane [m]
+  KeypointSet features;             ///< the verified features, in candidate order
   std::vector<FeatureStats> stats;  ///< one per feature
   IdentificationReport report;
 

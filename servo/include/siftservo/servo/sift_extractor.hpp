@@ -22,7 +22,8 @@ struct SiftOptions {
   double sigma = 1.6;
   /// Scale levels per octave.
   int n_octave_layers = 3;
-  /// Only keypoints inside this rectangle (image pixels, column/row) are kept; clipped to the image.
+  /// Only keypoints inside this rectangle (image pixels, column/row) are kept; clipped to the
+  /// image.
   std::optional<cv::Rect> region_of_interest;
   /// Optional 8-bit mask of the image's size; keypoints are kept where it is non-zero.
   /// Combined (logical and) with region_of_interest. Empty = no mask.
