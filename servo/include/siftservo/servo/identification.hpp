@@ -32,9 +32,8 @@ struct IdentificationOptions {
   // d_ij < max(ambiguity_distance, ambiguity_median_ratio * median_k(nn_k)), nn_k being each
   // candidate's distance to its nearest other candidate. The ratio form is independent of the
   // descriptor scale (OpenCV's SIFT rows have norm ~512, unit vectors norm 1).
-  double ambiguity_distance = 0.0;  ///< absolute L2 threshold (0 = off)
-  double ambiguity_median_ratio =
-      0.5;  ///< share of the median nearest-neighbour distance (0 = off)
+  double ambiguity_distance = 0.0;      ///< absolute L2 threshold (0 = off)
+  double ambiguity_median_ratio = 0.5;  ///< share of the median nn distance (0 = off)
 
   // Stage (b): verification in each view.
   double match_ratio = 0.8;  ///< Lowe ratio for matching candidates into a view
