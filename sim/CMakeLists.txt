@@ -13,6 +13,8 @@ add_library(sim
   src/egl_renderer.cpp
   src/fake_renderer.cpp
   src/world.cpp
+  src/scene_file.cpp
+  src/frame_io.cpp
 )
 add_library(siftservo::sim ALIAS sim)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

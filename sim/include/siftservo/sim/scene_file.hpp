@@ -1,0 +1,61 @@
+// Scene files (YAML, see scenarios/README.md): the world, the camera and its mount, lights with
+// their changes over time, background and noise. Errors name the file, the line and the key.
+#pragma once
+
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/world.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace siftservo::sim {
+
+/// A light's intensity and direction at time t; between keyframes both are interpolated
+/// linearly (the direction renormalised), held outside.
+struct LightKeyframe {
+  double t = 0.0;                 ///< [s]
+  double intensity = 0.8;
+  Eigen::Vector3d direction_W{0.0, 0.0, -1.0};
+};
+
+struct SceneLight {
+  Light light;                          ///< used when there are no keyframes
+  std::vector<LightKeyframe> keyframes;  ///< illumination change over time
+};
+
+struct SceneDescription {
+  std::filesystem::path file;     ///< where it was read from (for messages)
+  std::uint64_t seed = 0;         ///< noise seed (frame k uses seed + k)
+  WorldDescription world;
+  PinholeCamera camera;
+  std::string camera_body = "world";  ///< body the camera is mounted on
+  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  ///< camera in that body
+  std::vector<SceneLight> lights;
+  Eigen::Vector3d ambient{0.35, 0.35, 0.35};
+  cv::Vec3b background_colour{40, 40, 40};  ///< BGR
+  cv::Mat background_texture;
+  double noise_sigma = 0.0;  ///< grey levels
+  double settle_time = 0.0;  ///< [s] simulated before the first frame is taken
+};
+
+/// Reads and validates a scene file. Throws SimError "FILE:LINE:COLUMN: KEY: problem".
+[[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file);
+/// Same from text; `file` names it in messages and relative paths resolve against its folder.
+[[nodiscard]] SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file);
+
+/// Where `asset: NAME` is looked up: $SIFTSERVO_ASSET_DIR if set, else the build's assets folder.
+[[nodiscard]] std::filesystem::path default_asset_dir();
+
+/// Builds the world of a scene and mounts its camera.
+[[nodiscard]] std::unique_ptr<World> make_world(const SceneDescription& scene);
+/// Lights at time t [s].
+[[nodiscard]] std::vector<Light> lights_at(const SceneDescription& scene, double t);
+/// The view of the world now, with the scene's camera, lights, background and noise
+/// (noise seed = scene seed + frame_index).
+[[nodiscard]] SceneView make_scene_view(const SceneDescription& scene, const World& world,
+                                        std::uint64_t frame_index = 0);
+
+}  // namespace siftservo::sim

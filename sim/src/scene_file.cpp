@@ -1,0 +1,443 @@
+// Scene file reading with yaml-cpp; every error names file:line:column and the key path.
+#include "siftservo/sim/scene_file.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace siftservo::sim {
+
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+/// Reads typed values out of YAML nodes, reporting "file:line:col: key: problem".
+class Reader {
+ public:
+  explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    std::ostringstream os;
+    os << file_.string();
+    if (node.IsDefined() && node.Mark().line >= 0) os << ':' << node.Mark().line + 1 << ':' << node.Mark().column + 1;
+    os << ": " << key << ": " << problem;
+    throw SimError(os.str());
+  }
+
+  /// Rejects keys not in `allowed` (typos are errors, not silently ignored).
+  void only_keys(const YAML::Node& map, const std::string& key, const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, key, "expected a mapping");
+    for (const auto& entry : map) {
+      const std::string name = entry.first.as<std::string>();
+      if (allowed.count(name) == 0U) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(entry.first, join(key, name), "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+  double number(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a number");
+    try {
+      const double v = node.as<double>();
+      if (!std::isfinite(v)) fail(node, key, "must be finite (got '" + node.Scalar() + "')");
+      return v;
+    } catch (const YAML::Exception&) {
+      fail(node, key, "expected a number, got '" + node.Scalar() + "'");
+    }
+  }
+
+  double number_in(const YAML::Node& map, const std::string& parent, const std::string& name, double fallback,
+                   double lo, double hi, bool lo_open = false) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    const std::string key = join(parent, name);
+    const double v = number(node, key);
+    if (v < lo || v > hi || (lo_open && v == lo)) {
+      std::ostringstream os;
+      os << "must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "] (got " << v << ")";
+      fail(node, key, os.str());
+    }
+    return v;
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& parent, const std::string& name, bool fallback) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    try {
+      return node.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(node, join(parent, name), "expected true or false, got '" + node.Scalar() + "'");
+    }
+  }
+
+  std::string text(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a string");
+    return node.Scalar();
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& node, const std::string& key, int n) const {
+    if (!node.IsSequence() || static_cast<int>(node.size()) != n)
+      fail(node, key, "expected a list of " + std::to_string(n) + " numbers");
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = number(node[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  /// {xyz: [x, y, z], rpy_deg: [roll, pitch, yaw]} (both optional, default zero).
+  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key, const std::set<std::string>& extra = {}) const {
+    std::set<std::string> allowed{"xyz", "rpy_deg"};
+    allowed.insert(extra.begin(), extra.end());
+    only_keys(node, key, allowed);
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Vector3d rpy = Eigen::Vector3d::Zero();
+    if (node["xyz"]) xyz = vector(node["xyz"], join(key, "xyz"), 3);
+    if (node["rpy_deg"]) rpy = vector(node["rpy_deg"], join(key, "rpy_deg"), 3) * kDegree;
+    return pose_from_xyz_rpy(xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z());
+  }
+
+  Eigen::Vector3d colour(const YAML::Node& node, const std::string& key) const {
+    if (node.IsScalar()) {
+      const double v = number(node, key);
+      if (v < 0.0 || v > 1.0) fail(node, key, "must be in [0, 1]");
+      return Eigen::Vector3d::Constant(v);
+    }
+    Eigen::Vector3d c = vector(node, key, 3);
+    if (c.minCoeff() < 0.0 || c.maxCoeff() > 1.0) fail(node, key, "RGB values must be in [0, 1]");
+    return c;
+  }
+
+  std::filesystem::path relative_file(const YAML::Node& node, const std::string& key) const {
+    std::filesystem::path p(text(node, key));
+    if (p.is_relative()) p = file_.parent_path() / p;
+    if (!std::filesystem::exists(p)) fail(node, key, "file not found: " + p.string());
+    return p;
+  }
+
+  /// A model from `asset: NAME` (generated assets) or `mesh: FILE` with load options.
+  std::shared_ptr<const Model> model(const YAML::Node& map, const std::string& key) const {
+    LoadOptions options;
+    options.scale = number_in(map, key, "scale", 1.0, 0.0, 1e6, true);
+    if (map["up_axis"]) {
+      const std::string up = text(map["up_axis"], join(key, "up_axis"));
+      if (up == "y") options.up_axis = UpAxis::Y;
+      else if (up != "z") fail(map["up_axis"], join(key, "up_axis"), "expected y or z, got '" + up + "'");
+    }
+    options.recentre = boolean(map, key, "recentre", false);
+    std::filesystem::path path;
+    YAML::Node where;
+    if (map["asset"]) {
+      where = map["asset"];
+      path = default_asset_dir() / (text(where, join(key, "asset")) + ".obj");
+      if (!std::filesystem::exists(path))
+        fail(where, join(key, "asset"), "no generated asset " + path.string() + " (build the assets, or set SIFTSERVO_ASSET_DIR)");
+    } else if (map["mesh"]) {
+      where = map["mesh"];
+      path = relative_file(where, join(key, "mesh"));
+    } else {
+      return nullptr;
+    }
+    try {
+      return load_model(path, options);
+    } catch (const ModelError& e) {
+      fail(where, key, e.what());
+    }
+  }
+
+  CollisionShape shape(const YAML::Node& map, const std::string& key, CollisionShape::Kind fallback) const {
+    CollisionShape s;
+    s.kind = fallback;
+    if (map["shape"]) {
+      const std::string kind = text(map["shape"], join(key, "shape"));
+      if (kind == "hull") s.kind = CollisionShape::Kind::ConvexHull;
+      else if (kind == "box") s.kind = CollisionShape::Kind::Box;
+      else if (kind == "cylinder") s.kind = CollisionShape::Kind::Cylinder;
+      else fail(map["shape"], join(key, "shape"), "expected hull, box or cylinder, got '" + kind + "'");
+    }
+    if (map["shape_size"]) {
+      const Eigen::Vector3d size = vector(map["shape_size"], join(key, "shape_size"), 3);
+      if (size.minCoeff() <= 0.0) fail(map["shape_size"], join(key, "shape_size"), "sizes must be > 0");
+      s.size = size;
+    }
+    return s;
+  }
+
+  [[nodiscard]] const std::filesystem::path& file() const { return file_; }
+
+ private:
+  std::filesystem::path file_;
+};
+
+/// Lowest z of a model's vertices after rotation R.
+double lowest_z(const Model& model, const Eigen::Matrix3d& R) {
+  double z = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p : model.all_positions()) z = std::min(z, (R * p).z());
+  return z;
+}
+
+}  // namespace
+
+std::filesystem::path default_asset_dir() {
+  if (const char* env = std::getenv("SIFTSERVO_ASSET_DIR"); env != nullptr && *env != '\0') return env;
+  return SIFTSERVO_DEFAULT_ASSET_DIR;
+}
+
+SceneDescription load_scene_file(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw SimError(file.string() + ": cannot open scene file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_scene(buffer.str(), file);
+}
+
+SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file) {
+  const Reader r(file);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw SimError(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                   ": YAML syntax error: " + e.msg);
+  }
+  if (!root.IsMap()) throw SimError(file.string() + ": the scene must be a YAML mapping");
+  r.only_keys(root, "", {"seed", "physics", "table", "objects", "occluders", "camera", "lights", "ambient",
+                         "background", "noise"});
+  SceneDescription s;
+  s.file = file;
+  if (root["seed"]) s.seed = static_cast<std::uint64_t>(r.number_in(root, "", "seed", 0, 0, 1e15));
+
+  // physics
+  if (const YAML::Node p = root["physics"]) {
+    r.only_keys(p, "physics", {"time_step", "gravity", "settle_time"});
+    s.world.time_step = r.number_in(p, "physics", "time_step", 1.0 / 240.0, 0.0, 0.1, true);
+    if (p["gravity"]) s.world.gravity = r.vector(p["gravity"], "physics.gravity", 3);
+    s.settle_time = r.number_in(p, "physics", "settle_time", 0.0, 0.0, 600.0);
+  }
+
+  // table
+  if (const YAML::Node t = root["table"]) {
+    r.only_keys(t, "table", {"size", "top_height", "centre", "friction", "asset", "mesh", "scale", "up_axis", "recentre"});
+    if (t["size"]) {
+      s.world.table.size = r.vector(t["size"], "table.size", 3);
+      if (s.world.table.size.minCoeff() <= 0.0) r.fail(t["size"], "table.size", "sizes must be > 0");
+    }
+    s.world.table.top_height = r.number_in(t, "table", "top_height", 0.75, -100.0, 100.0);
+    if (t["centre"]) s.world.table.centre_xy = r.vector(t["centre"], "table.centre", 2);
+    s.world.table.friction = r.number_in(t, "table", "friction", 0.7, 0.0, 10.0);
+    s.world.table.model = r.model(t, "table");
+  }
+
+  // objects
+  if (const YAML::Node objects = root["objects"]) {
+    if (!objects.IsSequence()) r.fail(objects, "objects", "expected a list");
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const YAML::Node o = objects[i];
+      const std::string key = "objects[" + std::to_string(i) + "]";
+      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "shape", "shape_size", "mass",
+                           "friction", "restitution", "pose", "on_table"});
+      ObjectDescription d;
+      if (!o["name"]) r.fail(o, key, "missing key 'name'");
+      d.name = r.text(o["name"], key + ".name");
+      d.model = r.model(o, key);
+      if (!d.model) r.fail(o, key, "needs 'asset: NAME' or 'mesh: FILE'");
+      d.shape = r.shape(o, key, CollisionShape::Kind::ConvexHull);
+      d.mass = r.number_in(o, key, "mass", 0.3, 0.0, 1000.0, true);
+      d.friction = r.number_in(o, key, "friction", 0.6, 0.0, 10.0);
+      d.restitution = r.number_in(o, key, "restitution", 0.0, 0.0, 1.0);
+      if (o["pose"]) d.X_WO = r.pose(o["pose"], key + ".pose");
+      if (r.boolean(o, key, "on_table", false)) {
+        // Rest the lowest vertex on the table top, 1 mm above it.
+        d.X_WO.translation().z() = s.world.table.top_height - lowest_z(*d.model, d.X_WO.linear()) + 0.001;
+      }
+      s.world.objects.push_back(std::move(d));
+    }
+  }
+
+  // occluders
+  if (const YAML::Node occluders = root["occluders"]) {
+    if (!occluders.IsSequence()) r.fail(occluders, "occluders", "expected a list");
+    for (std::size_t i = 0; i < occluders.size(); ++i) {
+      const YAML::Node o = occluders[i];
+      const std::string key = "occluders[" + std::to_string(i) + "]";
+      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "box", "colour", "colliding",
+                           "shape", "shape_size", "keyframes"});
+      OccluderDescription d;
+      if (!o["name"]) r.fail(o, key, "missing key 'name'");
+      d.name = r.text(o["name"], key + ".name");
+      d.model = r.model(o, key);
+      if (o["box"]) {
+        const Eigen::Vector3d size = r.vector(o["box"], key + ".box", 3);
+        if (size.minCoeff() <= 0.0) r.fail(o["box"], key + ".box", "sizes must be > 0");
+        Material m;
+        if (o["colour"]) m.diffuse = r.colour(o["colour"], key + ".colour").cast<float>();
+        d.model = make_box_model(size, m);
+      }
+      if (!d.model) r.fail(o, key, "needs 'box: [x, y, z]', 'asset: NAME' or 'mesh: FILE'");
+      d.shape = r.shape(o, key, CollisionShape::Kind::Box);
+      d.colliding = r.boolean(o, key, "colliding", false);
+      const YAML::Node k = o["keyframes"];
+      if (!k || !k.IsSequence() || k.size() == 0) r.fail(o, key + ".keyframes", "expected a non-empty list");
+      for (std::size_t j = 0; j < k.size(); ++j) {
+        const std::string kk = key + ".keyframes[" + std::to_string(j) + "]";
+        Keyframe f;
+        if (!k[j]["t"]) r.fail(k[j], kk, "missing key 't'");
+        f.t = r.number(k[j]["t"], kk + ".t");
+        f.X_WO = r.pose(k[j], kk, {"t"});
+        if (!d.keyframes.empty() && !(f.t > d.keyframes.back().t))
+          r.fail(k[j]["t"], kk + ".t", "keyframe times must increase strictly");
+        d.keyframes.push_back(f);
+      }
+      s.world.occluders.push_back(std::move(d));
+    }
+  }
+
+  // camera
+  if (const YAML::Node c = root["camera"]) {
+    r.only_keys(c, "camera", {"fx", "fy", "cx", "cy", "width", "height", "near", "far", "mount"});
+    PinholeCamera& cam = s.camera;
+    cam.width = static_cast<int>(r.number_in(c, "camera", "width", cam.width, 1, 16384));
+    cam.height = static_cast<int>(r.number_in(c, "camera", "height", cam.height, 1, 16384));
+    cam.fx = r.number_in(c, "camera", "fx", cam.fx, 0.0, 1e6, true);
+    cam.fy = r.number_in(c, "camera", "fy", cam.fx, 0.0, 1e6, true);
+    cam.cx = r.number_in(c, "camera", "cx", 0.5 * (cam.width - 1), -1e5, 1e5);
+    cam.cy = r.number_in(c, "camera", "cy", 0.5 * (cam.height - 1), -1e5, 1e5);
+    cam.near = r.number_in(c, "camera", "near", cam.near, 0.0, 1e5, true);
+    cam.far = r.number_in(c, "camera", "far", cam.far, 0.0, 1e6, true);
+    if (cam.far <= cam.near) r.fail(c["far"] ? c["far"] : c, "camera.far", "must be larger than camera.near");
+    if (const YAML::Node m = c["mount"]) {
+      s.X_BC = r.pose(m, "camera.mount", {"body"});
+      if (m["body"]) s.camera_body = r.text(m["body"], "camera.mount.body");
+      std::set<std::string> bodies{"world"};
+      for (const auto& o : s.world.objects) bodies.insert(o.name);
+      for (const auto& o : s.world.occluders) bodies.insert(o.name);
+      if (bodies.count(s.camera_body) == 0U)
+        r.fail(m["body"], "camera.mount.body", "no body named '" + s.camera_body + "'");
+    }
+  }
+
+  // lights
+  if (const YAML::Node lights = root["lights"]) {
+    if (!lights.IsSequence()) r.fail(lights, "lights", "expected a list");
+    if (lights.size() > 8) r.fail(lights, "lights", "at most 8 lights");
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+      const YAML::Node l = lights[i];
+      const std::string key = "lights[" + std::to_string(i) + "]";
+      r.only_keys(l, key, {"direction", "colour", "intensity", "keyframes"});
+      SceneLight sl;
+      if (l["direction"]) {
+        sl.light.direction_W = r.vector(l["direction"], key + ".direction", 3);
+        if (sl.light.direction_W.norm() < 1e-9) r.fail(l["direction"], key + ".direction", "must not be zero");
+        sl.light.direction_W.normalize();
+      }
+      if (l["colour"]) sl.light.colour = r.colour(l["colour"], key + ".colour");
+      sl.light.intensity = r.number_in(l, key, "intensity", 0.8, 0.0, 100.0);
+      if (const YAML::Node k = l["keyframes"]) {
+        if (!k.IsSequence()) r.fail(k, key + ".keyframes", "expected a list");
+        for (std::size_t j = 0; j < k.size(); ++j) {
+          const std::string kk = key + ".keyframes[" + std::to_string(j) + "]";
+          r.only_keys(k[j], kk, {"t", "intensity", "direction"});
+          LightKeyframe f;
+          if (!k[j]["t"]) r.fail(k[j], kk, "missing key 't'");
+          f.t = r.number(k[j]["t"], kk + ".t");
+          f.intensity = r.number_in(k[j], kk, "intensity", sl.light.intensity, 0.0, 100.0);
+          f.direction_W = sl.light.direction_W;
+          if (k[j]["direction"]) {
+            f.direction_W = r.vector(k[j]["direction"], kk + ".direction", 3);
+            if (f.direction_W.norm() < 1e-9) r.fail(k[j]["direction"], kk + ".direction", "must not be zero");
+            f.direction_W.normalize();
+          }
+          if (!sl.keyframes.empty() && !(f.t > sl.keyframes.back().t))
+            r.fail(k[j]["t"], kk + ".t", "keyframe times must increase strictly");
+          sl.keyframes.push_back(f);
+        }
+      }
+      s.lights.push_back(std::move(sl));
+    }
+  } else {
+    s.lights.push_back(SceneLight{});
+  }
+
+  if (root["ambient"]) s.ambient = r.colour(root["ambient"], "ambient");
+  if (const YAML::Node b = root["background"]) {
+    r.only_keys(b, "background", {"colour", "texture"});
+    if (b["colour"]) {
+      const Eigen::Vector3d c = r.colour(b["colour"], "background.colour") * 255.0;
+      s.background_colour = cv::Vec3b(static_cast<unsigned char>(std::lround(c.z())),
+                                      static_cast<unsigned char>(std::lround(c.y())),
+                                      static_cast<unsigned char>(std::lround(c.x())));
+    }
+    if (b["texture"]) {
+      const auto path = r.relative_file(b["texture"], "background.texture");
+      s.background_texture = read_texture_file(path);
+      if (s.background_texture.empty()) r.fail(b["texture"], "background.texture", "cannot read image " + path.string());
+    }
+  }
+  if (const YAML::Node n = root["noise"]) {
+    r.only_keys(n, "noise", {"sigma"});
+    s.noise_sigma = r.number_in(n, "noise", "sigma", 0.0, 0.0, 255.0);
+  }
+
+  // Final checks shared with the World (names, poses) — report them against the file.
+  try {
+    s.camera.validate();
+    World check(s.world);
+  } catch (const SimError& e) {
+    throw SimError(file.string() + ": " + e.what());
+  }
+  return s;
+}
+
+std::unique_ptr<World> make_world(const SceneDescription& scene) {
+  auto world = std::make_unique<World>(scene.world);
+  world->set_camera_mount(scene.camera_body, scene.X_BC);
+  return world;
+}
+
+std::vector<Light> lights_at(const SceneDescription& scene, double t) {
+  std::vector<Light> out;
+  for (const SceneLight& sl : scene.lights) {
+    Light light = sl.light;
+    const auto& k = sl.keyframes;
+    if (!k.empty()) {
+      if (t <= k.front().t) {
+        light.intensity = k.front().intensity;
+        light.direction_W = k.front().direction_W;
+      } else if (t >= k.back().t) {
+        light.intensity = k.back().intensity;
+        light.direction_W = k.back().direction_W;
+      } else {
+        std::size_t j = 1;
+        while (k[j].t < t) ++j;
+        const double s = (t - k[j - 1].t) / (k[j].t - k[j - 1].t);
+        light.intensity = (1 - s) * k[j - 1].intensity + s * k[j].intensity;
+        Eigen::Vector3d d = (1 - s) * k[j - 1].direction_W + s * k[j].direction_W;
+        light.direction_W = d.norm() > 1e-9 ? d.normalized() : k[j].direction_W;
+      }
+    }
+    out.push_back(light);
+  }
+  return out;
+}
+
+SceneView make_scene_view(const SceneDescription& scene, const World& world, std::uint64_t frame_index) {
+  SceneView view;
+  view.camera = scene.camera;
+  view.X_WC = world.camera_pose();
+  view.items = world.draw_items();
+  view.lights = lights_at(scene, world.time());
+  view.ambient = scene.ambient;
+  view.background_colour = scene.background_colour;
+  view.background_texture = scene.background_texture;
+  view.noise_sigma = scene.noise_sigma;
+  view.noise_seed = scene.seed + frame_index;
+  return view;
+}
+
+}  // namespace siftservo::sim
