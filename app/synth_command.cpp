@@ -3,6 +3,7 @@
 
 #include "siftservo/synth/synthetic_servo.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -32,7 +33,9 @@ const char* kHelp =
     "  --seed S            noise and dropout seed (default 1); --scene-seed S: the scene's points\n"
     "  --json              print one JSON object instead of the table\n"
     "  --log FILE          write one CSV row per iteration\n"
-    "  --quiet             no progress lines;  --table-only: only the final table row\n";
+    "  --quiet             no progress lines;  --table-only: only the final table row\n"
+    "  --tilt-sweep DEGS   the tilted-plane experiment: every controller at each tilt in the\n"
+    "                      comma-separated list; prints iterations to 1 mm / 0.5 deg or 'no'\n";
 
 double parse_number(const std::string& flag, const std::string& text) {
   std::size_t used = 0;
@@ -75,6 +78,7 @@ int run_synth_command(int argc, char** argv) {
   bool table_only = false;
   std::string log_path;
   double tilt_deg = 0.0;
+  std::vector<double> tilt_sweep;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -99,6 +103,10 @@ int run_synth_command(int argc, char** argv) {
       for (int k = 3; k < 6; ++k) options.start[k] = s[static_cast<std::size_t>(k)] * kDeg;
     } else if (a == "--tilt") {
       tilt_deg = parse_number(a, next());
+    } else if (a == "--tilt-sweep") {
+      const std::string list = next();
+      const auto count = static_cast<std::size_t>(std::count(list.begin(), list.end(), ',') + 1);
+      tilt_sweep = parse_list(a, list, count);
     } else if (a == "--gain") {
       const double g = parse_number(a, next());
       if (g <= 0.0 || g > 1.0) throw std::invalid_argument("--gain: must be in (0, 1]");
@@ -128,6 +136,31 @@ int run_synth_command(int argc, char** argv) {
     } else {
       throw std::invalid_argument("unknown option '" + a + "' (see --help)");
     }
+  }
+  if (!tilt_sweep.empty()) {
+    // The tilted-plane experiment of section V: which controllers converge against the tilt.
+    std::printf("tilted plane, start %.0f,%.0f,%.0f mm %.0f,%.0f,%.0f deg, noise %.2f px, dropout %.2f, %d iterations\n",
+                1000 * options.start[0], 1000 * options.start[1], 1000 * options.start[2], options.start[3] / kDeg,
+                options.start[4] / kDeg, options.start[5] / kDeg, options.noise.pixel, options.noise.dropout,
+                options.max_iterations);
+    std::printf("%-10s", "tilt_deg");
+    for (double t : tilt_sweep) std::printf(" %8.1f", t);
+    std::printf("\n");
+    for (servo::ControllerKind kind : {servo::ControllerKind::kJacobian, servo::ControllerKind::kDecoupled,
+                                       servo::ControllerKind::kWeighted, servo::ControllerKind::kPoint}) {
+      std::printf("%-10s", servo::controller_name(kind));
+      for (double t : tilt_sweep) {
+        synth::SyntheticRunOptions o = options;
+        o.controller.kind = kind;
+        o.scene.tilt = t * kDeg;
+        const synth::SyntheticResult r = synth::run_synthetic_servo(o);
+        if (r.converged) std::printf(" %8d", r.iterations_to_tolerance);
+        else std::printf(" %8s", "no");
+      }
+      std::printf("\n");
+    }
+    std::printf("(entries: iterations to 1 mm / 0.5 deg; 'no': not within 1 mm / 0.5 deg at the end)\n");
+    return 0;
   }
   if (controller_text.empty()) throw std::invalid_argument("--controller is required (see --help)");
   const auto kind = servo::parse_controller(controller_text);
