@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <array>
+#include <csignal>
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -88,7 +89,7 @@ void Mp4Writer::write(const cv::Mat& image) {
     size_ = image.size();
     std::ostringstream cmd;
     cmd << "ffmpeg -y -hide_banner -loglevel error -f rawvideo -pix_fmt bgr24 -s " << size_.width << 'x' << size_.height
-        << " -r " << fps_ << " -i - -vf pad=ceil(iw/2)*2:ceil(ih/2)*2 -c:v " << codec_
+        << " -r " << fps_ << " -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v " << codec_
         << (codec_ == "libx264" ? " -preset veryfast -crf 20" : " -q:v 3") << " -pix_fmt yuv420p '" << file_.string()
         << "'";
     pipe_ = popen(cmd.str().c_str(), "w");
@@ -97,7 +98,11 @@ void Mp4Writer::write(const cv::Mat& image) {
   if (image.size() != size_) throw SimError(file_.string() + ": frame size changed within the video");
   const cv::Mat continuous = image.isContinuous() ? image : image.clone();
   const std::size_t bytes = continuous.total() * continuous.elemSize();
-  if (std::fwrite(continuous.data, 1, bytes, pipe_) != bytes) throw SimError(file_.string() + ": ffmpeg pipe broken");
+  // A dying ffmpeg must give an error here, not kill the process with SIGPIPE.
+  void (*previous)(int) = std::signal(SIGPIPE, SIG_IGN);
+  const std::size_t written = std::fwrite(continuous.data, 1, bytes, pipe_);
+  std::signal(SIGPIPE, previous);
+  if (written != bytes) throw SimError(file_.string() + ": ffmpeg pipe broken (see ffmpeg's message above)");
   ++frames_;
 }
 

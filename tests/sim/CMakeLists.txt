@@ -1,12 +1,12 @@
 # sim tests. `render`: need an EGL context (llvmpipe in CI); `unit`: no GL.
 siftservo_add_test(NAME sim_render_tests
-  SOURCES test_projection.cpp test_assets_render.cpp
+  SOURCES test_projection.cpp test_assets_render.cpp test_scene_render.cpp
   LIBS sim opencv_features2d opencv_imgproc opencv_imgcodecs LABELS render)
 if(TARGET siftservo_assets)
   add_dependencies(sim_render_tests siftservo_assets)
 endif()
 siftservo_add_test(NAME sim_unit_tests
-  SOURCES test_world.cpp test_model_loading.cpp
+  SOURCES test_world.cpp test_model_loading.cpp test_scene_file.cpp
   LIBS sim opencv_imgcodecs LABELS unit)
 if(TARGET siftservo_assets)
   add_dependencies(sim_unit_tests siftservo_assets)

@@ -1,0 +1,134 @@
+// Scene files: the examples load; errors name file, line and key; lights change over time.
+#include "siftservo/sim/frame_io.hpp"
+#include "siftservo/sim/scene_file.hpp"
+#include "sim_test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstring>
+
+namespace siftservo::sim {
+namespace {
+
+const std::filesystem::path kScenarios = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios";
+
+TEST(SceneFile, ExampleScenesLoad) {
+  for (const char* name : {"kitchen_table.yaml", "eye_in_hand_can.yaml"}) {
+    const SceneDescription s = load_scene_file(kScenarios / name);
+    EXPECT_FALSE(s.world.objects.empty()) << name;
+    EXPECT_NO_THROW(s.camera.validate());
+  }
+  const SceneDescription k = load_scene_file(kScenarios / "kitchen_table.yaml");
+  EXPECT_EQ(k.seed, 7U);
+  EXPECT_EQ(k.world.objects.size(), 8U);
+  EXPECT_EQ(k.world.occluders.size(), 1U);
+  EXPECT_NEAR(k.world.time_step, 1.0 / 240.0, 1e-15);
+  EXPECT_EQ(k.camera.width, 320);
+  EXPECT_DOUBLE_EQ(k.camera.cx, 159.5);
+}
+
+// Objects set on the table stay put (the scene is physically at rest) and the world is
+// deterministic: two builds give the same poses bit for bit.
+TEST(SceneFile, KitchenTableSettlesAndIsDeterministic) {
+  const SceneDescription s = load_scene_file(kScenarios / "kitchen_table.yaml");
+  auto a = make_world(s);
+  auto b = make_world(s);
+  a->step(2.0);
+  b->step(2.0);
+  for (std::size_t i = 0; i < s.world.objects.size(); ++i) {
+    const auto& o = s.world.objects[i];
+    const Eigen::Isometry3d X = a->pose(o.name);
+    EXPECT_LT((X.translation() - o.X_WO.translation()).norm(), 0.01) << o.name;
+    const Eigen::Matrix4d A = X.matrix();
+    const Eigen::Matrix4d B = b->pose(o.name).matrix();
+    EXPECT_EQ(std::memcmp(A.data(), B.data(), sizeof(double) * 16), 0) << o.name;
+  }
+}
+
+/// Parses `text` and expects an error mentioning each of `parts`.
+void expect_scene_error(const std::string& text, const std::vector<std::string>& parts) {
+  try {
+    (void)parse_scene(text, "/scenes/test.yaml");
+    FAIL() << "no error for:\n" << text;
+  } catch (const SimError& e) {
+    for (const auto& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+  }
+}
+
+TEST(SceneFile, ErrorsNameFileLineAndKey) {
+  expect_scene_error("seed: 1\nobjects:\n  - name: a\n    asset: soup_can\n    mass: -2\n",
+                     {"/scenes/test.yaml:5:", "objects[0].mass", "(got -2)"});
+  expect_scene_error("objects:\n  - name: a\n    asset: soup_can\n    mas: 2\n",
+                     {"test.yaml:4:", "objects[0].mas", "unknown key"});
+  expect_scene_error("objects:\n  - name: a\n    asset: no_such_asset\n", {"test.yaml:3:", "objects[0].asset", "no generated asset"});
+  expect_scene_error("objects:\n  - name: a\n    mesh: missing.obj\n", {"objects[0].mesh", "file not found", "/scenes/missing.obj"});
+  expect_scene_error("camera:\n  fx: abc\n", {"test.yaml:2:", "camera.fx", "expected a number"});
+  expect_scene_error("camera: {near: 2, far: 1}\n", {"camera.far"});
+  expect_scene_error("camera:\n  mount: {body: arm}\n", {"camera.mount.body", "no body named 'arm'"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - {t: 1}\n      - {t: 0.5}\n",
+                     {"test.yaml:6:", "occluders[0].keyframes[1].t", "increase"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1]\n    keyframes: [{t: 0}]\n", {"occluders[0].box", "3 numbers"});
+  expect_scene_error("lights:\n  - {direction: [0, 0, 0]}\n", {"lights[0].direction", "zero"});
+  expect_scene_error("objects: [\n", {"test.yaml:", "YAML syntax error"});
+  expect_scene_error("objects:\n  - {name: a, asset: soup_can}\n  - {name: a, asset: soup_can}\n", {"used twice"});
+  expect_scene_error("table: {size: [1, 1, -1]}\n", {"table.size"});
+  expect_scene_error("colour_of_sky: blue\n", {"colour_of_sky", "unknown key"});
+}
+
+TEST(SceneFile, LightsChangeOverTime) {
+  const SceneDescription s = parse_scene(
+      "lights:\n  - direction: [0, 0, -1]\n    keyframes:\n      - {t: 0, intensity: 1.0, direction: [0, 0, -1]}\n"
+      "      - {t: 2, intensity: 0.2, direction: [1, 0, 0]}\n",
+      "/scenes/lights.yaml");
+  EXPECT_DOUBLE_EQ(lights_at(s, -1.0)[0].intensity, 1.0);
+  EXPECT_DOUBLE_EQ(lights_at(s, 1.0)[0].intensity, 0.6);
+  EXPECT_LT((lights_at(s, 1.0)[0].direction_W - Eigen::Vector3d(1, 0, -1).normalized()).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(lights_at(s, 5.0)[0].intensity, 0.2);
+}
+
+TEST(FrameIo, DumpsEveryKthFrame) {
+  const auto dir = test::output_dir() / "dumps";
+  std::filesystem::remove_all(dir);
+  FrameDumper dumper(dir, 3);
+  const cv::Mat image(24, 32, CV_8UC3, cv::Scalar(1, 2, 3));
+  for (int k = 0; k < 10; ++k) dumper.offer(image, k);
+  EXPECT_EQ(dumper.written(), 4);
+  EXPECT_TRUE(std::filesystem::exists(dir / "frame_000009.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "frame_000001.png"));
+  EXPECT_THROW(FrameDumper(dir, 0), SimError);
+}
+
+TEST(FrameIo, AnnotatesPoints) {
+  const cv::Mat image(60, 80, CV_8UC3, cv::Scalar(0, 0, 0));
+  Annotation a;
+  a.point = {40.0, 30.0};
+  a.line_to = cv::Point2d(10.0, 10.0);
+  a.colour = cv::Scalar(0, 255, 0);
+  a.label = "7";
+  const cv::Mat out = annotate(image, {a}, "frame 3");
+  EXPECT_EQ(cv::norm(image, cv::NORM_INF), 0.0);  // input untouched
+  EXPECT_GT(out.at<cv::Vec3b>(27, 40)[1], 100);   // on the circle
+  EXPECT_GT(out.at<cv::Vec3b>(20, 25)[1], 50);    // on the line
+}
+
+TEST(FrameIo, WritesMp4WithFfmpeg) {
+  if (ffmpeg_codec().empty()) GTEST_SKIP() << "ffmpeg not installed";
+  const auto file = test::output_dir() / "video.mp4";
+  std::filesystem::remove(file);
+  {
+    Mp4Writer writer(file, 10.0);
+    for (int k = 0; k < 10; ++k) {
+      cv::Mat frame(48, 64, CV_8UC3, cv::Scalar(k * 20, 100, 255 - k * 20));
+      writer.write(frame);
+    }
+    EXPECT_THROW(writer.write(cv::Mat(10, 10, CV_8UC3)), SimError);
+    writer.close();
+    EXPECT_EQ(writer.frames(), 10);
+  }
+  ASSERT_TRUE(std::filesystem::exists(file));
+  EXPECT_GT(std::filesystem::file_size(file), 500U);
+}
+
+}  // namespace
+}  // namespace siftservo::sim
