@@ -206,6 +206,7 @@ int run_synth_command(int argc, char** argv) {
     j.key("final_task_error");
     write_task(j, r.final_error);
     j.key("min_features_used").value(r.min_features_used);
+    j.key("path_length_mm").value(r.path_length_mm).key("straight_line_mm").value(r.straight_line_mm);
     j.key("noise_px").value(options.noise.pixel).key("dropout").value(options.noise.dropout);
     j.key("tilt_deg").value(tilt_deg);
     j.key("failure");
@@ -216,13 +217,14 @@ int run_synth_command(int argc, char** argv) {
     const auto& e = r.final_error;
     if (!table_only) {
       std::cout << "\ncontroller  noise  dropout  converged  iters  iters<1mm/0.5deg   x_mm     y_mm     z_mm  "
-                   "alpha_deg beta_deg gamma_deg  min_feat\n";
+                   "alpha_deg beta_deg gamma_deg  min_feat  path/straight\n";
     }
     char row[320];
-    std::snprintf(row, sizeof row, "%-10s  %5.2f  %7.2f  %-9s  %5d  %16d  %7.4f  %7.4f  %7.4f  %8.4f %8.4f %9.4f  %8d\n",
+    std::snprintf(row, sizeof row, "%-10s  %5.2f  %7.2f  %-9s  %5d  %16d  %7.4f  %7.4f  %7.4f  %8.4f %8.4f %9.4f  %8d  %13.2f\n",
                   servo::controller_name(*kind), options.noise.pixel, options.noise.dropout,
                   r.converged ? "yes" : "no", r.iterations, r.iterations_to_tolerance, e.x_mm, e.y_mm, e.z_mm,
-                  e.alpha_deg, e.beta_deg, e.gamma_deg, r.min_features_used);
+                  e.alpha_deg, e.beta_deg, e.gamma_deg, r.min_features_used,
+                  r.straight_line_mm > 0.0 ? r.path_length_mm / r.straight_line_mm : 0.0);
     std::cout << row;
     if (!r.failure.empty() && !table_only) std::cout << "failure: " << r.failure << "\n";
   }

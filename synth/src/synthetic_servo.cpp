@@ -72,6 +72,7 @@ SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
   Eigen::Isometry3d X_RC = pose_from_task(options.start[0], options.start[1], options.start[2],
                                           options.start[3], options.start[4], options.start[5]);
   result.min_features_used = static_cast<int>(reference.keypoints.size());
+  result.straight_line_mm = 1000.0 * X_RC.translation().norm();
   for (int k = 0; k < options.max_iterations; ++k) {
     // Observe, corrupt, match by ground-truth id (the matcher is tested on its own).
     Observation obs = scene.observe(X_RC);
@@ -101,7 +102,9 @@ SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
     if (progress) progress(it);
     result.log.push_back(it);
 
+    const Eigen::Vector3d before = X_RC.translation();
     X_RC = servo::integrate_twist(X_RC, out.twist.value, 1.0);
+    result.path_length_mm += 1000.0 * (X_RC.translation() - before).norm();
     result.iterations = k + 1;
   }
   result.final_error = task_error(X_RC);

@@ -63,6 +63,8 @@ struct SyntheticResult {
   int iterations_to_tolerance = -1;  ///< first iteration within 1 mm / 0.5 deg (-1: never)
   TaskError final_error;
   int min_features_used = 0;
+  double path_length_mm = 0.0;    ///< length of the camera centre's path
+  double straight_line_mm = 0.0;  ///< distance from the start to the reference camera centre
   std::string failure;  ///< empty on success
   std::vector<SyntheticIteration> log;
 };
