@@ -1,0 +1,115 @@
+// The grasp sequencer: SERVO -> APPROACH -> CLOSE -> LIFT -> VERIFY -> PLACE -> DONE (or FAILED
+// with a reason), and the success check (the object lifted with the palm and held).
+//
+// The episode loop drives it like this (one target):
+//   sequencer.reset(world.time());
+//   while (sequencer.state() == State::SERVO) {
+//     render -> servo -> gripper.command_camera_twist(twist);
+//     gripper.step(control_period);
+//     sequencer.on_servo_step(feature_error, features_ok, world.time());
+//   }
+//   while (!sequencer.finished()) {
+//     sequencer.update(gripper, world, target, world.time());
+//     gripper.step(world.time_step());
+//   }
+// The sequencer never reads ground truth to steer: APPROACH moves by the taught offset along the
+// optical axis from wherever the servo converged. Ground truth (object poses) is read only for
+// the success check.
+#pragma once
+
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/sim/world.hpp"
+
+#include <Eigen/Geometry>
+
+#include <optional>
+#include <string>
+
+namespace siftservo::grasp {
+
+enum class State { SERVO, APPROACH, CLOSE, LIFT, VERIFY, PLACE, DONE, FAILED };
+
+/// "SERVO", "APPROACH", ...
+[[nodiscard]] const char* to_string(State state);
+
+struct SequencerOptions {
+  double error_tolerance = 1e-3;  ///< feature error at or below which a servo step counts
+  int settle_steps = 5;           ///< K consecutive in-tolerance servo steps end SERVO
+  /// [m] along the camera optical axis: the taught offset from the pre-grasp (reference) camera
+  /// pose down to the grasp pose.
+  double approach_offset = 0.10;
+  double lift_height = 0.06;  ///< [m] palm rise in world z
+  double hold_time = 2.0;     ///< [s] the object must stay in the gripper this long
+  /// Palm pose at which the object is released (the drop zone); after the release the palm
+  /// moves up by lift_height.
+  Eigen::Isometry3d X_W_drop = Eigen::Isometry3d::Identity();
+  double lost_timeout = 3.0;  ///< [s] features lost this long in SERVO -> FAILED
+
+  double approach_speed = 0.05;  ///< [m/s]
+  double lift_speed = 0.05;      ///< [m/s]
+  double place_speed = 0.12;     ///< [m/s]
+  double min_rise = 0.05;        ///< [m] object rise required by the success check
+  double max_slip = 0.01;        ///< [m] allowed change of the palm-object relative position
+  double max_slip_angle = 0.15;  ///< [rad] allowed change of the palm-object relative rotation
+  double stage_timeout = 15.0;   ///< [s] a motion or finger stage taking longer -> FAILED
+
+  /// Throws sim::SimError naming the offending value.
+  void validate() const;
+};
+
+class Sequencer {
+ public:
+  explicit Sequencer(const SequencerOptions& options);
+
+  /// Back to SERVO for a new target (clears counters, results and the failure).
+  void reset(double time);
+
+  /// One servo step: feature_error is the residual feature error, features_ok false when all
+  /// features are lost (or the controller reported a numeric fault). Counts consecutive steps
+  /// with features_ok and feature_error <= error_tolerance; K of them -> APPROACH. Lost features
+  /// reset the count; lost for lost_timeout seconds -> FAILED with a reason. Ignored outside
+  /// SERVO.
+  void on_servo_step(double feature_error, bool features_ok, double time);
+
+  /// Drives APPROACH -> CLOSE -> LIFT -> VERIFY -> PLACE -> DONE with the gripper; call once per
+  /// physics step (or more rarely) after SERVO ended. `target`: the world object being grasped
+  /// (its ground-truth pose is read for the success check only). No effect in SERVO, DONE,
+  /// FAILED.
+  void update(Gripper& gripper, const sim::World& world, const std::string& target, double time);
+
+  [[nodiscard]] State state() const { return state_; }
+  /// DONE or FAILED.
+  [[nodiscard]] bool finished() const { return state_ == State::DONE || state_ == State::FAILED; }
+  /// Why FAILED; empty otherwise.
+  [[nodiscard]] std::string failure() const { return failure_; }
+  /// Measured object rise [m] in world z since the start of LIFT (the highest seen while held).
+  [[nodiscard]] double lift_height_m() const { return lift_height_m_; }
+  /// The success check: the object rose >= min_rise with the palm and stayed in the gripper for
+  /// hold_time (height and palm-object relative pose checked through VERIFY).
+  [[nodiscard]] bool grasped() const { return grasped_; }
+  /// Consecutive in-tolerance servo steps so far.
+  [[nodiscard]] int settled_steps() const { return settled_; }
+  /// Time of the last state change [s].
+  [[nodiscard]] double state_since() const { return state_since_; }
+  [[nodiscard]] const SequencerOptions& options() const { return options_; }
+
+ private:
+  void enter(State state, double time);
+  void fail(const std::string& reason, double time);
+
+  SequencerOptions options_;
+  State state_ = State::SERVO;
+  double state_since_ = 0.0;
+  int settled_ = 0;
+  std::optional<double> lost_since_;
+  std::string failure_;
+  double lift_height_m_ = 0.0;
+  bool grasped_ = false;
+  // Stage bookkeeping.
+  int phase_ = 0;  // sub-step within a state
+  double object_z0_ = 0.0;
+  Eigen::Isometry3d X_PO_held_ = Eigen::Isometry3d::Identity();
+  double verify_since_ = 0.0;
+};
+
+}  // namespace siftservo::grasp
