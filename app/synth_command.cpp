@@ -29,6 +29,7 @@ const char* kHelp =
     "  --tilt DEG          tilt of the object plane to the reference image plane (default 0)\n"
     "  --gain G            gain of every axis (default 0.25)\n"
     "  --point-jacobian {current,desired,mean}   interaction matrix of the point controller (mean)\n"
+"  --jacobian-model {exact,paper}   matrix inverted by the jacobian controller (exact)\n"
     "  --iterations N      iterations to run (default 400)\n"
     "  --seed S            noise and dropout seed (default 1); --scene-seed S: the scene's points\n"
     "  --json              print one JSON object instead of the table\n"
@@ -117,6 +118,11 @@ int run_synth_command(int argc, char** argv) {
       else if (p == "desired") options.controller.point_jacobian = servo::PointJacobian::kDesired;
       else if (p == "mean") options.controller.point_jacobian = servo::PointJacobian::kMean;
       else throw std::invalid_argument("--point-jacobian: expected current, desired or mean, got '" + p + "'");
+    } else if (a == "--jacobian-model") {
+      const std::string p = next();
+      if (p == "exact") options.controller.jacobian_model = servo::JacobianModel::kExact;
+      else if (p == "paper") options.controller.jacobian_model = servo::JacobianModel::kPaper;
+      else throw std::invalid_argument("--jacobian-model: expected exact or paper, got '" + p + "'");
     } else if (a == "--iterations") {
       options.max_iterations = static_cast<int>(parse_number(a, next()));
       if (options.max_iterations < 1) throw std::invalid_argument("--iterations: must be >= 1");
@@ -146,12 +152,15 @@ int run_synth_command(int argc, char** argv) {
     std::printf("%-10s", "tilt_deg");
     for (double t : tilt_sweep) std::printf(" %8.1f", t);
     std::printf("\n");
-    for (servo::ControllerKind kind : {servo::ControllerKind::kJacobian, servo::ControllerKind::kDecoupled,
-                                       servo::ControllerKind::kWeighted, servo::ControllerKind::kPoint}) {
-      std::printf("%-10s", servo::controller_name(kind));
+    for (int variant = 0; variant < 5; ++variant) {
+      const servo::ControllerKind kind = variant == 0 ? servo::ControllerKind::kJacobian
+                                         : static_cast<servo::ControllerKind>(variant - 1);
+      const bool paper = variant == 0;
+      std::printf("%-10s", paper ? "jac-paper" : servo::controller_name(kind));
       for (double t : tilt_sweep) {
         synth::SyntheticRunOptions o = options;
         o.controller.kind = kind;
+        o.controller.jacobian_model = paper ? servo::JacobianModel::kPaper : servo::JacobianModel::kExact;
         o.scene.tilt = t * kDeg;
         const synth::SyntheticResult r = synth::run_synthetic_servo(o);
         if (r.converged) std::printf(" %8d", r.iterations_to_tolerance);
@@ -159,7 +168,8 @@ int run_synth_command(int argc, char** argv) {
       }
       std::printf("\n");
     }
-    std::printf("(entries: iterations to 1 mm / 0.5 deg; 'no': not within 1 mm / 0.5 deg at the end)\n");
+    std::printf("(entries: iterations to 1 mm / 0.5 deg; 'no': not within 1 mm / 0.5 deg at the end;\n"
+                " jac-paper: the jacobian controller inverting the matrix as printed in section IV)\n");
     return 0;
   }
   if (controller_text.empty()) throw std::invalid_argument("--controller is required (see --help)");

@@ -136,7 +136,9 @@ ControlOutput Controller::step_moments(std::span<const Match> matches, std::span
     // Exact inverse-Jacobian law (eq 13) on the valid features and unmasked axes:
     // L_VC v_C = -K_V e_V (least squares where the mask leaves fewer axes than features).
     const double z = m.depth_estimate > 0.0 ? m.depth_estimate : z_ref_;
-    const auto rows = interaction_rows(m, DepthModel::uniform(static_cast<std::size_t>(m.n), z), lambda_);
+    const auto rows = options_.jacobian_model == JacobianModel::kPaper
+                          ? paper_interaction_rows(m, z, lambda_)
+                          : interaction_rows(m, DepthModel::uniform(static_cast<std::size_t>(m.n), z), lambda_);
     std::vector<int> used_rows;
     std::vector<int> used_cols;
     for (int k = 0; k < 6; ++k) {

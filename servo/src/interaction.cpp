@@ -181,4 +181,57 @@ std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& m, const 
   return rows;
 }
 
+std::array<RowVector6d, kFeatureCount> paper_interaction_rows(const Moments& m, double z, double lambda) {
+  std::array<RowVector6d, kFeatureCount> rows;
+  for (auto& r : rows) r.setZero();
+  const std::size_t n = static_cast<std::size_t>(m.n);
+  if (n == 0 || !(z > 0.0) || !(lambda > 0.0)) return rows;
+  const double inv_n = 1.0 / static_cast<double>(n);
+  // Centroid: the averaged point Jacobians over the derotated points (printed with J = -L and
+  // u_i v_i / z for u_i v_i / lambda); the derotated centroid does not depend on omega_z.
+  for (std::size_t i = 0; i < n; ++i) {
+    Eigen::Matrix<double, 2, 6> L = point_interaction(m.derotated[i].x(), m.derotated[i].y(), z, lambda);
+    L.col(5).setZero();
+    rows[static_cast<std::size_t>(Feature::kX)] += L.row(0) * inv_n;
+    rows[static_cast<std::size_t>(Feature::kY)] += L.row(1) * inv_n;
+    const double sigma = m.current_points[i].sigma;
+    RowVector6d ls;
+    ls << 0.0, 0.0, sigma / z, sigma * m.current_points[i].v / lambda, -sigma * m.current_points[i].u / lambda, 0.0;
+    rows[static_cast<std::size_t>(Feature::kZSigma)] += ls * inv_n;
+  }
+  rows[static_cast<std::size_t>(Feature::kXWeighted)] = rows[static_cast<std::size_t>(Feature::kX)];
+  rows[static_cast<std::size_t>(Feature::kYWeighted)] = rows[static_cast<std::size_t>(Feature::kY)];
+  rows[static_cast<std::size_t>(Feature::kGamma)](5) = -1.0;
+  if (n >= 2) {
+    const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
+    RowVector6d Lzd = RowVector6d::Zero();
+    RowVector6d La = RowVector6d::Zero();
+    RowVector6d Lb = RowVector6d::Zero();
+    double ca_sum = 0.0;
+    double cb_sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const Eigen::Vector2d centre = 0.5 * (m.derotated[i] + m.derotated[j]);
+        const double l = (m.derotated[j] - m.derotated[i]).norm();
+        RowVector6d Ll;
+        Ll << 0.0, 0.0, l / z, l * centre.y() / lambda, -l * centre.x() / lambda, 0.0;
+        const double ca = -(m.reference_points[i].v + m.reference_points[j].v);
+        const double cb = -(m.reference_points[i].u + m.reference_points[j].u);
+        ca_sum += ca;
+        cb_sum += cb;
+        Lzd += Ll;
+        La += ca * Ll;
+        Lb += cb * Ll;
+      }
+    }
+    Lzd /= pairs;
+    rows[static_cast<std::size_t>(Feature::kZDistance)] = Lzd;
+    rows[static_cast<std::size_t>(Feature::kAlpha)] = La / pairs - (ca_sum / pairs) * Lzd;
+    rows[static_cast<std::size_t>(Feature::kBeta)] = Lb / pairs - (cb_sum / pairs) * Lzd;
+  }
+  for (int f = 0; f < kFeatureCount; ++f)
+    if (!m.valid[static_cast<std::size_t>(f)]) rows[static_cast<std::size_t>(f)].setZero();
+  return rows;
+}
+
 }  // namespace siftservo::servo

@@ -143,3 +143,32 @@ TEST(Interaction, DecouplingAtTheReferencePose) {
 
 }  // namespace
 }  // namespace siftservo::servo
+
+namespace siftservo::servo {
+namespace {
+
+TEST(Interaction, PrintedApproximationAgreesWhereItIsExact) {
+  // At the reference pose of a fronto-parallel plane (uniform depth, no rotation to undo) the printed
+  // section IV rows coincide with the exact ones for the centroid and for T_z of the pair features
+  // (a pure approach scales every pair length uniformly); their omega_x, omega_y entries of f_alpha
+  // are the isotropic approximation and differ, but keep the sign.
+  const synth::PlanarScene scene({});
+  const synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
+  const Moments m = compute_moments_aligned(ref.keypoints, ref.keypoints, 0.13);
+  const auto exact = interaction_rows(m, DepthModel::uniform(ref.keypoints.size(), 0.13), 300.0);
+  const auto paper = paper_interaction_rows(m, 0.13, 300.0);
+  for (Feature f : {Feature::kX, Feature::kY, Feature::kZSigma, Feature::kGamma})
+    EXPECT_LT((exact[static_cast<int>(f)].head<3>() - paper[static_cast<int>(f)].head<3>()).cwiseAbs().maxCoeff(),
+              1e-9)
+        << feature_name(f);
+  for (Feature f : {Feature::kZDistance, Feature::kAlpha, Feature::kBeta})
+    EXPECT_NEAR(exact[static_cast<int>(f)](2), paper[static_cast<int>(f)](2), 1e-9 * (1.0 + std::abs(exact[static_cast<int>(f)](2))))
+        << feature_name(f);
+  const double a_exact = exact[static_cast<int>(Feature::kAlpha)](3);
+  const double a_paper = paper[static_cast<int>(Feature::kAlpha)](3);
+  EXPECT_GT(a_exact * a_paper, 0.0);
+  EXPECT_GT(std::abs(a_exact - a_paper), 0.05 * std::abs(a_exact));
+}
+
+}  // namespace
+}  // namespace siftservo::servo

@@ -29,6 +29,9 @@ namespace siftservo::servo {
 
 enum class ControllerKind { kJacobian, kDecoupled, kWeighted, kPoint };
 enum class PointJacobian { kCurrent, kDesired, kMean };
+/// Which interaction matrix the kJacobian controller inverts: the exact derivative of the features
+/// (with one depth for all, from eq 9), or the approximation printed in section IV.
+enum class JacobianModel { kExact, kPaper };
 
 const char* controller_name(ControllerKind kind);
 /// Parses "jacobian", "decoupled", "weighted", "point"; std::nullopt otherwise.
@@ -59,6 +62,7 @@ struct ControllerOptions {
   bool aggregate_alpha_beta = false;
   Eigen::Vector2d aggregate_axis = Eigen::Vector2d::UnitX();
   PointJacobian point_jacobian = PointJacobian::kMean;
+  JacobianModel jacobian_model = JacobianModel::kExact;
   FeatureBudget budget{};
   MomentOptions moments{};
 };

@@ -120,6 +120,12 @@ struct DepthModel {
 std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& moments, const DepthModel& depth,
                                                         double lambda);
 
+/// The interaction matrix as printed in section IV (signs converted to this library's convention):
+/// one depth z for all features, f_x, f_y as the mean point Jacobian of the derotated points with no
+/// omega_z column, pair lengths approximated as isotropic scalings l_ij (T_z / z + y_ij w_x - x_ij w_y),
+/// and f_gamma decoupled (-omega_z). Kept for comparison with the exact rows above.
+std::array<RowVector6d, kFeatureCount> paper_interaction_rows(const Moments& moments, double z, double lambda);
+
 /// Classical 2x6 interaction matrix of an image point (u, v) [px, relative to the principal point]
 /// at depth z [m]: d(u, v)/dt = L * twist.
 Eigen::Matrix<double, 2, 6> point_interaction(double u, double v, double z, double lambda);
