@@ -1,6 +1,7 @@
 // World: Bullet behind a pimpl. Every Bullet object is owned by a std::unique_ptr and removed
 // from the dynamics world before it is deleted.
 #include "siftservo/sim/world.hpp"
+#include "siftservo/sim/bullet_access.hpp"
 
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
 #include <btBulletDynamicsCommon.h>
@@ -379,5 +380,7 @@ std::vector<DrawItem> World::draw_items() const {
     if (b.model) items.push_back({b.model, impl_->pose_of(b)});
   return items;
 }
+
+btDiscreteDynamicsWorld& bullet_world(World& world) { return *world.impl_->world; }
 
 }  // namespace siftservo::sim

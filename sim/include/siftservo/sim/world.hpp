@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+class btDiscreteDynamicsWorld;  // bullet_access.hpp
+
 namespace siftservo::sim {
 
 /// Collision geometry of a body, in its model frame O (the mesh origin).
@@ -116,6 +118,7 @@ class World {
   [[nodiscard]] std::vector<DrawItem> draw_items() const;
 
  private:
+  friend btDiscreteDynamicsWorld& bullet_world(World& world);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,0 +1,12 @@
+# grasp: the parallel-jaw gripper as Bullet bodies and motors, the grasp sequencer and its
+# success check. Depends on sim (world, draw items) and servo (its twist type); Bullet stays
+# private (reached through sim/bullet_access.hpp).
+add_library(grasp
+  src/gripper.cpp
+  src/sequencer.cpp
+)
+add_library(siftservo::grasp ALIAS grasp)
+target_include_directories(grasp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grasp
+  PUBLIC sim servo
+  PRIVATE siftservo::bullet siftservo_warnings)

@@ -1,0 +1,202 @@
+// Sequencer: the grasp state machine and its success check.
+#include "siftservo/grasp/sequencer.hpp"
+
+#include "siftservo/sim/types.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace siftservo::grasp {
+
+namespace {
+
+constexpr double kMinCloseTime = 0.1;  // [s] fingers get this long before "settled" counts
+
+std::string format(const char* fmt, double a, double b = 0.0) {
+  char buffer[160];
+  std::snprintf(buffer, sizeof buffer, fmt, a, b);
+  return buffer;
+}
+
+void check_value(bool ok, const char* name, double value) {
+  if (ok) return;
+  std::ostringstream os;
+  os << "sequencer: " << name << " is out of range (got " << value << ")";
+  throw sim::SimError(os.str());
+}
+
+}  // namespace
+
+const char* to_string(State state) {
+  switch (state) {
+    case State::SERVO: return "SERVO";
+    case State::APPROACH: return "APPROACH";
+    case State::CLOSE: return "CLOSE";
+    case State::LIFT: return "LIFT";
+    case State::VERIFY: return "VERIFY";
+    case State::PLACE: return "PLACE";
+    case State::DONE: return "DONE";
+    case State::FAILED: return "FAILED";
+  }
+  return "?";
+}
+
+void SequencerOptions::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  check_value(non_negative(error_tolerance), "error_tolerance", error_tolerance);
+  check_value(settle_steps >= 1, "settle_steps", settle_steps);
+  check_value(std::isfinite(approach_offset), "approach_offset", approach_offset);
+  check_value(non_negative(lift_height), "lift_height", lift_height);
+  check_value(non_negative(hold_time), "hold_time", hold_time);
+  check_value(positive(lost_timeout), "lost_timeout", lost_timeout);
+  check_value(positive(approach_speed), "approach_speed", approach_speed);
+  check_value(positive(lift_speed), "lift_speed", lift_speed);
+  check_value(positive(place_speed), "place_speed", place_speed);
+  check_value(non_negative(min_rise), "min_rise", min_rise);
+  check_value(positive(max_slip), "max_slip", max_slip);
+  check_value(positive(max_slip_angle), "max_slip_angle", max_slip_angle);
+  check_value(positive(stage_timeout), "stage_timeout", stage_timeout);
+  const Eigen::Matrix3d R = X_W_drop.linear();
+  if (!X_W_drop.matrix().allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      R.determinant() < 0.0)
+    throw sim::SimError("sequencer: X_W_drop is not a finite proper rigid transform");
+}
+
+Sequencer::Sequencer(const SequencerOptions& options) : options_(options) { options_.validate(); }
+
+void Sequencer::reset(double time) {
+  state_ = State::SERVO;
+  state_since_ = time;
+  settled_ = 0;
+  lost_since_.reset();
+  failure_.clear();
+  lift_height_m_ = 0.0;
+  grasped_ = false;
+  phase_ = 0;
+  object_z0_ = 0.0;
+  X_PO_held_ = Eigen::Isometry3d::Identity();
+  verify_since_ = 0.0;
+}
+
+void Sequencer::enter(State state, double time) {
+  state_ = state;
+  state_since_ = time;
+  phase_ = 0;
+}
+
+void Sequencer::fail(const std::string& reason, double time) {
+  failure_ = std::string(to_string(state_)) + ": " + reason;
+  enter(State::FAILED, time);
+}
+
+void Sequencer::on_servo_step(double feature_error, bool features_ok, double time) {
+  if (state_ != State::SERVO) return;
+  // Lost features (or a numeric fault): hold still and wait, up to lost_timeout.
+  if (!features_ok || !std::isfinite(feature_error)) {
+    settled_ = 0;
+    if (!lost_since_) lost_since_ = time;
+    if (time - *lost_since_ >= options_.lost_timeout)
+      fail(format("features lost for %.2f s (timeout %.2f s)", time - *lost_since_, options_.lost_timeout), time);
+    return;
+  }
+  lost_since_.reset();
+  // K consecutive steps within tolerance end the servo.
+  settled_ = feature_error <= options_.error_tolerance ? settled_ + 1 : 0;
+  if (settled_ >= options_.settle_steps) enter(State::APPROACH, time);
+}
+
+void Sequencer::update(Gripper& gripper, const sim::World& world, const std::string& target, double time) {
+  if (state_ == State::SERVO || finished()) return;
+  if (time - state_since_ > options_.stage_timeout) {
+    fail(format("stage did not finish within %.1f s", options_.stage_timeout), time);
+    return;
+  }
+  const Eigen::Isometry3d X_WP = gripper.palm_pose();
+  switch (state_) {
+    case State::APPROACH:
+      // Stop the servo motion, then move down the optical axis by the taught offset.
+      if (phase_ == 0) {
+        gripper.stop();
+        gripper.open();
+        phase_ = 1;
+      } else if (phase_ == 1 && gripper.motion_done()) {
+        Eigen::Isometry3d goal = X_WP;
+        goal.translation() += gripper.camera_pose().linear().col(2) * options_.approach_offset;
+        gripper.command_palm_motion(goal, options_.approach_speed);
+        phase_ = 2;
+      } else if (phase_ == 2 && gripper.motion_done()) {
+        gripper.close();
+        enter(State::CLOSE, time);
+      }
+      break;
+
+    case State::CLOSE:
+      // Fingers blocked by the object (or closed on nothing: the check below catches that).
+      if (time - state_since_ >= kMinCloseTime && gripper.fingers_settled()) {
+        object_z0_ = world.pose(target).translation().z();
+        Eigen::Isometry3d goal = X_WP;
+        goal.translation().z() += options_.lift_height;
+        gripper.command_palm_motion(goal, options_.lift_speed);
+        enter(State::LIFT, time);
+      }
+      break;
+
+    case State::LIFT:
+      if (gripper.motion_done()) {
+        X_PO_held_ = X_WP.inverse() * world.pose(target);
+        verify_since_ = time;
+        enter(State::VERIFY, time);
+      }
+      break;
+
+    case State::VERIFY: {
+      // Hold: the object must keep its pose relative to the palm and its height.
+      const Eigen::Isometry3d X_WO = world.pose(target);
+      lift_height_m_ = X_WO.translation().z() - object_z0_;
+      const Eigen::Isometry3d X_PO = X_WP.inverse() * X_WO;
+      const double slip = (X_PO.translation() - X_PO_held_.translation()).norm();
+      const double slip_angle = Eigen::AngleAxisd(X_PO_held_.linear().transpose() * X_PO.linear()).angle();
+      if (lift_height_m_ < options_.min_rise) {
+        fail(format("object rose %.4f m, less than %.3f m", lift_height_m_, options_.min_rise), time);
+        return;
+      }
+      if (slip > options_.max_slip || slip_angle > options_.max_slip_angle) {
+        fail(format("object moved in the gripper by %.4f m / %.3f rad", slip, slip_angle), time);
+        return;
+      }
+      if (time - verify_since_ >= options_.hold_time) {
+        if (!gripper.in_contact_with(target)) {
+          fail("object not between both fingers at the end of the hold", time);
+          return;
+        }
+        grasped_ = true;
+        gripper.command_palm_motion(options_.X_W_drop, options_.place_speed);
+        enter(State::PLACE, time);
+      }
+      break;
+    }
+
+    case State::PLACE:
+      // Move to the drop pose, open, move up by lift_height.
+      if (phase_ == 0 && gripper.motion_done()) {
+        gripper.open();
+        phase_ = 1;
+        verify_since_ = time;
+      } else if (phase_ == 1 && time - verify_since_ >= kMinCloseTime && gripper.fingers_settled()) {
+        Eigen::Isometry3d goal = X_WP;
+        goal.translation().z() += options_.lift_height;
+        gripper.command_palm_motion(goal, options_.place_speed);
+        phase_ = 2;
+      } else if (phase_ == 2 && gripper.motion_done()) {
+        enter(State::DONE, time);
+      }
+      break;
+
+    default:
+      break;
+  }
+}
+
+}  // namespace siftservo::grasp

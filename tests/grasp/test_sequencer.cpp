@@ -1,0 +1,147 @@
+// Sequencer: servo-step counting, lost-feature timeout, and whole grasps on the table.
+#include "grasp_test_support.hpp"
+
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/sim/types.hpp"
+
+#include <gtest/gtest.h>
+
+namespace siftservo::grasp {
+namespace {
+
+using test::palm_down;
+using test::table_object;
+using test::table_world;
+
+SequencerOptions options() {
+  SequencerOptions o;
+  o.error_tolerance = 0.01;
+  o.settle_steps = 3;
+  o.lost_timeout = 1.0;
+  return o;
+}
+
+TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
+  Sequencer s(options());
+  s.reset(0.0);
+  const double errors[] = {0.5, 0.005, 0.008, 0.02, 0.009, 0.001};
+  double t = 0.0;
+  for (double e : errors) {
+    s.on_servo_step(e, true, t += 0.1);
+    EXPECT_EQ(s.state(), State::SERVO) << e;
+  }
+  EXPECT_EQ(s.settled_steps(), 2);
+  s.on_servo_step(0.01, true, t += 0.1);  // at the tolerance counts
+  EXPECT_EQ(s.state(), State::APPROACH);
+  EXPECT_EQ(std::string(to_string(s.state())), "APPROACH");
+  // Further servo steps are ignored.
+  s.on_servo_step(1.0, false, t += 0.1);
+  EXPECT_EQ(s.state(), State::APPROACH);
+}
+
+TEST(Sequencer, LostFeaturesWaitThenResumeOrTimeOut) {
+  Sequencer s(options());
+  s.reset(0.0);
+  s.on_servo_step(0.001, true, 0.1);
+  s.on_servo_step(0.001, true, 0.2);
+  // Lost for 0.9 s: waits, the count starts again.
+  for (double t = 0.3; t < 1.15; t += 0.1) s.on_servo_step(0.0, false, t);
+  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.settled_steps(), 0);
+  s.on_servo_step(0.001, true, 1.3);
+  s.on_servo_step(0.001, true, 1.4);
+  EXPECT_EQ(s.state(), State::SERVO);
+  // Lost for 1 s: FAILED with the reason.
+  for (double t = 1.5; t <= 2.55; t += 0.1) s.on_servo_step(0.0, false, t);
+  EXPECT_EQ(s.state(), State::FAILED);
+  EXPECT_TRUE(s.finished());
+  EXPECT_NE(s.failure().find("features lost"), std::string::npos) << s.failure();
+  EXPECT_NE(s.failure().find("SERVO"), std::string::npos) << s.failure();
+  // A NaN error counts as lost; reset starts over.
+  s.reset(3.0);
+  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_TRUE(s.failure().empty());
+  s.on_servo_step(std::nan(""), true, 3.1);
+  EXPECT_EQ(s.settled_steps(), 0);
+}
+
+TEST(Sequencer, RejectsBadOptions) {
+  SequencerOptions o = options();
+  o.settle_steps = 0;
+  EXPECT_THROW(Sequencer{o}, sim::SimError);
+  o = options();
+  o.lost_timeout = -1;
+  EXPECT_THROW(Sequencer{o}, sim::SimError);
+  o = options();
+  o.X_W_drop.translation().x() = std::nan("");
+  EXPECT_THROW(Sequencer{o}, sim::SimError);
+}
+
+struct Episode {
+  State state;
+  std::string failure;
+  bool grasped;
+  double lift;
+  Eigen::Vector3d object_end;
+  double time;
+};
+
+/// One target: servo already converged above the object (fed as K good steps), then update()
+/// until finished. object_x: where the object stands (0 = under the gripper).
+Episode run_grasp(double object_x) {
+  sim::World world(table_world({table_object("tea_box", {0.065, 0.15, 0.075}, 0.12, object_x, 0.0)}));
+  world.step(0.3);
+  GripperDescription d;
+  const double z_grasp = test::palm_height_for_tips(d, 0.01);
+  SequencerOptions o = options();
+  o.approach_offset = 0.09;  // camera down its optical axis to the grasp pose
+  o.X_W_drop = palm_down(0.0, 0.25, z_grasp + 0.02);
+  Gripper g(world, d, palm_down(0, 0, z_grasp + o.approach_offset));
+  Sequencer s(o);
+  s.reset(world.time());
+  for (int k = 0; k < o.settle_steps; ++k) {
+    g.step(0.1);
+    s.on_servo_step(0.001, true, world.time());
+  }
+  EXPECT_EQ(s.state(), State::APPROACH);
+  int guard = 0;
+  while (!s.finished() && ++guard < 240 * 30) {
+    s.update(g, world, "tea_box", world.time());
+    g.step(world.time_step());
+  }
+  g.step(0.5);  // let a released object settle
+  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("tea_box").translation(),
+          world.time()};
+}
+
+TEST(Sequencer, GraspsLiftsHoldsAndPlaces) {
+  const Episode e = run_grasp(0.0);
+  EXPECT_EQ(e.state, State::DONE) << e.failure;
+  EXPECT_TRUE(e.grasped);
+  EXPECT_GE(e.lift, 0.05);
+  EXPECT_NEAR(e.lift, 0.06, 0.005);
+  // Placed in the drop zone, standing on the table.
+  EXPECT_NEAR(e.object_end.y(), 0.25, 0.01);
+  EXPECT_NEAR(e.object_end.z(), test::kTableTop + 0.075 / 2, 0.005);
+  EXPECT_LT(e.time, 15.0);
+}
+
+TEST(Sequencer, ClosingOnNothingFailsTheCheck) {
+  const Episode e = run_grasp(0.3);  // the object is elsewhere
+  EXPECT_EQ(e.state, State::FAILED);
+  EXPECT_FALSE(e.grasped);
+  EXPECT_NEAR(e.lift, 0.0, 1e-3);
+  EXPECT_NE(e.failure.find("VERIFY"), std::string::npos) << e.failure;
+  EXPECT_NE(e.failure.find("rose"), std::string::npos) << e.failure;
+}
+
+TEST(Sequencer, IsDeterministic) {
+  const Episode a = run_grasp(0.004);
+  const Episode b = run_grasp(0.004);
+  EXPECT_EQ(a.object_end, b.object_end);
+  EXPECT_EQ(a.lift, b.lift);
+  EXPECT_EQ(a.time, b.time);
+}
+
+}  // namespace
+}  // namespace siftservo::grasp
