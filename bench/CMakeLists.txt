@@ -1,0 +1,6 @@
+# Timing programs; never part of the test suite. Run: <build>/bench/siftservo_sim_bench
+if(TARGET sim)
+  add_executable(siftservo_sim_bench sim_bench.cpp)
+  target_link_libraries(siftservo_sim_bench PRIVATE sim opencv_features2d opencv_imgproc siftservo_warnings)
+  target_compile_definitions(siftservo_sim_bench PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
