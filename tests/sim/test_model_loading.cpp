@@ -158,6 +158,26 @@ TEST(ModelLoading, ThirdPartyModels) {
   }
 }
 
+TEST(ModelLoading, SeveralMeshesAndMaterialsInOneFile) {
+  write("two.mtl", "newmtl red\nKd 1 0 0\nnewmtl blue\nKd 0 0 1\n");
+  const auto model = load_model(write("two.obj",
+                                      "mtllib two.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\no a\nusemtl red\nf 1 2 3\n"
+                                      "o b\nusemtl blue\nf 1 2 4\n"));
+  ASSERT_EQ(model->meshes.size(), 2U);
+  const Material& m0 = model->materials.at(static_cast<std::size_t>(model->meshes[0].material));
+  const Material& m1 = model->materials.at(static_cast<std::size_t>(model->meshes[1].material));
+  EXPECT_NE(m0.diffuse, m1.diffuse);
+}
+
+TEST(ModelLoading, PlyLoads) {
+  const auto model = load_model(write("tri.ply",
+                                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                      "end_header\n0 0 0\n0.1 0 0\n0 0.2 0\n3 0 1 2\n"));
+  EXPECT_NEAR(model->bounds.sizes().y(), 0.2, 1e-6);
+  EXPECT_EQ(model->meshes.at(0).indices.size(), 3U);
+}
+
 TEST(ModelLoading, GeneratedAssetsLoadClean) {
   const auto catalog = test::read_catalog();
   ASSERT_FALSE(catalog.empty());
