@@ -256,7 +256,10 @@ Gripper::Gripper(sim::World& world, const GripperDescription& description, const
   g.X_WP = X_WP;
   g.X_WP_goal = X_WP;
   btDiscreteDynamicsWorld& bullet = sim::bullet_world(world);
+  // Solver settings for a held grasp: more iterations, and two friction directions per contact
+  // (with Bullet's single velocity-aligned direction a squeezed box slides out of the pads).
   bullet.getSolverInfo().m_numIterations = description.solver_iterations;
+  bullet.getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
 
   // Palm: kinematic box; Bullet derives its velocity from the motion state each step.
   const GripperDescription& d = g.d;

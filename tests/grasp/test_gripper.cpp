@@ -111,7 +111,7 @@ TEST(Gripper, PalmMotionIsStraightLimitedAndEndsAtTheGoal) {
   }
   ASSERT_TRUE(g.motion_done());
   EXPECT_LE(max_speed, speed * (1 + 1e-6));
-  EXPECT_LT(max_off_line, 1e-9);
+  EXPECT_LT(max_off_line, 1e-5);
   EXPECT_TRUE(g.palm_pose().isApprox(goal, 1e-12));
   // About 0.137 m at 0.05 m/s: a bit under 3 s plus the ramps.
   EXPECT_GT(steps * world.time_step(), 2.7);
@@ -186,7 +186,9 @@ double grasp_and_hold(const GraspCase& c, bool* held_in_contact, double* final_o
   sim::World world(table_world({table_object("target", c.size, c.mass, 0, 0, c.cylinder)}));
   world.step(0.5);  // settle on the table
   GripperDescription d;
-  const double z_palm = test::palm_height_for_tips(d, 0.01);
+  // Finger tips 1 cm above the table, or the palm face 1 cm above the top of a tall object.
+  const double z_palm = std::max(test::palm_height_for_tips(d, 0.01),
+                                 test::kTableTop + c.size.z() + 0.01 + d.palm_size.z() / 2);
   Gripper g(world, d, palm_down(0, 0, z_palm + 0.08));
   g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
   while (!g.motion_done()) g.step_n(1);

@@ -43,7 +43,10 @@ struct GripperDescription {
   double max_opening = 0.13;       ///< [m] between the finger pads, fully open
   double finger_force = 40.0;      ///< [N] motor force limit per finger
   double finger_speed = 0.15;      ///< [m/s] finger motor target speed (each finger)
-  double finger_mass = 0.05;       ///< [kg] per finger
+  /// [kg] per finger, with its carriage. Not lighter than the objects: with 0.05 kg fingers the
+  /// sequential-impulse solver lets a squeezed 0.4 kg can slide down the pads (measured, see
+  /// docs/grasp.md).
+  double finger_mass = 0.5;
   double finger_friction = 1.5;    ///< Coulomb coefficient of the finger pads
   double max_linear_speed = 0.15;  ///< [m/s] palm (camera) translation speed limit
   double max_angular_speed = 1.5;  ///< [rad/s] palm rotation speed limit
