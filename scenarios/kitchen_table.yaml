@@ -43,3 +43,4 @@ lights:
 ambient: 0.35
 background: {colour: [0.15, 0.15, 0.18]}
 noise: {sigma: 0.0}
+shadows: true

@@ -17,6 +17,6 @@ episode:
   distractors: [fake_cereal]
   start:
     displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}
-  controller: {kind: decoupled}
+  controller: {kind: jacobian}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -266,7 +266,23 @@ uniform vec3 u_camera_W;
 uniform int u_light_count;
 uniform vec3 u_light_direction_W[8];
 uniform vec3 u_light_colour[8];
+uniform int u_shadows;
+uniform mat4 u_light_clip_from_world;
+uniform sampler2DShadow u_shadow_map;
 out vec4 frag_colour;
+// Fraction of light 0 reaching this point: 3x3 percentage-closer filtering of the shadow map.
+float light0_visibility() {
+  if (u_shadows == 0) return 1.0;
+  vec4 p = u_light_clip_from_world * vec4(v_position_W, 1.0);
+  vec3 q = p.xyz / p.w * 0.5 + 0.5;
+  if (q.x < 0.0 || q.x > 1.0 || q.y < 0.0 || q.y > 1.0 || q.z > 1.0) return 1.0;
+  vec2 texel = 1.0 / vec2(textureSize(u_shadow_map, 0));
+  float sum = 0.0;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      sum += texture(u_shadow_map, vec3(q.xy + vec2(dx, dy) * texel, q.z - 0.0008));
+  return sum / 9.0;
+}
 void main() {
   vec3 albedo = u_diffuse;
   if (u_has_texture != 0) albedo *= texture(u_texture, v_uv).rgb;
@@ -275,17 +291,29 @@ void main() {
   vec3 v = normalize(u_camera_W - v_position_W);
   if (dot(n, v) < 0.0) n = -n;  // two-sided lighting
   vec3 colour = u_ambient * albedo;
+  float visibility = light0_visibility();
   for (int i = 0; i < u_light_count; ++i) {
     vec3 l = -normalize(u_light_direction_W[i]);
     float n_dot_l = max(dot(n, l), 0.0);
-    colour += albedo * u_light_colour[i] * n_dot_l;
+    vec3 light = u_light_colour[i] * (i == 0 ? visibility : 1.0);
+    colour += albedo * light * n_dot_l;
     if (n_dot_l > 0.0) {
       vec3 h = normalize(l + v);
-      colour += u_specular * u_light_colour[i] * pow(max(dot(n, h), 0.0), u_shininess);
+      colour += u_specular * light * pow(max(dot(n, h), 0.0), u_shininess);
     }
   }
   frag_colour = vec4(colour, 1.0);
 }
+)";
+
+constexpr const char* kShadowVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_clip_from_model;
+void main() { gl_Position = u_clip_from_model * vec4(a_position, 1.0); }
+)";
+
+constexpr const char* kShadowFragmentShader = R"(#version 330 core
+void main() {}
 )";
 
 constexpr const char* kBackgroundVertexShader = R"(#version 330 core
@@ -375,8 +403,9 @@ struct EglRenderer::Impl {
   struct MeshUniforms {
     GLint clip_from_model, world_from_model, normal_to_world, texture, has_texture, unlit,
         diffuse, specular, shininess, ambient, camera_W, light_count, light_direction_W,
-        light_colour;
+        light_colour, shadows, light_clip_from_world, shadow_map;
   };
+  static constexpr int kShadowMapSize = 2048;
 
   // Declared first: destroyed last, after every GL object below.
   EglContext context;
@@ -384,6 +413,10 @@ struct EglRenderer::Impl {
   std::string gl_description;
   GlProgram mesh_program;
   GlProgram background_program;
+  GlProgram shadow_program;
+  GLint shadow_clip_uniform = -1;
+  GlTexture shadow_map;
+  GlFramebuffer shadow_framebuffer;
   GlVertexArray empty_vao;
   MeshUniforms u{};
   GLint background_texture_uniform = -1;
@@ -415,7 +448,12 @@ struct EglRenderer::Impl {
                      glGetUniformLocation(p, "u_camera_W"),
                      glGetUniformLocation(p, "u_light_count"),
                      glGetUniformLocation(p, "u_light_direction_W"),
-                     glGetUniformLocation(p, "u_light_colour")};
+                     glGetUniformLocation(p, "u_light_colour"),
+                     glGetUniformLocation(p, "u_shadows"),
+                     glGetUniformLocation(p, "u_light_clip_from_world"),
+                     glGetUniformLocation(p, "u_shadow_map")};
+    shadow_program = link_program(kShadowVertexShader, kShadowFragmentShader);
+    shadow_clip_uniform = glGetUniformLocation(shadow_program.get(), "u_clip_from_model");
     background_texture_uniform = glGetUniformLocation(background_program.get(), "u_texture");
     empty_vao = GlVertexArray(gen_vertex_array());
   }
@@ -504,6 +542,82 @@ struct EglRenderer::Impl {
     return models.emplace(model->id, std::move(gpu)).first->second;
   }
 
+  void ensure_shadow_map() {
+    if (shadow_map.get() != 0) return;
+    shadow_map = GlTexture(gen_texture());
+    glBindTexture(GL_TEXTURE_2D, shadow_map.get());
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, kShadowMapSize, kShadowMapSize, 0, GL_DEPTH_COMPONENT,
+                 GL_UNSIGNED_INT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+    GLuint fbo = 0;
+    glGenFramebuffers(1, &fbo);
+    shadow_framebuffer = GlFramebuffer(fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, shadow_map.get(), 0);
+    glDrawBuffer(GL_NONE);
+    glReadBuffer(GL_NONE);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw RenderContextError("GL: shadow-map framebuffer incomplete");
+  }
+
+  /// Orthographic clip-from-world of a directional light, fitted to the bounds of all items.
+  static Eigen::Matrix4d light_clip_from_world(const SceneView& view) {
+    const Eigen::Vector3d d = view.lights.front().direction_W.normalized();
+    const Eigen::Vector3d helper = std::abs(d.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+    Eigen::Matrix3d R_WL;  // light frame: z along the light's travel
+    R_WL.col(2) = d;
+    R_WL.col(0) = helper.cross(d).normalized();
+    R_WL.col(1) = d.cross(R_WL.col(0));
+    Eigen::AlignedBox3d box;
+    for (const DrawItem& item : view.items) {
+      if (!item.model) continue;
+      const Eigen::AlignedBox3d& b = item.model->bounds;
+      for (int c = 0; c < 8; ++c)
+        box.extend(R_WL.transpose() * (item.X_WO * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))));
+    }
+    const Eigen::Vector3d lo = box.min() - Eigen::Vector3d::Constant(0.01);
+    const Eigen::Vector3d hi = box.max() + Eigen::Vector3d::Constant(0.01);
+    Eigen::Matrix4d ortho = Eigen::Matrix4d::Identity();
+    for (int k = 0; k < 3; ++k) {
+      ortho(k, k) = 2.0 / (hi[k] - lo[k]);
+      ortho(k, 3) = -(hi[k] + lo[k]) / (hi[k] - lo[k]);
+    }
+    Eigen::Matrix4d L_from_W = Eigen::Matrix4d::Identity();
+    L_from_W.topLeftCorner<3, 3>() = R_WL.transpose();
+    return ortho * L_from_W;
+  }
+
+  void render_shadow_map(const SceneView& view, const Eigen::Matrix4d& light_clip) {
+    ensure_shadow_map();
+    glBindFramebuffer(GL_FRAMEBUFFER, shadow_framebuffer.get());
+    glViewport(0, 0, kShadowMapSize, kShadowMapSize);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.5F, 2.0F);
+    glUseProgram(shadow_program.get());
+    for (const DrawItem& item : view.items) {
+      if (!item.model) continue;
+      const GpuModel& gpu = upload(item.model);
+      const Eigen::Matrix4f clip = to_float(light_clip * item.X_WO.matrix());
+      glUniformMatrix4fv(shadow_clip_uniform, 1, GL_FALSE, clip.data());
+      for (const GpuMesh& mesh : gpu.meshes) {
+        if (item.model->materials[static_cast<std::size_t>(mesh.material)].unlit) continue;
+        glBindVertexArray(mesh.vao.get());
+        glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+      }
+    }
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glBindVertexArray(0);
+  }
+
   void drop_expired_models() {
     for (auto it = models.begin(); it != models.end();) {
       if (it->second.model.expired())
@@ -519,6 +633,12 @@ struct EglRenderer::Impl {
     drop_expired_models();
     const int W = view.camera.width;
     const int H = view.camera.height;
+    const bool shadows = view.shadows && !view.lights.empty();
+    Eigen::Matrix4d light_clip = Eigen::Matrix4d::Identity();
+    if (shadows) {
+      light_clip = light_clip_from_world(view);
+      render_shadow_map(view, light_clip);
+    }
     ensure_framebuffer(W, H);
     glBindFramebuffer(GL_FRAMEBUFFER, framebuffer.get());
     glViewport(0, 0, W, H);
@@ -569,6 +689,12 @@ struct EglRenderer::Impl {
     glUniform1i(u.light_count, light_count);
     glUniform3fv(u.light_direction_W, 8, directions.data());
     glUniform3fv(u.light_colour, 8, colours.data());
+    glUniform1i(u.shadows, shadows ? 1 : 0);
+    const Eigen::Matrix4f light_clip_f = to_float(light_clip);
+    glUniformMatrix4fv(u.light_clip_from_world, 1, GL_FALSE, light_clip_f.data());
+    glUniform1i(u.shadow_map, 1);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, shadows ? shadow_map.get() : 0);
     glUniform1i(u.texture, 0);
     glActiveTexture(GL_TEXTURE0);
     for (const DrawItem& item : view.items) {

@@ -208,7 +208,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   }
   if (!root.IsMap()) throw SimError(file.string() + ": the scene must be a YAML mapping");
   r.only_keys(root, "", {"seed", "physics", "table", "objects", "occluders", "camera", "lights", "ambient",
-                         "background", "noise"});
+                         "background", "noise", "shadows"});
   SceneDescription s;
   s.file = file;
   if (root["seed"]) s.seed = static_cast<std::uint64_t>(r.number_in(root, "", "seed", 0, 0, 1e15));
@@ -364,6 +364,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
     s.lights.push_back(SceneLight{});
   }
 
+  s.shadows = r.boolean(root, "", "shadows", false);
   if (root["ambient"]) s.ambient = r.colour(root["ambient"], "ambient");
   if (const YAML::Node b = root["background"]) {
     r.only_keys(b, "background", {"colour", "texture"});
@@ -435,6 +436,7 @@ SceneView make_scene_view(const SceneDescription& scene, const World& world, std
   view.ambient = scene.ambient;
   view.background_colour = scene.background_colour;
   view.background_texture = scene.background_texture;
+  view.shadows = scene.shadows;
   view.noise_sigma = scene.noise_sigma;
   view.noise_seed = scene.seed + frame_index;
   return view;

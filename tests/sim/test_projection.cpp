@@ -2,7 +2,10 @@
 #include "siftservo/sim/renderer.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include <filesystem>
 
 #include <cmath>
 #include <memory>
@@ -183,6 +186,45 @@ TEST_F(RenderTest, ImageIsTopDownAndNotMirrored) {
   ASSERT_LT(expected.y(), 60);
   const cv::Vec3b p = image.at<cv::Vec3b>(static_cast<int>(expected.y()), static_cast<int>(expected.x()));
   EXPECT_EQ(p, cv::Vec3b(0, 0, 255));  // BGR red
+}
+
+}  // namespace
+}  // namespace siftservo::sim
+
+namespace siftservo::sim {
+namespace {
+
+// With shadows on, the table behind a box (as seen from the light) darkens; elsewhere nothing
+// changes much.
+TEST(Shadows, BoxCastsShadowOnPlane) {
+  EglRenderer renderer;
+  SceneView view;
+  view.camera = PinholeCamera::centred(160, 120, 120.0);
+  view.X_WC = pose_from_xyz_rpy(0, 0, 1.0, M_PI, 0, 0);  // looking down
+  Light light;
+  light.direction_W = Eigen::Vector3d(1.0, 0.0, -1.0).normalized();  // travels towards +x
+  light.intensity = 0.8;
+  view.lights = {light};
+  view.ambient = Eigen::Vector3d::Constant(0.2);
+  Material grey;
+  grey.specular = Eigen::Vector3f::Zero();
+  view.items.push_back({make_box_model({1.0, 1.0, 0.02}, grey), pose_from_xyz_rpy(0, 0, -0.01, 0, 0, 0)});
+  view.items.push_back({make_box_model({0.1, 0.1, 0.2}, grey), pose_from_xyz_rpy(0, 0, 0.1, 0, 0, 0)});
+  const cv::Mat lit = renderer.render(view);
+  view.shadows = true;
+  const cv::Mat shadowed = renderer.render(view);
+  cv::imwrite((std::filesystem::path(SIFTSERVO_BINARY_DIR) / "shadow_test.png").string(), shadowed);
+  // World point (0.15, 0, 0) lies in the shadow (down-light of the box, +x); (-0.15, 0, 0) does not.
+  const auto px = [&](double x_W) {
+    const Eigen::Vector3d p_C = view.X_WC.inverse() * Eigen::Vector3d(x_W, 0.0, 0.0);
+    const Eigen::Vector2d uv = *view.camera.project(p_C);
+    return cv::Point(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
+  };
+  const double in_shadow_lit = lit.at<cv::Vec3b>(px(0.15))[1];
+  const double in_shadow = shadowed.at<cv::Vec3b>(px(0.15))[1];
+  const double outside = shadowed.at<cv::Vec3b>(px(-0.15))[1];
+  EXPECT_LT(in_shadow, 0.5 * in_shadow_lit);
+  EXPECT_NEAR(outside, lit.at<cv::Vec3b>(px(-0.15))[1], 2.0);
 }
 
 }  // namespace

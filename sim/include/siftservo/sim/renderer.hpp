@@ -42,6 +42,7 @@ struct SceneView {
   Eigen::Vector3d ambient{0.35, 0.35, 0.35};  ///< RGB ambient term, multiplies the albedo
   cv::Vec3b background_colour{40, 40, 40};    ///< BGR, used where nothing is drawn
   cv::Mat background_texture;  ///< 8-bit BGR, stretched over the whole image; empty for none
+  bool shadows = false;        ///< shadows cast by the first light (a shadow map)
   double noise_sigma = 0.0;    ///< Gaussian pixel noise, standard deviation in grey levels
   std::uint64_t noise_seed = 0;  ///< same seed, same noise
 };
@@ -63,7 +64,8 @@ class Renderer {
 };
 
 /// Headless OpenGL renderer: EGL device platform first, Mesa surfaceless second; OpenGL 3.3+
-/// core profile, one FBO per image size, Phong shading with textures, glReadPixels readback.
+/// core profile, one FBO per image size, Phong shading with textures, optional shadow map for
+/// the first light, glReadPixels readback.
 /// Models are uploaded on first use and cached per Model::id while the model lives.
 class EglRenderer final : public Renderer {
  public:

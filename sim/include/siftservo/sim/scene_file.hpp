@@ -37,6 +37,7 @@ struct SceneDescription {
   Eigen::Vector3d ambient{0.35, 0.35, 0.35};
   cv::Vec3b background_colour{40, 40, 40};  ///< BGR
   cv::Mat background_texture;
+  bool shadows = false;      ///< the first light casts shadows
   double noise_sigma = 0.0;  ///< grey levels
   double settle_time = 0.0;  ///< [s] simulated before the first frame is taken
 };
