@@ -42,6 +42,7 @@ add_subdirectory(app)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+add_subdirectory(eval)
 
 if(SIFTSERVO_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,33 @@
+# eval: the evaluation programs that reproduce the paper's measurements on rendered frames
+# (docs/report.md). Needs the simulator; the ViSP baseline is built only when ViSP is found.
+if(NOT TARGET sim)
+  message(STATUS "eval: sim target missing, evaluation not built")
+  return()
+endif()
+find_package(yaml-cpp REQUIRED)
+add_library(siftservo_eval STATIC src/rig.cpp src/plot.cpp src/experiments.cpp src/stats.cpp)
+target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(siftservo_eval PUBLIC servo synth sim yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
+
+find_package(VISP QUIET COMPONENTS visp_core visp_vs visp_visual_features)
+if(VISP_FOUND)
+  message(STATUS "eval: ViSP ${VISP_VERSION} found, building the ViSP baseline")
+  # ViSP 3.5's headers are not valid C++20: only visp_law.cpp sees them, compiled as C++17.
+  add_library(siftservo_visp_law STATIC src/visp_law.cpp)
+  set_target_properties(siftservo_visp_law PROPERTIES CXX_STANDARD 17)
+  target_include_directories(siftservo_visp_law SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+  target_link_libraries(siftservo_visp_law PRIVATE ${VISP_LIBRARIES})
+  target_sources(siftservo_eval PRIVATE src/visp_baseline.cpp)
+  target_link_libraries(siftservo_eval PRIVATE siftservo_visp_law)
+  target_compile_definitions(siftservo_eval PUBLIC SIFTSERVO_HAVE_VISP=1
+    PRIVATE SIFTSERVO_VISP_VERSION="${VISP_VERSION}")
+else()
+  message(STATUS "eval: ViSP not found, the ViSP baseline is not built")
+  target_sources(siftservo_eval PRIVATE src/visp_missing.cpp)
+endif()
+
+add_executable(siftservo-eval src/main.cpp)
+# VISPConfig.cmake sets CMAKE_CXX_STANDARD for the rest of this folder: keep the project's standard.
+set_target_properties(siftservo-eval PROPERTIES CXX_STANDARD 20)
+target_link_libraries(siftservo-eval PRIVATE siftservo_eval siftservo_warnings)
+target_compile_definitions(siftservo-eval PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,37 @@
+# Parameters of siftservo-eval (docs/report.md). `--quick` applies the `quick:` overrides.
+seed: 1
+rig:
+  asset: book          # the generated asset whose top face is the planar target
+  width: 320
+  height: 240
+  focal: 300           # px
+  z_ref_mm: 130        # the paper's reference distance
+  noise_sigma: 1.0     # grey levels
+  verification_views: 8
+gain: 0.25             # share of each feature error removed per step
+iterations: 150
+gamma_steps: 128       # Fig. 3: -pi..pi in steps of pi/64
+table1_tilts_deg: [0, 5, 10, 15, 20, 25, 30]
+table1_rolls: 32
+distances_mm: [80, 100, 130, 160, 200, 250, 300]
+depth_tilts_deg: [0, 10, 20, 30]
+tilt_sweep_deg: [0, 10, 20, 30, 40, 50, 60]
+domain_starts: 200
+domain_translation_mm: 100
+domain_tilt_deg: 45
+domain_roll_deg: 180
+hidden_shares: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+total_occlusion_lengths: [0, 5, 10, 20, 30, 40]
+compute_frames: 30
+quick:
+  gamma_steps: 32
+  table1_rolls: 8
+  table1_tilts_deg: [0, 15, 30]
+  distances_mm: [100, 130, 200]
+  depth_tilts_deg: [0, 20]
+  tilt_sweep_deg: [0, 30, 60]
+  domain_starts: 6
+  hidden_shares: [0.0, 0.5, 0.8]
+  total_occlusion_lengths: [0, 20, 40]
+  iterations: 100
+  compute_frames: 10

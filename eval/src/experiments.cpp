@@ -1,0 +1,692 @@
+#include "experiments.hpp"
+
+#include "plot.hpp"
+#include "stats.hpp"
+#include "visp_baseline.hpp"
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/moments.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <opencv2/core/utility.hpp>
+
+#include <atomic>
+#include <functional>
+#include <set>
+#include <tuple>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace siftservo::eval {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180.0;
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+servo::ControllerOptions controller_options(const Params& p, const std::string& name) {
+  servo::ControllerOptions o;
+  o.kind = servo::parse_controller(name).value_or(servo::ControllerKind::kPoint);
+  o.gains.setConstant(p.gain);
+  return o;
+}
+
+TwistFunction make_controller(const Rig& rig, const Params& p, const std::string& name) {
+  if (name == "visp") return make_visp_controller(rig.model(), p.gain, servo::ControllerOptions{}.saturation);
+  return rig.controller(controller_options(p, name));
+}
+
+// Runs fn(index, rig) for index in [0, n) over `jobs` threads; each thread owns a renderer and a rig
+// (renderers are not thread-safe). Results must be stored by index: the order of work is free.
+void parallel_for(int n, const RunContext& ctx, const RigOptions& rig_options,
+                  const std::function<void(int, Rig&)>& fn) {
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::mutex print;
+  auto worker = [&]() {
+    cv::setNumThreads(1);
+    sim::EglRenderer renderer;
+    Rig rig(rig_options, renderer);
+    for (int i = next++; i < n; i = next++) {
+      fn(i, rig);
+      const int d = ++done;
+      if (ctx.progress && (d % 10 == 0 || d == n)) {
+        std::lock_guard<std::mutex> lock(print);
+        std::fprintf(stderr, "  %d/%d\n", d, n);
+      }
+    }
+  };
+  const int jobs = std::max(1, std::min(ctx.jobs, n));
+  if (jobs == 1) {
+    worker();
+    return;
+  }
+  std::vector<std::thread> threads;
+  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+}
+
+std::ofstream open_csv(const std::filesystem::path& file, const std::string& header) {
+  std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+  out << header << "\n";
+  out.precision(9);
+  return out;
+}
+
+// The rotation estimate Delta f_gamma (eq 4) of a rendered view against the reference model.
+struct GammaEstimate {
+  bool ok = false;
+  double delta = 0.0;
+  int matched = 0;
+};
+GammaEstimate estimate_gamma(Rig& rig, const Eigen::Isometry3d& X_RC, std::uint64_t frame) {
+  const servo::KeypointSet cur = rig.extract(rig.render(X_RC, {}, frame));
+  const servo::MatchResult m = rig.match(cur);
+  GammaEstimate g;
+  g.matched = static_cast<int>(m.matches.size());
+  if (m.matches.empty()) return g;
+  const servo::Moments mo = servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches,
+                                                   rig.model().z_ref);
+  g.ok = mo.valid[static_cast<int>(servo::Feature::kGamma)];
+  g.delta = mo.delta_gamma;
+  return g;
+}
+
+// Camera on the reference view sphere: orbit about the face centre by `tilt` about the reference
+// camera x axis (the face tilts by `tilt` to the image plane), at distance d, rolled by `roll`.
+Eigen::Isometry3d orbit(double z_ref, double d, double tilt, double roll) {
+  Eigen::Isometry3d X_RF = Eigen::Isometry3d::Identity();  // face centre in the reference camera
+  X_RF.translation() = Eigen::Vector3d(0, 0, z_ref);
+  Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
+  X_FC.linear() = servo::rotation_x(tilt) * servo::rotation_z(roll);
+  X_FC.translation() = servo::rotation_x(tilt) * Eigen::Vector3d(0, 0, -d);
+  return X_RF * X_FC;
+}
+
+}  // namespace
+
+Params load_params(const std::filesystem::path& file, bool quick) {
+  Params p;
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  auto apply = [&](const YAML::Node& n) {
+    auto get = [&](const char* key, auto& value) {
+      if (n[key]) value = n[key].as<std::remove_reference_t<decltype(value)>>();
+    };
+    if (n["rig"]) {
+      const YAML::Node r = n["rig"];
+      if (r["asset"]) p.rig.asset = r["asset"].as<std::string>();
+      if (r["width"]) p.rig.width = r["width"].as<int>();
+      if (r["height"]) p.rig.height = r["height"].as<int>();
+      if (r["focal"]) p.rig.focal = r["focal"].as<double>();
+      if (r["z_ref_mm"]) p.rig.z_ref = r["z_ref_mm"].as<double>() / 1000.0;
+      if (r["noise_sigma"]) p.rig.noise_sigma = r["noise_sigma"].as<double>();
+      if (r["verification_views"]) p.rig.verification_views = r["verification_views"].as<int>();
+    }
+    get("gain", p.gain);
+    get("iterations", p.iterations);
+    get("gamma_steps", p.gamma_steps);
+    get("table1_tilts_deg", p.table1_tilts_deg);
+    get("table1_rolls", p.table1_rolls);
+    get("distances_mm", p.distances_mm);
+    get("depth_tilts_deg", p.depth_tilts_deg);
+    get("tilt_sweep_deg", p.tilt_sweep_deg);
+    get("domain_starts", p.domain_starts);
+    get("domain_translation_mm", p.domain_translation_mm);
+    get("domain_tilt_deg", p.domain_tilt_deg);
+    get("domain_roll_deg", p.domain_roll_deg);
+    get("hidden_shares", p.hidden_shares);
+    get("total_occlusion_lengths", p.total_occlusion_lengths);
+    get("compute_frames", p.compute_frames);
+    get("seed", p.seed);
+  };
+  try {
+    apply(root);
+    if (quick && root["quick"]) apply(root["quick"]);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  p.rig.seed = p.seed;
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_gamma(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  // Fig. 3: rotation about the optical axis over -pi..pi.
+  const int n = p.gamma_steps;
+  std::vector<double> gamma(static_cast<std::size_t>(n)), error(static_cast<std::size_t>(n), NAN);
+  std::vector<int> matched(static_cast<std::size_t>(n), 0);
+  parallel_for(n, ctx, p.rig, [&](int i, Rig& rig) {
+    const double g = -kPi + 2.0 * kPi * i / n;
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = servo::rotation_z(g);
+    const GammaEstimate e = estimate_gamma(rig, X, static_cast<std::uint64_t>(i + 1));
+    gamma[static_cast<std::size_t>(i)] = g;
+    matched[static_cast<std::size_t>(i)] = e.matched;
+    if (e.ok) error[static_cast<std::size_t>(i)] = servo::wrap_angle(e.delta - g) / kDeg;
+  });
+  auto csv = open_csv(ctx.out / "gamma_rotation.csv", "gamma_deg,error_deg,matched");
+  std::vector<double> abs_error, gdeg;
+  int failed = 0;
+  for (int i = 0; i < n; ++i) {
+    csv << gamma[static_cast<std::size_t>(i)] / kDeg << ',' << error[static_cast<std::size_t>(i)] << ','
+        << matched[static_cast<std::size_t>(i)] << '\n';
+    gdeg.push_back(gamma[static_cast<std::size_t>(i)] / kDeg);
+    if (std::isfinite(error[static_cast<std::size_t>(i)])) abs_error.push_back(std::abs(error[static_cast<std::size_t>(i)]));
+    else ++failed;
+  }
+  const Summary s = summarize(error);
+  const Summary a = summarize(abs_error);
+  plot({{"error", gdeg, error, false}}, {"Fig. 3: error of the gamma estimate", "camera rotation gamma [deg]", "error [deg]"},
+       ctx.out / "fig3_gamma_error.png");
+  md << "## 1. Rotation estimate over a full turn (Fig. 3)\n\n"
+     << "Camera at the reference pose rolled about its optical axis from -180 deg to 180 deg in steps of "
+     << fmt("%.2f", 360.0 / n) << " deg (" << n << " views); Delta f_gamma (eq 4) of the matched features "
+     << "against the roll.\n\n"
+     << "| | mean abs error | std | max abs | views without estimate |\n|---|---|---|---|---|\n"
+     << "| siftservo | " << fmt("%.2f", a.mean) << " deg | " << fmt("%.2f", s.stddev) << " deg | "
+     << fmt("%.2f", a.max) << " deg | " << failed << " |\n"
+     << "| paper | 0.52 deg | 0.4 deg | 1.3 deg | |\n\n![Fig. 3](report/fig3_gamma_error.png)\n\n";
+
+  // Table I: the same error against a tilt of the view.
+  const int rolls = p.table1_rolls;
+  const int tilts = static_cast<int>(p.table1_tilts_deg.size());
+  std::vector<double> terr(static_cast<std::size_t>(tilts * rolls), NAN);
+  parallel_for(tilts * rolls, ctx, p.rig, [&](int i, Rig& rig) {
+    const double tilt = p.table1_tilts_deg[static_cast<std::size_t>(i / rolls)] * kDeg;
+    const double g = -kPi + 2.0 * kPi * (i % rolls) / rolls;
+    const GammaEstimate e = estimate_gamma(rig, orbit(p.rig.z_ref, p.rig.z_ref, tilt, g), static_cast<std::uint64_t>(i + 7));
+    if (e.ok) terr[static_cast<std::size_t>(i)] = servo::wrap_angle(e.delta - g) / kDeg;
+  });
+  auto csv1 = open_csv(ctx.out / "table1_gamma_tilt.csv", "tilt_deg,mean_abs_error_deg,std_deg,max_abs_deg,views");
+  md << "## 2. Rotation estimate against a tilt of the view (Table I)\n\n"
+     << "The camera orbits the object centre by a tilt alpha about its x axis and is rolled over " << rolls
+     << " angles in -180..180 deg at each tilt.\n\n| alpha [deg] |";
+  for (double t : p.table1_tilts_deg) md << ' ' << t << " |";
+  md << "\n|---|";
+  for (int t = 0; t < tilts; ++t) md << "---|";
+  std::string row_abs = "\n| siftservo mean abs [deg] |", row_std = "\n| siftservo std [deg] |";
+  for (int t = 0; t < tilts; ++t) {
+    std::vector<double> e(terr.begin() + t * rolls, terr.begin() + (t + 1) * rolls);
+    std::vector<double> ab;
+    for (double x : e) if (std::isfinite(x)) ab.push_back(std::abs(x));
+    const Summary se = summarize(e);
+    const Summary sa = summarize(ab);
+    csv1 << p.table1_tilts_deg[static_cast<std::size_t>(t)] << ',' << sa.mean << ',' << se.stddev << ',' << sa.max << ','
+         << sa.n << '\n';
+    row_abs.append(" ").append(fmt("%.2f", sa.mean)).append(" |");
+    row_std.append(" ").append(fmt("%.2f", se.stddev)).append(" |");
+  }
+  md << row_abs << row_std
+     << "\n| paper mean abs [deg] (0..30) | 0.52 | 0.26 | 0.36 | 1.05 | 0.88 | 0.92 | 1.13 |"
+     << "\n| paper sigma [deg] (0..30) | 1.13 | 1.50 | 1.10 | 2.60 | 3.11 | 3.44 | 4.59 |\n\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_scale_depth(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  const int nd = static_cast<int>(p.distances_mm.size());
+  const int nt = static_cast<int>(p.depth_tilts_deg.size());
+  std::vector<double> ratio(static_cast<std::size_t>(nd * nt), NAN), zest(static_cast<std::size_t>(nd * nt), NAN);
+  std::vector<int> matched(static_cast<std::size_t>(nd * nt), 0);
+  parallel_for(nd * nt, ctx, p.rig, [&](int i, Rig& rig) {
+    const double d = p.distances_mm[static_cast<std::size_t>(i % nd)] / 1000.0;
+    const double tilt = p.depth_tilts_deg[static_cast<std::size_t>(i / nd)] * kDeg;
+    const servo::KeypointSet cur = rig.extract(rig.render(orbit(p.rig.z_ref, d, tilt, 0.0), {}, static_cast<std::uint64_t>(i + 3)));
+    const servo::MatchResult m = rig.match(cur);
+    matched[static_cast<std::size_t>(i)] = static_cast<int>(m.matches.size());
+    if (m.matches.empty()) return;
+    const servo::Moments mo = servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches, p.rig.z_ref);
+    ratio[static_cast<std::size_t>(i)] = mo.current.f_z_sigma / mo.reference.f_z_sigma;
+    zest[static_cast<std::size_t>(i)] = mo.depth_estimate;
+  });
+  auto csv = open_csv(ctx.out / "scale_depth.csv", "tilt_deg,distance_mm,matched,sigma_ratio,k_over_z,depth_estimate_mm,depth_error_mm");
+  std::vector<Series> fig4, fig5;
+  Series law{"K/z law", {}, {}, false};
+  for (int t = 0; t < nt; ++t) {
+    Series s4{"tilt " + fmt("%.0f", p.depth_tilts_deg[static_cast<std::size_t>(t)]) + " deg", {}, {}, true};
+    Series s5{s4.label, {}, {}, false};
+    for (int k = 0; k < nd; ++k) {
+      const auto i = static_cast<std::size_t>(t * nd + k);
+      const double d = p.distances_mm[static_cast<std::size_t>(k)];
+      const double err = 1000.0 * zest[i] - d;
+      csv << p.depth_tilts_deg[static_cast<std::size_t>(t)] << ',' << d << ',' << matched[i] << ',' << ratio[i] << ','
+          << 1000.0 * p.rig.z_ref / d << ',' << 1000.0 * zest[i] << ',' << err << '\n';
+      s4.x.push_back(d);
+      s4.y.push_back(ratio[i]);
+      s5.x.push_back(d);
+      s5.y.push_back(err);
+      if (t == 0) {
+        law.x.push_back(d);
+        law.y.push_back(1000.0 * p.rig.z_ref / d);
+      }
+    }
+    fig4.push_back(s4);
+    fig5.push_back(s5);
+  }
+  fig4.insert(fig4.begin(), law);
+  plot(fig4, {"Fig. 4: mean SIFT scale against distance", "distance [mm]", "sigma / sigma_ref"}, ctx.out / "fig4_scale.png");
+  plot(fig5, {"Fig. 5: error of the depth estimate (eq 9)", "distance [mm]", "error [mm]"}, ctx.out / "fig5_depth_error.png");
+  md << "## 3. Scale against distance (Fig. 4) and the depth estimate (Fig. 5)\n\n"
+     << "Reference at " << 1000.0 * p.rig.z_ref << " mm. The mean scale ratio of the matched features follows "
+     << "K/z; eq 9 recovers the distance. Depth error [mm] by distance and tilt:\n\n| distance [mm] |";
+  for (double d : p.distances_mm) md << ' ' << d << " |";
+  md << "\n|---|";
+  for (int k = 0; k < nd; ++k) md << "---|";
+  for (int t = 0; t < nt; ++t) {
+    md << "\n| tilt " << p.depth_tilts_deg[static_cast<std::size_t>(t)] << " deg |";
+    for (int k = 0; k < nd; ++k) {
+      const auto i = static_cast<std::size_t>(t * nd + k);
+      md << ' ' << (std::isfinite(zest[i]) ? fmt("%.1f", 1000.0 * zest[i] - p.distances_mm[static_cast<std::size_t>(k)]) : std::string("-"))
+         << " |";
+    }
+  }
+  md << "\n\n![Fig. 4](report/fig4_scale.png)\n![Fig. 5](report/fig5_depth_error.png)\n\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_trajectories(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  const std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
+  std::vector<EpisodeResult> results(names.size());
+  parallel_for(static_cast<int>(names.size()), ctx, p.rig, [&](int i, Rig& rig) {
+    EpisodeOptions eo;
+    eo.max_iterations = p.iterations;
+    results[static_cast<std::size_t>(i)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(i)]));
+  });
+  md << "## 4. Servoing from the paper's start (Figs. 7 to 10)\n\n"
+     << "Start dx = -50 mm, dy = -60 mm, dz = +50 mm (farther), dalpha = 23 deg, dgamma = -60 deg; reference "
+     << "130 mm; gain " << p.gain << " per step; rendered 320x240 frames with " << p.rig.noise_sigma
+     << " grey levels of noise.\n\n| controller | iterations | to 1 mm / 0.5 deg | x [mm] | y [mm] | z [mm] | alpha [deg] | "
+        "beta [deg] | gamma [deg] | min matched |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const EpisodeResult& r = results[c];
+    const auto& e = r.final_error;
+    md << "| " << names[c] << " | " << r.iterations << " | " << r.iterations_to_tolerance << " | " << fmt("%.2f", e.x_mm) << " | "
+       << fmt("%.2f", e.y_mm) << " | " << fmt("%.2f", e.z_mm) << " | " << fmt("%.2f", e.alpha_deg) << " | "
+       << fmt("%.2f", e.beta_deg) << " | " << fmt("%.2f", e.gamma_deg) << " | " << r.min_matched << " |\n";
+    auto csv = open_csv(ctx.out / ("trajectory_" + names[c] + ".csv"),
+                        "iteration,matched,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma");
+    Series ex{"e_x [px]", {}, {}, false}, ey{"e_y [px]", {}, {}, false}, ez{"e_z [px]", {}, {}, false},
+        ea{"e_alpha/100 [px^2]", {}, {}, false}, eb{"e_beta/100 [px^2]", {}, {}, false}, eg{"e_gamma [deg]", {}, {}, false};
+    Series tx{"x [mm]", {}, {}, false}, tyy{"y [mm]", {}, {}, false}, tz{"z [mm]", {}, {}, false},
+        ta{"alpha [deg]", {}, {}, false}, tb{"beta [deg]", {}, {}, false}, tg{"gamma [deg]", {}, {}, false};
+    for (const IterationLog& it : r.log) {
+      csv << it.iteration << ',' << it.matched << ',' << it.task.x_mm << ',' << it.task.y_mm << ',' << it.task.z_mm << ','
+          << it.task.alpha_deg << ',' << it.task.beta_deg << ',' << it.task.gamma_deg;
+      for (int k = 0; k < 6; ++k) csv << ',' << it.feature_error(k);
+      csv << '\n';
+      const double x = it.iteration;
+      for (Series* s : {&ex, &ey, &ez, &ea, &eb, &eg, &tx, &tyy, &tz, &ta, &tb, &tg}) s->x.push_back(x);
+      ex.y.push_back(it.feature_error(0));
+      ey.y.push_back(it.feature_error(1));
+      ez.y.push_back(it.feature_error(2));
+      ea.y.push_back(it.feature_error(3) / 100.0);
+      eb.y.push_back(it.feature_error(4) / 100.0);
+      eg.y.push_back(it.feature_error(5) / kDeg);
+      tx.y.push_back(it.task.x_mm);
+      tyy.y.push_back(it.task.y_mm);
+      tz.y.push_back(it.task.z_mm);
+      ta.y.push_back(it.task.alpha_deg);
+      tb.y.push_back(it.task.beta_deg);
+      tg.y.push_back(it.task.gamma_deg);
+    }
+    plot({ex, ey, ez, ea, eb, eg}, {"Image-space error, " + names[c] + " controller", "iteration", "feature error"},
+         ctx.out / ("image_error_" + names[c] + ".png"));
+    plot({tx, tyy, tz, ta, tb, tg}, {"Task-space error, " + names[c] + " controller", "iteration", "error [mm, deg]"},
+         ctx.out / ("task_error_" + names[c] + ".png"));
+  }
+  md << "| paper, exact Jacobian (KATANA, 150 it.) | 150 | | 0.75 | 1.2 | 0.5 | 0.65 | - | 1.5 | |\n"
+     << "| paper, decoupled (KATANA) | | | 0.15 | 1 | 1 | 0.2 | - | 1.5 | |\n\n"
+     << "Image-space error: the feature errors e = f - f^ that drive each axis (f_z is f_z_d for the exact "
+        "Jacobian controller, f_z_sigma for the others; e_gamma = -Delta f_gamma).\n\n"
+     << "![Fig. 7](report/image_error_jacobian.png)\n![Fig. 8](report/task_error_jacobian.png)\n"
+     << "![Fig. 9](report/image_error_decoupled.png)\n![Fig. 10](report/task_error_decoupled.png)\n\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_tilt(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  const std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
+  const int nt = static_cast<int>(p.tilt_sweep_deg.size());
+  const int nc = static_cast<int>(names.size());
+  std::vector<EpisodeResult> results(static_cast<std::size_t>(nt * nc));
+  std::vector<int> model_size(static_cast<std::size_t>(nt), 0);
+  // One rig per tilt (the reference model is taught at the tilted reference).
+  for (int t = 0; t < nt; ++t) {
+    RigOptions ro = p.rig;
+    ro.tilt = p.tilt_sweep_deg[static_cast<std::size_t>(t)] * kDeg;
+    parallel_for(nc, ctx, ro, [&](int c, Rig& rig) {
+      EpisodeOptions eo;
+      eo.max_iterations = p.iterations;
+      eo.keep_log = false;
+      results[static_cast<std::size_t>(t * nc + c)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(c)]));
+      model_size[static_cast<std::size_t>(t)] = static_cast<int>(rig.model().features.size());
+    });
+  }
+  auto csv = open_csv(ctx.out / "tilt.csv", "tilt_deg,controller,model_features,success,iterations,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,failure");
+  md << "## 5. Tilted reference plane\n\nThe object face tilted to the reference image plane; start as in part 4. "
+        "Entries: iterations to 1 mm / 0.5 deg, or 'no' (final error above it).\n\n| tilt [deg] | model features |";
+  for (const auto& n : names) md << ' ' << n << " |";
+  md << "\n|---|---|";
+  for (int c = 0; c < nc; ++c) md << "---|";
+  for (int t = 0; t < nt; ++t) {
+    md << "\n| " << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << " | " << model_size[static_cast<std::size_t>(t)] << " |";
+    for (int c = 0; c < nc; ++c) {
+      const EpisodeResult& r = results[static_cast<std::size_t>(t * nc + c)];
+      const auto& e = r.final_error;
+      csv << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << ',' << names[static_cast<std::size_t>(c)] << ','
+          << model_size[static_cast<std::size_t>(t)] << ',' << r.success << ',' << r.iterations << ',' << e.x_mm << ','
+          << e.y_mm << ',' << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ",\"" << r.failure << "\"\n";
+      md << ' ' << (r.success ? std::to_string(r.iterations_to_tolerance) : std::string("no")) << " |";
+    }
+  }
+  md << "\n\nThe paper reports the exact-Jacobian controller failing beyond 30 deg and the decoupled one "
+        "converging for tilted planes.\n\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+struct DomainRow {
+  int start = 0;
+  std::string controller;
+  double start_pose[6] = {};
+  EpisodeResult result;
+};
+
+// Seeded random start `i`: translation within +-T per axis (dz >= -60 mm so the camera stays in
+// front of the object), tilt within +-A about x and y, roll within +-R.
+void domain_start(const Params& p, int i, double out[6]) {
+  std::mt19937_64 rng(p.seed * 7919ULL + static_cast<std::uint64_t>(i));
+  auto u = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0));
+  };
+  const double t = p.domain_translation_mm / 1000.0;
+  out[0] = u(-t, t);
+  out[1] = u(-t, t);
+  out[2] = u(std::max(-t, -0.06), t);
+  out[3] = u(-p.domain_tilt_deg, p.domain_tilt_deg) * kDeg;
+  out[4] = u(-p.domain_tilt_deg, p.domain_tilt_deg) * kDeg;
+  out[5] = u(-p.domain_roll_deg, p.domain_roll_deg) * kDeg;
+}
+
+std::string domain_csv_header() {
+  return "start,controller,dx_mm,dy_mm,dz_mm,da_deg,db_deg,dg_deg,success,iterations,iterations_to_tolerance,"
+         "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure";
+}
+
+}  // namespace
+
+std::string experiment_domain(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
+  if (visp_available()) names.push_back("visp");
+  // This shard's starts, every controller on each.
+  std::vector<int> starts;
+  for (int i = 0; i < p.domain_starts; ++i)
+    if (i % ctx.shards == ctx.shard) starts.push_back(i);
+  const int nc = static_cast<int>(names.size());
+  std::vector<DomainRow> rows(starts.size() * static_cast<std::size_t>(nc));
+  parallel_for(static_cast<int>(rows.size()), ctx, p.rig, [&](int k, Rig& rig) {
+    DomainRow& row = rows[static_cast<std::size_t>(k)];
+    row.start = starts[static_cast<std::size_t>(k / nc)];
+    row.controller = names[static_cast<std::size_t>(k % nc)];
+    EpisodeOptions eo;
+    domain_start(p, row.start, eo.start);
+    std::copy(eo.start, eo.start + 6, row.start_pose);
+    eo.max_iterations = p.iterations;
+    eo.keep_log = false;
+    row.result = rig.run(eo, make_controller(rig, p, row.controller));
+  });
+  const std::string file = ctx.shards > 1 ? "domain-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv"
+                                          : "domain-shard-0-of-1.csv";
+  auto csv = open_csv(ctx.out / file, domain_csv_header());
+  for (const DomainRow& row : rows) {
+    const auto& r = row.result;
+    const auto& e = r.final_error;
+    csv << row.start << ',' << row.controller;
+    for (int k = 0; k < 3; ++k) csv << ',' << 1000.0 * row.start_pose[k];
+    for (int k = 3; k < 6; ++k) csv << ',' << row.start_pose[k] / kDeg;
+    csv << ',' << r.success << ',' << r.iterations << ',' << r.iterations_to_tolerance << ',' << e.x_mm << ',' << e.y_mm << ','
+        << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ',' << r.path_length_mm << ','
+        << r.straight_line_mm << ',' << r.min_matched << ",\"" << r.failure << "\"\n";
+  }
+  csv.close();
+  return ctx.shards > 1 ? std::string() : merge_domain(ctx);
+}
+
+std::string merge_domain(const RunContext& ctx) {
+  // Read every shard file in the folder.
+  struct Row {
+    std::string controller;
+    bool success;
+    int iterations;
+    double max_mm, max_deg, path, straight;
+    int start;
+  };
+  std::vector<Row> rows;
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(ctx.out))
+    if (entry.path().filename().string().rfind("domain-shard-", 0) == 0) files.insert(entry.path().string());
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      std::string c;
+      while (std::getline(ss, c, ',')) cells.push_back(c);
+      if (cells.size() < 21) continue;
+      Row r;
+      r.start = std::stoi(cells[0]);
+      r.controller = cells[1];
+      r.success = cells[8] == "1";
+      r.iterations = std::stoi(cells[10]);
+      r.max_mm = std::max({std::abs(std::stod(cells[11])), std::abs(std::stod(cells[12])), std::abs(std::stod(cells[13]))});
+      r.max_deg = std::max({std::abs(std::stod(cells[14])), std::abs(std::stod(cells[15])), std::abs(std::stod(cells[16]))});
+      r.path = std::stod(cells[17]);
+      r.straight = std::stod(cells[18]);
+      rows.push_back(r);
+    }
+  }
+  std::set<int> start_ids;
+  for (const Row& r : rows) start_ids.insert(r.start);
+  std::ostringstream md;
+  md << "## 6. Convergence domain, and 8. the ViSP baseline\n\n" << start_ids.size()
+     << " seeded random starts (translation up to +-" << ctx.params.domain_translation_mm
+     << " mm per axis, dz >= -60 mm; tilts up to +-" << ctx.params.domain_tilt_deg << " deg about x and y; roll up to +-"
+     << ctx.params.domain_roll_deg << " deg), the same starts for every controller; success: final task error within "
+     << "1 mm and 0.5 deg. Iterations: to 1 mm / 0.5 deg, over the successful runs. Path: camera path length over the "
+        "straight line, successful runs.\n\n"
+     << "| controller | runs | success rate | iterations median | iterations p90 | final error median [mm / deg] | "
+        "path / straight median |\n|---|---|---|---|---|---|---|\n";
+  const std::vector<std::string> order{"jacobian", "decoupled", "weighted", "point", "visp"};
+  for (const auto& name : order) {
+    std::vector<double> it, mm, deg, ratio;
+    int n = 0, ok = 0;
+    for (const Row& r : rows) {
+      if (r.controller != name) continue;
+      ++n;
+      if (!r.success) continue;
+      ++ok;
+      it.push_back(r.iterations);
+      mm.push_back(r.max_mm);
+      deg.push_back(r.max_deg);
+      if (r.straight > 0) ratio.push_back(r.path / r.straight);
+    }
+    if (n == 0) {
+      if (name == "visp") md << "| visp | - | not built: ViSP was not found at configure time | | | | |\n";
+      continue;
+    }
+    md << "| " << name << (name == "visp" ? " (ViSP " + visp_version() + " vpServo + vpFeaturePoint)" : std::string()) << " | " << n
+       << " | " << fmt("%.1f", 100.0 * ok / n) << " % | " << fmt("%.0f", percentile(it, 50)) << " | "
+       << fmt("%.0f", percentile(it, 90)) << " | " << fmt("%.2f", percentile(mm, 50)) << " / " << fmt("%.2f", percentile(deg, 50))
+       << " | " << fmt("%.2f", percentile(ratio, 50)) << " |\n";
+  }
+  md << "\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_occlusion(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  const std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
+  const int nh = static_cast<int>(p.hidden_shares.size());
+  const int nl = static_cast<int>(p.total_occlusion_lengths.size());
+  const int nc = static_cast<int>(names.size());
+  std::vector<EpisodeResult> partial(static_cast<std::size_t>(nh * nc)), total(static_cast<std::size_t>(nl * nc));
+  std::vector<double> measured(static_cast<std::size_t>(nh), 0.0);
+  parallel_for(nh * nc + nl * nc, ctx, p.rig, [&](int k, Rig& rig) {
+    EpisodeOptions eo;
+    eo.max_iterations = p.iterations;
+    eo.keep_log = false;
+    if (k < nh * nc) {
+      const int h = k / nc;
+      eo.hidden = p.hidden_shares[static_cast<std::size_t>(h)];
+      partial[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
+      if (k % nc == 0) {
+        // Measured share of the reference model hidden at the reference pose.
+        Occlusion occ;
+        occ.hidden = eo.hidden;
+        const auto seen = rig.match(rig.extract(rig.render(Eigen::Isometry3d::Identity(), occ, 99))).matches.size();
+        const auto all = rig.match(rig.extract(rig.render(Eigen::Isometry3d::Identity(), {}, 99))).matches.size();
+        measured[static_cast<std::size_t>(h)] = all > 0 ? 1.0 - static_cast<double>(seen) / static_cast<double>(all) : 0.0;
+      }
+    } else {
+      const int j = k - nh * nc;
+      eo.total_occlusion_from = 10;
+      eo.total_occlusion_length = p.total_occlusion_lengths[static_cast<std::size_t>(j / nc)];
+      total[static_cast<std::size_t>(j)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(j % nc)]));
+    }
+  });
+  auto csv = open_csv(ctx.out / "occlusion.csv", "kind,value,measured_hidden,controller,success,iterations,max_mm,max_deg,failure");
+  md << "## 7. Occlusion\n\nFrom the paper's start. (a) A static plate hides a share of the object's face "
+        "(measured: the share of the reference model's matches lost at the reference pose). Entries: final "
+        "max error mm / deg, or 'fail'.\n\n| hidden (measured) |";
+  for (const auto& n : names) md << ' ' << n << " |";
+  md << "\n|---|";
+  for (int c = 0; c < nc; ++c) md << "---|";
+  auto cell = [](const EpisodeResult& r) {
+    return r.success ? fmt("%.2f", r.final_error.max_translation_mm()) + " / " + fmt("%.2f", r.final_error.max_rotation_deg())
+                     : std::string("fail");
+  };
+  for (int h = 0; h < nh; ++h) {
+    md << "\n| " << fmt("%.0f", 100 * p.hidden_shares[static_cast<std::size_t>(h)]) << " % ("
+       << fmt("%.0f", 100 * measured[static_cast<std::size_t>(h)]) << " %) |";
+    for (int c = 0; c < nc; ++c) {
+      const EpisodeResult& r = partial[static_cast<std::size_t>(h * nc + c)];
+      md << ' ' << cell(r) << " |";
+      csv << "hidden," << p.hidden_shares[static_cast<std::size_t>(h)] << ',' << measured[static_cast<std::size_t>(h)] << ','
+          << names[static_cast<std::size_t>(c)] << ',' << r.success << ',' << r.iterations << ','
+          << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
+    }
+  }
+  md << "\n\n(b) A total occlusion (a plate in front of the camera) from iteration 10 for the given number of "
+        "iterations; the loop holds still while no feature matches and fails after 30 iterations without any.\n\n| "
+        "occluded iterations |";
+  for (const auto& n : names) md << ' ' << n << " |";
+  md << "\n|---|";
+  for (int c = 0; c < nc; ++c) md << "---|";
+  for (int l = 0; l < nl; ++l) {
+    md << "\n| " << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << " |";
+    for (int c = 0; c < nc; ++c) {
+      const EpisodeResult& r = total[static_cast<std::size_t>(l * nc + c)];
+      md << ' ' << cell(r) << " |";
+      csv << "total," << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << ",1," << names[static_cast<std::size_t>(c)]
+          << ',' << r.success << ',' << r.iterations << ',' << r.final_error.max_translation_mm() << ','
+          << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
+    }
+  }
+  md << "\n\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string experiment_compute(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  std::ostringstream md;
+  md << "## 9. Compute\n\nMean time per stage of a servo step on this machine (one thread for OpenCV, "
+     << p.compute_frames << " frames along the paper's start-to-reference path, decoupled controller).\n\n"
+     << "| resolution | render [ms] | SIFT [ms] | match [ms] | moments [ms] | control [ms] | loop rate [Hz] | "
+        "servo overhead / SIFT |\n|---|---|---|---|---|---|---|---|\n";
+  cv::setNumThreads(1);
+  for (const auto& [w, h, f] : {std::tuple{320, 240, 300.0}, std::tuple{640, 480, 600.0}}) {
+    RigOptions ro = p.rig;
+    ro.width = w;
+    ro.height = h;
+    ro.focal = f;
+    sim::EglRenderer renderer;
+    Rig rig(ro, renderer);
+    servo::Controller controller(controller_options(p, "decoupled"), rig.model().features.keypoints, rig.model().z_ref,
+                                 rig.intrinsics().lambda());
+    using Clock = std::chrono::steady_clock;
+    auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    double tr = 0, ts = 0, tm = 0, tmo = 0, tc = 0;
+    const EpisodeOptions eo;
+    for (int k = 0; k < p.compute_frames; ++k) {
+      const double s = 1.0 - static_cast<double>(k) / p.compute_frames;
+      const Eigen::Isometry3d X = synth::pose_from_task(s * eo.start[0], s * eo.start[1], s * eo.start[2], s * eo.start[3],
+                                                        s * eo.start[4], s * eo.start[5]);
+      auto t0 = Clock::now();
+      const cv::Mat image = rig.render(X, {}, static_cast<std::uint64_t>(k));
+      auto t1 = Clock::now();
+      const servo::KeypointSet cur = rig.extract(image);
+      auto t2 = Clock::now();
+      const servo::MatchResult m = rig.match(cur);
+      auto t3 = Clock::now();
+      const servo::Moments mo = servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches, rig.model().z_ref);
+      auto t4 = Clock::now();
+      const servo::ControlOutput out = controller.step(m.matches, cur.keypoints);
+      auto t5 = Clock::now();
+      (void)mo;
+      (void)out;
+      tr += ms(t0, t1);
+      ts += ms(t1, t2);
+      tm += ms(t2, t3);
+      tmo += ms(t3, t4);
+      tc += ms(t4, t5);
+    }
+    const double n = p.compute_frames;
+    const double total = (tr + ts + tm + tmo + tc) / n;
+    md << "| " << w << "x" << h << " | " << fmt("%.2f", tr / n) << " | " << fmt("%.1f", ts / n) << " | " << fmt("%.2f", tm / n)
+       << " | " << fmt("%.3f", tmo / n) << " | " << fmt("%.3f", tc / n) << " | " << fmt("%.1f", 1000.0 / total) << " | "
+       << fmt("%.3f", (tm + tmo + tc) / ts) << " |\n";
+  }
+  md << "\n(The control step computes the moments again inside the controller; 'moments' times them alone.)\n\n";
+  return md.str();
+}
+
+}  // namespace siftservo::eval

@@ -1,0 +1,56 @@
+// The evaluation experiments of docs/report.md. Each writes its CSV and PNG files into the output
+// folder and returns the report section (markdown) that quotes its figures.
+#pragma once
+
+#include "rig.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace siftservo::eval {
+
+struct Params {
+  RigOptions rig;
+  double gain = 0.25;
+  int iterations = 150;
+  int gamma_steps = 128;                      // Fig. 3: rotations -pi..pi in 2 pi / steps
+  std::vector<double> table1_tilts_deg{0, 5, 10, 15, 20, 25, 30};
+  int table1_rolls = 32;
+  std::vector<double> distances_mm{80, 100, 130, 160, 200, 250, 300};
+  std::vector<double> depth_tilts_deg{0, 10, 20, 30};
+  std::vector<double> tilt_sweep_deg{0, 10, 20, 30, 40, 50, 60};
+  int domain_starts = 200;
+  double domain_translation_mm = 100.0;
+  double domain_tilt_deg = 45.0;
+  double domain_roll_deg = 180.0;
+  std::vector<double> hidden_shares{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
+  std::vector<int> total_occlusion_lengths{0, 5, 10, 20, 30, 40};
+  int compute_frames = 30;
+  std::uint64_t seed = 1;
+};
+
+/// Reads the parameter file (eval/params.yaml); with quick, the `quick:` section overrides.
+Params load_params(const std::filesystem::path& file, bool quick);
+
+struct RunContext {
+  Params params;
+  std::filesystem::path out;  ///< results folder (CSV, PNG)
+  int jobs = 1;
+  int shard = 0;
+  int shards = 1;
+  bool progress = true;
+};
+
+std::string experiment_gamma(const RunContext& ctx);        // 1 + 2: Fig. 3 and Table I
+std::string experiment_scale_depth(const RunContext& ctx);  // 3: Figs. 4 and 5
+std::string experiment_trajectories(const RunContext& ctx); // 4: Figs. 7-10 and final errors
+std::string experiment_tilt(const RunContext& ctx);         // 5: tilted reference plane
+/// 6 + 8: convergence domain of every controller and the ViSP baseline. With shards, runs only the
+/// starts of this shard and writes domain-shard-I-of-N.csv; merge_domain() summarises all shards.
+std::string experiment_domain(const RunContext& ctx);
+std::string merge_domain(const RunContext& ctx);
+std::string experiment_occlusion(const RunContext& ctx);    // 7
+std::string experiment_compute(const RunContext& ctx);      // 9
+
+}  // namespace siftservo::eval

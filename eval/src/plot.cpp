@@ -1,0 +1,124 @@
+#include "plot.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace siftservo::eval {
+
+namespace {
+
+const cv::Scalar kColours[] = {{180, 90, 30},  {40, 120, 230}, {60, 160, 60},   {40, 40, 200},
+                               {150, 80, 150}, {20, 160, 190}, {120, 120, 120}, {0, 0, 0}};
+
+// "Nice" tick step for a range.
+double tick_step(double range, int target) {
+  const double raw = range / target;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (raw <= m * p) return m * p;
+  return 10.0 * p;
+}
+
+std::string format(double v) {
+  char buf[32];
+  if (std::abs(v) >= 1e4 || (std::abs(v) < 1e-3 && v != 0.0)) std::snprintf(buf, sizeof buf, "%.0e", v);
+  else std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std::filesystem::path& file) {
+  cv::Mat img(o.height, o.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int left = 84, right = 20, top = 34, bottom = 50;
+  const cv::Rect area(left, top, o.width - left - right, o.height - top - bottom);
+  auto ty = [&](double y) { return o.log_y ? std::log10(y) : y; };
+  // Data range.
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  for (const Series& s : series)
+    for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || (o.log_y && s.y[i] <= 0.0)) continue;
+      x0 = std::min(x0, s.x[i]);
+      x1 = std::max(x1, s.x[i]);
+      y0 = std::min(y0, ty(s.y[i]));
+      y1 = std::max(y1, ty(s.y[i]));
+    }
+  if (!std::isfinite(x0)) { x0 = 0; x1 = 1; y0 = 0; y1 = 1; }
+  if (x1 - x0 < 1e-12) { x0 -= 0.5; x1 += 0.5; }
+  if (y1 - y0 < 1e-12) { y0 -= 0.5; y1 += 0.5; }
+  const double pad = 0.05 * (y1 - y0);
+  y0 -= pad;
+  y1 += pad;
+  auto px = [&](double x) { return area.x + (x - x0) / (x1 - x0) * area.width; };
+  auto py = [&](double y) { return area.y + area.height - (ty(y) - y0) / (y1 - y0) * area.height; };
+  auto py_t = [&](double t) { return area.y + area.height - (t - y0) / (y1 - y0) * area.height; };
+
+  // Grid, ticks and labels.
+  const double sx = tick_step(x1 - x0, 8);
+  for (double x = std::ceil(x0 / sx) * sx; x <= x1 + 1e-9; x += sx) {
+    const int X = static_cast<int>(std::lround(px(x)));
+    cv::line(img, {X, area.y}, {X, area.y + area.height}, {230, 230, 230}, 1);
+    cv::putText(img, format(std::abs(x) < 1e-12 ? 0.0 : x), {X - 12, area.y + area.height + 16},
+                cv::FONT_HERSHEY_SIMPLEX, 0.38, {0, 0, 0}, 1, cv::LINE_AA);
+  }
+  const double sy = o.log_y ? 1.0 : tick_step(y1 - y0, 6);
+  for (double t = std::ceil(y0 / sy) * sy; t <= y1 + 1e-9; t += sy) {
+    const int Y = static_cast<int>(std::lround(py_t(t)));
+    cv::line(img, {area.x, Y}, {area.x + area.width, Y}, {230, 230, 230}, 1);
+    const double label = o.log_y ? std::pow(10.0, t) : (std::abs(t) < 1e-12 ? 0.0 : t);
+    cv::putText(img, format(label), {26, Y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {0, 0, 0}, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, area, {0, 0, 0}, 1);
+  if (!o.log_y && y0 < 0.0 && y1 > 0.0) {
+    const int Y = static_cast<int>(std::lround(py(0.0)));
+    cv::line(img, {area.x, Y}, {area.x + area.width, Y}, {120, 120, 120}, 1);
+  }
+
+  // Series.
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const Series& s = series[k];
+    const cv::Scalar c = kColours[k % (sizeof kColours / sizeof kColours[0])];
+    cv::Point prev;
+    bool have_prev = false;
+    for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || (o.log_y && s.y[i] <= 0.0)) {
+        have_prev = false;
+        continue;
+      }
+      const cv::Point p(static_cast<int>(std::lround(px(s.x[i]))), static_cast<int>(std::lround(py(s.y[i]))));
+      if (s.points) cv::circle(img, p, 2, c, cv::FILLED, cv::LINE_AA);
+      else if (have_prev) cv::line(img, prev, p, c, 2, cv::LINE_AA);
+      prev = p;
+      have_prev = true;
+    }
+    // Legend entry.
+    const int ly = area.y + 14 + 16 * static_cast<int>(k);
+    cv::line(img, {area.x + area.width - 150, ly - 4}, {area.x + area.width - 130, ly - 4}, c, 3);
+    cv::putText(img, s.label, {area.x + area.width - 125, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1,
+                cv::LINE_AA);
+  }
+  cv::putText(img, o.title, {left, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, o.x_label, {area.x + area.width / 2 - 40, o.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              {0, 0, 0}, 1, cv::LINE_AA);
+  // Rotated y label.
+  cv::Mat label(20, area.height, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::putText(label, o.y_label, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::Mat rotated;
+  cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+  cv::Mat roi = img(cv::Rect(2, area.y, 20, area.height));
+  cv::Mat mask;
+  cv::cvtColor(rotated, mask, cv::COLOR_BGR2GRAY);
+  rotated.copyTo(roi, mask < 250);
+  if (!file.empty()) {
+    std::filesystem::create_directories(file.parent_path());
+    cv::imwrite(file.string(), img);
+  }
+  return img;
+}
+
+}  // namespace siftservo::eval

@@ -1,0 +1,122 @@
+// The evaluation rig: one textured object seen by a free-flying eye-in-hand camera (the paper's
+// "virtual reality simulation with a camera moving freely in 6-DOF"), rendered with the EGL
+// renderer, with SIFT extraction, matching against a taught reference model and one of the
+// controllers. The camera integrates the commanded twist (an ideal arm); ground truth is used only
+// for teaching and for the task-space error in the logs.
+#pragma once
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace siftservo::eval {
+
+struct RigOptions {
+  std::string asset = "book";  ///< generated asset whose top face (+z) is the planar target
+  int width = 320;
+  int height = 240;
+  double focal = 300.0;        ///< [px]
+  double z_ref = 0.13;         ///< [m] reference distance to the textured face
+  double tilt = 0.0;           ///< [rad] tilt of the face to the reference image plane
+  double noise_sigma = 1.0;    ///< grey levels of Gaussian pixel noise per frame
+  int verification_views = 8;
+  std::uint64_t seed = 1;
+};
+
+/// A static occluder: a dark plate just above the face, hiding the share `hidden` of its width
+/// (from the -x side), or a plate in front of the camera hiding everything while `total` is set.
+struct Occlusion {
+  double hidden = 0.0;  ///< 0..1
+  bool total = false;
+};
+
+/// A twist source: a servo controller or an external baseline (ViSP).
+using TwistFunction = std::function<servo::ControlOutput(const std::vector<servo::Match>&,
+                                                         const servo::KeypointSet& current)>;
+
+struct EpisodeOptions {
+  double start[6] = {-0.050, -0.060, 0.050, 0.40142572795869574, 0.0, -1.0471975511965976};  ///< m, rad
+  int max_iterations = 150;
+  int total_occlusion_from = -1;  ///< first iteration of a total occlusion (-1: none)
+  int total_occlusion_length = 0;
+  double hidden = 0.0;            ///< static partial occlusion share
+  int lost_timeout = 30;          ///< iterations without features before the episode fails
+  double tolerance_mm = 1.0;      ///< success: final task error within these
+  double tolerance_deg = 0.5;
+  bool keep_log = true;
+};
+
+struct IterationLog {
+  int iteration = 0;
+  synth::TaskError task;
+  servo::Vector6d feature_error = servo::Vector6d::Zero();
+  double point_error_rms = 0.0;  ///< [px]
+  int detected = 0;
+  int matched = 0;
+  int used = 0;
+};
+
+struct EpisodeResult {
+  bool success = false;
+  int iterations = 0;
+  int iterations_to_tolerance = -1;
+  synth::TaskError final_error;
+  double path_length_mm = 0.0;
+  double straight_line_mm = 0.0;
+  int min_matched = 0;
+  std::string failure;
+  std::vector<IterationLog> log;
+};
+
+/// Stage times of one step [ms].
+struct StageTimes {
+  double render = 0.0, sift = 0.0, match = 0.0, moments = 0.0, control = 0.0;
+};
+
+class Rig {
+ public:
+  /// Builds the scene, renders the reference view and the verification views, and identifies the
+  /// reference features (section II). Throws sim::SimError when the asset cannot be loaded.
+  Rig(const RigOptions& options, sim::Renderer& renderer);
+
+  [[nodiscard]] const RigOptions& options() const { return options_; }
+  [[nodiscard]] const servo::ReferenceModel& model() const { return model_; }
+  [[nodiscard]] const servo::Intrinsics& intrinsics() const { return intrinsics_; }
+  /// Reference camera in world.
+  [[nodiscard]] const Eigen::Isometry3d& X_WR() const { return X_WR_; }
+
+  /// Renders the camera at X_RC (relative to the reference camera).
+  cv::Mat render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, std::uint64_t frame);
+  [[nodiscard]] servo::KeypointSet extract(const cv::Mat& image) const;
+  [[nodiscard]] servo::MatchResult match(const servo::KeypointSet& current) const;
+
+  /// One servo episode from options.start with the given twist source.
+  EpisodeResult run(const EpisodeOptions& options, const TwistFunction& controller,
+                    StageTimes* times = nullptr);
+  /// A twist source from one of the library's controllers.
+  [[nodiscard]] TwistFunction controller(const servo::ControllerOptions& options) const;
+
+ private:
+  RigOptions options_;
+  sim::Renderer& renderer_;
+  sim::SceneView base_;
+  servo::Intrinsics intrinsics_;
+  Eigen::Isometry3d X_WR_;
+  Eigen::Isometry3d X_W_face_;  ///< the textured face's centre, z along its normal
+  Eigen::Vector2d face_size_;
+  std::shared_ptr<const sim::Model> plate_;
+  servo::SiftExtractor extractor_;
+  servo::Matcher matcher_;
+  servo::ReferenceModel model_;
+};
+
+}  // namespace siftservo::eval

@@ -1,0 +1,14 @@
+// Stand-in used when ViSP is not installed: the baseline reports itself unavailable.
+#include "visp_baseline.hpp"
+
+#include <stdexcept>
+
+namespace siftservo::eval {
+
+bool visp_available() { return false; }
+std::string visp_version() { return "not found"; }
+TwistFunction make_visp_controller(const servo::ReferenceModel&, double, const servo::Vector6d&) {
+  throw std::runtime_error("the ViSP baseline was not built: ViSP (libvisp-dev) was not found at configure time");
+}
+
+}  // namespace siftservo::eval
