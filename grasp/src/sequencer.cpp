@@ -3,6 +3,7 @@
 
 #include "siftservo/sim/types.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -62,6 +63,24 @@ void SequencerOptions::validate() const {
   if (!X_W_drop.matrix().allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       R.determinant() < 0.0)
     throw sim::SimError("sequencer: X_W_drop is not a finite proper rigid transform");
+}
+
+double taught_approach_offset(const GripperDescription& gripper, double reference_distance,
+                              double object_height, double tip_clearance, double palm_clearance) {
+  gripper.validate();
+  check_value(std::isfinite(reference_distance) && reference_distance > 0.0, "reference_distance",
+              reference_distance);
+  check_value(std::isfinite(object_height) && object_height > 0.0, "object_height", object_height);
+  check_value(std::isfinite(tip_clearance) && tip_clearance >= 0.0, "tip_clearance", tip_clearance);
+  check_value(std::isfinite(palm_clearance) && palm_clearance >= 0.0, "palm_clearance", palm_clearance);
+  // Along palm z: the camera centre, the palm face and the finger tips.
+  const double camera_z = gripper.X_PC.translation().z();
+  const double face_z = gripper.palm_size.z() / 2;
+  const double tips_z = face_z + gripper.finger_length;
+  // Heights above the table at the reference pose, and the descents each limit allows.
+  const double tips_descent = object_height + reference_distance - (tips_z - camera_z) - tip_clearance;
+  const double face_descent = reference_distance - (face_z - camera_z) - palm_clearance;
+  return std::max(0.0, std::min(tips_descent, face_descent));
 }
 
 Sequencer::Sequencer(const SequencerOptions& options) : options_(options) { options_.validate(); }

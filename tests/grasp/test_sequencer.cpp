@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 namespace siftservo::grasp {
 namespace {
 
@@ -86,17 +88,31 @@ struct Episode {
   double time;
 };
 
-/// One target: servo already converged above the object (fed as K good steps), then update()
-/// until finished. object_x: where the object stands (0 = under the gripper).
-Episode run_grasp(double object_x) {
-  sim::World world(table_world({table_object("tea_box", {0.065, 0.15, 0.075}, 0.12, object_x, 0.0)}));
+TEST(Sequencer, TaughtApproachOffset) {
+  GripperDescription d;  // camera on the palm face, tips 0.10 m ahead of it
+  // Low box: the tips stop 1 cm above the table: 0.075 + 0.13 - 0.10 - 0.01.
+  EXPECT_NEAR(taught_approach_offset(d, 0.13, 0.075), 0.095, 1e-12);
+  // Tall box: the palm face stops 1 cm above its top.
+  EXPECT_NEAR(taught_approach_offset(d, 0.13, 0.27), 0.12, 1e-12);
+  EXPECT_EQ(taught_approach_offset(d, 0.005, 0.27), 0.0);
+  EXPECT_THROW((void)taught_approach_offset(d, -0.13, 0.075), sim::SimError);
+}
+
+/// One target: servo already converged with the camera at the reference pose 130 mm above the
+/// object's top (fed as K good steps), then update() until finished. object_x: where the object
+/// stands (0 = under the gripper).
+Episode run_grasp(double object_x, const Eigen::Vector3d& size = {0.065, 0.15, 0.075}, double mass = 0.12,
+                  bool cylinder = false) {
+  sim::World world(table_world({table_object("target", size, mass, object_x, 0.0, cylinder)}));
   world.step(0.3);
   GripperDescription d;
-  const double z_grasp = test::palm_height_for_tips(d, 0.01);
   SequencerOptions o = options();
-  o.approach_offset = 0.09;  // camera down its optical axis to the grasp pose
-  o.X_W_drop = palm_down(0.0, 0.25, z_grasp + 0.02);
-  Gripper g(world, d, palm_down(0, 0, z_grasp + o.approach_offset));
+  const double reference_distance = 0.13;
+  o.approach_offset = taught_approach_offset(d, reference_distance, size.z());
+  const double z_camera = test::kTableTop + size.z() + reference_distance;
+  const double z_palm = z_camera + d.X_PC.translation().z();  // palm z points down
+  o.X_W_drop = palm_down(0.0, 0.25, z_palm - o.approach_offset + 0.02);
+  Gripper g(world, d, palm_down(0, 0, z_palm));
   Sequencer s(o);
   s.reset(world.time());
   for (int k = 0; k < o.settle_steps; ++k) {
@@ -106,11 +122,11 @@ Episode run_grasp(double object_x) {
   EXPECT_EQ(s.state(), State::APPROACH);
   int guard = 0;
   while (!s.finished() && ++guard < 240 * 30) {
-    s.update(g, world, "tea_box", world.time());
+    s.update(g, world, "target", world.time());
     g.step(world.time_step());
   }
   g.step(0.5);  // let a released object settle
-  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("tea_box").translation(),
+  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("target").translation(),
           world.time()};
 }
 
@@ -124,6 +140,27 @@ TEST(Sequencer, GraspsLiftsHoldsAndPlaces) {
   EXPECT_NEAR(e.object_end.y(), 0.25, 0.01);
   EXPECT_NEAR(e.object_end.z(), test::kTableTop + 0.075 / 2, 0.005);
   EXPECT_LT(e.time, 15.0);
+}
+
+TEST(Sequencer, GraspsTheCanAndTheTallBox) {
+  struct Case {
+    const char* name;
+    Eigen::Vector3d size;
+    double mass;
+    bool cylinder;
+  };
+  const Case cases[] = {{"soup_can", {0.066, 0.066, 0.115}, 0.4, true},
+                        {"cereal_box", {0.07, 0.19, 0.27}, 0.4, false},
+                        {"water_bottle", {0.07, 0.07, 0.2}, 0.55, true}};
+  for (const Case& c : cases) {
+    const Episode e = run_grasp(0.0, c.size, c.mass, c.cylinder);
+    EXPECT_EQ(e.state, State::DONE) << c.name << ": " << e.failure;
+    EXPECT_TRUE(e.grasped) << c.name;
+    EXPECT_NEAR(e.lift, 0.06, 0.005) << c.name;
+    EXPECT_NEAR(e.object_end.y(), 0.25, 0.01) << c.name;
+    std::printf("%s: lift %.4f m, placed at (%.3f, %.3f), t = %.2f s\n", c.name, e.lift, e.object_end.x(),
+                e.object_end.y(), e.time);
+  }
 }
 
 TEST(Sequencer, ClosingOnNothingFailsTheCheck) {

@@ -57,6 +57,15 @@ struct SequencerOptions {
   void validate() const;
 };
 
+/// The taught approach offset [m] for a top-down grasp (optical axis = palm z pointing down):
+/// from the camera `reference_distance` [m] above the object's top face, down the optical axis
+/// until the finger tips are `tip_clearance` above the table or the palm face is
+/// `palm_clearance` above the object's top, whichever comes first. object_height [m] above the
+/// table. Teaching-time geometry (ground truth is allowed there); never negative.
+[[nodiscard]] double taught_approach_offset(const GripperDescription& gripper, double reference_distance,
+                                            double object_height, double tip_clearance = 0.01,
+                                            double palm_clearance = 0.01);
+
 class Sequencer {
  public:
   explicit Sequencer(const SequencerOptions& options);
