@@ -1,0 +1,333 @@
+// The episode loop, see episode.hpp.
+#include "episode.hpp"
+
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <numbers>
+#include <sstream>
+
+namespace siftservo::app {
+
+namespace {
+
+/// A queued camera command: from physics step `at` on, this velocity [m/s, rad/s].
+struct Command {
+  long long at = 0;
+  servo::Vector6d velocity = servo::Vector6d::Zero();
+};
+
+/// Palm pose for a camera pose, X_WP = X_WC X_PC^-1.
+Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {
+  return X_WC * d.X_PC.inverse();
+}
+
+/// Drop-zone palm pose of target i: jaws down, at the drop position plus i spacings.
+Eigen::Isometry3d drop_pose(const Scenario& s, std::size_t i) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = servo::rotation_x(std::numbers::pi);
+  X.translation() = s.sequencer.drop_xyz + static_cast<double>(i) * s.sequencer.drop_spacing;
+  return X;
+}
+
+class EpisodeRunner {
+ public:
+  EpisodeRunner(const Scenario& scenario, const std::vector<TaughtTarget>& taught, sim::Renderer& renderer,
+                const EpisodeOptions& options)
+      : s_(scenario),
+        taught_(taught),
+        renderer_(renderer),
+        options_(options),
+        extractor_(scenario.sift),
+        matcher_(scenario.matcher),
+        intrinsics_(servo_intrinsics(scenario.scene.camera)) {
+    controller_options_ = s_.controller;
+    if (options_.controller) controller_options_.kind = *options_.controller;
+  }
+
+  EpisodeResult run() {
+    result_.controller = servo::controller_name(controller_options_.kind);
+    world_ = sim::make_world(s_.scene);
+    dt_ = world_->time_step();
+    period_steps_ = std::max(1LL, std::llround(s_.control.period / dt_));
+    latency_steps_ = std::llround(s_.control.latency / dt_);
+
+    // The gripper starts at the first target's start pose (or the scenario's camera pose).
+    const Eigen::Isometry3d X_WC0 = s_.start_camera_pose.value_or(start_camera_pose(0));
+    gripper_ = std::make_unique<grasp::Gripper>(*world_, s_.gripper, palm_for_camera(s_.gripper, X_WC0));
+    if (s_.scene.settle_time > 0.0) advance(std::llround(s_.scene.settle_time / dt_), "SETTLE", "", nullptr);
+    for (const auto& name : s_.distractors) distractor_z0_.push_back(world_->pose(name).translation().z());
+
+    result_.success = true;
+    for (std::size_t i = 0; i < s_.targets.size(); ++i) {
+      if (i > 0) transfer(i);
+      TargetOutcome outcome = run_target(i);
+      check_distractors(outcome);
+      if (!outcome.grasped || !outcome.failure.empty()) result_.success = false;
+      result_.targets.push_back(std::move(outcome));
+    }
+    result_.sim_time = world_->time();
+    gripper_.reset();
+    return std::move(result_);
+  }
+
+ private:
+  Eigen::Isometry3d start_camera_pose(std::size_t i) const {
+    return taught_[i].geometry.X_WR * s_.targets[i].start.pose();
+  }
+
+  /// Ground-truth task error of the camera to target i's reference pose, carried with the object.
+  synth::TaskError task_error(std::size_t i) const {
+    const Eigen::Isometry3d X_WR = world_->pose(taught_[i].name) * taught_[i].X_OR();
+    return synth::task_error(X_WR.inverse() * gripper_->camera_pose());
+  }
+
+  /// Advances n physics steps; applies queued commands at their step and stops a command one
+  /// period after it started. When `sequencer` is given it is updated before every step, and a
+  /// log row (and a frame) is written every control period.
+  void advance(long long n, const std::string& state_name, const std::string& target, grasp::Sequencer* sequencer,
+               std::size_t target_index = 0) {
+    for (long long k = 0; k < n; ++k) {
+      if (!pending_.empty() && pending_.front().at <= step_count_) {
+        gripper_->command_camera_twist(pending_.front().velocity);
+        active_until_ = pending_.front().at + period_steps_;
+        pending_.pop_front();
+      } else if (active_until_ >= 0 && step_count_ >= active_until_) {
+        gripper_->stop();
+        active_until_ = -1;
+      }
+      if (sequencer) {
+        sequencer->update(*gripper_, *world_, target, world_->time());
+        if (sequencer->finished()) return;
+        if (step_count_ % period_steps_ == 0) log_state(grasp::to_string(sequencer->state()), target_index);
+      }
+      gripper_->step_n(1);
+      ++step_count_;
+      (void)state_name;
+    }
+  }
+
+  void log_state(const std::string& state, std::size_t target_index) {
+    StepRecord row;
+    row.time = world_->time();
+    row.target = s_.targets[target_index].name;
+    row.state = state;
+    row.task = task_error(target_index);
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(1);
+    os << "opening " << 1e3 * gripper_->opening() << " mm"
+       << (gripper_->in_contact_with(row.target) ? ", both fingers on the target" : "") << ", object z "
+       << 1e3 * world_->pose(row.target).translation().z() << " mm";
+    row.status = os.str();
+    push(row);
+    if (options_.frame_sink && options_.render_all_states) {
+      FrameInfo info;
+      info.index = frame_index_;
+      info.target = row.target;
+      info.state = state;
+      info.caption = row.target + " " + state;
+      const cv::Mat frame = render(frame_index_++);
+      options_.frame_sink(frame, info);
+    }
+  }
+
+  void push(const StepRecord& row) {
+    result_.log.push_back(row);
+    if (options_.progress) options_.progress(row);
+  }
+
+  cv::Mat render(long long index) {
+    return render_view(renderer_, s_, *world_, gripper_->camera_pose(), static_cast<std::uint64_t>(index),
+                       gripper_->draw_items());
+  }
+
+  /// Moves the palm to target i's start pose (the arm's own motion, from the taught pose).
+  void transfer(std::size_t i) {
+    pending_.clear();
+    active_until_ = -1;
+    gripper_->open();
+    gripper_->command_palm_motion(palm_for_camera(s_.gripper, start_camera_pose(i)), s_.sequencer.transfer_speed);
+    const long long limit = std::llround(60.0 / dt_);
+    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()); ++k) {
+      if (step_count_ % period_steps_ == 0) log_state("TRANSFER", i);
+      gripper_->step_n(1);
+      ++step_count_;
+    }
+  }
+
+  TargetOutcome run_target(std::size_t i) {
+    const TaughtTarget& taught = taught_[i];
+    TargetOutcome out;
+    out.name = taught.name;
+    out.reference_features = static_cast<int>(taught.model.features.size());
+    out.min_features_used = std::numeric_limits<int>::max();
+
+    grasp::SequencerOptions so;
+    so.error_tolerance = s_.sequencer.error_tolerance;
+    so.settle_steps = s_.sequencer.settle_steps;
+    so.approach_offset = taught.geometry.approach_offset;
+    so.lift_height = s_.sequencer.lift_height;
+    so.hold_time = s_.sequencer.hold_time;
+    so.lost_timeout = s_.sequencer.lost_timeout;
+    so.stage_timeout = s_.sequencer.stage_timeout;
+    so.X_W_drop = drop_pose(s_, i);
+    grasp::Sequencer sequencer(so);
+    sequencer.reset(world_->time());
+    servo::Controller controller(controller_options_, taught.model.features.keypoints, taught.model.z_ref,
+                                 intrinsics_.lambda());
+
+    // Servo: one frame per control period until the sequencer starts the approach.
+    int step = 0;
+    while (sequencer.state() == grasp::State::SERVO) {
+      if (step >= s_.control.max_steps) {
+        std::ostringstream os;
+        os << "servo did not converge within " << s_.control.max_steps << " steps";
+        out.failure = os.str();
+        break;
+      }
+      const cv::Mat frame = render(frame_index_);
+      const servo::KeypointSet current = extractor_.extract(frame, intrinsics_);
+      const servo::MatchResult matched = matcher_.match(taught.model.features, current);
+      const servo::ControlOutput control = controller.step(matched.matches, current.keypoints);
+      const servo::Diagnostics& d = control.diagnostics;
+      const bool ok = d.used >= s_.control.min_features && std::isfinite(d.normalised_error) &&
+                      control.twist.value.allFinite();
+
+      StepRecord row;
+      row.time = world_->time();
+      row.target = taught.name;
+      row.state = "SERVO";
+      row.step = step;
+      row.detected = static_cast<int>(current.size());
+      row.matched = static_cast<int>(matched.matches.size());
+      row.used = d.used;
+      row.feature_error = d.feature_error;
+      row.normalised_error = d.normalised_error;
+      row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
+      row.task = task_error(i);
+      row.status = ok ? d.status : "hold: features lost (" + std::to_string(d.used) + " used)";
+      push(row);
+      out.min_features_used = std::min(out.min_features_used, d.used);
+      if (options_.frame_sink) emit_frame(frame, row, matched.matches, current, taught);
+      ++frame_index_;
+
+      // Look-then-move: the command starts `latency` after the frame and lasts one period. Lost
+      // features: drop what is queued and hold still.
+      if (ok) {
+        pending_.push_back({step_count_ + latency_steps_, control.twist.value / s_.control.period});
+      } else {
+        pending_.clear();
+        active_until_ = -1;
+        gripper_->stop();
+      }
+      sequencer.on_servo_step(d.normalised_error, ok, world_->time());
+      ++step;
+      out.iterations = step;
+      if (sequencer.state() != grasp::State::SERVO) break;
+      advance(period_steps_, "SERVO", taught.name, nullptr);
+    }
+
+    // The approach starts from where the servo converged: stop (no queued motion), measure.
+    pending_.clear();
+    active_until_ = -1;
+    gripper_->stop();
+    for (int k = 0; k < 200 && !gripper_->motion_done(); ++k) {
+      gripper_->step_n(1);
+      ++step_count_;
+    }
+    out.final_task_error = task_error(i);
+    out.converged = sequencer.state() == grasp::State::APPROACH;
+    if (out.min_features_used == std::numeric_limits<int>::max()) out.min_features_used = 0;
+
+    if (out.converged) {
+      advance(std::llround(120.0 / dt_), "", taught.name, &sequencer, i);
+      if (!sequencer.finished()) out.failure = "grasp sequence did not finish within 120 s";
+    }
+    if (sequencer.state() == grasp::State::FAILED && out.failure.empty()) out.failure = sequencer.failure();
+    out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::DONE;
+    out.lift_height_m = sequencer.lift_height_m();
+    if (!out.grasped && out.failure.empty()) out.failure = "not grasped";
+    StepRecord row;
+    row.time = world_->time();
+    row.target = taught.name;
+    row.state = out.grasped ? "DONE" : "FAILED";
+    row.task = task_error(i);
+    row.status = out.grasped ? "grasped" : out.failure;
+    push(row);
+    return out;
+  }
+
+  void check_distractors(TargetOutcome& outcome) {
+    for (std::size_t k = 0; k < s_.distractors.size(); ++k) {
+      const double rise = world_->pose(s_.distractors[k]).translation().z() - distractor_z0_[k];
+      if (rise > 0.03 && outcome.failure.empty()) {
+        outcome.failure = "distractor '" + s_.distractors[k] + "' was lifted";
+        outcome.grasped = false;
+      }
+    }
+  }
+
+  void emit_frame(const cv::Mat& frame, const StepRecord& row, const std::vector<servo::Match>& matches,
+                  const servo::KeypointSet& current, const TaughtTarget& taught) {
+    FrameInfo info;
+    info.index = frame_index_;
+    info.target = row.target;
+    info.state = row.state;
+    info.step = row.step;
+    const auto& ref = taught.model.features.keypoints;
+    for (const servo::Match& m : matches) {
+      const auto& c = current.keypoints[static_cast<std::size_t>(m.current)];
+      const auto& r = ref[static_cast<std::size_t>(m.reference)];
+      info.matches.push_back({cv::Point2d(c.u + intrinsics_.cx, c.v + intrinsics_.cy),
+                              cv::Point2d(r.u + intrinsics_.cx, r.v + intrinsics_.cy)});
+    }
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(1);
+    os << row.target << " step " << row.step << "  matched " << row.matched << " used " << row.used << "  |dx| "
+       << row.task.max_translation_mm() << " mm";
+    info.caption = os.str();
+    options_.frame_sink(frame, info);
+  }
+
+  const Scenario& s_;
+  const std::vector<TaughtTarget>& taught_;
+  sim::Renderer& renderer_;
+  const EpisodeOptions& options_;
+  servo::SiftExtractor extractor_;
+  servo::Matcher matcher_;
+  servo::Intrinsics intrinsics_;
+  servo::ControllerOptions controller_options_;
+
+  std::unique_ptr<sim::World> world_;
+  std::unique_ptr<grasp::Gripper> gripper_;
+  double dt_ = 1.0 / 240.0;
+  long long period_steps_ = 1;
+  long long latency_steps_ = 0;
+  long long step_count_ = 0;
+  long long frame_index_ = 0;
+  std::deque<Command> pending_;
+  long long active_until_ = -1;
+  std::vector<double> distractor_z0_;
+  EpisodeResult result_;
+};
+
+}  // namespace
+
+EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught, sim::Renderer& renderer,
+                          const EpisodeOptions& options) {
+  if (taught.size() != scenario.targets.size())
+    throw ScenarioError(scenario.file.string() + ": taught targets do not match the scenario's targets");
+  EpisodeRunner runner(scenario, taught, renderer, options);
+  return runner.run();
+}
+
+}  // namespace siftservo::app

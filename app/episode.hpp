@@ -1,0 +1,86 @@
+// The episode loop: for each target in order, servo from rendered frames (render -> SIFT -> match
+// -> moments -> controller -> twist -> gripper -> physics), then approach, close, lift, verify
+// and place through the grasp sequencer; the gripper then moves to the next target's start.
+//
+// The servo sees only rendered frames. Ground truth is read for the logs (task error of the
+// camera to the taught reference pose, carried along with the object's current pose), for the
+// start poses (taught pre-grasp poses and their displacements) and by the sequencer's success
+// check.
+#pragma once
+
+#include "scenario.hpp"
+#include "teach.hpp"
+
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace siftservo::app {
+
+/// One row of log.csv: one control step (servo steps, and one row per control period in the
+/// other sequencer states).
+struct StepRecord {
+  double time = 0.0;  ///< [s] simulated
+  std::string target;
+  std::string state;   ///< sequencer state ("SERVO", "APPROACH", ..., "TRANSFER" between targets)
+  int step = -1;       ///< servo step of this target (-1 outside SERVO)
+  int detected = 0;    ///< SIFT keypoints in the frame
+  int matched = 0;     ///< matches to the reference model
+  int used = 0;        ///< features the controller used
+  servo::Vector6d feature_error = servo::Vector6d::Zero();
+  double normalised_error = 0.0;
+  servo::Vector6d twist = servo::Vector6d::Zero();  ///< commanded, per step (m and rad)
+  synth::TaskError task;  ///< ground truth, camera to the (object-attached) reference pose
+  std::string status;     ///< controller status or event
+};
+
+struct TargetOutcome {
+  std::string name;
+  bool converged = false;   ///< the servo ended in tolerance (approach started)
+  int iterations = 0;       ///< servo steps
+  synth::TaskError final_task_error;  ///< ground truth when the approach started (or at the end)
+  int min_features_used = 0;
+  bool grasped = false;
+  double lift_height_m = 0.0;
+  std::string failure;  ///< empty on success
+  int reference_features = 0;
+};
+
+struct EpisodeResult {
+  bool success = false;  ///< every target grasped
+  std::string controller;
+  std::vector<TargetOutcome> targets;
+  std::vector<StepRecord> log;
+  double sim_time = 0.0;  ///< [s]
+};
+
+/// A rendered frame and what the servo found in it, for the frame and video outputs.
+struct FrameInfo {
+  long long index = 0;  ///< global frame counter of the episode
+  std::string target;
+  std::string state;
+  int step = -1;
+  /// Matched features: current position and reference position, image pixels.
+  std::vector<std::pair<cv::Point2d, cv::Point2d>> matches;
+  std::string caption;
+};
+
+struct EpisodeOptions {
+  std::optional<servo::ControllerKind> controller;  ///< overrides the scenario's
+  /// Receives every rendered frame (servo frames and, when render_all_states, one per control
+  /// period in the other states).
+  std::function<void(const cv::Mat&, const FrameInfo&)> frame_sink;
+  bool render_all_states = false;
+  /// Called after every log row.
+  std::function<void(const StepRecord&)> progress;
+};
+
+/// Runs the episode on a fresh world of the scenario with the taught targets (same order).
+[[nodiscard]] EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught,
+                                        sim::Renderer& renderer, const EpisodeOptions& options);
+
+}  // namespace siftservo::app

@@ -1,0 +1,213 @@
+// Episode outputs, see outputs.hpp.
+#include "outputs.hpp"
+
+#include "json_writer.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace siftservo::app {
+
+namespace {
+
+/// Rounds to 6 significant digits (a stable text form for the summary).
+double rounded(double v) {
+  if (!std::isfinite(v) || v == 0.0) return v;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return std::strtod(buffer, nullptr);
+}
+
+void write_task(JsonWriter& j, const synth::TaskError& e) {
+  j.begin_object();
+  j.key("x_mm").value(rounded(e.x_mm)).key("y_mm").value(rounded(e.y_mm)).key("z_mm").value(rounded(e.z_mm));
+  j.key("alpha_deg").value(rounded(e.alpha_deg)).key("beta_deg").value(rounded(e.beta_deg));
+  j.key("gamma_deg").value(rounded(e.gamma_deg));
+  j.end_object();
+}
+
+std::string number(double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return buffer;
+}
+
+/// One line chart: series over x, axes with ticks, legend.
+cv::Mat chart(const std::string& title, const std::string& y_label, const std::vector<std::string>& names,
+              const std::vector<std::vector<double>>& series) {
+  const int W = 800, H = 420, left = 70, right = 150, top = 40, bottom = 50;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  std::size_t n = 0;
+  double lo = 0.0, hi = 0.0;
+  for (const auto& s : series) {
+    n = std::max(n, s.size());
+    for (double v : s)
+      if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (hi - lo < 1e-9) hi = lo + 1.0;
+  const double pad = 0.05 * (hi - lo);
+  lo -= pad, hi += pad;
+  const double xmax = std::max<double>(1.0, static_cast<double>(n) - 1.0);
+  auto px = [&](double x, double y) {
+    return cv::Point(left + static_cast<int>(std::lround(x / xmax * (W - left - right))),
+                     top + static_cast<int>(std::lround((hi - y) / (hi - lo) * (H - top - bottom))));
+  };
+  const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
+  // Grid and ticks.
+  for (int k = 0; k <= 5; ++k) {
+    const double y = lo + (hi - lo) * k / 5.0;
+    cv::line(img, px(0, y), px(xmax, y), grey, 1);
+    cv::putText(img, number(y), cv::Point(5, px(0, y).y + 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
+    const double x = xmax * k / 5.0;
+    cv::line(img, px(x, lo), px(x, hi), grey, 1);
+    cv::putText(img, number(std::round(x)), cv::Point(px(x, lo).x - 8, H - bottom + 18), cv::FONT_HERSHEY_SIMPLEX,
+                0.4, black, 1, cv::LINE_AA);
+  }
+  cv::line(img, px(0, 0), px(xmax, 0), cv::Scalar(120, 120, 120), 1);
+  cv::rectangle(img, px(0, hi), px(xmax, lo), black, 1);
+  cv::putText(img, title, cv::Point(left, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
+  cv::putText(img, "iteration", cv::Point(W / 2 - 40, H - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+  cv::putText(img, y_label, cv::Point(5, top - 8), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+  const cv::Scalar colours[6] = {{200, 0, 0}, {0, 150, 0}, {0, 0, 220}, {200, 0, 200}, {0, 170, 200}, {60, 60, 60}};
+  for (std::size_t s = 0; s < series.size(); ++s) {
+    const cv::Scalar c = colours[s % 6];
+    for (std::size_t k = 1; k < series[s].size(); ++k)
+      if (std::isfinite(series[s][k - 1]) && std::isfinite(series[s][k]))
+        cv::line(img, px(static_cast<double>(k - 1), series[s][k - 1]), px(static_cast<double>(k), series[s][k]), c,
+                 2, cv::LINE_AA);
+    const int y = top + 20 + 22 * static_cast<int>(s);
+    cv::line(img, cv::Point(W - right + 15, y), cv::Point(W - right + 45, y), c, 2, cv::LINE_AA);
+    cv::putText(img, names[s], cv::Point(W - right + 52, y + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
+                cv::LINE_AA);
+  }
+  return img;
+}
+
+}  // namespace
+
+void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult& result,
+                   double wall_time_s) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error(file.string() + ": cannot write the summary");
+  JsonWriter j(out);
+  j.begin_object();
+  j.key("scenario").value(scenario.name);
+  j.key("scenario_file").value(scenario.file.filename().string());
+  j.key("seed").value(static_cast<double>(scenario.scene.seed));
+  j.key("controller").value(result.controller);
+  j.key("success").value(result.success);
+  j.key("wall_time_s").value(rounded(wall_time_s));
+  j.key("sim_time_s").value(rounded(result.sim_time));
+  j.key("targets").begin_array();
+  for (const TargetOutcome& t : result.targets) {
+    j.begin_object();
+    j.key("name").value(t.name);
+    j.key("converged").value(t.converged);
+    j.key("iterations").value(t.iterations);
+    j.key("final_task_error");
+    write_task(j, t.final_task_error);
+    j.key("reference_features").value(t.reference_features);
+    j.key("min_features_used").value(t.min_features_used);
+    j.key("grasped").value(t.grasped);
+    j.key("lift_height_m").value(rounded(t.lift_height_m));
+    j.key("failure");
+    if (t.failure.empty()) j.null();
+    else j.value(t.failure);
+    j.end_object();
+  }
+  j.end_array();
+  j.end_object();
+  out << "\n";
+}
+
+void write_log(const std::filesystem::path& file, const EpisodeResult& result) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error(file.string() + ": cannot write the log");
+  out << "time_s,target,state,step,detected,matched,used,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,normalised_error,"
+         "twist_x,twist_y,twist_z,twist_alpha,twist_beta,twist_gamma,task_x_mm,task_y_mm,task_z_mm,"
+         "task_alpha_deg,task_beta_deg,task_gamma_deg,status\n";
+  for (const StepRecord& r : result.log) {
+    out << number(r.time) << ',' << r.target << ',' << r.state << ',' << r.step << ',' << r.detected << ','
+        << r.matched << ',' << r.used;
+    for (int k = 0; k < 6; ++k) out << ',' << number(r.feature_error[k]);
+    out << ',' << number(r.normalised_error);
+    for (int k = 0; k < 6; ++k) out << ',' << number(r.twist[k]);
+    out << ',' << number(r.task.x_mm) << ',' << number(r.task.y_mm) << ',' << number(r.task.z_mm) << ','
+        << number(r.task.alpha_deg) << ',' << number(r.task.beta_deg) << ',' << number(r.task.gamma_deg) << ',';
+    std::string status = r.status;
+    std::replace(status.begin(), status.end(), ',', ';');
+    out << status << '\n';
+  }
+}
+
+std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result) {
+  std::vector<std::filesystem::path> written;
+  std::filesystem::create_directories(dir / "plots");
+  for (const TargetOutcome& t : result.targets) {
+    std::vector<std::vector<double>> image(6), task(6);
+    for (const StepRecord& r : result.log) {
+      if (r.target != t.name || r.state != "SERVO") continue;
+      for (int k = 0; k < 6; ++k) image[static_cast<std::size_t>(k)].push_back(r.feature_error[k]);
+      const double v[6] = {r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg};
+      for (int k = 0; k < 6; ++k) task[static_cast<std::size_t>(k)].push_back(v[k]);
+    }
+    if (image[0].empty()) continue;
+    // Image-space: the translation features in px, the rotations scaled to be comparable.
+    const cv::Mat a = chart("image space error, " + t.name + " (" + result.controller + ")", "feature error",
+                            {"e_x [px]", "e_y [px]", "e_z [px]", "e_alpha", "e_beta", "e_gamma [rad]"}, image);
+    const cv::Mat b = chart("task space error, " + t.name + " (" + result.controller + ")", "mm / deg",
+                            {"x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"}, task);
+    const auto fa = dir / "plots" / (t.name + "_image_error.png");
+    const auto fb = dir / "plots" / (t.name + "_task_error.png");
+    cv::imwrite(fa.string(), a);
+    cv::imwrite(fb.string(), b);
+    written.push_back(fa);
+    written.push_back(fb);
+  }
+  return written;
+}
+
+FrameOutput::FrameOutput(const std::filesystem::path& dir, int every, bool video, double fps) {
+  if (every > 0) {
+    plain_.emplace(dir / "frames", every);
+    annotated_.emplace(dir / "annotated", every);
+  }
+  if (video) {
+    video_file_ = dir / "episode.mp4";
+    video_ = std::make_unique<sim::Mp4Writer>(*video_file_, fps);
+  }
+}
+
+void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
+  const long long k = offered_++;
+  const bool dump = plain_ && annotated_ && k % 1 == 0;
+  if (!dump && !video_) return;
+  std::vector<sim::Annotation> marks;
+  for (const auto& [current, reference] : info.matches) {
+    sim::Annotation a;
+    a.point = current;
+    a.line_to = reference;
+    a.colour = cv::Scalar(0, 255, 0);
+    a.radius = 2.5;
+    marks.push_back(a);
+  }
+  const cv::Mat annotated = sim::annotate(frame, marks, info.caption.empty() ? info.target + " " + info.state
+                                                                              : info.caption);
+  if (dump) {
+    plain_->offer(frame, k);
+    annotated_->offer(annotated, k);
+  }
+  if (video_) video_->write(annotated);
+}
+
+void FrameOutput::close() {
+  if (video_) video_->close();
+}
+
+}  // namespace siftservo::app

@@ -1,0 +1,354 @@
+// Scenario reading: the `episode:` section with yaml-cpp, the rest through sim::parse_scene.
+#include "scenario.hpp"
+
+#include "siftservo/synth/synthetic_servo.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace siftservo::app {
+
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+/// Typed reads out of the episode section, failing with "file:line:col: key: problem".
+class Reader {
+ public:
+  explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    std::ostringstream os;
+    os << file_.string();
+    if (node.IsDefined() && node.Mark().line >= 0) os << ':' << node.Mark().line + 1 << ':' << node.Mark().column + 1;
+    os << ": " << key << ": " << problem;
+    throw ScenarioError(os.str());
+  }
+
+  void only_keys(const YAML::Node& map, const std::string& key, const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, key, "expected a mapping");
+    for (const auto& entry : map) {
+      const std::string name = entry.first.as<std::string>();
+      if (allowed.count(name) == 0U) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(entry.first, key + "." + name, "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  double number(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a number");
+    double v = 0.0;
+    try {
+      v = node.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(node, key, "expected a number, got '" + node.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail(node, key, "must be finite (got '" + node.Scalar() + "')");
+    return v;
+  }
+
+  /// map[name] in [lo, hi] (lo excluded when lo_open), or the fallback when absent.
+  double number_in(const YAML::Node& map, const std::string& parent, const std::string& name, double fallback,
+                   double lo, double hi, bool lo_open = false) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    const std::string key = parent + "." + name;
+    const double v = number(node, key);
+    if (v < lo || v > hi || (lo_open && v == lo)) {
+      std::ostringstream os;
+      os << "must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "] (got " << v << ")";
+      fail(node, key, os.str());
+    }
+    return v;
+  }
+
+  int integer_in(const YAML::Node& map, const std::string& parent, const std::string& name, int fallback, int lo,
+                 int hi) const {
+    const double v = number_in(map, parent, name, fallback, lo, hi);
+    if (v != std::floor(v)) fail(map[name], parent + "." + name, "expected a whole number");
+    return static_cast<int>(v);
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& parent, const std::string& name, bool fallback) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    try {
+      return node.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(node, parent + "." + name, "expected true or false, got '" + node.Scalar() + "'");
+    }
+  }
+
+  std::string text(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a string");
+    return node.Scalar();
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& node, const std::string& key, int n) const {
+    if (!node.IsSequence() || static_cast<int>(node.size()) != n)
+      fail(node, key, "expected a list of " + std::to_string(n) + " numbers");
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = number(node[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  /// {xyz_mm: [dx, dy, dz], rpy_deg: [dalpha, dbeta, dgamma]} in the task frame.
+  TaskDisplacement displacement(const YAML::Node& node, const std::string& key) const {
+    only_keys(node, key, {"xyz_mm", "rpy_deg"});
+    TaskDisplacement d;
+    if (node["xyz_mm"]) {
+      const Eigen::VectorXd v = vector(node["xyz_mm"], key + ".xyz_mm", 3) * 1e-3;
+      d.x = v[0], d.y = v[1], d.z = v[2];
+      if (v.cwiseAbs().maxCoeff() > 0.5) fail(node["xyz_mm"], key + ".xyz_mm", "displacements must be within 500 mm");
+    }
+    if (node["rpy_deg"]) {
+      const Eigen::VectorXd v = vector(node["rpy_deg"], key + ".rpy_deg", 3) * kDegree;
+      d.alpha = v[0], d.beta = v[1], d.gamma = v[2];
+      if (v.cwiseAbs().maxCoeff() > 180.0 * kDegree)
+        fail(node["rpy_deg"], key + ".rpy_deg", "angles must be within 180 deg");
+    }
+    return d;
+  }
+
+  /// {xyz: [x, y, z], rpy_deg: [roll, pitch, yaw]} as in the scene files.
+  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key) const {
+    only_keys(node, key, {"xyz", "rpy_deg"});
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Vector3d rpy = Eigen::Vector3d::Zero();
+    if (node["xyz"]) xyz = vector(node["xyz"], key + ".xyz", 3);
+    if (node["rpy_deg"]) rpy = vector(node["rpy_deg"], key + ".rpy_deg", 3) * kDegree;
+    return sim::pose_from_xyz_rpy(xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z());
+  }
+
+  servo::Vector6d six(const YAML::Node& node, const std::string& key, double lo, double hi) const {
+    const Eigen::VectorXd v = vector(node, key, 6);
+    for (int i = 0; i < 6; ++i)
+      if (v[i] < lo || v[i] > hi) {
+        std::ostringstream os;
+        os << "entries must be in [" << lo << ", " << hi << "] (got " << v[i] << " at " << i << ")";
+        fail(node, key, os.str());
+      }
+    return v;
+  }
+
+ private:
+  std::filesystem::path file_;
+};
+
+/// The text with the top-level `episode:` block replaced by empty lines (line numbers kept).
+std::string without_episode_section(const std::string& text) {
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string line;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    const bool top_level = !line.empty() && line[0] != ' ' && line[0] != '\t' && line[0] != '#';
+    if (top_level) inside = line.rfind("episode:", 0) == 0 || line.rfind("episode :", 0) == 0;
+    out << (inside ? "" : line) << '\n';
+  }
+  return out.str();
+}
+
+void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOptions& o) {
+  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget"});
+  if (c["kind"]) {
+    const std::string kind = r.text(c["kind"], "episode.controller.kind");
+    const auto parsed = servo::parse_controller(kind);
+    if (!parsed) r.fail(c["kind"], "episode.controller.kind", "expected jacobian, decoupled, weighted or point, got '" + kind + "'");
+    o.kind = *parsed;
+  }
+  if (c["gains"]) o.gains = r.six(c["gains"], "episode.controller.gains", 0.0, 1.0);
+  if (c["saturation"]) o.saturation = r.six(c["saturation"], "episode.controller.saturation", 0.0, 1.0);
+  o.aggregate_alpha_beta = r.boolean(c, "episode.controller", "aggregate_alpha_beta", false);
+  if (const YAML::Node b = c["budget"]) {
+    r.only_keys(b, "episode.controller.budget", {"min_features", "max_features", "coarse_error"});
+    o.budget.min_features = r.integer_in(b, "episode.controller.budget", "min_features", o.budget.min_features, 1, 100000);
+    o.budget.max_features = r.integer_in(b, "episode.controller.budget", "max_features", o.budget.max_features, 0, 100000);
+    o.budget.coarse_error = r.number_in(b, "episode.controller.budget", "coarse_error", o.budget.coarse_error, 0.0, 100.0, true);
+  }
+}
+
+void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
+  const std::string k = "episode.teach";
+  r.only_keys(t, k, {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share",
+                     "epipolar_threshold", "ambiguity_median_ratio"});
+  o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
+  o.views = r.integer_in(t, k, "views", o.views, 0, 64);
+  o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
+  o.view_shift = r.number_in(t, k, "shift_mm", o.view_shift * 1e3, 0.0, 200.0) * 1e-3;
+  o.view_roll = r.number_in(t, k, "roll_deg", o.view_roll / kDegree, 0.0, 90.0) * kDegree;
+  o.hide_occluders = r.boolean(t, k, "hide_occluders", o.hide_occluders);
+  o.identification.min_view_share =
+      r.number_in(t, k, "min_view_share", o.identification.min_view_share, 0.0, 1.0);
+  o.identification.epipolar_threshold =
+      r.number_in(t, k, "epipolar_threshold", o.identification.epipolar_threshold, 0.0, 100.0, true);
+  o.identification.ambiguity_median_ratio =
+      r.number_in(t, k, "ambiguity_median_ratio", o.identification.ambiguity_median_ratio, 0.0, 1.0);
+}
+
+void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) {
+  const std::string k = "episode.sequencer";
+  r.only_keys(s, k, {"error_tolerance", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
+                     "drop", "transfer_speed"});
+  o.error_tolerance = r.number_in(s, k, "error_tolerance", o.error_tolerance, 0.0, 1.0, true);
+  o.settle_steps = r.integer_in(s, k, "settle_steps", o.settle_steps, 1, 1000);
+  o.lift_height = r.number_in(s, k, "lift_height", o.lift_height, 0.05, 1.0);
+  o.hold_time = r.number_in(s, k, "hold_time", o.hold_time, 2.0, 60.0);
+  o.lost_timeout = r.number_in(s, k, "lost_timeout", o.lost_timeout, 0.0, 600.0, true);
+  o.stage_timeout = r.number_in(s, k, "stage_timeout", o.stage_timeout, 0.0, 600.0, true);
+  o.transfer_speed = r.number_in(s, k, "transfer_speed", o.transfer_speed, 0.0, 1.0, true);
+  if (const YAML::Node d = s["drop"]) {
+    r.only_keys(d, k + ".drop", {"xyz", "spacing"});
+    if (d["xyz"]) o.drop_xyz = r.vector(d["xyz"], k + ".drop.xyz", 3);
+    if (d["spacing"]) o.drop_spacing = r.vector(d["spacing"], k + ".drop.spacing", 3);
+  }
+}
+
+void read_gripper(const Reader& r, const YAML::Node& g, grasp::GripperDescription& o) {
+  const std::string k = "episode.gripper";
+  r.only_keys(g, k, {"finger_length", "max_opening", "finger_force", "finger_speed", "finger_friction",
+                     "max_linear_speed", "max_angular_speed", "max_linear_accel", "max_angular_accel"});
+  o.finger_length = r.number_in(g, k, "finger_length", o.finger_length, 0.0, 0.5, true);
+  o.max_opening = r.number_in(g, k, "max_opening", o.max_opening, 0.0, 0.5, true);
+  o.finger_force = r.number_in(g, k, "finger_force", o.finger_force, 0.0, 1000.0, true);
+  o.finger_speed = r.number_in(g, k, "finger_speed", o.finger_speed, 0.0, 2.0, true);
+  o.finger_friction = r.number_in(g, k, "finger_friction", o.finger_friction, 0.0, 10.0);
+  o.max_linear_speed = r.number_in(g, k, "max_linear_speed", o.max_linear_speed, 0.0, 2.0, true);
+  o.max_angular_speed = r.number_in(g, k, "max_angular_speed", o.max_angular_speed, 0.0, 20.0, true);
+  o.max_linear_accel = r.number_in(g, k, "max_linear_accel", o.max_linear_accel, 0.0, 50.0, true);
+  o.max_angular_accel = r.number_in(g, k, "max_angular_accel", o.max_angular_accel, 0.0, 200.0, true);
+}
+
+void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
+  r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "controller", "control", "sift", "matcher",
+                             "teach", "sequencer", "gripper"});
+  if (e["name"]) s.name = r.text(e["name"], "episode.name");
+
+  // Default start displacement for every target (the first may start from a camera pose).
+  TaskDisplacement default_start;
+  default_start.x = 0.02, default_start.y = -0.015, default_start.z = 0.03;
+  default_start.alpha = 5.0 * kDegree, default_start.gamma = 10.0 * kDegree;
+  if (const YAML::Node st = e["start"]) {
+    r.only_keys(st, "episode.start", {"displacement", "camera_pose"});
+    if (st["displacement"] && st["camera_pose"])
+      r.fail(st, "episode.start", "give either displacement or camera_pose, not both");
+    if (st["displacement"]) default_start = r.displacement(st["displacement"], "episode.start.displacement");
+    if (st["camera_pose"]) s.start_camera_pose = r.pose(st["camera_pose"], "episode.start.camera_pose");
+  }
+
+  std::set<std::string> objects;
+  for (const auto& o : s.scene.world.objects) objects.insert(o.name);
+  const YAML::Node targets = e["targets"];
+  if (!targets || !targets.IsSequence() || targets.size() == 0)
+    r.fail(targets ? targets : e, "episode.targets", "expected a non-empty list of object names");
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const YAML::Node t = targets[i];
+    const std::string key = "episode.targets[" + std::to_string(i) + "]";
+    TargetSpec spec;
+    spec.start = default_start;
+    YAML::Node name_node = t;
+    if (t.IsMap()) {
+      r.only_keys(t, key, {"name", "camera_yaw_deg", "start", "grasp_depth"});
+      if (!t["name"]) r.fail(t, key, "missing key 'name'");
+      name_node = t["name"];
+      if (t["camera_yaw_deg"]) spec.camera_yaw = r.number_in(t, key, "camera_yaw_deg", 0.0, -360.0, 360.0) * kDegree;
+      if (t["start"]) spec.start = r.displacement(t["start"], key + ".start");
+      if (t["grasp_depth"]) spec.grasp_depth = r.number_in(t, key, "grasp_depth", 0.0, 0.0, 0.3, true);
+    }
+    spec.name = r.text(name_node, key);
+    if (objects.count(spec.name) == 0U) r.fail(name_node, key, "no object named '" + spec.name + "' in the scene");
+    if (!seen.insert(spec.name).second) r.fail(name_node, key, "target '" + spec.name + "' listed twice");
+    s.targets.push_back(spec);
+  }
+  if (const YAML::Node d = e["distractors"]) {
+    if (!d.IsSequence()) r.fail(d, "episode.distractors", "expected a list of object names");
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const std::string key = "episode.distractors[" + std::to_string(i) + "]";
+      const std::string name = r.text(d[i], key);
+      if (objects.count(name) == 0U) r.fail(d[i], key, "no object named '" + name + "' in the scene");
+      if (seen.count(name) != 0U) r.fail(d[i], key, "'" + name + "' is also a target");
+      s.distractors.push_back(name);
+    }
+  }
+
+  if (e["controller"]) read_controller(r, e["controller"], s.controller);
+  if (const YAML::Node c = e["control"]) {
+    const std::string k = "episode.control";
+    r.only_keys(c, k, {"period", "latency", "max_steps", "min_features"});
+    s.control.period = r.number_in(c, k, "period", s.control.period, 0.0, 10.0, true);
+    s.control.latency = r.number_in(c, k, "latency", s.control.latency, 0.0, 10.0);
+    s.control.max_steps = r.integer_in(c, k, "max_steps", s.control.max_steps, 1, 100000);
+    s.control.min_features = r.integer_in(c, k, "min_features", s.control.min_features, 1, 1000);
+    if (s.control.period < s.scene.world.time_step)
+      r.fail(c["period"], k + ".period", "must be at least one physics time step");
+  }
+  if (const YAML::Node c = e["sift"]) {
+    const std::string k = "episode.sift";
+    r.only_keys(c, k, {"max_features", "contrast_threshold", "edge_threshold"});
+    s.sift.max_features = r.integer_in(c, k, "max_features", s.sift.max_features, 0, 100000);
+    s.sift.contrast_threshold = r.number_in(c, k, "contrast_threshold", s.sift.contrast_threshold, 0.0, 1.0, true);
+    s.sift.edge_threshold = r.number_in(c, k, "edge_threshold", s.sift.edge_threshold, 0.0, 1000.0, true);
+  }
+  if (const YAML::Node c = e["matcher"]) {
+    const std::string k = "episode.matcher";
+    r.only_keys(c, k, {"ratio", "orientation_tolerance_deg"});
+    s.matcher.ratio = r.number_in(c, k, "ratio", s.matcher.ratio, 0.0, 1.0, true);
+    s.matcher.orientation_tolerance =
+        r.number_in(c, k, "orientation_tolerance_deg", s.matcher.orientation_tolerance / kDegree, 0.0, 180.0, true) *
+        kDegree;
+  }
+  if (e["teach"]) read_teach(r, e["teach"], s.teach);
+  if (e["sequencer"]) read_sequencer(r, e["sequencer"], s.sequencer);
+  if (e["gripper"]) read_gripper(r, e["gripper"], s.gripper);
+  try {
+    s.gripper.validate();
+  } catch (const std::exception& ex) {
+    r.fail(e["gripper"] ? e["gripper"] : e, "episode.gripper", ex.what());
+  }
+}
+
+}  // namespace
+
+Eigen::Isometry3d TaskDisplacement::pose() const { return synth::pose_from_task(x, y, z, alpha, beta, gamma); }
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw ScenarioError(file.string() + ": cannot open scenario file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_scenario(buffer.str(), file);
+}
+
+Scenario parse_scenario(const std::string& text, const std::filesystem::path& file) {
+  const Reader r(file);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" +
+                        std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  }
+  if (!root.IsMap()) throw ScenarioError(file.string() + ": the scenario must be a YAML mapping");
+  const YAML::Node episode = root["episode"];
+  if (!episode) throw ScenarioError(file.string() + ": missing the top-level 'episode:' section (targets, start, ...)");
+
+  Scenario s;
+  s.file = file;
+  s.name = file.stem().string();
+  try {
+    s.scene = sim::parse_scene(without_episode_section(text), file);
+  } catch (const sim::SimError& e) {
+    throw ScenarioError(e.what());
+  }
+  read_episode(r, episode, s);
+  return s;
+}
+
+}  // namespace siftservo::app

@@ -1,0 +1,113 @@
+// Scenarios: a sim scene file (see scenarios/README.md) plus one top-level `episode:` section
+// with what the grasp demonstrator needs: the targets in order, the gripper's start, the
+// controller and its gains, the control rate and latency, the sequencer tolerances, the drop zone
+// and the teaching options.
+//
+// The `episode:` section is read here; the rest of the file goes to sim::parse_scene with the
+// episode lines blanked out, so that both report errors at the file's own line numbers.
+#pragma once
+
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/sim/scene_file.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace siftservo::app {
+
+/// Bad scenario input. The message reads "FILE:LINE:COLUMN: KEY: problem" (or "FILE: problem").
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Task-space displacement of the camera from a taught reference pose (synth::pose_from_task
+/// convention: z away from the object), in metres and radians.
+struct TaskDisplacement {
+  double x = 0.0, y = 0.0, z = 0.0;
+  double alpha = 0.0, beta = 0.0, gamma = 0.0;
+  [[nodiscard]] Eigen::Isometry3d pose() const;  ///< X_RC
+};
+
+/// One object to grasp, in order.
+struct TargetSpec {
+  std::string name;  ///< a dynamic object of the scene
+  /// Camera yaw about the world z at the pre-grasp pose [rad]; empty: chosen so that the jaws
+  /// (camera x) close across the object's narrower horizontal side.
+  std::optional<double> camera_yaw;
+  /// Where the servo starts for this target: displacement from its taught pre-grasp pose. The
+  /// first target may instead start from `Scenario::start_camera_pose`.
+  TaskDisplacement start;
+  /// [m] how deep the fingertips go below the object's top face; empty: half its height (at most
+  /// its height less 8 mm).
+  std::optional<double> grasp_depth;
+};
+
+/// Teaching (paper section II): reference image at the pre-grasp pose and verification views.
+struct TeachOptions {
+  double z_ref = 0.13;            ///< [m] camera to object top face at the pre-grasp pose
+  int views = 8;                  ///< verification views (>= 1); 8 cover tilt, shift and roll
+  double view_tilt = 15.0 * 3.14159265358979323846 / 180.0;   ///< [rad] orbit about the object
+  double view_shift = 0.03;                                    ///< [m] sideways shift
+  double view_roll = 20.0 * 3.14159265358979323846 / 180.0;   ///< [rad] about the optical axis
+  bool hide_occluders = true;  ///< teach without the scripted occluders in the scene
+  servo::IdentificationOptions identification{};
+};
+
+/// The servo loop's timing (look-then-move with a delay).
+struct ControlTiming {
+  double period = 1.0 / 3.0;  ///< [s] between two frames (the paper's 3 Hz)
+  /// [s] from taking a frame to the start of the motion it commands (the paper's 300 ms). The
+  /// motion lasts one period; commands queue when latency exceeds the period.
+  double latency = 0.3;
+  int max_steps = 300;  ///< servo steps per target before it fails as not converged
+  int min_features = 4;  ///< fewer used features count as "features lost": hold still
+};
+
+/// Grasp sequencer settings taken from the scenario (the rest of grasp::SequencerOptions keeps
+/// its defaults). Tolerance on servo::Diagnostics::normalised_error (m and rad).
+struct SequencerSettings {
+  double error_tolerance = 4e-4;
+  int settle_steps = 3;
+  double lift_height = 0.07;   ///< [m]
+  double hold_time = 2.0;      ///< [s]
+  double lost_timeout = 4.0;   ///< [s]
+  double stage_timeout = 15.0; ///< [s]
+  Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};   ///< [m] palm position at the release (first target)
+  Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0}; ///< [m] added per target
+  double transfer_speed = 0.12;  ///< [m/s] palm motion from the drop zone to the next start
+};
+
+struct Scenario {
+  std::filesystem::path file;
+  std::string name;  ///< episode.name or the file's stem
+  sim::SceneDescription scene;
+  std::vector<TargetSpec> targets;
+  std::vector<std::string> distractors;  ///< objects that must not be lifted
+  /// Camera pose X_WC at the start (first target); empty: the first target's displacement.
+  std::optional<Eigen::Isometry3d> start_camera_pose;
+  servo::ControllerOptions controller{};
+  servo::SiftOptions sift{};
+  servo::MatcherOptions matcher{};
+  ControlTiming control{};
+  TeachOptions teach{};
+  SequencerSettings sequencer{};
+  grasp::GripperDescription gripper{};
+};
+
+/// Reads and validates a scenario. Throws ScenarioError naming the file, line and key.
+[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file);
+/// The same from text (`file` names it in messages and resolves relative paths).
+[[nodiscard]] Scenario parse_scenario(const std::string& text, const std::filesystem::path& file);
+
+}  // namespace siftservo::app

@@ -1,0 +1,193 @@
+// Teaching: pre-grasp poses, reference images, verification views and reference models.
+#include "teach.hpp"
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/identification.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <numbers>
+
+namespace siftservo::app {
+
+namespace {
+
+/// Rotation of a camera looking straight down with its x axis at `yaw` in the world xy plane.
+Eigen::Matrix3d looking_down(double yaw) { return servo::rotation_z(yaw) * servo::rotation_x(std::numbers::pi); }
+
+/// Orbit of the camera by rotation R about the point p (in the camera's own frame).
+Eigen::Isometry3d orbit(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = p - R * p;
+  return X;
+}
+
+const sim::ObjectDescription& object_description(const Scenario& scenario, const std::string& name) {
+  for (const auto& o : scenario.scene.world.objects)
+    if (o.name == name) return o;
+  throw ScenarioError(scenario.file.string() + ": no object named '" + name + "'");
+}
+
+}  // namespace
+
+servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera) {
+  servo::Intrinsics k;
+  k.fx = camera.fx;
+  k.fy = camera.fy;
+  k.cx = camera.cx;
+  k.cy = camera.cy;
+  k.width = camera.width;
+  k.height = camera.height;
+  return k;
+}
+
+std::unique_ptr<sim::World> make_teach_world(const Scenario& scenario) {
+  sim::WorldDescription description = scenario.scene.world;
+  if (scenario.teach.hide_occluders) description.occluders.clear();
+  auto world = std::make_unique<sim::World>(description);
+  if (scenario.scene.settle_time > 0.0) world->step(scenario.scene.settle_time);
+  return world;
+}
+
+TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world, const TargetSpec& target) {
+  const sim::ObjectDescription& object = object_description(scenario, target.name);
+  TargetGeometry g;
+  g.X_WO = world.pose(target.name);
+
+  // World-space bounds of the object's vertices: top face height and horizontal centre.
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& p : object.model->all_positions()) box.extend(g.X_WO * p);
+  g.top_height = box.max().z();
+  g.object_height = g.top_height - world.table_top_height();
+
+  // Jaw direction: across the narrower of the two most horizontal object axes.
+  const Eigen::Matrix3d R = g.X_WO.linear();
+  const Eigen::Vector3d extent = object.model->bounds.sizes();
+  int vertical = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(R(2, i)) > std::abs(R(2, vertical))) vertical = i;
+  const int a = (vertical + 1) % 3;
+  const int b = (vertical + 2) % 3;
+  const int narrow = extent[a] <= extent[b] ? a : b;
+  double yaw = std::atan2(R(1, narrow), R(0, narrow));
+  // Keep the camera x axis pointing roughly along +x of the world (either jaw sense works).
+  if (yaw > std::numbers::pi / 2) yaw -= std::numbers::pi;
+  if (yaw <= -std::numbers::pi / 2) yaw += std::numbers::pi;
+  if (target.camera_yaw) yaw = *target.camera_yaw;
+
+  g.X_WR = Eigen::Isometry3d::Identity();
+  g.X_WR.linear() = looking_down(yaw);
+  g.X_WR.translation() = Eigen::Vector3d(box.center().x(), box.center().y(), g.top_height + scenario.teach.z_ref);
+  const Eigen::Vector3d jaw = g.X_WR.linear().col(0);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Eigen::Vector3d& p : object.model->all_positions()) {
+    const double s = jaw.dot(g.X_WO * p);
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  g.width_across = hi - lo;
+
+  // Fingertip plane along the optical axis: fingertips at palm z = palm_z / 2 + finger_length.
+  const grasp::GripperDescription& d = scenario.gripper;
+  const Eigen::Vector3d tip_P(0.0, 0.0, 0.5 * d.palm_size.z() + d.finger_length);
+  const double tip_depth = (d.X_PC.inverse() * tip_P).z();
+  const double depth = target.grasp_depth.value_or(std::max(0.005, std::min(0.5 * g.object_height, g.object_height - 0.008)));
+  g.approach_offset = scenario.teach.z_ref + depth - tip_depth;
+  return g;
+}
+
+std::vector<Eigen::Isometry3d> verification_poses(const TeachOptions& o) {
+  const Eigen::Vector3d p(0.0, 0.0, o.z_ref);
+  auto shifted = [](double x, double y, double z) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(x, y, z);
+    return X;
+  };
+  // A cycle of view kinds; when more views are asked than kinds, later rounds use half and
+  // one-and-a-half the amplitudes.
+  std::vector<Eigen::Isometry3d> out;
+  for (int round = 0; static_cast<int>(out.size()) < o.views; ++round) {
+    const double s = round == 0 ? 1.0 : (round % 2 == 1 ? 0.5 : 1.5);
+    const double t = o.view_tilt * s, d = o.view_shift * s, r = o.view_roll * s;
+    const std::vector<Eigen::Isometry3d> kinds = {
+        orbit(p, servo::rotation_x(t)),  orbit(p, servo::rotation_x(-t)), orbit(p, servo::rotation_y(t)),
+        orbit(p, servo::rotation_y(-t)), shifted(d, 0.0, 0.0),            shifted(0.0, -d, 0.0),
+        orbit(p, servo::rotation_z(r)),  orbit(p, servo::rotation_z(-r)), shifted(-0.7 * d, 0.7 * d, -d),
+        shifted(0.7 * d, 0.7 * d, d)};
+    for (const auto& X : kinds) {
+      if (static_cast<int>(out.size()) >= o.views) break;
+      out.push_back(X);
+    }
+  }
+  return out;
+}
+
+cv::Mat render_view(sim::Renderer& renderer, const Scenario& scenario, const sim::World& world,
+                    const Eigen::Isometry3d& X_WC, std::uint64_t frame_index, const std::vector<sim::DrawItem>& extra) {
+  sim::SceneView view = sim::make_scene_view(scenario.scene, world, frame_index);
+  view.X_WC = X_WC;
+  view.items.insert(view.items.end(), extra.begin(), extra.end());
+  return renderer.render(view);
+}
+
+std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer& renderer,
+                                         const std::filesystem::path& model_dir, bool reuse, std::ostream* log) {
+  std::filesystem::create_directories(model_dir);
+  const auto world = make_teach_world(scenario);
+  const servo::Intrinsics intrinsics = servo_intrinsics(scenario.scene.camera);
+  const servo::SiftExtractor extractor(scenario.sift);
+  const std::vector<Eigen::Isometry3d> view_poses = verification_poses(scenario.teach);
+
+  std::vector<TaughtTarget> taught;
+  for (std::size_t t = 0; t < scenario.targets.size(); ++t) {
+    const TargetSpec& spec = scenario.targets[t];
+    TaughtTarget target;
+    target.name = spec.name;
+    target.geometry = target_geometry(scenario, *world, spec);
+    const std::filesystem::path model_file = model_dir / (spec.name + ".model");
+    if (reuse && std::filesystem::exists(model_file)) {
+      target.model = servo::ReferenceModel::load(model_file);
+      target.loaded = true;
+      if (log) *log << "teach " << spec.name << ": loaded " << model_file.string() << " ("
+                    << target.model.features.size() << " features)\n";
+      taught.push_back(std::move(target));
+      continue;
+    }
+
+    // Reference image at the pre-grasp pose; verification views around it (frame seeds apart
+    // from the episode's).
+    const std::uint64_t seed_base = 1000000ULL * (t + 1);
+    const cv::Mat reference = render_view(renderer, scenario, *world, target.geometry.X_WR, seed_base);
+    std::vector<servo::VerificationImage> views;
+    for (std::size_t v = 0; v < view_poses.size(); ++v) {
+      servo::VerificationImage view;
+      view.X_RV = view_poses[v];
+      view.image = render_view(renderer, scenario, *world, target.geometry.X_WR * view_poses[v], seed_base + v + 1);
+      views.push_back(std::move(view));
+    }
+    target.model = servo::identify_features(reference, intrinsics, scenario.teach.z_ref, views, extractor,
+                                            scenario.teach.identification);
+    target.model.save(model_file);
+    cv::imwrite((model_dir / (spec.name + "_reference.png")).string(), reference);
+    if (log) {
+      const auto& r = target.model.report;
+      *log << "teach " << spec.name << ": " << r.candidates << " candidates -> " << r.after_ambiguity
+           << " unambiguous -> " << r.after_verification << " verified in " << views.size()
+           << " views (passed per view:";
+      for (const auto& v : r.views) *log << ' ' << v.passed;
+      *log << "); approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
+           << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> "
+           << model_file.string() << "\n";
+      log->unsetf(std::ios::floatfield);
+      *log << std::setprecision(6);
+    }
+    taught.push_back(std::move(target));
+  }
+  return taught;
+}
+
+}  // namespace siftservo::app

@@ -1,0 +1,75 @@
+// Teaching (paper section II): for each target, the pre-grasp pose (camera above the object's top
+// face at z_ref, looking down, jaws across the narrower side), the reference image, verification
+// views around it at poses known from the simulator, the automatic feature identification and
+// the saved reference model.
+//
+// Teaching places the camera at the taught poses directly: it is the demonstration of the
+// reference pose (the paper's teach-in). Only the servo phase of an episode must not teleport.
+#pragma once
+
+#include "scenario.hpp"
+
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/world.hpp"
+
+#include <Eigen/Geometry>
+
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace siftservo::app {
+
+/// Where a target is grasped from, from its ground-truth pose at teaching time.
+struct TargetGeometry {
+  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();  ///< reference (pre-grasp) camera pose
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  ///< object pose when taught
+  double top_height = 0.0;      ///< [m] world z of the object's top face
+  double object_height = 0.0;   ///< [m] above the table
+  double width_across = 0.0;    ///< [m] object extent along the jaw (camera x) direction
+  /// [m] from the pre-grasp camera pose down the optical axis to the grasp pose (the sequencer's
+  /// approach_offset): fingertips `grasp_depth` below the top face.
+  double approach_offset = 0.0;
+};
+
+struct TaughtTarget {
+  std::string name;
+  TargetGeometry geometry;
+  servo::ReferenceModel model;
+  bool loaded = false;  ///< read from a saved file instead of identified now
+  /// Reference camera pose in the object frame, X_OR = X_WO^-1 X_WR (ground truth for logs).
+  [[nodiscard]] Eigen::Isometry3d X_OR() const { return geometry.X_WO.inverse() * geometry.X_WR; }
+};
+
+/// The world a scenario is taught in: the scene's objects settled for the scene's settle time,
+/// without the occluders when the teach options hide them.
+[[nodiscard]] std::unique_ptr<sim::World> make_teach_world(const Scenario& scenario);
+
+/// Pre-grasp geometry of one target in a (settled) world.
+[[nodiscard]] TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world,
+                                             const TargetSpec& target);
+
+/// Poses X_RV of the verification views relative to the reference camera: orbits about the
+/// object point at depth z_ref (tilt), shifts, rolls about the optical axis, closer/farther.
+[[nodiscard]] std::vector<Eigen::Isometry3d> verification_poses(const TeachOptions& options);
+
+/// Intrinsics of the scene camera for the servo library.
+[[nodiscard]] servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera);
+
+/// Renders the scene from X_WC with the world's items (plus `extra` items), the scene's lights at
+/// the world's time, its background and noise (seed = scene seed + frame_index).
+[[nodiscard]] cv::Mat render_view(sim::Renderer& renderer, const Scenario& scenario, const sim::World& world,
+                                  const Eigen::Isometry3d& X_WC, std::uint64_t frame_index,
+                                  const std::vector<sim::DrawItem>& extra = {});
+
+/// Teaches every target; models go to model_dir/NAME.model (and reference images to
+/// model_dir/NAME_reference.png). With reuse, a model already in model_dir is loaded instead of
+/// identified again. Stage counts are printed to `log` when given.
+[[nodiscard]] std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer& renderer,
+                                                       const std::filesystem::path& model_dir, bool reuse,
+                                                       std::ostream* log);
+
+}  // namespace siftservo::app
