@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 namespace siftservo::grasp {
 namespace {
@@ -220,6 +221,7 @@ TEST(Gripper, GraspsAndHoldsTheAssetSizedObjects) {
     EXPECT_NEAR(rise, 0.06, 0.005) << c.name;
     EXPECT_TRUE(contact) << c.name;
     EXPECT_NEAR(opening, c.size.x(), 0.004) << c.name;
+    std::printf("%s (%.2f kg): rise after a 2 s hold %.4f m, opening %.4f m\n", c.name, c.mass, rise, opening);
   }
 }
 
