@@ -22,6 +22,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using siftservo::sim::EglRenderer;
+using siftservo::sim::Light;
 using siftservo::sim::SceneView;
 
 double ms_since(Clock::time_point t0) {
@@ -60,10 +61,12 @@ int main(int argc, char** argv) {
               renderer.description().c_str(), scene_file.c_str(), scene.world.objects.size(), frames,
               cv::getNumThreads());
   auto sift = cv::SIFT::create();
-  std::printf("%-9s %-28s %-28s %s\n", "size", "render+readback ms (mean/min/max)", "SIFT detect+compute ms",
-              "keypoints (mean)");
+  std::printf("%-9s %-8s %-33s %-22s %s\n", "size", "shadows", "render+readback ms (mean/min/max)",
+              "SIFT detect+compute ms", "keypoints (mean)");
+  for (const bool shadows : {false, true})
   for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 480)}) {
     SceneView view = siftservo::sim::make_scene_view(scene, *world);
+    view.shadows = shadows;
     const double k = size.width / static_cast<double>(scene.camera.width);
     view.camera.width = size.width;
     view.camera.height = size.height;
@@ -96,7 +99,52 @@ int main(int argc, char** argv) {
     char stext[64];
     std::snprintf(rtext, sizeof(rtext), "%.2f / %.2f / %.2f", r.mean, r.min, r.max);
     std::snprintf(stext, sizeof(stext), "%.1f / %.1f / %.1f", s.mean, s.min, s.max);
-    std::printf("%4dx%-4d %-33s %-22s %.0f\n", size.width, size.height, rtext, stext, keypoints / frames);
+    std::printf("%4dx%-4d %-8s %-33s %-22s %.0f\n", size.width, size.height, shadows ? "on" : "off", rtext, stext,
+                keypoints / frames);
+  }
+
+  // Each generated object alone, its printed face filling a 320x240 view from 130 mm.
+  std::printf("\nper asset, 320x240, fx = 300 px, 130 mm in front of the printed face:\n");
+  std::ifstream catalog(siftservo::sim::default_asset_dir() / "catalog.txt");
+  std::string line;
+  while (std::getline(catalog, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream is(line);
+    std::string name, kind, view_face, role;
+    Eigen::Vector3d size;
+    double mass = 0;
+    is >> name >> kind >> size.x() >> size.y() >> size.z() >> mass >> view_face >> role;
+    if (role == "table") continue;
+    SceneView view;
+    view.camera = siftservo::sim::PinholeCamera::centred(320, 240, 300.0);
+    Eigen::Matrix3d R;
+    Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+    if (view_face == "+z") {
+      R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+      X_WC.translation() = Eigen::Vector3d(0, 0, size.z() / 2 + 0.130);
+    } else {
+      R << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+      X_WC.translation() = Eigen::Vector3d(0, -size.y() / 2 - 0.130, 0);
+    }
+    X_WC.linear() = R;
+    view.X_WC = X_WC;
+    Light key;
+    key.direction_W = Eigen::Vector3d(0.3, 0.6, -0.8).normalized();
+    key.intensity = 0.7;
+    Light fill;
+    fill.direction_W = Eigen::Vector3d(-0.5, 0.4, -0.3).normalized();
+    fill.intensity = 0.25;
+    view.lights = {key, fill};
+    view.items.push_back({siftservo::sim::load_model(siftservo::sim::default_asset_dir() / (name + ".obj")),
+                          Eigen::Isometry3d::Identity()});
+    const cv::Mat image = renderer.render(view);
+    cv::Mat grey;
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    const auto t0 = Clock::now();
+    sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+    std::printf("  %-24s %-10s %5zu keypoints  %6.1f ms\n", name.c_str(), role.c_str(), kps.size(), ms_since(t0));
   }
   return 0;
 }

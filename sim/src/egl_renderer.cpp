@@ -405,7 +405,7 @@ struct EglRenderer::Impl {
         diffuse, specular, shininess, ambient, camera_W, light_count, light_direction_W,
         light_colour, shadows, light_clip_from_world, shadow_map;
   };
-  static constexpr int kShadowMapSize = 2048;
+  static constexpr int kShadowMapSize = 1024;
 
   // Declared first: destroyed last, after every GL object below.
   EglContext context;
