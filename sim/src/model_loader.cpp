@@ -61,7 +61,7 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
   if (scene == nullptr) {
     const std::string error = importer.GetErrorString();
     if (error.find("no faces") != std::string::npos || error.find("no vertices") != std::string::npos ||
-        error.find("No meshes") != std::string::npos)
+        error.find("No meshes") != std::string::npos || error.find("too small") != std::string::npos)
       fail("empty mesh: no triangles (" + error + ")");
     fail("cannot be read: " + error);
   }

@@ -44,8 +44,8 @@ std::string quad_obj(const std::string& mtl) {
 TEST(ModelLoading, MissingFile) { expect_model_error(scratch() / "does_not_exist.obj", "file not found"); }
 
 TEST(ModelLoading, EmptyMesh) {
-  expect_model_error(write("empty.obj", "# nothing here\n"), "empty");
-  expect_model_error(write("points_only.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "empty");
+  expect_model_error(write("nothing.obj", "# nothing here\n"), "empty mesh");
+  expect_model_error(write("points_only.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "empty mesh");
 }
 
 TEST(ModelLoading, NanVertex) {
