@@ -30,8 +30,8 @@ quick:
   distances_mm: [100, 130, 200]
   depth_tilts_deg: [0, 20]
   tilt_sweep_deg: [0, 30, 60]
-  domain_starts: 6
+  domain_starts: 4
   hidden_shares: [0.0, 0.5, 0.8]
   total_occlusion_lengths: [0, 20, 40]
-  iterations: 100
+  iterations: 90
   compute_frames: 10
