@@ -364,13 +364,14 @@ GlProgram link_program(const char* vertex, const char* fragment) {
   return program;
 }
 
-/// Uploads an 8-bit BGR image as a mipmapped RGB texture (row 0 at t = 0).
+/// Uploads an 8-bit BGR image as a mipmapped texture (row 0 at t = 0). Stored as RGBA8, the
+/// native texel layout of llvmpipe and GPUs.
 GlTexture upload_texture(const cv::Mat& image, GLint wrap) {
   cv::Mat bgr = image.isContinuous() ? image : image.clone();
   GlTexture texture(gen_texture());
   glBindTexture(GL_TEXTURE_2D, texture.get());
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, bgr.cols, bgr.rows, 0, GL_BGR, GL_UNSIGNED_BYTE,
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, bgr.cols, bgr.rows, 0, GL_BGR, GL_UNSIGNED_BYTE,
                bgr.data);
   glGenerateMipmap(GL_TEXTURE_2D);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
