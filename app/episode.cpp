@@ -178,6 +178,7 @@ class EpisodeRunner {
     so.hold_time = s_.sequencer.hold_time;
     so.lost_timeout = s_.sequencer.lost_timeout;
     so.stage_timeout = s_.sequencer.stage_timeout;
+    so.max_slip = s_.sequencer.max_slip;
     so.X_W_drop = drop_pose(s_, i);
     grasp::Sequencer sequencer(so);
     sequencer.reset(world_->time());

@@ -195,7 +195,7 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) {
   const std::string k = "episode.sequencer";
   r.only_keys(s, k, {"error_tolerance", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
-                     "drop", "transfer_speed"});
+                     "drop", "transfer_speed", "max_slip"});
   o.error_tolerance = r.number_in(s, k, "error_tolerance", o.error_tolerance, 0.0, 1.0, true);
   o.settle_steps = r.integer_in(s, k, "settle_steps", o.settle_steps, 1, 1000);
   o.lift_height = r.number_in(s, k, "lift_height", o.lift_height, 0.05, 1.0);
@@ -203,6 +203,7 @@ void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) 
   o.lost_timeout = r.number_in(s, k, "lost_timeout", o.lost_timeout, 0.0, 600.0, true);
   o.stage_timeout = r.number_in(s, k, "stage_timeout", o.stage_timeout, 0.0, 600.0, true);
   o.transfer_speed = r.number_in(s, k, "transfer_speed", o.transfer_speed, 0.0, 1.0, true);
+  o.max_slip = r.number_in(s, k, "max_slip", o.max_slip, 0.0, 0.05, true);
   if (const YAML::Node d = s["drop"]) {
     r.only_keys(d, k + ".drop", {"xyz", "spacing"});
     if (d["xyz"]) o.drop_xyz = r.vector(d["xyz"], k + ".drop.xyz", 3);
@@ -253,15 +254,15 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
     const std::string key = "episode.targets[" + std::to_string(i) + "]";
     TargetSpec spec;
     spec.start = default_start;
-    YAML::Node name_node = t;
+    // (No assignment between YAML::Node variables: it would overwrite the referenced node.)
     if (t.IsMap()) {
       r.only_keys(t, key, {"name", "camera_yaw_deg", "start", "grasp_depth"});
       if (!t["name"]) r.fail(t, key, "missing key 'name'");
-      name_node = t["name"];
       if (t["camera_yaw_deg"]) spec.camera_yaw = r.number_in(t, key, "camera_yaw_deg", 0.0, -360.0, 360.0) * kDegree;
       if (t["start"]) spec.start = r.displacement(t["start"], key + ".start");
       if (t["grasp_depth"]) spec.grasp_depth = r.number_in(t, key, "grasp_depth", 0.0, 0.0, 0.3, true);
     }
+    const YAML::Node name_node = t.IsMap() ? t["name"] : t;
     spec.name = r.text(name_node, key);
     if (objects.count(spec.name) == 0U) r.fail(name_node, key, "no object named '" + spec.name + "' in the scene");
     if (!seen.insert(spec.name).second) r.fail(name_node, key, "target '" + spec.name + "' listed twice");

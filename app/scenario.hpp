@@ -83,6 +83,7 @@ struct SequencerSettings {
   double hold_time = 2.0;      ///< [s]
   double lost_timeout = 4.0;   ///< [s]
   double stage_timeout = 15.0; ///< [s]
+  double max_slip = 0.01;      ///< [m] allowed palm-object motion while held (success check)
   Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};   ///< [m] palm position at the release (first target)
   Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0}; ///< [m] added per target
   double transfer_speed = 0.12;  ///< [m/s] palm motion from the drop zone to the next start

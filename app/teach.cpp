@@ -1,10 +1,12 @@
 // Teaching: pre-grasp poses, reference images, verification views and reference models.
 #include "teach.hpp"
 
+#include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <iomanip>
@@ -33,6 +35,24 @@ const sim::ObjectDescription& object_description(const Scenario& scenario, const
 }
 
 }  // namespace
+
+cv::Mat object_mask(const Scenario& scenario, const std::string& name, const TargetGeometry& geometry) {
+  const sim::ObjectDescription& object = object_description(scenario, name);
+  const sim::PinholeCamera& camera = scenario.scene.camera;
+  std::vector<cv::Point> points;
+  const Eigen::Isometry3d X_RW = geometry.X_WR.inverse();
+  for (const Eigen::Vector3d& p_O : object.model->all_positions()) {
+    if (const auto px = camera.project(X_RW * (geometry.X_WO * p_O)))
+      points.emplace_back(static_cast<int>(std::lround(px->x())), static_cast<int>(std::lround(px->y())));
+  }
+  cv::Mat mask(camera.height, camera.width, CV_8UC1, cv::Scalar(0));
+  if (points.size() < 3) return mask;
+  std::vector<cv::Point> hull;
+  cv::convexHull(points, hull);
+  cv::fillConvexPoly(mask, hull, cv::Scalar(255));
+  cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
+  return mask;
+}
 
 servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera) {
   servo::Intrinsics k;
@@ -91,12 +111,17 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
   }
   g.width_across = hi - lo;
 
-  // Fingertip plane along the optical axis: fingertips at palm z = palm_z / 2 + finger_length.
+  // Approach offset: by default the grasp library's top-down rule (tips 1 cm above the table or
+  // the palm 1 cm above the top); with grasp_depth, the fingertips that far below the top face
+  // (fingertip plane along the optical axis at palm z = palm_z / 2 + finger_length).
   const grasp::GripperDescription& d = scenario.gripper;
-  const Eigen::Vector3d tip_P(0.0, 0.0, 0.5 * d.palm_size.z() + d.finger_length);
-  const double tip_depth = (d.X_PC.inverse() * tip_P).z();
-  const double depth = target.grasp_depth.value_or(std::max(0.005, std::min(0.5 * g.object_height, g.object_height - 0.008)));
-  g.approach_offset = scenario.teach.z_ref + depth - tip_depth;
+  if (target.grasp_depth) {
+    const Eigen::Vector3d tip_P(0.0, 0.0, 0.5 * d.palm_size.z() + d.finger_length);
+    const double tip_depth = (d.X_PC.inverse() * tip_P).z();
+    g.approach_offset = std::max(0.0, scenario.teach.z_ref + *target.grasp_depth - tip_depth);
+  } else {
+    g.approach_offset = grasp::taught_approach_offset(d, scenario.teach.z_ref, g.object_height);
+  }
   return g;
 }
 
@@ -169,7 +194,15 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       view.image = render_view(renderer, scenario, *world, target.geometry.X_WR * view_poses[v], seed_base + v + 1);
       views.push_back(std::move(view));
     }
-    target.model = servo::identify_features(reference, intrinsics, scenario.teach.z_ref, views, extractor,
+    // Candidates only on the object: its silhouette in the reference image (projected vertices,
+    // convex hull, eroded by 4 px) masks the table and the neighbours out; the views are searched
+    // whole.
+    servo::SiftOptions masked_options = scenario.sift;
+    masked_options.mask = object_mask(scenario, spec.name, target.geometry);
+    const servo::KeypointSet candidates = servo::SiftExtractor(masked_options).extract(reference, intrinsics);
+    std::vector<servo::VerificationView> view_features;
+    for (const auto& v : views) view_features.push_back({extractor.extract(v.image, intrinsics), v.X_RV});
+    target.model = servo::identify_features(candidates, intrinsics, scenario.teach.z_ref, view_features,
                                             scenario.teach.identification);
     target.model.save(model_file);
     cv::imwrite((model_dir / (spec.name + "_reference.png")).string(), reference);

@@ -56,6 +56,10 @@ struct TaughtTarget {
 /// object point at depth z_ref (tilt), shifts, rolls about the optical axis, closer/farther.
 [[nodiscard]] std::vector<Eigen::Isometry3d> verification_poses(const TeachOptions& options);
 
+/// 8-bit mask of the target's silhouette in its reference image (projected vertices, convex hull,
+/// eroded by 4 px): where teaching takes its candidate features.
+[[nodiscard]] cv::Mat object_mask(const Scenario& scenario, const std::string& name, const TargetGeometry& geometry);
+
 /// Intrinsics of the scene camera for the servo library.
 [[nodiscard]] servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera);
 

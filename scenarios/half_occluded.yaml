@@ -14,10 +14,10 @@ lights:
   - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
 camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
 ambient: 0.35
-noise: {sigma: 1.0}
+noise: {sigma: 0.0}
 episode:
   targets: [tea]
   start:
     displacement: {xyz_mm: [-20, 25, 30], rpy_deg: [5, 5, -20]}
-  controller: {kind: jacobian}
+  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}

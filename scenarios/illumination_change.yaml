@@ -12,10 +12,10 @@ lights:
       - {t: 8.0, intensity: 0.36, direction: [-0.5, -0.3, -0.8]}
 camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
 ambient: 0.35
-noise: {sigma: 1.0}
+noise: {sigma: 0.0}
 episode:
   targets: [crackers]
   start:
     displacement: {xyz_mm: [-40, 30, 40], rpy_deg: [-10, 8, 40]}
-  controller: {kind: jacobian}
+  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}

@@ -11,12 +11,12 @@ camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
 lights:
   - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
 ambient: 0.35
-noise: {sigma: 1.0}
+noise: {sigma: 0.0}
 episode:
   targets: [tea]
   distractors: [fake_cereal]
   start:
     displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}
-  controller: {kind: jacobian}
+  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -18,11 +18,11 @@ lights:
   - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
 camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
 ambient: 0.35
-noise: {sigma: 1.0}
+noise: {sigma: 0.0}
 episode:
   targets: [crackers]
   distractors: [fake_cereal]
   start:
     displacement: {xyz_mm: [30, -30, 40], rpy_deg: [8, -5, 25]}
-  controller: {kind: jacobian}
+  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   sequencer: {drop: {xyz: [0.0, -0.28, 0.95]}}

@@ -1,0 +1,34 @@
+# Scenario validation (unit), determinism and end-to-end grasp runs (e2e) of the demonstrator.
+if(NOT TARGET siftservo_app)
+  return()
+endif()
+
+siftservo_add_test(NAME app_scenario_tests
+  SOURCES test_scenario.cpp
+  LIBS siftservo_app LABELS unit)
+target_compile_definitions(app_scenario_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
+add_dependencies(app_scenario_tests siftservo)
+
+siftservo_add_test(NAME app_determinism_tests
+  SOURCES test_determinism.cpp
+  LIBS siftservo_app LABELS "e2e;render")
+target_compile_definitions(app_determinism_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
+add_dependencies(app_determinism_tests siftservo)
+
+# One end-to-end run of the real command per committed episode scenario: each must grasp every
+# target (exit status 0). Scenarios with several targets are also labelled slow.
+file(GLOB scenario_files ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
+foreach(file ${scenario_files})
+  file(READ ${file} text)
+  if(NOT text MATCHES "\nepisode:")
+    continue()
+  endif()
+  get_filename_component(name ${file} NAME_WE)
+  set(labels e2e render)
+  if(name STREQUAL "multi_object_demo")
+    list(APPEND labels slow)
+  endif()
+  add_test(NAME e2e_${name}
+    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --quiet --reteach)
+  set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+endforeach()

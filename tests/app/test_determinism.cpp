@@ -1,0 +1,43 @@
+// Determinism: the same scenario run twice gives identical summary.json (but wall_time_s) and
+// identical log.csv.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace {
+
+std::string read(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
+  const auto base = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "determinism";
+  const auto scenario = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / "paper_experiment.yaml";
+  for (const char* run : {"a", "b"}) {
+    std::filesystem::remove_all(base / run);
+    const std::string command = std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " +
+                                (base / run).string() + " --quiet > " + (base / (std::string(run) + ".txt")).string();
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << command;
+    ASSERT_NE(WEXITSTATUS(status), 2) << command;
+  }
+  const std::regex wall("\"wall_time_s\": [^,]*,");
+  const std::string a = std::regex_replace(read(base / "a" / "summary.json"), wall, "");
+  const std::string b = std::regex_replace(read(base / "b" / "summary.json"), wall, "");
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+  const std::string log_a = read(base / "a" / "log.csv");
+  EXPECT_GT(log_a.size(), 1000U);
+  EXPECT_EQ(log_a, read(base / "b" / "log.csv"));
+  EXPECT_EQ(read(base / "a" / "models" / "tea.model"), read(base / "b" / "models" / "tea.model"));
+}
+
+}  // namespace

@@ -1,0 +1,135 @@
+// Scenario validation: bad files are rejected with the file, the line and the key; the command
+// exits with status 2 and names the problem.
+#include "scenario.hpp"
+#include "teach.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+namespace siftservo::app {
+namespace {
+
+const char* kGood = R"(seed: 3
+table: {asset: table, top_height: 0.75}
+objects:
+  - {name: tea, asset: tea_box, scale: 0.8, mass: 0.12, shape: box, on_table: true, pose: {xyz: [0, 0, 0], rpy_deg: [-90, 0, 0]}}
+camera: {fx: 300, width: 320, height: 240}
+episode:
+  targets: [tea]
+  start:
+    displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}
+  controller: {kind: decoupled}
+  control: {period: 0.25, latency: 0.1}
+)";
+
+std::filesystem::path scratch(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / name;
+  std::ofstream(file) << text;
+  return file;
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+/// Runs the command, returns (exit status, stderr + stdout).
+std::pair<int, std::string> run_command(const std::string& args) {
+  const std::string command = std::string(SIFTSERVO_EXE) + " " + args + " 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  std::string out;
+  std::array<char, 512> buffer{};
+  while (fgets(buffer.data(), buffer.size(), pipe.get()) != nullptr) out += buffer.data();
+  const int status = pclose(pipe.release());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+void expect_rejected(const std::string& name, const std::string& text, const std::string& needle) {
+  const auto file = scratch(name, text);
+  try {
+    (void)load_scenario(file);
+    ADD_FAILURE() << name << ": accepted";
+  } catch (const ScenarioError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find(needle), std::string::npos) << message;
+  }
+  const auto [status, output] = run_command("run " + file.string() + " --out " + (file.parent_path() / "bad").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_NE(output.find(file.string()), std::string::npos) << output;
+  EXPECT_NE(output.find(needle), std::string::npos) << output;
+}
+
+TEST(Scenario, ReadsTheEpisodeSection) {
+  const Scenario s = load_scenario(scratch("good.yaml", kGood));
+  ASSERT_EQ(s.targets.size(), 1U);
+  EXPECT_EQ(s.targets[0].name, "tea");
+  EXPECT_NEAR(s.targets[0].start.x, -0.050, 1e-12);
+  EXPECT_NEAR(s.targets[0].start.gamma, -60.0 * 3.14159265358979323846 / 180.0, 1e-12);
+  EXPECT_DOUBLE_EQ(s.control.period, 0.25);
+  EXPECT_EQ(s.scene.seed, 3U);
+  EXPECT_EQ(s.scene.world.objects.size(), 1U);
+}
+
+TEST(Scenario, SyntaxErrorNamesFileAndLine) {
+  expect_rejected("syntax.yaml", replaced(kGood, "targets: [tea]", "targets: [tea"), "syntax error");
+}
+
+TEST(Scenario, UnknownEpisodeKeyIsRejected) {
+  expect_rejected("unknown_key.yaml", replaced(kGood, "  targets: [tea]", "  targets: [tea]\n  speeed: 3"),
+                  "episode.speeed: unknown key");
+}
+
+TEST(Scenario, UnknownSceneKeyKeepsItsLine) {
+  const auto text = replaced(kGood, "seed: 3", "seed: 3\nlightz: []");
+  expect_rejected("unknown_scene_key.yaml", text, ":2:1: lightz: unknown key");
+}
+
+TEST(Scenario, MissingMeshIsRejected) {
+  expect_rejected("missing_mesh.yaml", replaced(kGood, "asset: tea_box", "mesh: no_such_mesh.obj"), "file not found");
+}
+
+TEST(Scenario, NegativeMassIsRejected) {
+  expect_rejected("negative_mass.yaml", replaced(kGood, "mass: 0.12", "mass: -0.12"), "mass");
+}
+
+TEST(Scenario, NanPoseIsRejected) {
+  expect_rejected("nan_pose.yaml", replaced(kGood, "xyz: [0, 0, 0]", "xyz: [.nan, 0, 0]"), "must be finite");
+}
+
+TEST(Scenario, NanDisplacementIsRejected) {
+  expect_rejected("nan_start.yaml", replaced(kGood, "xyz_mm: [-50, -60, 50]", "xyz_mm: [-50, .nan, 50]"),
+                  "episode.start.displacement.xyz_mm[1]: must be finite");
+}
+
+TEST(Scenario, UnknownTargetIsRejected) {
+  expect_rejected("unknown_target.yaml", replaced(kGood, "targets: [tea]", "targets: [coffee]"),
+                  "no object named 'coffee'");
+}
+
+TEST(Scenario, VerificationViewsAreDistinct) {
+  TeachOptions o;
+  const auto poses = verification_poses(o);
+  ASSERT_EQ(poses.size(), 8U);
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    for (std::size_t j = i + 1; j < poses.size(); ++j)
+      EXPECT_GT((poses[i].matrix() - poses[j].matrix()).norm(), 1e-3) << i << " " << j;
+  // Orbits keep the object point (0, 0, z_ref) on the optical axis.
+  const Eigen::Vector3d p(0, 0, o.z_ref);
+  const Eigen::Vector3d seen = poses[0].inverse() * p;
+  EXPECT_NEAR(seen.x(), 0.0, 1e-12);
+  EXPECT_NEAR(seen.y(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace siftservo::app
