@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -302,6 +303,10 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   if (const YAML::Node c = root["camera"]) {
     r.only_keys(c, "camera", {"fx", "fy", "cx", "cy", "width", "height", "near", "far", "mount"});
     PinholeCamera& cam = s.camera;
+    for (const char* key : {"width", "height"}) {
+      const double v = r.number_in(c, "camera", key, 1, 1, 16384);
+      if (v != std::floor(v)) r.fail(c[key], std::string("camera.") + key, "must be a whole number of pixels");
+    }
     cam.width = static_cast<int>(r.number_in(c, "camera", "width", cam.width, 1, 16384));
     cam.height = static_cast<int>(r.number_in(c, "camera", "height", cam.height, 1, 16384));
     cam.fx = r.number_in(c, "camera", "fx", cam.fx, 0.0, 1e6, true);

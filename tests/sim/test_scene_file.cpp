@@ -65,6 +65,7 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
   expect_scene_error("objects:\n  - name: a\n    mesh: missing.obj\n", {"objects[0].mesh", "file not found", "/scenes/missing.obj"});
   expect_scene_error("camera:\n  fx: abc\n", {"test.yaml:2:", "camera.fx", "expected a number"});
   expect_scene_error("camera: {near: 2, far: 1}\n", {"camera.far"});
+  expect_scene_error("camera: {width: 320.5}\n", {"camera.width", "whole number"});
   expect_scene_error("camera:\n  mount: {body: arm}\n", {"camera.mount.body", "no body named 'arm'"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - {t: 1}\n      - {t: 0.5}\n",
                      {"test.yaml:6:", "occluders[0].keyframes[1].t", "increase"});
