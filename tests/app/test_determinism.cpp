@@ -21,6 +21,7 @@ std::string read(const std::filesystem::path& file) {
 TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
   const auto base = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "determinism";
   const auto scenario = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / "paper_experiment.yaml";
+  std::filesystem::create_directories(base);
   for (const char* run : {"a", "b"}) {
     std::filesystem::remove_all(base / run);
     const std::string command = std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " +
