@@ -1,4 +1,5 @@
 #include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 #include "siftservo/servo/matcher.hpp"
 
@@ -13,24 +14,6 @@
 namespace siftservo::servo {
 namespace {
 
-double wrap_to_pi(double angle) {
-  double wrapped = std::remainder(angle, 2.0 * std::numbers::pi);
-  if (wrapped <= -std::numbers::pi) wrapped += 2.0 * std::numbers::pi;
-  return wrapped;
-}
-
-Eigen::Matrix3d camera_matrix(const Intrinsics& K) {
-  Eigen::Matrix3d matrix;
-  matrix << K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0;
-  return matrix;
-}
-
-Eigen::Matrix3d skew_matrix(const Eigen::Vector3d& t) {
-  Eigen::Matrix3d m;
-  m << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
-  return m;
-}
-
 // The view's epipolar relation to the reference camera: fundamental matrix or, for a view
 // without translation, the infinite homography.
 struct EpipolarGeometry {
@@ -41,14 +24,14 @@ struct EpipolarGeometry {
 EpipolarGeometry make_geometry(const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics) {
   const Eigen::Matrix3d R = X_RV.linear().transpose();  // R_VR
   const Eigen::Vector3d t = -R * X_RV.translation();    // t_VR: P_V = R P_R + t
-  const Eigen::Matrix3d K = camera_matrix(intrinsics);
+  const Eigen::Matrix3d K = intrinsics.matrix();
   const Eigen::Matrix3d K_inv = K.inverse();
   EpipolarGeometry geometry;
   if (t.norm() < 1e-9) {
     geometry.pure_rotation = true;
     geometry.matrix = K * R * K_inv;
   } else {
-    const Eigen::Matrix3d E = skew_matrix(t) * R;
+    const Eigen::Matrix3d E = skew(t) * R;
     geometry.matrix = K_inv.transpose() * E * K_inv;
   }
   return geometry;
@@ -194,7 +177,7 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
       const Keypoint& q = view.keypoints.keypoints[static_cast<std::size_t>(m.current)];
       FeatureStats& feature = stats[static_cast<std::size_t>(m.reference)];
       ++feature.views_matched;
-      if (std::abs(wrap_to_pi(q.phi - r.phi - view_report.rotation)) >
+      if (std::abs(wrap_angle(q.phi - r.phi - view_report.rotation)) >
           options.orientation_tolerance) {
         ++view_report.rejected_orientation;
         continue;

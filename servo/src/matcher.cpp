@@ -1,4 +1,5 @@
 #include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 #include <opencv2/features2d.hpp>
 
@@ -9,12 +10,6 @@
 
 namespace siftservo::servo {
 namespace {
-
-double wrap_to_pi(double angle) {
-  double wrapped = std::remainder(angle, 2.0 * std::numbers::pi);
-  if (wrapped <= -std::numbers::pi) wrapped += 2.0 * std::numbers::pi;
-  return wrapped;
-}
 
 void check_set(const KeypointSet& set, const char* name) {
   if (set.descriptors.rows != static_cast<int>(set.size()) ||
@@ -40,7 +35,7 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
     int count = 0;
     double spread = 0.0;
     for (std::size_t j = 0; j < n; ++j) {
-      const double deviation = std::abs(wrap_to_pi(angle_differences[j] - angle_differences[i]));
+      const double deviation = std::abs(wrap_angle(angle_differences[j] - angle_differences[i]));
       if (deviation <= tolerance) {
         ++count;
         spread += deviation;
@@ -53,18 +48,18 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
     }
   }
   // Refine: circular mean of the inliers around the winner, re-centred a few times.
-  double centre = wrap_to_pi(angle_differences[best]);
+  double centre = wrap_angle(angle_differences[best]);
   for (int iteration = 0; iteration < 3; ++iteration) {
     double sum_sin = 0.0;
     double sum_cos = 0.0;
     for (const double angle : angle_differences) {
-      if (std::abs(wrap_to_pi(angle - centre)) <= tolerance) {
+      if (std::abs(wrap_angle(angle - centre)) <= tolerance) {
         sum_sin += std::sin(angle);
         sum_cos += std::cos(angle);
       }
     }
     if (sum_sin == 0.0 && sum_cos == 0.0) break;
-    centre = wrap_to_pi(std::atan2(sum_sin, sum_cos));
+    centre = wrap_angle(std::atan2(sum_sin, sum_cos));
   }
   return centre;
 }
@@ -136,7 +131,7 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     differences.reserve(matches.size());
     for (const Match& m : matches) {
       differences.push_back(
-          wrap_to_pi(current.keypoints[static_cast<std::size_t>(m.current)].phi -
+          wrap_angle(current.keypoints[static_cast<std::size_t>(m.current)].phi -
                      reference.keypoints[static_cast<std::size_t>(m.reference)].phi));
     }
     result.report.rotation = estimate_rotation(differences, options_.orientation_tolerance);
@@ -144,7 +139,7 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     if (options_.orientation_filter) {
       std::vector<Match> consistent;
       for (std::size_t k = 0; k < matches.size(); ++k) {
-        if (std::abs(wrap_to_pi(differences[k] - result.report.rotation)) <=
+        if (std::abs(wrap_angle(differences[k] - result.report.rotation)) <=
             options_.orientation_tolerance) {
           consistent.push_back(matches[k]);
         }

@@ -1,4 +1,5 @@
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -13,13 +14,6 @@
 
 namespace siftservo::servo {
 namespace {
-
-// Wraps an angle into (-pi, pi].
-double wrap_to_pi(double angle) {
-  double wrapped = std::remainder(angle, 2.0 * std::numbers::pi);
-  if (wrapped <= -std::numbers::pi) wrapped += 2.0 * std::numbers::pi;
-  return wrapped;
-}
 
 // Strict weak order over keypoints that does not depend on detection order.
 bool keypoint_before(const cv::KeyPoint& a, const cv::KeyPoint& b) {
@@ -115,7 +109,7 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
     feature.u = static_cast<double>(kp.pt.x) - intrinsics.cx;
     feature.v = static_cast<double>(kp.pt.y) - intrinsics.cy;
     // OpenCV 4.6 measures angle from +x towards +y (see header; pinned by a rotation test).
-    feature.phi = wrap_to_pi(static_cast<double>(kp.angle) * std::numbers::pi / 180.0);
+    feature.phi = wrap_angle(static_cast<double>(kp.angle) * std::numbers::pi / 180.0);
     feature.sigma = static_cast<double>(kp.size) / 2.0;
     feature.response = kp.response;
     feature.octave = kp.octave;
