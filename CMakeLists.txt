@@ -27,6 +27,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 
 # Each folder is one library target; dependencies point downward only
 # (servo and sim never include each other; nothing includes app).
+add_subdirectory(plot)
 add_subdirectory(servo)
 add_subdirectory(synth)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)

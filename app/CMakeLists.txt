@@ -12,7 +12,7 @@ if(TARGET grasp AND TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/run_comman
   find_package(yaml-cpp REQUIRED)
   add_library(siftservo_app STATIC scenario.cpp teach.cpp episode.cpp outputs.cpp json_writer.cpp)
   target_include_directories(siftservo_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(siftservo_app PUBLIC grasp sim servo synth opencv_imgproc opencv_imgcodecs
+  target_link_libraries(siftservo_app PUBLIC grasp sim servo synth siftservo_plot opencv_imgproc opencv_imgcodecs
     PRIVATE yaml-cpp siftservo_warnings)
   target_sources(siftservo PRIVATE run_command.cpp)
   target_link_libraries(siftservo PRIVATE siftservo_app)

@@ -1,6 +1,8 @@
 // Episode outputs, see outputs.hpp.
 #include "outputs.hpp"
 
+#include "siftservo/plot/plot.hpp"
+
 #include "json_writer.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -38,55 +40,16 @@ std::string number(double v) {
   return buffer;
 }
 
-/// One line chart: series over x, axes with ticks, legend.
+/// One line chart over the iteration index (the shared OpenCV plotter).
 cv::Mat chart(const std::string& title, const std::string& y_label, const std::vector<std::string>& names,
               const std::vector<std::vector<double>>& series) {
-  const int W = 800, H = 420, left = 70, right = 150, top = 40, bottom = 50;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  std::size_t n = 0;
-  double lo = 0.0, hi = 0.0;
-  for (const auto& s : series) {
-    n = std::max(n, s.size());
-    for (double v : s)
-      if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
-  }
-  if (hi - lo < 1e-9) hi = lo + 1.0;
-  const double pad = 0.05 * (hi - lo);
-  lo -= pad, hi += pad;
-  const double xmax = std::max<double>(1.0, static_cast<double>(n) - 1.0);
-  auto px = [&](double x, double y) {
-    return cv::Point(left + static_cast<int>(std::lround(x / xmax * (W - left - right))),
-                     top + static_cast<int>(std::lround((hi - y) / (hi - lo) * (H - top - bottom))));
-  };
-  const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
-  // Grid and ticks.
-  for (int k = 0; k <= 5; ++k) {
-    const double y = lo + (hi - lo) * k / 5.0;
-    cv::line(img, px(0, y), px(xmax, y), grey, 1);
-    cv::putText(img, number(y), cv::Point(5, px(0, y).y + 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
-    const double x = xmax * k / 5.0;
-    cv::line(img, px(x, lo), px(x, hi), grey, 1);
-    cv::putText(img, number(std::round(x)), cv::Point(px(x, lo).x - 8, H - bottom + 18), cv::FONT_HERSHEY_SIMPLEX,
-                0.4, black, 1, cv::LINE_AA);
-  }
-  cv::line(img, px(0, 0), px(xmax, 0), cv::Scalar(120, 120, 120), 1);
-  cv::rectangle(img, px(0, hi), px(xmax, lo), black, 1);
-  cv::putText(img, title, cv::Point(left, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
-  cv::putText(img, "iteration", cv::Point(W / 2 - 40, H - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
-  cv::putText(img, y_label, cv::Point(5, top - 8), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
-  const cv::Scalar colours[6] = {{200, 0, 0}, {0, 150, 0}, {0, 0, 220}, {200, 0, 200}, {0, 170, 200}, {60, 60, 60}};
+  std::vector<plot::Series> lines;
   for (std::size_t s = 0; s < series.size(); ++s) {
-    const cv::Scalar c = colours[s % 6];
-    for (std::size_t k = 1; k < series[s].size(); ++k)
-      if (std::isfinite(series[s][k - 1]) && std::isfinite(series[s][k]))
-        cv::line(img, px(static_cast<double>(k - 1), series[s][k - 1]), px(static_cast<double>(k), series[s][k]), c,
-                 2, cv::LINE_AA);
-    const int y = top + 20 + 22 * static_cast<int>(s);
-    cv::line(img, cv::Point(W - right + 15, y), cv::Point(W - right + 45, y), c, 2, cv::LINE_AA);
-    cv::putText(img, names[s], cv::Point(W - right + 52, y + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
-                cv::LINE_AA);
+    plot::Series line{names[s], {}, series[s], false};
+    for (std::size_t k = 0; k < series[s].size(); ++k) line.x.push_back(static_cast<double>(k));
+    lines.push_back(std::move(line));
   }
-  return img;
+  return plot::plot(lines, {title, "iteration", y_label, 800, 420, false}, {});
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 #include "experiments.hpp"
 
-#include "plot.hpp"
+#include "siftservo/plot/plot.hpp"
 #include "stats.hpp"
 #include "visp_baseline.hpp"
 
@@ -27,6 +27,10 @@
 #include <thread>
 
 namespace siftservo::eval {
+
+using plot::plot;
+using plot::PlotOptions;
+using plot::Series;
 
 namespace {
 

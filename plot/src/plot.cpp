@@ -1,4 +1,4 @@
-#include "plot.hpp"
+#include "siftservo/plot/plot.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <limits>
 
-namespace siftservo::eval {
+namespace siftservo::plot {
 
 namespace {
 
@@ -121,4 +121,4 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
   return img;
 }
 
-}  // namespace siftservo::eval
+}  // namespace siftservo::plot

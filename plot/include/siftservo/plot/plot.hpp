@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace siftservo::eval {
+namespace siftservo::plot {
 
 struct Series {
   std::string label;
@@ -29,4 +29,4 @@ struct PlotOptions {
 /// Draws the series and writes a PNG; returns the image.
 cv::Mat plot(const std::vector<Series>& series, const PlotOptions& options, const std::filesystem::path& file);
 
-}  // namespace siftservo::eval
+}  // namespace siftservo::plot
