@@ -66,9 +66,11 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
      << "- Machine: " << machine_description() << "\n"
      << "- Seed: " << ctx.params.seed << " (noise of frame k and the random starts derive from it)\n"
      << "- Parameters: `eval/params.yaml`" << "\n"
-     << "- Regenerate everything: `" << command << "`; one part: `build/eval/siftservo-eval --only NAME` "
+     << "- Regenerate everything: `" << command << "` (or the domain sweep in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME` "
         "(names: gamma, scale_depth, trajectories, tilt, domain, occlusion, compute); each section below names its "
         "part. CSV files of every figure are beside the PNGs in `docs/report/`.\n\n";
+  // Findings: written by hand from the figures (docs/report/findings.md), kept with the data.
+  if (std::filesystem::exists(ctx.out / "findings.md")) md << read_file(ctx.out / "findings.md") << "\n";
   for (const std::string& name : kOrder) {
     const auto f = ctx.out / ("section-" + name + ".md");
     if (std::filesystem::exists(f)) md << "<!-- part: " << name << " -->\n" << read_file(f);
@@ -90,14 +92,12 @@ int main(int argc, char** argv) {
     std::filesystem::path report = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "docs/report.md";
     bool quick = false, merge = false, sharded = false;
     std::vector<std::string> only;
-    std::string command = "build/eval/siftservo-eval";
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       auto next = [&]() -> std::string {
         if (i + 1 >= argc) throw std::invalid_argument(a + ": missing value");
         return argv[++i];
       };
-      if (a != "--out" && a != "--report" && a != "--params") command += " " + a;
       if (a == "--help" || a == "-h") {
         std::cout << kHelp;
         return 0;
@@ -107,7 +107,6 @@ int main(int argc, char** argv) {
         quick = true;
       } else if (a == "--jobs") {
         ctx.jobs = std::stoi(next());
-        command += " " + std::to_string(ctx.jobs);
       } else if (a == "--shard") {
         const std::string s = next();
         const auto slash = s.find('/');
@@ -123,7 +122,6 @@ int main(int argc, char** argv) {
         for (const auto& o : only)
           if (std::find(kOrder.begin(), kOrder.end(), o) == kOrder.end())
             throw std::invalid_argument("--only: unknown experiment '" + o + "'");
-        command += " " + std::string(argv[i]);
       } else if (a == "--params") {
         params_file = next();
       } else if (a == "--out") {
@@ -139,7 +137,7 @@ int main(int argc, char** argv) {
     if (merge) {
       ctx.shards = 1;
       std::ofstream(ctx.out / "section-domain.md") << merge_domain(ctx);
-      write_report(ctx, report, command);
+      write_report(ctx, report, "build/eval/siftservo-eval --jobs 2");
       return 0;
     }
     if (sharded) {
@@ -163,7 +161,7 @@ int main(int argc, char** argv) {
           << section;
       std::fprintf(stderr, "   %s done in %.1f s\n", name.c_str(), s);
     }
-    write_report(ctx, report, command);
+    write_report(ctx, report, "build/eval/siftservo-eval --jobs 2" + std::string(quick ? " --quick" : ""));
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "siftservo-eval: " << e.what() << "\n";
