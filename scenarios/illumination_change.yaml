@@ -17,6 +17,5 @@ episode:
   targets: [crackers]
   start:
     displacement: {xyz_mm: [-40, 30, 40], rpy_deg: [-10, 8, 40]}
-  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  gripper: {finger_force: 25}
-  sequencer: {error_tolerance: 0.02, max_slip: 0.03, drop: {xyz: [0.3, 0.0, 0.95]}}
+  controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
+  sequencer: {error_tolerance: 0.02, drop: {xyz: [0.3, 0.0, 0.95]}}

@@ -30,7 +30,6 @@ episode:
   distractors: [fake_cereal, fake_soup]
   start:
     displacement: {xyz_mm: [-30, -40, 40], rpy_deg: [10, 0, -30]}
-  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
+  controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  gripper: {finger_force: 25}
-  sequencer: {error_tolerance: 0.02, max_slip: 0.02, drop: {xyz: [-0.30, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}
+  sequencer: {error_tolerance: 0.02, drop: {xyz: [-0.30, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}

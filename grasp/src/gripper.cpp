@@ -238,6 +238,27 @@ struct Gripper::Impl {
     palm.motion->setWorldTransform(to_bullet(X_WP));
   }
 
+  /// The linkage of a parallel gripper keeps the fingers symmetric about the palm centre. The two
+  /// slider motors alone squeeze with equal forces and leave the held object's position along the
+  /// jaws neutrally stable (it drifts and rocks between the pads), so a common-mode PD force centres
+  /// the pair, limited to the finger force.
+  void centre_fingers() {
+    const Eigen::Matrix3d R_PW = X_WP.linear().transpose();
+    const Eigen::Vector3d axis_W = X_WP.linear().col(0);
+    const double x0 = (R_PW * (finger_pose(0).translation() - X_WP.translation())).x();
+    const double x1 = (R_PW * (finger_pose(1).translation() - X_WP.translation())).x();
+    const btVector3& v0 = fingers[0].body->getLinearVelocity();
+    const btVector3& v1 = fingers[1].body->getLinearVelocity();
+    const double rate = axis_W.dot(Eigen::Vector3d(v0.x(), v0.y(), v0.z()) + Eigen::Vector3d(v1.x(), v1.y(), v1.z()));
+    constexpr double kStiffness = 2000.0;  // [N/m] of the asymmetry x0 + x1
+    constexpr double kDamping = 90.0;      // [N s/m]
+    const double force = std::clamp(-kStiffness * (x0 + x1) - kDamping * rate, -d.finger_force, d.finger_force);
+    const Eigen::Vector3d f_W = 0.5 * force * axis_W;
+    for (auto& f : fingers) f.body->applyCentralForce(btVector3(static_cast<btScalar>(f_W.x()),
+                                                                static_cast<btScalar>(f_W.y()),
+                                                                static_cast<btScalar>(f_W.z())));
+  }
+
   void after_step() {
     const double o = opening();
     const double rate = std::abs(o - last_opening) / dt();
@@ -394,6 +415,7 @@ void Gripper::step_n(int n) {
   if (n < 0) throw sim::SimError("Gripper::step_n: n must be >= 0 (got " + std::to_string(n) + ")");
   for (int i = 0; i < n; ++i) {
     impl_->advance_palm();
+    impl_->centre_fingers();
     impl_->world->step_n(1);
     impl_->after_step();
   }

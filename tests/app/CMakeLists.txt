@@ -17,7 +17,7 @@ add_dependencies(app_determinism_tests siftservo)
 
 # One end-to-end run of the real command per committed episode scenario: each must grasp every
 # target (exit status 0). Scenarios with several targets are also labelled slow.
-set(SIFTSERVO_KNOWN_FAILING_SCENARIOS multi_object_demo)
+set(SIFTSERVO_KNOWN_FAILING_SCENARIOS)
 file(GLOB scenario_files ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 foreach(file ${scenario_files})
   file(READ ${file} text)
