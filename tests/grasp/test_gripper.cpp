@@ -225,6 +225,37 @@ TEST(Gripper, GraspsAndHoldsTheAssetSizedObjects) {
   }
 }
 
+TEST(Gripper, CentresAnOffCentreObjectAndHoldsItStill) {
+  // A light, flat box 15 mm off the jaws' centre (the scenarios' small boxes): the fingers close
+  // symmetrically like a parallel linkage, so the box ends centred and stays still during the hold.
+  // (The rocking that the centring force removed showed in the episodes, not in this bench set-up:
+  // e2e_multi_object_demo is its regression test.)
+  sim::World world(table_world({table_object("target", {0.08, 0.10, 0.03}, 0.12, 0.015, 0.0)}));
+  world.step(0.5);
+  GripperDescription d;
+  const double z_palm = test::palm_height_for_tips(d, 0.005);
+  Gripper g(world, d, palm_down(0, 0, z_palm + 0.08));
+  g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
+  while (!g.motion_done()) g.step_n(1);
+  g.close();
+  g.step(0.1);
+  while (!g.fingers_settled()) g.step_n(1);
+  g.command_palm_motion(palm_down(0, 0, z_palm + 0.06), 0.05);
+  while (!g.motion_done()) g.step_n(1);
+  const auto offset = [&]() -> Eigen::Vector3d {
+    return (g.palm_pose().inverse() * world.pose("target")).translation();
+  };
+  const Eigen::Vector3d held = offset();
+  double drift = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    g.step(0.1);
+    drift = std::max(drift, (offset() - held).norm());
+  }
+  EXPECT_LT(std::abs(held.x()), 0.003);  // centred between the pads
+  EXPECT_LT(drift, 0.002);               // still during the 2 s hold
+  EXPECT_TRUE(g.in_contact_with("target"));
+}
+
 TEST(Gripper, IsDeterministic) {
   auto run = [] {
     sim::World world(table_world({table_object("target", {0.065, 0.15, 0.075}, 0.12)}));
