@@ -16,6 +16,10 @@
 
 namespace siftservo::grasp {
 
+using sim::check_pose;
+using sim::from_bullet;
+using sim::to_bullet;
+
 namespace {
 
 constexpr btScalar kMargin = 0.001F;         // [m] collision margin (Bullet's 0.04 is too large)
@@ -25,32 +29,6 @@ constexpr double kContactDistance = 0.002;   // [m] contact points closer than t
 constexpr double kGoalTolerance = 1e-6;      // [m] / [rad] palm motion snaps to the goal within
 constexpr double kBrakeMargin = 0.9;         // palm motion brakes at 90 % of the accel limit
 
-btTransform to_bullet(const Eigen::Isometry3d& X) {
-  const Eigen::Matrix3d& R = X.linear();
-  btMatrix3x3 basis;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) basis[r][c] = static_cast<btScalar>(R(r, c));
-  const Eigen::Vector3d& p = X.translation();
-  return btTransform(basis, btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()),
-                                     static_cast<btScalar>(p.z())));
-}
-
-Eigen::Isometry3d from_bullet(const btTransform& T) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  const btMatrix3x3& b = T.getBasis();
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = b[r][c];
-  X.linear() = Eigen::Quaterniond(X.linear()).normalized().toRotationMatrix();
-  X.translation() = Eigen::Vector3d(T.getOrigin().x(), T.getOrigin().y(), T.getOrigin().z());
-  return X;
-}
-
-void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
-  if (!X.matrix().allFinite()) throw sim::SimError(where + ": pose is not finite");
-  const Eigen::Matrix3d R = X.linear();
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
-    throw sim::SimError(where + ": pose rotation is not a proper rotation matrix");
-}
 
 void check_positive(double value, const char* name) {
   if (!std::isfinite(value) || value <= 0.0) {

@@ -13,10 +13,7 @@
 
 namespace siftservo::sim {
 
-namespace {
-
-constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
-
+// Conversions and checks shared with libraries that add Bullet bodies (bullet_access.hpp).
 btTransform to_bullet(const Eigen::Isometry3d& X) {
   const Eigen::Matrix3d& R = X.linear();
   btMatrix3x3 basis(static_cast<btScalar>(R(0, 0)), static_cast<btScalar>(R(0, 1)), static_cast<btScalar>(R(0, 2)),
@@ -45,6 +42,11 @@ void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
     throw SimError(where + ": pose rotation is not a proper rotation matrix");
 }
+
+namespace {
+
+constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
+
 
 /// Collision shape for a model and a request.
 std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, const Model* model,
