@@ -1,6 +1,8 @@
 // Scenario reading: the `episode:` section with yaml-cpp, the rest through sim::parse_scene.
 #include "scenario.hpp"
 
+#include "siftservo/sim/yaml_reader.hpp"
+
 #include "siftservo/synth/synthetic_servo.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -17,86 +19,11 @@ namespace {
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
 /// Typed reads out of the episode section, failing with "file:line:col: key: problem".
-class Reader {
+class Reader : public sim::YamlReader {
  public:
-  explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
+  using YamlReader::YamlReader;
 
-  [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
-    std::ostringstream os;
-    os << file_.string();
-    if (node.IsDefined() && node.Mark().line >= 0) os << ':' << node.Mark().line + 1 << ':' << node.Mark().column + 1;
-    os << ": " << key << ": " << problem;
-    throw ScenarioError(os.str());
-  }
-
-  void only_keys(const YAML::Node& map, const std::string& key, const std::set<std::string>& allowed) const {
-    if (!map.IsMap()) fail(map, key, "expected a mapping");
-    for (const auto& entry : map) {
-      const std::string name = entry.first.as<std::string>();
-      if (allowed.count(name) == 0U) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        fail(entry.first, key + "." + name, "unknown key (allowed: " + list + ")");
-      }
-    }
-  }
-
-  double number(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) fail(node, key, "expected a number");
-    double v = 0.0;
-    try {
-      v = node.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(node, key, "expected a number, got '" + node.Scalar() + "'");
-    }
-    if (!std::isfinite(v)) fail(node, key, "must be finite (got '" + node.Scalar() + "')");
-    return v;
-  }
-
-  /// map[name] in [lo, hi] (lo excluded when lo_open), or the fallback when absent.
-  double number_in(const YAML::Node& map, const std::string& parent, const std::string& name, double fallback,
-                   double lo, double hi, bool lo_open = false) const {
-    const YAML::Node node = map[name];
-    if (!node) return fallback;
-    const std::string key = parent + "." + name;
-    const double v = number(node, key);
-    if (v < lo || v > hi || (lo_open && v == lo)) {
-      std::ostringstream os;
-      os << "must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "] (got " << v << ")";
-      fail(node, key, os.str());
-    }
-    return v;
-  }
-
-  int integer_in(const YAML::Node& map, const std::string& parent, const std::string& name, int fallback, int lo,
-                 int hi) const {
-    const double v = number_in(map, parent, name, fallback, lo, hi);
-    if (v != std::floor(v)) fail(map[name], parent + "." + name, "expected a whole number");
-    return static_cast<int>(v);
-  }
-
-  bool boolean(const YAML::Node& map, const std::string& parent, const std::string& name, bool fallback) const {
-    const YAML::Node node = map[name];
-    if (!node) return fallback;
-    try {
-      return node.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(node, parent + "." + name, "expected true or false, got '" + node.Scalar() + "'");
-    }
-  }
-
-  std::string text(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) fail(node, key, "expected a string");
-    return node.Scalar();
-  }
-
-  Eigen::VectorXd vector(const YAML::Node& node, const std::string& key, int n) const {
-    if (!node.IsSequence() || static_cast<int>(node.size()) != n)
-      fail(node, key, "expected a list of " + std::to_string(n) + " numbers");
-    Eigen::VectorXd v(n);
-    for (int i = 0; i < n; ++i) v[i] = number(node[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
-    return v;
-  }
+  void raise(const std::string& message) const override { throw ScenarioError(message); }
 
   /// {xyz_mm: [dx, dy, dz], rpy_deg: [dalpha, dbeta, dgamma]} in the task frame.
   TaskDisplacement displacement(const YAML::Node& node, const std::string& key) const {
@@ -116,16 +43,6 @@ class Reader {
     return d;
   }
 
-  /// {xyz: [x, y, z], rpy_deg: [roll, pitch, yaw]} as in the scene files.
-  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key) const {
-    only_keys(node, key, {"xyz", "rpy_deg"});
-    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
-    Eigen::Vector3d rpy = Eigen::Vector3d::Zero();
-    if (node["xyz"]) xyz = vector(node["xyz"], key + ".xyz", 3);
-    if (node["rpy_deg"]) rpy = vector(node["rpy_deg"], key + ".rpy_deg", 3) * kDegree;
-    return sim::pose_from_xyz_rpy(xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z());
-  }
-
   servo::Vector6d six(const YAML::Node& node, const std::string& key, double lo, double hi) const {
     const Eigen::VectorXd v = vector(node, key, 6);
     for (int i = 0; i < 6; ++i)
@@ -136,9 +53,6 @@ class Reader {
       }
     return v;
   }
-
- private:
-  std::filesystem::path file_;
 };
 
 /// The text with the top-level `episode:` block replaced by empty lines (line numbers kept).

@@ -1,0 +1,137 @@
+// Typed reads out of YAML nodes for the scene and scenario files: every problem is reported as
+// "FILE:LINE:COL: KEY: PROBLEM". Readers of other file kinds derive and throw their own error type.
+#pragma once
+
+#include "siftservo/sim/types.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+#include <string>
+
+namespace siftservo::sim {
+
+class YamlReader {
+ public:
+  explicit YamlReader(std::filesystem::path file) : file_(std::move(file)) {}
+  virtual ~YamlReader() = default;
+  YamlReader(const YamlReader&) = default;
+  YamlReader& operator=(const YamlReader&) = default;
+
+  /// "FILE:LINE:COL: KEY: PROBLEM" (line and column when the node has them).
+  [[nodiscard]] std::string message(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    std::ostringstream os;
+    os << file_.string();
+    if (node.IsDefined() && node.Mark().line >= 0) os << ':' << node.Mark().line + 1 << ':' << node.Mark().column + 1;
+    os << ": " << key << ": " << problem;
+    return os.str();
+  }
+
+  /// Throws the reader's error (raise(), SimError unless a derived reader throws its own) with message().
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    const std::string text = message(node, key, problem);
+    raise(text);
+    throw SimError(text);
+  }
+
+  /// Rejects keys not in `allowed` (typos are errors, not silently ignored).
+  void only_keys(const YAML::Node& map, const std::string& key, const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, key, "expected a mapping");
+    for (const auto& entry : map) {
+      const std::string name = entry.first.as<std::string>();
+      if (allowed.count(name) == 0U) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(entry.first, join(key, name), "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+  double number(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a number");
+    try {
+      const double v = node.as<double>();
+      if (!std::isfinite(v)) fail(node, key, "must be finite (got '" + node.Scalar() + "')");
+      return v;
+    } catch (const YAML::Exception&) {
+      fail(node, key, "expected a number, got '" + node.Scalar() + "'");
+    }
+  }
+
+  double number_in(const YAML::Node& map, const std::string& parent, const std::string& name, double fallback,
+                   double lo, double hi, bool lo_open = false) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    const std::string key = join(parent, name);
+    const double v = number(node, key);
+    if (v < lo || v > hi || (lo_open && v == lo)) {
+      std::ostringstream os;
+      os << "must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "] (got " << v << ")";
+      fail(node, key, os.str());
+    }
+    return v;
+  }
+
+  int integer_in(const YAML::Node& map, const std::string& parent, const std::string& name, int fallback, int lo,
+                 int hi) const {
+    const double v = number_in(map, parent, name, fallback, lo, hi);
+    if (v != std::floor(v)) fail(map[name], join(parent, name), "expected a whole number");
+    return static_cast<int>(v);
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& parent, const std::string& name, bool fallback) const {
+    const YAML::Node node = map[name];
+    if (!node) return fallback;
+    try {
+      return node.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(node, join(parent, name), "expected true or false, got '" + node.Scalar() + "'");
+    }
+  }
+
+  std::string text(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) fail(node, key, "expected a string");
+    return node.Scalar();
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& node, const std::string& key, int n) const {
+    if (!node.IsSequence() || static_cast<int>(node.size()) != n)
+      fail(node, key, "expected a list of " + std::to_string(n) + " numbers");
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = number(node[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  /// {xyz: [x, y, z], rpy_deg: [roll, pitch, yaw]} (both optional, default zero).
+  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key, const std::set<std::string>& extra = {}) const {
+    std::set<std::string> allowed{"xyz", "rpy_deg"};
+    allowed.insert(extra.begin(), extra.end());
+    only_keys(node, key, allowed);
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Vector3d rpy = Eigen::Vector3d::Zero();
+    if (node["xyz"]) xyz = vector(node["xyz"], join(key, "xyz"), 3);
+    if (node["rpy_deg"]) rpy = vector(node["rpy_deg"], join(key, "rpy_deg"), 3) * kDegree;
+    return pose_from_xyz_rpy(xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z());
+  }
+
+  [[nodiscard]] const std::filesystem::path& file() const { return file_; }
+
+ protected:
+  static constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+  /// Derived readers throw their own error type here; returning falls back to SimError.
+  virtual void raise(const std::string& /*message*/) const {}
+
+ private:
+  std::filesystem::path file_;
+};
+
+}  // namespace siftservo::sim
