@@ -73,27 +73,27 @@ std::vector<Match> Controller::apply_budget(std::span<const Match> matches) cons
 }
 
 ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current) {
-  ControlOutput out = options_.kind == ControllerKind::kPoint ? step_points(matches, current)
-                                                              : step_moments(matches, current);
+  // The matched subset (after the budget) and its moments, common to every controller.
+  ControlOutput out;
+  out.diagnostics.matched = static_cast<int>(matches.size());
+  out.moments = compute_moments(reference_, current, apply_budget(matches), z_ref_, options_.moments);
+  out.diagnostics.used = out.moments.n;
+  out.diagnostics.invalid = out.moments.invalid;
+  out.diagnostics.depth_estimate = out.moments.depth_estimate;
+  if (options_.kind == ControllerKind::kPoint) step_points(out);
+  else step_moments(out);
   finish(out);
   if (out.diagnostics.used > 0) last_normalised_error_ = out.diagnostics.normalised_error;
   return out;
 }
 
-ControlOutput Controller::step_moments(std::span<const Match> matches, std::span<const Keypoint> current) {
-  ControlOutput out;
+void Controller::step_moments(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
-  d.matched = static_cast<int>(matches.size());
-  const std::vector<Match> subset = apply_budget(matches);
-  out.moments = compute_moments(reference_, current, subset, z_ref_, options_.moments);
   const Moments& m = out.moments;
-  d.used = m.n;
-  d.invalid = m.invalid;
-  d.depth_estimate = m.depth_estimate;
   if (m.n == 0) {
     d.status = "hold: no matched features";
     for (auto& r : d.reason) r = "no matched features";
-    return out;
+    return;
   }
 
   // Nominal diagonal at the reference pose: the subset's reference side seen at z_ref.
@@ -163,7 +163,7 @@ ControlOutput Controller::step_moments(std::span<const Match> matches, std::span
       } else {
         d.status = "hold: interaction matrix singular";
         for (auto& r : d.reason) r = "interaction matrix singular";
-        return out;
+        return;
       }
     }
     for (int k = 0; k < 6; ++k) valid[static_cast<std::size_t>(k)] = valid[static_cast<std::size_t>(k)] && twist(k) == twist(k);
@@ -176,24 +176,17 @@ ControlOutput Controller::step_moments(std::span<const Match> matches, std::span
     if (!valid[static_cast<std::size_t>(k)]) twist(k) = 0.0;
   d.axis_controlled = valid;
   out.twist.value = twist;
-  return out;
+  return;
 }
 
-ControlOutput Controller::step_points(std::span<const Match> matches, std::span<const Keypoint> current) {
-  ControlOutput out;
+void Controller::step_points(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
-  d.matched = static_cast<int>(matches.size());
-  const std::vector<Match> subset = apply_budget(matches);
-  out.moments = compute_moments(reference_, current, subset, z_ref_, options_.moments);
   const Moments& m = out.moments;
-  d.used = m.n;
-  d.invalid = m.invalid;
-  d.depth_estimate = m.depth_estimate;
   for (int k = 0; k < 6; ++k) d.feature_error(k) = m.error[static_cast<std::size_t>(axis_features(ControllerKind::kDecoupled)[static_cast<std::size_t>(k)])];
   if (m.n < 3) {
     d.status = m.n == 0 ? "hold: no matched features" : "hold: point IBVS needs 3 or more points";
     for (auto& r : d.reason) r = d.status.substr(6);
-    return out;
+    return;
   }
   // Stacked point errors and interaction matrices; each point's depth from its scale (eq 9).
   const auto n = static_cast<Eigen::Index>(m.n);
@@ -222,14 +215,14 @@ ControlOutput Controller::step_points(std::span<const Match> matches, std::span<
   }
   d.point_error_rms = std::sqrt(sum_sq / static_cast<double>(n));
   d.normalised_error = d.point_error_rms / lambda_;
-  if (cols.empty()) return out;
+  if (cols.empty()) return;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const auto& sv = svd.singularValues();
   d.condition_number = sv(sv.size() - 1) > 0.0 ? sv(0) / sv(sv.size() - 1) : INFINITY;
   if (!std::isfinite(d.condition_number) || d.condition_number > 1e8) {
     d.status = "hold: point interaction matrix singular (collinear points?)";
     for (auto& r : d.reason) r = "point interaction matrix singular";
-    return out;
+    return;
   }
   const Eigen::VectorXd sol = svd.solve(-options_.gains(0) * e);
   for (std::size_t k = 0; k < cols.size(); ++k) {
@@ -238,7 +231,7 @@ ControlOutput Controller::step_points(std::span<const Match> matches, std::span<
   }
   for (int k = 0; k < 6; ++k)
     if (!options_.dof_mask[static_cast<std::size_t>(k)]) d.reason[static_cast<std::size_t>(k)] = "axis masked";
-  return out;
+  return;
 }
 
 void Controller::finish(ControlOutput& out) const {

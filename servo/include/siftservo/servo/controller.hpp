@@ -101,8 +101,8 @@ class Controller {
   void reset() { last_normalised_error_.reset(); }
 
  private:
-  ControlOutput step_moments(std::span<const Match> matches, std::span<const Keypoint> current);
-  ControlOutput step_points(std::span<const Match> matches, std::span<const Keypoint> current);
+  void step_moments(ControlOutput& out) const;
+  void step_points(ControlOutput& out) const;
   std::vector<Match> apply_budget(std::span<const Match> matches) const;
   void finish(ControlOutput& out) const;
 
