@@ -5,7 +5,6 @@
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/scene_file.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -13,10 +12,6 @@ namespace siftservo::eval {
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 }  // namespace
 
 Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options), renderer_(renderer) {
@@ -99,7 +94,7 @@ TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
   };
 }
 
-EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control, StageTimes* times) {
+EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   EpisodeResult r;
   Eigen::Isometry3d X_RC = synth::pose_from_task(o.start[0], o.start[1], o.start[2], o.start[3], o.start[4], o.start[5]);
   r.straight_line_mm = 1000.0 * X_RC.translation().norm();
@@ -112,24 +107,9 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control, St
     occ.total = o.total_occlusion_from >= 0 && k >= o.total_occlusion_from &&
                 k < o.total_occlusion_from + o.total_occlusion_length;
     // Look: render, SIFT, match; then control.
-    auto t0 = Clock::now();
-    const cv::Mat image = render(X_RC, occ, static_cast<std::uint64_t>(k + 100));
-    const double t_render = ms_since(t0);
-    t0 = Clock::now();
-    const servo::KeypointSet current = extract(image);
-    const double t_sift = ms_since(t0);
-    t0 = Clock::now();
+    const servo::KeypointSet current = extract(render(X_RC, occ, static_cast<std::uint64_t>(k + 100)));
     const servo::MatchResult matched = match(current);
-    const double t_match = ms_since(t0);
-    t0 = Clock::now();
     const servo::ControlOutput out = control(matched.matches, current);
-    const double t_control = ms_since(t0);
-    if (times != nullptr) {
-      times->render += t_render;
-      times->sift += t_sift;
-      times->match += t_match;
-      times->control += t_control;  // moments are timed separately by the compute benchmark
-    }
     IterationLog it;
     it.iteration = k;
     it.task = synth::task_error(X_RC);

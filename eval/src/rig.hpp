@@ -77,11 +77,6 @@ struct EpisodeResult {
   std::vector<IterationLog> log;
 };
 
-/// Stage times of one step [ms].
-struct StageTimes {
-  double render = 0.0, sift = 0.0, match = 0.0, moments = 0.0, control = 0.0;
-};
-
 class Rig {
  public:
   /// Builds the scene, renders the reference view and the verification views, and identifies the
@@ -100,8 +95,7 @@ class Rig {
   [[nodiscard]] servo::MatchResult match(const servo::KeypointSet& current) const;
 
   /// One servo episode from options.start with the given twist source.
-  EpisodeResult run(const EpisodeOptions& options, const TwistFunction& controller,
-                    StageTimes* times = nullptr);
+  EpisodeResult run(const EpisodeOptions& options, const TwistFunction& controller);
   /// A twist source from one of the library's controllers.
   [[nodiscard]] TwistFunction controller(const servo::ControllerOptions& options) const;
 

@@ -40,37 +40,6 @@ CircularMean circular_mean(std::span<const double> angles) {
   return {std::atan2(s, c), std::hypot(s, c)};
 }
 
-double robust_circular_mean(std::span<const double> angles, double inlier_tolerance) {
-  if (angles.empty()) return 0.0;
-  // Start from the angle with the most neighbours within the tolerance (a mode estimate),
-  // then refine by the circular mean of the inliers.
-  std::size_t best = 0;
-  std::size_t best_count = 0;
-  for (std::size_t i = 0; i < angles.size(); ++i) {
-    std::size_t count = 0;
-    for (double b : angles)
-      if (std::abs(wrap_angle(b - angles[i])) <= inlier_tolerance) ++count;
-    if (count > best_count) {
-      best_count = count;
-      best = i;
-    }
-  }
-  double estimate = angles[best];
-  for (int iteration = 0; iteration < 3; ++iteration) {
-    double s = 0.0;
-    double c = 0.0;
-    for (double b : angles) {
-      double d = wrap_angle(b - estimate);
-      if (std::abs(d) <= inlier_tolerance) {
-        s += std::sin(d);
-        c += std::cos(d);
-      }
-    }
-    estimate = wrap_angle(estimate + std::atan2(s, c));
-  }
-  return estimate;
-}
-
 Eigen::Matrix2d rotation2d(double angle) {
   const double c = std::cos(angle);
   const double s = std::sin(angle);

@@ -27,11 +27,6 @@ TEST(Geometry, CircularMeanAcrossTheSeam) {
   EXPECT_LT(circular_mean(opposite).resultant, 1e-12);
 }
 
-TEST(Geometry, RobustCircularMeanIgnoresOutliers) {
-  std::vector<double> a{0.50, 0.52, 0.48, 0.51, 0.49, -2.0, 2.5};
-  EXPECT_NEAR(robust_circular_mean(a, 0.2), 0.50, 1e-3);
-}
-
 TEST(Geometry, Rotation2dTurnsUTowardsV) {
   const Eigen::Vector2d p = rotation2d(kPi / 2.0) * Eigen::Vector2d(1.0, 0.0);
   EXPECT_NEAR(p.x(), 0.0, 1e-15);

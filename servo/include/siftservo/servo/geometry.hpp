@@ -19,10 +19,6 @@ struct CircularMean {
 };
 CircularMean circular_mean(std::span<const double> angles);
 
-/// Robust circular mode: circular mean, then trimmed re-estimate over the angles within
-/// `inlier_tolerance` of it (iterated a few times). Used by the orientation-consistency checks.
-double robust_circular_mean(std::span<const double> angles, double inlier_tolerance);
-
 /// 2D rotation by angle (counter-clockwise in the (u, v) coordinate system, i.e. from +u to +v).
 Eigen::Matrix2d rotation2d(double angle);
 
