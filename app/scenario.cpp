@@ -213,11 +213,21 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   }
   if (const YAML::Node c = e["matcher"]) {
     const std::string k = "episode.matcher";
-    r.only_keys(c, k, {"ratio", "orientation_tolerance_deg"});
+    r.only_keys(c, k, {"ratio", "orientation_tolerance_deg", "geometric_model", "geometric_tolerance_px"});
     s.matcher.ratio = r.number_in(c, k, "ratio", s.matcher.ratio, 0.0, 1.0, true);
     s.matcher.orientation_tolerance =
         r.number_in(c, k, "orientation_tolerance_deg", s.matcher.orientation_tolerance / kDegree, 0.0, 180.0, true) *
         kDegree;
+    if (c["geometric_model"]) {
+      const std::string model = r.text(c["geometric_model"], k + ".geometric_model");
+      const auto parsed = servo::parse_geometric_model(model);
+      if (!parsed)
+        r.fail(c["geometric_model"], k + ".geometric_model",
+               "expected homography, fundamental or none, got '" + model + "'");
+      s.matcher.geometric_model = *parsed;
+    }
+    s.matcher.geometric_tolerance =
+        r.number_in(c, k, "geometric_tolerance_px", s.matcher.geometric_tolerance, 0.0, 1000.0, true);
   }
   if (e["teach"]) read_teach(r, e["teach"], s.teach);
   if (e["sequencer"]) read_sequencer(r, e["sequencer"], s.sequencer);

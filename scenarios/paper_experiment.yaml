@@ -1,6 +1,6 @@
 # The paper's experiment (section V): teach the tea box at 130 mm, start displaced by
 # dx = -50 mm, dy = -60 mm, dz = +50 mm, dalpha = 23 deg, dgamma = -60 deg, servo with the
-# exact-Jacobian controller (the decoupled one wanders by a few mm on this small face) at 3 Hz with 300 ms latency, then grasp, lift and place it.
+# decoupled controller at 3 Hz with 300 ms latency, then grasp, lift and place it.
 seed: 1
 physics: {time_step: 0.004166666666666667, settle_time: 0.5}
 table: {asset: table, top_height: 0.75}
@@ -17,6 +17,6 @@ episode:
   distractors: [fake_cereal]
   start:
     displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}
-  controller: {kind: jacobian, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
+  controller: {kind: decoupled, gains: [0.25, 0.25, 0.25, 0.25, 0.25, 0.25]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -164,6 +164,7 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
   MatcherOptions matcher_options;
   matcher_options.ratio = options.match_ratio;
   matcher_options.orientation_filter = false;  // applied below, so that it can be counted
+  matcher_options.geometric_model = GeometricModel::kNone;  // the epipolar check below does this
   matcher_options.orientation_tolerance = options.orientation_tolerance;
   const Matcher matcher(matcher_options);
   for (const VerificationView& view : views) {

@@ -1,6 +1,7 @@
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/geometry.hpp"
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 
 #include <algorithm>
@@ -22,7 +23,77 @@ void check_set(const KeypointSet& set, const char* name) {
   }
 }
 
+// Indices of the matches whose positions agree with one RANSAC model; nullopt when no model was
+// found (too few matches, degenerate configuration).
+std::optional<std::vector<std::size_t>> geometric_inliers(const std::vector<Match>& matches,
+                                                          const KeypointSet& reference,
+                                                          const KeypointSet& current,
+                                                          const MatcherOptions& options) {
+  const std::size_t minimum = options.geometric_model == GeometricModel::kHomography ? 4 : 8;
+  const std::size_t n = matches.size();
+  if (n < std::max<std::size_t>(minimum, static_cast<std::size_t>(std::max(options.geometric_min_matches, 0))))
+    return std::nullopt;
+  std::vector<cv::Point2d> r(n);
+  std::vector<cv::Point2d> c(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Keypoint& a = reference.keypoints[static_cast<std::size_t>(matches[k].reference)];
+    const Keypoint& b = current.keypoints[static_cast<std::size_t>(matches[k].current)];
+    r[k] = cv::Point2d(a.u, a.v);
+    c[k] = cv::Point2d(b.u, b.v);
+  }
+  const double tol = options.geometric_tolerance;
+  cv::Mat model;
+  try {
+    if (options.geometric_model == GeometricModel::kHomography)
+      model = cv::findHomography(r, c, cv::RANSAC, tol, cv::noArray(), 2000, 0.995);
+    else
+      model = cv::findFundamentalMat(r, c, cv::FM_RANSAC, tol, 0.995, 2000, cv::noArray());
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // degenerate input (e.g. all points equal)
+  }
+  if (model.rows != 3 || model.cols != 3) return std::nullopt;
+  cv::Matx33d M;
+  model.convertTo(cv::Mat(3, 3, CV_64F, M.val), CV_64F);
+  if (!std::isfinite(M(0, 0) + M(0, 1) + M(0, 2) + M(1, 0) + M(1, 1) + M(1, 2) + M(2, 0) + M(2, 1) + M(2, 2)))
+    return std::nullopt;
+  // The inliers of the final (refined) model, by the same error measure RANSAC used.
+  std::vector<std::size_t> inliers;
+  for (std::size_t k = 0; k < n; ++k) {
+    const cv::Vec3d p(r[k].x, r[k].y, 1.0);
+    const cv::Vec3d q(c[k].x, c[k].y, 1.0);
+    double error = INFINITY;
+    if (options.geometric_model == GeometricModel::kHomography) {
+      const cv::Vec3d m = M * p;
+      if (std::abs(m[2]) > 1e-12) error = std::hypot(m[0] / m[2] - q[0], m[1] / m[2] - q[1]);
+    } else {
+      const cv::Vec3d line_current = M * p;          // epipolar line of p in the current image
+      const cv::Vec3d line_reference = M.t() * q;    // ... of q in the reference image
+      const double n1 = std::hypot(line_current[0], line_current[1]);
+      const double n2 = std::hypot(line_reference[0], line_reference[1]);
+      if (n1 > 0.0 && n2 > 0.0)
+        error = std::max(std::abs(line_current.dot(q)) / n1, std::abs(line_reference.dot(p)) / n2);
+    }
+    if (error <= tol) inliers.push_back(k);
+  }
+  return inliers;
+}
+
 }  // namespace
+
+const char* geometric_model_name(GeometricModel model) {
+  switch (model) {
+    case GeometricModel::kNone: return "none";
+    case GeometricModel::kHomography: return "homography";
+    case GeometricModel::kFundamental: return "fundamental";
+  }
+  return "unknown";
+}
+
+std::optional<GeometricModel> parse_geometric_model(const std::string& name) {
+  for (GeometricModel m : {GeometricModel::kNone, GeometricModel::kHomography, GeometricModel::kFundamental})
+    if (name == geometric_model_name(m)) return m;
+  return std::nullopt;
+}
 
 double estimate_rotation(std::span<const double> angle_differences, double tolerance) {
   const std::size_t n = angle_differences.size();
@@ -65,10 +136,12 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
 }
 
 Matcher::Matcher(MatcherOptions options) : options_(options) {
-  if (!(options_.ratio > 0.0) || !(options_.orientation_tolerance >= 0.0)) {
+  if (!(options_.ratio > 0.0) || !(options_.orientation_tolerance >= 0.0) ||
+      !(options_.geometric_tolerance > 0.0) || !std::isfinite(options_.geometric_tolerance)) {
     std::ostringstream message;
     message << "Matcher: invalid options: ratio=" << options_.ratio
-            << " orientation_tolerance=" << options_.orientation_tolerance;
+            << " orientation_tolerance=" << options_.orientation_tolerance
+            << " geometric_tolerance=" << options_.geometric_tolerance;
     throw std::invalid_argument(message.str());
   }
 }
@@ -148,6 +221,18 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     }
   }
   result.report.after_orientation = static_cast<int>(matches.size());
+
+  // Geometric consistency of the positions.
+  if (options_.geometric_model != GeometricModel::kNone) {
+    if (const auto inliers = geometric_inliers(matches, reference, current, options_)) {
+      std::vector<Match> consistent;
+      consistent.reserve(inliers->size());
+      for (const std::size_t k : *inliers) consistent.push_back(matches[k]);
+      matches.swap(consistent);
+      result.report.geometry_applied = true;
+    }
+  }
+  result.report.after_geometry = static_cast<int>(matches.size());
 
   // knnMatch answers in query order already; sort anyway to make the contract explicit.
   std::sort(matches.begin(), matches.end(),

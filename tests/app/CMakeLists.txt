@@ -15,9 +15,9 @@ siftservo_add_test(NAME app_determinism_tests
 target_compile_definitions(app_determinism_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_determinism_tests siftservo)
 
-# One end-to-end run of the real command per committed episode scenario: each must grasp every
-# target (exit status 0). Scenarios with several targets are also labelled slow.
-set(SIFTSERVO_KNOWN_FAILING_SCENARIOS)
+# One end-to-end run of the real command per committed episode scenario, with the decoupled
+# controller whatever the file names: each must grasp every target (exit status 0). Scenarios
+# with several targets are also labelled slow.
 file(GLOB scenario_files ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 foreach(file ${scenario_files})
   file(READ ${file} text)
@@ -30,11 +30,7 @@ foreach(file ${scenario_files})
     list(APPEND labels slow)
   endif()
   add_test(NAME e2e_${name}
-    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --quiet --reteach)
+    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --controller decoupled
+            --quiet --reteach)
   set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
-  # Scenarios that do not succeed yet (objects slide out of the closed fingers during the 2 s hold;
-  # see README.md 'Not built yet'): registered, reported as disabled by ctest, not hidden.
-  if(name IN_LIST SIFTSERVO_KNOWN_FAILING_SCENARIOS)
-    set_tests_properties(e2e_${name} PROPERTIES DISABLED TRUE)
-  endif()
 endforeach()

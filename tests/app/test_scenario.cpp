@@ -117,6 +117,20 @@ TEST(Scenario, UnknownTargetIsRejected) {
                   "no object named 'coffee'");
 }
 
+TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
+  const Scenario s = load_scenario(scratch(
+      "matcher.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: fundamental, geometric_tolerance_px: 1.5}\n  control:")));
+  EXPECT_EQ(s.matcher.geometric_model, servo::GeometricModel::kFundamental);
+  EXPECT_DOUBLE_EQ(s.matcher.geometric_tolerance, 1.5);
+  EXPECT_EQ(load_scenario(scratch("matcher_default.yaml", kGood)).matcher.geometric_model,
+            servo::GeometricModel::kHomography);
+  expect_rejected("bad_model.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: affine}\n  control:"),
+                  "episode.matcher.geometric_model: expected homography, fundamental or none, got 'affine'");
+  expect_rejected("bad_tolerance.yaml",
+                  replaced(kGood, "  control:", "  matcher: {geometric_tolerance_px: 0}\n  control:"),
+                  "episode.matcher.geometric_tolerance_px: must be in (0, 1000]");
+}
+
 TEST(Scenario, VerificationViewsAreDistinct) {
   TeachOptions o;
   const auto poses = verification_poses(o);

@@ -1,5 +1,6 @@
 // Tests of Matcher: a real image against a rotated and shifted copy, planted orientation outliers,
-// the ratio test, uniqueness, empty input, and the robust rotation estimate.
+// planted position outliers (homography and fundamental-matrix checks), the ratio test,
+// uniqueness, empty input, and the robust rotation estimate.
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 
@@ -82,7 +83,10 @@ TEST(Matcher, ImageMatchesItsRotatedAndShiftedCopyConsistently) {
   EXPECT_EQ(result.report.candidates, static_cast<int>(reference.size()));
   EXPECT_LE(result.report.after_ratio, result.report.candidates);
   EXPECT_LE(result.report.after_uniqueness, result.report.after_ratio);
-  EXPECT_EQ(result.report.after_orientation, static_cast<int>(result.matches.size()));
+  EXPECT_LE(result.report.after_orientation, result.report.after_uniqueness);
+  EXPECT_LE(result.report.after_geometry, result.report.after_orientation);
+  EXPECT_EQ(result.report.after_geometry, static_cast<int>(result.matches.size()));
+  EXPECT_TRUE(result.report.geometry_applied);
   ASSERT_GT(result.matches.size(), 60U);
   ASSERT_TRUE(result.report.rotation_valid);
   EXPECT_NEAR(wrap(result.report.rotation - theta), 0.0, 2.0 * kDegree);
@@ -105,10 +109,12 @@ TEST(Matcher, ImageMatchesItsRotatedAndShiftedCopyConsistently) {
   }
   std::printf(
       "matches: %d candidates, %d after ratio, %d unique, %d consistent, rotation %.2f deg, "
-      "%d within 2 px\n",
+      "%d geometric, %d within 2 px\n",
       result.report.candidates, result.report.after_ratio, result.report.after_uniqueness,
-      result.report.after_orientation, result.report.rotation / kDegree, geometric_inliers);
-  EXPECT_GT(geometric_inliers, static_cast<int>(0.95 * static_cast<double>(result.matches.size())));
+      result.report.after_orientation, result.report.rotation / kDegree, result.report.after_geometry,
+      geometric_inliers);
+  // The geometric check leaves (nearly) only matches that agree with the true image motion.
+  EXPECT_GE(geometric_inliers, static_cast<int>(0.99 * static_cast<double>(result.matches.size())));
 }
 
 TEST(Matcher, OrientationFilterRemovesPlantedWrongMatches) {
@@ -139,10 +145,123 @@ TEST(Matcher, OrientationFilterRemovesPlantedWrongMatches) {
     EXPECT_EQ(m.reference, m.current);
     for (const int bad : {2, 4, 7, 11, 23, 37, 50}) EXPECT_NE(m.reference, bad);
   }
-  // With the filter off they all come through.
+  // With the filter (and the geometric check) off they all come through; the geometric check
+  // alone catches the swapped pair (their positions are exchanged), not the rotated five.
   MatcherOptions off;
   off.orientation_filter = false;
+  off.geometric_model = GeometricModel::kNone;
   EXPECT_EQ(Matcher(off).match(pair.reference, pair.current).matches.size(), 60U);
+  MatcherOptions geometry_only;
+  geometry_only.orientation_filter = false;
+  EXPECT_EQ(Matcher(geometry_only).match(pair.reference, pair.current).matches.size(), 58U);
+}
+
+namespace {
+
+// Moves the current keypoints of `pair` by the homography H (reference -> current positions).
+void apply_homography(SyntheticPair& pair, const cv::Matx33d& H) {
+  for (std::size_t i = 0; i < pair.current.keypoints.size(); ++i) {
+    const Keypoint& r = pair.reference.keypoints[i];
+    const cv::Vec3d q = H * cv::Vec3d(r.u, r.v, 1.0);
+    pair.current.keypoints[i].u = q[0] / q[2];
+    pair.current.keypoints[i].v = q[1] / q[2];
+  }
+}
+
+const std::vector<int> kPositionOutliers{3, 17, 29, 42, 55};
+
+}  // namespace
+
+TEST(Matcher, HomographyCheckRemovesPlantedPositionOutliers) {
+  // A perspective image motion (the view of a tilted plane) with five matches displaced by 8 to
+  // 40 px but orientation-consistent: only the geometric check can find them.
+  SyntheticPair pair = make_pair(60, 0.2, 11);
+  const cv::Matx33d H(0.93, -0.18, 6.0, 0.21, 0.95, -4.0, 4e-4, -3e-4, 1.0);
+  apply_homography(pair, H);
+  const double shifts[] = {8.0, 12.0, 20.0, 30.0, 40.0};
+  for (std::size_t k = 0; k < kPositionOutliers.size(); ++k)
+    pair.current.keypoints[static_cast<std::size_t>(kPositionOutliers[k])].v += shifts[k];
+
+  const MatchResult result = Matcher().match(pair.reference, pair.current);
+  EXPECT_EQ(result.report.after_orientation, 60);
+  EXPECT_TRUE(result.report.geometry_applied);
+  EXPECT_EQ(result.report.after_geometry, 55);
+  ASSERT_EQ(result.matches.size(), 55U);
+  for (const Match& m : result.matches)
+    for (const int bad : kPositionOutliers) EXPECT_NE(m.reference, bad);
+
+  // Sub-tolerance displacements (1.5 px < 2 px) stay.
+  SyntheticPair near = make_pair(60, 0.2, 11);
+  apply_homography(near, H);
+  for (const int i : kPositionOutliers) near.current.keypoints[static_cast<std::size_t>(i)].u += 1.5;
+  EXPECT_EQ(Matcher().match(near.reference, near.current).matches.size(), 60U);
+
+  // Off: all 60 come through and the report says the check did not run.
+  MatcherOptions off;
+  off.geometric_model = GeometricModel::kNone;
+  const MatchResult loose = Matcher(off).match(pair.reference, pair.current);
+  EXPECT_EQ(loose.matches.size(), 60U);
+  EXPECT_FALSE(loose.report.geometry_applied);
+}
+
+TEST(Matcher, FundamentalCheckKeepsNonPlanarPointsAndRemovesOffEpipolarOnes) {
+  // Points at depths 0.3..0.9 m seen from two cameras 60 mm apart (with a rotation): no
+  // homography explains them, one fundamental matrix does.
+  SyntheticPair pair = make_pair(80, 0.0, 13);
+  cv::RNG rng(5);
+  const double f = 300.0;
+  const cv::Matx33d R(0.9950, -0.0, 0.0998, 0.0, 1.0, 0.0, -0.0998, 0.0, 0.9950);  // 5.7 deg about y
+  const cv::Vec3d t(0.06, 0.01, 0.0);
+  for (std::size_t i = 0; i < pair.reference.keypoints.size(); ++i) {
+    Keypoint& r = pair.reference.keypoints[i];
+    const double z = rng.uniform(0.3, 0.9);
+    const cv::Vec3d X(r.u / f * z, r.v / f * z, z);
+    const cv::Vec3d Y = R * X + t;
+    pair.current.keypoints[i].u = f * Y[0] / Y[2];
+    pair.current.keypoints[i].v = f * Y[1] / Y[2];
+  }
+  // The epipoles lie far to the side, so a vertical shift moves a point off its line.
+  for (const int i : kPositionOutliers) pair.current.keypoints[static_cast<std::size_t>(i)].v += 25.0;
+
+  MatcherOptions fundamental;
+  fundamental.geometric_model = GeometricModel::kFundamental;
+  const MatchResult result = Matcher(fundamental).match(pair.reference, pair.current);
+  EXPECT_TRUE(result.report.geometry_applied);
+  EXPECT_EQ(result.report.after_geometry, 75);
+  for (const Match& m : result.matches)
+    for (const int bad : kPositionOutliers) EXPECT_NE(m.reference, bad);
+  // The homography model (for planar faces) rejects much of this non-planar scene.
+  EXPECT_LT(Matcher().match(pair.reference, pair.current).matches.size(), 60U);
+}
+
+TEST(Matcher, GeometricCheckIsSkippedBelowItsMinimumAndIsDeterministic) {
+  SyntheticPair pair = make_pair(7, 0.0, 17);
+  pair.current.keypoints[2].u += 50.0;
+  const MatchResult few = Matcher().match(pair.reference, pair.current);
+  EXPECT_FALSE(few.report.geometry_applied);
+  EXPECT_EQ(few.matches.size(), 7U);  // 7 < geometric_min_matches = 8: nothing to vote with
+
+  SyntheticPair many = make_pair(60, 0.3, 19);
+  for (const int i : kPositionOutliers) many.current.keypoints[static_cast<std::size_t>(i)].u -= 15.0;
+  const MatchResult a = Matcher().match(many.reference, many.current);
+  const MatchResult b = Matcher().match(many.reference, many.current);
+  ASSERT_EQ(a.matches.size(), b.matches.size());
+  for (std::size_t k = 0; k < a.matches.size(); ++k) {
+    EXPECT_EQ(a.matches[k].reference, b.matches[k].reference);
+    EXPECT_EQ(a.matches[k].current, b.matches[k].current);
+  }
+  EXPECT_EQ(a.matches.size(), 55U);
+}
+
+TEST(Matcher, GeometricOptionsAreValidatedAndNamed) {
+  MatcherOptions bad;
+  bad.geometric_tolerance = 0.0;
+  EXPECT_THROW(Matcher{bad}, std::invalid_argument);
+  bad.geometric_tolerance = std::nan("");
+  EXPECT_THROW(Matcher{bad}, std::invalid_argument);
+  for (GeometricModel m : {GeometricModel::kNone, GeometricModel::kHomography, GeometricModel::kFundamental})
+    EXPECT_EQ(parse_geometric_model(geometric_model_name(m)), m);
+  EXPECT_FALSE(parse_geometric_model("affine").has_value());
 }
 
 TEST(Matcher, RatioTestRejectsAmbiguousAndUniquenessKeepsTheBest) {

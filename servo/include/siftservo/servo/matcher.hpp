@@ -1,16 +1,28 @@
 // Matching of reference features to current features (paper section II): nearest neighbours of
-// the descriptors, Lowe's ratio test, one-to-one uniqueness, and the online keypoint-orientation
+// the descriptors, Lowe's ratio test, one-to-one uniqueness, the online keypoint-orientation
 // consistency filter ("the change in keypoint orientation ... consistent with the overall
-// rotation").
+// rotation"), and a geometric consistency check of the matched positions (RANSAC).
 #pragma once
 
 #include "siftservo/servo/types.hpp"
 
 #include <numbers>
+#include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace siftservo::servo {
+
+/// The model every match's positions must agree with in the geometric check.
+enum class GeometricModel {
+  kNone,        ///< no check
+  kHomography,  ///< one homography: a planar taught face (every face the simulator teaches)
+  kFundamental  ///< one fundamental matrix: any rigid scene (weaker: only the epipolar line)
+};
+const char* geometric_model_name(GeometricModel model);
+/// Parses "none", "homography", "fundamental"; std::nullopt otherwise.
+std::optional<GeometricModel> parse_geometric_model(const std::string& name);
 
 struct MatcherOptions {
   /// Lowe's ratio: a match is kept when d1 < ratio * d2 (d1, d2: L2 distances to the nearest and
@@ -22,6 +34,17 @@ struct MatcherOptions {
   bool orientation_filter = true;
   /// Largest accepted |(phi_cur - phi_ref) - rotation| [rad].
   double orientation_tolerance = 20.0 * std::numbers::pi / 180.0;
+  /// Geometric check: the matches left after the orientation filter must agree with one model
+  /// fitted by RANSAC (OpenCV's, with its fixed seed: deterministic). A few wrong matches that
+  /// pass the ratio and orientation tests land tens of pixels from their true place; each one
+  /// shifts the pair-dilation moments (eq 10, 11) by more than a degree's worth of tilt.
+  GeometricModel geometric_model = GeometricModel::kHomography;
+  /// Largest accepted transfer error (homography) or distance to the epipolar line in either
+  /// image (fundamental) [px].
+  double geometric_tolerance = 2.0;
+  /// Fewer matches than this (at least 4 for a homography, 8 for a fundamental matrix): the
+  /// check is skipped (MatchReport::geometry_applied false).
+  int geometric_min_matches = 8;
 };
 
 /// How many matches survived each stage of one match() call.
@@ -29,7 +52,9 @@ struct MatchReport {
   int candidates = 0;         ///< reference features with a nearest neighbour
   int after_ratio = 0;        ///< ... that passed the ratio test
   int after_uniqueness = 0;   ///< ... that kept their current keypoint
-  int after_orientation = 0;  ///< ... consistent with the overall rotation (the final count)
+  int after_orientation = 0;  ///< ... consistent with the overall rotation
+  int after_geometry = 0;     ///< ... consistent with the geometric model (the final count)
+  bool geometry_applied = false;  ///< the geometric check ran and found a model
   /// Overall image rotation, the robust circular mean of phi_cur - phi_ref [rad], (-pi, pi];
   /// 0 when there was nothing to estimate it from (rotation_valid false).
   double rotation = 0.0;
