@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <numbers>
 #include <random>
@@ -487,11 +488,11 @@ std::string experiment_domain(const RunContext& ctx) {
         << r.straight_line_mm << ',' << r.min_matched << ",\"" << r.failure << "\"\n";
   }
   csv.close();
-  return ctx.shards > 1 ? std::string() : merge_domain(ctx);
+  return ctx.shards > 1 ? std::string() : merge_domain(ctx, 1);
 }
 
-std::string merge_domain(const RunContext& ctx) {
-  // Read every shard file in the folder.
+std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
+  // The shard files in the folder, by split: domain-shard-I-of-N.csv.
   struct Row {
     std::string controller;
     bool success;
@@ -500,9 +501,36 @@ std::string merge_domain(const RunContext& ctx) {
     int start;
   };
   std::vector<Row> rows;
+  std::map<int, std::map<int, std::string>> splits;  // N -> I -> file
+  for (const auto& entry : std::filesystem::directory_iterator(ctx.out)) {
+    const std::string name = entry.path().filename().string();
+    int shard = -1;
+    int count = -1;
+    char tail[8] = {};
+    if (std::sscanf(name.c_str(), "domain-shard-%d-of-%d.%4s", &shard, &count, tail) == 3 &&
+        std::string(tail) == "csv" && count >= 1 && shard >= 0 && shard < count)
+      splits[count][shard] = entry.path().string();
+  }
+  auto list = [&splits]() {
+    std::string text;
+    for (const auto& [count, shards] : splits)
+      for (const auto& [shard, file] : shards) text += (text.empty() ? "" : ", ") + file;
+    return text;
+  };
+  if (!split) {
+    if (splits.empty()) throw std::runtime_error("merge: no domain-shard-I-of-N.csv files in " + ctx.out.string());
+    if (splits.size() > 1)
+      throw std::runtime_error("merge: shard files of different splits in " + ctx.out.string() + " (" + list() +
+                               "): remove the stale ones");
+    split = splits.begin()->first;
+  }
+  const auto chosen = splits.find(*split);
+  for (int i = 0; i < *split; ++i)
+    if (chosen == splits.end() || !chosen->second.contains(i))
+      throw std::runtime_error("merge: " + ctx.out.string() + " lacks domain-shard-" + std::to_string(i) + "-of-" +
+                               std::to_string(*split) + ".csv");
   std::set<std::string> files;
-  for (const auto& entry : std::filesystem::directory_iterator(ctx.out))
-    if (entry.path().filename().string().rfind("domain-shard-", 0) == 0) files.insert(entry.path().string());
+  for (const auto& [shard, file] : chosen->second) files.insert(file);
   for (const auto& f : files) {
     std::ifstream in(f);
     std::string line;

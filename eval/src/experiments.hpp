@@ -5,6 +5,7 @@
 #include "rig.hpp"
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,7 +50,11 @@ std::string experiment_tilt(const RunContext& ctx);         // 5: tilted referen
 /// 6 + 8: convergence domain of every controller and the ViSP baseline. With shards, runs only the
 /// starts of this shard and writes domain-shard-I-of-N.csv; merge_domain() summarises all shards.
 std::string experiment_domain(const RunContext& ctx);
-std::string merge_domain(const RunContext& ctx);
+/// Summarises the domain-shard-I-of-N.csv files in ctx.out for one split N: `split` when given
+/// (an unsharded run reads only its own 0-of-1 file), otherwise the only split present. Throws
+/// std::runtime_error naming the files when splits are mixed (stale files of an earlier run) or a
+/// shard of the split is missing.
+std::string merge_domain(const RunContext& ctx, std::optional<int> split = std::nullopt);
 std::string experiment_occlusion(const RunContext& ctx);    // 7
 std::string experiment_compute(const RunContext& ctx);      // 9
 
