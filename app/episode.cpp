@@ -171,7 +171,8 @@ class EpisodeRunner {
     out.min_features_used = std::numeric_limits<int>::max();
 
     grasp::SequencerOptions so;
-    so.error_tolerance = s_.sequencer.error_tolerance;
+    so.translation_tolerance = s_.sequencer.translation_tolerance;
+    so.rotation_tolerance = s_.sequencer.rotation_tolerance;
     so.settle_steps = s_.sequencer.settle_steps;
     so.approach_offset = taught.geometry.approach_offset;
     so.lift_height = s_.sequencer.lift_height;
@@ -211,7 +212,10 @@ class EpisodeRunner {
       row.matched = static_cast<int>(matched.matches.size());
       row.used = d.used;
       row.feature_error = d.feature_error;
-      row.normalised_error = d.normalised_error;
+      const grasp::ServoResidual residual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
+                                          d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
+      row.residual_translation = residual.translation;
+      row.residual_rotation = residual.rotation;
       row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
       row.task = task_error(i);
       row.status = ok ? d.status : "hold: features lost (" + std::to_string(d.used) + " used)";
@@ -229,7 +233,7 @@ class EpisodeRunner {
         active_until_ = -1;
         gripper_->stop();
       }
-      sequencer.on_servo_step(d.normalised_error, ok, world_->time());
+      sequencer.on_servo_step(residual, ok, world_->time());
       ++step;
       out.iterations = step;
       if (sequencer.state() != grasp::State::SERVO) break;

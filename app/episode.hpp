@@ -32,7 +32,8 @@ struct StepRecord {
   int matched = 0;     ///< matches to the reference model
   int used = 0;        ///< features the controller used
   servo::Vector6d feature_error = servo::Vector6d::Zero();
-  double normalised_error = 0.0;
+  double residual_translation = 0.0;  ///< [m] the controller's estimate (Diagnostics::axis_error)
+  double residual_rotation = 0.0;     ///< [rad]
   servo::Vector6d twist = servo::Vector6d::Zero();  ///< commanded, per step (m and rad)
   synth::TaskError task;  ///< ground truth, camera to the (object-attached) reference pose
   std::string status;     ///< controller status or event

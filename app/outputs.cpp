@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 namespace siftservo::app {
@@ -92,14 +93,14 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
 void write_log(const std::filesystem::path& file, const EpisodeResult& result) {
   std::ofstream out(file);
   if (!out) throw std::runtime_error(file.string() + ": cannot write the log");
-  out << "time_s,target,state,step,detected,matched,used,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,normalised_error,"
+  out << "time_s,target,state,step,detected,matched,used,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,residual_mm,residual_deg,"
          "twist_x,twist_y,twist_z,twist_alpha,twist_beta,twist_gamma,task_x_mm,task_y_mm,task_z_mm,"
          "task_alpha_deg,task_beta_deg,task_gamma_deg,status\n";
   for (const StepRecord& r : result.log) {
     out << number(r.time) << ',' << r.target << ',' << r.state << ',' << r.step << ',' << r.detected << ','
         << r.matched << ',' << r.used;
     for (int k = 0; k < 6; ++k) out << ',' << number(r.feature_error[k]);
-    out << ',' << number(r.normalised_error);
+    out << ',' << number(r.residual_translation * 1e3) << ',' << number(r.residual_rotation * 180.0 / std::numbers::pi);
     for (int k = 0; k < 6; ++k) out << ',' << number(r.twist[k]);
     out << ',' << number(r.task.x_mm) << ',' << number(r.task.y_mm) << ',' << number(r.task.z_mm) << ','
         << number(r.task.alpha_deg) << ',' << number(r.task.beta_deg) << ',' << number(r.task.gamma_deg) << ',';

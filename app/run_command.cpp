@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <numbers>
 #include <optional>
 #include <string>
 
@@ -100,8 +101,8 @@ void print_progress(const StepRecord& r, bool quiet, std::string& last_state) {
   last_state = r.state;
   if (r.state == "SERVO") {
     if (quiet && r.step % 10 != 0) return;
-    std::printf("%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  error %.2e  task %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
-                r.target.c_str(), r.step, r.detected, r.matched, r.used, r.normalised_error, r.task.x_mm, r.task.y_mm,
+    std::printf("%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  residual %6.2f mm %5.2f deg  task %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
+                r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3, r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm,
                 r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg,
                 r.status.rfind("hold", 0) == 0 ? "  (holding: features lost)" : "");
   } else if (changed || (!quiet && r.state != "TRANSFER")) {

@@ -108,9 +108,12 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
 
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) {
   const std::string k = "episode.sequencer";
-  r.only_keys(s, k, {"error_tolerance", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
+  r.only_keys(s, k, {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
                      "drop", "transfer_speed", "max_slip"});
-  o.error_tolerance = r.number_in(s, k, "error_tolerance", o.error_tolerance, 0.0, 1.0, true);
+  o.translation_tolerance =
+      r.number_in(s, k, "translation_tolerance_mm", o.translation_tolerance * 1e3, 0.0, 1000.0, true) * 1e-3;
+  o.rotation_tolerance =
+      r.number_in(s, k, "rotation_tolerance_deg", o.rotation_tolerance / kDegree, 0.0, 90.0, true) * kDegree;
   o.settle_steps = r.integer_in(s, k, "settle_steps", o.settle_steps, 1, 1000);
   o.lift_height = r.number_in(s, k, "lift_height", o.lift_height, 0.05, 1.0);
   o.hold_time = r.number_in(s, k, "hold_time", o.hold_time, 2.0, 60.0);

@@ -75,9 +75,10 @@ struct ControlTiming {
 };
 
 /// Grasp sequencer settings taken from the scenario (the rest of grasp::SequencerOptions keeps
-/// its defaults). Tolerance on servo::Diagnostics::normalised_error (m and rad).
+/// its defaults). Tolerances on the controller's residual estimate (servo::Diagnostics::axis_error).
 struct SequencerSettings {
-  double error_tolerance = 4e-4;
+  double translation_tolerance = 2.5e-4;  ///< [m]
+  double rotation_tolerance = 1.75e-3;   ///< [rad] (0.1 deg)
   int settle_steps = 3;
   double lift_height = 0.07;   ///< [m]
   double hold_time = 2.0;      ///< [s]

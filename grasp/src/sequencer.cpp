@@ -46,7 +46,8 @@ const char* to_string(State state) {
 void SequencerOptions::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  check_value(non_negative(error_tolerance), "error_tolerance", error_tolerance);
+  check_value(non_negative(translation_tolerance), "translation_tolerance", translation_tolerance);
+  check_value(non_negative(rotation_tolerance), "rotation_tolerance", rotation_tolerance);
   check_value(settle_steps >= 1, "settle_steps", settle_steps);
   check_value(std::isfinite(approach_offset), "approach_offset", approach_offset);
   check_value(non_negative(lift_height), "lift_height", lift_height);
@@ -110,10 +111,10 @@ void Sequencer::fail(const std::string& reason, double time) {
   enter(State::FAILED, time);
 }
 
-void Sequencer::on_servo_step(double feature_error, bool features_ok, double time) {
+void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, double time) {
   if (state_ != State::SERVO) return;
   // Lost features (or a numeric fault): hold still and wait, up to lost_timeout.
-  if (!features_ok || !std::isfinite(feature_error)) {
+  if (!features_ok || !std::isfinite(residual.translation) || !std::isfinite(residual.rotation)) {
     settled_ = 0;
     if (!lost_since_) lost_since_ = time;
     if (time - *lost_since_ >= options_.lost_timeout)
@@ -122,7 +123,9 @@ void Sequencer::on_servo_step(double feature_error, bool features_ok, double tim
   }
   lost_since_.reset();
   // K consecutive steps within tolerance end the servo.
-  settled_ = feature_error <= options_.error_tolerance ? settled_ + 1 : 0;
+  const bool within = std::abs(residual.translation) <= options_.translation_tolerance &&
+                      std::abs(residual.rotation) <= options_.rotation_tolerance;
+  settled_ = within ? settled_ + 1 : 0;
   if (settled_ >= options_.settle_steps) enter(State::APPROACH, time);
 }
 

@@ -127,9 +127,11 @@ void Controller::step_moments(ControlOutput& out) const {
     }
   }
   d.feature_error = e;
-  for (int k = 0; k < 6; ++k)
-    if (valid[static_cast<std::size_t>(k)])
-      d.normalised_error = std::max(d.normalised_error, std::abs(e(k) / diag(k)));
+  for (int k = 0; k < 6; ++k) {
+    if (!valid[static_cast<std::size_t>(k)]) continue;
+    d.axis_error(k) = e(k) / diag(k);
+    d.normalised_error = std::max(d.normalised_error, std::abs(d.axis_error(k)));
+  }
 
   Vector6d twist = Vector6d::Zero();
   if (options_.kind == ControllerKind::kJacobian) {
@@ -160,6 +162,14 @@ void Controller::step_moments(ControlOutput& out) const {
       if (std::isfinite(d.condition_number) && d.condition_number < 1e8) {
         const Eigen::VectorXd sol = svd.solve(rhs);
         for (std::size_t c = 0; c < used_cols.size(); ++c) twist(used_cols[c]) = sol(static_cast<Eigen::Index>(c));
+        // The residual estimate through the whole matrix, L^+ e (not the diagonal alone).
+        Eigen::VectorXd e_used(used_rows.size());
+        for (std::size_t r = 0; r < used_rows.size(); ++r) e_used(static_cast<Eigen::Index>(r)) = e(used_rows[r]);
+        const Eigen::VectorXd displacement = svd.solve(e_used);
+        d.axis_error.setZero();
+        for (std::size_t c = 0; c < used_cols.size(); ++c)
+          d.axis_error(used_cols[c]) = displacement(static_cast<Eigen::Index>(c));
+        d.normalised_error = d.axis_error.cwiseAbs().maxCoeff();
       } else {
         d.status = "hold: interaction matrix singular";
         for (auto& r : d.reason) r = "interaction matrix singular";
@@ -214,7 +224,6 @@ void Controller::step_points(ControlOutput& out) const {
     for (std::size_t k = 0; k < cols.size(); ++k) L.block<2, 1>(2 * i, static_cast<Eigen::Index>(k)) = Li.col(cols[k]);
   }
   d.point_error_rms = std::sqrt(sum_sq / static_cast<double>(n));
-  d.normalised_error = d.point_error_rms / lambda_;
   if (cols.empty()) return;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const auto& sv = svd.singularValues();
@@ -224,7 +233,10 @@ void Controller::step_points(ControlOutput& out) const {
     for (auto& r : d.reason) r = "point interaction matrix singular";
     return;
   }
-  const Eigen::VectorXd sol = svd.solve(-options_.gains(0) * e);
+  const Eigen::VectorXd displacement = svd.solve(e);
+  for (std::size_t k = 0; k < cols.size(); ++k) d.axis_error(cols[k]) = displacement(static_cast<Eigen::Index>(k));
+  d.normalised_error = d.axis_error.cwiseAbs().maxCoeff();
+  const Eigen::VectorXd sol = -options_.gains(0) * displacement;
   for (std::size_t k = 0; k < cols.size(); ++k) {
     out.twist.value(cols[k]) = sol(static_cast<Eigen::Index>(k));
     d.axis_controlled[static_cast<std::size_t>(cols[k])] = true;

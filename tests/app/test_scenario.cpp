@@ -131,6 +131,20 @@ TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
                   "episode.matcher.geometric_tolerance_px: must be in (0, 1000]");
 }
 
+TEST(Scenario, SequencerTolerancesAreReadInTheirUnits) {
+  const Scenario s = load_scenario(scratch(
+      "tolerances.yaml",
+      replaced(kGood, "  control:", "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")));
+  EXPECT_DOUBLE_EQ(s.sequencer.translation_tolerance, 0.4e-3);
+  EXPECT_NEAR(s.sequencer.rotation_tolerance, 0.2 * 3.14159265358979323846 / 180.0, 1e-15);
+  expect_rejected("negative_tolerance.yaml",
+                  replaced(kGood, "  control:", "  sequencer: {rotation_tolerance_deg: -1}\n  control:"),
+                  "episode.sequencer.rotation_tolerance_deg: must be in (0, 90]");
+  // The single mixed-unit tolerance of earlier versions is gone.
+  expect_rejected("old_tolerance.yaml", replaced(kGood, "  control:", "  sequencer: {error_tolerance: 0.02}\n  control:"),
+                  "episode.sequencer.error_tolerance: unknown key");
+}
+
 TEST(Scenario, VerificationViewsAreDistinct) {
   TeachOptions o;
   const auto poses = verification_poses(o);

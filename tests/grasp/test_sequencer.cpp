@@ -17,11 +17,14 @@ using test::table_world;
 
 SequencerOptions options() {
   SequencerOptions o;
-  o.error_tolerance = 0.01;
+  o.translation_tolerance = 0.01;
+  o.rotation_tolerance = 0.02;
   o.settle_steps = 3;
   o.lost_timeout = 1.0;
   return o;
 }
+
+ServoResidual near(double translation, double rotation = 0.0) { return {translation, rotation}; }
 
 TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   Sequencer s(options());
@@ -29,32 +32,52 @@ TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   const double errors[] = {0.5, 0.005, 0.008, 0.02, 0.009, 0.001};
   double t = 0.0;
   for (double e : errors) {
-    s.on_servo_step(e, true, t += 0.1);
+    s.on_servo_step(near(e), true, t += 0.1);
     EXPECT_EQ(s.state(), State::SERVO) << e;
   }
   EXPECT_EQ(s.settled_steps(), 2);
-  s.on_servo_step(0.01, true, t += 0.1);  // at the tolerance counts
+  s.on_servo_step(near(0.01, 0.02), true, t += 0.1);  // at both tolerances counts
   EXPECT_EQ(s.state(), State::APPROACH);
   EXPECT_EQ(std::string(to_string(s.state())), "APPROACH");
   // Further servo steps are ignored.
-  s.on_servo_step(1.0, false, t += 0.1);
+  s.on_servo_step(near(1.0), false, t += 0.1);
   EXPECT_EQ(s.state(), State::APPROACH);
+}
+
+TEST(Sequencer, TranslationAndRotationHaveTheirOwnTolerances) {
+  // 0.015 rad is within the rotation tolerance (0.02) but would not be within the translation
+  // one (0.01): the two parts are not compared against one number.
+  Sequencer s(options());
+  s.reset(0.0);
+  double t = 0.0;
+  s.on_servo_step(near(0.001, 0.015), true, t += 0.1);
+  s.on_servo_step(near(0.001, 0.015), true, t += 0.1);
+  EXPECT_EQ(s.settled_steps(), 2);
+  s.on_servo_step(near(0.001, 0.025), true, t += 0.1);  // rotation out: the count restarts
+  EXPECT_EQ(s.settled_steps(), 0);
+  s.on_servo_step(near(0.012, 0.0), true, t += 0.1);  // translation out
+  EXPECT_EQ(s.settled_steps(), 0);
+  s.on_servo_step(near(-0.009, -0.019), true, t += 0.1);  // signs do not matter
+  EXPECT_EQ(s.settled_steps(), 1);
+  s.on_servo_step(near(0.0, std::nan("")), true, t += 0.1);  // a NaN part counts as lost
+  EXPECT_EQ(s.settled_steps(), 0);
+  EXPECT_EQ(s.state(), State::SERVO);
 }
 
 TEST(Sequencer, LostFeaturesWaitThenResumeOrTimeOut) {
   Sequencer s(options());
   s.reset(0.0);
-  s.on_servo_step(0.001, true, 0.1);
-  s.on_servo_step(0.001, true, 0.2);
+  s.on_servo_step(near(0.001), true, 0.1);
+  s.on_servo_step(near(0.001), true, 0.2);
   // Lost for 0.9 s: waits, the count starts again.
-  for (double t = 0.3; t < 1.15; t += 0.1) s.on_servo_step(0.0, false, t);
+  for (double t = 0.3; t < 1.15; t += 0.1) s.on_servo_step(near(0.0), false, t);
   EXPECT_EQ(s.state(), State::SERVO);
   EXPECT_EQ(s.settled_steps(), 0);
-  s.on_servo_step(0.001, true, 1.3);
-  s.on_servo_step(0.001, true, 1.4);
+  s.on_servo_step(near(0.001), true, 1.3);
+  s.on_servo_step(near(0.001), true, 1.4);
   EXPECT_EQ(s.state(), State::SERVO);
   // Lost for 1 s: FAILED with the reason.
-  for (double t = 1.5; t <= 2.55; t += 0.1) s.on_servo_step(0.0, false, t);
+  for (double t = 1.5; t <= 2.55; t += 0.1) s.on_servo_step(near(0.0), false, t);
   EXPECT_EQ(s.state(), State::FAILED);
   EXPECT_TRUE(s.finished());
   EXPECT_NE(s.failure().find("features lost"), std::string::npos) << s.failure();
@@ -63,7 +86,7 @@ TEST(Sequencer, LostFeaturesWaitThenResumeOrTimeOut) {
   s.reset(3.0);
   EXPECT_EQ(s.state(), State::SERVO);
   EXPECT_TRUE(s.failure().empty());
-  s.on_servo_step(std::nan(""), true, 3.1);
+  s.on_servo_step(near(std::nan("")), true, 3.1);
   EXPECT_EQ(s.settled_steps(), 0);
 }
 
@@ -73,6 +96,12 @@ TEST(Sequencer, RejectsBadOptions) {
   EXPECT_THROW(Sequencer{o}, sim::SimError);
   o = options();
   o.lost_timeout = -1;
+  EXPECT_THROW(Sequencer{o}, sim::SimError);
+  o = options();
+  o.rotation_tolerance = -0.1;
+  EXPECT_THROW(Sequencer{o}, sim::SimError);
+  o = options();
+  o.translation_tolerance = std::nan("");
   EXPECT_THROW(Sequencer{o}, sim::SimError);
   o = options();
   o.X_W_drop.translation().x() = std::nan("");
@@ -117,7 +146,7 @@ Episode run_grasp(double object_x, const Eigen::Vector3d& size = {0.065, 0.15, 0
   s.reset(world.time());
   for (int k = 0; k < o.settle_steps; ++k) {
     g.step(0.1);
-    s.on_servo_step(0.001, true, world.time());
+    s.on_servo_step(near(0.001), true, world.time());
   }
   EXPECT_EQ(s.state(), State::APPROACH);
   int guard = 0;

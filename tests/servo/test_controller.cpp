@@ -49,6 +49,32 @@ TEST(Controller, TwistOpposesTheDisplacementOnEveryAxis) {
   }
 }
 
+TEST(Controller, AxisErrorEstimatesTheDisplacement) {
+  // The residual the grasp sequencer reads: for a small displacement along one axis, the estimate
+  // on that axis is the displacement (first order). The exact Jacobian and point IBVS invert the
+  // whole matrix, so their other axes stay near zero too; the decoupled ones read only the
+  // diagonal (a tilt also shows as a centroid shift there: alpha moves f_y by about z alpha).
+  Fixture f;
+  for (ControllerKind kind : kAll) {
+    for (int axis = 0; axis < 6; ++axis) {
+      Vector6d d = Vector6d::Zero();
+      d(axis) = axis < 3 ? 0.001 : 0.5 * kDeg;
+      ControllerOptions o;
+      o.kind = kind;
+      const ControlOutput out = f.step(o, integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0));
+      const Vector6d& a = out.diagnostics.axis_error;
+      EXPECT_NEAR(a(axis), d(axis), 0.1 * std::abs(d(axis))) << controller_name(kind) << " axis " << axis;
+      EXPECT_DOUBLE_EQ(out.diagnostics.normalised_error, a.cwiseAbs().maxCoeff()) << controller_name(kind);
+      if (kind == ControllerKind::kJacobian || kind == ControllerKind::kPoint) {
+        for (int k = 0; k < 6; ++k) {
+          if (k == axis) continue;
+          EXPECT_LT(std::abs(a(k)), k < 3 ? 5e-5 : 0.03 * kDeg) << controller_name(kind) << " axis " << axis << " k " << k;
+        }
+      }
+    }
+  }
+}
+
 TEST(Controller, NoMatchesHoldsStill) {
   Fixture f;
   for (ControllerKind kind : kAll) {

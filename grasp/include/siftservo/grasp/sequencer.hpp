@@ -6,7 +6,7 @@
 //   while (sequencer.state() == State::SERVO) {
 //     render -> servo -> gripper.command_camera_twist(twist);
 //     gripper.step(control_period);
-//     sequencer.on_servo_step(feature_error, features_ok, world.time());
+//     sequencer.on_servo_step(residual, features_ok, world.time());
 //   }
 //   while (!sequencer.finished()) {
 //     sequencer.update(gripper, world, target, world.time());
@@ -32,9 +32,20 @@ enum class State { SERVO, APPROACH, CLOSE, LIFT, VERIFY, PLACE, DONE, FAILED };
 /// "SERVO", "APPROACH", ...
 [[nodiscard]] const char* to_string(State state);
 
+/// The servo's residual after one step, as the controller estimates it from the feature errors
+/// (servo::Diagnostics::axis_error): the largest translation [m] and rotation [rad] over the axes.
+struct ServoResidual {
+  double translation = 0.0;
+  double rotation = 0.0;
+};
+
 struct SequencerOptions {
-  double error_tolerance = 1e-3;  ///< feature error at or below which a servo step counts
-  int settle_steps = 5;           ///< K consecutive in-tolerance servo steps end SERVO
+  /// A servo step counts as converged when both parts of the residual are within these. Kept
+  /// apart because the feature noise differs: 1 mm of translation and 1 mrad (0.06 deg) of
+  /// rotation are very different things to measure and to grasp with.
+  double translation_tolerance = 5e-4;  ///< [m]
+  double rotation_tolerance = 5e-3;     ///< [rad]
+  int settle_steps = 5;                 ///< K consecutive in-tolerance servo steps end SERVO
   /// [m] along the camera optical axis: the taught offset from the pre-grasp (reference) camera
   /// pose down to the grasp pose.
   double approach_offset = 0.10;
@@ -73,12 +84,12 @@ class Sequencer {
   /// Back to SERVO for a new target (clears counters, results and the failure).
   void reset(double time);
 
-  /// One servo step: feature_error is the residual feature error, features_ok false when all
-  /// features are lost (or the controller reported a numeric fault). Counts consecutive steps
-  /// with features_ok and feature_error <= error_tolerance; K of them -> APPROACH. Lost features
-  /// reset the count; lost for lost_timeout seconds -> FAILED with a reason. Ignored outside
-  /// SERVO.
-  void on_servo_step(double feature_error, bool features_ok, double time);
+  /// One servo step: `residual` is the controller's estimate of the remaining displacement,
+  /// features_ok false when all features are lost (or the controller reported a numeric fault).
+  /// Counts consecutive steps with features_ok and both parts of the residual within their
+  /// tolerances; K of them -> APPROACH. Lost features (or a non-finite residual) reset the count;
+  /// lost for lost_timeout seconds -> FAILED with a reason. Ignored outside SERVO.
+  void on_servo_step(const ServoResidual& residual, bool features_ok, double time);
 
   /// Drives APPROACH -> CLOSE -> LIFT -> VERIFY -> PLACE -> DONE with the gripper; call once per
   /// physics step (or more rarely) after SERVO ended. `target`: the world object being grasped

@@ -77,7 +77,12 @@ struct Diagnostics {
   std::array<std::string, 6> reason{};        ///< why an axis is not controlled
   double condition_number = 0.0;  ///< of the inverted interaction matrix (0 where none is used)
   double depth_estimate = 0.0;    ///< [m] eq 9
-  double normalised_error = 0.0;  ///< max over axes of |e_k / D_kk| in m and rad (a task-space proxy)
+  /// Linearised estimate of the camera's displacement from the reference pose per axis (m and
+  /// rad, camera frame): e_k / D_kk for the decoupled controllers (D: the nominal diagonal, what
+  /// their one-feature-per-axis law assumes), L^+ e through the inverted matrix for the exact
+  /// Jacobian and point IBVS; zero on axes without a valid feature.
+  Vector6d axis_error = Vector6d::Zero();
+  double normalised_error = 0.0;  ///< max over axes of |axis_error| (m and rad mixed: a scalar proxy)
   double point_error_rms = 0.0;   ///< [px] rms of (u - u^, v - v^) over the subset
   std::string status;             ///< "ok", "hold: ..." when the twist is zero
 };
