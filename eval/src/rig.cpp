@@ -125,10 +125,12 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     if (o.keep_log) r.log.push_back(it);
     r.iterations = k + 1;
 
-    // Lost features: hold still; fail after the timeout.
-    lost = out.diagnostics.used == 0 ? lost + 1 : 0;
+    // Lost features, or too few for the controller (it holds still and says so): wait with the
+    // camera still, fail after the timeout. A hold is never taken for convergence.
+    const bool holding = out.diagnostics.used == 0 || out.diagnostics.status.rfind("hold", 0) == 0;
+    lost = holding ? lost + 1 : 0;
     if (lost > o.lost_timeout) {
-      r.failure = "features lost for more than " + std::to_string(o.lost_timeout) + " iterations";
+      r.failure = "features lost (or too few to control) for more than " + std::to_string(o.lost_timeout) + " iterations";
       break;
     }
     // Move: the ideal arm integrates the twist for one control period.
@@ -136,7 +138,7 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     X_RC = servo::integrate_twist(X_RC, out.twist.value, 1.0);
     r.path_length_mm += 1000.0 * (X_RC.translation() - before).norm();
     // Converged when the commanded motion stays below 0.02 mm and 0.02 deg per step for 5 steps.
-    const bool small = out.diagnostics.used > 0 && out.twist.value.head<3>().norm() < 2e-5 &&
+    const bool small = !holding && out.twist.value.head<3>().norm() < 2e-5 &&
                        out.twist.value.tail<3>().norm() < 0.02 * kDeg;
     still = small ? still + 1 : 0;
     if (still >= 5) break;

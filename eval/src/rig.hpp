@@ -49,7 +49,7 @@ struct EpisodeOptions {
   int total_occlusion_from = -1;  ///< first iteration of a total occlusion (-1: none)
   int total_occlusion_length = 0;
   double hidden = 0.0;            ///< static partial occlusion share
-  int lost_timeout = 30;          ///< iterations without features before the episode fails
+  int lost_timeout = 30;          ///< iterations holding (no or too few features) before the episode fails
   double tolerance_mm = 1.0;      ///< success: final task error within these
   double tolerance_deg = 0.5;
   bool keep_log = true;
