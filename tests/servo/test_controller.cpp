@@ -28,6 +28,15 @@ struct Fixture {
     if (matches.size() > keep) matches.resize(keep);
     return c.step(matches, cur.keypoints);
   }
+  /// One step of `kind` with the camera displaced along one axis by `translation` [m] (axes 0-2)
+  /// or `rotation` [rad] (axes 3-5); `d` receives the displacement twist.
+  ControlOutput step_displaced(ControllerKind kind, int axis, double translation, double rotation, Vector6d& d) {
+    d = Vector6d::Zero();
+    d(axis) = axis < 3 ? translation : rotation;
+    ControllerOptions o;
+    o.kind = kind;
+    return step(o, integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0));
+  }
 };
 
 TEST(Controller, TwistOpposesTheDisplacementOnEveryAxis) {
@@ -35,12 +44,8 @@ TEST(Controller, TwistOpposesTheDisplacementOnEveryAxis) {
   Fixture f;
   for (ControllerKind kind : kAll) {
     for (int axis = 0; axis < 6; ++axis) {
-      Vector6d d = Vector6d::Zero();
-      d(axis) = axis < 3 ? 0.004 : 2.0 * kDeg;
-      const Eigen::Isometry3d X = integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0);
-      ControllerOptions o;
-      o.kind = kind;
-      const ControlOutput out = f.step(o, X);
+      Vector6d d;
+      const ControlOutput out = f.step_displaced(kind, axis, 0.004, 2.0 * kDeg, d);
       ASSERT_EQ(out.diagnostics.status, "ok") << controller_name(kind);
       EXPECT_LT(out.twist.value(axis) * d(axis), 0.0) << controller_name(kind) << " axis " << axis;
       // Mostly along that axis: the correction removes at least 10 % of the displacement.
@@ -57,11 +62,8 @@ TEST(Controller, AxisErrorEstimatesTheDisplacement) {
   Fixture f;
   for (ControllerKind kind : kAll) {
     for (int axis = 0; axis < 6; ++axis) {
-      Vector6d d = Vector6d::Zero();
-      d(axis) = axis < 3 ? 0.001 : 0.5 * kDeg;
-      ControllerOptions o;
-      o.kind = kind;
-      const ControlOutput out = f.step(o, integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0));
+      Vector6d d;
+      const ControlOutput out = f.step_displaced(kind, axis, 0.001, 0.5 * kDeg, d);
       const Vector6d& a = out.diagnostics.axis_error;
       EXPECT_NEAR(a(axis), d(axis), 0.1 * std::abs(d(axis))) << controller_name(kind) << " axis " << axis;
       EXPECT_DOUBLE_EQ(out.diagnostics.normalised_error, a.cwiseAbs().maxCoeff()) << controller_name(kind);
