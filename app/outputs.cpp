@@ -41,18 +41,6 @@ std::string number(double v) {
   return buffer;
 }
 
-/// One line chart over the iteration index (the shared OpenCV plotter).
-cv::Mat chart(const std::string& title, const std::string& y_label, const std::vector<std::string>& names,
-              const std::vector<std::vector<double>>& series) {
-  std::vector<plot::Series> lines;
-  for (std::size_t s = 0; s < series.size(); ++s) {
-    plot::Series line{names[s], {}, series[s], false};
-    for (std::size_t k = 0; k < series[s].size(); ++k) line.x.push_back(static_cast<double>(k));
-    lines.push_back(std::move(line));
-  }
-  return plot::plot(lines, {title, "iteration", y_label, 800, 420, false}, {});
-}
-
 }  // namespace
 
 void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult& result,
@@ -114,23 +102,19 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
   std::vector<std::filesystem::path> written;
   std::filesystem::create_directories(dir / "plots");
   for (const TargetOutcome& t : result.targets) {
-    std::vector<std::vector<double>> image(6), task(6);
+    std::vector<std::array<double, 6>> image, task;
     for (const StepRecord& r : result.log) {
       if (r.target != t.name || r.state != "SERVO") continue;
-      for (int k = 0; k < 6; ++k) image[static_cast<std::size_t>(k)].push_back(r.feature_error[k]);
-      const double v[6] = {r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg};
-      for (int k = 0; k < 6; ++k) task[static_cast<std::size_t>(k)].push_back(v[k]);
+      image.push_back({r.feature_error[0], r.feature_error[1], r.feature_error[2], r.feature_error[3],
+                       r.feature_error[4], r.feature_error[5]});
+      task.push_back({r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg});
     }
-    if (image[0].empty()) continue;
-    // Image-space: the translation features in px, the rotations scaled to be comparable.
-    const cv::Mat a = chart("image space error, " + t.name + " (" + result.controller + ")", "feature error",
-                            {"e_x [px]", "e_y [px]", "e_z [px]", "e_alpha", "e_beta", "e_gamma [rad]"}, image);
-    const cv::Mat b = chart("task space error, " + t.name + " (" + result.controller + ")", "mm / deg",
-                            {"x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"}, task);
+    if (image.empty()) continue;
     const auto fa = dir / "plots" / (t.name + "_image_error.png");
     const auto fb = dir / "plots" / (t.name + "_task_error.png");
-    cv::imwrite(fa.string(), a);
-    cv::imwrite(fb.string(), b);
+    const bool pair_distance = result.controller == servo::controller_name(servo::ControllerKind::kJacobian);
+    plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa);
+    plot::plot_task_error(task, "Task-space error, " + t.name + " (" + result.controller + ")", fb);
     written.push_back(fa);
     written.push_back(fb);
   }

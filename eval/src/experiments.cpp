@@ -339,34 +339,20 @@ std::string experiment_trajectories(const RunContext& ctx) {
        << fmt("%.2f", e.beta_deg) << " | " << fmt("%.2f", e.gamma_deg) << " | " << r.min_matched << " |\n";
     auto csv = open_csv(ctx.out / ("trajectory_" + names[c] + ".csv"),
                         "iteration,matched,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma");
-    Series ex{"e_x [px]", {}, {}, false}, ey{"e_y [px]", {}, {}, false}, ez{"e_z [px]", {}, {}, false},
-        ea{"e_alpha/100 [px^2]", {}, {}, false}, eb{"e_beta/100 [px^2]", {}, {}, false}, eg{"e_gamma [deg]", {}, {}, false};
-    Series tx{"x [mm]", {}, {}, false}, tyy{"y [mm]", {}, {}, false}, tz{"z [mm]", {}, {}, false},
-        ta{"alpha [deg]", {}, {}, false}, tb{"beta [deg]", {}, {}, false}, tg{"gamma [deg]", {}, {}, false};
+    std::vector<std::array<double, 6>> image, task;
     for (const IterationLog& it : r.log) {
       csv << it.iteration << ',' << it.matched << ',' << it.task.x_mm << ',' << it.task.y_mm << ',' << it.task.z_mm << ','
           << it.task.alpha_deg << ',' << it.task.beta_deg << ',' << it.task.gamma_deg;
       for (int k = 0; k < 6; ++k) csv << ',' << it.feature_error(k);
       csv << '\n';
-      const double x = it.iteration;
-      for (Series* s : {&ex, &ey, &ez, &ea, &eb, &eg, &tx, &tyy, &tz, &ta, &tb, &tg}) s->x.push_back(x);
-      ex.y.push_back(it.feature_error(0));
-      ey.y.push_back(it.feature_error(1));
-      ez.y.push_back(it.feature_error(2));
-      ea.y.push_back(it.feature_error(3) / 100.0);
-      eb.y.push_back(it.feature_error(4) / 100.0);
-      eg.y.push_back(it.feature_error(5) / kDeg);
-      tx.y.push_back(it.task.x_mm);
-      tyy.y.push_back(it.task.y_mm);
-      tz.y.push_back(it.task.z_mm);
-      ta.y.push_back(it.task.alpha_deg);
-      tb.y.push_back(it.task.beta_deg);
-      tg.y.push_back(it.task.gamma_deg);
+      image.push_back({it.feature_error(0), it.feature_error(1), it.feature_error(2), it.feature_error(3),
+                       it.feature_error(4), it.feature_error(5)});
+      task.push_back({it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg, it.task.beta_deg, it.task.gamma_deg});
     }
-    plot({ex, ey, ez, ea, eb, eg}, {"Image-space error, " + names[c] + " controller", "iteration", "feature error"},
-         ctx.out / ("image_error_" + names[c] + ".png"));
-    plot({tx, tyy, tz, ta, tb, tg}, {"Task-space error, " + names[c] + " controller", "iteration", "error [mm, deg]"},
-         ctx.out / ("task_error_" + names[c] + ".png"));
+    plot::plot_image_error(image, names[c] == "jacobian", "Image-space error, " + names[c] + " controller",
+                           ctx.out / ("image_error_" + names[c] + ".png"));
+    plot::plot_task_error(task, "Task-space error, " + names[c] + " controller",
+                          ctx.out / ("task_error_" + names[c] + ".png"));
   }
   md << "| paper, exact Jacobian (KATANA, 150 it.) | 150 | | 0.75 | 1.2 | 0.5 | 0.65 | - | 1.5 | |\n"
      << "| paper, decoupled (KATANA) | | | 0.15 | 1 | 1 | 0.2 | - | 1.5 | |\n\n"

@@ -121,4 +121,37 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
   return img;
 }
 
+namespace {
+
+cv::Mat plot_six(const std::vector<std::array<double, 6>>& rows, const std::array<const char*, 6>& labels,
+                 const std::array<double, 6>& scale, const std::string& title, const std::string& y_label,
+                 const std::filesystem::path& file) {
+  std::vector<Series> series(6);
+  for (std::size_t k = 0; k < 6; ++k) {
+    series[k].label = labels[k];
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      series[k].x.push_back(static_cast<double>(i));
+      series[k].y.push_back(rows[i][k] * scale[k]);
+    }
+  }
+  return plot(series, {title, "iteration", y_label, 800, 420, false}, file);
+}
+
+}  // namespace
+
+cv::Mat plot_image_error(const std::vector<std::array<double, 6>>& feature_errors, bool z_is_pair_distance,
+                         const std::string& title, const std::filesystem::path& file) {
+  return plot_six(feature_errors,
+                  {"e_x [px]", "e_y [px]", z_is_pair_distance ? "e_z (f_z_d) [px]" : "10 e_z (f_z_sigma) [px]",
+                   "e_alpha/10 [px^2]", "e_beta/10 [px^2]", "e_gamma [deg]"},
+                  {1.0, 1.0, z_is_pair_distance ? 1.0 : 10.0, 0.1, 0.1, 180.0 / 3.14159265358979323846}, title,
+                  "feature error", file);
+}
+
+cv::Mat plot_task_error(const std::vector<std::array<double, 6>>& task_errors, const std::string& title,
+                        const std::filesystem::path& file) {
+  return plot_six(task_errors, {"x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"},
+                  {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, title, "error [mm, deg]", file);
+}
+
 }  // namespace siftservo::plot

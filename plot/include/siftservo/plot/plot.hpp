@@ -4,6 +4,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -26,7 +27,21 @@ struct PlotOptions {
   bool log_y = false;  ///< logarithmic y axis (non-positive values skipped)
 };
 
-/// Draws the series and writes a PNG; returns the image.
+/// Draws the series and writes a PNG (none when `file` is empty); returns the image.
 cv::Mat plot(const std::vector<Series>& series, const PlotOptions& options, const std::filesystem::path& file);
+
+/// The paper's Figs. 7 and 9: the six feature errors of a servo run over its iterations, one entry
+/// per iteration in the order (e_x, e_y, e_z [px], e_alpha, e_beta [px^2], e_gamma [rad]). Drawn
+/// as e_x, e_y in px, e_z in px (times 10 when it is the mean-scale feature f_z_sigma, whose
+/// errors are a few px; as it is for the mean pair distance f_z_d of the exact-Jacobian
+/// controller), e_alpha/10 and e_beta/10 in px^2 and e_gamma in deg, so that every curve is
+/// legible on one axis.
+cv::Mat plot_image_error(const std::vector<std::array<double, 6>>& feature_errors, bool z_is_pair_distance,
+                         const std::string& title, const std::filesystem::path& file);
+
+/// The paper's Figs. 8 and 10: the task-space error per iteration (x, y, z [mm], alpha, beta,
+/// gamma [deg]).
+cv::Mat plot_task_error(const std::vector<std::array<double, 6>>& task_errors, const std::string& title,
+                        const std::filesystem::path& file);
 
 }  // namespace siftservo::plot
