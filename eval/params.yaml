@@ -23,6 +23,8 @@ domain_roll_deg: 180
 hidden_shares: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 total_occlusion_lengths: [0, 5, 10, 20, 30, 40]
 compute_frames: 30
+matching_frames: 20              # 10: noisy frames per pose for the geometric-check ablation
+matching_hidden_shares: [0.0, 0.5, 0.6, 0.7]
 quick:
   gamma_steps: 32
   table1_rolls: 8
@@ -35,3 +37,5 @@ quick:
   total_occlusion_lengths: [0, 20, 40]
   iterations: 90
   compute_frames: 10
+  matching_frames: 5
+  matching_hidden_shares: [0.6]

@@ -28,6 +28,8 @@ struct Params {
   std::vector<double> hidden_shares{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
   std::vector<int> total_occlusion_lengths{0, 5, 10, 20, 30, 40};
   int compute_frames = 30;
+  int matching_frames = 20;                             // 10: noisy frames per pose
+  std::vector<double> matching_hidden_shares{0.0, 0.5, 0.6, 0.7};
   std::uint64_t seed = 1;
 };
 
@@ -57,5 +59,6 @@ std::string experiment_domain(const RunContext& ctx);
 std::string merge_domain(const RunContext& ctx, std::optional<int> split = std::nullopt);
 std::string experiment_occlusion(const RunContext& ctx);    // 7
 std::string experiment_compute(const RunContext& ctx);      // 9
+std::string experiment_matching(const RunContext& ctx);     // 10: the geometric check, with and without
 
 }  // namespace siftservo::eval

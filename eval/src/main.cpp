@@ -24,10 +24,12 @@ const char* kHelp =
     "usage: siftservo-eval [--quick] [--jobs N] [--only LIST] [--params FILE] [--out DIR] [--report FILE]\n"
     "       siftservo-eval --shard I/N [--jobs N] [--quick] [--out DIR]\n"
     "       siftservo-eval merge [--out DIR] [--report FILE]\n"
-    "experiments (--only, comma-separated): gamma, scale_depth, trajectories, tilt, domain, occlusion, compute\n"
+    "experiments (--only, comma-separated): gamma, scale_depth, trajectories, tilt, domain, occlusion, compute,\n"
+    "  matching\n"
     "defaults: --params eval/params.yaml, --out docs/report, --report docs/report.md, --jobs 1\n";
 
-const std::vector<std::string> kOrder{"gamma", "scale_depth", "trajectories", "tilt", "domain", "occlusion", "compute"};
+const std::vector<std::string> kOrder{"gamma",  "scale_depth", "trajectories", "tilt",
+                                      "domain", "occlusion",   "compute",      "matching"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -55,6 +57,8 @@ std::string machine_description() {
 }
 
 void write_report(const RunContext& ctx, const std::filesystem::path& report, const std::string& command) {
+  std::string names;
+  for (const std::string& name : kOrder) names += (names.empty() ? "" : ", ") + name;
   std::ostringstream md;
   md << "# siftservo evaluation report\n\n"
      << "Measurements of the method of Hoffmann et al. (2006) as implemented here, on frames rendered by the "
@@ -67,7 +71,7 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
      << "- Seed: " << ctx.params.seed << " (noise of frame k and the random starts derive from it)\n"
      << "- Parameters: `eval/params.yaml`" << "\n"
      << "- Regenerate everything: `" << command << "` (or the domain sweep in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME` "
-        "(names: gamma, scale_depth, trajectories, tilt, domain, occlusion, compute); each section below names its "
+        "(names: " << names << "); each section below names its "
         "part. CSV files of every figure are beside the PNGs in `docs/report/`.\n\n";
   // Findings: written by hand from the figures (docs/report/findings.md), kept with the data.
   if (std::filesystem::exists(ctx.out / "findings.md")) md << read_file(ctx.out / "findings.md") << "\n";
@@ -148,7 +152,7 @@ int main(int argc, char** argv) {
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{
         {"gamma", experiment_gamma},   {"scale_depth", experiment_scale_depth}, {"trajectories", experiment_trajectories},
         {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"occlusion", experiment_occlusion},
-        {"compute", experiment_compute}};
+        {"compute", experiment_compute},   {"matching", experiment_matching}};
     for (const std::string& name : kOrder) {
       if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
       const auto t0 = std::chrono::steady_clock::now();

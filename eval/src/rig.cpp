@@ -87,6 +87,10 @@ servo::KeypointSet Rig::extract(const cv::Mat& image) const { return extractor_.
 
 servo::MatchResult Rig::match(const servo::KeypointSet& current) const { return matcher_.match(model_.features, current); }
 
+servo::MatchResult Rig::match(const servo::KeypointSet& current, const servo::MatcherOptions& options) const {
+  return servo::Matcher(options).match(model_.features, current);
+}
+
 TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
   auto c = std::make_shared<servo::Controller>(options, model_.features.keypoints, model_.z_ref, intrinsics_.lambda());
   return [c](const std::vector<servo::Match>& matches, const servo::KeypointSet& current) {
@@ -108,7 +112,7 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
                 k < o.total_occlusion_from + o.total_occlusion_length;
     // Look: render, SIFT, match; then control.
     const servo::KeypointSet current = extract(render(X_RC, occ, static_cast<std::uint64_t>(k + 100)));
-    const servo::MatchResult matched = match(current);
+    const servo::MatchResult matched = o.matcher ? match(current, *o.matcher) : match(current);
     const servo::ControlOutput out = control(matched.matches, current);
     IterationLog it;
     it.iteration = k;

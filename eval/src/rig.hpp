@@ -53,6 +53,8 @@ struct EpisodeOptions {
   double tolerance_mm = 1.0;      ///< success: final task error within these
   double tolerance_deg = 0.5;
   bool keep_log = true;
+  /// Matching for this episode; unset: the rig's (the library's defaults).
+  std::optional<servo::MatcherOptions> matcher;
 };
 
 struct IterationLog {
@@ -93,6 +95,8 @@ class Rig {
   cv::Mat render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, std::uint64_t frame);
   [[nodiscard]] servo::KeypointSet extract(const cv::Mat& image) const;
   [[nodiscard]] servo::MatchResult match(const servo::KeypointSet& current) const;
+  /// The same with other matching options.
+  [[nodiscard]] servo::MatchResult match(const servo::KeypointSet& current, const servo::MatcherOptions& options) const;
 
   /// One servo episode from options.start with the given twist source.
   EpisodeResult run(const EpisodeOptions& options, const TwistFunction& controller);
