@@ -13,7 +13,7 @@ function(siftservo_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir servo synth sim grasp app)
+foreach(dir servo synth sim grasp app eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
