@@ -140,7 +140,9 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(ctx.out);
     if (merge) {
       ctx.shards = 1;
-      std::ofstream(ctx.out / "section-domain.md") << merge_domain(ctx);
+      std::ofstream(ctx.out / "section-domain.md")
+          << "<!-- regenerate: build/eval/siftservo-eval --only domain, or --shard I/N per shard and merge (README.md) -->\n"
+          << merge_domain(ctx);
       write_report(ctx, report, "build/eval/siftservo-eval --jobs 2");
       return 0;
     }
