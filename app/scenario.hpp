@@ -8,6 +8,7 @@
 #pragma once
 
 #include "siftservo/grasp/gripper.hpp"
+#include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
@@ -77,8 +78,8 @@ struct ControlTiming {
 /// Grasp sequencer settings taken from the scenario (the rest of grasp::SequencerOptions keeps
 /// its defaults). Tolerances on the controller's residual estimate (servo::Diagnostics::axis_error).
 struct SequencerSettings {
-  double translation_tolerance = 2.5e-4;  ///< [m]
-  double rotation_tolerance = 1.75e-3;   ///< [rad] (0.1 deg)
+  double translation_tolerance = grasp::SequencerOptions{}.translation_tolerance;  ///< [m]
+  double rotation_tolerance = grasp::SequencerOptions{}.rotation_tolerance;        ///< [rad]
   int settle_steps = 3;
   double lift_height = 0.07;   ///< [m]
   double hold_time = 2.0;      ///< [s]

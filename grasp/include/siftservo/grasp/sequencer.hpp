@@ -43,8 +43,8 @@ struct SequencerOptions {
   /// A servo step counts as converged when both parts of the residual are within these. Kept
   /// apart because the feature noise differs: 1 mm of translation and 1 mrad (0.06 deg) of
   /// rotation are very different things to measure and to grasp with.
-  double translation_tolerance = 5e-4;  ///< [m]
-  double rotation_tolerance = 5e-3;     ///< [rad]
+  double translation_tolerance = 2.5e-4;  ///< [m]
+  double rotation_tolerance = 1.75e-3;   ///< [rad] (0.1 deg)
   int settle_steps = 5;                 ///< K consecutive in-tolerance servo steps end SERVO
   /// [m] along the camera optical axis: the taught offset from the pre-grasp (reference) camera
   /// pose down to the grasp pose.
