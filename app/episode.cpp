@@ -253,6 +253,8 @@ class EpisodeRunner {
     if (out.min_features_used == std::numeric_limits<int>::max()) out.min_features_used = 0;
 
     if (out.converged) {
+      // Scripted occluders triggered by the approach start now (scenes: `trigger: approach`).
+      world_->fire("approach");
       advance(std::llround(120.0 / dt_), "", taught.name, &sequencer, i);
       if (!sequencer.finished()) out.failure = "grasp sequence did not finish within 120 s";
     }

@@ -8,9 +8,10 @@ occluders:
   - name: arm
     box: [0.04, 0.30, 0.01]
     colour: [0.7, 0.7, 0.2]
+    trigger: approach           # the script starts when the servo has converged
     keyframes:
-      - {t: 12.0, xyz: [-0.40, 0.0, 0.87]}
-      - {t: 17.0, xyz: [0.0, 0.0, 0.87]}
+      - {t: 0.0, xyz: [-0.40, 0.0, 0.845]}
+      - {t: 1.0, xyz: [0.0, 0.0, 0.845]}
 lights:
   - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
 camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}

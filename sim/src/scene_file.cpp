@@ -182,7 +182,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
       const YAML::Node o = occluders[i];
       const std::string key = "occluders[" + std::to_string(i) + "]";
       r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "box", "colour", "colliding",
-                           "shape", "shape_size", "keyframes"});
+                           "shape", "shape_size", "keyframes", "trigger"});
       OccluderDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.text(o["name"], key + ".name");
@@ -197,6 +197,10 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
       if (!d.model) r.fail(o, key, "needs 'box: [x, y, z]', 'asset: NAME' or 'mesh: FILE'");
       d.shape = r.shape(o, key, CollisionShape::Kind::Box);
       d.colliding = r.boolean(o, key, "colliding", false);
+      if (o["trigger"]) {
+        d.trigger = r.text(o["trigger"], key + ".trigger");
+        if (d.trigger.empty()) r.fail(o["trigger"], key + ".trigger", "must not be empty");
+      }
       const YAML::Node k = o["keyframes"];
       if (!k || !k.IsSequence() || k.size() == 0) r.fail(o, key + ".keyframes", "expected a non-empty list");
       for (std::size_t j = 0; j < k.size(); ++j) {

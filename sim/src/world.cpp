@@ -121,6 +121,7 @@ struct World::Impl {
     std::unique_ptr<btDefaultMotionState> motion;
     std::unique_ptr<btRigidBody> body;
     const OccluderDescription* occluder = nullptr;  // scripted bodies
+    std::optional<double> started;                   // triggered scripts: when the trigger fired
   };
 
   WorldDescription description;
@@ -161,8 +162,16 @@ struct World::Impl {
     return nullptr;
   }
 
+  // Pose of a scripted body's script at simulated time t (triggered scripts wait at their first
+  // keyframe, then count from the trigger).
+  static Eigen::Isometry3d script_pose(const Body& b, double t) {
+    const std::vector<Keyframe>& k = b.occluder->keyframes;
+    if (b.occluder->trigger.empty()) return occluder_pose_at(k, t);
+    return b.started ? occluder_pose_at(k, t - *b.started) : k.front().X_WO;
+  }
+
   Eigen::Isometry3d pose_of(const Body& b) const {
-    if (b.occluder != nullptr && !b.body) return occluder_pose_at(b.occluder->keyframes, time());
+    if (b.occluder != nullptr && !b.body) return script_pose(b, time());
     btTransform T;
     b.motion->getWorldTransform(T);
     return from_bullet(T);
@@ -279,7 +288,7 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
     b.occluder = &o;
     if (o.colliding) {
       b.shape = make_shape(o.shape, o.model.get(), "occluders[" + std::to_string(i) + "] '" + o.name + "'");
-      b.motion = std::make_unique<btDefaultMotionState>(to_bullet(occluder_pose_at(o.keyframes, 0.0)));
+      b.motion = std::make_unique<btDefaultMotionState>(to_bullet(Impl::script_pose(b, 0.0)));
       btRigidBody::btRigidBodyConstructionInfo info(0.0F, b.motion.get(), b.shape.get());
       b.body = std::make_unique<btRigidBody>(info);
       b.body->setCollisionFlags(b.body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
@@ -299,7 +308,7 @@ void World::step_n(int n) {
     // Kinematic occluders: pose at the end of this step (Bullet derives their velocity).
     const double t_next = static_cast<double>(w.steps + 1) * w.description.time_step;
     for (Impl::Body& b : w.occluders)
-      if (b.body) b.motion->setWorldTransform(to_bullet(occluder_pose_at(b.occluder->keyframes, t_next)));
+      if (b.body) b.motion->setWorldTransform(to_bullet(Impl::script_pose(b, t_next)));
     w.world->stepSimulation(dt, 0);
     ++w.steps;
   }
@@ -320,6 +329,16 @@ std::vector<std::string> World::object_names() const {
   std::vector<std::string> out;
   for (const auto& b : impl_->objects) out.push_back(b.name);
   return out;
+}
+
+int World::fire(const std::string& event) {
+  int started = 0;
+  for (Impl::Body& b : impl_->occluders) {
+    if (b.occluder->trigger.empty() || b.occluder->trigger != event || b.started) continue;
+    b.started = impl_->time();
+    ++started;
+  }
+  return started;
 }
 
 std::vector<std::string> World::occluder_names() const {

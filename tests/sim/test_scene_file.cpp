@@ -70,11 +70,23 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - {t: 1}\n      - {t: 0.5}\n",
                      {"test.yaml:6:", "occluders[0].keyframes[1].t", "increase"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1]\n    keyframes: [{t: 0}]\n", {"occluders[0].box", "3 numbers"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    trigger: ''\n    keyframes: [{t: 0}]\n",
+                     {"test.yaml:4:", "occluders[0].trigger", "must not be empty"});
   expect_scene_error("lights:\n  - {direction: [0, 0, 0]}\n", {"lights[0].direction", "zero"});
   expect_scene_error("objects: [\n", {"test.yaml:", "YAML syntax error"});
   expect_scene_error("objects:\n  - {name: a, asset: soup_can}\n  - {name: a, asset: soup_can}\n", {"used twice"});
   expect_scene_error("table: {size: [1, 1, -1]}\n", {"table.size"});
   expect_scene_error("colour_of_sky: blue\n", {"colour_of_sky", "unknown key"});
+}
+
+TEST(SceneFile, OccluderTriggerIsRead) {
+  const SceneDescription s = parse_scene(
+      "occluders:\n  - name: bar\n    box: [0.1, 0.1, 0.1]\n    trigger: approach\n    keyframes: [{t: 0}, {t: 1}]\n"
+      "  - name: clock\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: 0}]\n",
+      "/scenes/trigger.yaml");
+  ASSERT_EQ(s.world.occluders.size(), 2U);
+  EXPECT_EQ(s.world.occluders[0].trigger, "approach");
+  EXPECT_TRUE(s.world.occluders[1].trigger.empty());
 }
 
 TEST(SceneFile, LightsChangeOverTime) {

@@ -121,6 +121,34 @@ TEST(World, OccluderFollowsKeyframes) {
   }
 }
 
+// A triggered script waits at its first keyframe until its event fires, then runs on the time
+// since; other events and a second firing change nothing.
+TEST(World, TriggeredOccluderStartsWhenItsEventFires) {
+  for (bool colliding : {false, true}) {
+    WorldDescription d = table_only();
+    d.occluders.push_back(sweeping_occluder(colliding));
+    d.occluders[0].trigger = "approach";
+    World world(d);
+    const auto& kf = d.occluders[0].keyframes;
+    auto x_at = [&world]() { return world.pose("hand").translation().x(); };
+    world.step(3.0);  // past every keyframe time: still waiting at the first
+    EXPECT_NEAR(x_at(), kf.front().X_WO.translation().x(), 1e-6) << colliding;  // Bullet stores floats
+    EXPECT_EQ(world.fire("lift"), 0);
+    world.step(0.5);
+    EXPECT_NEAR(x_at(), kf.front().X_WO.translation().x(), 1e-6) << colliding;  // Bullet stores floats
+    const double t0 = world.time();
+    EXPECT_EQ(world.fire("approach"), 1);
+    for (double dt : {0.25, 0.75, 1.0, 1.25, 2.5}) {
+      world.step(t0 + dt - world.time());
+      EXPECT_LT((world.pose("hand").translation() - occluder_pose_at(kf, dt).translation()).norm(), 1e-5)
+          << "dt=" << dt << " colliding=" << colliding;
+      if (dt == 0.75) {
+        EXPECT_EQ(world.fire("approach"), 0);  // already running: not restarted
+      }
+    }
+  }
+}
+
 // A colliding occluder pushes an object out of its way; a visual-only one does not.
 TEST(World, CollidingOccluderPushesObjects) {
   for (bool colliding : {false, true}) {

@@ -58,6 +58,10 @@ struct OccluderDescription {
   CollisionShape shape{CollisionShape::Kind::Box, std::nullopt};
   bool colliding = false;  ///< true: kinematic Bullet body that pushes objects; false: only drawn
   std::vector<Keyframe> keyframes;  ///< at least one, times strictly increasing
+  /// Empty: keyframe times are simulated times. Otherwise the script waits at its first keyframe
+  /// until World::fire(trigger) is first called, and its times count from that moment (an
+  /// occluder that arrives when the gripper starts its approach, however long the servo took).
+  std::string trigger;
 };
 
 /// The static table: a box whose top face is the plane z = top_height.
@@ -105,6 +109,10 @@ class World {
   [[nodiscard]] Eigen::Vector3d linear_velocity(const std::string& name) const;
   /// Table top height [m].
   [[nodiscard]] double table_top_height() const;
+
+  /// Starts the scripts of the occluders whose trigger is `event` and that have not started yet:
+  /// their keyframe times count from now. Unknown events do nothing. Returns how many started.
+  int fire(const std::string& event);
 
   /// Places a dynamic object (zero velocity) — e.g. to reset a scenario.
   void set_pose(const std::string& name, const Eigen::Isometry3d& X_WO);
