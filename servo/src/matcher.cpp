@@ -56,7 +56,8 @@ std::optional<std::vector<std::size_t>> geometric_inliers(const std::vector<Matc
   model.convertTo(cv::Mat(3, 3, CV_64F, M.val), CV_64F);
   if (!std::isfinite(M(0, 0) + M(0, 1) + M(0, 2) + M(1, 0) + M(1, 1) + M(1, 2) + M(2, 0) + M(2, 1) + M(2, 2)))
     return std::nullopt;
-  // The inliers of the final (refined) model, by the same error measure RANSAC used.
+  // The inliers of the final (refined) model: transfer error for the homography, the larger of
+  // the two distances to the epipolar lines for the fundamental matrix.
   std::vector<std::size_t> inliers;
   for (std::size_t k = 0; k < n; ++k) {
     const cv::Vec3d p(r[k].x, r[k].y, 1.0);
