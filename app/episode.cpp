@@ -1,6 +1,7 @@
 // The episode loop, see episode.hpp.
 #include "episode.hpp"
 
+#include "siftservo/grasp/camera.hpp"
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
@@ -47,7 +48,7 @@ class EpisodeRunner {
         options_(options),
         extractor_(scenario.sift),
         matcher_(scenario.matcher),
-        intrinsics_(servo_intrinsics(scenario.scene.camera)) {
+        intrinsics_(grasp::servo_intrinsics(scenario.scene.camera)) {
     controller_options_ = s_.controller;
     if (options_.controller) controller_options_.kind = *options_.controller;
   }

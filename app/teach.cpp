@@ -1,6 +1,7 @@
 // Teaching: pre-grasp poses, reference images, verification views and reference models.
 #include "teach.hpp"
 
+#include "siftservo/grasp/camera.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
@@ -52,17 +53,6 @@ cv::Mat object_mask(const Scenario& scenario, const std::string& name, const Tar
   cv::fillConvexPoly(mask, hull, cv::Scalar(255));
   cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
   return mask;
-}
-
-servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera) {
-  servo::Intrinsics k;
-  k.fx = camera.fx;
-  k.fy = camera.fy;
-  k.cx = camera.cx;
-  k.cy = camera.cy;
-  k.width = camera.width;
-  k.height = camera.height;
-  return k;
 }
 
 std::unique_ptr<sim::World> make_teach_world(const Scenario& scenario) {
@@ -163,7 +153,7 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
                                          const std::filesystem::path& model_dir, bool reuse, std::ostream* log) {
   std::filesystem::create_directories(model_dir);
   const auto world = make_teach_world(scenario);
-  const servo::Intrinsics intrinsics = servo_intrinsics(scenario.scene.camera);
+  const servo::Intrinsics intrinsics = grasp::servo_intrinsics(scenario.scene.camera);
   const servo::SiftExtractor extractor(scenario.sift);
   const std::vector<Eigen::Isometry3d> view_poses = verification_poses(scenario.teach);
 

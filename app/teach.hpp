@@ -60,9 +60,6 @@ struct TaughtTarget {
 /// eroded by 4 px): where teaching takes its candidate features.
 [[nodiscard]] cv::Mat object_mask(const Scenario& scenario, const std::string& name, const TargetGeometry& geometry);
 
-/// Intrinsics of the scene camera for the servo library.
-[[nodiscard]] servo::Intrinsics servo_intrinsics(const sim::PinholeCamera& camera);
-
 /// Renders the scene from X_WC with the world's items (plus `extra` items), the scene's lights at
 /// the world's time, its background and noise (seed = scene seed + frame_index).
 [[nodiscard]] cv::Mat render_view(sim::Renderer& renderer, const Scenario& scenario, const sim::World& world,

@@ -5,6 +5,7 @@
 #include "scenario.hpp"
 #include "teach.hpp"
 
+#include "siftservo/grasp/camera.hpp"
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/matcher.hpp"
@@ -44,7 +45,7 @@ int main(int argc, char** argv) {
   const Eigen::Isometry3d X_WC0 = target.geometry.X_WR * scenario.targets.front().start.pose();
   grasp::Gripper gripper(*world, scenario.gripper, X_WC0 * scenario.gripper.X_PC.inverse());
   gripper.step(scenario.scene.settle_time);
-  const servo::Intrinsics intrinsics = app::servo_intrinsics(scenario.scene.camera);
+  const servo::Intrinsics intrinsics = grasp::servo_intrinsics(scenario.scene.camera);
   const servo::SiftExtractor extractor(scenario.sift);
   const servo::Matcher matcher(scenario.matcher);
   servo::Controller controller(scenario.controller, target.model.features.keypoints, target.model.z_ref,

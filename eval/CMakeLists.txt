@@ -7,7 +7,7 @@ endif()
 find_package(yaml-cpp REQUIRED)
 add_library(siftservo_eval STATIC src/rig.cpp src/experiments.cpp src/stats.cpp)
 target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(siftservo_eval PUBLIC servo synth sim siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
+target_link_libraries(siftservo_eval PUBLIC servo synth sim grasp siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
 
 find_package(VISP QUIET COMPONENTS visp_core visp_vs visp_visual_features)
 if(VISP_FOUND)

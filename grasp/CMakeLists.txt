@@ -2,6 +2,7 @@
 # success check. Depends on sim (world, draw items) and servo (its twist type); Bullet stays
 # private (reached through sim/bullet_access.hpp).
 add_library(grasp
+  src/camera.cpp
   src/gripper.cpp
   src/sequencer.cpp
 )

@@ -1,5 +1,6 @@
 #include "rig.hpp"
 
+#include "siftservo/grasp/camera.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/sim/mesh.hpp"
@@ -36,12 +37,7 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
   dark.specular = Eigen::Vector3f(0.0F, 0.0F, 0.0F);
   plate_ = sim::make_box_model(Eigen::Vector3d(1.0, 1.0, 0.002), dark);
 
-  intrinsics_.fx = base_.camera.fx;
-  intrinsics_.fy = base_.camera.fy;
-  intrinsics_.cx = base_.camera.cx;
-  intrinsics_.cy = base_.camera.cy;
-  intrinsics_.width = base_.camera.width;
-  intrinsics_.height = base_.camera.height;
+  intrinsics_ = grasp::servo_intrinsics(base_.camera);
 
   // Reference camera: z_ref above the face centre looking down its normal, the face tilted by
   // `tilt` about the camera x axis (the camera orbits the face centre).
