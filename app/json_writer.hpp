@@ -20,6 +20,8 @@ class JsonWriter {
   JsonWriter& value(bool v);
   JsonWriter& value(const std::string& v);
   JsonWriter& null();
+  /// The text, or null when it is empty (e.g. a failure reason that did not happen).
+  JsonWriter& text_or_null(const std::string& v) { return v.empty() ? null() : value(v); }
 
  private:
   void separate();

@@ -68,9 +68,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
     j.key("min_features_used").value(t.min_features_used);
     j.key("grasped").value(t.grasped);
     j.key("lift_height_m").value(rounded(t.lift_height_m));
-    j.key("failure");
-    if (t.failure.empty()) j.null();
-    else j.value(t.failure);
+    j.key("failure").text_or_null(t.failure);
     j.end_object();
   }
   j.end_array();

@@ -128,25 +128,33 @@ void print_table(const EpisodeResult& result, double wall) {
               wall);
 }
 
+// Parses the command's arguments and loads its scenario. Returns the exit status when the command
+// ends here: 0 after --help, 2 for bad arguments (with the usage) or a bad scenario.
+std::optional<int> prepare(int argc, char** argv, bool run, const char* usage, Arguments& args, Scenario& scenario) {
+  const char* command = run ? "siftservo run: " : "siftservo teach: ";
+  try {
+    args = parse_arguments(argc, argv, run);
+    if (args.help) {
+      std::cout << usage;
+      return 0;
+    }
+    scenario = load_scenario(args.scenario);
+  } catch (const BadInput& e) {
+    std::cerr << command << e.what() << "\n" << usage;
+    return 2;
+  } catch (const ScenarioError& e) {
+    std::cerr << command << e.what() << "\n";
+    return 2;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int run_run_command(int argc, char** argv) {
   Arguments args;
   Scenario scenario;
-  try {
-    args = parse_arguments(argc, argv, true);
-    if (args.help) {
-      std::cout << kRunUsage;
-      return 0;
-    }
-    scenario = load_scenario(args.scenario);
-  } catch (const BadInput& e) {
-    std::cerr << "siftservo run: " << e.what() << "\n" << kRunUsage;
-    return 2;
-  } catch (const ScenarioError& e) {
-    std::cerr << "siftservo run: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto status = prepare(argc, argv, true, kRunUsage, args, scenario)) return *status;
   const auto start = std::chrono::steady_clock::now();
   const std::filesystem::path out(args.out);
   std::filesystem::create_directories(out);
@@ -183,20 +191,7 @@ int run_run_command(int argc, char** argv) {
 int run_teach_command(int argc, char** argv) {
   Arguments args;
   Scenario scenario;
-  try {
-    args = parse_arguments(argc, argv, false);
-    if (args.help) {
-      std::cout << kTeachUsage;
-      return 0;
-    }
-    scenario = load_scenario(args.scenario);
-  } catch (const BadInput& e) {
-    std::cerr << "siftservo teach: " << e.what() << "\n" << kTeachUsage;
-    return 2;
-  } catch (const ScenarioError& e) {
-    std::cerr << "siftservo teach: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto status = prepare(argc, argv, false, kTeachUsage, args, scenario)) return *status;
   sim::EglRenderer renderer;
   const auto taught = teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);
   bool ok = true;

@@ -219,8 +219,7 @@ int run_synth_command(int argc, char** argv) {
     j.key("path_length_mm").value(r.path_length_mm).key("straight_line_mm").value(r.straight_line_mm);
     j.key("noise_px").value(options.noise.pixel).key("dropout").value(options.noise.dropout);
     j.key("tilt_deg").value(tilt_deg);
-    j.key("failure");
-    if (r.failure.empty()) j.null(); else j.value(r.failure);
+    j.key("failure").text_or_null(r.failure);
     j.end_object();
     std::cout << "\n";
   } else {
