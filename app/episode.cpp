@@ -171,16 +171,8 @@ class EpisodeRunner {
     out.reference_features = static_cast<int>(taught.model.features.size());
     out.min_features_used = std::numeric_limits<int>::max();
 
-    grasp::SequencerOptions so;
-    so.translation_tolerance = s_.sequencer.translation_tolerance;
-    so.rotation_tolerance = s_.sequencer.rotation_tolerance;
-    so.settle_steps = s_.sequencer.settle_steps;
+    grasp::SequencerOptions so = s_.sequencer.options;
     so.approach_offset = taught.geometry.approach_offset;
-    so.lift_height = s_.sequencer.lift_height;
-    so.hold_time = s_.sequencer.hold_time;
-    so.lost_timeout = s_.sequencer.lost_timeout;
-    so.stage_timeout = s_.sequencer.stage_timeout;
-    so.max_slip = s_.sequencer.max_slip;
     so.X_W_drop = drop_pose(s_, i);
     grasp::Sequencer sequencer(so);
     sequencer.reset(world_->time());

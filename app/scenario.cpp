@@ -14,6 +14,14 @@
 
 namespace siftservo::app {
 
+grasp::SequencerOptions episode_sequencer_defaults() {
+  grasp::SequencerOptions o;
+  o.settle_steps = 3;
+  o.lift_height = 0.07;
+  o.lost_timeout = 4.0;
+  return o;
+}
+
 namespace {
 
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
@@ -106,10 +114,11 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
       r.number_in(t, k, "ambiguity_median_ratio", o.identification.ambiguity_median_ratio, 0.0, 1.0);
 }
 
-void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) {
+void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& settings) {
   const std::string k = "episode.sequencer";
   r.only_keys(s, k, {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
                      "drop", "transfer_speed", "max_slip"});
+  grasp::SequencerOptions& o = settings.options;
   o.translation_tolerance =
       r.number_in(s, k, "translation_tolerance_mm", o.translation_tolerance * 1e3, 0.0, 1000.0, true) * 1e-3;
   o.rotation_tolerance =
@@ -119,12 +128,12 @@ void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& o) 
   o.hold_time = r.number_in(s, k, "hold_time", o.hold_time, 2.0, 60.0);
   o.lost_timeout = r.number_in(s, k, "lost_timeout", o.lost_timeout, 0.0, 600.0, true);
   o.stage_timeout = r.number_in(s, k, "stage_timeout", o.stage_timeout, 0.0, 600.0, true);
-  o.transfer_speed = r.number_in(s, k, "transfer_speed", o.transfer_speed, 0.0, 1.0, true);
+  settings.transfer_speed = r.number_in(s, k, "transfer_speed", settings.transfer_speed, 0.0, 1.0, true);
   o.max_slip = r.number_in(s, k, "max_slip", o.max_slip, 0.0, 0.05, true);
   if (const YAML::Node d = s["drop"]) {
     r.only_keys(d, k + ".drop", {"xyz", "spacing"});
-    if (d["xyz"]) o.drop_xyz = r.vector(d["xyz"], k + ".drop.xyz", 3);
-    if (d["spacing"]) o.drop_spacing = r.vector(d["spacing"], k + ".drop.spacing", 3);
+    if (d["xyz"]) settings.drop_xyz = r.vector(d["xyz"], k + ".drop.xyz", 3);
+    if (d["spacing"]) settings.drop_spacing = r.vector(d["spacing"], k + ".drop.spacing", 3);
   }
 }
 

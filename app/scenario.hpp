@@ -75,17 +75,14 @@ struct ControlTiming {
   int min_features = 4;  ///< fewer used features count as "features lost": hold still
 };
 
-/// Grasp sequencer settings taken from the scenario (the rest of grasp::SequencerOptions keeps
-/// its defaults). Tolerances on the controller's residual estimate (servo::Diagnostics::axis_error).
+/// The sequencer's options as a scenario sets them: the library's, except 3 settle steps, a 7 cm
+/// lift and a 4 s lost-feature timeout for the episodes.
+[[nodiscard]] grasp::SequencerOptions episode_sequencer_defaults();
+
+/// Grasp sequencer settings taken from the scenario. The episode fills in per target what the
+/// scenario cannot know (the taught approach offset, the drop pose).
 struct SequencerSettings {
-  double translation_tolerance = grasp::SequencerOptions{}.translation_tolerance;  ///< [m]
-  double rotation_tolerance = grasp::SequencerOptions{}.rotation_tolerance;        ///< [rad]
-  int settle_steps = 3;
-  double lift_height = 0.07;   ///< [m]
-  double hold_time = 2.0;      ///< [s]
-  double lost_timeout = 4.0;   ///< [s]
-  double stage_timeout = 15.0; ///< [s]
-  double max_slip = 0.01;      ///< [m] allowed palm-object motion while held (success check)
+  grasp::SequencerOptions options = episode_sequencer_defaults();
   Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};   ///< [m] palm position at the release (first target)
   Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0}; ///< [m] added per target
   double transfer_speed = 0.12;  ///< [m/s] palm motion from the drop zone to the next start

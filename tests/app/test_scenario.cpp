@@ -135,8 +135,8 @@ TEST(Scenario, SequencerTolerancesAreReadInTheirUnits) {
   const Scenario s = load_scenario(scratch(
       "tolerances.yaml",
       replaced(kGood, "  control:", "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")));
-  EXPECT_DOUBLE_EQ(s.sequencer.translation_tolerance, 0.4e-3);
-  EXPECT_NEAR(s.sequencer.rotation_tolerance, 0.2 * 3.14159265358979323846 / 180.0, 1e-15);
+  EXPECT_DOUBLE_EQ(s.sequencer.options.translation_tolerance, 0.4e-3);
+  EXPECT_NEAR(s.sequencer.options.rotation_tolerance, 0.2 * 3.14159265358979323846 / 180.0, 1e-15);
   expect_rejected("negative_tolerance.yaml",
                   replaced(kGood, "  control:", "  sequencer: {rotation_tolerance_deg: -1}\n  control:"),
                   "episode.sequencer.rotation_tolerance_deg: must be in (0, 90]");
