@@ -8,7 +8,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -256,23 +255,12 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
 Eigen::Isometry3d TaskDisplacement::pose() const { return synth::pose_from_task(x, y, z, alpha, beta, gamma); }
 
 Scenario load_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw ScenarioError(file.string() + ": cannot open scenario file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_scenario(buffer.str(), file);
+  return parse_scenario(Reader(file).read_file("scenario"), file);
 }
 
 Scenario parse_scenario(const std::string& text, const std::filesystem::path& file) {
   const Reader r(file);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" +
-                        std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-  }
-  if (!root.IsMap()) throw ScenarioError(file.string() + ": the scenario must be a YAML mapping");
+  const YAML::Node root = r.parse_mapping(text, "scenario");
   const YAML::Node episode = root["episode"];
   if (!episode) throw ScenarioError(file.string() + ": missing the top-level 'episode:' section (targets, start, ...)");
 

@@ -6,10 +6,8 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <limits>
 #include <set>
-#include <sstream>
 
 namespace siftservo::sim {
 
@@ -105,23 +103,12 @@ std::filesystem::path default_asset_dir() {
 }
 
 SceneDescription load_scene_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw SimError(file.string() + ": cannot open scene file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_scene(buffer.str(), file);
+  return parse_scene(Reader(file).read_file("scene"), file);
 }
 
 SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file) {
   const Reader r(file);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw SimError(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                   ": YAML syntax error: " + e.msg);
-  }
-  if (!root.IsMap()) throw SimError(file.string() + ": the scene must be a YAML mapping");
+  const YAML::Node root = r.parse_mapping(text, "scene");
   r.only_keys(root, "", {"seed", "physics", "table", "objects", "occluders", "camera", "lights", "ambient",
                          "background", "noise", "shadows"});
   SceneDescription s;

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
@@ -35,9 +36,7 @@ class YamlReader {
 
   /// Throws the reader's error (raise(), SimError unless a derived reader throws its own) with message().
   [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
-    const std::string text = message(node, key, problem);
-    raise(text);
-    throw SimError(text);
+    fail_plain(message(node, key, problem));
   }
 
   /// Rejects keys not in `allowed` (typos are errors, not silently ignored).
@@ -124,11 +123,40 @@ class YamlReader {
 
   [[nodiscard]] const std::filesystem::path& file() const { return file_; }
 
+  /// The text of the reader's file; fails with "FILE: cannot open WHAT file".
+  [[nodiscard]] std::string read_file(const std::string& what) const {
+    std::ifstream in(file_);
+    if (!in) fail_plain(file_.string() + ": cannot open " + what + " file");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    return buffer.str();
+  }
+
+  /// `text` parsed as one YAML mapping; fails with "FILE:LINE:COL: YAML syntax error: ..." or
+  /// "FILE: the WHAT must be a YAML mapping".
+  [[nodiscard]] YAML::Node parse_mapping(const std::string& text, const std::string& what) const {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      fail_plain(file_.string() + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                 ": YAML syntax error: " + e.msg);
+    }
+    if (!root.IsMap()) fail_plain(file_.string() + ": the " + what + " must be a YAML mapping");
+    return root;
+  }
+
  protected:
   static constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
   /// Derived readers throw their own error type here; returning falls back to SimError.
   virtual void raise(const std::string& /*message*/) const {}
+
+  /// Throws the reader's error with `text` as it is (no key).
+  [[noreturn]] void fail_plain(const std::string& text) const {
+    raise(text);
+    throw SimError(text);
+  }
 
  private:
   std::filesystem::path file_;
