@@ -86,6 +86,24 @@ void parallel_for(int n, const RunContext& ctx, const RigOptions& rig_options,
   for (auto& t : threads) t.join();
 }
 
+// Markdown table pieces: " a | b |" for the column names, "---|" for each of n columns.
+std::string header_cells(const std::vector<std::string>& names) {
+  std::string cells;
+  for (const auto& n : names) cells += " " + n + " |";
+  return cells;
+}
+std::string separators(std::size_t n) {
+  std::string cells;
+  for (std::size_t k = 0; k < n; ++k) cells += "---|";
+  return cells;
+}
+
+// A servo run's table entry: final max error "mm / deg", or "fail".
+std::string error_cell(const EpisodeResult& r) {
+  return r.success ? fmt("%.2f", r.final_error.max_translation_mm()) + " / " + fmt("%.2f", r.final_error.max_rotation_deg())
+                   : std::string("fail");
+}
+
 std::ofstream open_csv(const std::filesystem::path& file, const std::string& header) {
   std::filesystem::create_directories(file.parent_path());
   std::ofstream out(file);
@@ -388,10 +406,8 @@ std::string experiment_tilt(const RunContext& ctx) {
   }
   auto csv = open_csv(ctx.out / "tilt.csv", "tilt_deg,controller,model_features,success,iterations,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,failure");
   md << "## 5. Tilted reference plane\n\nThe object face tilted to the reference image plane; start as in part 4. "
-        "Entries: iterations to 1 mm / 0.5 deg, or 'no' (final error above it).\n\n| tilt [deg] | model features |";
-  for (const auto& n : names) md << ' ' << n << " |";
-  md << "\n|---|---|";
-  for (int c = 0; c < nc; ++c) md << "---|";
+        "Entries: iterations to 1 mm / 0.5 deg, or 'no' (final error above it).\n\n| tilt [deg] | model features |"
+     << header_cells(names) << "\n|---|---|" << separators(names.size());
   for (int t = 0; t < nt; ++t) {
     md << "\n| " << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << " | " << model_size[static_cast<std::size_t>(t)] << " |";
     for (int c = 0; c < nc; ++c) {
@@ -615,20 +631,14 @@ std::string experiment_occlusion(const RunContext& ctx) {
   auto csv = open_csv(ctx.out / "occlusion.csv", "kind,value,measured_hidden,controller,success,iterations,max_mm,max_deg,failure");
   md << "## 7. Occlusion\n\nFrom the paper's start. (a) A static plate hides a share of the object's face "
         "(measured: the share of the reference model's matches lost at the reference pose). Entries: final "
-        "max error mm / deg, or 'fail'.\n\n| hidden (measured) |";
-  for (const auto& n : names) md << ' ' << n << " |";
-  md << "\n|---|";
-  for (int c = 0; c < nc; ++c) md << "---|";
-  auto cell = [](const EpisodeResult& r) {
-    return r.success ? fmt("%.2f", r.final_error.max_translation_mm()) + " / " + fmt("%.2f", r.final_error.max_rotation_deg())
-                     : std::string("fail");
-  };
+        "max error mm / deg, or 'fail'.\n\n| hidden (measured) |"
+     << header_cells(names) << "\n|---|" << separators(names.size());
   for (int h = 0; h < nh; ++h) {
     md << "\n| " << fmt("%.0f", 100 * p.hidden_shares[static_cast<std::size_t>(h)]) << " % ("
        << fmt("%.0f", 100 * measured[static_cast<std::size_t>(h)]) << " %) |";
     for (int c = 0; c < nc; ++c) {
       const EpisodeResult& r = partial[static_cast<std::size_t>(h * nc + c)];
-      md << ' ' << cell(r) << " |";
+      md << ' ' << error_cell(r) << " |";
       csv << "hidden," << p.hidden_shares[static_cast<std::size_t>(h)] << ',' << measured[static_cast<std::size_t>(h)] << ','
           << names[static_cast<std::size_t>(c)] << ',' << r.success << ',' << r.iterations << ','
           << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
@@ -636,15 +646,13 @@ std::string experiment_occlusion(const RunContext& ctx) {
   }
   md << "\n\n(b) A total occlusion (a plate in front of the camera) from iteration 10 for the given number of "
         "iterations; the loop holds still while no feature matches and fails after 30 iterations without any.\n\n| "
-        "occluded iterations |";
-  for (const auto& n : names) md << ' ' << n << " |";
-  md << "\n|---|";
-  for (int c = 0; c < nc; ++c) md << "---|";
+        "occluded iterations |"
+     << header_cells(names) << "\n|---|" << separators(names.size());
   for (int l = 0; l < nl; ++l) {
     md << "\n| " << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << " |";
     for (int c = 0; c < nc; ++c) {
       const EpisodeResult& r = total[static_cast<std::size_t>(l * nc + c)];
-      md << ' ' << cell(r) << " |";
+      md << ' ' << error_cell(r) << " |";
       csv << "total," << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << ",1," << names[static_cast<std::size_t>(c)]
           << ',' << r.success << ',' << r.iterations << ',' << r.final_error.max_translation_mm() << ','
           << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
@@ -796,19 +804,18 @@ std::string experiment_matching(const RunContext& ctx) {
   }
   md << "\n(b) From the paper's start with a plate hiding a share of the face (as in part 7). Entries: final max "
         "error mm / deg, or 'fail'.\n\n| hidden |";
-  for (const auto& n : names) md << ' ' << n << ", check on | " << n << ", check off |";
-  md << "\n|---|";
-  for (int c = 0; c < 2 * nc; ++c) md << "---|";
+  std::vector<std::string> columns;
+  for (const auto& n : names) {
+    columns.push_back(n + ", check on");
+    columns.push_back(n + ", check off");
+  }
+  md << header_cells(columns) << "\n|---|" << separators(columns.size());
   for (int h = 0; h < nh; ++h) {
     md << "\n| " << fmt("%.0f", 100 * p.matching_hidden_shares[static_cast<std::size_t>(h)]) << " % |";
     for (int c = 0; c < nc; ++c) {
       for (int on = 0; on < 2; ++on) {
         const EpisodeResult& r = runs[static_cast<std::size_t>((h * nc + c) * 2 + on)];
-        md << ' '
-           << (r.success ? fmt("%.2f", r.final_error.max_translation_mm()) + " / " +
-                               fmt("%.2f", r.final_error.max_rotation_deg())
-                         : std::string("fail"))
-           << " |";
+        md << ' ' << error_cell(r) << " |";
         csv << "hidden," << p.matching_hidden_shares[static_cast<std::size_t>(h)] << ',' << (on == 0 ? 1 : 0) << ','
             << names[static_cast<std::size_t>(c)] << ",,,,," << r.success << ',' << r.iterations << ','
             << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure
