@@ -4,6 +4,7 @@ add_library(servo
   src/moments.cpp
   src/interaction.cpp
   src/controller.cpp
+  src/planar_pose.cpp
   src/sift_extractor.cpp
   src/matcher.cpp
   src/identification.cpp

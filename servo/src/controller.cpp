@@ -1,5 +1,7 @@
 #include "siftservo/servo/controller.hpp"
 
+#include "siftservo/servo/geometry.hpp"
+
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -13,13 +15,14 @@ const char* controller_name(ControllerKind kind) {
     case ControllerKind::kDecoupled: return "decoupled";
     case ControllerKind::kWeighted: return "weighted";
     case ControllerKind::kPoint: return "point";
+    case ControllerKind::kStaged: return "staged";
   }
   return "unknown";
 }
 
 std::optional<ControllerKind> parse_controller(const std::string& name) {
   for (ControllerKind k : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
-                           ControllerKind::kPoint})
+                           ControllerKind::kPoint, ControllerKind::kStaged})
     if (name == controller_name(k)) return k;
   return std::nullopt;
 }
@@ -36,6 +39,7 @@ std::array<Feature, 6> axis_features(ControllerKind kind) {
               Feature::kAlpha,     Feature::kBeta,      Feature::kGamma};
     case ControllerKind::kDecoupled:
     case ControllerKind::kPoint:
+    case ControllerKind::kStaged:
       break;
   }
   return {Feature::kX, Feature::kY, Feature::kZSigma, Feature::kAlpha, Feature::kBeta, Feature::kGamma};
@@ -55,6 +59,46 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
     throw std::invalid_argument("Controller: gains must be finite and >= 0");
   if (options_.aggregate_alpha_beta && !(options_.aggregate_axis.allFinite() && options_.aggregate_axis.norm() > 0.0))
     throw std::invalid_argument("Controller: aggregate_axis must be finite and non-zero");
+  plane_ = FacePlane::fronto_parallel(z_ref_);
+  if (options_.kind == ControllerKind::kStaged) {
+    const StagedOptions& so = options_.staged;
+    if (so.fine != ControllerKind::kJacobian && so.fine != ControllerKind::kDecoupled &&
+        so.fine != ControllerKind::kWeighted)
+      throw std::invalid_argument("Controller: the staged controller's fine phase must be jacobian, decoupled or weighted");
+    if (so.min_matches < 4) throw std::invalid_argument("Controller: staged min_matches must be >= 4");
+    if (!(so.gain > 0.0 && so.gain <= 1.0)) throw std::invalid_argument("Controller: staged gain must be in (0, 1]");
+    if (!(so.fine_translation > 0.0 && so.fine_rotation > 0.0 && so.coarse_translation >= so.fine_translation &&
+          so.coarse_rotation >= so.fine_rotation))
+      throw std::invalid_argument("Controller: staged thresholds must be > 0 with coarse >= fine");
+    if (so.residual_window < 1) throw std::invalid_argument("Controller: staged residual_window must be >= 1");
+    if (!(so.visibility_start >= 0.0 && so.visibility_full > so.visibility_start))
+      throw std::invalid_argument("Controller: staged visibility_full must exceed visibility_start >= 0");
+    if (so.image_width < 0 || so.image_height < 0)
+      throw std::invalid_argument("Controller: staged image size must be >= 0");
+    if (!(so.search.step > 0.0 && so.search.pitch > 0.0 && so.search.max_tilt > 0.0 &&
+          so.search.max_tilt < std::numbers::pi))
+      throw std::invalid_argument("Controller: search step and pitch must be > 0, max_tilt in (0, pi)");
+    ControllerOptions fine = options_;
+    fine.kind = so.fine;
+    fine_ = std::make_unique<Controller>(fine, reference_, z_ref_, lambda_);
+  }
+}
+
+Controller::Controller(Controller&&) noexcept = default;
+Controller& Controller::operator=(Controller&&) noexcept = default;
+Controller::~Controller() = default;
+
+void Controller::reset() {
+  last_normalised_error_.reset();
+  if (fine_) fine_->reset();
+  acquired_ = false;
+  fine_phase_ = false;
+  search_steps_ = 0;
+  search_psi_ = 0.0;
+  search_tilt_ = 0.0;
+  search_R_.setIdentity();
+  last_pose_.reset();
+  residuals_.clear();
 }
 
 std::vector<Match> Controller::apply_budget(std::span<const Match> matches) const {
@@ -72,9 +116,13 @@ std::vector<Match> Controller::apply_budget(std::span<const Match> matches) cons
   return subset;
 }
 
-ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current) {
-  // The matched subset (after the budget) and its moments, common to every controller.
+ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified) {
   ControlOutput out;
+  if (options_.kind == ControllerKind::kStaged) {
+    step_staged(matches, current, verified, out);
+    return out;
+  }
+  // The matched subset (after the budget) and its moments, common to every controller.
   out.diagnostics.matched = static_cast<int>(matches.size());
   out.moments = compute_moments(reference_, current, apply_budget(matches), z_ref_, options_.moments);
   out.diagnostics.used = out.moments.n;
@@ -181,6 +229,18 @@ void Controller::step_moments(ControlOutput& out) const {
     // Decoupled law: one feature per axis, v_k = -g_k e_k / K_k with the nominal diagonal K_k.
     for (int k = 0; k < 6; ++k)
       if (valid[static_cast<std::size_t>(k)]) twist(k) = -options_.gains(k) * e(k) / diag(k);
+    // The centroid and the dilations are taken over the derotated points p' = R(dg) p, so the
+    // law above gives (T_x, T_y) and (omega_x, omega_y) in the derotated frame, the camera frame
+    // turned by dg about its optical axis. The twist acts in the current camera frame: turn both
+    // pairs back by R(-dg). Without this the translation and tilt commands point the wrong way
+    // once the roll error exceeds 90 deg (the error spirals outwards). The residual estimate is
+    // turned the same way, so that it too is a displacement in the current camera frame.
+    const Eigen::Matrix2d back = rotation2d(-m.delta_gamma);
+    twist.segment<2>(0) = back * Eigen::Vector2d(twist.segment<2>(0));
+    twist.segment<2>(3) = back * Eigen::Vector2d(twist.segment<2>(3));
+    d.axis_error.segment<2>(0) = back * Eigen::Vector2d(d.axis_error.segment<2>(0));
+    d.axis_error.segment<2>(3) = back * Eigen::Vector2d(d.axis_error.segment<2>(3));
+    d.normalised_error = d.axis_error.cwiseAbs().maxCoeff();
   }
   for (int k = 0; k < 6; ++k)
     if (!valid[static_cast<std::size_t>(k)]) twist(k) = 0.0;
@@ -268,6 +328,191 @@ void Controller::finish(ControlOutput& out) const {
     if (!options_.dof_mask[static_cast<std::size_t>(k)]) v(k) = 0.0;
   }
   if (d.status.empty()) d.status = "ok";
+}
+
+// ---------------------------------------------------------------------------------------------
+// The staged controller.
+
+void Controller::search_step(ControlOutput& out) {
+  Diagnostics& d = out.diagnostics;
+  const SearchOptions& so = options_.staged.search;
+  d.phase = "search";
+  // Next point of the spiral: tilt grows by `pitch` per turn; the azimuth advances so that the
+  // optical axis moves by about `step` of arc (sin(tilt) dpsi on the sphere).
+  if (search_steps_ == 0) {
+    search_tilt_ = so.step;
+    search_psi_ = 0.0;
+  } else {
+    const double dpsi = so.step / std::max(std::sin(search_tilt_), std::sin(so.step));
+    search_psi_ += dpsi;
+    search_tilt_ += so.pitch * dpsi / (2.0 * std::numbers::pi);
+  }
+  if (search_tilt_ > so.max_tilt) {
+    d.phase = "hold";
+    d.status = "hold: search gave up: no verified matches within " +
+               std::to_string(static_cast<int>(std::lround(so.max_tilt * 180.0 / std::numbers::pi))) +
+               " deg of the start view";
+    for (auto& r : d.reason) r = "object not found";
+    return;
+  }
+  ++search_steps_;
+  const Eigen::Vector3d axis(std::cos(search_psi_), std::sin(search_psi_), 0.0);
+  // The optical axis tilted by search_tilt_ towards `axis` (a rotation about z x axis).
+  const Eigen::Matrix3d target(Eigen::AngleAxisd(search_tilt_, Eigen::Vector3d::UnitZ().cross(axis)));
+  const Eigen::Vector3d omega = rotation_vector(search_R_.transpose() * target);
+  search_R_ = target;  // the arm is assumed to execute the command
+  out.twist.value.head<3>().setZero();
+  out.twist.value.tail<3>() = omega;
+  d.status = "search: step " + std::to_string(search_steps_) + ", axis " +
+             std::to_string(static_cast<int>(std::lround(search_tilt_ * 180.0 / std::numbers::pi))) +
+             " deg from the start view";
+}
+
+void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
+                             ControlOutput& out) {
+  Diagnostics& d = out.diagnostics;
+  const StagedOptions& so = options_.staged;
+  d.matched = static_cast<int>(matches.size());
+  const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
+  if (!enough) {
+    // Never move on unverified matches: search while the object has not been seen, hold after.
+    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    d.used = 0;
+    d.invalid = out.moments.invalid;
+    if (!acquired_) {
+      search_step(out);
+      if (d.phase == "search") {
+        // The search is not a servo command: no per-axis saturation (the arm limits its speed).
+        if (!out.twist.value.allFinite()) out.twist.value.setZero();
+        return;
+      }
+    } else {
+      d.phase = "hold";
+      d.status = matches.empty() ? "hold: no matched features"
+                                 : "hold: " + std::to_string(matches.size()) + " matches, " +
+                                       (verified ? "" : "not verified by the geometric check, ") + "need " +
+                                       std::to_string(so.min_matches) + " verified";
+      for (auto& r : d.reason) r = "too few verified matches";
+    }
+    out.twist.value.setZero();
+    return;
+  }
+  acquired_ = true;
+
+  // Planar pose of the verified matches: reference features back-projected on the taught face.
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> image;
+  points.reserve(matches.size());
+  image.reserve(matches.size());
+  for (const Match& m : matches) {
+    if (m.reference < 0 || m.current < 0 || static_cast<std::size_t>(m.reference) >= reference_.size() ||
+        static_cast<std::size_t>(m.current) >= current.size())
+      continue;
+    const Keypoint& r = reference_[static_cast<std::size_t>(m.reference)];
+    const Keypoint& c = current[static_cast<std::size_t>(m.current)];
+    if (!std::isfinite(c.u) || !std::isfinite(c.v) || !std::isfinite(r.u) || !std::isfinite(r.v)) continue;
+    points.push_back(plane_.back_project(r.u, r.v, lambda_));
+    image.emplace_back(c.u, c.v);
+  }
+  const PlanarPose pose = estimate_planar_pose(points, image, lambda_, last_pose_);
+  d.pose_valid = pose.valid;
+  d.pose_rms_px = pose.rms_px;
+  if (!pose.valid) {
+    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    d.used = 0;
+    d.phase = "hold";
+    d.status = "hold: planar pose failed: " + pose.reason;
+    for (auto& r : d.reason) r = "no pose";
+    out.twist.value.setZero();
+    return;
+  }
+  last_pose_ = pose.X_CR;
+  // The current camera in the reference frame, and the displacement in the current frame.
+  const Eigen::Isometry3d X_RC = pose.X_CR.inverse();
+  const Eigen::Vector3d theta_u = rotation_vector(X_RC.linear());  // c*R_c
+  Vector6d displacement;
+  displacement.head<3>() = -pose.X_CR.translation();  // R_CR t_RC
+  displacement.tail<3>() = theta_u;
+  const double t_err = displacement.head<3>().norm();
+  const double r_err = theta_u.norm();
+  if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation)) fine_phase_ = false;
+  else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation) fine_phase_ = true;
+
+  if (fine_phase_) {
+    // The paper's moment controller near the reference.
+    const ControlOutput fine = fine_->step(matches, current, verified);
+    const std::string status = fine.diagnostics.status;
+    out = fine;
+    out.diagnostics.phase = "fine";
+    out.diagnostics.pose_valid = true;
+    out.diagnostics.pose_rms_px = pose.rms_px;
+    out.diagnostics.status = status;
+  } else {
+    // Position-based servoing from the planar pose (Chaumette and Hutchinson 2006), two laws:
+    //  - camera-centred, s = (c*_t_c, theta u): v = -g R^T c*_t_c, omega = -g theta u; the camera
+    //    centre moves on a straight line to the reference (the shortest path);
+    //  - object-centred, s = (c_t_o, theta u): v = -g ((c*_t_o - c_t_o) + [c_t_o]x theta u),
+    //    omega = -g theta u, o the centroid of the matched features on the face; the object's
+    //    centre moves on a straight line in the image (it stays in view).
+    // The first drives while the object's centre is well inside the image; towards the border
+    // the second takes over, fully from `visibility_full` of the half image.
+    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    d.used = static_cast<int>(points.size());
+    d.invalid = static_cast<int>(matches.size()) - d.used;
+    d.depth_estimate = out.moments.depth_estimate;
+    for (int k = 0; k < 6; ++k)
+      d.feature_error(k) = out.moments.error[static_cast<std::size_t>(axis_features(so.fine)[static_cast<std::size_t>(k)])];
+    Eigen::Vector3d o_R = Eigen::Vector3d::Zero();
+    for (const auto& p : points) o_R += p;
+    o_R /= static_cast<double>(points.size());
+    const Eigen::Vector3d o_C = pose.X_CR * o_R;
+    Vector6d object_centred;
+    object_centred.head<3>() = -so.gain * ((o_R - o_C) + skew(o_C) * theta_u);
+    object_centred.tail<3>() = -so.gain * theta_u;
+    const Vector6d camera_centred = -so.gain * displacement;
+    // Where the object's centre is in the image, as a share of the half image (1: on the border).
+    const double half_w = so.image_width > 0 ? 0.5 * so.image_width : 160.0;
+    const double half_h = so.image_height > 0 ? 0.5 * so.image_height : 120.0;
+    double border = 1.0;
+    if (o_C.z() > 0.0)
+      border = std::max(std::abs(lambda_ * o_C.x() / o_C.z()) / half_w, std::abs(lambda_ * o_C.y() / o_C.z()) / half_h);
+    const double w = std::clamp((border - so.visibility_start) / (so.visibility_full - so.visibility_start), 0.0, 1.0);
+    const Vector6d twist = (1.0 - w) * camera_centred + w * object_centred;
+    // One scale for the whole twist so that every axis stays within its saturation: the
+    // direction (and so the straight image path of the object's centre) is kept.
+    double scale = 1.0;
+    for (int k = 0; k < 6; ++k) {
+      const double limit = options_.saturation(k);
+      if (limit > 0.0 && std::abs(twist(k)) > limit) scale = std::max(scale, std::abs(twist(k)) / limit);
+    }
+    out.twist.value = twist / scale;
+    d.axis_controlled.fill(true);
+    d.phase = "coarse";
+    d.status = "ok";
+  }
+  // Residual estimate: the pose, robust (per-axis median) over the last few fine-phase frames.
+  Diagnostics& dd = out.diagnostics;
+  if (fine_phase_) {
+    residuals_.push_back(displacement);
+    while (static_cast<int>(residuals_.size()) > so.residual_window) residuals_.pop_front();
+    for (int k = 0; k < 6; ++k) {
+      std::vector<double> v;
+      for (const Vector6d& r : residuals_) v.push_back(r(k));
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      dd.axis_error(k) = v[v.size() / 2];
+    }
+    // Until the window is full, the estimate is not trusted for convergence: report the worst.
+    if (static_cast<int>(residuals_.size()) < so.residual_window)
+      for (const Vector6d& r : residuals_)
+        for (int k = 0; k < 6; ++k)
+          if (std::abs(r(k)) > std::abs(dd.axis_error(k))) dd.axis_error(k) = r(k);
+  } else {
+    residuals_.clear();
+    dd.axis_error = displacement;
+  }
+  dd.normalised_error = dd.axis_error.cwiseAbs().maxCoeff();
+  finish(out);
+  if (!out.twist.value.allFinite()) out.twist.value.setZero();
 }
 
 }  // namespace siftservo::servo

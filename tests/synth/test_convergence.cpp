@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numbers>
 
 namespace siftservo::synth {
@@ -61,7 +62,8 @@ TEST_P(Convergence, SameSeedSameRunBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(Controllers, Convergence,
                          ::testing::Values(ControllerKind::kJacobian, ControllerKind::kDecoupled,
-                                           ControllerKind::kWeighted, ControllerKind::kPoint),
+                                           ControllerKind::kWeighted, ControllerKind::kPoint,
+                                           ControllerKind::kStaged),
                          [](const auto& info) { return std::string(servo::controller_name(info.param)); });
 
 TEST(TiltedPlane, EveryControllerConvergesUpTo30Degrees) {
@@ -74,6 +76,103 @@ TEST(TiltedPlane, EveryControllerConvergesUpTo30Degrees) {
       EXPECT_TRUE(r.converged) << servo::controller_name(kind) << " tilt " << tilt << ": " << r.failure;
     }
   }
+}
+
+// The roll sweep: a pure roll error of any size, and the same roll with the paper's translation and
+// tilt, converges with every controller. The moment controllers take the centroid and dilation
+// errors over the derotated points; their translation and tilt commands must be turned back into
+// the current camera frame, or beyond 90 deg of roll they push the camera the wrong way.
+class RollSweep : public ::testing::TestWithParam<ControllerKind> {};
+
+TEST_P(RollSweep, EveryRollFromMinus180To180Converges) {
+  for (int roll = -180; roll <= 180; roll += 15) {
+    for (bool with_offsets : {false, true}) {
+      SyntheticRunOptions o = paper_start(GetParam());
+      // Offsets that keep the face in view at every roll (the paper's 23 deg tilt about the camera
+      // centre swings it out of view beyond 90 deg of roll: the staged controller's test below).
+      const double offsets[5] = {-0.03, -0.03, 0.03, 10.0 * kDeg, -5.0 * kDeg};
+      for (int k = 0; k < 5; ++k) o.start[k] = with_offsets ? offsets[k] : 0.0;
+      // The scene's plane is wider than the view at the paper's start; at +-180 deg the circular
+      // mean of the orientation change sits on the branch cut: 179.9 deg stands for 180 there.
+      o.start[5] = std::clamp(roll * kDeg, -179.9 * kDeg, 179.9 * kDeg);
+      const SyntheticResult r = run_synthetic_servo(o);
+      EXPECT_TRUE(r.converged) << servo::controller_name(GetParam()) << " roll " << roll
+                               << (with_offsets ? " with offsets" : " alone") << ": " << r.failure;
+      EXPECT_LT(r.final_error.max_translation_mm(), 1.0) << roll;
+      // The path stays near the straight line (the old frame error spiralled: 5x beyond 90 deg).
+      // Point IBVS is exempt: its straight image paths make the camera retreat along the optical
+      // axis for large rolls (Chaumette 1998), up to 2.5x the straight line here.
+      if (with_offsets && GetParam() != ControllerKind::kPoint) {
+        EXPECT_LT(r.path_length_mm, 2.5 * r.straight_line_mm) << roll;
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Controllers, RollSweep,
+                         ::testing::Values(ControllerKind::kJacobian, ControllerKind::kDecoupled,
+                                           ControllerKind::kWeighted, ControllerKind::kPoint,
+                                           ControllerKind::kStaged),
+                         [](const auto& info) { return std::string(servo::controller_name(info.param)); });
+
+TEST(StagedController, ThePapersOffsetsAtEveryRollIncludingBlindStarts) {
+  // The paper's start (23 deg of tilt about the camera centre, 50-60 mm off) at rolls of 105 deg
+  // and more puts the whole face out of view: nothing matches at the start. The staged controller
+  // searches (a spiral of the optical axis), then servos on the planar pose, then on the moments.
+  int blind = 0;
+  for (int roll = -180; roll <= 180; roll += 15) {
+    SyntheticRunOptions o = paper_start(ControllerKind::kStaged);
+    o.start[5] = std::clamp(roll * kDeg, -179.9 * kDeg, 179.9 * kDeg);
+    o.max_iterations = 200;
+    const SyntheticResult r = run_synthetic_servo(o);
+    EXPECT_TRUE(r.converged) << "roll " << roll << ": " << r.failure;
+    EXPECT_LT(r.final_error.max_translation_mm(), 0.1) << roll;
+    EXPECT_LT(r.final_error.max_rotation_deg(), 0.1) << roll;
+    ASSERT_FALSE(r.log.empty());
+    if (r.log.front().diagnostics.phase == "search") ++blind;
+    // Every phase the run went through is one of the three, in order.
+    std::string last = "search";
+    for (const auto& it : r.log) {
+      const std::string& p = it.diagnostics.phase;
+      EXPECT_TRUE(p == "search" || p == "coarse" || p == "fine") << roll << ": " << p << " " << it.diagnostics.status;
+      if (p == "search") {
+        EXPECT_EQ(last, "search") << roll;  // no return to the search once the face was seen
+        EXPECT_EQ(it.twist.value.head<3>().norm(), 0.0);  // the search only turns the camera
+      }
+      last = p;
+    }
+    EXPECT_EQ(r.log.back().diagnostics.phase, "fine") << roll;
+  }
+  EXPECT_GE(blind, 6);  // the sweep really includes blind starts
+}
+
+TEST(StagedController, NeverMovesOnUnverifiedMatches) {
+  const servo::Keypoint ref{10.0, 5.0, 0.1, 2.0};
+  std::vector<servo::Keypoint> reference(20, ref);
+  for (int i = 0; i < 20; ++i) {
+    reference[static_cast<std::size_t>(i)].u = 10.0 * (i % 5) - 20.0;
+    reference[static_cast<std::size_t>(i)].v = 12.0 * (i / 5) - 18.0;
+  }
+  servo::ControllerOptions co;
+  co.kind = ControllerKind::kStaged;
+  servo::Controller c(co, reference, 0.13, 300.0);
+  std::vector<servo::Match> matches;
+  for (int i = 0; i < 20; ++i) matches.push_back({i, i, 0.0F});
+  // Seen once (verified), then the same matches unverified: the controller holds.
+  ASSERT_EQ(c.step(matches, reference, true).diagnostics.phase, "fine");
+  const servo::ControlOutput held = c.step(matches, reference, false);
+  EXPECT_EQ(held.diagnostics.phase, "hold");
+  EXPECT_EQ(held.twist.value, servo::Vector6d::Zero());
+  EXPECT_NE(held.diagnostics.status.find("not verified"), std::string::npos) << held.diagnostics.status;
+  // Too few verified matches: hold too.
+  const std::vector<servo::Match> few(matches.begin(), matches.begin() + 5);
+  EXPECT_EQ(c.step(few, reference, true).twist.value, servo::Vector6d::Zero());
+  // Before anything was seen, unverified matches make it search (turn only), not servo.
+  c.reset();
+  const servo::ControlOutput searching = c.step(matches, reference, false);
+  EXPECT_EQ(searching.diagnostics.phase, "search");
+  EXPECT_EQ(searching.twist.value.head<3>().norm(), 0.0);
+  EXPECT_GT(searching.twist.value.tail<3>().norm(), 0.0);
 }
 
 TEST(FiveDof, AggregatedAlphaBetaConvergesWithoutRoll) {

@@ -14,12 +14,23 @@
 //  - kPoint     : classical IBVS on the matched points (pseudo-inverse of the stacked 2n x 6
 //                 interaction matrix), the depth of each point from its scale, the matrix at the
 //                 current, the desired or the mean of both.
+//  - kStaged    : large-view servoing from anywhere above the object, in three phases:
+//                 search (no verified matches yet: the optical axis sweeps an outward spiral),
+//                 coarse (object-centred position-based servoing from the planar pose of the
+//                 verified matches: the object's centre moves on a straight image line, so it
+//                 stays in view) and fine (the paper's moment controller, StagedOptions::fine,
+//                 below a few mm and degrees). It moves only on matches the geometric check has
+//                 verified; its residual estimate is the planar pose, robust over a short window.
 #pragma once
 
 #include "siftservo/servo/moments.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 #include "siftservo/servo/types.hpp"
 
 #include <array>
+#include <deque>
+#include <memory>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <string>
@@ -27,14 +38,14 @@
 
 namespace siftservo::servo {
 
-enum class ControllerKind { kJacobian, kDecoupled, kWeighted, kPoint };
+enum class ControllerKind { kJacobian, kDecoupled, kWeighted, kPoint, kStaged };
 enum class PointJacobian { kCurrent, kDesired, kMean };
 /// Which interaction matrix the kJacobian controller inverts: the exact derivative of the features
 /// (with one depth for all, from eq 9), or the approximation printed in section IV.
 enum class JacobianModel { kExact, kPaper };
 
 const char* controller_name(ControllerKind kind);
-/// Parses "jacobian", "decoupled", "weighted", "point"; std::nullopt otherwise.
+/// Parses "jacobian", "decoupled", "weighted", "point", "staged"; std::nullopt otherwise.
 std::optional<ControllerKind> parse_controller(const std::string& name);
 
 /// Coarse-to-fine feature budget: few features while the error is large, more near convergence.
@@ -45,6 +56,41 @@ struct FeatureBudget {
   int min_features = 8;
   int max_features = 0;
   double coarse_error = 1.0;  ///< normalised error (see Diagnostics::normalised_error)
+};
+
+/// Acquisition: while nothing verified is in view, the optical axis sweeps an Archimedean spiral
+/// about the start axis (tilt grows by `pitch` per turn, `step` of arc per control step).
+struct SearchOptions {
+  double step = 15.0 * std::numbers::pi / 180.0;      ///< [rad] arc per step
+  double pitch = 30.0 * std::numbers::pi / 180.0;     ///< [rad] tilt added per turn
+  double max_tilt = 80.0 * std::numbers::pi / 180.0;  ///< [rad] the search gives up beyond this
+};
+
+/// The staged (large-view) controller, ControllerKind::kStaged.
+struct StagedOptions {
+  /// The moment controller of the fine phase (kJacobian, kDecoupled or kWeighted).
+  ControllerKind fine = ControllerKind::kJacobian;
+  /// Verified matches needed to move (the geometric check needs 8 to run).
+  int min_matches = 8;
+  /// Share of the pose error removed per step in the coarse phase.
+  double gain = 0.3;
+  /// Coarse phase: the camera-centred law (straight camera path) drives while the object's
+  /// centre is within `visibility_start` of the half image from the centre; the object-centred
+  /// law (straight image path of the object's centre) takes over towards `visibility_full`.
+  double visibility_start = 0.4;
+  double visibility_full = 0.7;
+  /// Image size [px] for the above; 0: 320 x 240.
+  int image_width = 0;
+  int image_height = 0;
+  /// Coarse -> fine below both (m, rad); fine -> coarse above either of the second pair.
+  double fine_translation = 0.003;
+  double fine_rotation = 2.0 * std::numbers::pi / 180.0;
+  double coarse_translation = 0.006;
+  double coarse_rotation = 4.0 * std::numbers::pi / 180.0;
+  /// The residual estimate is the per-axis median of the last `residual_window` pose estimates
+  /// in the fine phase (the matched subset changes from frame to frame).
+  int residual_window = 3;
+  SearchOptions search{};
 };
 
 struct ControllerOptions {
@@ -65,6 +111,7 @@ struct ControllerOptions {
   JacobianModel jacobian_model = JacobianModel::kExact;
   FeatureBudget budget{};
   MomentOptions moments{};
+  StagedOptions staged{};
 };
 
 /// What one step used and found.
@@ -84,7 +131,12 @@ struct Diagnostics {
   Vector6d axis_error = Vector6d::Zero();
   double normalised_error = 0.0;  ///< max over axes of |axis_error| (m and rad mixed: a scalar proxy)
   double point_error_rms = 0.0;   ///< [px] rms of (u - u^, v - v^) over the subset
-  std::string status;             ///< "ok", "hold: ..." when the twist is zero
+  std::string status;             ///< "ok", "hold: ..." when the twist is zero, "search: ..."
+  /// kStaged: "search", "coarse", "fine" or "hold"; empty for the other controllers.
+  std::string phase;
+  /// kStaged: the planar pose of the verified matches was estimated this step.
+  bool pose_valid = false;
+  double pose_rms_px = 0.0;  ///< its reprojection error
 };
 
 struct ControlOutput {
@@ -98,16 +150,31 @@ class Controller {
   /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
   Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
 
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) noexcept;
+  Controller& operator=(Controller&&) noexcept;
+  ~Controller();
+
   /// One control step for the matched subset of the current frame. Never throws for degenerate
   /// input: no or too few matches give zero twist on the axes that cannot be controlled.
-  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current);
+  /// `verified`: the matches passed the matcher's geometric check (MatchReport::geometry_applied);
+  /// the staged controller never moves on unverified matches, the others ignore it.
+  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified = true);
+
+  /// The taught face in the reference camera frame, for the staged controller's planar pose
+  /// (default: fronto-parallel at z_ref).
+  void set_face_plane(const FacePlane& plane) { plane_ = plane; }
 
   [[nodiscard]] const ControllerOptions& options() const { return options_; }
-  void reset() { last_normalised_error_.reset(); }
+  void reset();
 
  private:
   void step_moments(ControlOutput& out) const;
   void step_points(ControlOutput& out) const;
+  void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
+                   ControlOutput& out);
+  void search_step(ControlOutput& out);
   std::vector<Match> apply_budget(std::span<const Match> matches) const;
   void finish(ControlOutput& out) const;
 
@@ -116,6 +183,18 @@ class Controller {
   double z_ref_;
   double lambda_;
   std::optional<double> last_normalised_error_;
+
+  // kStaged state.
+  FacePlane plane_;
+  std::unique_ptr<Controller> fine_;       ///< the fine phase's moment controller
+  bool acquired_ = false;                  ///< verified matches were seen since reset()
+  bool fine_phase_ = false;
+  int search_steps_ = 0;
+  double search_psi_ = 0.0;                ///< spiral azimuth [rad]
+  double search_tilt_ = 0.0;               ///< spiral tilt from the start axis [rad]
+  Eigen::Matrix3d search_R_ = Eigen::Matrix3d::Identity();  ///< commanded orientation w.r.t. the start
+  std::optional<Eigen::Isometry3d> last_pose_;
+  std::deque<Vector6d> residuals_;
 };
 
 }  // namespace siftservo::servo
