@@ -176,8 +176,10 @@ class EpisodeRunner {
     so.X_W_drop = drop_pose(s_, i);
     grasp::Sequencer sequencer(so);
     sequencer.reset(world_->time());
-    servo::Controller controller(controller_options_, taught.model.features.keypoints, taught.model.z_ref,
-                                 intrinsics_.lambda());
+    servo::ControllerOptions co = controller_options_;
+    co.staged.image_width = intrinsics_.width;
+    co.staged.image_height = intrinsics_.height;
+    servo::Controller controller(co, taught.model.features.keypoints, taught.model.z_ref, intrinsics_.lambda());
 
     // Servo: one frame per control period until the sequencer starts the approach.
     int step = 0;
@@ -191,9 +193,13 @@ class EpisodeRunner {
       const cv::Mat frame = render(frame_index_);
       const servo::KeypointSet current = extractor_.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher_.match(taught.model.features, current);
-      const servo::ControlOutput control = controller.step(matched.matches, current.keypoints);
+      const servo::ControlOutput control =
+          controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
       const servo::Diagnostics& d = control.diagnostics;
-      const bool ok = d.used >= s_.control.min_features && std::isfinite(d.normalised_error) &&
+      // The staged controller's search turns the camera with nothing matched yet: a motion, but
+      // no residual to converge on.
+      const bool searching = d.phase == "search";
+      const bool ok = (d.used >= s_.control.min_features || searching) && std::isfinite(d.normalised_error) &&
                       control.twist.value.allFinite();
 
       StepRecord row;
@@ -205,13 +211,17 @@ class EpisodeRunner {
       row.matched = static_cast<int>(matched.matches.size());
       row.used = d.used;
       row.feature_error = d.feature_error;
-      const grasp::ServoResidual residual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
-                                          d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
+      const grasp::ServoResidual residual =
+          searching ? grasp::ServoResidual{1.0, std::numbers::pi}  // far: never within tolerance
+                    : grasp::ServoResidual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
+                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
       row.residual_translation = residual.translation;
       row.residual_rotation = residual.rotation;
       row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
       row.task = task_error(i);
-      row.status = ok ? d.status : "hold: features lost (" + std::to_string(d.used) + " used)";
+      row.status = ok ? (d.status == "ok" && !d.phase.empty() ? "ok: " + d.phase : d.status)
+                      : d.status.rfind("hold", 0) == 0 ? d.status
+                                                       : "hold: features lost (" + std::to_string(d.used) + " used)";
       push(row);
       out.min_features_used = std::min(out.min_features_used, d.used);
       if (options_.frame_sink) emit_frame(frame, row, matched.matches, current, taught);

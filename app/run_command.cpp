@@ -21,7 +21,7 @@ namespace {
 
 constexpr const char* kRunUsage =
     "usage: siftservo run SCENARIO.yaml --out DIR [options]\n"
-    "  --controller NAME   jacobian, decoupled, weighted or point (default: the scenario's)\n"
+    "  --controller NAME   staged, jacobian, decoupled, weighted or point (default: the scenario's)\n"
     "  --frames K          write every K-th frame to DIR/frames and DIR/annotated (0 = none, default 0)\n"
     "  --video             write DIR/episode.mp4 (annotated frames, every state)\n"
     "  --reteach           identify the reference models again even when DIR/models has them\n"
@@ -65,7 +65,7 @@ Arguments parse_arguments(int argc, char** argv, bool run) {
     } else if (run && arg == "--controller") {
       const std::string name = value();
       a.controller = servo::parse_controller(name);
-      if (!a.controller) throw BadInput("--controller: expected jacobian, decoupled, weighted or point, got '" + name + "'");
+      if (!a.controller) throw BadInput("--controller: expected staged, jacobian, decoupled, weighted or point, got '" + name + "'");
     } else if (run && arg == "--frames") {
       const std::string text = value();
       try {

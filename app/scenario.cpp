@@ -5,6 +5,7 @@
 
 #include "siftservo/synth/synthetic_servo.hpp"
 
+#include <numbers>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -77,11 +78,11 @@ std::string without_episode_section(const std::string& text) {
 }
 
 void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOptions& o) {
-  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget"});
+  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged"});
   if (c["kind"]) {
     const std::string kind = r.text(c["kind"], "episode.controller.kind");
     const auto parsed = servo::parse_controller(kind);
-    if (!parsed) r.fail(c["kind"], "episode.controller.kind", "expected jacobian, decoupled, weighted or point, got '" + kind + "'");
+    if (!parsed) r.fail(c["kind"], "episode.controller.kind", "expected staged, jacobian, decoupled, weighted or point, got '" + kind + "'");
     o.kind = *parsed;
   }
   if (c["gains"]) o.gains = r.six(c["gains"], "episode.controller.gains", 0.0, 1.0);
@@ -92,6 +93,24 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
     o.budget.min_features = r.integer_in(b, "episode.controller.budget", "min_features", o.budget.min_features, 1, 100000);
     o.budget.max_features = r.integer_in(b, "episode.controller.budget", "max_features", o.budget.max_features, 0, 100000);
     o.budget.coarse_error = r.number_in(b, "episode.controller.budget", "coarse_error", o.budget.coarse_error, 0.0, 100.0, true);
+  }
+  if (const YAML::Node st = c["staged"]) {
+    const std::string k = "episode.controller.staged";
+    r.only_keys(st, k, {"fine", "gain", "min_matches", "search_step_deg", "search_pitch_deg", "search_max_tilt_deg"});
+    servo::StagedOptions& so = o.staged;
+    if (st["fine"]) {
+      const std::string fine = r.text(st["fine"], k + ".fine");
+      const auto parsed = servo::parse_controller(fine);
+      if (!parsed || *parsed == servo::ControllerKind::kPoint || *parsed == servo::ControllerKind::kStaged)
+        r.fail(st["fine"], k + ".fine", "expected jacobian, decoupled or weighted, got '" + fine + "'");
+      so.fine = *parsed;
+    }
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    so.gain = r.number_in(st, k, "gain", so.gain, 0.0, 1.0, true);
+    so.min_matches = r.integer_in(st, k, "min_matches", so.min_matches, 4, 100000);
+    so.search.step = kDeg * r.number_in(st, k, "search_step_deg", so.search.step / kDeg, 0.0, 45.0, true);
+    so.search.pitch = kDeg * r.number_in(st, k, "search_pitch_deg", so.search.pitch / kDeg, 0.0, 90.0, true);
+    so.search.max_tilt = kDeg * r.number_in(st, k, "search_max_tilt_deg", so.search.max_tilt / kDeg, 0.0, 170.0, true);
   }
 }
 

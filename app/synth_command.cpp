@@ -21,7 +21,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 const char* kHelp =
-    "usage: siftservo synth --controller {jacobian,decoupled,weighted,point} [options]\n"
+    "usage: siftservo synth --controller {staged,jacobian,decoupled,weighted,point} [options]\n"
     "  --noise PX          Gaussian pixel noise on u, v (orientation noise PX/sigma rad, scale noise PX px)\n"
     "  --dropout P         probability that a matched feature is lost in a step (0..1)\n"
     "  --start dx,dy,dz,da,db,dg   start displacement in mm and deg (task frame, dz > 0 = farther);\n"
@@ -175,7 +175,7 @@ int run_synth_command(int argc, char** argv) {
   if (controller_text.empty()) throw std::invalid_argument("--controller is required (see --help)");
   const auto kind = servo::parse_controller(controller_text);
   if (!kind)
-    throw std::invalid_argument("--controller: expected jacobian, decoupled, weighted or point, got '" +
+    throw std::invalid_argument("--controller: expected staged, jacobian, decoupled, weighted or point, got '" +
                                 controller_text + "'");
   options.controller.kind = *kind;
   options.scene.tilt = tilt_deg * kDeg;

@@ -9,7 +9,7 @@ add_library(siftservo_eval STATIC src/rig.cpp src/experiments.cpp src/stats.cpp)
 target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(siftservo_eval PUBLIC servo synth sim grasp siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
 
-find_package(VISP QUIET COMPONENTS visp_core visp_vs visp_visual_features)
+find_package(VISP QUIET COMPONENTS visp_core visp_vs visp_visual_features visp_vision)
 if(VISP_FOUND)
   message(STATUS "eval: ViSP ${VISP_VERSION} found, building the ViSP baseline")
   # ViSP 3.5's headers are not valid C++20: only visp_law.cpp sees them, compiled as C++17.

@@ -20,6 +20,10 @@ domain_starts: 200
 domain_translation_mm: 100
 domain_tilt_deg: 45
 domain_roll_deg: 180
+hemisphere_starts: 100           # 11: starts over the view hemisphere
+hemisphere_max_tilt_deg: 70
+hemisphere_min_distance: 0.7     # times the reference distance
+hemisphere_max_distance: 2.5
 hidden_shares: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 total_occlusion_lengths: [0, 5, 10, 20, 30, 40]
 compute_frames: 30
@@ -33,6 +37,7 @@ quick:
   depth_tilts_deg: [0, 20]
   tilt_sweep_deg: [0, 30, 60]
   domain_starts: 4
+  hemisphere_starts: 4
   hidden_shares: [0.0, 0.5, 0.8]
   total_occlusion_lengths: [0, 20, 40]
   iterations: 90

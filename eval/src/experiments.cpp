@@ -53,6 +53,7 @@ servo::ControllerOptions controller_options(const Params& p, const std::string& 
 
 TwistFunction make_controller(const Rig& rig, const Params& p, const std::string& name) {
   if (name == "visp") return make_visp_controller(rig.model(), p.gain, servo::ControllerOptions{}.saturation);
+  if (name == "visp_pbvs") return make_visp_pbvs_controller(rig.model(), p.gain, servo::ControllerOptions{}.saturation);
   return rig.controller(controller_options(p, name));
 }
 
@@ -179,6 +180,10 @@ Params load_params(const std::filesystem::path& file, bool quick) {
     get("domain_translation_mm", p.domain_translation_mm);
     get("domain_tilt_deg", p.domain_tilt_deg);
     get("domain_roll_deg", p.domain_roll_deg);
+    get("hemisphere_starts", p.hemisphere_starts);
+    get("hemisphere_max_tilt_deg", p.hemisphere_max_tilt_deg);
+    get("hemisphere_min_distance", p.hemisphere_min_distance);
+    get("hemisphere_max_distance", p.hemisphere_max_distance);
     get("hidden_shares", p.hidden_shares);
     get("total_occlusion_lengths", p.total_occlusion_lengths);
     get("compute_frames", p.compute_frames);
@@ -339,7 +344,7 @@ std::string experiment_scale_depth(const RunContext& ctx) {
 std::string experiment_trajectories(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
-  const std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
+  const std::vector<std::string> names{"staged", "jacobian", "decoupled", "weighted", "point"};
   std::vector<EpisodeResult> results(names.size());
   parallel_for(static_cast<int>(names.size()), ctx, p.rig, [&](int i, Rig& rig) {
     EpisodeOptions eo;
@@ -369,7 +374,7 @@ std::string experiment_trajectories(const RunContext& ctx) {
                        it.feature_error(4), it.feature_error(5)});
       task.push_back({it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg, it.task.beta_deg, it.task.gamma_deg});
     }
-    plot::plot_image_error(image, names[c] == "jacobian", "Image-space error, " + names[c] + " controller",
+    plot::plot_image_error(image, names[c] == "jacobian" || names[c] == "staged", "Image-space error, " + names[c] + " controller",
                            ctx.out / ("image_error_" + names[c] + ".png"));
     plot::plot_task_error(task, "Task-space error, " + names[c] + " controller",
                           ctx.out / ("task_error_" + names[c] + ".png"));
@@ -379,7 +384,10 @@ std::string experiment_trajectories(const RunContext& ctx) {
      << "Image-space error: the feature errors e = f - f^ that drive each axis (f_z is f_z_d for the exact "
         "Jacobian controller, f_z_sigma for the others; e_gamma = -Delta f_gamma).\n\n"
      << "![Fig. 7](report/image_error_jacobian.png)\n![Fig. 8](report/task_error_jacobian.png)\n"
-     << "![Fig. 9](report/image_error_decoupled.png)\n![Fig. 10](report/task_error_decoupled.png)\n\n";
+     << "![Fig. 9](report/image_error_decoupled.png)\n![Fig. 10](report/task_error_decoupled.png)\n\n"
+     << "The default, staged controller (position-based from the planar pose, the exact-Jacobian moment controller "
+        "below 3 mm / 2 deg):\n\n![staged, image](report/image_error_staged.png)\n"
+        "![staged, task](report/task_error_staged.png)\n\n";
   return md.str();
 }
 
@@ -452,15 +460,122 @@ void domain_start(const Params& p, int i, double out[6]) {
 
 std::string domain_csv_header() {
   return "start,controller,dx_mm,dy_mm,dz_mm,da_deg,db_deg,dg_deg,success,iterations,iterations_to_tolerance,"
-         "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure";
+         "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure,failure_class,"
+         "start_matched";
+}
+
+// The controllers of the domain and hemisphere parts, in table order, restricted to ctx.controllers.
+std::vector<std::string> sweep_controllers(const RunContext& ctx) {
+  std::vector<std::string> all{"staged", "jacobian", "decoupled", "weighted", "point"};
+  if (visp_available()) {
+    all.push_back("visp");
+    all.push_back("visp_pbvs");
+  }
+  if (ctx.controllers.empty()) return all;
+  std::vector<std::string> chosen;
+  for (const auto& n : all)
+    if (std::find(ctx.controllers.begin(), ctx.controllers.end(), n) != ctx.controllers.end()) chosen.push_back(n);
+  return chosen;
+}
+
+// One CSV row of a sweep run (the domain's columns).
+void write_sweep_row(std::ostream& csv, int start, const std::string& controller, const double pose[6],
+                     const EpisodeResult& r) {
+  const auto& e = r.final_error;
+  csv << start << ',' << controller;
+  for (int k = 0; k < 3; ++k) csv << ',' << 1000.0 * pose[k];
+  for (int k = 3; k < 6; ++k) csv << ',' << pose[k] / kDeg;
+  csv << ',' << r.success << ',' << r.iterations << ',' << r.iterations_to_tolerance << ',' << e.x_mm << ',' << e.y_mm << ','
+      << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ',' << r.path_length_mm << ','
+      << r.straight_line_mm << ',' << r.min_matched << ",\"" << r.failure << "\"," << r.failure_class << ','
+      << r.start_matched << "\n";
+}
+
+struct SweepRow {
+  std::string controller;
+  bool success = false;
+  int iterations = 0;  // to tolerance
+  double max_mm = 0, max_deg = 0, path = 0, straight = 0;
+  int start = 0;
+  std::string failure_class;
+  int start_matched = -1;  // -1: not recorded (files of an older run)
+};
+
+SweepRow parse_sweep_row(const std::string& line, bool& ok) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string c;
+  while (std::getline(ss, c, ',')) cells.push_back(c);
+  SweepRow r;
+  ok = cells.size() >= 21;
+  if (!ok) return r;
+  r.start = std::stoi(cells[0]);
+  r.controller = cells[1];
+  r.success = cells[8] == "1";
+  r.iterations = std::stoi(cells[10]);
+  r.max_mm = std::max({std::abs(std::stod(cells[11])), std::abs(std::stod(cells[12])), std::abs(std::stod(cells[13]))});
+  r.max_deg = std::max({std::abs(std::stod(cells[14])), std::abs(std::stod(cells[15])), std::abs(std::stod(cells[16]))});
+  r.path = std::stod(cells[17]);
+  r.straight = std::stod(cells[18]);
+  if (cells.size() >= 23) {
+    r.failure_class = cells[21];
+    r.start_matched = std::stoi(cells[22]);
+  }
+  return r;
+}
+
+// The summary table of a sweep: success, iterations, final error, path, the share of blind starts
+// and the failures by class, per controller.
+std::string sweep_table(const std::vector<SweepRow>& rows) {
+  std::ostringstream md;
+  md << "| controller | runs | success rate | in view at the start | blind starts | iterations median | iterations p90 | "
+        "final error median [mm / deg] | path / straight median | failures: lost from view / too few features / "
+        "not found / stall / timeout / diverged |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  const std::vector<std::string> order{"staged", "jacobian", "decoupled", "weighted", "point", "visp", "visp_pbvs"};
+  const std::vector<std::string> classes{"lost from view", "too few features", "not found", "stall", "timeout", "diverged"};
+  for (const auto& name : order) {
+    std::vector<double> it, mm, deg, ratio;
+    int n = 0, ok = 0, blind = 0, blind_ok = 0, seen = 0, seen_ok = 0;
+    std::map<std::string, int> failures;
+    for (const SweepRow& r : rows) {
+      if (r.controller != name) continue;
+      ++n;
+      if (r.start_matched == 0) {
+        ++blind;
+        blind_ok += r.success ? 1 : 0;
+      } else if (r.start_matched > 0) {
+        ++seen;
+        seen_ok += r.success ? 1 : 0;
+      }
+      if (!r.success) {
+        ++failures[r.failure_class];
+        continue;
+      }
+      ++ok;
+      it.push_back(r.iterations);
+      mm.push_back(r.max_mm);
+      deg.push_back(r.max_deg);
+      if (r.straight > 0) ratio.push_back(r.path / r.straight);
+    }
+    if (n == 0) continue;
+    auto share = [](int a, int b) { return b > 0 ? std::to_string(a) + " / " + std::to_string(b) : std::string("-"); };
+    const std::string label = name == "visp"        ? " (ViSP " + visp_version() + " vpServo + vpFeaturePoint)"
+                              : name == "visp_pbvs" ? " (ViSP " + visp_version() + " vpServo + vpFeatureTranslation, vpFeatureThetaU from vpHomography)"
+                                                    : std::string();
+    md << "| " << name << label << " | " << n << " | " << fmt("%.1f", 100.0 * ok / n) << " % | " << share(seen_ok, seen) << " | " << share(blind_ok, blind) << " | "
+       << fmt("%.0f", percentile(it, 50)) << " | " << fmt("%.0f", percentile(it, 90)) << " | " << fmt("%.2f", percentile(mm, 50))
+       << " / " << fmt("%.2f", percentile(deg, 50)) << " | " << fmt("%.2f", percentile(ratio, 50)) << " | ";
+    for (std::size_t k = 0; k < classes.size(); ++k) md << (k ? " / " : "") << failures[classes[k]];
+    md << " |\n";
+  }
+  return md.str();
 }
 
 }  // namespace
 
 std::string experiment_domain(const RunContext& ctx) {
   const Params& p = ctx.params;
-  std::vector<std::string> names{"jacobian", "decoupled", "weighted", "point"};
-  if (visp_available()) names.push_back("visp");
+  const std::vector<std::string> names = sweep_controllers(ctx);
   // This shard's starts, every controller on each.
   std::vector<int> starts;
   for (int i = 0; i < p.domain_starts; ++i)
@@ -481,30 +596,14 @@ std::string experiment_domain(const RunContext& ctx) {
   const std::string file = ctx.shards > 1 ? "domain-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv"
                                           : "domain-shard-0-of-1.csv";
   auto csv = open_csv(ctx.out / file, domain_csv_header());
-  for (const DomainRow& row : rows) {
-    const auto& r = row.result;
-    const auto& e = r.final_error;
-    csv << row.start << ',' << row.controller;
-    for (int k = 0; k < 3; ++k) csv << ',' << 1000.0 * row.start_pose[k];
-    for (int k = 3; k < 6; ++k) csv << ',' << row.start_pose[k] / kDeg;
-    csv << ',' << r.success << ',' << r.iterations << ',' << r.iterations_to_tolerance << ',' << e.x_mm << ',' << e.y_mm << ','
-        << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ',' << r.path_length_mm << ','
-        << r.straight_line_mm << ',' << r.min_matched << ",\"" << r.failure << "\"\n";
-  }
+  for (const DomainRow& row : rows) write_sweep_row(csv, row.start, row.controller, row.start_pose, row.result);
   csv.close();
   return ctx.shards > 1 ? std::string() : merge_domain(ctx, 1);
 }
 
 std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
   // The shard files in the folder, by split: domain-shard-I-of-N.csv.
-  struct Row {
-    std::string controller;
-    bool success;
-    int iterations;
-    double max_mm, max_deg, path, straight;
-    int start;
-  };
-  std::vector<Row> rows;
+  std::vector<SweepRow> rows;
   std::map<int, std::map<int, std::string>> splits;  // N -> I -> file
   for (const auto& entry : std::filesystem::directory_iterator(ctx.out)) {
     const std::string name = entry.path().filename().string();
@@ -540,58 +639,129 @@ std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
     std::string line;
     std::getline(in, line);
     while (std::getline(in, line)) {
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      std::string c;
-      while (std::getline(ss, c, ',')) cells.push_back(c);
-      if (cells.size() < 21) continue;
-      Row r;
-      r.start = std::stoi(cells[0]);
-      r.controller = cells[1];
-      r.success = cells[8] == "1";
-      r.iterations = std::stoi(cells[10]);
-      r.max_mm = std::max({std::abs(std::stod(cells[11])), std::abs(std::stod(cells[12])), std::abs(std::stod(cells[13]))});
-      r.max_deg = std::max({std::abs(std::stod(cells[14])), std::abs(std::stod(cells[15])), std::abs(std::stod(cells[16]))});
-      r.path = std::stod(cells[17]);
-      r.straight = std::stod(cells[18]);
-      rows.push_back(r);
+      bool ok = false;
+      const SweepRow r = parse_sweep_row(line, ok);
+      if (ok) rows.push_back(r);
     }
   }
   std::set<int> start_ids;
-  for (const Row& r : rows) start_ids.insert(r.start);
+  for (const SweepRow& r : rows) start_ids.insert(r.start);
   std::ostringstream md;
   md << "## 6. Convergence domain, and 8. the ViSP baseline\n\n" << start_ids.size()
      << " seeded random starts (translation up to +-" << ctx.params.domain_translation_mm
      << " mm per axis, dz >= -60 mm; tilts up to +-" << ctx.params.domain_tilt_deg << " deg about x and y; roll up to +-"
      << ctx.params.domain_roll_deg << " deg), the same starts for every controller; success: final task error within "
      << "1 mm and 0.5 deg. Iterations: to 1 mm / 0.5 deg, over the successful runs. Path: camera path length over the "
-        "straight line, successful runs.\n\n"
-     << "| controller | runs | success rate | iterations median | iterations p90 | final error median [mm / deg] | "
-        "path / straight median |\n|---|---|---|---|---|---|---|\n";
-  const std::vector<std::string> order{"jacobian", "decoupled", "weighted", "point", "visp"};
-  for (const auto& name : order) {
-    std::vector<double> it, mm, deg, ratio;
-    int n = 0, ok = 0;
-    for (const Row& r : rows) {
-      if (r.controller != name) continue;
-      ++n;
-      if (!r.success) continue;
-      ++ok;
-      it.push_back(r.iterations);
-      mm.push_back(r.max_mm);
-      deg.push_back(r.max_deg);
-      if (r.straight > 0) ratio.push_back(r.path / r.straight);
-    }
-    if (n == 0) {
-      if (name == "visp") md << "| visp | - | not built: ViSP was not found at configure time | | | | |\n";
-      continue;
-    }
-    md << "| " << name << (name == "visp" ? " (ViSP " + visp_version() + " vpServo + vpFeaturePoint)" : std::string()) << " | " << n
-       << " | " << fmt("%.1f", 100.0 * ok / n) << " % | " << fmt("%.0f", percentile(it, 50)) << " | "
-       << fmt("%.0f", percentile(it, 90)) << " | " << fmt("%.2f", percentile(mm, 50)) << " / " << fmt("%.2f", percentile(deg, 50))
-       << " | " << fmt("%.2f", percentile(ratio, 50)) << " |\n";
-  }
+        "straight line, successful runs. In view / blind: successes over the starts with verified matches in the first "
+        "frame, and over those without (the face out of view: acquiring it is part of the task). `staged` is the "
+        "default controller: search, position-based coarse phase, the moment controller fine.\n\n"
+     << sweep_table(rows);
   md << "\n";
+  return md.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+struct HemisphereStart {
+  double tilt = 0.0, azimuth = 0.0, roll = 0.0, distance = 0.0;  // rad, rad, rad, times z_ref
+  Eigen::Vector2d aim = Eigen::Vector2d::Zero();                 // share of the face size
+};
+
+HemisphereStart hemisphere_start(const Params& p, int i) {
+  std::mt19937_64 rng(p.seed * 104729ULL + 17ULL + static_cast<std::uint64_t>(i));
+  auto u = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0));
+  };
+  HemisphereStart h;
+  // Uniform over the spherical cap (equal area), any azimuth and roll.
+  h.tilt = std::acos(u(std::cos(p.hemisphere_max_tilt_deg * kDeg), 1.0));
+  h.azimuth = u(-std::numbers::pi, std::numbers::pi);
+  h.roll = u(-std::numbers::pi, std::numbers::pi);
+  h.distance = u(p.hemisphere_min_distance, p.hemisphere_max_distance);
+  h.aim = Eigen::Vector2d(u(-0.25, 0.25), u(-0.25, 0.25));
+  return h;
+}
+
+// The start camera relative to the reference camera: at `distance` z_ref from the face centre,
+// its position `tilt` off the face normal towards `azimuth`, looking at a point of the face
+// (aim, as a share of its size) and turned by `roll` about its optical axis.
+Eigen::Isometry3d hemisphere_pose(const Rig& rig, const HemisphereStart& h) {
+  const double d = h.distance * rig.model().z_ref;
+  const Eigen::Vector3d p(d * std::sin(h.tilt) * std::cos(h.azimuth), d * std::sin(h.tilt) * std::sin(h.azimuth),
+                          d * std::cos(h.tilt));
+  const Eigen::Vector3d aim(h.aim.x() * rig.face_size().x(), h.aim.y() * rig.face_size().y(), 0.0);
+  const Eigen::Vector3d z = (aim - p).normalized();
+  // x: the face's x axis made perpendicular to z (the reference camera's x is the face's x).
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z) * z;
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(z) * z;
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
+  X_FC.linear() = R * servo::rotation_z(h.roll);
+  X_FC.translation() = p;
+  return rig.X_RF() * X_FC;
+}
+
+}  // namespace
+
+std::string experiment_hemisphere(const RunContext& ctx) {
+  const Params& p = ctx.params;
+  const std::vector<std::string> names = sweep_controllers(ctx);
+  const int nc = static_cast<int>(names.size());
+  const int n = p.hemisphere_starts;
+  std::vector<EpisodeResult> results(static_cast<std::size_t>(n * nc));
+  std::vector<HemisphereStart> starts(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) starts[static_cast<std::size_t>(i)] = hemisphere_start(p, i);
+  parallel_for(n * nc, ctx, p.rig, [&](int k, Rig& rig) {
+    EpisodeOptions eo;
+    eo.start_pose = hemisphere_pose(rig, starts[static_cast<std::size_t>(k / nc)]);
+    eo.max_iterations = p.iterations;
+    eo.keep_log = false;
+    results[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
+  });
+  auto csv = open_csv(ctx.out / "hemisphere.csv", domain_csv_header() + ",tilt_deg,azimuth_deg,roll_deg,distance");
+  std::vector<SweepRow> rows;
+  for (int k = 0; k < n * nc; ++k) {
+    const HemisphereStart& h = starts[static_cast<std::size_t>(k / nc)];
+    const EpisodeResult& r = results[static_cast<std::size_t>(k)];
+    const double pose[6] = {0, 0, 0, 0, 0, 0};
+    std::ostringstream line;
+    write_sweep_row(line, k / nc, names[static_cast<std::size_t>(k % nc)], pose, r);
+    std::string text = line.str();
+    text.pop_back();  // the newline
+    csv << text << ',' << h.tilt / kDeg << ',' << h.azimuth / kDeg << ',' << h.roll / kDeg << ',' << h.distance << '\n';
+    bool ok = false;
+    rows.push_back(parse_sweep_row(text, ok));
+  }
+  csv.close();
+  std::ostringstream md;
+  md << "## 11. The view hemisphere\n\n" << n << " seeded starts spread over the view hemisphere of the face: the camera "
+     << "at " << p.hemisphere_min_distance << " to " << p.hemisphere_max_distance << " times the reference distance from "
+     << "the face centre, its position up to " << p.hemisphere_max_tilt_deg << " deg off the face normal (uniform over the "
+     << "cap's area) at any azimuth, looking at a point of the face's central half, any roll. Success: final task error "
+     << "within 1 mm and 0.5 deg. Columns as in part 6.\n\n"
+     << sweep_table(rows) << "\nSuccess by the start's tilt off the face normal:\n\n| controller |";
+  const std::vector<double> bands{0.0, 20.0, 40.0, 55.0, 70.0001};
+  for (std::size_t b = 0; b + 1 < bands.size(); ++b) md << " " << fmt("%.0f", bands[b]) << "-" << fmt("%.0f", bands[b + 1]) << " deg |";
+  md << "\n|---|" << separators(bands.size() - 1);
+  for (int c = 0; c < nc; ++c) {
+    md << "\n| " << names[static_cast<std::size_t>(c)] << " |";
+    for (std::size_t b = 0; b + 1 < bands.size(); ++b) {
+      int all = 0, ok = 0;
+      for (int i = 0; i < n; ++i) {
+        const double t = starts[static_cast<std::size_t>(i)].tilt / kDeg;
+        if (t < bands[b] || t >= bands[b + 1]) continue;
+        ++all;
+        ok += results[static_cast<std::size_t>(i * nc + c)].success ? 1 : 0;
+      }
+      md << " " << ok << " / " << all << " |";
+    }
+  }
+  md << "\n\n";
   return md.str();
 }
 

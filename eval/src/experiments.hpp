@@ -25,6 +25,11 @@ struct Params {
   double domain_translation_mm = 100.0;
   double domain_tilt_deg = 45.0;
   double domain_roll_deg = 180.0;
+  /// Hemisphere part: starts over the view hemisphere of the face.
+  int hemisphere_starts = 100;
+  double hemisphere_max_tilt_deg = 70.0;      ///< optical axis from the face normal
+  double hemisphere_min_distance = 0.7;       ///< times the reference distance
+  double hemisphere_max_distance = 2.5;
   std::vector<double> hidden_shares{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
   std::vector<int> total_occlusion_lengths{0, 5, 10, 20, 30, 40};
   int compute_frames = 30;
@@ -43,6 +48,8 @@ struct RunContext {
   int shard = 0;
   int shards = 1;
   bool progress = true;
+  /// Controllers of the domain and hemisphere parts (empty: all of them).
+  std::vector<std::string> controllers;
 };
 
 std::string experiment_gamma(const RunContext& ctx);        // 1 + 2: Fig. 3 and Table I
@@ -52,6 +59,9 @@ std::string experiment_tilt(const RunContext& ctx);         // 5: tilted referen
 /// 6 + 8: convergence domain of every controller and the ViSP baseline. With shards, runs only the
 /// starts of this shard and writes domain-shard-I-of-N.csv; merge_domain() summarises all shards.
 std::string experiment_domain(const RunContext& ctx);
+/// 11: starts over the view hemisphere (tilt of the optical axis from the face normal, any
+/// azimuth and roll, distance a multiple of the reference's), the face at least partly in view.
+std::string experiment_hemisphere(const RunContext& ctx);
 /// Summarises the domain-shard-I-of-N.csv files in ctx.out for one split N: `split` when given
 /// (an unsharded run reads only its own 0-of-1 file), otherwise the only split present. Throws
 /// std::runtime_error naming the files when splits are mixed (stale files of an earlier run) or a

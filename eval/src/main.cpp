@@ -4,6 +4,7 @@
 //   siftservo-eval --shard I/N [--jobs N] ...     one shard of the convergence-domain sweep
 //   siftservo-eval merge [--out DIR] [--report FILE]   summarise the shards and write the report
 #include "experiments.hpp"
+#include "siftservo/servo/controller.hpp"
 #include "visp_baseline.hpp"
 
 #include "siftservo/sim/renderer.hpp"
@@ -25,11 +26,12 @@ const char* kHelp =
     "       siftservo-eval --shard I/N [--jobs N] [--quick] [--out DIR]\n"
     "       siftservo-eval merge [--out DIR] [--report FILE]\n"
     "experiments (--only, comma-separated): gamma, scale_depth, trajectories, tilt, domain, occlusion, compute,\n"
-    "  matching\n"
+    "  matching, hemisphere\n"
+    "--controllers LIST: the controllers of the domain and hemisphere parts (default: all)\n"
     "defaults: --params eval/params.yaml, --out docs/report, --report docs/report.md, --jobs 1\n";
 
 const std::vector<std::string> kOrder{"gamma",  "scale_depth", "trajectories", "tilt",
-                                      "domain", "occlusion",   "compute",      "matching"};
+                                      "domain", "occlusion",   "compute",      "matching", "hemisphere"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -126,6 +128,14 @@ int main(int argc, char** argv) {
         for (const auto& o : only)
           if (std::find(kOrder.begin(), kOrder.end(), o) == kOrder.end())
             throw std::invalid_argument("--only: unknown experiment '" + o + "'");
+      } else if (a == "--controllers") {
+        std::stringstream ss(next());
+        for (std::string item; std::getline(ss, item, ',');) {
+          if (item != "visp" && item != "visp_pbvs" && !siftservo::servo::parse_controller(item))
+            throw std::invalid_argument("--controllers: unknown controller '" + item +
+                                        "' (staged, jacobian, decoupled, weighted, point, visp, visp_pbvs)");
+          ctx.controllers.push_back(item);
+        }
       } else if (a == "--params") {
         params_file = next();
       } else if (a == "--out") {
@@ -153,7 +163,7 @@ int main(int argc, char** argv) {
     }
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{
         {"gamma", experiment_gamma},   {"scale_depth", experiment_scale_depth}, {"trajectories", experiment_trajectories},
-        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"occlusion", experiment_occlusion},
+        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere},           {"occlusion", experiment_occlusion},
         {"compute", experiment_compute},   {"matching", experiment_matching}};
     for (const std::string& name : kOrder) {
       if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;

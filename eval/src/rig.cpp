@@ -3,6 +3,7 @@
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/view_selection.hpp"
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/scene_file.hpp"
 
@@ -57,6 +58,31 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
     views.push_back({render(X_RV, {}, static_cast<std::uint64_t>(k + 1)), X_RV});
   }
   model_ = servo::identify_features(reference, intrinsics_, options_.z_ref, views, extractor_);
+  // The face (its outward normal +z of the face frame) in the reference camera frame.
+  const Eigen::Vector3d n_R = X_FR.linear().transpose() * Eigen::Vector3d(0.0, 0.0, -1.0);
+  model_.plane = servo::FacePlane{n_R, n_R.dot(X_FR.inverse().translation())};
+
+  // Additional reference views around the face, each identified with verification views around it.
+  if (!options_.reference_view_tilts_deg.empty() && !model_.features.keypoints.empty()) {
+    std::vector<double> tilts;
+    for (double t : options_.reference_view_tilts_deg) tilts.push_back(t * kDeg);
+    const auto poses = servo::reference_view_poses(model_.face_plane(), tilts, options_.reference_view_azimuths,
+                                                   options_.reference_view_distance);
+    std::uint64_t frame = 500;
+    for (const Eigen::Isometry3d& X_RV : poses) {
+      std::vector<servo::VerificationImage> around;
+      for (int k = 0; k < options_.reference_view_verification; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / options_.reference_view_verification;
+        const Eigen::Isometry3d X_VW = synth::pose_from_task(0.02 * std::cos(a), 0.02 * std::sin(a), 0.015 * std::sin(2 * a),
+                                                             -8.0 * kDeg * std::sin(a), 8.0 * kDeg * std::cos(a),
+                                                             15.0 * kDeg * std::sin(3 * a));
+        around.push_back({render(X_RV * X_VW, {}, ++frame), X_VW});
+      }
+      servo::ReferenceView view =
+          servo::identify_reference_view(render(X_RV, {}, ++frame), X_RV, around, model_, extractor_);
+      if (view.features.size() >= 8) model_.views.push_back(std::move(view));
+    }
+  }
 }
 
 cv::Mat Rig::render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, std::uint64_t frame) {
@@ -88,15 +114,32 @@ servo::MatchResult Rig::match(const servo::KeypointSet& current, const servo::Ma
 }
 
 TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
-  auto c = std::make_shared<servo::Controller>(options, model_.features.keypoints, model_.z_ref, intrinsics_.lambda());
-  return [c](const std::vector<servo::Match>& matches, const servo::KeypointSet& current) {
-    return c->step(matches, current.keypoints);
+  servo::ControllerOptions o = options;
+  o.staged.image_width = intrinsics_.width;
+  o.staged.image_height = intrinsics_.height;
+  auto c = std::make_shared<servo::Controller>(o, model_.features.keypoints, model_.z_ref, intrinsics_.lambda());
+  c->set_face_plane(model_.face_plane());
+  if (o.kind != servo::ControllerKind::kStaged || model_.views.empty()) {
+    return [c](const servo::MatchResult& matched, const servo::KeypointSet& current) {
+      return c->step(matched.matches, current.keypoints, matched.report.geometry_applied);
+    };
+  }
+  // The staged controller with the additional reference views: a view selector per episode.
+  std::vector<servo::ControllerView> views;
+  for (const auto& v : model_.views) views.push_back({v.features.keypoints, v.X_RV});
+  c->set_views(std::move(views));
+  auto selector = std::make_shared<servo::ViewSelector>(model_, matcher_.options());
+  return [c, selector](const servo::MatchResult& matched, const servo::KeypointSet& current) {
+    const servo::ViewMatch vm = selector->select(current, matched);
+    return c->step(vm.result.matches, current.keypoints, vm.result.report.geometry_applied, vm.view);
   };
 }
 
 EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   EpisodeResult r;
-  Eigen::Isometry3d X_RC = synth::pose_from_task(o.start[0], o.start[1], o.start[2], o.start[3], o.start[4], o.start[5]);
+  Eigen::Isometry3d X_RC = o.start_pose ? *o.start_pose
+                                        : synth::pose_from_task(o.start[0], o.start[1], o.start[2], o.start[3], o.start[4], o.start[5]);
+  bool seen = false;  // verified matches at some point
   r.straight_line_mm = 1000.0 * X_RC.translation().norm();
   r.min_matched = static_cast<int>(model_.features.size());
   int lost = 0;
@@ -109,7 +152,7 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     // Look: render, SIFT, match; then control.
     const servo::KeypointSet current = extract(render(X_RC, occ, static_cast<std::uint64_t>(k + 100)));
     const servo::MatchResult matched = o.matcher ? match(current, *o.matcher) : match(current);
-    const servo::ControlOutput out = control(matched.matches, current);
+    const servo::ControlOutput out = control(matched, current);
     IterationLog it;
     it.iteration = k;
     it.task = synth::task_error(X_RC);
@@ -119,6 +162,9 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     it.matched = static_cast<int>(matched.matches.size());
     it.used = out.diagnostics.used;
     r.min_matched = std::min(r.min_matched, it.matched);
+    const int verified = matched.report.geometry_applied ? it.matched : 0;
+    if (k == 0) r.start_matched = verified;
+    seen = seen || verified > 0;
     if (r.iterations_to_tolerance < 0 && it.task.max_translation_mm() <= o.tolerance_mm &&
         it.task.max_rotation_deg() <= o.tolerance_deg)
       r.iterations_to_tolerance = k;
@@ -127,10 +173,13 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
 
     // Lost features, or too few for the controller (it holds still and says so): wait with the
     // camera still, fail after the timeout. A hold is never taken for convergence.
-    const bool holding = out.diagnostics.used == 0 || out.diagnostics.status.rfind("hold", 0) == 0;
+    // A search (the staged controller turning the camera to find the object) is not a hold.
+    const bool searching = out.diagnostics.phase == "search";
+    const bool holding = (out.diagnostics.used == 0 && !searching) || out.diagnostics.status.rfind("hold", 0) == 0;
     lost = holding ? lost + 1 : 0;
     if (lost > o.lost_timeout) {
       r.failure = "features lost (or too few to control) for more than " + std::to_string(o.lost_timeout) + " iterations";
+      r.failure_class = !seen ? "not found" : it.matched == 0 ? "lost from view" : "too few features";
       break;
     }
     // Move: the ideal arm integrates the twist for one control period.
@@ -144,13 +193,17 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     if (still >= 5) break;
     if (X_RC.translation().norm() > 1.0) {
       r.failure = "camera diverged (more than 1 m from the reference)";
+      r.failure_class = "diverged";
       break;
     }
   }
   r.final_error = synth::task_error(X_RC);
   r.success = r.failure.empty() && r.final_error.max_translation_mm() <= o.tolerance_mm &&
               r.final_error.max_rotation_deg() <= o.tolerance_deg;
-  if (r.failure.empty() && !r.success) r.failure = "final task error above tolerance";
+  if (r.failure.empty() && !r.success) {
+    r.failure = "final task error above tolerance";
+    r.failure_class = still >= 5 ? "stall" : "timeout";
+  }
   return r;
 }
 

@@ -29,6 +29,14 @@ struct RigOptions {
   double tilt = 0.0;           ///< [rad] tilt of the face to the reference image plane
   double noise_sigma = 1.0;    ///< grey levels of Gaussian pixel noise per frame
   int verification_views = 8;
+  /// Additional reference views (large-view servoing): rings at these tilts off the face normal
+  /// [deg], `reference_view_azimuths` views each, at `reference_view_distance` times z_ref from
+  /// the face centre, each identified with `reference_view_verification` verification views.
+  /// Empty tilts: the reference view only.
+  std::vector<double> reference_view_tilts_deg{30.0, 50.0, 65.0};
+  int reference_view_azimuths = 6;
+  double reference_view_distance = 1.3;
+  int reference_view_verification = 4;
   std::uint64_t seed = 1;
 };
 
@@ -40,7 +48,8 @@ struct Occlusion {
 };
 
 /// A twist source: a servo controller or an external baseline (ViSP).
-using TwistFunction = std::function<servo::ControlOutput(const std::vector<servo::Match>&,
+/// It sees the matcher's whole result (the matches and whether its geometric check verified them).
+using TwistFunction = std::function<servo::ControlOutput(const servo::MatchResult& matched,
                                                          const servo::KeypointSet& current)>;
 
 struct EpisodeOptions {
@@ -53,6 +62,8 @@ struct EpisodeOptions {
   double tolerance_mm = 1.0;      ///< success: final task error within these
   double tolerance_deg = 0.5;
   bool keep_log = true;
+  /// Start pose of the camera relative to the reference camera; unset: `start` (task frame).
+  std::optional<Eigen::Isometry3d> start_pose;
   /// Matching for this episode; unset: the rig's (the library's defaults).
   std::optional<servo::MatcherOptions> matcher;
 };
@@ -75,7 +86,13 @@ struct EpisodeResult {
   double path_length_mm = 0.0;
   double straight_line_mm = 0.0;
   int min_matched = 0;
+  int start_matched = 0;  ///< verified matches in the first frame (0: a blind start)
   std::string failure;
+  /// Why it failed, one of: "lost from view" (the object left the image after it was seen),
+  /// "too few features" (holding with some but too few), "not found" (never seen: a blind start
+  /// whose search failed), "stall" (it stopped away from the reference), "timeout" (still moving
+  /// at the last iteration), "diverged"; empty on success.
+  std::string failure_class;
   std::vector<IterationLog> log;
 };
 
@@ -90,6 +107,10 @@ class Rig {
   [[nodiscard]] const servo::Intrinsics& intrinsics() const { return intrinsics_; }
   /// Reference camera in world.
   [[nodiscard]] const Eigen::Isometry3d& X_WR() const { return X_WR_; }
+  /// The face frame (origin at the face centre, z along its outward normal) in the reference camera.
+  [[nodiscard]] Eigen::Isometry3d X_RF() const { return X_WR_.inverse() * X_W_face_; }
+  /// The face's extent along its x and y axes [m].
+  [[nodiscard]] const Eigen::Vector2d& face_size() const { return face_size_; }
 
   /// Renders the camera at X_RC (relative to the reference camera).
   cv::Mat render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, std::uint64_t frame);

@@ -10,5 +10,8 @@ std::string visp_version() { return "not found"; }
 TwistFunction make_visp_controller(const servo::ReferenceModel&, double, const servo::Vector6d&) {
   throw std::runtime_error("the ViSP baseline was not built: ViSP (libvisp-dev) was not found at configure time");
 }
+TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel&, double, const servo::Vector6d&) {
+  throw std::runtime_error("the ViSP baseline was not built: ViSP (libvisp-dev) was not found at configure time");
+}
 
 }  // namespace siftservo::eval

@@ -71,6 +71,7 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
           so.coarse_rotation >= so.fine_rotation))
       throw std::invalid_argument("Controller: staged thresholds must be > 0 with coarse >= fine");
     if (so.residual_window < 1) throw std::invalid_argument("Controller: staged residual_window must be >= 1");
+    if (so.research_after < 0) throw std::invalid_argument("Controller: staged research_after must be >= 0");
     if (!(so.visibility_start >= 0.0 && so.visibility_full > so.visibility_start))
       throw std::invalid_argument("Controller: staged visibility_full must exceed visibility_start >= 0");
     if (so.image_width < 0 || so.image_height < 0)
@@ -93,6 +94,8 @@ void Controller::reset() {
   if (fine_) fine_->reset();
   acquired_ = false;
   fine_phase_ = false;
+  reached_fine_ = false;
+  held_steps_ = 0;
   search_steps_ = 0;
   search_psi_ = 0.0;
   search_tilt_ = 0.0;
@@ -116,10 +119,16 @@ std::vector<Match> Controller::apply_budget(std::span<const Match> matches) cons
   return subset;
 }
 
-ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified) {
+ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
+                               int view) {
   ControlOutput out;
   if (options_.kind == ControllerKind::kStaged) {
-    step_staged(matches, current, verified, out);
+    if (view < 0 || static_cast<std::size_t>(view) > views_.size()) {
+      out.diagnostics.status = "hold: no reference view " + std::to_string(view);
+      out.diagnostics.phase = "hold";
+      return out;
+    }
+    step_staged(matches, current, verified, view, out);
     return out;
   }
   // The matched subset (after the budget) and its moments, common to every controller.
@@ -369,16 +378,29 @@ void Controller::search_step(ControlOutput& out) {
 }
 
 void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
-                             ControlOutput& out) {
+                             int view, ControlOutput& out) {
   Diagnostics& d = out.diagnostics;
+  d.view = view;
+  // The features the matches refer to, and the face plane in that view's camera frame.
+  const std::vector<Keypoint>& ref = view == 0 ? reference_ : views_[static_cast<std::size_t>(view - 1)].keypoints;
+  const Eigen::Isometry3d X_RV =
+      view == 0 ? Eigen::Isometry3d::Identity() : views_[static_cast<std::size_t>(view - 1)].X_RV;
+  const FacePlane plane_V{X_RV.linear().transpose() * plane_.normal, plane_.distance - plane_.normal.dot(X_RV.translation())};
   const StagedOptions& so = options_.staged;
   d.matched = static_cast<int>(matches.size());
   const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
   if (!enough) {
     // Never move on unverified matches: search while the object has not been seen, hold after.
-    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
     d.used = 0;
     d.invalid = out.moments.invalid;
+    if (acquired_ && !reached_fine_ && ++held_steps_ > so.research_after) {
+      // Glimpsed, never servoed close, lost again: a new search from the current view.
+      acquired_ = false;
+      search_steps_ = 0;
+      search_R_.setIdentity();
+      last_pose_.reset();
+    }
     if (!acquired_) {
       search_step(out);
       if (d.phase == "search") {
@@ -398,6 +420,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     return;
   }
   acquired_ = true;
+  held_steps_ = 0;
 
   // Planar pose of the verified matches: reference features back-projected on the taught face.
   std::vector<Eigen::Vector3d> points;
@@ -405,20 +428,27 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   points.reserve(matches.size());
   image.reserve(matches.size());
   for (const Match& m : matches) {
-    if (m.reference < 0 || m.current < 0 || static_cast<std::size_t>(m.reference) >= reference_.size() ||
+    if (m.reference < 0 || m.current < 0 || static_cast<std::size_t>(m.reference) >= ref.size() ||
         static_cast<std::size_t>(m.current) >= current.size())
       continue;
-    const Keypoint& r = reference_[static_cast<std::size_t>(m.reference)];
+    const Keypoint& r = ref[static_cast<std::size_t>(m.reference)];
     const Keypoint& c = current[static_cast<std::size_t>(m.current)];
     if (!std::isfinite(c.u) || !std::isfinite(c.v) || !std::isfinite(r.u) || !std::isfinite(r.v)) continue;
-    points.push_back(plane_.back_project(r.u, r.v, lambda_));
+    points.push_back(plane_V.back_project(r.u, r.v, lambda_));
     image.emplace_back(c.u, c.v);
   }
-  const PlanarPose pose = estimate_planar_pose(points, image, lambda_, last_pose_);
+  std::optional<Eigen::Isometry3d> prior;
+  if (last_pose_) prior = *last_pose_ * X_RV;  // X_CV from the last X_CR
+  PlanarPose pose = estimate_planar_pose(points, image, lambda_, prior);
+  if (pose.valid && view != 0) {
+    // The pose of the reference camera: X_CR = X_CV X_VR; the points into the reference frame.
+    pose.X_CR = pose.X_CR * X_RV.inverse();
+    for (auto& p : points) p = X_RV * p;
+  }
   d.pose_valid = pose.valid;
   d.pose_rms_px = pose.rms_px;
   if (!pose.valid) {
-    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
     d.used = 0;
     d.phase = "hold";
     d.status = "hold: planar pose failed: " + pose.reason;
@@ -435,15 +465,18 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   displacement.tail<3>() = theta_u;
   const double t_err = displacement.head<3>().norm();
   const double r_err = theta_u.norm();
-  if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation)) fine_phase_ = false;
+  if (view != 0) fine_phase_ = false;  // only the reference view's features give the paper's moments
+  else if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation)) fine_phase_ = false;
   else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation) fine_phase_ = true;
 
+  reached_fine_ = reached_fine_ || fine_phase_;
   if (fine_phase_) {
     // The paper's moment controller near the reference.
     const ControlOutput fine = fine_->step(matches, current, verified);
     const std::string status = fine.diagnostics.status;
     out = fine;
     out.diagnostics.phase = "fine";
+    out.diagnostics.view = 0;
     out.diagnostics.pose_valid = true;
     out.diagnostics.pose_rms_px = pose.rms_px;
     out.diagnostics.status = status;
@@ -456,7 +489,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     //    centre moves on a straight line in the image (it stays in view).
     // The first drives while the object's centre is well inside the image; towards the border
     // the second takes over, fully from `visibility_full` of the half image.
-    out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
     d.used = static_cast<int>(points.size());
     d.invalid = static_cast<int>(matches.size()) - d.used;
     d.depth_estimate = out.moments.depth_estimate;

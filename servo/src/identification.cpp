@@ -223,3 +223,88 @@ ReferenceModel identify_features(const cv::Mat& reference_image, const Intrinsic
 }
 
 }  // namespace siftservo::servo
+
+namespace siftservo::servo {
+
+std::vector<Eigen::Isometry3d> reference_view_poses(const FacePlane& plane, const std::vector<double>& tilts,
+                                                    int azimuths, double distance) {
+  if (!(plane.distance > 0.0) || !(std::abs(plane.normal.norm() - 1.0) < 1e-6) || !(plane.normal.z() > 0.0))
+    throw std::invalid_argument("reference_view_poses: the face plane must face the reference camera");
+  if (azimuths < 1 || !(distance > 0.0) || !std::isfinite(distance))
+    throw std::invalid_argument("reference_view_poses: azimuths must be >= 1 and distance > 0");
+  const Eigen::Vector3d& n = plane.normal;
+  const Eigen::Vector3d centre(0.0, 0.0, plane.distance / n.z());  // the optical axis meets the face
+  const double D = distance * centre.norm();
+  Eigen::Vector3d e1 = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(n) * n;
+  e1.normalize();
+  const Eigen::Vector3d e2 = n.cross(e1);
+  std::vector<Eigen::Isometry3d> poses;
+  for (double tilt : tilts) {
+    if (!std::isfinite(tilt) || tilt <= 0.0 || tilt >= std::numbers::pi / 2)
+      throw std::invalid_argument("reference_view_poses: tilts must be in (0, 90) deg");
+    for (int k = 0; k < azimuths; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / azimuths;
+      const Eigen::Vector3d towards = std::cos(tilt) * n + std::sin(tilt) * (std::cos(a) * e1 + std::sin(a) * e2);
+      const Eigen::Vector3d p = centre - D * towards;
+      const Eigen::Vector3d z = towards;
+      Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z) * z;
+      if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(z) * z;
+      x.normalize();
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear().col(0) = x;
+      X.linear().col(1) = z.cross(x);
+      X.linear().col(2) = z;
+      X.translation() = p;
+      poses.push_back(X);
+    }
+  }
+  return poses;
+}
+
+ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometry3d& X_RV,
+                                      const std::vector<VerificationImage>& views, const ReferenceModel& model,
+                                      const SiftExtractor& extractor, const IdentificationOptions& options,
+                                      double margin) {
+  const FacePlane plane_R = model.face_plane();
+  // The face plane in the view's frame: n_V = R_VR n, d_V = d - n . t_RV.
+  const Eigen::Isometry3d X_VR = X_RV.inverse();
+  FacePlane plane_V{X_VR.linear() * plane_R.normal, plane_R.distance - plane_R.normal.dot(X_RV.translation())};
+  if (!(plane_V.distance > 0.0))
+    throw std::invalid_argument("identify_reference_view: the view is behind the face plane");
+  const double lambda = model.intrinsics.lambda();
+  const double z_view = plane_V.distance / std::max(plane_V.normal.z(), 1e-3);  // along the optical axis
+  const ReferenceModel identified = identify_features(image, model.intrinsics, z_view, views, extractor, options);
+
+  // Where the reference view saw the object.
+  double u0 = std::numeric_limits<double>::infinity(), u1 = -u0, v0 = u0, v1 = -u0;
+  for (const Keypoint& k : model.features.keypoints) {
+    u0 = std::min(u0, k.u);
+    u1 = std::max(u1, k.u);
+    v0 = std::min(v0, k.v);
+    v1 = std::max(v1, k.v);
+  }
+  const double mu = margin * (u1 - u0);
+  const double mv = margin * (v1 - v0);
+  ReferenceView out;
+  out.X_RV = X_RV;
+  std::vector<int> keep;
+  for (std::size_t i = 0; i < identified.features.size(); ++i) {
+    const Keypoint& k = identified.features.keypoints[i];
+    const Eigen::Vector3d ray(k.u / lambda, k.v / lambda, 1.0);
+    if (!(plane_V.normal.dot(ray) > 1e-6)) continue;  // the ray does not meet the face in front
+    const Eigen::Vector3d P_R = X_RV * plane_V.back_project(k.u, k.v, lambda);
+    if (!(P_R.z() > 0.0)) continue;
+    const double u = lambda * P_R.x() / P_R.z();
+    const double v = lambda * P_R.y() / P_R.z();
+    if (u < u0 - mu || u > u1 + mu || v < v0 - mv || v > v1 + mv) continue;
+    keep.push_back(static_cast<int>(i));
+  }
+  out.features.descriptors = cv::Mat(static_cast<int>(keep.size()), identified.features.descriptors.cols > 0 ? identified.features.descriptors.cols : 128, CV_32F);
+  for (std::size_t j = 0; j < keep.size(); ++j) {
+    out.features.keypoints.push_back(identified.features.keypoints[static_cast<std::size_t>(keep[j])]);
+    identified.features.descriptors.row(keep[j]).copyTo(out.features.descriptors.row(static_cast<int>(j)));
+  }
+  return out;
+}
+
+}  // namespace siftservo::servo

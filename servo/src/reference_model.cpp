@@ -1,6 +1,7 @@
-// Save and load of the reference model, format version 1 (docs/reference-model-format.md).
+// Save and load of the reference model, format version 2, reading 1 too (docs/reference-model-format.md).
 #include "siftservo/servo/reference_model.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -157,6 +158,9 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
       << format_double(intrinsics.cx) << ' ' << format_double(intrinsics.cy) << ' '
       << intrinsics.width << ' ' << intrinsics.height << '\n';
   out << "z_ref " << format_double(z_ref) << '\n';
+  const FacePlane face = face_plane();
+  out << "plane " << format_double(face.normal.x()) << ' ' << format_double(face.normal.y()) << ' '
+      << format_double(face.normal.z()) << ' ' << format_double(face.distance) << '\n';
 
   // The identification report.
   out << "report " << report.candidates << ' ' << report.after_ambiguity << ' '
@@ -180,6 +184,27 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
     for (int j = 0; j < kDescriptorLength; ++j) out << ' ' << format_float(row[j]);
     out << '\n';
   }
+
+  // Additional reference views: pose, then one line per feature (keypoint, descriptor).
+  out << "refviews " << views.size() << '\n';
+  for (const ReferenceView& view : views) {
+    if (view.features.descriptors.rows != static_cast<int>(view.features.size()) ||
+        (!view.features.keypoints.empty() && view.features.descriptors.cols != kDescriptorLength))
+      throw ModelFileError(path.string() + ": a reference view's descriptors do not match its keypoints");
+    out << "refview";
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out << ' ' << format_double(view.X_RV.linear()(r, c));
+    for (int r = 0; r < 3; ++r) out << ' ' << format_double(view.X_RV.translation()(r));
+    out << ' ' << view.features.size() << '\n';
+    for (std::size_t i = 0; i < view.features.size(); ++i) {
+      const Keypoint& kp = view.features.keypoints[i];
+      out << "vfeature " << format_double(kp.u) << ' ' << format_double(kp.v) << ' ' << format_double(kp.phi) << ' '
+          << format_double(kp.sigma) << ' ' << format_float(kp.response) << ' ' << kp.octave;
+      const float* row = view.features.descriptors.ptr<float>(static_cast<int>(i));
+      for (int j = 0; j < kDescriptorLength; ++j) out << ' ' << format_float(row[j]);
+      out << '\n';
+    }
+  }
   out << "end\n";
   out.flush();
   if (!out) throw ModelFileError(path.string() + ": write failed");
@@ -188,6 +213,7 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
 ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
   RecordReader reader(path);
   ReferenceModel model;
+  int version = 0;
 
   // Header: magic and version.
   {
@@ -197,10 +223,10 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
                   std::to_string(kReferenceModelFormatVersion) + "'");
     }
     reader.expect_size(2);
-    const int version = reader.to_int(1, "format version", 0);
-    if (version != kReferenceModelFormatVersion) {
-      reader.fail("unsupported format version " + std::to_string(version) + " (this build reads " +
-                  std::to_string(kReferenceModelFormatVersion) + ")");
+    version = reader.to_int(1, "format version", 0);
+    if (version < 1 || version > kReferenceModelFormatVersion) {
+      reader.fail("unsupported format version " + std::to_string(version) + " (this build reads 1 to " +
+                  std::to_string(kReferenceModelFormatVersion) + "; teach the model again with this build)");
     }
   }
 
@@ -220,6 +246,17 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
   reader.expect_size(2);
   model.z_ref = reader.to_double(1, "z_ref");
   if (!(model.z_ref > 0.0)) reader.fail("z_ref must be positive");
+  model.plane = FacePlane::fronto_parallel(model.z_ref);
+  if (version >= 2) {
+    reader.next("plane");
+    reader.expect_size(5);
+    const Eigen::Vector3d n(reader.to_double(1, "plane normal x"), reader.to_double(2, "plane normal y"),
+                            reader.to_double(3, "plane normal z"));
+    const double d = reader.to_double(4, "plane distance");
+    if (std::abs(n.norm() - 1.0) > 1e-6) reader.fail("the plane normal must be a unit vector");
+    if (!(d > 0.0)) reader.fail("the plane distance must be positive");
+    model.plane = FacePlane{n, d};
+  }
 
   // Identification report.
   reader.next("report");
@@ -277,6 +314,43 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     }
     model.features.keypoints.push_back(kp);
     model.stats.push_back(s);
+  }
+
+  if (version >= 2) {
+    reader.next("refviews");
+    reader.expect_size(2);
+    const int view_count = reader.to_int(1, "reference view count", 0);
+    for (int v = 0; v < view_count; ++v) {
+      reader.next("refview");
+      reader.expect_size(14);
+      ReferenceView view;
+      Eigen::Matrix3d R;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) R(r, c) = reader.to_double(static_cast<std::size_t>(1 + 3 * r + c), "rotation");
+      if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0.0)
+        reader.fail("the view rotation is not a rotation matrix");
+      view.X_RV.linear() = R;
+      for (int r = 0; r < 3; ++r) view.X_RV.translation()(r) = reader.to_double(static_cast<std::size_t>(10 + r), "translation");
+      const int n = reader.to_int(13, "view feature count", 0);
+      std::vector<float> values;
+      for (int i = 0; i < n; ++i) {
+        const auto& tokens = reader.next("vfeature");
+        if (tokens.size() != 7U + kDescriptorLength) reader.expect_size(7U + kDescriptorLength);
+        Keypoint kp;
+        kp.u = reader.to_double(1, "u");
+        kp.v = reader.to_double(2, "v");
+        kp.phi = reader.to_double(3, "phi");
+        kp.sigma = reader.to_double(4, "sigma");
+        kp.response = reader.to_float(5, "response");
+        kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+        for (int j = 0; j < kDescriptorLength; ++j)
+          values.push_back(reader.to_float(7U + static_cast<std::size_t>(j), "descriptor value"));
+        view.features.keypoints.push_back(kp);
+      }
+      view.features.descriptors = cv::Mat(n, kDescriptorLength, CV_32F);
+      if (n > 0) std::copy(values.begin(), values.end(), view.features.descriptors.ptr<float>(0));
+      model.views.push_back(std::move(view));
+    }
   }
 
   // Terminator: guards against files cut exactly at a line boundary.

@@ -15,9 +15,10 @@ siftservo_add_test(NAME app_determinism_tests
 target_compile_definitions(app_determinism_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_determinism_tests siftservo)
 
-# One end-to-end run of the real command per committed episode scenario, with the decoupled
-# controller whatever the file names: each must grasp every target (exit status 0). Scenarios
-# with several targets are also labelled slow.
+# One end-to-end run of the real command per committed episode scenario, with the controller the
+# file names (the paper's decoupled controller in most; the default, staged one where none is
+# named), and one more with the default controller where the file names another: each must grasp
+# every target (exit status 0). Scenarios with several targets are also labelled slow.
 file(GLOB scenario_files ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 foreach(file ${scenario_files})
   file(READ ${file} text)
@@ -30,7 +31,12 @@ foreach(file ${scenario_files})
     list(APPEND labels slow)
   endif()
   add_test(NAME e2e_${name}
-    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --controller decoupled
-            --quiet --reteach)
+    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --quiet --reteach)
   set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
+  if(text MATCHES "kind: (jacobian|decoupled|weighted|point)")
+    add_test(NAME e2e_${name}_staged
+      COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name}_staged --controller staged
+              --quiet --reteach)
+    set_tests_properties(e2e_${name}_staged PROPERTIES LABELS "${labels}" TIMEOUT 600)
+  endif()
 endforeach()

@@ -10,7 +10,7 @@ namespace siftservo::eval {
 namespace {
 
 TwistFunction still(int used, const std::string& status) {
-  return [used, status](const std::vector<servo::Match>&, const servo::KeypointSet&) {
+  return [used, status](const servo::MatchResult&, const servo::KeypointSet&) {
     servo::ControlOutput out;
     out.diagnostics.used = used;
     out.diagnostics.status = status;

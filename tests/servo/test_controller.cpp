@@ -174,6 +174,7 @@ TEST(Controller, MaskAggregationAndSaturation) {
 TEST(Controller, CoarseToFineBudget) {
   Fixture f;
   ControllerOptions o;
+  o.kind = ControllerKind::kDecoupled;
   o.budget = {6, 40, 0.05};
   Controller c(o, f.ref.keypoints, 0.13, 300.0);
   const Eigen::Isometry3d far = synth::pose_from_task(-0.05, -0.06, 0.05, 0.3, 0.0, -1.0);
@@ -199,6 +200,108 @@ TEST(Controller, RejectsBadConstruction) {
 TEST(Controller, ParseNames) {
   for (ControllerKind kind : kAll) EXPECT_EQ(parse_controller(controller_name(kind)), kind);
   EXPECT_FALSE(parse_controller("pid").has_value());
+}
+
+}  // namespace
+}  // namespace siftservo::servo
+
+namespace siftservo::servo {
+namespace {
+
+ControllerOptions staged() {
+  ControllerOptions o;
+  o.kind = ControllerKind::kStaged;
+  return o;
+}
+
+TEST(StagedController, ResidualIsThePlanarPoseDisplacementInBothPhases) {
+  // Noise-free synthetic frames: the residual estimate is the camera's displacement from the
+  // reference in the current camera frame, exactly, near the reference (fine phase) and far
+  // from it (coarse phase), on every axis.
+  Fixture f;
+  for (int axis = 0; axis < 6; ++axis) {
+    for (double scale : {0.5, 8.0}) {
+      Vector6d d = Vector6d::Zero();
+      d(axis) = axis < 3 ? scale * 1e-3 : scale * 0.5 * kDeg;
+      const Eigen::Isometry3d X_RC = integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0);
+      Controller c(staged(), f.ref.keypoints, 0.13, 300.0);
+      const synth::Observation cur = f.scene.observe(X_RC);
+      const ControlOutput out = c.step(test::match_by_id(f.ref, cur), cur.keypoints);
+      EXPECT_EQ(out.diagnostics.phase, scale < 1.0 ? "fine" : "coarse") << axis;
+      EXPECT_TRUE(out.diagnostics.pose_valid);
+      Vector6d truth;
+      truth.head<3>() = X_RC.linear().transpose() * X_RC.translation();
+      truth.tail<3>() = rotation_vector(X_RC.linear());
+      EXPECT_LT((out.diagnostics.axis_error - truth).cwiseAbs().maxCoeff(), 1e-6) << axis << " " << scale;
+      EXPECT_DOUBLE_EQ(out.diagnostics.normalised_error, out.diagnostics.axis_error.cwiseAbs().maxCoeff());
+      // The twist moves back along that axis.
+      EXPECT_LT(out.twist.value(axis) * d(axis), 0.0) << axis << " " << scale;
+    }
+  }
+}
+
+TEST(StagedController, CoarseTwistKeepsItsDirectionUnderSaturation) {
+  Fixture f;
+  const Eigen::Isometry3d X = synth::pose_from_task(-0.05, -0.06, 0.05, 23 * kDeg, 0.0, -60 * kDeg);
+  ControllerOptions o = staged();
+  Controller c(o, f.ref.keypoints, 0.13, 300.0);
+  const synth::Observation cur = f.scene.observe(X);
+  const ControlOutput out = c.step(test::match_by_id(f.ref, cur), cur.keypoints);
+  ASSERT_EQ(out.diagnostics.phase, "coarse");
+  for (int k = 0; k < 6; ++k) EXPECT_LE(std::abs(out.twist.value(k)), o.saturation(k) + 1e-15);
+  // One axis is at its limit (the twist is scaled as a whole, not clipped per axis).
+  double at_limit = 0.0;
+  for (int k = 0; k < 6; ++k) at_limit = std::max(at_limit, std::abs(out.twist.value(k)) / o.saturation(k));
+  EXPECT_NEAR(at_limit, 1.0, 1e-12);
+}
+
+TEST(StagedController, SearchesOnAnOutwardSpiralAndGivesUpWithAReason) {
+  Fixture f;
+  ControllerOptions o = staged();
+  o.staged.search.max_tilt = 60.0 * kDeg;
+  Controller c(o, f.ref.keypoints, 0.13, 300.0);
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  double last_tilt = 0.0;
+  int steps = 0;
+  for (; steps < 400; ++steps) {
+    const ControlOutput out = c.step({}, {});
+    if (out.diagnostics.phase != "search") {
+      EXPECT_EQ(out.diagnostics.phase, "hold");
+      EXPECT_NE(out.diagnostics.status.find("search gave up"), std::string::npos) << out.diagnostics.status;
+      EXPECT_TRUE(out.twist.value.isZero());
+      break;
+    }
+    EXPECT_TRUE(out.twist.value.head<3>().isZero());
+    // Each step turns the optical axis by about the search step (15 deg), never more than twice that.
+    EXPECT_LT(out.twist.value.tail<3>().norm(), 2.0 * o.staged.search.step + 1e-9);
+    R = R * Eigen::AngleAxisd(out.twist.value.tail<3>().norm(), out.twist.value.tail<3>().normalized()).toRotationMatrix();
+    const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0));
+    EXPECT_GE(tilt, last_tilt - 1e-9);  // outward
+    last_tilt = tilt;
+  }
+  EXPECT_GT(steps, 10);
+  EXPECT_LT(steps, 400);
+  EXPECT_NEAR(last_tilt, 60.0 * kDeg, 3.0 * kDeg);
+  // The search is cheap to restart: reset() begins a new one.
+  c.reset();
+  EXPECT_EQ(c.step({}, {}).diagnostics.phase, "search");
+}
+
+TEST(StagedController, RejectsBadOptions) {
+  ControllerOptions o = staged();
+  o.staged.fine = ControllerKind::kPoint;
+  EXPECT_THROW(Controller(o, {}, 0.13, 300.0), std::invalid_argument);
+  o = staged();
+  o.staged.min_matches = 3;
+  EXPECT_THROW(Controller(o, {}, 0.13, 300.0), std::invalid_argument);
+  o = staged();
+  o.staged.fine_translation = 0.01;  // above the coarse threshold: no hysteresis
+  EXPECT_THROW(Controller(o, {}, 0.13, 300.0), std::invalid_argument);
+  o = staged();
+  o.staged.search.max_tilt = 4.0;
+  EXPECT_THROW(Controller(o, {}, 0.13, 300.0), std::invalid_argument);
+  EXPECT_EQ(parse_controller("staged"), ControllerKind::kStaged);
+  EXPECT_EQ(ControllerOptions{}.kind, ControllerKind::kStaged);  // the default
 }
 
 }  // namespace

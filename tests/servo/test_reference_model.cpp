@@ -133,9 +133,68 @@ TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
   const fs::path again = temp_file("roundtrip2.txt");
   loaded.save(again);
   EXPECT_EQ(read_all(path), read_all(again));
-  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 1\n", 0), 0U);
+  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 2\n", 0), 0U);
   fs::remove(path);
   fs::remove(again);
+}
+
+TEST(ReferenceModel, FacePlaneAndReferenceViewsRoundTrip) {
+  ReferenceModel model = make_model(5);
+  model.plane = FacePlane{Eigen::Vector3d(0.0, std::sin(0.2), std::cos(0.2)), 0.14};
+  cv::RNG rng(7);
+  for (int v = 0; v < 2; ++v) {
+    ReferenceView view;
+    view.X_RV.linear() = Eigen::AngleAxisd(0.3 + v, Eigen::Vector3d(1.0, 2.0, -0.5).normalized()).toRotationMatrix();
+    view.X_RV.translation() = Eigen::Vector3d(0.01 * v, -0.02, 1.0 / 3.0);
+    const int n = 3 + v;
+    view.features.descriptors = random_descriptors(n, rng);
+    for (int i = 0; i < n; ++i) view.features.keypoints.push_back(Keypoint{1.0 / (i + 1), -2.5 * i, 0.1 * i, 1.5, 0.01F, i});
+    model.views.push_back(view);
+  }
+  model.views.push_back(ReferenceView{});  // a view with no features is kept
+  const fs::path path = temp_file("views.txt");
+  model.save(path);
+  const ReferenceModel loaded = ReferenceModel::load(path);
+  EXPECT_TRUE(same_bits(loaded.plane.distance, 0.14));
+  EXPECT_TRUE(same_bits(loaded.plane.normal.y(), std::sin(0.2)));
+  ASSERT_EQ(loaded.views.size(), 3U);
+  for (std::size_t v = 0; v < 2; ++v) {
+    EXPECT_EQ(loaded.views[v].X_RV.matrix(), model.views[v].X_RV.matrix());
+    ASSERT_EQ(loaded.views[v].features.size(), model.views[v].features.size());
+    EXPECT_EQ(cv::norm(loaded.views[v].features.descriptors, model.views[v].features.descriptors, cv::NORM_INF), 0.0);
+    EXPECT_TRUE(same_bits(loaded.views[v].features.keypoints.back().v, model.views[v].features.keypoints.back().v));
+  }
+  EXPECT_EQ(loaded.views[2].features.size(), 0U);
+  const fs::path again = temp_file("views2.txt");
+  loaded.save(again);
+  EXPECT_EQ(read_all(path), read_all(again));
+  // A broken view line names its line.
+  std::string text = read_all(path);
+  const std::size_t at = text.find("\nrefview ") + 1;
+  text.replace(at, text.find('\n', at) - at, "refview 1 0 0 0 1 0 0 0 2 0 0 0 3");
+  write_all(path, text);
+  EXPECT_NE(load_error(path).find("not a rotation matrix"), std::string::npos) << load_error(path);
+  fs::remove(path);
+  fs::remove(again);
+}
+
+TEST(ReferenceModel, FormatOneFilesStillLoad) {
+  // A file written by the earlier format (no plane line, no reference views): the face is the
+  // fronto-parallel plane at z_ref and there are no additional views.
+  const fs::path path = temp_file("v1.txt");
+  write_all(path,
+            "siftservo-reference-model 1\n"
+            "intrinsics 300 300 160 120 320 240\n"
+            "z_ref 0.13\n"
+            "report 10 5 0 0\n"
+            "features 0 128\n"
+            "end\n");
+  const ReferenceModel loaded = ReferenceModel::load(path);
+  EXPECT_EQ(loaded.z_ref, 0.13);
+  EXPECT_EQ(loaded.plane.distance, 0.13);
+  EXPECT_EQ(loaded.plane.normal, Eigen::Vector3d::UnitZ());
+  EXPECT_TRUE(loaded.views.empty());
+  fs::remove(path);
 }
 
 TEST(ReferenceModel, EmptyModelRoundTrips) {
@@ -168,11 +227,12 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
   EXPECT_NE(message.find("header"), std::string::npos) << message;
   std::string versioned = text;
-  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 2");
+  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 3");
   write_all(bad, versioned);
   message = load_error(bad);
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
-  EXPECT_NE(message.find("version 2"), std::string::npos) << message;
+  EXPECT_NE(message.find("version 3"), std::string::npos) << message;
+  EXPECT_NE(message.find("teach the model again"), std::string::npos) << message;
 
   // Empty file.
   write_all(bad, "");

@@ -90,11 +90,17 @@ struct StagedOptions {
   /// The residual estimate is the per-axis median of the last `residual_window` pose estimates
   /// in the fine phase (the matched subset changes from frame to frame).
   int residual_window = 3;
+  /// Seen, then lost for this many steps before the fine phase was ever reached: the object was
+  /// glimpsed at the edge of the view; search again from here. Once the fine phase was reached a
+  /// loss is an occlusion: hold and wait.
+  int research_after = 6;
   SearchOptions search{};
 };
 
 struct ControllerOptions {
-  ControllerKind kind = ControllerKind::kDecoupled;
+  /// The staged controller by default: it converges from anywhere above the object (the paper's
+  /// moment controller does the fine phase); the others are the paper's laws on their own.
+  ControllerKind kind = ControllerKind::kStaged;
   /// Per-axis gains (x, y, z, alpha, beta, gamma), fraction of each error removed per step for the
   /// moment controllers; the first entry is the scalar gain of kPoint.
   Vector6d gains = (Vector6d() << 0.25, 0.25, 0.25, 0.25, 0.25, 0.25).finished();
@@ -137,6 +143,14 @@ struct Diagnostics {
   /// kStaged: the planar pose of the verified matches was estimated this step.
   bool pose_valid = false;
   double pose_rms_px = 0.0;  ///< its reprojection error
+  int view = 0;              ///< kStaged: the reference view that drove the step (0: the grasp view)
+};
+
+/// An additional reference view for the staged controller: its features and its camera pose in
+/// the reference camera frame (servo::ReferenceView without the descriptors).
+struct ControllerView {
+  std::vector<Keypoint> keypoints;
+  Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();
 };
 
 struct ControlOutput {
@@ -160,7 +174,13 @@ class Controller {
   /// input: no or too few matches give zero twist on the axes that cannot be controlled.
   /// `verified`: the matches passed the matcher's geometric check (MatchReport::geometry_applied);
   /// the staged controller never moves on unverified matches, the others ignore it.
-  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified = true);
+  /// `view`: kStaged only: the matches are of additional reference view `view` (1-based, see
+  /// set_views), not of the reference view; it servos on their planar pose (coarse phase).
+  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified = true,
+                     int view = 0);
+
+  /// kStaged: the additional reference views (view k of step() is views[k - 1]).
+  void set_views(std::vector<ControllerView> views) { views_ = std::move(views); }
 
   /// The taught face in the reference camera frame, for the staged controller's planar pose
   /// (default: fronto-parallel at z_ref).
@@ -172,7 +192,7 @@ class Controller {
  private:
   void step_moments(ControlOutput& out) const;
   void step_points(ControlOutput& out) const;
-  void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
+  void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
                    ControlOutput& out);
   void search_step(ControlOutput& out);
   std::vector<Match> apply_budget(std::span<const Match> matches) const;
@@ -186,9 +206,12 @@ class Controller {
 
   // kStaged state.
   FacePlane plane_;
+  std::vector<ControllerView> views_;
   std::unique_ptr<Controller> fine_;       ///< the fine phase's moment controller
   bool acquired_ = false;                  ///< verified matches were seen since reset()
   bool fine_phase_ = false;
+  bool reached_fine_ = false;              ///< the fine phase was reached since reset()
+  int held_steps_ = 0;                     ///< consecutive steps holding after acquisition
   int search_steps_ = 0;
   double search_psi_ = 0.0;                ///< spiral azimuth [rad]
   double search_tilt_ = 0.0;               ///< spiral tilt from the start axis [rad]

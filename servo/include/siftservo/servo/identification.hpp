@@ -66,6 +66,25 @@ struct IdentificationOptions {
                                                const SiftExtractor& extractor,
                                                const IdentificationOptions& options = {});
 
+/// An additional reference view (large-view servoing): identifies the features of `image`, taken
+/// from pose X_RV relative to the reference camera of `model`, with verification images around it
+/// (their poses relative to the view's camera), and keeps those on the taught face: the feature's
+/// ray meets the face plane (model.face_plane()) in front of the view, and that point lies where
+/// the reference view saw the object's verified features (the bounding box of model.features,
+/// grown by `margin` of its size on each side). Throws std::invalid_argument like identify_features.
+[[nodiscard]] ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometry3d& X_RV,
+                                                    const std::vector<VerificationImage>& views,
+                                                    const ReferenceModel& model, const SiftExtractor& extractor,
+                                                    const IdentificationOptions& options = {}, double margin = 0.05);
+
+/// Camera poses of the additional reference views around the reference pose: for every tilt (the
+/// view's position off the face normal through the face centre `centre_R`, a point of the
+/// reference camera frame on its optical axis) `azimuths` views evenly around it, at `distance`
+/// times the reference distance from the centre, each looking at the centre with the reference
+/// camera's x axis as nearly kept as possible.
+[[nodiscard]] std::vector<Eigen::Isometry3d> reference_view_poses(const FacePlane& plane, const std::vector<double>& tilts,
+                                                                  int azimuths, double distance);
+
 /// Distance [px] of view pixel x_V from the epipolar line of reference pixel x_R, for the view at
 /// pose X_RV (see identify_features for the conventions). Exposed for tests and diagnostics.
 [[nodiscard]] double epipolar_distance(const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V,

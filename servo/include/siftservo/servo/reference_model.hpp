@@ -3,6 +3,7 @@
 // Saved to and loaded from a versioned text file, see docs/reference-model-format.md.
 #pragma once
 
+#include "siftservo/servo/planar_pose.hpp"
 #include "siftservo/servo/types.hpp"
 
 #include <filesystem>
@@ -43,24 +44,41 @@ class ModelFileError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An additional reference view for large-view servoing (the paper's section VI): the features
+/// identified in an image taken from another known pose around the object.
+struct ReferenceView {
+  Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();  ///< the view's camera in the reference camera frame
+  KeypointSet features;                                     ///< its verified features
+};
+
 struct ReferenceModel {
   Intrinsics intrinsics;            ///< camera of the reference image
   double z_ref = 0.0;               ///< reference depth z* of the object plane [m]
   KeypointSet features;             ///< the verified features, in candidate order
   std::vector<FeatureStats> stats;  ///< one per feature
   IdentificationReport report;
+  /// The taught face in the reference camera frame (format 1 files: fronto-parallel at z_ref).
+  FacePlane plane;
+  /// Additional reference views around the reference pose (empty: the reference view only).
+  std::vector<ReferenceView> views;
 
-  /// Writes the model in format version 1; the round trip through load() is bit exact.
+  /// `plane`, or the fronto-parallel plane at z_ref where none was set (distance 0).
+  [[nodiscard]] FacePlane face_plane() const {
+    return plane.distance > 0.0 ? plane : FacePlane::fronto_parallel(z_ref);
+  }
+
+  /// Writes the model in format version 2; the round trip through load() is bit exact.
   /// Throws ModelFileError when the file cannot be written.
   void save(const std::filesystem::path& path) const;
 
-  /// Reads a model written by save(). Throws ModelFileError naming the file, line and problem:
+  /// Reads a model written by save() (format 2) or by earlier versions (format 1: no face plane,
+  /// no additional views). Throws ModelFileError naming the file, line and problem:
   /// missing file, wrong header or version, truncated or malformed lines, non-finite numbers,
   /// wrong descriptor length, inconsistent counts.
   [[nodiscard]] static ReferenceModel load(const std::filesystem::path& path);
 };
 
 /// Current file format version written by ReferenceModel::save.
-inline constexpr int kReferenceModelFormatVersion = 1;
+inline constexpr int kReferenceModelFormatVersion = 2;
 
 }  // namespace siftservo::servo
