@@ -7,12 +7,14 @@
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/view_selection.hpp"
 #include "siftservo/servo/geometry.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 namespace siftservo::app {
@@ -180,6 +182,15 @@ class EpisodeRunner {
     co.staged.image_width = intrinsics_.width;
     co.staged.image_height = intrinsics_.height;
     servo::Controller controller(co, taught.model.features.keypoints, taught.model.z_ref, intrinsics_.lambda());
+    controller.set_face_plane(taught.model.face_plane());
+    // The staged controller with additional reference views: the view the frame matches best.
+    std::optional<servo::ViewSelector> selector;
+    if (co.kind == servo::ControllerKind::kStaged && !taught.model.views.empty()) {
+      std::vector<servo::ControllerView> views;
+      for (const auto& v : taught.model.views) views.push_back({v.features.keypoints, v.X_RV});
+      controller.set_views(std::move(views));
+      selector.emplace(taught.model, matcher_.options());
+    }
 
     // Servo: one frame per control period until the sequencer starts the approach.
     int step = 0;
@@ -193,8 +204,11 @@ class EpisodeRunner {
       const cv::Mat frame = render(frame_index_);
       const servo::KeypointSet current = extractor_.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher_.match(taught.model.features, current);
-      const servo::ControlOutput control =
-          controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
+      servo::ViewMatch driving;
+      if (selector) driving = selector->select(current, matched);
+      else driving.result = matched;
+      const servo::ControlOutput control = controller.step(driving.result.matches, current.keypoints,
+                                                           driving.result.report.geometry_applied, driving.view);
       const servo::Diagnostics& d = control.diagnostics;
       // The staged controller's search turns the camera with nothing matched yet: a motion, but
       // no residual to converge on.
@@ -219,7 +233,8 @@ class EpisodeRunner {
       row.residual_rotation = residual.rotation;
       row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
       row.task = task_error(i);
-      row.status = ok ? (d.status == "ok" && !d.phase.empty() ? "ok: " + d.phase : d.status)
+      const std::string view_note = d.view > 0 ? " (reference view " + std::to_string(d.view) + ")" : "";
+      row.status = ok ? (d.status == "ok" && !d.phase.empty() ? "ok: " + d.phase + view_note : d.status)
                       : d.status.rfind("hold", 0) == 0 ? d.status
                                                        : "hold: features lost (" + std::to_string(d.used) + " used)";
       push(row);

@@ -117,7 +117,7 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
 void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   const std::string k = "episode.teach";
   r.only_keys(t, k, {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share",
-                     "epipolar_threshold", "ambiguity_median_ratio"});
+                     "epipolar_threshold", "ambiguity_median_ratio", "reference_views"});
   o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
   o.views = r.integer_in(t, k, "views", o.views, 0, 64);
   o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
@@ -130,6 +130,24 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
       r.number_in(t, k, "epipolar_threshold", o.identification.epipolar_threshold, 0.0, 100.0, true);
   o.identification.ambiguity_median_ratio =
       r.number_in(t, k, "ambiguity_median_ratio", o.identification.ambiguity_median_ratio, 0.0, 1.0);
+  if (const YAML::Node v = t["reference_views"]) {
+    const std::string kv = k + ".reference_views";
+    r.only_keys(v, kv, {"tilts_deg", "azimuths", "distance", "verification_views"});
+    if (const YAML::Node tilts = v["tilts_deg"]) {
+      if (!tilts.IsSequence() || tilts.size() == 0 || tilts.size() > 8)
+        r.fail(tilts, kv + ".tilts_deg", "expected a list of 1 to 8 tilts in (0, 80) deg");
+      for (std::size_t i = 0; i < tilts.size(); ++i) {
+        const double deg = r.number(tilts[i], kv + ".tilts_deg");
+        if (!(deg > 0.0 && deg < 80.0)) r.fail(tilts[i], kv + ".tilts_deg", "each tilt must be in (0, 80) deg");
+        o.reference_view_tilts.push_back(deg * kDegree);
+      }
+    } else {
+      r.fail(v, kv, "needs tilts_deg (e.g. [30, 50, 65])");
+    }
+    o.reference_view_azimuths = r.integer_in(v, kv, "azimuths", o.reference_view_azimuths, 1, 24);
+    o.reference_view_distance = r.number_in(v, kv, "distance", o.reference_view_distance, 0.3, 5.0);
+    o.reference_view_verification = r.integer_in(v, kv, "verification_views", o.reference_view_verification, 1, 16);
+  }
 }
 
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& settings) {

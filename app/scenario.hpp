@@ -63,6 +63,14 @@ struct TeachOptions {
   double view_roll = 20.0 * 3.14159265358979323846 / 180.0;   ///< [rad] about the optical axis
   bool hide_occluders = true;  ///< teach without the scripted occluders in the scene
   servo::IdentificationOptions identification{};
+  /// Additional reference views for large-view servoing (the staged controller): rings at these
+  /// tilts off the face normal [rad], `reference_view_azimuths` views each, at
+  /// `reference_view_distance` times z_ref from the face centre, each identified with
+  /// `reference_view_verification` verification views. Empty (the default): none.
+  std::vector<double> reference_view_tilts;
+  int reference_view_azimuths = 6;
+  double reference_view_distance = 1.3;
+  int reference_view_verification = 4;
 };
 
 /// The servo loop's timing (look-then-move with a delay).

@@ -194,6 +194,31 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     for (const auto& v : views) view_features.push_back({extractor.extract(v.image, intrinsics), v.X_RV});
     target.model = servo::identify_features(candidates, intrinsics, scenario.teach.z_ref, view_features,
                                             scenario.teach.identification);
+    // The pre-grasp camera looks straight down at the top face.
+    target.model.plane = servo::FacePlane::fronto_parallel(scenario.teach.z_ref);
+    // Additional reference views around the face (large-view servoing), each with its own
+    // verification views around it.
+    const TeachOptions& to = scenario.teach;
+    if (!to.reference_view_tilts.empty() && !target.model.features.keypoints.empty()) {
+      const auto poses = servo::reference_view_poses(target.model.face_plane(), to.reference_view_tilts,
+                                                     to.reference_view_azimuths, to.reference_view_distance);
+      std::uint64_t frame = seed_base + 1000;
+      for (const Eigen::Isometry3d& X_RV : poses) {
+        std::vector<servo::VerificationImage> around;
+        for (int k = 0; k < to.reference_view_verification; ++k) {
+          const double a = 2.0 * std::numbers::pi * k / to.reference_view_verification;
+          const Eigen::Vector3d axis(std::cos(a), std::sin(a), 0.0);
+          Eigen::Isometry3d X_VW = Eigen::Isometry3d::Identity();  // a small orbit and roll about the view
+          X_VW.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(0.5 * to.view_tilt, axis)) *
+                          servo::rotation_z(0.5 * to.view_roll * std::sin(2 * a));
+          around.push_back({render_view(renderer, scenario, *world, target.geometry.X_WR * X_RV * X_VW, ++frame), X_VW});
+        }
+        servo::ReferenceView view = servo::identify_reference_view(
+            render_view(renderer, scenario, *world, target.geometry.X_WR * X_RV, ++frame), X_RV, around, target.model,
+            extractor, to.identification);
+        if (view.features.size() >= 8) target.model.views.push_back(std::move(view));
+      }
+    }
     target.model.save(model_file);
     cv::imwrite((model_dir / (spec.name + "_reference.png")).string(), reference);
     if (log) {
@@ -202,7 +227,13 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
            << " unambiguous -> " << r.after_verification << " verified in " << views.size()
            << " views (passed per view:";
       for (const auto& v : r.views) *log << ' ' << v.passed;
-      *log << "); approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
+      *log << ")";
+      if (!target.model.views.empty()) {
+        *log << "; " << target.model.views.size() << " additional reference views (features:";
+        for (const auto& v : target.model.views) *log << ' ' << v.features.size();
+        *log << ")";
+      }
+      *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
            << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> "
            << model_file.string() << "\n";
       log->unsetf(std::ios::floatfield);

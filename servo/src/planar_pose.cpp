@@ -3,6 +3,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <limits>
 
@@ -67,16 +69,39 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
     out.reason = "focal length not finite and > 0";
     return out;
   }
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> img;
-  obj.reserve(points_R.size());
-  img.reserve(points_R.size());
   for (std::size_t i = 0; i < points_R.size(); ++i) {
     if (!points_R[i].allFinite() || !image[i].allFinite()) {
       out.reason = "non-finite point";
       return out;
     }
-    obj.emplace_back(points_R[i].x(), points_R[i].y(), points_R[i].z());
+  }
+  // The points in a frame of their own plane (origin at their centroid, z along the normal of
+  // the best-fitting plane): IPPE is given z = 0 points, which it handles best (on an oblique
+  // plane in general position OpenCV 4.6's IPPE returned a pose 18 px off in a test here).
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : points_R) centroid += p;
+  centroid /= static_cast<double>(points_R.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& p : points_R) scatter += (p - centroid) * (p - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  Eigen::Matrix3d R_PR;  // rows: the plane's axes in the reference frame
+  R_PR.row(0) = eig.eigenvectors().col(2).transpose();
+  R_PR.row(1) = eig.eigenvectors().col(1).transpose();
+  R_PR.row(2) = R_PR.row(0).cross(R_PR.row(1));
+  if (!(eig.eigenvalues()(1) > 1e-12 * std::max(1.0, eig.eigenvalues()(2)))) {
+    out.reason = "the points are collinear";
+    return out;
+  }
+  Eigen::Isometry3d X_PR = Eigen::Isometry3d::Identity();
+  X_PR.linear() = R_PR;
+  X_PR.translation() = -R_PR * centroid;
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  obj.reserve(points_R.size());
+  img.reserve(points_R.size());
+  for (std::size_t i = 0; i < points_R.size(); ++i) {
+    const Eigen::Vector3d q = X_PR * points_R[i];
+    obj.emplace_back(q.x(), q.y(), eig.eigenvalues()(0) < 1e-12 * eig.eigenvalues()(2) ? 0.0 : q.z());
     img.emplace_back(image[i].x(), image[i].y());
   }
   const cv::Matx33d K(lambda, 0.0, 0.0, 0.0, lambda, 0.0, 0.0, 0.0, 1.0);
@@ -108,6 +133,7 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
       out.reason = "no finite pose (IPPE and SQPnP failed)";
       return out;
     }
+    for (auto& X : candidates) X = X * X_PR;  // X_CP -> X_CR
     std::vector<double> err(candidates.size());
     std::size_t best = 0;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
@@ -122,17 +148,17 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
             pose_distance(candidates[k], *prior) < pose_distance(candidates[best], *prior))
           best = k;
     }
-    // Levenberg-Marquardt refinement of the chosen solution.
-    const Eigen::Isometry3d& X0 = candidates[best];
+    // Levenberg-Marquardt refinement of the chosen solution (in the plane's frame).
+    const Eigen::Isometry3d X0 = candidates[best] * X_PR.inverse();
     cv::Mat R0;
     cv::eigen2cv(Eigen::Matrix3d(X0.linear()), R0);
     cv::Mat rvec;
     cv::Rodrigues(R0, rvec);
     cv::Mat tvec = (cv::Mat_<double>(3, 1) << X0.translation().x(), X0.translation().y(), X0.translation().z());
     cv::solvePnPRefineLM(obj, img, K, cv::noArray(), rvec, tvec);
-    Eigen::Isometry3d X = X0;
+    Eigen::Isometry3d X = candidates[best];
     if (cv::checkRange(rvec) && cv::checkRange(tvec)) {
-      const Eigen::Isometry3d refined = to_isometry(rvec, tvec);
+      const Eigen::Isometry3d refined = to_isometry(rvec, tvec) * X_PR;
       if (rms_error(points_R, image, refined, lambda) <= err[best]) X = refined;
     }
     out.X_CR = X;

@@ -306,3 +306,79 @@ TEST(StagedController, RejectsBadOptions) {
 
 }  // namespace
 }  // namespace siftservo::servo
+
+#include "siftservo/servo/identification.hpp"
+
+namespace siftservo::servo {
+namespace {
+
+TEST(ReferenceViewPoses, LookAtTheFaceCentreFromTheirTiltAndDistance) {
+  const FacePlane planes[] = {FacePlane::fronto_parallel(0.13),
+                              FacePlane{Eigen::Vector3d(0.0, std::sin(0.3), std::cos(0.3)), 0.12}};
+  for (const FacePlane& plane : planes) {
+    const auto poses = reference_view_poses(plane, {30 * kDeg, 60 * kDeg}, 5, 1.5);
+    ASSERT_EQ(poses.size(), 10U);
+    const Eigen::Vector3d centre(0.0, 0.0, plane.distance / plane.normal.z());
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      const Eigen::Isometry3d& X = poses[k];
+      EXPECT_LT((X.linear().transpose() * X.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+      EXPECT_NEAR(X.linear().determinant(), 1.0, 1e-12);
+      // The optical axis goes through the face centre, 1.5 reference distances away.
+      const Eigen::Vector3d to_centre = centre - X.translation();
+      EXPECT_NEAR(to_centre.norm(), 1.5 * centre.norm(), 1e-12);
+      EXPECT_LT((to_centre.normalized() - X.linear().col(2)).norm(), 1e-12);
+      // Its tilt off the face normal.
+      const double tilt = std::acos(X.linear().col(2).dot(plane.normal));
+      EXPECT_NEAR(tilt, k < 5 ? 30 * kDeg : 60 * kDeg, 1e-9);
+      // The camera is on the camera's side of the face.
+      EXPECT_LT(plane.normal.dot(X.translation()), plane.distance);
+    }
+  }
+  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {95 * kDeg}, 4, 1.0), std::invalid_argument);
+  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {30 * kDeg}, 0, 1.0), std::invalid_argument);
+}
+
+TEST(StagedController, ServosOnAnAdditionalReferenceViewsPlanarPose) {
+  // The matches are of a view taught 50 deg off the face normal: the residual is still the
+  // displacement from the reference pose, the phase coarse (the moments need the reference view).
+  Fixture f;
+  const auto poses = reference_view_poses(FacePlane::fronto_parallel(0.13), {40 * kDeg}, 4, 1.2);
+  const Eigen::Isometry3d& X_RV = poses[1];
+  const synth::Observation view = f.scene.observe(X_RV);
+  ASSERT_GT(view.keypoints.size(), 30U);
+  Eigen::Isometry3d X_RC = X_RV;
+  X_RC.translation() += Eigen::Vector3d(0.01, -0.005, 0.0);
+  const synth::Observation cur = f.scene.observe(X_RC);
+  {
+    // The view's own planar pose first.
+    const FacePlane pv{X_RV.linear().transpose() * Eigen::Vector3d::UnitZ(), 0.13 - X_RV.translation().z()};
+    std::vector<Eigen::Vector3d> pts;
+    std::vector<Eigen::Vector2d> img;
+    for (const Match& m : test::match_by_id(view, cur)) {
+      const Keypoint& r = view.keypoints[static_cast<std::size_t>(m.reference)];
+      const Keypoint& k = cur.keypoints[static_cast<std::size_t>(m.current)];
+      pts.push_back(pv.back_project(r.u, r.v, 300.0));
+      img.emplace_back(k.u, k.v);
+      EXPECT_NEAR((X_RV * pts.back()).z(), 0.13, 1e-9);
+    }
+    const PlanarPose p = estimate_planar_pose(pts, img, 300.0);
+    ASSERT_TRUE(p.valid);
+    EXPECT_LT((p.X_CR.matrix() - (X_RC.inverse() * X_RV).matrix()).cwiseAbs().maxCoeff(), 1e-6)
+        << p.X_CR.matrix() << "\n truth\n" << (X_RC.inverse() * X_RV).matrix() << "\n rms " << p.rms_px << " n " << pts.size()
+        << "\n first " << pts.front().transpose() << " -> " << img.front().transpose();
+  }
+  Controller c(staged(), f.ref.keypoints, 0.13, 300.0);
+  c.set_views({{view.keypoints, X_RV}});
+  const ControlOutput out = c.step(test::match_by_id(view, cur), cur.keypoints, true, 1);
+  EXPECT_EQ(out.diagnostics.phase, "coarse");
+  EXPECT_EQ(out.diagnostics.view, 1);
+  Vector6d truth;
+  truth.head<3>() = X_RC.linear().transpose() * X_RC.translation();
+  truth.tail<3>() = rotation_vector(X_RC.linear());
+  EXPECT_LT((out.diagnostics.axis_error - truth).cwiseAbs().maxCoeff(), 1e-6) << out.diagnostics.axis_error.transpose();
+  // An unknown view holds.
+  EXPECT_EQ(c.step(test::match_by_id(view, cur), cur.keypoints, true, 2).diagnostics.phase, "hold");
+}
+
+}  // namespace
+}  // namespace siftservo::servo
