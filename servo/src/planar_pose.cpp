@@ -106,21 +106,12 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
   }
   const cv::Matx33d K(lambda, 0.0, 0.0, 0.0, lambda, 0.0, 0.0, 0.0, 1.0);
   try {
-    std::vector<cv::Mat> rvecs;
-    std::vector<cv::Mat> tvecs;
     std::vector<Eigen::Isometry3d> candidates;
-    cv::solvePnPGeneric(obj, img, K, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
-    for (std::size_t k = 0; k < rvecs.size(); ++k) {
-      cv::Mat r;
-      cv::Mat t;
-      rvecs[k].convertTo(r, CV_64F);
-      tvecs[k].convertTo(t, CV_64F);
-      if (cv::checkRange(r) && cv::checkRange(t)) candidates.push_back(to_isometry(r, t));
-    }
-    if (candidates.empty()) {  // OpenCV 4.6's IPPE returns NaN on some near-degenerate sets
-      rvecs.clear();
-      tvecs.clear();
-      cv::solvePnPGeneric(obj, img, K, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_SQPNP);
+    // The finite solutions of one OpenCV method.
+    auto solve = [&](cv::SolvePnPMethod method) {
+      std::vector<cv::Mat> rvecs;
+      std::vector<cv::Mat> tvecs;
+      cv::solvePnPGeneric(obj, img, K, cv::noArray(), rvecs, tvecs, false, method);
       for (std::size_t k = 0; k < rvecs.size(); ++k) {
         cv::Mat r;
         cv::Mat t;
@@ -128,7 +119,9 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
         tvecs[k].convertTo(t, CV_64F);
         if (cv::checkRange(r) && cv::checkRange(t)) candidates.push_back(to_isometry(r, t));
       }
-    }
+    };
+    solve(cv::SOLVEPNP_IPPE);
+    if (candidates.empty()) solve(cv::SOLVEPNP_SQPNP);  // OpenCV 4.6's IPPE returns NaN on some near-degenerate sets
     if (candidates.empty()) {
       out.reason = "no finite pose (IPPE and SQPnP failed)";
       return out;

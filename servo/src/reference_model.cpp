@@ -210,6 +210,22 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   if (!out) throw ModelFileError(path.string() + ": write failed");
 }
 
+namespace {
+
+// Fields 1-6 of a feature line: u v phi sigma response octave.
+Keypoint read_keypoint(const RecordReader& reader) {
+  Keypoint kp;
+  kp.u = reader.to_double(1, "u");
+  kp.v = reader.to_double(2, "v");
+  kp.phi = reader.to_double(3, "phi");
+  kp.sigma = reader.to_double(4, "sigma");
+  kp.response = reader.to_float(5, "response");
+  kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+  return kp;
+}
+
+}  // namespace
+
 ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
   RecordReader reader(path);
   ReferenceModel model;
@@ -297,13 +313,7 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       }
       reader.expect_size(10U + kDescriptorLength);
     }
-    Keypoint kp;
-    kp.u = reader.to_double(1, "u");
-    kp.v = reader.to_double(2, "v");
-    kp.phi = reader.to_double(3, "phi");
-    kp.sigma = reader.to_double(4, "sigma");
-    kp.response = reader.to_float(5, "response");
-    kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+    const Keypoint kp = read_keypoint(reader);
     FeatureStats s;
     s.candidate_index = reader.to_int(7, "candidate_index", 0);
     s.views_matched = reader.to_int(8, "views_matched", 0);
@@ -336,13 +346,7 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       for (int i = 0; i < n; ++i) {
         const auto& tokens = reader.next("vfeature");
         if (tokens.size() != 7U + kDescriptorLength) reader.expect_size(7U + kDescriptorLength);
-        Keypoint kp;
-        kp.u = reader.to_double(1, "u");
-        kp.v = reader.to_double(2, "v");
-        kp.phi = reader.to_double(3, "phi");
-        kp.sigma = reader.to_double(4, "sigma");
-        kp.response = reader.to_float(5, "response");
-        kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+        const Keypoint kp = read_keypoint(reader);
         for (int j = 0; j < kDescriptorLength; ++j)
           values.push_back(reader.to_float(7U + static_cast<std::size_t>(j), "descriptor value"));
         view.features.keypoints.push_back(kp);

@@ -161,3 +161,47 @@ TEST(Scenario, VerificationViewsAreDistinct) {
 
 }  // namespace
 }  // namespace siftservo::app
+
+namespace siftservo::app {
+namespace {
+
+TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
+  // No kind: the staged controller; its options read in their units.
+  const Scenario s = load_scenario(scratch(
+      "staged.yaml", replaced(kGood, "  controller: {kind: decoupled}",
+                              "  controller: {staged: {fine: decoupled, gain: 0.4, min_matches: 10, search_step_deg: 10, "
+                              "search_pitch_deg: 20, search_max_tilt_deg: 60}}")));
+  EXPECT_EQ(s.controller.kind, servo::ControllerKind::kStaged);
+  EXPECT_EQ(s.controller.staged.fine, servo::ControllerKind::kDecoupled);
+  EXPECT_DOUBLE_EQ(s.controller.staged.gain, 0.4);
+  EXPECT_EQ(s.controller.staged.min_matches, 10);
+  EXPECT_NEAR(s.controller.staged.search.step, 10.0 * 3.14159265358979323846 / 180.0, 1e-15);
+  EXPECT_NEAR(s.controller.staged.search.max_tilt, 60.0 * 3.14159265358979323846 / 180.0, 1e-15);
+  // A file that names its kind keeps it.
+  EXPECT_EQ(load_scenario(scratch("named.yaml", kGood)).controller.kind, servo::ControllerKind::kDecoupled);
+  expect_rejected("bad_fine.yaml", replaced(kGood, "  controller: {kind: decoupled}", "  controller: {staged: {fine: point}}"),
+                  "episode.controller.staged.fine: expected jacobian, decoupled or weighted, got 'point'");
+  expect_rejected("bad_kind.yaml", replaced(kGood, "{kind: decoupled}", "{kind: stagged}"),
+                  "episode.controller.kind: expected staged, jacobian, decoupled, weighted or point, got 'stagged'");
+  expect_rejected("bad_staged_key.yaml", replaced(kGood, "{kind: decoupled}", "{staged: {gian: 0.3}}"),
+                  "episode.controller.staged.gian: unknown key");
+}
+
+TEST(Scenario, ReferenceViewsAreReadAndValidated) {
+  EXPECT_TRUE(load_scenario(scratch("no_views.yaml", kGood)).teach.reference_view_tilts.empty());  // today's behaviour
+  const Scenario s = load_scenario(scratch(
+      "views.yaml", replaced(kGood, "  control:",
+                             "  teach: {reference_views: {tilts_deg: [30, 55], azimuths: 4, distance: 1.5}}\n  control:")));
+  ASSERT_EQ(s.teach.reference_view_tilts.size(), 2U);
+  EXPECT_NEAR(s.teach.reference_view_tilts[1], 55.0 * 3.14159265358979323846 / 180.0, 1e-15);
+  EXPECT_EQ(s.teach.reference_view_azimuths, 4);
+  EXPECT_DOUBLE_EQ(s.teach.reference_view_distance, 1.5);
+  expect_rejected("bad_tilt.yaml",
+                  replaced(kGood, "  control:", "  teach: {reference_views: {tilts_deg: [30, 95]}}\n  control:"),
+                  "episode.teach.reference_views.tilts_deg: each tilt must be in (0, 80) deg");
+  expect_rejected("no_tilts.yaml", replaced(kGood, "  control:", "  teach: {reference_views: {azimuths: 4}}\n  control:"),
+                  "episode.teach.reference_views: needs tilts_deg");
+}
+
+}  // namespace
+}  // namespace siftservo::app
