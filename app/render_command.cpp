@@ -86,10 +86,11 @@ int run_render_command(int argc, char** argv) {
         out = value();
       } else if (a == "--time") {
         time = parse_number(value(), a);
-        if (*time < 0) throw BadInput("--time: must be >= 0");
+        if (*time < 0 || *time > 3600.0) throw BadInput("--time: must be in [0, 3600] s");
       } else if (a == "--frames") {
-        frames = static_cast<int>(parse_number(value(), a));
-        if (frames < 1) throw BadInput("--frames: must be >= 1");
+        const double f = parse_number(value(), a);  // a whole number in range, checked before the conversion
+        if (f != std::floor(f) || f < 1 || f > 100000) throw BadInput("--frames: must be a whole number in [1, 100000]");
+        frames = static_cast<int>(f);
       } else if (a == "--fps") {
         fps = parse_number(value(), a);
         if (!(fps > 0)) throw BadInput("--fps: must be > 0");

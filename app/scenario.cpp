@@ -191,7 +191,7 @@ void read_gripper(const Reader& r, const YAML::Node& g, grasp::GripperDescriptio
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "controller", "control", "sift", "matcher",
                              "teach", "sequencer", "gripper"});
-  if (e["name"]) s.name = r.text(e["name"], "episode.name");
+  if (e["name"]) s.name = r.name(e["name"], "episode.name");
 
   // Default start displacement for every target (the first may start from a camera pose).
   TaskDisplacement default_start;

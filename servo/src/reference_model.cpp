@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -302,6 +303,16 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     reader.fail("wrong descriptor length " + std::to_string(length) + " (expected " +
                 std::to_string(kDescriptorLength) + ")");
   }
+  // A declared count is checked against the file's size before anything is allocated: every
+  // feature line holds at least 2 bytes per field.
+  std::error_code size_error;
+  const auto file_bytes = std::filesystem::file_size(path, size_error);
+  auto check_count = [&](int n, std::size_t fields, const char* what) {
+    if (!size_error && static_cast<std::uintmax_t>(n) * 2U * fields > file_bytes)
+      reader.fail("declares " + std::to_string(n) + " " + what + " but the file has only " + std::to_string(file_bytes) +
+                  " bytes (truncated or corrupt)");
+  };
+  check_count(count, 10U + kDescriptorLength, "features");
   model.features.descriptors = cv::Mat(count, kDescriptorLength, CV_32F);
   for (int i = 0; i < count; ++i) {
     const auto& tokens = reader.next("feature");
@@ -330,6 +341,7 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     reader.next("refviews");
     reader.expect_size(2);
     const int view_count = reader.to_int(1, "reference view count", 0);
+    check_count(view_count, 14U, "reference views");
     for (int v = 0; v < view_count; ++v) {
       reader.next("refview");
       reader.expect_size(14);
@@ -342,6 +354,7 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       view.X_RV.linear() = R;
       for (int r = 0; r < 3; ++r) view.X_RV.translation()(r) = reader.to_double(static_cast<std::size_t>(10 + r), "translation");
       const int n = reader.to_int(13, "view feature count", 0);
+      check_count(n, 7U + kDescriptorLength, "view features");
       std::vector<float> values;
       for (int i = 0; i < n; ++i) {
         const auto& tokens = reader.next("vfeature");

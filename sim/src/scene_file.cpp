@@ -146,7 +146,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
                            "friction", "restitution", "pose", "on_table"});
       ObjectDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
-      d.name = r.text(o["name"], key + ".name");
+      d.name = r.name(o["name"], key + ".name");
       d.model = r.model(o, key);
       if (!d.model) r.fail(o, key, "needs 'asset: NAME' or 'mesh: FILE'");
       d.shape = r.shape(o, key, CollisionShape::Kind::ConvexHull);
@@ -172,7 +172,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
                            "shape", "shape_size", "keyframes", "trigger"});
       OccluderDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
-      d.name = r.text(o["name"], key + ".name");
+      d.name = r.name(o["name"], key + ".name");
       d.model = r.model(o, key);
       if (o["box"]) {
         const Eigen::Vector3d size = r.vector(o["box"], key + ".box", 3);

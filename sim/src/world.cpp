@@ -7,6 +7,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -89,9 +90,10 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       // Simplify: btShapeHull keeps at most 42 support points.
       btShapeHull hull(&full);
       hull.buildHull(0.0F);
+      // Checked before the vertex pointer is touched: an empty hull has no vertex array.
+      if (hull.numVertices() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
       auto simplified = std::make_unique<btConvexHullShape>(
           reinterpret_cast<const btScalar*>(hull.getVertexPointer()), hull.numVertices(), sizeof(btVector3));
-      if (hull.numVertices() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
       simplified->setMargin(kCollisionMargin);
       shape = std::move(simplified);
       break;
@@ -318,7 +320,13 @@ void World::step(double duration) {
   if (!std::isfinite(duration) || duration < 0.0)
     throw SimError("World::step: duration must be finite and >= 0 (got " + std::to_string(duration) + ")");
   if (duration == 0.0) return;
-  const auto n = static_cast<int>(std::max(1.0, std::round(duration / impl_->description.time_step)));
+  const double steps = std::max(1.0, std::round(duration / impl_->description.time_step));
+  // Beyond an int of steps the conversion would overflow (a duration of 1e12 s used to step 0 times).
+  if (steps > static_cast<double>(std::numeric_limits<int>::max()))
+    throw SimError("World::step: duration " + std::to_string(duration) + " s is too long (at most " +
+                   std::to_string(static_cast<double>(std::numeric_limits<int>::max()) * impl_->description.time_step) +
+                   " s at a time step of " + std::to_string(impl_->description.time_step) + " s)");
+  const auto n = static_cast<int>(steps);
   step_n(n);
 }
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <tuple>
 
 namespace siftservo::app {
 namespace {
@@ -201,6 +202,46 @@ TEST(Scenario, ReferenceViewsAreReadAndValidated) {
                   "episode.teach.reference_views.tilts_deg: each tilt must be in (0, 80) deg");
   expect_rejected("no_tilts.yaml", replaced(kGood, "  control:", "  teach: {reference_views: {azimuths: 4}}\n  control:"),
                   "episode.teach.reference_views: needs tilts_deg");
+}
+
+}  // namespace
+}  // namespace siftservo::app
+
+namespace siftservo::app {
+namespace {
+
+TEST(Scenario, NamesThatWouldLeaveTheOutputFolderAreRejected) {
+  expect_rejected("traversal.yaml", replaced(replaced(kGood, "{name: tea,", "{name: ../../evil,"), "targets: [tea]", "targets: [../../evil]"),
+                  "objects[0].name: '../../evil' is not a valid name");
+  expect_rejected("slash.yaml", replaced(replaced(kGood, "{name: tea,", "{name: a/b,"), "targets: [tea]", "targets: [a/b]"),
+                  "is not a valid name");
+}
+
+TEST(Scenario, DuplicateAndNonScalarKeysAreRejectedWithTheirLine) {
+  // A second `targets:` used to be dropped silently (the first won).
+  expect_rejected("duplicate.yaml", replaced(kGood, "  targets: [tea]", "  targets: [tea]\n  targets: [tea, tea]"),
+                  "episode.targets: duplicate key (first given at line 7)");
+  expect_rejected("duplicate_top.yaml", replaced(kGood, "seed: 3", "seed: 3\nseed: 4"), "seed: duplicate key");
+  expect_rejected("map_key.yaml", replaced(kGood, "seed: 3", "{a: 1}: 3"), "a key must be a plain name");
+}
+
+}  // namespace
+}  // namespace siftservo::app
+
+namespace siftservo::app {
+namespace {
+
+TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
+  const std::string scene = std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/kitchen_table.yaml";
+  const std::string out = (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "never.png").string();
+  // 1e12 s used to overflow the step count and render t = 0; 2.5 frames was truncated to 2.
+  auto [status, output] = run_command("render " + scene + " --time 1e12 --out " + out);
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_NE(output.find("--time: must be in [0, 3600] s"), std::string::npos) << output;
+  std::tie(status, output) = run_command("render " + scene + " --frames 2.5 --out " + out);
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_NE(output.find("--frames: must be a whole number"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

@@ -288,6 +288,15 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
       << message;
 
+  // A declared count far beyond what the file can hold is refused before anything is allocated
+  // (it used to allocate a 1 TB matrix for 2147483647 features).
+  std::string huge = text;
+  huge.replace(huge.find("features 4 128"), 14, "features 2147483647 128");
+  write_all(bad, huge);
+  message = load_error(bad);
+  EXPECT_NE(message.find("declares 2147483647 features"), std::string::npos) << message;
+  EXPECT_NE(message.find(name + ":"), std::string::npos) << message;
+
   // Garbage after the end.
   write_all(bad, text + "feature 1 2 3\n");
   EXPECT_NE(load_error(bad).find("after 'end'"), std::string::npos);

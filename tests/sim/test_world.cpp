@@ -44,6 +44,15 @@ TEST(World, DroppedBoxRestsOnTable) {
   }
 }
 
+// A duration beyond an int of steps is an error, not a silent zero-step overflow.
+TEST(World, OverlongStepIsAnError) {
+  World world(table_only());
+  EXPECT_THROW(world.step(1e12), SimError);
+  EXPECT_EQ(world.time(), 0.0);
+  world.step(0.1);
+  EXPECT_NEAR(world.time(), 0.1, 1e-9);
+}
+
 // The generated can (convex hull of its mesh) lands upright at its half height.
 TEST(World, GeneratedCanRestsUpright) {
   const auto model = load_model(test::asset_dir() / "soup_can.obj");

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -39,17 +40,34 @@ class YamlReader {
     fail_plain(message(node, key, problem));
   }
 
-  /// Rejects keys not in `allowed` (typos are errors, not silently ignored).
+  /// Rejects keys not in `allowed` (typos are errors, not silently ignored), keys that are not
+  /// plain names, and a key given twice (YAML parsers keep the first silently).
   void only_keys(const YAML::Node& map, const std::string& key, const std::set<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, key, "expected a mapping");
+    std::map<std::string, int> seen;  // name -> line (1-based)
     for (const auto& entry : map) {
-      const std::string name = entry.first.as<std::string>();
+      if (!entry.first.IsScalar()) fail(entry.first, key, "a key must be a plain name, not a list or a mapping");
+      const std::string name = entry.first.Scalar();
+      const auto [at, fresh] = seen.emplace(name, entry.first.Mark().line + 1);
+      if (!fresh) fail(entry.first, join(key, name), "duplicate key (first given at line " + std::to_string(at->second) + ")");
       if (allowed.count(name) == 0U) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
         fail(entry.first, join(key, name), "unknown key (allowed: " + list + ")");
       }
     }
+  }
+
+  /// A name that becomes part of output file names (objects, occluders, episodes): 1 to 64 of
+  /// A-Z a-z 0-9 _ - . , not starting with a dot, so that it can never leave the output folder.
+  std::string name(const YAML::Node& node, const std::string& key) const {
+    const std::string n = text(node, key);
+    bool ok = !n.empty() && n.size() <= 64 && n.front() != '.';
+    for (const char c : n)
+      ok = ok && ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.');
+    if (!ok)
+      fail(node, key, "'" + n + "' is not a valid name: use 1 to 64 letters, digits, '_', '-' or '.', not starting with '.'");
+    return n;
   }
 
   static std::string join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
