@@ -573,6 +573,51 @@ std::string sweep_table(const std::vector<SweepRow>& rows) {
 
 }  // namespace
 
+namespace {
+
+// The shard files `prefix`-shard-I-of-N.csv of one split in ctx.out: `split` when given, otherwise
+// the only split present. Throws naming the files when splits are mixed or a shard is missing.
+std::set<std::string> shard_files(const RunContext& ctx, const std::string& prefix, std::optional<int> split) {
+  std::map<int, std::map<int, std::string>> splits;  // N -> I -> file
+  const std::string pattern = prefix + "-shard-%d-of-%d.%4s";
+  for (const auto& entry : std::filesystem::directory_iterator(ctx.out)) {
+    const std::string name = entry.path().filename().string();
+    int shard = -1;
+    int count = -1;
+    char tail[8] = {};
+    if (name.rfind(prefix + "-shard-", 0) == 0 && std::sscanf(name.c_str(), pattern.c_str(), &shard, &count, tail) == 3 &&
+        std::string(tail) == "csv" && count >= 1 && shard >= 0 && shard < count)
+      splits[count][shard] = entry.path().string();
+  }
+  auto list = [&splits]() {
+    std::string text;
+    for (const auto& [count, shards] : splits)
+      for (const auto& [shard, file] : shards) text += (text.empty() ? "" : ", ") + file;
+    return text;
+  };
+  if (!split) {
+    if (splits.empty()) throw std::runtime_error("merge: no " + prefix + "-shard-I-of-N.csv files in " + ctx.out.string());
+    if (splits.size() > 1)
+      throw std::runtime_error("merge: shard files of different splits in " + ctx.out.string() + " (" + list() +
+                               "): remove the stale ones");
+    split = splits.begin()->first;
+  }
+  const auto chosen = splits.find(*split);
+  for (int i = 0; i < *split; ++i)
+    if (chosen == splits.end() || !chosen->second.contains(i))
+      throw std::runtime_error("merge: " + ctx.out.string() + " lacks " + prefix + "-shard-" + std::to_string(i) + "-of-" +
+                               std::to_string(*split) + ".csv");
+  std::set<std::string> files;
+  for (const auto& [shard, file] : chosen->second) files.insert(file);
+  return files;
+}
+
+std::string shard_file_name(const RunContext& ctx, const std::string& prefix) {
+  return prefix + "-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv";
+}
+
+}  // namespace
+
 std::string experiment_domain(const RunContext& ctx) {
   const Params& p = ctx.params;
   const std::vector<std::string> names = sweep_controllers(ctx);
@@ -593,47 +638,15 @@ std::string experiment_domain(const RunContext& ctx) {
     eo.keep_log = false;
     row.result = rig.run(eo, make_controller(rig, p, row.controller));
   });
-  const std::string file = ctx.shards > 1 ? "domain-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv"
-                                          : "domain-shard-0-of-1.csv";
-  auto csv = open_csv(ctx.out / file, domain_csv_header());
+  auto csv = open_csv(ctx.out / shard_file_name(ctx, "domain"), domain_csv_header());
   for (const DomainRow& row : rows) write_sweep_row(csv, row.start, row.controller, row.start_pose, row.result);
   csv.close();
   return ctx.shards > 1 ? std::string() : merge_domain(ctx, 1);
 }
 
 std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
-  // The shard files in the folder, by split: domain-shard-I-of-N.csv.
   std::vector<SweepRow> rows;
-  std::map<int, std::map<int, std::string>> splits;  // N -> I -> file
-  for (const auto& entry : std::filesystem::directory_iterator(ctx.out)) {
-    const std::string name = entry.path().filename().string();
-    int shard = -1;
-    int count = -1;
-    char tail[8] = {};
-    if (std::sscanf(name.c_str(), "domain-shard-%d-of-%d.%4s", &shard, &count, tail) == 3 &&
-        std::string(tail) == "csv" && count >= 1 && shard >= 0 && shard < count)
-      splits[count][shard] = entry.path().string();
-  }
-  auto list = [&splits]() {
-    std::string text;
-    for (const auto& [count, shards] : splits)
-      for (const auto& [shard, file] : shards) text += (text.empty() ? "" : ", ") + file;
-    return text;
-  };
-  if (!split) {
-    if (splits.empty()) throw std::runtime_error("merge: no domain-shard-I-of-N.csv files in " + ctx.out.string());
-    if (splits.size() > 1)
-      throw std::runtime_error("merge: shard files of different splits in " + ctx.out.string() + " (" + list() +
-                               "): remove the stale ones");
-    split = splits.begin()->first;
-  }
-  const auto chosen = splits.find(*split);
-  for (int i = 0; i < *split; ++i)
-    if (chosen == splits.end() || !chosen->second.contains(i))
-      throw std::runtime_error("merge: " + ctx.out.string() + " lacks domain-shard-" + std::to_string(i) + "-of-" +
-                               std::to_string(*split) + ".csv");
-  std::set<std::string> files;
-  for (const auto& [shard, file] : chosen->second) files.insert(file);
+  const std::set<std::string> files = shard_files(ctx, "domain", split);
   for (const auto& f : files) {
     std::ifstream in(f);
     std::string line;
@@ -712,10 +725,14 @@ std::string experiment_hemisphere(const RunContext& ctx) {
   const Params& p = ctx.params;
   const std::vector<std::string> names = sweep_controllers(ctx);
   const int nc = static_cast<int>(names.size());
-  const int n = p.hemisphere_starts;
+  // This shard's starts, every controller on each.
+  std::vector<int> ids;
+  for (int i = 0; i < p.hemisphere_starts; ++i)
+    if (i % ctx.shards == ctx.shard) ids.push_back(i);
+  const int n = static_cast<int>(ids.size());
   std::vector<EpisodeResult> results(static_cast<std::size_t>(n * nc));
   std::vector<HemisphereStart> starts(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) starts[static_cast<std::size_t>(i)] = hemisphere_start(p, i);
+  for (int i = 0; i < n; ++i) starts[static_cast<std::size_t>(i)] = hemisphere_start(p, ids[static_cast<std::size_t>(i)]);
   parallel_for(n * nc, ctx, p.rig, [&](int k, Rig& rig) {
     EpisodeOptions eo;
     eo.start_pose = hemisphere_pose(rig, starts[static_cast<std::size_t>(k / nc)]);
@@ -723,40 +740,70 @@ std::string experiment_hemisphere(const RunContext& ctx) {
     eo.keep_log = false;
     results[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
   });
-  auto csv = open_csv(ctx.out / "hemisphere.csv", domain_csv_header() + ",tilt_deg,azimuth_deg,roll_deg,distance");
-  std::vector<SweepRow> rows;
+  auto csv = open_csv(ctx.out / shard_file_name(ctx, "hemisphere"),
+                      domain_csv_header() + ",tilt_deg,azimuth_deg,roll_deg,distance");
   for (int k = 0; k < n * nc; ++k) {
     const HemisphereStart& h = starts[static_cast<std::size_t>(k / nc)];
-    const EpisodeResult& r = results[static_cast<std::size_t>(k)];
     const double pose[6] = {0, 0, 0, 0, 0, 0};
     std::ostringstream line;
-    write_sweep_row(line, k / nc, names[static_cast<std::size_t>(k % nc)], pose, r);
+    write_sweep_row(line, ids[static_cast<std::size_t>(k / nc)], names[static_cast<std::size_t>(k % nc)], pose,
+                    results[static_cast<std::size_t>(k)]);
     std::string text = line.str();
     text.pop_back();  // the newline
     csv << text << ',' << h.tilt / kDeg << ',' << h.azimuth / kDeg << ',' << h.roll / kDeg << ',' << h.distance << '\n';
-    bool ok = false;
-    rows.push_back(parse_sweep_row(text, ok));
   }
   csv.close();
+  return ctx.shards > 1 ? std::string() : merge_hemisphere(ctx, 1);
+}
+
+std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split) {
+  const Params& p = ctx.params;
+  std::vector<SweepRow> rows;
+  std::map<int, double> tilt;  // start -> tilt [deg]
+  for (const auto& f : shard_files(ctx, "hemisphere", split)) {
+    std::ifstream in(f);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      bool ok = false;
+      const SweepRow r = parse_sweep_row(line, ok);
+      if (!ok) continue;
+      rows.push_back(r);
+      // tilt_deg follows the domain columns (the quoted failure text holds no commas).
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      if (cells.size() >= 24) tilt[r.start] = std::stod(cells[23]);
+    }
+  }
+  std::vector<std::string> names;
+  for (const char* c : {"staged", "jacobian", "decoupled", "weighted", "point", "visp", "visp_pbvs"})
+    for (const SweepRow& r : rows)
+      if (r.controller == c) {
+        names.push_back(c);
+        break;
+      }
   std::ostringstream md;
-  md << "## 11. The view hemisphere\n\n" << n << " seeded starts spread over the view hemisphere of the face: the camera "
-     << "at " << p.hemisphere_min_distance << " to " << p.hemisphere_max_distance << " times the reference distance from "
-     << "the face centre, its position up to " << p.hemisphere_max_tilt_deg << " deg off the face normal (uniform over the "
-     << "cap's area) at any azimuth, looking at a point of the face's central half, any roll. Success: final task error "
-     << "within 1 mm and 0.5 deg. Columns as in part 6.\n\n"
+  md << "## 11. The view hemisphere\n\n" << tilt.size() << " seeded starts spread over the view hemisphere of the face: the "
+     << "camera at " << p.hemisphere_min_distance << " to " << p.hemisphere_max_distance << " times the reference distance "
+     << "from the face centre, its position up to " << p.hemisphere_max_tilt_deg << " deg off the face normal (uniform over "
+     << "the cap's area) at any azimuth, looking at a point of the face's central half, any roll. Success: final task "
+     << "error within 1 mm and 0.5 deg. Columns as in part 6 (blind: no verified match of the taught view in the first "
+     << "frame; the staged controller also has 18 additional reference views, rings at 30, 50 and 65 deg).\n\n"
      << sweep_table(rows) << "\nSuccess by the start's tilt off the face normal:\n\n| controller |";
   const std::vector<double> bands{0.0, 20.0, 40.0, 55.0, 70.0001};
   for (std::size_t b = 0; b + 1 < bands.size(); ++b) md << " " << fmt("%.0f", bands[b]) << "-" << fmt("%.0f", bands[b + 1]) << " deg |";
   md << "\n|---|" << separators(bands.size() - 1);
-  for (int c = 0; c < nc; ++c) {
-    md << "\n| " << names[static_cast<std::size_t>(c)] << " |";
+  for (const std::string& name : names) {
+    md << "\n| " << name << " |";
     for (std::size_t b = 0; b + 1 < bands.size(); ++b) {
       int all = 0, ok = 0;
-      for (int i = 0; i < n; ++i) {
-        const double t = starts[static_cast<std::size_t>(i)].tilt / kDeg;
+      for (const SweepRow& r : rows) {
+        if (r.controller != name || !tilt.contains(r.start)) continue;
+        const double t = tilt[r.start];
         if (t < bands[b] || t >= bands[b + 1]) continue;
         ++all;
-        ok += results[static_cast<std::size_t>(i * nc + c)].success ? 1 : 0;
+        ok += r.success ? 1 : 0;
       }
       md << " " << ok << " / " << all << " |";
     }

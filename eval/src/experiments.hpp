@@ -62,6 +62,8 @@ std::string experiment_domain(const RunContext& ctx);
 /// 11: starts over the view hemisphere (tilt of the optical axis from the face normal, any
 /// azimuth and roll, distance a multiple of the reference's), the face at least partly in view.
 std::string experiment_hemisphere(const RunContext& ctx);
+/// Summarises the hemisphere-shard-I-of-N.csv files in ctx.out (like merge_domain).
+std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split = std::nullopt);
 /// Summarises the domain-shard-I-of-N.csv files in ctx.out for one split N: `split` when given
 /// (an unsharded run reads only its own 0-of-1 file), otherwise the only split present. Throws
 /// std::runtime_error naming the files when splits are mixed (stale files of an earlier run) or a

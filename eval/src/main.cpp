@@ -23,7 +23,7 @@ namespace {
 
 const char* kHelp =
     "usage: siftservo-eval [--quick] [--jobs N] [--only LIST] [--params FILE] [--out DIR] [--report FILE]\n"
-    "       siftservo-eval --shard I/N [--jobs N] [--quick] [--out DIR]\n"
+    "       siftservo-eval --shard I/N [--jobs N] [--quick] [--only domain,hemisphere] [--out DIR]\n"
     "       siftservo-eval merge [--out DIR] [--report FILE]\n"
     "experiments (--only, comma-separated): gamma, scale_depth, trajectories, tilt, domain, occlusion, compute,\n"
     "  matching, hemisphere\n"
@@ -72,7 +72,7 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
      << "- Machine: " << machine_description() << "\n"
      << "- Seed: " << ctx.params.seed << " (noise of frame k and the random starts derive from it)\n"
      << "- Parameters: `eval/params.yaml`" << "\n"
-     << "- Regenerate everything: `" << command << "` (or the domain sweep in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME` "
+     << "- Regenerate everything: `" << command << "` (or the domain and hemisphere sweeps in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME` "
         "(names: " << names << "); each section below names its "
         "part. CSV files of every figure are beside the PNGs in `docs/report/`.\n\n";
   // Findings: written by hand from the figures (docs/report/findings.md), kept with the data.
@@ -148,17 +148,35 @@ int main(int argc, char** argv) {
     }
     ctx.params = load_params(params_file, quick);
     std::filesystem::create_directories(ctx.out);
+    // The sweeps that run in shards: the domain (part 6) and the hemisphere (part 11).
+    auto wanted = [&only](const std::string& name) {
+      return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
+    };
     if (merge) {
       ctx.shards = 1;
-      std::ofstream(ctx.out / "section-domain.md")
-          << "<!-- regenerate: build/eval/siftservo-eval --only domain, or --shard I/N per shard and merge (README.md) -->\n"
-          << merge_domain(ctx);
+      bool any_hemisphere = false;
+      for (const auto& entry : std::filesystem::directory_iterator(ctx.out))
+        any_hemisphere = any_hemisphere || entry.path().filename().string().rfind("hemisphere-shard-", 0) == 0;
+      if (wanted("domain"))
+        std::ofstream(ctx.out / "section-domain.md")
+            << "<!-- regenerate: build/eval/siftservo-eval --only domain, or --shard I/N per shard and merge (README.md) -->\n"
+            << merge_domain(ctx);
+      if (wanted("hemisphere") && any_hemisphere)
+        std::ofstream(ctx.out / "section-hemisphere.md")
+            << "<!-- regenerate: build/eval/siftservo-eval --only hemisphere, or --shard I/N per shard and merge (README.md) -->\n"
+            << merge_hemisphere(ctx);
       write_report(ctx, report, "build/eval/siftservo-eval --jobs 2");
       return 0;
     }
     if (sharded) {
-      std::fprintf(stderr, "domain shard %d/%d\n", ctx.shard, ctx.shards);
-      experiment_domain(ctx);
+      if (wanted("domain")) {
+        std::fprintf(stderr, "domain shard %d/%d\n", ctx.shard, ctx.shards);
+        experiment_domain(ctx);
+      }
+      if (wanted("hemisphere")) {
+        std::fprintf(stderr, "hemisphere shard %d/%d\n", ctx.shard, ctx.shards);
+        experiment_hemisphere(ctx);
+      }
       return 0;
     }
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{

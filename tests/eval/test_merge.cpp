@@ -73,5 +73,26 @@ TEST(MergeDomain, RefusesAMissingShardOrNoFiles) {
   }
 }
 
+TEST(MergeHemisphere, SummarisesShardsByControllerTiltBandAndFailureClass) {
+  const auto dir = fresh_dir("hemisphere");
+  auto shard = [&dir](int i, const std::string& rows) {
+    std::ofstream out(dir / ("hemisphere-shard-" + std::to_string(i) + "-of-2.csv"));
+    out << "start,controller,dx_mm,dy_mm,dz_mm,da_deg,db_deg,dg_deg,success,iterations,iterations_to_tolerance,x_mm,"
+           "y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure,failure_class,start_matched,"
+           "tilt_deg,azimuth_deg,roll_deg,distance\n"
+        << rows;
+  };
+  shard(0, "0,staged,0,0,0,0,0,0,1,30,20,0.1,0,0,0,0,0,110,100,40,\"\",,40,10,0,0,1.2\n"
+           "0,point,0,0,0,0,0,0,0,150,-1,9,0,0,0,0,0,500,100,0,\"x\",lost from view,40,10,0,0,1.2\n");
+  shard(1, "1,staged,0,0,0,0,0,0,1,40,30,0.1,0,0,0,0,0,120,100,40,\"\",,0,60,0,0,2.0\n"
+           "1,point,0,0,0,0,0,0,0,30,-1,9,0,0,0,0,0,0,100,0,\"x\",not found,0,60,0,0,2.0\n");
+  const std::string md = merge_hemisphere(context(dir));
+  EXPECT_NE(md.find("2 seeded starts"), std::string::npos) << md;
+  EXPECT_NE(md.find("| staged | 2 | 100.0 % | 1 / 1 | 1 / 1 | 25 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| point | 2 | 0.0 % | 0 / 1 | 0 / 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 1 / 0 / 1 / 0 / 0 / 0 |"), std::string::npos) << md;  // lost from view, not found
+  EXPECT_NE(md.find("| staged | 1 / 1 | 0 / 0 | 0 / 0 | 1 / 1 |"), std::string::npos) << md;  // tilt bands
+}
+
 }  // namespace
 }  // namespace siftservo::eval
