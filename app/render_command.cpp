@@ -118,7 +118,7 @@ int run_render_command(int argc, char** argv) {
 
   sim::SceneDescription scene;
   try {
-    scene = sim::load_scene_file(scene_file);
+    scene = sim::load_scene_file(scene_file, {"episode"});  // scenario files render too (their episode is not used)
   } catch (const sim::SimError& e) {
     std::cerr << "siftservo render: " << e.what() << "\n";
     return 2;

@@ -63,20 +63,6 @@ class Reader : public sim::YamlReader {
   }
 };
 
-/// The text with the top-level `episode:` block replaced by empty lines (line numbers kept).
-std::string without_episode_section(const std::string& text) {
-  std::istringstream in(text);
-  std::ostringstream out;
-  std::string line;
-  bool inside = false;
-  while (std::getline(in, line)) {
-    const bool top_level = !line.empty() && line[0] != ' ' && line[0] != '\t' && line[0] != '#';
-    if (top_level) inside = line.rfind("episode:", 0) == 0 || line.rfind("episode :", 0) == 0;
-    out << (inside ? "" : line) << '\n';
-  }
-  return out.str();
-}
-
 void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOptions& o) {
   r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged"});
   if (c["kind"]) {
@@ -305,7 +291,7 @@ Scenario parse_scenario(const std::string& text, const std::filesystem::path& fi
   s.file = file;
   s.name = file.stem().string();
   try {
-    s.scene = sim::parse_scene(without_episode_section(text), file);
+    s.scene = sim::parse_scene(text, file, {"episode"});
   } catch (const sim::SimError& e) {
     throw ScenarioError(e.what());
   }

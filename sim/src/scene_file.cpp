@@ -106,11 +106,18 @@ SceneDescription load_scene_file(const std::filesystem::path& file) {
   return parse_scene(Reader(file).read_file("scene"), file);
 }
 
-SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file) {
+SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored) {
+  return parse_scene(Reader(file).read_file("scene"), file, ignored);
+}
+
+SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
+                             const std::set<std::string>& ignored) {
   const Reader r(file);
   const YAML::Node root = r.parse_mapping(text, "scene");
-  r.only_keys(root, "", {"seed", "physics", "table", "objects", "occluders", "camera", "lights", "ambient",
-                         "background", "noise", "shadows"});
+  std::set<std::string> allowed{"seed",  "physics",    "table", "objects", "occluders", "camera",
+                                "lights", "ambient", "background", "noise", "shadows"};
+  allowed.insert(ignored.begin(), ignored.end());
+  r.only_keys(root, "", allowed);
   SceneDescription s;
   s.file = file;
   if (root["seed"]) s.seed = static_cast<std::uint64_t>(r.number_in(root, "", "seed", 0, 0, 1e15));

@@ -244,5 +244,20 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
+  // A scenario can be previewed: `episode:` used to be an unknown key for render.
+  const std::string file = std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/paper_experiment.yaml";
+  const std::string out = (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "preview.png").string();
+  std::filesystem::remove(out);
+  const auto [status, output] = run_command("render " + file + " --out " + out);
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  // A broken episode section is still a YAML error with its line.
+  const auto bad = scratch("render_bad_episode.yaml", std::string(kGood) + "  control: [\n");
+  const auto [bad_status, bad_output] = run_command("render " + bad.string() + " --out " + out);
+  EXPECT_EQ(bad_status, 2) << bad_output;
+  EXPECT_NE(bad_output.find(bad.string() + ":"), std::string::npos) << bad_output;
+}
+
 }  // namespace
 }  // namespace siftservo::app

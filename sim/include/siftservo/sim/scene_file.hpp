@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,8 +45,13 @@ struct SceneDescription {
 
 /// Reads and validates a scene file. Throws SimError "FILE:LINE:COLUMN: KEY: problem".
 [[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file);
+/// The same for a file that may carry other top-level sections the scene does not use (an episode
+/// scenario's `episode:`): the keys in `ignored` are parsed as YAML (so a syntax error there is
+/// still reported) and otherwise skipped.
+[[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored);
 /// Same from text; `file` names it in messages and relative paths resolve against its folder.
-[[nodiscard]] SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file);
+[[nodiscard]] SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
+                                           const std::set<std::string>& ignored = {});
 
 /// Where `asset: NAME` is looked up: $SIFTSERVO_ASSET_DIR if set, else the build's assets folder.
 [[nodiscard]] std::filesystem::path default_asset_dir();
