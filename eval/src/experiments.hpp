@@ -62,6 +62,8 @@ std::string experiment_domain(const RunContext& ctx);
 /// 11: starts over the view hemisphere (tilt of the optical axis from the face normal, any
 /// azimuth and roll, distance a multiple of the reference's), the face at least partly in view.
 std::string experiment_hemisphere(const RunContext& ctx);
+/// 12: the roll sweep on rendered frames (-180 ... 180 deg, the face in view), every controller.
+std::string experiment_roll(const RunContext& ctx);
 /// Summarises the hemisphere-shard-I-of-N.csv files in ctx.out (like merge_domain).
 std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split = std::nullopt);
 /// Summarises the domain-shard-I-of-N.csv files in ctx.out for one split N: `split` when given
