@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -43,10 +45,34 @@ std::string number(double v) {
 
 }  // namespace
 
+void write_text_atomically(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write) {
+  std::filesystem::path temporary = file;
+  temporary += ".partial";
+  auto failed = [&](const std::string& what, int error) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw OutputError(file.string() + ": " + what + (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+  };
+  errno = 0;
+  std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+  if (!out) failed("cannot open for writing", errno);
+  write(out);
+  out.flush();
+  const int flush_error = errno;
+  out.close();
+  if (out.fail()) failed("write failed", flush_error != 0 ? flush_error : errno);
+  std::error_code rename_error;
+  std::filesystem::rename(temporary, file, rename_error);
+  if (rename_error) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw OutputError(file.string() + ": cannot put the file in place: " + rename_error.message());
+  }
+}
+
 void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult& result,
                    double wall_time_s) {
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error(file.string() + ": cannot write the summary");
+  write_text_atomically(file, [&](std::ostream& out) {
   JsonWriter j(out);
   j.begin_object();
   j.key("scenario").value(scenario.name);
@@ -74,11 +100,11 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
   j.end_array();
   j.end_object();
   out << "\n";
+  });
 }
 
 void write_log(const std::filesystem::path& file, const EpisodeResult& result) {
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error(file.string() + ": cannot write the log");
+  write_text_atomically(file, [&](std::ostream& out) {
   out << "time_s,target,state,step,detected,matched,used,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,residual_mm,residual_deg,"
          "twist_x,twist_y,twist_z,twist_alpha,twist_beta,twist_gamma,task_x_mm,task_y_mm,task_z_mm,"
          "task_alpha_deg,task_beta_deg,task_gamma_deg,status\n";
@@ -94,6 +120,7 @@ void write_log(const std::filesystem::path& file, const EpisodeResult& result) {
     std::replace(status.begin(), status.end(), ',', ';');
     out << status << '\n';
   }
+  });
 }
 
 std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result) {
@@ -110,9 +137,15 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
     if (image.empty()) continue;
     const auto fa = dir / "plots" / (t.name + "_image_error.png");
     const auto fb = dir / "plots" / (t.name + "_task_error.png");
-    const bool pair_distance = result.controller == servo::controller_name(servo::ControllerKind::kJacobian);
-    plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa);
-    plot::plot_task_error(task, "Task-space error, " + t.name + " (" + result.controller + ")", fb);
+    // f_z is the mean pair distance for the exact Jacobian (and the staged controller's fine phase).
+    const bool pair_distance = result.controller == servo::controller_name(servo::ControllerKind::kJacobian) ||
+                               result.controller == servo::controller_name(servo::ControllerKind::kStaged);
+    try {
+      plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa);
+      plot::plot_task_error(task, "Task-space error, " + t.name + " (" + result.controller + ")", fb);
+    } catch (const std::runtime_error& e) {
+      throw OutputError(e.what());
+    }
     written.push_back(fa);
     written.push_back(fb);
   }

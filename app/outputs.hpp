@@ -8,11 +8,25 @@
 #include "siftservo/sim/frame_io.hpp"
 
 #include <filesystem>
+#include <functional>
+#include <stdexcept>
 #include <memory>
 #include <optional>
 #include <string>
 
 namespace siftservo::app {
+
+/// An output file could not be written (full disk, a folder in the way, no permission): the
+/// message names the path and the system's reason. The commands exit with status 3 on it.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Writes a file a user reads through a temporary name in the same folder and renames it into
+/// place once everything was written and the stream closed cleanly; on any failure the temporary
+/// is removed, the real name is left as it was, and OutputError is thrown.
+void write_text_atomically(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write);
 
 /// summary.json: scenario, seed, controller, success, wall_time_s, sim_time_s and one object per
 /// target. Numbers are printed with 6 significant digits so that reruns compare byte for byte.

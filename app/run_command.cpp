@@ -27,13 +27,13 @@ constexpr const char* kRunUsage =
     "  --reteach           identify the reference models again even when DIR/models has them\n"
     "  --quiet             progress every 10th servo step only\n"
     "outputs: DIR/summary.json, DIR/log.csv, DIR/plots/*.png, DIR/models/*.model\n"
-    "exit status: 0 every target grasped, 1 a target failed, 2 bad input\n";
+    "exit status: 0 every target grasped, 1 a target failed, 2 bad input, 3 an output could not be written\n";
 
 constexpr const char* kTeachUsage =
     "usage: siftservo teach SCENARIO.yaml --out DIR\n"
     "  teaches every target: reference image at the pre-grasp pose, verification views, automatic\n"
     "  feature identification; writes DIR/models/NAME.model and NAME_reference.png\n"
-    "exit status: 0 ok, 1 a target has too few verified features, 2 bad input\n";
+    "exit status: 0 ok, 1 a target has too few verified features, 2 bad input, 3 an output could not be written\n";
 
 struct BadInput : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -151,7 +151,9 @@ std::optional<int> prepare(int argc, char** argv, bool run, const char* usage, A
 
 }  // namespace
 
-int run_run_command(int argc, char** argv) {
+namespace {
+
+int run_run(int argc, char** argv) {
   Arguments args;
   Scenario scenario;
   if (const auto status = prepare(argc, argv, true, kRunUsage, args, scenario)) return *status;
@@ -188,7 +190,7 @@ int run_run_command(int argc, char** argv) {
   return result.success ? 0 : 1;
 }
 
-int run_teach_command(int argc, char** argv) {
+int run_teach(int argc, char** argv) {
   Arguments args;
   Scenario scenario;
   if (const auto status = prepare(argc, argv, false, kTeachUsage, args, scenario)) return *status;
@@ -202,5 +204,23 @@ int run_teach_command(int argc, char** argv) {
     }
   return ok ? 0 : 1;
 }
+
+// Outputs that cannot be written end the command with status 3, naming the file and the reason.
+int with_output_errors(const char* command, int (*body)(int, char**), int argc, char** argv) {
+  try {
+    return body(argc, argv);
+  } catch (const OutputError& e) {
+    std::cerr << "siftservo " << command << ": " << e.what() << "\n";
+    return 3;
+  } catch (const servo::ModelFileError& e) {
+    std::cerr << "siftservo " << command << ": " << e.what() << "\n";
+    return 3;
+  }
+}
+
+}  // namespace
+
+int run_run_command(int argc, char** argv) { return with_output_errors("run", run_run, argc, argv); }
+int run_teach_command(int argc, char** argv) { return with_output_errors("teach", run_teach, argc, argv); }
 
 }  // namespace siftservo::app

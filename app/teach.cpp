@@ -1,5 +1,6 @@
 // Teaching: pre-grasp poses, reference images, verification views and reference models.
 #include "teach.hpp"
+#include "outputs.hpp"
 
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/grasp/sequencer.hpp"
@@ -220,7 +221,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       }
     }
     target.model.save(model_file);
-    cv::imwrite((model_dir / (spec.name + "_reference.png")).string(), reference);
+    const auto reference_file = model_dir / (spec.name + "_reference.png");
+    if (!cv::imwrite(reference_file.string(), reference)) throw OutputError(reference_file.string() + ": cannot write the reference image");
     if (log) {
       const auto& r = target.model.report;
       *log << "teach " << spec.name << ": " << r.candidates << " candidates -> " << r.after_ambiguity

@@ -116,7 +116,13 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
   rotated.copyTo(roi, mask < 250);
   if (!file.empty()) {
     std::filesystem::create_directories(file.parent_path());
-    cv::imwrite(file.string(), img);
+    bool ok = false;
+    try {
+      ok = cv::imwrite(file.string(), img);
+    } catch (const cv::Exception& e) {
+      throw std::runtime_error(file.string() + ": cannot write the plot: " + e.what());
+    }
+    if (!ok) throw std::runtime_error(file.string() + ": cannot write the plot");
   }
   return img;
 }

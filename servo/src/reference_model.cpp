@@ -148,7 +148,15 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
                          std::to_string(features.descriptors.cols) + " descriptors, " +
                          std::to_string(stats.size()) + " stats)");
   }
-  std::ofstream out(path, std::ios::trunc);
+  for (const ReferenceView& view : views)
+    if (view.features.descriptors.rows != static_cast<int>(view.features.size()) ||
+        (!view.features.keypoints.empty() && view.features.descriptors.cols != kDescriptorLength))
+      throw ModelFileError(path.string() + ": a reference view's descriptors do not match its keypoints");
+  // Written under a temporary name and renamed into place: a failed save never leaves a
+  // truncated model under the real name.
+  std::filesystem::path temporary = path;
+  temporary += ".partial";
+  std::ofstream out(temporary, std::ios::trunc);
   if (!out) throw ModelFileError(path.string() + ": cannot open file for writing");
 
   // Header and model-level values.
@@ -189,9 +197,6 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   // Additional reference views: pose, then one line per feature (keypoint, descriptor).
   out << "refviews " << views.size() << '\n';
   for (const ReferenceView& view : views) {
-    if (view.features.descriptors.rows != static_cast<int>(view.features.size()) ||
-        (!view.features.keypoints.empty() && view.features.descriptors.cols != kDescriptorLength))
-      throw ModelFileError(path.string() + ": a reference view's descriptors do not match its keypoints");
     out << "refview";
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) out << ' ' << format_double(view.X_RV.linear()(r, c));
@@ -207,8 +212,18 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
     }
   }
   out << "end\n";
-  out.flush();
-  if (!out) throw ModelFileError(path.string() + ": write failed");
+  out.close();
+  std::error_code ignored;
+  if (out.fail()) {
+    std::filesystem::remove(temporary, ignored);
+    throw ModelFileError(path.string() + ": write failed");
+  }
+  std::error_code renamed;
+  std::filesystem::rename(temporary, path, renamed);
+  if (renamed) {
+    std::filesystem::remove(temporary, ignored);
+    throw ModelFileError(path.string() + ": cannot put the model in place: " + renamed.message());
+  }
 }
 
 namespace {

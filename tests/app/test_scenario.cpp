@@ -1,6 +1,7 @@
 // Scenario validation: bad files are rejected with the file, the line and the key; the command
 // exits with status 2 and names the problem.
 #include "scenario.hpp"
+#include "outputs.hpp"
 #include "teach.hpp"
 
 #include <gtest/gtest.h>
@@ -257,6 +258,45 @@ TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
   const auto [bad_status, bad_output] = run_command("render " + bad.string() + " --out " + out);
   EXPECT_EQ(bad_status, 2) << bad_output;
   EXPECT_NE(bad_output.find(bad.string() + ":"), std::string::npos) << bad_output;
+}
+
+}  // namespace
+}  // namespace siftservo::app
+
+namespace siftservo::app {
+namespace {
+
+TEST(RunCommand, AnOutputThatCannotBeWrittenIsExitThreeNamingThePath) {
+  // A folder where log.csv must go: the write fails after the episode; the command says which
+  // file and why, exits 3 (not 1, a failed target, nor 2, bad input) and leaves no partial file.
+  const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "unwritable";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "log.csv" / "in_the_way");
+  const auto file = scratch("unwritable.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
+                                                        "  control: {period: 0.25, latency: 0.1, max_steps: 2}"));
+  const auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_NE(output.find((dir / "log.csv").string() + ": cannot"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "log.csv.partial"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));  // written before, complete
+}
+
+TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {
+  const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "atomic";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "summary.json";
+  write_text_atomically(file, [](std::ostream& out) { out << "old\n"; });
+  EXPECT_THROW(write_text_atomically(file, [](std::ostream& out) {
+                 out << "new, half";
+                 out.setstate(std::ios::badbit);  // a failing device
+               }),
+               OutputError);
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "old");
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json.partial"));
 }
 
 }  // namespace

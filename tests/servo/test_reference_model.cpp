@@ -312,6 +312,14 @@ TEST(ReferenceModel, SavingAnInconsistentModelThrows) {
   model.stats.pop_back();
   EXPECT_THROW(model.save(temp_file("inconsistent.txt")), ModelFileError);
   EXPECT_THROW(make_model(2).save("/nonexistent-dir/x/model.txt"), ModelFileError);
+  // A failed save leaves neither a truncated model nor its temporary behind.
+  const fs::path blocked = temp_file("blocked.model");
+  fs::remove_all(blocked);
+  fs::create_directories(blocked / "in_the_way");
+  EXPECT_THROW(make_model(2).save(blocked), ModelFileError);
+  EXPECT_TRUE(fs::is_directory(blocked));
+  EXPECT_FALSE(fs::exists(fs::path(blocked.string() + ".partial")));
+  fs::remove_all(blocked);
 }
 
 }  // namespace siftservo::servo::test
