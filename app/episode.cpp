@@ -173,6 +173,20 @@ class EpisodeRunner {
     out.reference_features = static_cast<int>(taught.model.features.size());
     out.min_features_used = std::numeric_limits<int>::max();
 
+    // A model with fewer verified features than the controller needs to move can never servo:
+    // the target ends here, with the reason, instead of holding until the lost-feature timeout.
+    const int needed = std::max(s_.control.min_features, controller_options_.kind == servo::ControllerKind::kStaged
+                                                             ? controller_options_.staged.min_matches
+                                                             : 0);
+    if (out.reference_features < needed) {
+      out.min_features_used = 0;
+      out.final_task_error = task_error(i);
+      out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) + " verified feature" +
+                    (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) +
+                    " needed; the texture has too few stable features";
+      return out;
+    }
+
     grasp::SequencerOptions so = s_.sequencer.options;
     so.approach_offset = taught.geometry.approach_offset;
     so.X_W_drop = drop_pose(s_, i);

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <tuple>
 
@@ -297,6 +298,31 @@ TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {
   std::getline(in, line);
   EXPECT_EQ(line, "old");
   EXPECT_FALSE(std::filesystem::exists(dir / "summary.json.partial"));
+}
+
+}  // namespace
+}  // namespace siftservo::app
+
+namespace siftservo::app {
+namespace {
+
+TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
+  // An epipolar tolerance of a millionth of a pixel rejects every candidate: the target ends at
+  // once (it used to servo on an empty model until the lost-feature timeout).
+  const auto file = scratch("failed_teach.yaml",
+                            replaced(replaced(kGood, "  controller: {kind: decoupled}\n", ""), "  control:",
+                                     "  teach: {epipolar_threshold: 0.000001}\n  control:"));
+  const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "failed_teach";
+  std::filesystem::remove_all(dir);
+  const auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  EXPECT_EQ(status, 1) << output;
+  EXPECT_NE(output.find("teaching tea failed: 0 verified features, 8 needed; the texture has too few stable features"),
+            std::string::npos)
+      << output;
+  std::ifstream summary(dir / "summary.json");
+  std::stringstream text;
+  text << summary.rdbuf();
+  EXPECT_NE(text.str().find("teaching tea failed"), std::string::npos) << text.str();
 }
 
 }  // namespace
