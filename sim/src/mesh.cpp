@@ -3,8 +3,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 #define STB_IMAGE_IMPLEMENTATION
@@ -124,12 +128,61 @@ std::shared_ptr<const Model> make_quad_model(double side, const Material& materi
   return model;
 }
 
+std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> b(1 << 20);
+  in.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  b.resize(static_cast<std::size_t>(in.gcount()));
+  auto be16 = [&b](std::size_t i) { return static_cast<long long>(b[i]) << 8 | b[i + 1]; };
+  auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
+  auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
+  auto le32 = [&](std::size_t i) { return le16(i + 2) << 16 | le16(i); };
+  if (b.size() >= 24 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return std::pair{be32(16), be32(20)};
+  if (b.size() >= 26 && b[0] == 'B' && b[1] == 'M') return std::pair{le32(18), std::llabs(static_cast<int>(le32(22)))};
+  if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+    // JPEG: walk the marker segments to the frame header (SOF0-SOF15 but DHT, JPG, DAC).
+    std::size_t i = 2;
+    while (i + 9 < b.size()) {
+      if (b[i] != 0xFF) return std::nullopt;
+      const unsigned char m = b[i + 1];
+      if (m == 0xFF) {
+        ++i;
+        continue;
+      }
+      if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) return std::pair{be16(i + 7), be16(i + 5)};
+      if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {
+        i += 2;
+        continue;
+      }
+      i += 2 + static_cast<std::size_t>(be16(i + 2));
+    }
+    return std::nullopt;
+  }
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".tga" && b.size() >= 18) return std::pair{le16(12), le16(14)};
+  return std::nullopt;
+}
+
 cv::Mat read_texture_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return {};
+  // The declared size is checked before any decoder allocates for it.
+  if (const auto size = image_file_size(path)) {
+    const auto [w, h] = *size;
+    if (w > kMaxTextureSide || h > kMaxTextureSide || w * h > kMaxTexturePixels)
+      throw SimError(path.string() + ": image of " + std::to_string(w) + " x " + std::to_string(h) +
+                     " px is over the limit (" + std::to_string(kMaxTextureSide) + " px a side, " +
+                     std::to_string(kMaxTexturePixels / 1000000) + " Mpx in all)");
+  }
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   if (!image.empty()) return image;
-  // stb_image reads what OpenCV does not (TGA, ...).
+  // stb_image reads what OpenCV does not: TGA only (assimp's Collada duck uses one). Files that
+  // OpenCV refused in its own formats are not handed to a second decoder (a corrupt JPEG made
+  // stb_image read out of bounds).
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".tga") return {};
   int w = 0;
   int h = 0;
   int channels = 0;

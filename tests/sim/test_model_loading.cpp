@@ -191,3 +191,67 @@ TEST(ModelLoading, GeneratedAssetsLoadClean) {
 
 }  // namespace
 }  // namespace siftservo::sim
+
+// Texture files: sizes read from the header without decoding, limits enforced before any decoder
+// allocates, and stb_image used for TGA only.
+namespace siftservo::sim {
+namespace {
+
+std::filesystem::path texture_scratch(const std::string& name) {
+  const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "textures";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+void write_bytes(const std::filesystem::path& file, const std::vector<unsigned char>& bytes) {
+  std::ofstream out(file, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(TextureFiles, HeaderSizesMatchTheDecodedImages) {
+  const cv::Mat image(37, 53, CV_8UC3, cv::Scalar(10, 200, 30));
+  for (const char* ext : {".png", ".jpg", ".bmp"}) {
+    const auto file = texture_scratch(std::string("small") + ext);
+    ASSERT_TRUE(cv::imwrite(file.string(), image));
+    const auto size = image_file_size(file);
+    ASSERT_TRUE(size.has_value()) << ext;
+    EXPECT_EQ(size->first, 53) << ext;
+    EXPECT_EQ(size->second, 37) << ext;
+    EXPECT_EQ(read_texture_file(file).size(), cv::Size(53, 37)) << ext;
+  }
+}
+
+TEST(TextureFiles, AHugeDeclaredSizeIsRefusedBeforeDecoding) {
+  // A PNG whose header declares 30000 x 30000 px (it took 120 s and 3.2 GB to decode).
+  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0};
+  const auto file = texture_scratch("huge.png");
+  write_bytes(file, png);
+  try {
+    (void)read_texture_file(file);
+    ADD_FAILURE() << "accepted";
+  } catch (const SimError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("30000 x 30000 px is over the limit"), std::string::npos) << what;
+  }
+}
+
+TEST(TextureFiles, ACorruptJpegIsUnreadableAndATgaIsReadByStb) {
+  std::vector<unsigned char> jpeg{0xFF, 0xD8, 0xFF, 0xC4, 0x00, 0x05, 0xFF, 0xFF, 0xFF};
+  for (int i = 0; i < 300; ++i) jpeg.push_back(static_cast<unsigned char>(i * 37));
+  const auto bad = texture_scratch("corrupt.jpg");
+  write_bytes(bad, jpeg);
+  EXPECT_TRUE(read_texture_file(bad).empty());
+  // An uncompressed 24-bit TGA of 4 x 3 px.
+  std::vector<unsigned char> tga{0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 0, 3, 0, 24, 0};
+  for (int i = 0; i < 12; ++i) tga.insert(tga.end(), {20, 40, 60});
+  const auto file = texture_scratch("tiny.tga");
+  write_bytes(file, tga);
+  const cv::Mat t = read_texture_file(file);
+  EXPECT_EQ(t.size(), cv::Size(4, 3));
+  EXPECT_EQ(image_file_size(file), (std::pair<long long, long long>{4, 3}));
+}
+
+}  // namespace
+}  // namespace siftservo::sim

@@ -15,7 +15,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace siftservo::sim {
@@ -87,7 +89,16 @@ struct LoadOptions {
 /// t along -y, so the image reads upright when seen from +z with the camera's y pointing -y).
 [[nodiscard]] std::shared_ptr<const Model> make_quad_model(double side, const Material& material);
 
-/// Reads an image file to 8-bit BGR: OpenCV first, stb_image (TGA, ...) second; empty on failure.
+/// Texture limits: pixels per side and in all.
+inline constexpr long long kMaxTextureSide = 16384;
+inline constexpr long long kMaxTexturePixels = 64LL * 1000 * 1000;
+
+/// Width and height an image file declares in its header (PNG, JPEG, BMP; TGA by extension),
+/// read without decoding; nullopt when the format is not recognised.
+[[nodiscard]] std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path);
+
+/// Reads an image file to 8-bit BGR: OpenCV first, stb_image for TGA files second; empty when
+/// unreadable. Throws SimError naming the file when its declared size is over the limits.
 [[nodiscard]] cv::Mat read_texture_file(const std::filesystem::path& path);
 
 }  // namespace siftservo::sim
