@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -243,8 +244,9 @@ class EpisodeRunner {
           searching ? grasp::ServoResidual{1.0, std::numbers::pi}  // far: never within tolerance
                     : grasp::ServoResidual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
                                            d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
-      row.residual_translation = residual.translation;
-      row.residual_rotation = residual.rotation;
+      // No residual exists while the staged controller searches: NaN in the log (not its sentinel).
+      row.residual_translation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.translation;
+      row.residual_rotation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.rotation;
       row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
       row.task = task_error(i);
       const std::string view_note = d.view > 0 ? " (reference view " + std::to_string(d.view) + ")" : "";
