@@ -499,6 +499,7 @@ struct SweepRow {
   int start = 0;
   std::string failure_class;
   int start_matched = -1;  // -1: not recorded (files of an older run)
+  std::vector<std::string> extra;  // the cells after the domain's columns (the hemisphere's start)
 };
 
 SweepRow parse_sweep_row(const std::string& line, bool& ok) {
@@ -520,6 +521,7 @@ SweepRow parse_sweep_row(const std::string& line, bool& ok) {
   if (cells.size() >= 23) {
     r.failure_class = cells[21];
     r.start_matched = std::stoi(cells[22]);
+    r.extra.assign(cells.begin() + 23, cells.end());
   }
   return r;
 }
@@ -616,6 +618,22 @@ std::string shard_file_name(const RunContext& ctx, const std::string& prefix) {
   return prefix + "-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv";
 }
 
+// Every row of one split's `prefix`-shard-I-of-N.csv files (see shard_files).
+std::vector<SweepRow> read_sweep_rows(const RunContext& ctx, const std::string& prefix, std::optional<int> split) {
+  std::vector<SweepRow> rows;
+  for (const auto& f : shard_files(ctx, prefix, split)) {
+    std::ifstream in(f);
+    std::string line;
+    std::getline(in, line);  // the header
+    while (std::getline(in, line)) {
+      bool ok = false;
+      const SweepRow r = parse_sweep_row(line, ok);
+      if (ok) rows.push_back(r);
+    }
+  }
+  return rows;
+}
+
 }  // namespace
 
 std::string experiment_domain(const RunContext& ctx) {
@@ -645,18 +663,7 @@ std::string experiment_domain(const RunContext& ctx) {
 }
 
 std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
-  std::vector<SweepRow> rows;
-  const std::set<std::string> files = shard_files(ctx, "domain", split);
-  for (const auto& f : files) {
-    std::ifstream in(f);
-    std::string line;
-    std::getline(in, line);
-    while (std::getline(in, line)) {
-      bool ok = false;
-      const SweepRow r = parse_sweep_row(line, ok);
-      if (ok) rows.push_back(r);
-    }
-  }
+  const std::vector<SweepRow> rows = read_sweep_rows(ctx, "domain", split);
   std::set<int> start_ids;
   for (const SweepRow& r : rows) start_ids.insert(r.start);
   std::ostringstream md;
@@ -758,24 +765,10 @@ std::string experiment_hemisphere(const RunContext& ctx) {
 
 std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split) {
   const Params& p = ctx.params;
-  std::vector<SweepRow> rows;
-  std::map<int, double> tilt;  // start -> tilt [deg]
-  for (const auto& f : shard_files(ctx, "hemisphere", split)) {
-    std::ifstream in(f);
-    std::string line;
-    std::getline(in, line);
-    while (std::getline(in, line)) {
-      bool ok = false;
-      const SweepRow r = parse_sweep_row(line, ok);
-      if (!ok) continue;
-      rows.push_back(r);
-      // tilt_deg follows the domain columns (the quoted failure text holds no commas).
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-      if (cells.size() >= 24) tilt[r.start] = std::stod(cells[23]);
-    }
-  }
+  const std::vector<SweepRow> rows = read_sweep_rows(ctx, "hemisphere", split);
+  std::map<int, double> tilt;  // start -> tilt [deg], the first cell after the domain's columns
+  for (const SweepRow& r : rows)
+    if (!r.extra.empty()) tilt[r.start] = std::stod(r.extra.front());
   std::vector<std::string> names;
   for (const char* c : {"staged", "jacobian", "decoupled", "weighted", "point", "visp", "visp_pbvs"})
     for (const SweepRow& r : rows)

@@ -385,7 +385,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   const std::vector<Keypoint>& ref = view == 0 ? reference_ : views_[static_cast<std::size_t>(view - 1)].keypoints;
   const Eigen::Isometry3d X_RV =
       view == 0 ? Eigen::Isometry3d::Identity() : views_[static_cast<std::size_t>(view - 1)].X_RV;
-  const FacePlane plane_V{X_RV.linear().transpose() * plane_.normal, plane_.distance - plane_.normal.dot(X_RV.translation())};
+  const FacePlane plane_V = plane_.in_frame(X_RV);
   const StagedOptions& so = options_.staged;
   d.matched = static_cast<int>(matches.size());
   const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
@@ -472,14 +472,11 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   reached_fine_ = reached_fine_ || fine_phase_;
   if (fine_phase_) {
     // The paper's moment controller near the reference.
-    const ControlOutput fine = fine_->step(matches, current, verified);
-    const std::string status = fine.diagnostics.status;
-    out = fine;
+    out = fine_->step(matches, current, verified);
     out.diagnostics.phase = "fine";
     out.diagnostics.view = 0;
     out.diagnostics.pose_valid = true;
     out.diagnostics.pose_rms_px = pose.rms_px;
-    out.diagnostics.status = status;
   } else {
     // Position-based servoing from the planar pose (Chaumette and Hutchinson 2006), two laws:
     //  - camera-centred, s = (c*_t_c, theta u): v = -g R^T c*_t_c, omega = -g theta u; the camera

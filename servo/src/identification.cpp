@@ -266,9 +266,7 @@ ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometr
                                       const SiftExtractor& extractor, const IdentificationOptions& options,
                                       double margin) {
   const FacePlane plane_R = model.face_plane();
-  // The face plane in the view's frame: n_V = R_VR n, d_V = d - n . t_RV.
-  const Eigen::Isometry3d X_VR = X_RV.inverse();
-  FacePlane plane_V{X_VR.linear() * plane_R.normal, plane_R.distance - plane_R.normal.dot(X_RV.translation())};
+  const FacePlane plane_V = plane_R.in_frame(X_RV);
   if (!(plane_V.distance > 0.0))
     throw std::invalid_argument("identify_reference_view: the view is behind the face plane");
   const double lambda = model.intrinsics.lambda();

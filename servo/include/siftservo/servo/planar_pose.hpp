@@ -22,6 +22,11 @@ struct FacePlane {
   static FacePlane fronto_parallel(double z) { return {Eigen::Vector3d::UnitZ(), z}; }
   /// Back-projects reference pixel (u, v) [px, relative to the principal point] onto the plane.
   [[nodiscard]] Eigen::Vector3d back_project(double u, double v, double lambda) const;
+  /// The same plane in the frame of a camera at X_RV (this plane's frame R): n_V = R_VR n,
+  /// d_V = d - n . t_RV.
+  [[nodiscard]] FacePlane in_frame(const Eigen::Isometry3d& X_RV) const {
+    return {X_RV.linear().transpose() * normal, distance - normal.dot(X_RV.translation())};
+  }
 };
 
 struct PlanarPose {
