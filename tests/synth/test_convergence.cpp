@@ -19,6 +19,13 @@ SyntheticRunOptions paper_start(ControllerKind kind) {
   return o;
 }
 
+// Every controller, for the parameterised suites, named after it.
+const ControllerKind kControllers[] = {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
+                                       ControllerKind::kPoint, ControllerKind::kStaged};
+std::string controller_test_name(const ::testing::TestParamInfo<ControllerKind>& info) {
+  return servo::controller_name(info.param);
+}
+
 class Convergence : public ::testing::TestWithParam<ControllerKind> {};
 
 TEST_P(Convergence, NoiseFreeReachesATenthOfAMillimetreAndDegree) {
@@ -61,10 +68,7 @@ TEST_P(Convergence, SameSeedSameRunBitForBit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Controllers, Convergence,
-                         ::testing::Values(ControllerKind::kJacobian, ControllerKind::kDecoupled,
-                                           ControllerKind::kWeighted, ControllerKind::kPoint,
-                                           ControllerKind::kStaged),
-                         [](const auto& info) { return std::string(servo::controller_name(info.param)); });
+                         ::testing::ValuesIn(kControllers), controller_test_name);
 
 TEST(TiltedPlane, EveryControllerConvergesUpTo30Degrees) {
   for (ControllerKind kind : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
@@ -110,10 +114,7 @@ TEST_P(RollSweep, EveryRollFromMinus180To180Converges) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Controllers, RollSweep,
-                         ::testing::Values(ControllerKind::kJacobian, ControllerKind::kDecoupled,
-                                           ControllerKind::kWeighted, ControllerKind::kPoint,
-                                           ControllerKind::kStaged),
-                         [](const auto& info) { return std::string(servo::controller_name(info.param)); });
+                         ::testing::ValuesIn(kControllers), controller_test_name);
 
 TEST(StagedController, ThePapersOffsetsAtEveryRollIncludingBlindStarts) {
   // The paper's start (23 deg of tilt about the camera centre, 50-60 mm off) at rolls of 105 deg
