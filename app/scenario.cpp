@@ -103,7 +103,8 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
 void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   const std::string k = "episode.teach";
   r.only_keys(t, k, {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share",
-                     "epipolar_threshold", "ambiguity_median_ratio", "reference_views"});
+                     "epipolar_threshold", "ambiguity_median_ratio", "ambiguity_norm_ratio",
+                     "reference_views"});
   o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
   o.views = r.integer_in(t, k, "views", o.views, 0, 64);
   o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
@@ -116,6 +117,8 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
       r.number_in(t, k, "epipolar_threshold", o.identification.epipolar_threshold, 0.0, 100.0, true);
   o.identification.ambiguity_median_ratio =
       r.number_in(t, k, "ambiguity_median_ratio", o.identification.ambiguity_median_ratio, 0.0, 1.0);
+  o.identification.ambiguity_norm_ratio =
+      r.number_in(t, k, "ambiguity_norm_ratio", o.identification.ambiguity_norm_ratio, 0.0, 1.0);
   if (const YAML::Node v = t["reference_views"]) {
     const std::string kv = k + ".reference_views";
     r.only_keys(v, kv, {"tilts_deg", "azimuths", "distance", "verification_views"});

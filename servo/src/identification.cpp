@@ -93,10 +93,15 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
       sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
   const double threshold =
       std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
+  std::vector<double> norms(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) norms[static_cast<std::size_t>(i)] = cv::norm(descriptors.row(i), cv::NORM_L2);
   // Both members of every too-close pair go.
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
-      if (distances.at<double>(i, j) < threshold) {
+      const double pair_threshold =
+          std::max(threshold, options.ambiguity_norm_ratio * 0.5 *
+                                  (norms[static_cast<std::size_t>(i)] + norms[static_cast<std::size_t>(j)]));
+      if (distances.at<double>(i, j) < pair_threshold) {
         ambiguous[static_cast<std::size_t>(i)] = true;
         ambiguous[static_cast<std::size_t>(j)] = true;
       }
@@ -128,13 +133,15 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
                                  const IdentificationOptions& options) {
   // Input checks, printing the offending values.
   if (!(z_ref > 0.0) || !std::isfinite(z_ref) || options.ambiguity_distance < 0.0 ||
-      options.ambiguity_median_ratio < 0.0 || !(options.match_ratio > 0.0) ||
+      options.ambiguity_median_ratio < 0.0 || !(options.ambiguity_norm_ratio >= 0.0) ||
+      !(options.match_ratio > 0.0) ||
       !(options.orientation_tolerance >= 0.0) || !(options.epipolar_threshold >= 0.0) ||
       !(options.min_view_share >= 0.0 && options.min_view_share <= 1.0)) {
     std::ostringstream message;
     message << "identify_features: invalid input: z_ref=" << z_ref
             << " ambiguity_distance=" << options.ambiguity_distance
             << " ambiguity_median_ratio=" << options.ambiguity_median_ratio
+            << " ambiguity_norm_ratio=" << options.ambiguity_norm_ratio
             << " match_ratio=" << options.match_ratio
             << " orientation_tolerance=" << options.orientation_tolerance
             << " epipolar_threshold=" << options.epipolar_threshold

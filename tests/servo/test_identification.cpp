@@ -246,6 +246,7 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   // confusion that stage (a) avoids).
   IdentificationOptions no_ambiguity;
   no_ambiguity.ambiguity_median_ratio = 0.0;
+  no_ambiguity.ambiguity_norm_ratio = 0.0;
   const ReferenceModel loose =
       identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
   EXPECT_EQ(loose.report.after_ambiguity, 60);
@@ -260,6 +261,62 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, absolute)
                 .report.after_ambiguity,
             0);
+}
+
+// Repetitive texture: every feature has twins (a tiled print). The median nearest-neighbour
+// distance collapses to the twins' distance, so the relative criterion alone keeps everything;
+// the absolute one (a share of the descriptor length) rejects every twin and keeps the unique ones.
+TEST(Identification, RepetitiveDescriptorsAreAmbiguous) {
+  cv::RNG rng(7);
+  const int tiles = 4;
+  const int per_tile = 30;
+  const int unique = 10;
+  const cv::Mat base = random_descriptors(per_tile, rng);
+  KeypointSet reference;
+  reference.descriptors = cv::Mat(tiles * per_tile + unique, 128, CV_32F);
+  for (int t = 0; t < tiles; ++t) {
+    cv::Mat noise(per_tile, 128, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.01);
+    cv::Mat copy = base + noise;
+    copy.copyTo(reference.descriptors.rowRange(t * per_tile, (t + 1) * per_tile));
+  }
+  random_descriptors(unique, rng).copyTo(reference.descriptors.rowRange(tiles * per_tile, tiles * per_tile + unique));
+  for (int i = 0; i < reference.descriptors.rows; ++i) {
+    Keypoint kp;
+    kp.u = rng.uniform(-150.0, 150.0);
+    kp.v = rng.uniform(-110.0, 110.0);
+    kp.sigma = 2.0;
+    reference.keypoints.push_back(kp);
+  }
+  IdentificationOptions median_only;
+  median_only.ambiguity_norm_ratio = 0.0;
+  EXPECT_EQ(identify_features(reference, camera(), kZRef, {}, median_only).report.after_ambiguity,
+            tiles * per_tile + unique);
+  const ReferenceModel model = identify_features(reference, camera(), kZRef, {});
+  EXPECT_EQ(model.report.after_ambiguity, unique);
+  // The survivors are the unique features, in candidate order.
+  for (std::size_t k = 0; k < model.stats.size(); ++k)
+    EXPECT_EQ(model.stats[k].candidate_index, tiles * per_tile + static_cast<int>(k));
+}
+
+// Real SIFT on a tiled print: the copies of each tile feature are rejected in stage (a).
+TEST(Identification, RealSiftOnTiledTextureRejectsTheCopies) {
+  const cv::Mat tile = make_textured_image(80, 60, 5);
+  cv::Mat tiled(240, 320, tile.type());
+  for (int y = 0; y < 240; y += 60)
+    for (int x = 0; x < 320; x += 80) tile.copyTo(tiled(cv::Rect(x, y, 80, 60)));
+  const SiftExtractor extractor;
+  const KeypointSet candidates = extractor.extract(tiled, camera());
+  ASSERT_GT(candidates.size(), 50U);
+  const ReferenceModel model = identify_features(candidates, camera(), kZRef, {});
+  std::printf("tiled print: %d candidates -> %d unambiguous\n", model.report.candidates,
+              model.report.after_ambiguity);
+  // Interior tiles repeat exactly; only features straddling the image border or seams may differ.
+  EXPECT_LT(model.report.after_ambiguity, model.report.candidates / 5);
+  // The same texture untiled keeps most of its features.
+  const KeypointSet plain = extractor.extract(make_textured_image(320, 240, 5), camera());
+  const ReferenceModel plain_model = identify_features(plain, camera(), kZRef, {});
+  EXPECT_GT(plain_model.report.after_ambiguity, plain_model.report.candidates / 2);
 }
 
 TEST(Identification, DeterministicAndWithoutViews) {

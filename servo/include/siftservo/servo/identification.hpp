@@ -29,10 +29,17 @@ struct VerificationImage {
 
 struct IdentificationOptions {
   // Stage (a): ambiguity. Candidates i, j (both) are rejected when their descriptor distance
-  // d_ij < max(ambiguity_distance, ambiguity_median_ratio * median_k(nn_k)), nn_k being each
-  // candidate's distance to its nearest other candidate. The ratio form is independent of the
-  // descriptor scale (OpenCV's SIFT rows have norm ~512, unit vectors norm 1).
+  // d_ij < max(ambiguity_distance, ambiguity_norm_ratio * (|d_i| + |d_j|) / 2,
+  //            ambiguity_median_ratio * median_k(nn_k)),
+  // nn_k being each candidate's distance to its nearest other candidate. The norm form is the
+  // absolute criterion: a pair closer than a quarter of a descriptor's length cannot be told
+  // apart by the online ratio test once viewpoint and noise move a match by as much (true matches
+  // lie 50-150 apart on OpenCV's 512-norm scale; unrelated features 250-450). It holds on
+  // repetitive texture, where every feature has a twin and the median form collapses to zero.
+  // Both forms are independent of the descriptor scale (OpenCV's SIFT rows have norm ~512, unit
+  // vectors norm 1).
   double ambiguity_distance = 0.0;      ///< absolute L2 threshold (0 = off)
+  double ambiguity_norm_ratio = 0.25;   ///< share of the pair's mean descriptor norm (0 = off)
   double ambiguity_median_ratio = 0.5;  ///< share of the median nn distance (0 = off)
 
   // Stage (b): verification in each view.
