@@ -241,9 +241,10 @@ class EpisodeRunner {
       row.used = d.used;
       row.feature_error = d.feature_error;
       const grasp::ServoResidual residual =
-          searching ? grasp::ServoResidual{1.0, std::numbers::pi}  // far: never within tolerance
+          searching ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // far: never within tolerance
                     : grasp::ServoResidual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
-                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
+                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
+                                           d.confidence.reason};
       // No residual exists while the staged controller searches: NaN in the log (not its sentinel).
       row.residual_translation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.translation;
       row.residual_rotation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.rotation;

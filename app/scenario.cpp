@@ -64,7 +64,7 @@ class Reader : public sim::YamlReader {
 };
 
 void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOptions& o) {
-  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged"});
+  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged", "confidence"});
   if (c["kind"]) {
     const std::string kind = r.text(c["kind"], "episode.controller.kind");
     const auto parsed = servo::parse_controller(kind);
@@ -97,6 +97,16 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
     so.search.step = kDeg * r.number_in(st, k, "search_step_deg", so.search.step / kDeg, 0.0, 45.0, true);
     so.search.pitch = kDeg * r.number_in(st, k, "search_pitch_deg", so.search.pitch / kDeg, 0.0, 90.0, true);
     so.search.max_tilt = kDeg * r.number_in(st, k, "search_max_tilt_deg", so.search.max_tilt / kDeg, 0.0, 170.0, true);
+  }
+  if (const YAML::Node cf = c["confidence"]) {
+    const std::string k = "episode.controller.confidence";
+    r.only_keys(cf, k, {"pixel_sigma", "max_sigma_mm", "max_sigma_deg", "min_features"});
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    servo::ConfidenceOptions& co = o.confidence;
+    co.pixel_sigma = r.number_in(cf, k, "pixel_sigma", co.pixel_sigma, 0.0, 10.0, true);
+    co.max_sigma_translation = 1e-3 * r.number_in(cf, k, "max_sigma_mm", 1e3 * co.max_sigma_translation, 0.0, 1000.0, true);
+    co.max_sigma_rotation = kDeg * r.number_in(cf, k, "max_sigma_deg", co.max_sigma_rotation / kDeg, 0.0, 90.0, true);
+    co.min_features = r.integer_in(cf, k, "min_features", co.min_features, 3, 100000);
   }
 }
 
@@ -142,7 +152,7 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& settings) {
   const std::string k = "episode.sequencer";
   r.only_keys(s, k, {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
-                     "drop", "transfer_speed", "max_slip"});
+                     "drop", "transfer_speed", "max_slip", "low_confidence_steps"});
   grasp::SequencerOptions& o = settings.options;
   o.translation_tolerance =
       r.number_in(s, k, "translation_tolerance_mm", o.translation_tolerance * 1e3, 0.0, 1000.0, true) * 1e-3;
@@ -153,6 +163,7 @@ void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& set
   o.hold_time = r.number_in(s, k, "hold_time", o.hold_time, 2.0, 60.0);
   o.lost_timeout = r.number_in(s, k, "lost_timeout", o.lost_timeout, 0.0, 600.0, true);
   o.stage_timeout = r.number_in(s, k, "stage_timeout", o.stage_timeout, 0.0, 600.0, true);
+  o.low_confidence_steps = r.integer_in(s, k, "low_confidence_steps", o.low_confidence_steps, 1, 100000);
   settings.transfer_speed = r.number_in(s, k, "transfer_speed", settings.transfer_speed, 0.0, 1.0, true);
   o.max_slip = r.number_in(s, k, "max_slip", o.max_slip, 0.0, 0.05, true);
   if (const YAML::Node d = s["drop"]) {

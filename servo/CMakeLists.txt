@@ -5,6 +5,7 @@ add_library(servo
   src/interaction.cpp
   src/controller.cpp
   src/planar_pose.cpp
+  src/confidence.cpp
   src/view_selection.cpp
   src/sift_extractor.cpp
   src/matcher.cpp

@@ -53,6 +53,7 @@ void SequencerOptions::validate() const {
   check_value(non_negative(lift_height), "lift_height", lift_height);
   check_value(non_negative(hold_time), "hold_time", hold_time);
   check_value(positive(lost_timeout), "lost_timeout", lost_timeout);
+  check_value(low_confidence_steps >= 1, "low_confidence_steps", low_confidence_steps);
   check_value(positive(approach_speed), "approach_speed", approach_speed);
   check_value(positive(lift_speed), "lift_speed", lift_speed);
   check_value(positive(place_speed), "place_speed", place_speed);
@@ -90,6 +91,7 @@ void Sequencer::reset(double time) {
   state_ = State::SERVO;
   state_since_ = time;
   settled_ = 0;
+  doubtful_ = 0;
   lost_since_.reset();
   failure_.clear();
   lift_height_m_ = 0.0;
@@ -125,6 +127,15 @@ void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, d
   // K consecutive steps within tolerance end the servo.
   const bool within = std::abs(residual.translation) <= options_.translation_tolerance &&
                       std::abs(residual.rotation) <= options_.rotation_tolerance;
+  if (within && !residual.confident) {
+    settled_ = 0;
+    if (++doubtful_ >= options_.low_confidence_steps)
+      fail("low confidence: " + (residual.doubt.empty() ? std::string("the features cannot support the estimate")
+                                                        : residual.doubt),
+           time);
+    return;
+  }
+  doubtful_ = 0;
   settled_ = within ? settled_ + 1 : 0;
   if (settled_ >= options_.settle_steps) enter(State::APPROACH, time);
 }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace siftservo::servo {
 
@@ -60,6 +61,7 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
   if (options_.aggregate_alpha_beta && !(options_.aggregate_axis.allFinite() && options_.aggregate_axis.norm() > 0.0))
     throw std::invalid_argument("Controller: aggregate_axis must be finite and non-zero");
   plane_ = FacePlane::fronto_parallel(z_ref_);
+  reference_hull_area_ = hull_area(reference_);
   if (options_.kind == ControllerKind::kStaged) {
     const StagedOptions& so = options_.staged;
     if (so.fine != ControllerKind::kJacobian && so.fine != ControllerKind::kDecoupled &&
@@ -129,6 +131,23 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
       return out;
     }
     step_staged(matches, current, verified, view, out);
+    if (view == 0) {
+      std::vector<Keypoint> used;
+      std::vector<Keypoint> seen;
+      used.reserve(matches.size());
+      seen.reserve(matches.size());
+      for (const Match& m : matches)
+        if (m.reference >= 0 && static_cast<std::size_t>(m.reference) < reference_.size() && m.current >= 0 &&
+            static_cast<std::size_t>(m.current) < current.size()) {
+          used.push_back(reference_[static_cast<std::size_t>(m.reference)]);
+          seen.push_back(current[static_cast<std::size_t>(m.current)]);
+        }
+      out.diagnostics.confidence =
+          assess_confidence(used, seen, plane_, lambda_, reference_hull_area_, options_.confidence);
+    } else {
+      out.diagnostics.confidence = Confidence{};
+      out.diagnostics.confidence.reason = "matches of reference view " + std::to_string(view);
+    }
     return out;
   }
   // The matched subset (after the budget) and its moments, common to every controller.
@@ -140,8 +159,36 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
   if (options_.kind == ControllerKind::kPoint) step_points(out);
   else step_moments(out);
   finish(out);
-  if (out.diagnostics.used > 0) last_normalised_error_ = out.diagnostics.normalised_error;
+  assess(out, out.moments.reference_points, out.moments.current_points);
+  if (out.diagnostics.used > 0 && std::isfinite(out.diagnostics.normalised_error))
+    last_normalised_error_ = out.diagnostics.normalised_error;
   return out;
+}
+
+void Controller::assess(ControlOutput& out, std::span<const Keypoint> used, std::span<const Keypoint> current) const {
+  Diagnostics& d = out.diagnostics;
+  d.confidence = assess_confidence(used, current, plane_, lambda_, reference_hull_area_, options_.confidence);
+  if (d.used == 0 || d.status.rfind("hold", 0) == 0) return;
+  // A residual estimate a handful of features cannot support (a few features in a cluster, an
+  // ill-conditioned inverse): hold still with the reason rather than move on it or report it.
+  // With more features a large estimate is the linearisation far from the goal: it moves (the
+  // confidence keeps it from converging). One or two features control only some axes by design.
+  if (d.used >= options_.confidence.min_features) return;
+  const double limit = options_.confidence.implausible_share * z_ref_;
+  const double translation = d.axis_error.head<3>().cwiseAbs().maxCoeff();
+  if ((d.used >= 3 && !(d.confidence.sigma_translation <= limit)) || !(translation <= 2.0 * limit)) {
+    char text[120];
+    if (!(translation <= 2.0 * limit))
+      std::snprintf(text, sizeof text, "hold: residual estimate not credible (%.0f mm from %d features; ", 1e3 * translation,
+                    d.used);
+    else
+      std::snprintf(text, sizeof text, "hold: residual estimate not credible (%d features; ", d.used);
+    d.status = std::string(text) + d.confidence.reason + ")";
+    out.twist.value.setZero();
+    d.axis_controlled.fill(false);
+    d.axis_error.setConstant(std::numeric_limits<double>::quiet_NaN());
+    d.normalised_error = std::numeric_limits<double>::quiet_NaN();
+  }
 }
 
 void Controller::step_moments(ControlOutput& out) const {

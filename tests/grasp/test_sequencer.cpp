@@ -24,7 +24,7 @@ SequencerOptions options() {
   return o;
 }
 
-ServoResidual near(double translation, double rotation = 0.0) { return {translation, rotation}; }
+ServoResidual near(double translation, double rotation = 0.0) { return {translation, rotation, true, ""}; }
 
 TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   Sequencer s(options());
@@ -42,6 +42,34 @@ TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   // Further servo steps are ignored.
   s.on_servo_step(near(1.0), false, t += 0.1);
   EXPECT_EQ(s.state(), State::APPROACH);
+}
+
+// Within tolerance on an estimate the features cannot support is not convergence: it does not
+// count, and a run of such steps fails with the doubt as the reason.
+TEST(Sequencer, LowConfidenceNeverConverges) {
+  SequencerOptions o = options();
+  o.low_confidence_steps = 4;
+  Sequencer s(o);
+  s.reset(0.0);
+  double t = 0.0;
+  const ServoResidual doubtful{0.0001, 0.0, false, "features cover 4 % of the reference face"};
+  for (int k = 0; k < 3; ++k) s.on_servo_step(doubtful, true, t += 0.1);
+  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.settled_steps(), 0);
+  // A confident step in between restarts the doubt count.
+  s.on_servo_step(near(0.0001), true, t += 0.1);
+  EXPECT_EQ(s.settled_steps(), 1);
+  for (int k = 0; k < 3; ++k) s.on_servo_step(doubtful, true, t += 0.1);
+  EXPECT_EQ(s.state(), State::SERVO);
+  // Out of tolerance and doubtful: still servoing, the count is not advanced.
+  s.on_servo_step({0.5, 0.0, false, "x"}, true, t += 0.1);
+  s.on_servo_step(doubtful, true, t += 0.1);
+  s.on_servo_step(doubtful, true, t += 0.1);
+  s.on_servo_step(doubtful, true, t += 0.1);
+  EXPECT_EQ(s.state(), State::SERVO);
+  s.on_servo_step(doubtful, true, t += 0.1);
+  EXPECT_EQ(s.state(), State::FAILED);
+  EXPECT_EQ(s.failure(), "SERVO: low confidence: features cover 4 % of the reference face");
 }
 
 TEST(Sequencer, TranslationAndRotationHaveTheirOwnTolerances) {

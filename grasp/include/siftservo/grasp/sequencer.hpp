@@ -37,6 +37,10 @@ enum class State { SERVO, APPROACH, CLOSE, LIFT, VERIFY, PLACE, DONE, FAILED };
 struct ServoResidual {
   double translation = 0.0;
   double rotation = 0.0;
+  /// The features can support the estimate (servo::Diagnostics::confidence); a low-confidence
+  /// estimate within tolerance is not convergence. `doubt`: why not (for the failure reason).
+  bool confident = true;
+  std::string doubt;
 };
 
 struct SequencerOptions {
@@ -55,6 +59,9 @@ struct SequencerOptions {
   /// moves up by lift_height.
   Eigen::Isometry3d X_W_drop = Eigen::Isometry3d::Identity();
   double lost_timeout = 3.0;  ///< [s] features lost this long in SERVO -> FAILED
+  /// Consecutive servo steps within tolerance but with a low-confidence estimate before SERVO
+  /// fails with "low confidence: ..." (it never converges on such an estimate).
+  int low_confidence_steps = 10;
 
   double approach_speed = 0.05;  ///< [m/s]
   double lift_speed = 0.05;      ///< [m/s]
@@ -87,7 +94,9 @@ class Sequencer {
   /// One servo step: `residual` is the controller's estimate of the remaining displacement,
   /// features_ok false when all features are lost (or the controller reported a numeric fault).
   /// Counts consecutive steps with features_ok and both parts of the residual within their
-  /// tolerances; K of them -> APPROACH. Lost features (or a non-finite residual) reset the count;
+  /// tolerances with a confident estimate; K of them -> APPROACH. Within tolerance without
+  /// confidence does not count; low_confidence_steps of those in a row -> FAILED with the
+  /// residual's doubt as the reason. Lost features (or a non-finite residual) reset the count;
   /// lost for lost_timeout seconds -> FAILED with a reason. Ignored outside SERVO.
   void on_servo_step(const ServoResidual& residual, bool features_ok, double time);
 
@@ -121,6 +130,7 @@ class Sequencer {
   State state_ = State::SERVO;
   double state_since_ = 0.0;
   int settled_ = 0;
+  int doubtful_ = 0;  ///< consecutive within-tolerance steps without confidence
   std::optional<double> lost_since_;
   std::string failure_;
   double lift_height_m_ = 0.0;

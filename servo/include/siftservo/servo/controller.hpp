@@ -23,6 +23,7 @@
 //                 verified; its residual estimate is the planar pose, robust over a short window.
 #pragma once
 
+#include "siftservo/servo/confidence.hpp"
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/servo/planar_pose.hpp"
 #include "siftservo/servo/types.hpp"
@@ -118,6 +119,9 @@ struct ControllerOptions {
   FeatureBudget budget{};
   MomentOptions moments{};
   StagedOptions staged{};
+  /// How far each step's residual estimate can be trusted (Diagnostics::confidence); a
+  /// residual estimate that is no estimate at all (ConfidenceOptions::implausible_share) holds.
+  ConfidenceOptions confidence{};
 };
 
 /// What one step used and found.
@@ -144,6 +148,9 @@ struct Diagnostics {
   bool pose_valid = false;
   double pose_rms_px = 0.0;  ///< its reprojection error
   int view = 0;              ///< kStaged: the reference view that drove the step (0: the grasp view)
+  /// How far axis_error can be trusted, from the used features' number and spread (reference
+  /// side; for kStaged the verified matches of the reference view, low on another view).
+  Confidence confidence;
 };
 
 /// An additional reference view for the staged controller: its features and its camera pose in
@@ -197,12 +204,14 @@ class Controller {
   void search_step(ControlOutput& out);
   std::vector<Match> apply_budget(std::span<const Match> matches) const;
   void finish(ControlOutput& out) const;
+  void assess(ControlOutput& out, std::span<const Keypoint> used, std::span<const Keypoint> current) const;
 
   ControllerOptions options_;
   std::vector<Keypoint> reference_;
   double z_ref_;
   double lambda_;
   std::optional<double> last_normalised_error_;
+  double reference_hull_area_ = 0.0;  ///< [px^2] of all reference features
 
   // kStaged state.
   FacePlane plane_;
