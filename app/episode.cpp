@@ -207,6 +207,9 @@ class EpisodeRunner {
       selector.emplace(taught.model, matcher_.options());
     }
 
+    // Online extraction with the settings the model was taught with (teaching adapts them).
+    const servo::SiftExtractor extractor =
+        taught.model.sift ? servo::SiftExtractor(servo::with_settings(s_.sift, *taught.model.sift)) : extractor_;
     // Servo: one frame per control period until the sequencer starts the approach.
     int step = 0;
     while (sequencer.state() == grasp::State::SERVO) {
@@ -217,7 +220,7 @@ class EpisodeRunner {
         break;
       }
       const cv::Mat frame = render(frame_index_);
-      const servo::KeypointSet current = extractor_.extract(frame, intrinsics_);
+      const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher_.match(taught.model.features, current);
       servo::ViewMatch driving;
       if (selector) driving = selector->select(current, matched);

@@ -114,7 +114,7 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   const std::string k = "episode.teach";
   r.only_keys(t, k, {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share",
                      "epipolar_threshold", "ambiguity_median_ratio", "ambiguity_norm_ratio",
-                     "reference_views"});
+                     "reference_views", "sift_adaptation"});
   o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
   o.views = r.integer_in(t, k, "views", o.views, 0, 64);
   o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
@@ -129,6 +129,16 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
       r.number_in(t, k, "ambiguity_median_ratio", o.identification.ambiguity_median_ratio, 0.0, 1.0);
   o.identification.ambiguity_norm_ratio =
       r.number_in(t, k, "ambiguity_norm_ratio", o.identification.ambiguity_norm_ratio, 0.0, 1.0);
+  if (const YAML::Node a = t["sift_adaptation"]) {
+    const std::string ka = k + ".sift_adaptation";
+    r.only_keys(a, ka, {"enabled", "target_features", "step", "min_contrast_threshold", "max_octave_layers"});
+    servo::SiftAdaptation& sa = o.sift_adaptation;
+    sa.enabled = r.boolean(a, ka, "enabled", sa.enabled);
+    sa.target_features = r.integer_in(a, ka, "target_features", sa.target_features, 1, 100000);
+    sa.step = r.number_in(a, ka, "step", sa.step, 0.1, 0.95);
+    sa.min_contrast_threshold = r.number_in(a, ka, "min_contrast_threshold", sa.min_contrast_threshold, 0.001, 0.5);
+    sa.max_octave_layers = r.integer_in(a, ka, "max_octave_layers", sa.max_octave_layers, 0, 8);
+  }
   if (const YAML::Node v = t["reference_views"]) {
     const std::string kv = k + ".reference_views";
     r.only_keys(v, kv, {"tilts_deg", "azimuths", "distance", "verification_views"});

@@ -63,6 +63,8 @@ struct TeachOptions {
   double view_roll = 20.0 * 3.14159265358979323846 / 180.0;   ///< [rad] about the optical axis
   bool hide_occluders = true;  ///< teach without the scripted occluders in the scene
   servo::IdentificationOptions identification{};
+  /// The SIFT settings search of teaching (`teach.sift_adaptation`).
+  servo::SiftAdaptation sift_adaptation{};
   /// Additional reference views for large-view servoing (the staged controller): rings at these
   /// tilts off the face normal [rad], `reference_view_azimuths` views each, at
   /// `reference_view_distance` times z_ref from the face centre, each identified with

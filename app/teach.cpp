@@ -155,7 +155,6 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
   std::filesystem::create_directories(model_dir);
   const auto world = make_teach_world(scenario);
   const servo::Intrinsics intrinsics = grasp::servo_intrinsics(scenario.scene.camera);
-  const servo::SiftExtractor extractor(scenario.sift);
   const std::vector<Eigen::Isometry3d> view_poses = verification_poses(scenario.teach);
 
   std::vector<TaughtTarget> taught;
@@ -188,13 +187,15 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     // Candidates only on the object: its silhouette in the reference image (projected vertices,
     // convex hull, eroded by 4 px) masks the table and the neighbours out; the views are searched
     // whole.
-    servo::SiftOptions masked_options = scenario.sift;
-    masked_options.mask = object_mask(scenario, spec.name, target.geometry);
-    const servo::KeypointSet candidates = servo::SiftExtractor(masked_options).extract(reference, intrinsics);
-    std::vector<servo::VerificationView> view_features;
-    for (const auto& v : views) view_features.push_back({extractor.extract(v.image, intrinsics), v.X_RV});
-    target.model = servo::identify_features(candidates, intrinsics, scenario.teach.z_ref, view_features,
-                                            scenario.teach.identification);
+    // SIFT adapted to the object and light (servo::SiftAdaptation): the scenario's settings
+    // first, a lower contrast threshold while too few features are verified.
+    std::vector<servo::SiftTrial> trials;
+    target.model = servo::identify_features_adaptive(reference, object_mask(scenario, spec.name, target.geometry),
+                                                     intrinsics, scenario.teach.z_ref, views, scenario.sift,
+                                                     scenario.teach.identification, scenario.teach.sift_adaptation,
+                                                     &trials);
+    target.sift_report = servo::describe_trials(trials, *target.model.sift, scenario.teach.sift_adaptation.target_features);
+    const servo::SiftExtractor taught_extractor(servo::with_settings(scenario.sift, *target.model.sift));
     // The pre-grasp camera looks straight down at the top face.
     target.model.plane = servo::FacePlane::fronto_parallel(scenario.teach.z_ref);
     // Additional reference views around the face (large-view servoing), each with its own
@@ -216,7 +217,7 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
         }
         servo::ReferenceView view = servo::identify_reference_view(
             render_view(renderer, scenario, *world, target.geometry.X_WR * X_RV, ++frame), X_RV, around, target.model,
-            extractor, to.identification);
+            taught_extractor, to.identification);
         if (view.features.size() >= 8) target.model.views.push_back(std::move(view));
       }
     }
@@ -235,6 +236,7 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
         for (const auto& v : target.model.views) *log << ' ' << v.features.size();
         *log << ")";
       }
+      *log << "; " << target.sift_report;
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
            << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> "
            << model_file.string() << "\n";

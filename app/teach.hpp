@@ -40,6 +40,8 @@ struct TaughtTarget {
   TargetGeometry geometry;
   servo::ReferenceModel model;
   bool loaded = false;  ///< read from a saved file instead of identified now
+  /// What teaching chose for SIFT and why (servo::describe_trials); empty for a loaded model.
+  std::string sift_report;
   /// Reference camera pose in the object frame, X_OR = X_WO^-1 X_WR (ground truth for logs).
   [[nodiscard]] Eigen::Isometry3d X_OR() const { return geometry.X_WO.inverse() * geometry.X_WR; }
 };

@@ -312,4 +312,65 @@ ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometr
   return out;
 }
 
+ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const cv::Mat& reference_mask,
+                                          const Intrinsics& intrinsics, double z_ref,
+                                          const std::vector<VerificationImage>& views, const SiftOptions& sift,
+                                          const IdentificationOptions& options, const SiftAdaptation& adaptation,
+                                          std::vector<SiftTrial>* trials) {
+  if (adaptation.enabled && (!(adaptation.step > 0.0 && adaptation.step < 1.0) ||
+                             !(adaptation.min_contrast_threshold > 0.0) || adaptation.target_features < 1))
+    throw std::invalid_argument("identify_features_adaptive: step must be in (0, 1), min_contrast_threshold > 0, "
+                                "target_features >= 1");
+  const auto run = [&](const SiftSettings& settings, SiftTrial& trial) {
+    SiftOptions masked = with_settings(sift, settings);
+    masked.mask = reference_mask;
+    const KeypointSet candidates = SiftExtractor(masked).extract(reference_image, intrinsics);
+    const SiftExtractor extractor(with_settings(sift, settings));
+    std::vector<VerificationView> features;
+    features.reserve(views.size());
+    for (const VerificationImage& v : views) features.push_back({extractor.extract(v.image, intrinsics), v.X_RV});
+    ReferenceModel model = identify_features(candidates, intrinsics, z_ref, features, options);
+    model.sift = settings;
+    trial = {settings, model.report.candidates, model.report.after_verification};
+    if (trials) trials->push_back(trial);
+    return model;
+  };
+  SiftSettings settings = settings_of(sift);
+  SiftTrial trial;
+  ReferenceModel best = run(settings, trial);
+  if (!adaptation.enabled) return best;
+  int best_count = trial.verified;
+  while (best_count < adaptation.target_features &&
+         settings.contrast_threshold * adaptation.step >= adaptation.min_contrast_threshold * (1.0 - 1e-9)) {
+    settings.contrast_threshold *= adaptation.step;
+    ReferenceModel model = run(settings, trial);
+    if (trial.verified > best_count) {
+      best_count = trial.verified;
+      best = std::move(model);
+    }
+  }
+  if (best_count < adaptation.target_features && adaptation.max_octave_layers > settings.n_octave_layers) {
+    settings.n_octave_layers = adaptation.max_octave_layers;
+    ReferenceModel model = run(settings, trial);
+    if (trial.verified > best_count) best = std::move(model);
+  }
+  return best;
+}
+
+std::string describe_trials(const std::vector<SiftTrial>& trials, const SiftSettings& chosen, int target_features) {
+  std::ostringstream os;
+  os << "SIFT";
+  for (std::size_t k = 0; k < trials.size(); ++k) {
+    os << (k == 0 ? " contrast " : ", ") << trials[k].settings.contrast_threshold;
+    if (k > 0 && trials[k].settings.n_octave_layers != trials[k - 1].settings.n_octave_layers)
+      os << " with " << trials[k].settings.n_octave_layers << " layers";
+    os << ": " << trials[k].verified << " verified";
+  }
+  os << " (target " << target_features << "): ";
+  if (trials.size() <= 1) os << "kept";
+  else os << "chose";
+  os << " contrast " << chosen.contrast_threshold << ", " << chosen.n_octave_layers << " layers";
+  return os.str();
+}
+
 }  // namespace siftservo::servo

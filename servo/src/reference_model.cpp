@@ -1,4 +1,4 @@
-// Save and load of the reference model, format version 2, reading 1 too (docs/reference-model-format.md).
+// Save and load of the reference model, format version 3, reading 1 and 2 too (docs/reference-model-format.md).
 #include "siftservo/servo/reference_model.hpp"
 
 #include <algorithm>
@@ -170,6 +170,10 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   const FacePlane face = face_plane();
   out << "plane " << format_double(face.normal.x()) << ' ' << format_double(face.normal.y()) << ' '
       << format_double(face.normal.z()) << ' ' << format_double(face.distance) << '\n';
+  const SiftSettings taught = sift.value_or(SiftSettings{});
+  out << "sift " << (sift ? 1 : 0) << ' ' << format_double(taught.contrast_threshold) << ' '
+      << format_double(taught.edge_threshold) << ' ' << format_double(taught.sigma) << ' ' << taught.n_octave_layers
+      << '\n';
 
   // The identification report.
   out << "report " << report.candidates << ' ' << report.after_ambiguity << ' '
@@ -288,6 +292,23 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     if (std::abs(n.norm() - 1.0) > 1e-6) reader.fail("the plane normal must be a unit vector");
     if (!(d > 0.0)) reader.fail("the plane distance must be positive");
     model.plane = FacePlane{n, d};
+  }
+  if (version >= 3) {
+    // sift SET CONTRAST EDGE SIGMA LAYERS (SET 0: the model carries no settings).
+    reader.next("sift");
+    reader.expect_size(6);
+    const int set = reader.to_int(1, "sift settings flag", 0);
+    SiftSettings settings;
+    settings.contrast_threshold = reader.to_double(2, "contrast threshold");
+    settings.edge_threshold = reader.to_double(3, "edge threshold");
+    settings.sigma = reader.to_double(4, "sigma");
+    settings.n_octave_layers = reader.to_int(5, "octave layers", 1);
+    if (set > 1) reader.fail("the sift settings flag must be 0 or 1");
+    if (!(settings.contrast_threshold > 0.0 && settings.contrast_threshold < 1.0))
+      reader.fail("the contrast threshold must be in (0, 1)");
+    if (!(settings.edge_threshold > 0.0) || !(settings.sigma > 0.0) || settings.n_octave_layers > 16)
+      reader.fail("edge threshold and sigma must be positive, octave layers 1 to 16");
+    if (set == 1) model.sift = settings;
   }
 
   // Identification report.

@@ -319,6 +319,41 @@ TEST(Identification, RealSiftOnTiledTextureRejectsTheCopies) {
   EXPECT_GT(plain_model.report.after_ambiguity, plain_model.report.candidates / 2);
 }
 
+// Dim light: a print at a fifth of its contrast gives few SIFT features at the default threshold;
+// teaching lowers the threshold until it keeps the target, and the model records the choice.
+TEST(Identification, TeachingAdaptsTheContrastThresholdToDimLight) {
+  cv::Mat dim;
+  make_textured_image(320, 240, 21).convertTo(dim, -1, 0.15, 40.0);
+  SiftAdaptation adaptation;
+  adaptation.target_features = 80;
+  std::vector<SiftTrial> trials;
+  const ReferenceModel model =
+      identify_features_adaptive(dim, cv::Mat(), camera(), kZRef, {}, SiftOptions{}, {}, adaptation, &trials);
+  const std::string report = describe_trials(trials, *model.sift, adaptation.target_features);
+  std::printf("%s\n", report.c_str());
+  ASSERT_GE(trials.size(), 2U);
+  EXPECT_LT(trials.front().verified, adaptation.target_features);
+  EXPECT_EQ(trials.front().settings.contrast_threshold, 0.04);
+  ASSERT_TRUE(model.sift.has_value());
+  EXPECT_LT(model.sift->contrast_threshold, 0.04);
+  EXPECT_GE(model.report.after_verification, adaptation.target_features);
+  EXPECT_EQ(model.report.after_verification, trials.back().verified);
+  EXPECT_NE(report.find("chose contrast"), std::string::npos);
+  // Off: the given settings only.
+  adaptation.enabled = false;
+  trials.clear();
+  const ReferenceModel fixed =
+      identify_features_adaptive(dim, cv::Mat(), camera(), kZRef, {}, SiftOptions{}, {}, adaptation, &trials);
+  EXPECT_EQ(trials.size(), 1U);
+  EXPECT_EQ(fixed.sift->contrast_threshold, 0.04);
+  // Enough features already: kept at the first try.
+  adaptation.enabled = true;
+  trials.clear();
+  (void)identify_features_adaptive(make_textured_image(320, 240, 21), cv::Mat(), camera(), kZRef, {}, SiftOptions{}, {},
+                                   adaptation, &trials);
+  EXPECT_EQ(trials.size(), 1U);
+}
+
 TEST(Identification, DeterministicAndWithoutViews) {
   const Scene scene = make_scene(40, 4);
   const ReferenceModel a = identify_features(scene.reference, camera(), kZRef, scene.views);

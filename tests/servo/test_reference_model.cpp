@@ -133,7 +133,7 @@ TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
   const fs::path again = temp_file("roundtrip2.txt");
   loaded.save(again);
   EXPECT_EQ(read_all(path), read_all(again));
-  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 2\n", 0), 0U);
+  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 3\n", 0), 0U);
   fs::remove(path);
   fs::remove(again);
 }
@@ -197,6 +197,44 @@ TEST(ReferenceModel, FormatOneFilesStillLoad) {
   fs::remove(path);
 }
 
+// Format 3 carries the SIFT settings teaching chose; format 2 files (without them) still load.
+TEST(ReferenceModel, SiftSettingsRoundTripAndFormatTwoStillLoads) {
+  ReferenceModel model;
+  model.z_ref = 0.13;
+  model.sift = SiftSettings{0.0137, 9.0, 1.5, 4};
+  const fs::path path = temp_file("sift.txt");
+  model.save(path);
+  const ReferenceModel loaded = ReferenceModel::load(path);
+  ASSERT_TRUE(loaded.sift.has_value());
+  EXPECT_EQ(loaded.sift->contrast_threshold, 0.0137);
+  EXPECT_EQ(loaded.sift->edge_threshold, 9.0);
+  EXPECT_EQ(loaded.sift->sigma, 1.5);
+  EXPECT_EQ(loaded.sift->n_octave_layers, 4);
+  model.sift.reset();
+  model.save(path);
+  EXPECT_FALSE(ReferenceModel::load(path).sift.has_value());
+  // A bad value is refused with its line.
+  std::string text = read_all(path);
+  const auto at = text.find("sift 0 ");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, text.find('\n', at) - at, "sift 1 0 10 1.6 3");
+  write_all(path, text);
+  EXPECT_NE(load_error(path).find("contrast threshold must be in (0, 1)"), std::string::npos) << load_error(path);
+  write_all(path,
+            "siftservo-reference-model 2\n"
+            "intrinsics 300 300 160 120 320 240\n"
+            "z_ref 0.13\n"
+            "plane 0 0 1 0.13\n"
+            "report 10 5 0 0\n"
+            "features 0 128\n"
+            "refviews 0\n"
+            "end\n");
+  const ReferenceModel two = ReferenceModel::load(path);
+  EXPECT_FALSE(two.sift.has_value());
+  EXPECT_EQ(two.plane.distance, 0.13);
+  fs::remove(path);
+}
+
 TEST(ReferenceModel, EmptyModelRoundTrips) {
   ReferenceModel model;
   model.z_ref = 0.2;
@@ -227,11 +265,11 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
   EXPECT_NE(message.find("header"), std::string::npos) << message;
   std::string versioned = text;
-  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 3");
+  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 4");
   write_all(bad, versioned);
   message = load_error(bad);
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
-  EXPECT_NE(message.find("version 3"), std::string::npos) << message;
+  EXPECT_NE(message.find("version 4"), std::string::npos) << message;
   EXPECT_NE(message.find("teach the model again"), std::string::npos) << message;
 
   // Empty file.

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include <numbers>
+#include <string>
 #include <vector>
 
 namespace siftservo::servo {
@@ -72,6 +73,42 @@ struct IdentificationOptions {
                                                const std::vector<VerificationImage>& views,
                                                const SiftExtractor& extractor,
                                                const IdentificationOptions& options = {});
+
+/// Teaching adapts SIFT to the object and light: a dim or low-contrast print gives few
+/// keypoints at the default contrast threshold. The threshold is lowered step by step (and the
+/// octave layers raised once at the lowest threshold) until identification keeps
+/// `target_features` verified features; the first setting that reaches it is kept (the
+/// strongest features), else the one that kept the most.
+struct SiftAdaptation {
+  bool enabled = true;
+  int target_features = 60;
+  double step = 0.7;                     ///< factor of the threshold from one try to the next
+  double min_contrast_threshold = 0.005;
+  int max_octave_layers = 5;             ///< tried last, at the lowest threshold (0: never)
+};
+
+/// One setting tried by identify_features_adaptive.
+struct SiftTrial {
+  SiftSettings settings;
+  int candidates = 0;
+  int verified = 0;
+};
+
+/// identify_features over images with the settings search of SiftAdaptation, starting from
+/// `sift` (its settings first; `reference_mask` limits the reference image's candidates, empty:
+/// none). The model's `sift` holds the chosen settings; `trials` (optional) receives every try
+/// in order, the chosen one last-but-not-necessarily: see describe_trials.
+[[nodiscard]] ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const cv::Mat& reference_mask,
+                                                        const Intrinsics& intrinsics, double z_ref,
+                                                        const std::vector<VerificationImage>& views,
+                                                        const SiftOptions& sift, const IdentificationOptions& options,
+                                                        const SiftAdaptation& adaptation,
+                                                        std::vector<SiftTrial>* trials = nullptr);
+
+/// One line on the search: "SIFT contrast 0.04: 23 verified, 0.028: 61 verified (target 60):
+/// chose contrast 0.028, 3 layers".
+[[nodiscard]] std::string describe_trials(const std::vector<SiftTrial>& trials, const SiftSettings& chosen,
+                                          int target_features);
 
 /// An additional reference view (large-view servoing): identifies the features of `image`, taken
 /// from pose X_RV relative to the reference camera of `model`, with verification images around it

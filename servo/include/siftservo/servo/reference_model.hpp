@@ -4,9 +4,11 @@
 #pragma once
 
 #include "siftservo/servo/planar_pose.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/servo/types.hpp"
 
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -61,24 +63,26 @@ struct ReferenceModel {
   FacePlane plane;
   /// Additional reference views around the reference pose (empty: the reference view only).
   std::vector<ReferenceView> views;
+  /// The SIFT settings of teaching (unset in files before format 3: the extractor's own).
+  std::optional<SiftSettings> sift;
 
   /// `plane`, or the fronto-parallel plane at z_ref where none was set (distance 0).
   [[nodiscard]] FacePlane face_plane() const {
     return plane.distance > 0.0 ? plane : FacePlane::fronto_parallel(z_ref);
   }
 
-  /// Writes the model in format version 2; the round trip through load() is bit exact.
+  /// Writes the model in format version 3; the round trip through load() is bit exact.
   /// Throws ModelFileError when the file cannot be written.
   void save(const std::filesystem::path& path) const;
 
-  /// Reads a model written by save() (format 2) or by earlier versions (format 1: no face plane,
-  /// no additional views). Throws ModelFileError naming the file, line and problem:
+  /// Reads a model written by save() (format 3) or by earlier versions (format 2: no SIFT
+  /// settings; format 1: no face plane, no additional views either). Throws ModelFileError naming the file, line and problem:
   /// missing file, wrong header or version, truncated or malformed lines, non-finite numbers,
   /// wrong descriptor length, inconsistent counts.
   [[nodiscard]] static ReferenceModel load(const std::filesystem::path& path);
 };
 
 /// Current file format version written by ReferenceModel::save.
-inline constexpr int kReferenceModelFormatVersion = 2;
+inline constexpr int kReferenceModelFormatVersion = 3;
 
 }  // namespace siftservo::servo

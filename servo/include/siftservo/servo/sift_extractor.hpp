@@ -30,6 +30,27 @@ struct SiftOptions {
   cv::Mat mask;
 };
 
+/// The detector settings a reference model is taught with (teaching adapts them to the object
+/// and light; online extraction for that model uses the same).
+struct SiftSettings {
+  double contrast_threshold = 0.04;
+  double edge_threshold = 10.0;
+  double sigma = 1.6;
+  int n_octave_layers = 3;
+};
+
+/// `base` with the detector settings of `settings` (cap, region and mask kept).
+[[nodiscard]] inline SiftOptions with_settings(SiftOptions base, const SiftSettings& settings) {
+  base.contrast_threshold = settings.contrast_threshold;
+  base.edge_threshold = settings.edge_threshold;
+  base.sigma = settings.sigma;
+  base.n_octave_layers = settings.n_octave_layers;
+  return base;
+}
+[[nodiscard]] inline SiftSettings settings_of(const SiftOptions& options) {
+  return {options.contrast_threshold, options.edge_threshold, options.sigma, options.n_octave_layers};
+}
+
 /// Extracts SIFT keypoints and descriptors from one image.
 ///
 /// Output conventions (pinned by tests/servo/test_sift_extractor.cpp):
