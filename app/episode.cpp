@@ -187,6 +187,26 @@ class EpisodeRunner {
                     " needed; the texture has too few stable features";
       return out;
     }
+    // Nor can a model whose features, all of them in view, could not support a confident
+    // residual: the convergence decision would never accept it. The check asks for a margin:
+    // online a frame matches about half the model, which scales the uncertainty by sqrt(2).
+    {
+      servo::ConfidenceOptions margin = controller_options_.confidence;
+      margin.pixel_sigma *= std::numbers::sqrt2;
+      const auto& all = taught.model.features.keypoints;
+      const servo::Confidence c = servo::assess_confidence(all, {}, taught.model.face_plane(), intrinsics_.lambda(),
+                                                           servo::hull_area(all), margin);
+      if (!c.high) {
+        out.min_features_used = 0;
+        out.final_task_error = task_error(i);
+        std::string why = c.reason;
+        if (const auto at = why.find("; "); at != std::string::npos) why = why.substr(at + 2, why.size() - at - 3);
+        out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
+                      " verified features cannot support a confident pose even all in view (" + why +
+                      "); the texture has too few stable features spread over the face";
+        return out;
+      }
+    }
 
     grasp::SequencerOptions so = s_.sequencer.options;
     so.approach_offset = taught.geometry.approach_offset;
@@ -211,12 +231,25 @@ class EpisodeRunner {
     const servo::SiftExtractor extractor =
         taught.model.sift ? servo::SiftExtractor(servo::with_settings(s_.sift, *taught.model.sift)) : extractor_;
     // Servo: one frame per control period until the sequencer starts the approach.
+    std::deque<servo::Vector6d> recent;  // the last residual estimates (control.residual_window)
+    grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+                                       false, ""};
+    servo::Confidence last_confidence;
     int step = 0;
     while (sequencer.state() == grasp::State::SERVO) {
       if (step >= s_.control.max_steps) {
-        std::ostringstream os;
-        os << "servo did not converge within " << s_.control.max_steps << " steps";
-        out.failure = os.str();
+        // Why not: the last residual against the tolerance, and what the features could resolve.
+        char text[320];
+        std::snprintf(text, sizeof text, "servo did not converge within %d steps (residual %.2f mm / %.2f deg, tolerance %.2f mm / %.2f deg",
+                      s_.control.max_steps, 1e3 * last_residual.translation, last_residual.rotation * 180.0 / std::numbers::pi,
+                      1e3 * so.translation_tolerance, so.rotation_tolerance * 180.0 / std::numbers::pi);
+        out.failure = text;
+        if (std::isfinite(last_confidence.sigma_translation)) {
+          std::snprintf(text, sizeof text, "; the features resolve %.2f mm / %.2f deg", 1e3 * last_confidence.sigma_translation,
+                        last_confidence.sigma_rotation * 180.0 / std::numbers::pi);
+          out.failure += text;
+        }
+        out.failure += ")";
         break;
       }
       const cv::Mat frame = render(frame_index_);
@@ -243,10 +276,26 @@ class EpisodeRunner {
       row.matched = static_cast<int>(matched.matches.size());
       row.used = d.used;
       row.feature_error = d.feature_error;
+      // The convergence decision's residual: the per-axis median of the last few estimates
+      // (the staged controller's own estimate is filtered already).
+      servo::Vector6d estimate = d.axis_error;
+      const int window = co.kind == servo::ControllerKind::kStaged ? 1 : s_.control.residual_window;
+      if (ok && !searching && estimate.allFinite()) {
+        recent.push_back(estimate);
+        while (static_cast<int>(recent.size()) > window) recent.pop_front();
+        for (int k = 0; k < 6; ++k) {
+          std::vector<double> v;
+          for (const auto& r : recent) v.push_back(r(k));
+          std::sort(v.begin(), v.end());
+          estimate(k) = v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+        }
+      } else {
+        recent.clear();
+      }
       const grasp::ServoResidual residual =
           searching ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // far: never within tolerance
-                    : grasp::ServoResidual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
-                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
+                    : grasp::ServoResidual{estimate.head<3>().cwiseAbs().maxCoeff(),
+                                           estimate.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
                                            d.confidence.reason};
       // No residual exists while the staged controller searches: NaN in the log (not its sentinel).
       row.residual_translation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.translation;
@@ -270,6 +319,10 @@ class EpisodeRunner {
         pending_.clear();
         active_until_ = -1;
         gripper_->stop();
+      }
+      if (ok && !searching) {
+        last_residual = residual;
+        last_confidence = d.confidence;
       }
       sequencer.on_servo_step(residual, ok, world_->time());
       ++step;

@@ -254,11 +254,12 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   if (e["controller"]) read_controller(r, e["controller"], s.controller);
   if (const YAML::Node c = e["control"]) {
     const std::string k = "episode.control";
-    r.only_keys(c, k, {"period", "latency", "max_steps", "min_features"});
+    r.only_keys(c, k, {"period", "latency", "max_steps", "min_features", "residual_window"});
     s.control.period = r.number_in(c, k, "period", s.control.period, 0.0, 10.0, true);
     s.control.latency = r.number_in(c, k, "latency", s.control.latency, 0.0, 10.0);
     s.control.max_steps = r.integer_in(c, k, "max_steps", s.control.max_steps, 1, 100000);
     s.control.min_features = r.integer_in(c, k, "min_features", s.control.min_features, 1, 1000);
+    s.control.residual_window = r.integer_in(c, k, "residual_window", s.control.residual_window, 1, 50);
     if (s.control.period < s.scene.world.time_step)
       r.fail(c["period"], k + ".period", "must be at least one physics time step");
   }

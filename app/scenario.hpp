@@ -83,6 +83,11 @@ struct ControlTiming {
   double latency = 0.3;
   int max_steps = 300;  ///< servo steps per target before it fails as not converged
   int min_features = 4;  ///< fewer used features count as "features lost": hold still
+  /// The convergence decision of the moment and point controllers sees the per-axis median of
+  /// their last `residual_window` residual estimates (the matched subset, and so each estimate,
+  /// changes from frame to frame under noise); 1: each step's own. The staged controller filters
+  /// its pose estimate itself.
+  int residual_window = 3;
 };
 
 /// The sequencer's options as a scenario sets them: the library's, except 3 settle steps, a 7 cm

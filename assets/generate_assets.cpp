@@ -553,6 +553,88 @@ CatalogEntry make_bottle(const std::filesystem::path& dir, const std::string& na
   return {name, "bottle", diameter, diameter, height, mass, "-y", "target"};
 }
 
+// --- Prints for the perception evaluation (eval part "objects"): textures that differ in how
+// much they give SIFT. Each is the front (-y, up when the box lies at rpy -90) of a plain box.
+
+/// Photo-like: coloured 1/f noise (the amplitude spectrum of natural images), contrast-stretched.
+cv::Mat photo_print(int W, int H, cv::RNG& rng) {
+  const int N = cv::getOptimalDFTSize(std::max(W, H));
+  std::vector<cv::Mat> channels;
+  for (int c = 0; c < 3; ++c) {
+    cv::Mat spectrum(N, N, CV_32FC2);
+    for (int y = 0; y < N; ++y)
+      for (int x = 0; x < N; ++x) {
+        const double fy = std::min(y, N - y), fx = std::min(x, N - x);
+        const double f = std::sqrt(fx * fx + fy * fy);
+        const double amplitude = f > 0 ? 1.0 / f : 0.0;
+        const double phase = rng.uniform(0.0, 2 * kPi);
+        spectrum.at<cv::Vec2f>(y, x) = {static_cast<float>(amplitude * std::cos(phase)),
+                                        static_cast<float>(amplitude * std::sin(phase))};
+      }
+    cv::Mat field;
+    cv::dft(spectrum, field, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT);
+    cv::Mat crop = field(cv::Rect(0, 0, W, H)).clone();
+    cv::normalize(crop, crop, 0, 255, cv::NORM_MINMAX);
+    crop.convertTo(crop, CV_8U);
+    channels.push_back(crop);
+  }
+  // Mix the channels so the colours are correlated, as in photographs.
+  cv::Mat out;
+  cv::merge(std::vector<cv::Mat>{channels[0], (channels[0] + channels[1]) / 2, (channels[0] + channels[2]) / 2}, out);
+  return out;
+}
+
+/// Sparse: a plain colour with a few large shapes and a small logo.
+cv::Mat sparse_print(int W, int H, cv::RNG& rng, const Palette& p) {
+  cv::Mat face(H, W, CV_8UC3, p.base);
+  for (int k = 0; k < 4; ++k) {
+    const cv::Point c(rng.uniform(W / 6, W * 5 / 6), rng.uniform(H / 6, H * 5 / 6));
+    const int r = rng.uniform(std::min(W, H) / 12, std::min(W, H) / 6);
+    if (k % 2 == 0) cv::circle(face, c, r, jitter(rng, p.accent, 30), -1, cv::LINE_AA);
+    else cv::rectangle(face, cv::Rect(c.x - r, c.y - r / 2, 2 * r, r), jitter(rng, p.second, 30), -1, cv::LINE_AA);
+  }
+  logo(face, {W * 4 / 5, H * 4 / 5}, std::min(W, H) / 12, p, "SP");
+  return face;
+}
+
+/// Repetitive: one small tile (shapes and a word) printed 4 x 3 times.
+cv::Mat tiled_print(int W, int H, cv::RNG& rng, const Palette& p) {
+  const int tw = W / 4, th = H / 3;
+  cv::Mat tile(th, tw, CV_8UC3, p.base);
+  scatter_shapes(tile, rng, p, 10);
+  cv::putText(tile, "TILE", {tw / 8, th * 2 / 3}, cv::FONT_HERSHEY_SIMPLEX, tw / 160.0, p.ink, 2, cv::LINE_AA);
+  cv::Mat face(H, W, CV_8UC3, p.base);
+  for (int y = 0; y + th <= H; y += th)
+    for (int x = 0; x + tw <= W; x += tw) tile.copyTo(face(cv::Rect(x, y, tw, th)));
+  return face;
+}
+
+/// One word on a plain colour.
+cv::Mat word_print(int W, int H, const Palette& p, const std::string& word) {
+  cv::Mat face(H, W, CV_8UC3, p.base);
+  int baseline = 0;
+  const double scale = W / 260.0;
+  const cv::Size size = cv::getTextSize(word, cv::FONT_HERSHEY_DUPLEX, scale, 3, &baseline);
+  cv::putText(face, word, {(W - size.width) / 2, (H + size.height) / 2}, cv::FONT_HERSHEY_DUPLEX, scale, p.ink, 3,
+              cv::LINE_AA);
+  return face;
+}
+
+CatalogEntry make_print_box(const std::filesystem::path& dir, const std::string& name, double sx, double sy, double sz,
+                            double mass, const cv::Mat& print, const Palette& p) {
+  const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
+  const int X = px(sx), Y = px(sy), Z = px(sz);
+  cv::Mat tex(2 * Y + Z, 2 * (X + Y), CV_8UC3, p.second);
+  const std::array<cv::Rect, 6> rects = {{{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z},
+                                          {0, 0, X, Y}, {0, Y + Z, X, Y}}};
+  cv::Mat front = tex(rects[0]);
+  cv::resize(print, front, front.size(), 0, 0, cv::INTER_AREA);
+  std::array<cv::Rect2d, 6> rd;
+  for (int i = 0; i < 6; ++i) rd[static_cast<std::size_t>(i)] = rects[static_cast<std::size_t>(i)];
+  write_obj(dir, name, box_mesh(sx, sy, sz, rd, tex.size()), tex, 30, 0.25);
+  return {name, "box", sx, sy, sz, mass, "-y", "print"};
+}
+
 CatalogEntry make_table(const std::filesystem::path& dir, double sx, double sy, double sz) {
   cv::RNG rng(seed_of("table"));
   cv::Mat tex = wood(1600, 1000, rng);
@@ -596,6 +678,21 @@ int main(int argc, char** argv) {
   catalog.push_back(make_box(dir, "distractor_cereal_box", 0.18, 0.065, 0.25, 0.38, cereal_like, "distractor"));
   catalog.push_back(make_can(dir, "distractor_soup_can", 0.066, 0.115, 0.40, soup_like, "distractor"));
   catalog.push_back(make_table(dir, 1.2, 0.8, 0.03));
+  // Prints for the perception evaluation: 15 x 7 x 7.5 cm boxes like the tea box.
+  const Palette print_palette{{70, 120, 200}, {180, 190, 200}, {40, 200, 240}, {30, 30, 40}};
+  {
+    const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
+    const int W = px(0.15), H = px(0.075);
+    cv::RNG rng(seed_of("prints"));
+    catalog.push_back(make_print_box(dir, "photo_box", 0.15, 0.065, 0.075, 0.12, photo_print(W, H, rng), print_palette));
+    catalog.push_back(make_print_box(dir, "sparse_box", 0.15, 0.065, 0.075, 0.12, sparse_print(W, H, rng, print_palette),
+                                     print_palette));
+    catalog.push_back(make_print_box(dir, "tiled_box", 0.15, 0.065, 0.075, 0.12, tiled_print(W, H, rng, print_palette),
+                                     print_palette));
+    catalog.push_back(make_print_box(dir, "word_box", 0.15, 0.065, 0.075, 0.12,
+                                     word_print(W, H, {{220, 225, 230}, {180, 190, 200}, {40, 40, 200}, {20, 20, 150}}, "ZEN"),
+                                     print_palette));
+  }
 
   std::ofstream out(dir / "catalog.txt");
   out << "# name kind size_x size_y size_z mass_kg view role (metres, model origin at the box centre)\n";

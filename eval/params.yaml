@@ -29,6 +29,7 @@ total_occlusion_lengths: [0, 5, 10, 20, 30, 40]
 compute_frames: 30
 matching_frames: 20              # 10: noisy frames per pose for the geometric-check ablation
 matching_hidden_shares: [0.0, 0.5, 0.6, 0.7]
+object_starts: 4                 # 13: seeded starts per object
 quick:
   gamma_steps: 32
   table1_rolls: 8
@@ -44,3 +45,4 @@ quick:
   compute_frames: 10
   matching_frames: 5
   matching_hidden_shares: [0.6]
+  object_starts: 1

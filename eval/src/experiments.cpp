@@ -189,6 +189,7 @@ Params load_params(const std::filesystem::path& file, bool quick) {
     get("compute_frames", p.compute_frames);
     get("matching_frames", p.matching_frames);
     get("matching_hidden_shares", p.matching_hidden_shares);
+    get("object_starts", p.object_starts);
     get("seed", p.seed);
   };
   try {
@@ -1088,3 +1089,11 @@ std::string experiment_matching(const RunContext& ctx) {
 }
 
 }  // namespace siftservo::eval
+
+#ifndef SIFTSERVO_HAVE_OBJECTS
+namespace siftservo::eval {
+std::string experiment_objects(const RunContext&) {
+  throw std::runtime_error("part 'objects' needs the grasp demonstrator (app/), which this build does not have");
+}
+}  // namespace siftservo::eval
+#endif

@@ -35,6 +35,8 @@ struct Params {
   int compute_frames = 30;
   int matching_frames = 20;                             // 10: noisy frames per pose
   std::vector<double> matching_hidden_shares{0.0, 0.5, 0.6, 0.7};
+  /// Objects part: seeded starts per object.
+  int object_starts = 4;
   std::uint64_t seed = 1;
 };
 
@@ -74,5 +76,7 @@ std::string merge_domain(const RunContext& ctx, std::optional<int> split = std::
 std::string experiment_occlusion(const RunContext& ctx);    // 7
 std::string experiment_compute(const RunContext& ctx);      // 9
 std::string experiment_matching(const RunContext& ctx);     // 10: the geometric check, with and without
+/// 13: grasp episodes on objects that differ in texture, shape, light and noise (eval/src/objects.cpp).
+std::string experiment_objects(const RunContext& ctx);
 
 }  // namespace siftservo::eval

@@ -26,12 +26,12 @@ const char* kHelp =
     "       siftservo-eval --shard I/N [--jobs N] [--quick] [--only domain,hemisphere] [--out DIR]\n"
     "       siftservo-eval merge [--out DIR] [--report FILE]\n"
     "experiments (--only, comma-separated): gamma, scale_depth, trajectories, tilt, domain, occlusion, compute,\n"
-    "  matching, hemisphere, roll\n"
+    "  matching, hemisphere, roll, objects\n"
     "--controllers LIST: the controllers of the domain and hemisphere parts (default: all)\n"
     "defaults: --params eval/params.yaml, --out docs/report, --report docs/report.md, --jobs 1\n";
 
 const std::vector<std::string> kOrder{"gamma",  "scale_depth", "trajectories", "tilt",
-                                      "domain", "occlusion",   "compute",      "matching", "hemisphere", "roll"};
+                                      "domain", "occlusion",   "compute",      "matching", "hemisphere", "roll", "objects"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -181,7 +181,8 @@ int main(int argc, char** argv) {
     }
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{
         {"gamma", experiment_gamma},   {"scale_depth", experiment_scale_depth}, {"trajectories", experiment_trajectories},
-        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere}, {"roll", experiment_roll},           {"occlusion", experiment_occlusion},
+        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere}, {"roll", experiment_roll},
+        {"objects", experiment_objects},           {"occlusion", experiment_occlusion},
         {"compute", experiment_compute},   {"matching", experiment_matching}};
     for (const std::string& name : kOrder) {
       if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;

@@ -46,7 +46,8 @@ TEST_F(AssetRenderTest, SiftFindsAtLeast100KeypointsOnEveryObjectFrom130mm) {
   auto sift = cv::SIFT::create();
   int objects = 0;
   for (const auto& entry : catalog) {
-    if (entry.role == "table") continue;
+    // The prints of the perception evaluation are meant to be poor in features (sparse, tiled, one word).
+    if (entry.role == "table" || entry.role == "print") continue;
     ++objects;
     const auto model = load_model(asset_dir() / (entry.name + ".obj"));
     EXPECT_TRUE(model->warnings.empty()) << model->warnings.front();
