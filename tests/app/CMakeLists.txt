@@ -40,3 +40,20 @@ foreach(file ${scenario_files})
     set_tests_properties(e2e_${name}_staged PROPERTIES LABELS "${labels}" TIMEOUT 600)
   endif()
 endforeach()
+
+# Dim light with 2 grey levels of noise: every moment controller converges and grasps (the file
+# names the decoupled one; the loop above adds the staged one).
+foreach(kind jacobian weighted)
+  add_test(NAME e2e_dim_light_${kind}
+    COMMAND siftservo run ${PROJECT_SOURCE_DIR}/scenarios/dim_light.yaml
+            --out ${PROJECT_BINARY_DIR}/test_output/e2e/dim_light_${kind} --controller ${kind} --quiet --reteach)
+  set_tests_properties(e2e_dim_light_${kind} PROPERTIES LABELS "e2e;render" TIMEOUT 600)
+endforeach()
+
+# Textures too weak to servo are refused at teaching, with the reason and exit status 1.
+foreach(case tiled_print one_word)
+  add_test(NAME e2e_refused_${case}
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo> -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/data/${case}.yaml
+            -DOUT=${PROJECT_BINARY_DIR}/test_output/e2e/refused_${case} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
+  set_tests_properties(e2e_refused_${case} PROPERTIES LABELS "e2e;render" TIMEOUT 600)
+endforeach()
