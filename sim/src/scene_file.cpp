@@ -74,9 +74,10 @@ class Reader : public YamlReader {
     if (map["shape"]) {
       const std::string kind = text(map["shape"], join(key, "shape"));
       if (kind == "hull") s.kind = CollisionShape::Kind::ConvexHull;
+      else if (kind == "fine_hull") s.kind = CollisionShape::Kind::FineHull;
       else if (kind == "box") s.kind = CollisionShape::Kind::Box;
       else if (kind == "cylinder") s.kind = CollisionShape::Kind::Cylinder;
-      else fail(map["shape"], join(key, "shape"), "expected hull, box or cylinder, got '" + kind + "'");
+      else fail(map["shape"], join(key, "shape"), "expected hull, fine_hull, box or cylinder, got '" + kind + "'");
     }
     if (map["shape_size"]) {
       const Eigen::Vector3d size = vector(map["shape_size"], join(key, "shape_size"), 3);

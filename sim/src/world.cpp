@@ -4,6 +4,7 @@
 #include "siftservo/sim/bullet_access.hpp"
 
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
+#include <LinearMath/btConvexHullComputer.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <cmath>
@@ -47,6 +48,7 @@ void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
 namespace {
 
 constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
+constexpr int kMaxFineHullVertices = 4096;  // exact hulls beyond this are refused (use the simplified one)
 
 
 /// Collision shape for a model and a request.
@@ -77,6 +79,27 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
                                                                    static_cast<btScalar>(size.z() / 2)));
       cylinder->setMargin(kCollisionMargin);
       shape = std::move(cylinder);
+      break;
+    }
+    case CollisionShape::Kind::FineHull: {
+      if (model == nullptr) throw SimError(where + ": a convex hull shape needs a model");
+      // The exact hull (Bullet's btConvexHullComputer): every extreme vertex is kept, so small
+      // supports (a vehicle's wheels, a chair's feet) are not cut off as the 42-point hull may.
+      std::vector<btScalar> coordinates;
+      for (const Eigen::Vector3d& p : model->all_positions())
+        for (int k = 0; k < 3; ++k) coordinates.push_back(static_cast<btScalar>(p(k)));
+      btConvexHullComputer computer;
+      computer.compute(coordinates.data(), 3 * static_cast<int>(sizeof(btScalar)),
+                       static_cast<int>(coordinates.size() / 3), 0.0F, 0.0F);
+      if (computer.vertices.size() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
+      if (computer.vertices.size() > kMaxFineHullVertices)
+        throw SimError(where + ": the exact convex hull has " + std::to_string(computer.vertices.size()) +
+                       " vertices (at most " + std::to_string(kMaxFineHullVertices) + "); use shape: hull");
+      auto fine = std::make_unique<btConvexHullShape>();
+      for (int i = 0; i < computer.vertices.size(); ++i) fine->addPoint(computer.vertices[i], false);
+      fine->recalcLocalAabb();
+      fine->setMargin(kCollisionMargin);
+      shape = std::move(fine);
       break;
     }
     case CollisionShape::Kind::ConvexHull: {

@@ -70,6 +70,53 @@ TEST(World, GeneratedCanRestsUpright) {
   EXPECT_LT(tilt_deg(X), 1.0);
 }
 
+// A "vehicle": a body on four small wheels at its corners, under a dome of many vertices. The
+// exact hull (fine_hull) keeps every wheel's contact corner, so it rests level on all four at the
+// height of its lowest vertex.
+TEST(World, FineHullKeepsSmallSupports) {
+  auto model = std::make_shared<Model>();
+  model->source = "vehicle";
+  model->materials.push_back(Material{});
+  SubMesh mesh;
+  const auto add = [&](double x, double y, double z) {
+    mesh.positions.push_back(static_cast<float>(x));
+    mesh.positions.push_back(static_cast<float>(y));
+    mesh.positions.push_back(static_cast<float>(z));
+  };
+  // Dome: rings of vertices over the body (z from 0 to 0.04), wider than the wheel base.
+  for (int ring = 0; ring < 12; ++ring)
+    for (int k = 0; k < 48; ++k) {
+      const double a = 2 * M_PI * k / 48.0, r = 0.08 * std::cos(ring * M_PI / 24.0);
+      add(r * std::cos(a), 0.6 * r * std::sin(a), 0.04 * std::sin(ring * M_PI / 24.0));
+    }
+  // Wheels: 1 cm cubes under the body, inset from its rim (z from -0.02 to -0.01).
+  for (const double x : {-0.03, 0.03})
+    for (const double y : {-0.02, 0.02})
+      for (int c = 0; c < 8; ++c) add(x + 0.005 * ((c & 1) ? 1 : -1), y + 0.005 * ((c & 2) ? 1 : -1), (c & 4) ? -0.01 : -0.02);
+  for (std::uint32_t i = 0; i + 2 < mesh.vertex_count(); i += 3) {
+    mesh.indices.push_back(i);
+    mesh.indices.push_back(i + 1);
+    mesh.indices.push_back(i + 2);
+  }
+  mesh.normals.assign(mesh.positions.size(), 0.0F);
+  for (std::size_t i = 2; i < mesh.normals.size(); i += 3) mesh.normals[i] = 1.0F;
+  model->meshes.push_back(mesh);
+  model->finalize();
+  WorldDescription d = table_only();
+  ObjectDescription o;
+  o.name = "vehicle";
+  o.model = model;
+  o.shape.kind = CollisionShape::Kind::FineHull;
+  o.mass = 0.3;
+  o.X_WO = pose_from_xyz_rpy(0, 0, 0.75 + 0.02 + 0.01, 0, 0, 0.2);
+  d.objects.push_back(o);
+  World world(d);
+  world.step(2.0);
+  const Eigen::Isometry3d X = world.pose("vehicle");
+  EXPECT_LT(tilt_deg(X), 0.5);
+  EXPECT_NEAR(X.translation().z(), 0.75 + 0.02, 0.002);
+}
+
 // A tea box placed on a cereal box lying flat stays there.
 TEST(World, StackOfTwoStays) {
   WorldDescription d = table_only();

@@ -24,7 +24,8 @@ namespace siftservo::sim {
 /// Collision geometry of a body, in its model frame O (the mesh origin).
 struct CollisionShape {
   enum class Kind {
-    ConvexHull,  ///< simplified convex hull of the mesh vertices (default)
+    ConvexHull,  ///< simplified convex hull of the mesh vertices (default; at most 42 support points)
+    FineHull,    ///< the exact convex hull of the mesh vertices (every extreme vertex kept: wheels, feet)
     Box,         ///< axis-aligned box: `size` if given, else the mesh bounding box (centred at O)
     Cylinder,    ///< axis along z: `size` (diameter x, -, height z), else from the bounding box
   };
