@@ -218,13 +218,23 @@ class EpisodeRunner {
     co.staged.image_height = intrinsics_.height;
     servo::Controller controller(co, taught.model.features.keypoints, taught.model.z_ref, intrinsics_.lambda());
     controller.set_face_plane(taught.model.face_plane());
+    // An object whose features do not fit one plane: the geometric check of the matches is the
+    // fundamental matrix (a homography would reject the features off its plane), and the
+    // controllers that need depth use each feature's triangulated depth.
+    servo::MatcherOptions matcher_options = matcher_.options();
+    if (!taught.model.planar) {
+      if (matcher_options.geometric_model == servo::GeometricModel::kHomography)
+        matcher_options.geometric_model = servo::GeometricModel::kFundamental;
+      controller.set_depths(taught.model.depths);
+    }
+    const servo::Matcher matcher(matcher_options);
     // The staged controller with additional reference views: the view the frame matches best.
     std::optional<servo::ViewSelector> selector;
     if (co.kind == servo::ControllerKind::kStaged && !taught.model.views.empty()) {
       std::vector<servo::ControllerView> views;
       for (const auto& v : taught.model.views) views.push_back({v.features.keypoints, v.X_RV});
       controller.set_views(std::move(views));
-      selector.emplace(taught.model, matcher_.options());
+      selector.emplace(taught.model, matcher.options());
     }
 
     // Online extraction with the settings the model was taught with (teaching adapts them).
@@ -254,7 +264,7 @@ class EpisodeRunner {
       }
       const cv::Mat frame = render(frame_index_);
       const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
-      const servo::MatchResult matched = matcher_.match(taught.model.features, current);
+      const servo::MatchResult matched = matcher.match(taught.model.features, current);
       servo::ViewMatch driving;
       if (selector) driving = selector->select(current, matched);
       else driving.result = matched;

@@ -237,6 +237,9 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
         *log << ")";
       }
       *log << "; " << target.sift_report;
+      *log << "; " << (target.model.planar ? "planar" : "not planar") << " (rms " << std::fixed << std::setprecision(1)
+           << 1e3 * target.model.plane_rms << " mm from one plane)";
+      log->unsetf(std::ios::floatfield);
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
            << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> "
            << model_file.string() << "\n";

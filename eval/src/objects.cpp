@@ -82,6 +82,8 @@ std::vector<ObjectCase> object_cases() {
       {"sparse print", "sparse", "box", "normal", 1.0, "asset: sparse_box, " + box},
       {"tiled print", "repetitive", "box", "normal", 1.0, "asset: tiled_box, " + box},
       {"one word", "one word", "box", "normal", 1.0, "asset: word_box, " + box},
+      {"soup can on its side", "curved label", "cylinder (not planar)", "normal", 1.0,
+       "asset: soup_can, mass: 0.3, shape: cylinder", "[90, 0, 90]"},
       {"duck (Collada)", "third-party", "non-planar mesh", "normal", 1.0, duck, "[0, 0, 0]"},
       {"BoxTextured (glTF)", "third-party logo", "box", "normal", 1.0, cube, "[0, 0, 0]"},
       {"photo print, noise 3", "photo-like (1/f)", "box", "normal", 3.0, "asset: photo_box, " + box},

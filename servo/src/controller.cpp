@@ -481,7 +481,11 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     const Keypoint& r = ref[static_cast<std::size_t>(m.reference)];
     const Keypoint& c = current[static_cast<std::size_t>(m.current)];
     if (!std::isfinite(c.u) || !std::isfinite(c.v) || !std::isfinite(r.u) || !std::isfinite(r.v)) continue;
-    points.push_back(plane_V.back_project(r.u, r.v, lambda_));
+    const auto ri = static_cast<std::size_t>(m.reference);
+    if (view == 0 && ri < depths_.size() && std::isfinite(depths_[ri]))
+      points.push_back(depths_[ri] * Eigen::Vector3d(r.u / lambda_, r.v / lambda_, 1.0));
+    else
+      points.push_back(plane_V.back_project(r.u, r.v, lambda_));
     image.emplace_back(c.u, c.v);
   }
   std::optional<Eigen::Isometry3d> prior;
@@ -517,7 +521,10 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation) fine_phase_ = true;
 
   reached_fine_ = reached_fine_ || fine_phase_;
-  if (fine_phase_) {
+  // A model that is not one flat face (per-feature depths): the moments' one-plane model does
+  // not hold, so the pose law drives to the end; the pose of the 3D points is exact there.
+  const bool moments_fine = fine_phase_ && depths_.empty();
+  if (moments_fine) {
     // The paper's moment controller near the reference.
     out = fine_->step(matches, current, verified);
     out.diagnostics.phase = "fine";
@@ -564,7 +571,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     }
     out.twist.value = twist / scale;
     d.axis_controlled.fill(true);
-    d.phase = "coarse";
+    d.phase = fine_phase_ ? "fine" : "coarse";
     d.status = "ok";
   }
   // Residual estimate: the pose, robust (per-axis median) over the last few fine-phase frames.

@@ -5,6 +5,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -167,6 +169,9 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
 
   // Stage (b): verify in each view by orientation and the epipolar constraint.
   std::vector<FeatureStats> stats(kept.size());
+  // Depth along each candidate's reference ray from the views it passed in (least squares over
+  // the views' two projection equations, linear in the depth): sums of a^2 and a b.
+  std::vector<double> depth_aa(kept.size(), 0.0), depth_ab(kept.size(), 0.0);
   for (std::size_t k = 0; k < kept.size(); ++k) stats[k].candidate_index = kept[k];
   MatcherOptions matcher_options;
   matcher_options.ratio = options.match_ratio;
@@ -198,6 +203,21 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
       }
       ++view_report.passed;
       ++feature.views_passed;
+      {
+        // P = z (x_n, y_n, 1) in R; p_V = R_VR P + t_V. Parallax-free views (no translation)
+        // add nothing.
+        const Eigen::Matrix3d R = view.X_RV.linear().transpose();
+        const Eigen::Vector3d t = -R * view.X_RV.translation();
+        if (t.norm() > 1e-6) {
+          const Eigen::Vector3d ray(r.u / intrinsics.fx, r.v / intrinsics.fy, 1.0);
+          const Eigen::Vector3d Rr = R * ray;
+          const double xn = q.u / intrinsics.fx, yn = q.v / intrinsics.fy;
+          const double a1 = xn * Rr.z() - Rr.x(), b1 = xn * t.z() - t.x();
+          const double a2 = yn * Rr.z() - Rr.y(), b2 = yn * t.z() - t.y();
+          depth_aa[static_cast<std::size_t>(m.reference)] += a1 * a1 + a2 * a2;
+          depth_ab[static_cast<std::size_t>(m.reference)] += a1 * b1 + a2 * b2;
+        }
+      }
     }
     model.report.views.push_back(view_report);
   }
@@ -213,6 +233,30 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
   }
   model.features = subset(candidates, verified);
   model.report.after_verification = static_cast<int>(verified.size());
+
+  // Structure: the verified features' depths and whether they fit one plane.
+  std::vector<Eigen::Vector3d> points;
+  for (const int k : verified) {
+    const auto ku = static_cast<std::size_t>(k);
+    // Parallax of at least ~1e-4 per unit depth in total: else the depth is unknown.
+    const double z = depth_aa[ku] > 1e-8 ? -depth_ab[ku] / depth_aa[ku] : std::numeric_limits<double>::quiet_NaN();
+    model.depths.push_back(z > 0.0 && std::isfinite(z) ? z : std::numeric_limits<double>::quiet_NaN());
+    if (std::isfinite(model.depths.back())) {
+      const Keypoint& r = candidates.keypoints[ku];
+      points.push_back(model.depths.back() * Eigen::Vector3d(r.u / intrinsics.fx, r.v / intrinsics.fy, 1.0));
+    }
+  }
+  if (points.size() >= 4) {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const auto& p : points) centroid += p;
+    centroid /= static_cast<double>(points.size());
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const auto& p : points) scatter += (p - centroid) * (p - centroid).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+    model.plane_rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / static_cast<double>(points.size()));
+    model.planar = model.plane_rms <= options.planar_tolerance * z_ref;
+  }
+  if (views.empty()) model.depths.clear();
   return model;
 }
 

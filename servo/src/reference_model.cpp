@@ -170,6 +170,9 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   const FacePlane face = face_plane();
   out << "plane " << format_double(face.normal.x()) << ' ' << format_double(face.normal.y()) << ' '
       << format_double(face.normal.z()) << ' ' << format_double(face.distance) << '\n';
+  out << "structure " << (planar ? 1 : 0) << ' ' << format_double(plane_rms) << ' ' << depths.size();
+  for (const double z : depths) out << ' ' << format_double(z);
+  out << '\n';
   const SiftSettings taught = sift.value_or(SiftSettings{});
   out << "sift " << (sift ? 1 : 0) << ' ' << format_double(taught.contrast_threshold) << ' '
       << format_double(taught.edge_threshold) << ' ' << format_double(taught.sigma) << ' ' << taught.n_octave_layers
@@ -293,6 +296,30 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     if (!(d > 0.0)) reader.fail("the plane distance must be positive");
     model.plane = FacePlane{n, d};
   }
+  std::size_t depth_count = 0;
+  if (version >= 3) {
+    // structure PLANAR RMS N z_1 ... z_N (depth per feature; nan where unknown).
+    const auto& tokens = reader.next("structure");
+    if (tokens.size() < 4) reader.expect_size(4);
+    const int planar = reader.to_int(1, "planar flag", 0);
+    if (planar > 1) reader.fail("the planar flag must be 0 or 1");
+    model.planar = planar == 1;
+    model.plane_rms = reader.to_double(2, "plane rms");
+    const int n = reader.to_int(3, "depth count", 0);
+    depth_count = static_cast<std::size_t>(n);
+    reader.expect_size(4 + depth_count);
+    model.depths.reserve(depth_count);
+    for (std::size_t k = 0; k < depth_count; ++k) {
+      const std::string& token = tokens[4 + k];
+      if (token == "nan") {
+        model.depths.push_back(std::numeric_limits<double>::quiet_NaN());
+        continue;
+      }
+      const double z = reader.to_double(4 + k, "depth");
+      if (!(z > 0.0)) reader.fail("depths must be positive (or nan)");
+      model.depths.push_back(z);
+    }
+  }
   if (version >= 3) {
     // sift SET CONTRAST EDGE SIGMA LAYERS (SET 0: the model carries no settings).
     reader.next("sift");
@@ -372,6 +399,9 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     model.features.keypoints.push_back(kp);
     model.stats.push_back(s);
   }
+  if (depth_count != 0 && depth_count != model.features.keypoints.size())
+    reader.fail("the structure record has " + std::to_string(depth_count) + " depths for " +
+                std::to_string(model.features.keypoints.size()) + " features");
 
   if (version >= 2) {
     reader.next("refviews");

@@ -74,7 +74,8 @@ Keypoint observe(const Eigen::Isometry3d& X_RV, const Eigen::Vector3d& P, const 
   return kp;
 }
 
-Scene make_scene(int n, std::uint64_t seed) {
+// `relief` > 0: the points' depths spread uniformly over kZRef * (1 +- relief) (a non-planar object).
+Scene make_scene(int n, std::uint64_t seed, double relief = 0.0) {
   const Intrinsics K = camera();
   cv::RNG rng(seed);
   Scene scene;
@@ -82,7 +83,8 @@ Scene make_scene(int n, std::uint64_t seed) {
   for (int i = 0; i < n; ++i) {
     const double x = rng.uniform(70.0, 250.0);
     const double y = rng.uniform(55.0, 185.0);
-    scene.points.emplace_back((x - K.cx) / K.fx * kZRef, (y - K.cy) / K.fy * kZRef, kZRef);
+    const double z = relief > 0.0 ? kZRef * (1.0 + rng.uniform(-relief, relief)) : kZRef;
+    scene.points.emplace_back((x - K.cx) / K.fx * z, (y - K.cy) / K.fy * z, z);
     const double a = rng.uniform(-std::numbers::pi, std::numbers::pi);
     scene.directions.emplace_back(std::cos(a), std::sin(a), 0.0);
     scene.reference.keypoints.push_back(
@@ -263,6 +265,31 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
             0);
 }
 
+// Structure: the depths triangulated from the verification views match the points', and the
+// planarity test tells a flat face from an object with relief.
+TEST(Identification, TriangulatedDepthsAndPlanarity) {
+  for (const double relief : {0.0, 0.2}) {
+    const Scene scene = make_scene(40, 4, relief);
+    const ReferenceModel model = identify_features(scene.reference, camera(), kZRef, scene.views);
+    ASSERT_EQ(model.depths.size(), model.features.size());
+    ASSERT_GT(model.features.size(), 30U);
+    for (std::size_t k = 0; k < model.depths.size(); ++k) {
+      const double truth = scene.points[static_cast<std::size_t>(model.stats[k].candidate_index)].z();
+      EXPECT_NEAR(model.depths[k], truth, 0.01 * truth) << k;
+    }
+    if (relief == 0.0) {
+      EXPECT_TRUE(model.planar) << model.plane_rms;
+      EXPECT_LT(model.plane_rms, 0.005 * kZRef);
+    } else {
+      EXPECT_FALSE(model.planar) << model.plane_rms;
+      EXPECT_GT(model.plane_rms, 0.05 * kZRef);
+    }
+  }
+  // Without views nothing is known about the structure.
+  const Scene scene = make_scene(40, 4);
+  EXPECT_TRUE(identify_features(scene.reference, camera(), kZRef, {}).depths.empty());
+}
+
 // Repetitive texture: every feature has twins (a tiled print). The median nearest-neighbour
 // distance collapses to the twins' distance, so the relative criterion alone keeps everything;
 // the absolute one (a share of the descriptor length) rejects every twin and keeps the unique ones.
@@ -411,6 +438,10 @@ TEST(Identification, RealSiftOnRenderedPlane) {
   EXPECT_LT(report.after_ambiguity, report.candidates);
   EXPECT_GE(report.after_verification, 20);
   EXPECT_LT(report.after_verification, report.after_ambiguity);
+  // Real SIFT positions triangulate the flat face at its depth.
+  EXPECT_TRUE(model.planar) << model.plane_rms;
+  ASSERT_EQ(model.depths.size(), model.features.size());
+  for (const double z : model.depths) EXPECT_NEAR(z, kZRef, 0.02 * kZRef);
 
   // The verified features, matched into each view, land where the homography puts them.
   int matches = 0;

@@ -192,6 +192,14 @@ class Controller {
   /// The taught face in the reference camera frame, for the staged controller's planar pose
   /// (default: fronto-parallel at z_ref).
   void set_face_plane(const FacePlane& plane) { plane_ = plane; }
+  /// Per-feature depths in the reference camera [m] (ReferenceModel::depths, one per reference
+  /// feature; NaN where unknown) for objects that are not one flat face: the staged
+  /// controller's pose uses them instead of the face plane (the moment controllers keep their
+  /// one-depth model, eq 9). Empty (the default): the face plane.
+  void set_depths(std::vector<double> depths) {
+    depths_ = std::move(depths);
+    if (fine_) fine_->set_depths(depths_);
+  }
 
   [[nodiscard]] const ControllerOptions& options() const { return options_; }
   void reset();
@@ -215,6 +223,7 @@ class Controller {
 
   // kStaged state.
   FacePlane plane_;
+  std::vector<double> depths_;
   std::vector<ControllerView> views_;
   std::unique_ptr<Controller> fine_;       ///< the fine phase's moment controller
   bool acquired_ = false;                  ///< verified matches were seen since reset()

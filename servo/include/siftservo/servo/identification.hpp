@@ -50,6 +50,12 @@ struct IdentificationOptions {
 
   // Stage (c): a candidate is kept when it passed in at least this share of the views.
   double min_view_share = 0.75;
+
+  /// Structure: each verified feature's depth is triangulated along its reference ray from the
+  /// views it passed in; the model is planar when the rms distance of those points from their
+  /// best-fitting plane is at most this share of z_ref (the depth noise of 30 mm baselines at
+  /// z_ref is about 0.5 % of it).
+  double planar_tolerance = 0.015;
 };
 
 /// Runs stages (a)-(c) on the candidates `reference` (features of the reference image) and the

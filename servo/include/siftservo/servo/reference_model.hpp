@@ -65,6 +65,13 @@ struct ReferenceModel {
   std::vector<ReferenceView> views;
   /// The SIFT settings of teaching (unset in files before format 3: the extractor's own).
   std::optional<SiftSettings> sift;
+  /// Structure from the verification views (format 3; earlier files: planar, no depths): the
+  /// depth of each verified feature in the reference camera [m] (triangulated along its
+  /// reference ray; NaN where no view had parallax), whether the features fit one plane and
+  /// the rms distance [m] from the best-fitting plane.
+  std::vector<double> depths;
+  bool planar = true;
+  double plane_rms = 0.0;
 
   /// `plane`, or the fronto-parallel plane at z_ref where none was set (distance 0).
   [[nodiscard]] FacePlane face_plane() const {
