@@ -131,8 +131,10 @@ class EpisodeRunner {
        << (gripper_->in_contact_with(row.target) ? ", both fingers on the target" : "") << ", object z "
        << 1e3 * world_->pose(row.target).translation().z() << " mm";
     row.status = os.str();
+    const bool rendered = options_.frame_sink && options_.render_all_states;
+    if (rendered) row.frame = frame_index_;
     push(row);
-    if (options_.frame_sink && options_.render_all_states) {
+    if (rendered) {
       FrameInfo info;
       info.index = frame_index_;
       info.target = row.target;
@@ -236,6 +238,7 @@ class EpisodeRunner {
       row.target = taught.name;
       row.state = "SERVO";
       row.step = step;
+      row.frame = frame_index_;
       row.detected = static_cast<int>(current.size());
       row.matched = static_cast<int>(matched.matches.size());
       row.used = d.used;

@@ -28,6 +28,7 @@ struct StepRecord {
   std::string target;
   std::string state;   ///< sequencer state ("SERVO", "APPROACH", ..., "TRANSFER" between targets)
   int step = -1;       ///< servo step of this target (-1 outside SERVO)
+  long long frame = -1;  ///< the frame rendered for this row (frames/frame_NNNNNN.png), -1: none
   int detected = 0;    ///< SIFT keypoints in the frame
   int matched = 0;     ///< matches to the reference model
   int used = 0;        ///< features the controller used

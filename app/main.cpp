@@ -1,7 +1,11 @@
-// siftservo: the command line. Each subcommand lives in its own file.
-#include <cstring>
+// siftservo: the command line. Each subcommand lives in its own file and parses its own flags
+// with the shared CLI11 setup of cli.hpp; this file dispatches, prints the command list, the
+// version and `siftservo help CMD`, and suggests a command for a misspelled one.
+#include "cli.hpp"
+
 #include <iostream>
 #include <string>
+#include <vector>
 
 namespace siftservo::app {
 int run_synth_command(int argc, char** argv);
@@ -15,41 +19,91 @@ int run_teach_command(int argc, char** argv);
 }  // namespace siftservo::app
 
 namespace {
-void usage(std::ostream& out) {
-  out << "usage: siftservo <command> [options]\n"
-         "commands:\n"
-         "  synth    servo on the synthetic planar scene (no rendering); see 'siftservo synth --help'\n"
+
+struct Command {
+  const char* name;
+  const char* description;
+  int (*run)(int, char**);
+};
+
+const std::vector<Command>& commands() {
+  static const std::vector<Command> list{
+      {"synth", "servo on the synthetic planar scene (no rendering)", siftservo::app::run_synth_command},
 #ifdef SIFTSERVO_HAVE_SIM
-         "  render   render one view of a scene file; see 'siftservo render --help'\n"
+      {"render", "render views of a scene or scenario file", siftservo::app::run_render_command},
 #endif
 #ifdef SIFTSERVO_HAVE_GRASP
-         "  teach    teach the targets of a scenario (reference models); see 'siftservo teach --help'\n"
-         "  run      run a grasp scenario: teach, servo, grasp, lift; see 'siftservo run --help'\n"
+      {"teach", "teach the targets of a scenario (reference models)", siftservo::app::run_teach_command},
+      {"run", "run a grasp scenario: teach, servo, grasp, lift", siftservo::app::run_run_command},
 #endif
-      ;
+  };
+  return list;
 }
+
+std::string usage() {
+  CLI::App root("siftservo: visual servoing with moments of SIFT features, in a simulator", "siftservo");
+  siftservo::cli::configure(root, "siftservo", siftservo::cli::exit_status_text(true, true));
+  for (const Command& c : commands()) root.add_subcommand(c.name, c.description);
+  root.add_subcommand("help", "'siftservo help CMD': the options of CMD");
+  return root.help();
+}
+
+int unknown_command(const std::string& word) {
+  std::vector<std::string> names{"help"};
+  for (const Command& c : commands()) names.emplace_back(c.name);
+  const auto guess = siftservo::cli::closest(word, names);
+  std::cerr << "siftservo: unknown command '" << word << "'" << (guess ? "; did you mean '" + *guess + "'?" : "")
+            << "\n(commands:";
+  for (const std::string& n : names) std::cerr << ' ' << n;
+  std::cerr << "; see 'siftservo --help')\n";
+  return siftservo::cli::kBadInput;
+}
+
+const Command* find(const std::string& name) {
+  for (const Command& c : commands())
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    usage(argc < 2 ? std::cerr : std::cout);
-    return argc < 2 ? 2 : 0;
+  if (argc < 2) {
+    std::cerr << usage();
+    return siftservo::cli::kBadInput;
   }
   const std::string command = argv[1];
-  try {
-    if (command == "synth") return siftservo::app::run_synth_command(argc - 1, argv + 1);
-#ifdef SIFTSERVO_HAVE_SIM
-    if (command == "render") return siftservo::app::run_render_command(argc - 1, argv + 1);
-#endif
-#ifdef SIFTSERVO_HAVE_GRASP
-    if (command == "run") return siftservo::app::run_run_command(argc - 1, argv + 1);
-    if (command == "teach") return siftservo::app::run_teach_command(argc - 1, argv + 1);
-#endif
-  } catch (const std::exception& e) {
-    std::cerr << "siftservo " << command << ": " << e.what() << "\n";
-    return 2;
+  if (command == "--help" || command == "-h") {
+    std::cout << usage();
+    return 0;
   }
-  std::cerr << "siftservo: unknown command '" << command << "'\n";
-  usage(std::cerr);
-  return 2;
+  if (command == "--version") {
+    std::cout << siftservo::cli::version_text("siftservo") << "\n";
+    return 0;
+  }
+  if (command == "help") {
+    if (argc < 3) {
+      std::cout << usage();
+      return 0;
+    }
+    const Command* c = find(argv[2]);
+    if (c == nullptr) return unknown_command(argv[2]);
+    std::string name = std::string("siftservo ") + c->name;
+    std::string help = "--help";
+    char* args[] = {name.data(), help.data(), nullptr};
+    return c->run(2, args);
+  }
+  const Command* c = find(command);
+  if (c == nullptr) return unknown_command(command);
+  // The command sees "siftservo CMD" as its name (for its messages and its help).
+  std::string name = "siftservo " + command;
+  argv[1] = name.data();
+  try {
+    return c->run(argc - 1, argv + 1);
+  } catch (const siftservo::cli::UsageError& e) {
+    return siftservo::cli::report(name, e);
+  } catch (const std::exception& e) {
+    std::cerr << name << ": " << e.what() << "\n";
+    return siftservo::cli::kBadInput;
+  }
 }

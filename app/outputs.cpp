@@ -3,12 +3,16 @@
 
 #include "siftservo/plot/plot.hpp"
 
-#include "json_writer.hpp"
+#include "cli.hpp"
+#include "version.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cerrno>
 #include <cstdio>
@@ -21,26 +25,41 @@ namespace siftservo::app {
 
 namespace {
 
-/// Rounds to 6 significant digits (a stable text form for the summary).
-double rounded(double v) {
-  if (!std::isfinite(v) || v == 0.0) return v;
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return std::strtod(buffer, nullptr);
-}
-
-void write_task(JsonWriter& j, const synth::TaskError& e) {
-  j.begin_object();
-  j.key("x_mm").value(rounded(e.x_mm)).key("y_mm").value(rounded(e.y_mm)).key("z_mm").value(rounded(e.z_mm));
-  j.key("alpha_deg").value(rounded(e.alpha_deg)).key("beta_deg").value(rounded(e.beta_deg));
-  j.key("gamma_deg").value(rounded(e.gamma_deg));
-  j.end_object();
-}
-
+/// Shortest text that reads back to the same double (C locale); empty for NaN and infinities.
 std::string number(double v) {
+  if (!std::isfinite(v)) return {};
   char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return buffer;
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, r.ptr);
+}
+
+nlohmann::ordered_json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
+
+nlohmann::ordered_json task_json(const synth::TaskError& e) {
+  return {{"x_mm", finite_or_null(e.x_mm)},           {"y_mm", finite_or_null(e.y_mm)},
+          {"z_mm", finite_or_null(e.z_mm)},           {"alpha_deg", finite_or_null(e.alpha_deg)},
+          {"beta_deg", finite_or_null(e.beta_deg)},   {"gamma_deg", finite_or_null(e.gamma_deg)}};
+}
+
+nlohmann::ordered_json text_or_null(const std::string& s) { return s.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s); }
+
+nlohmann::ordered_json teaching_json(const TaughtTarget& t) {
+  const auto& r = t.model.report;
+  nlohmann::ordered_json views = nlohmann::ordered_json::array();
+  for (const auto& v : r.views) views.push_back(v.passed);
+  nlohmann::ordered_json refviews = nlohmann::ordered_json::array();
+  for (const auto& v : t.model.views) refviews.push_back(v.features.size());
+  // Relative to the summary's folder (--out), so that identical runs into two folders agree.
+  return {{"model_file", (std::filesystem::path("models") / t.model_file.filename()).generic_string()},
+          {"loaded", t.loaded},
+          {"retaught_because", text_or_null(t.reteach_reason)},
+          {"provenance", t.provenance},
+          {"candidates", r.candidates},
+          {"after_ambiguity", r.after_ambiguity},
+          {"after_verification", r.after_verification},
+          {"verification_views", r.views.size()},
+          {"passed_per_view", views},
+          {"reference_view_features", refviews}};
 }
 
 }  // namespace
@@ -70,66 +89,142 @@ void write_text_atomically(const std::filesystem::path& file, const std::functio
   }
 }
 
-void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult& result,
-                   double wall_time_s) {
-  write_text_atomically(file, [&](std::ostream& out) {
-  JsonWriter j(out);
-  j.begin_object();
-  j.key("scenario").value(scenario.name);
-  j.key("scenario_file").value(scenario.file.filename().string());
-  j.key("seed").value(static_cast<double>(scenario.scene.seed));
-  j.key("controller").value(result.controller);
-  j.key("success").value(result.success);
-  j.key("wall_time_s").value(rounded(wall_time_s));
-  j.key("sim_time_s").value(rounded(result.sim_time));
-  j.key("targets").begin_array();
-  for (const TargetOutcome& t : result.targets) {
-    j.begin_object();
-    j.key("name").value(t.name);
-    j.key("converged").value(t.converged);
-    j.key("iterations").value(t.iterations);
-    j.key("final_task_error");
-    write_task(j, t.final_task_error);
-    j.key("reference_features").value(t.reference_features);
-    j.key("min_features_used").value(t.min_features_used);
-    j.key("grasped").value(t.grasped);
-    j.key("lift_height_m").value(rounded(t.lift_height_m));
-    j.key("failure").text_or_null(t.failure);
-    j.end_object();
+void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult* result,
+                   const SummaryContext& c) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  nlohmann::ordered_json j;
+  j["schema"] = "siftservo-summary 2";
+  j["tool"] = {{"name", "siftservo"}, {"version", tool_version()}, {"git_revision", git_revision()}};
+  j["command"] = c.command;
+  j["outcome"] = c.outcome;
+  j["error"] = text_or_null(c.error);
+  j["scenario"] = scenario.name;
+  j["scenario_file"] = c.scenario_path;
+  j["seed"] = scenario.scene.seed;
+  j["controller"] = result ? result->controller
+                           : std::string(servo::controller_name(scenario.controller.kind));
+  j["success"] = result != nullptr && c.outcome == "success" && result->success;
+  j["wall_time_s"] = c.wall_time_s;
+  j["sim_time_s"] = result ? finite_or_null(result->sim_time) : nullptr;
+  const auto& so = scenario.sequencer.options;
+  j["tolerances"] = {{"translation_mm", so.translation_tolerance * 1e3},
+                     {"rotation_deg", so.rotation_tolerance * kDeg},
+                     {"settle_steps", so.settle_steps},
+                     {"min_features", scenario.control.min_features},
+                     {"max_steps", scenario.control.max_steps},
+                     {"lost_timeout_s", so.lost_timeout}};
+  nlohmann::ordered_json targets = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < scenario.targets.size(); ++i) {
+    const std::string& name = scenario.targets[i].name;
+    nlohmann::ordered_json t;
+    t["name"] = name;
+    const TargetOutcome* o = nullptr;
+    if (result)
+      for (const auto& candidate : result->targets)
+        if (candidate.name == name) o = &candidate;
+    int servo_frames = 0, held = 0, lost = 0;
+    if (result)
+      for (const StepRecord& r : result->log) {
+        if (r.target != name || r.state != "SERVO") continue;
+        ++servo_frames;
+        if (r.status.rfind("hold", 0) == 0) ++held;
+        if (r.matched == 0) ++lost;
+      }
+    t["done"] = o != nullptr;
+    t["converged"] = o ? o->converged : false;
+    t["iterations"] = o ? o->iterations : servo_frames;
+    t["servo_frames"] = servo_frames;
+    t["held_frames"] = held;
+    t["lost_frames"] = lost;
+    t["final_true_task_error"] = o ? task_json(o->final_task_error) : nullptr;
+    t["reference_features"] = o ? o->reference_features : 0;
+    t["min_features_used"] = o ? o->min_features_used : 0;
+    t["grasped"] = o ? o->grasped : false;
+    t["lift_height_m"] = o ? finite_or_null(o->lift_height_m) : nullptr;
+    t["failure"] = o ? text_or_null(o->failure) : nlohmann::ordered_json(nullptr);
+    if (c.taught && i < c.taught->size()) t["teaching"] = teaching_json((*c.taught)[i]);
+    else t["teaching"] = nullptr;
+    targets.push_back(std::move(t));
   }
-  j.end_array();
-  j.end_object();
-  out << "\n";
+  j["targets"] = std::move(targets);
+  write_text_atomically(file, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+}
+
+void write_log(const std::filesystem::path& file, const std::vector<StepRecord>& log) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  write_text_atomically(file, [&](std::ostream& out) {
+    out << "time_s,target,state,step,frame,detected,matched,used,"
+           "e_x_px,e_y_px,e_z_px,e_alpha_px2,e_beta_px2,e_gamma_deg,residual_mm,residual_deg,"
+           "twist_x_mm,twist_y_mm,twist_z_mm,twist_alpha_deg,twist_beta_deg,twist_gamma_deg,"
+           "true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,true_task_beta_deg,true_task_gamma_deg,"
+           "status\n";
+    for (const StepRecord& r : log) {
+      const bool servo = r.state == "SERVO";
+      out << number(r.time) << ',' << r.target << ',' << r.state << ',';
+      out << (servo ? std::to_string(r.step) : std::string()) << ',' << (r.frame >= 0 ? std::to_string(r.frame) : std::string());
+      if (servo) out << ',' << r.detected << ',' << r.matched << ',' << r.used;
+      else out << ",,,";
+      // The moments exist when features were used; e_gamma is an angle (rad inside, deg here).
+      const bool moments = servo && r.used > 0 && r.feature_error.allFinite();
+      for (int k = 0; k < 6; ++k)
+        out << ',' << (moments ? number(k == 5 ? r.feature_error[k] * kDeg : r.feature_error[k]) : std::string());
+      out << ',' << (servo ? number(r.residual_translation * 1e3) : std::string()) << ','
+          << (servo ? number(r.residual_rotation * kDeg) : std::string());
+      for (int k = 0; k < 6; ++k) out << ',' << (servo ? number(r.twist[k] * (k < 3 ? 1e3 : kDeg)) : std::string());
+      out << ',' << number(r.task.x_mm) << ',' << number(r.task.y_mm) << ',' << number(r.task.z_mm) << ','
+          << number(r.task.alpha_deg) << ',' << number(r.task.beta_deg) << ',' << number(r.task.gamma_deg) << ',';
+      std::string status = r.status;
+      std::replace(status.begin(), status.end(), ',', ';');
+      out << status << '\n';
+    }
   });
 }
 
-void write_log(const std::filesystem::path& file, const EpisodeResult& result) {
-  write_text_atomically(file, [&](std::ostream& out) {
-  out << "time_s,target,state,step,detected,matched,used,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,residual_mm,residual_deg,"
-         "twist_x,twist_y,twist_z,twist_alpha,twist_beta,twist_gamma,task_x_mm,task_y_mm,task_z_mm,"
-         "task_alpha_deg,task_beta_deg,task_gamma_deg,status\n";
-  for (const StepRecord& r : result.log) {
-    out << number(r.time) << ',' << r.target << ',' << r.state << ',' << r.step << ',' << r.detected << ','
-        << r.matched << ',' << r.used;
-    for (int k = 0; k < 6; ++k) out << ',' << number(r.feature_error[k]);
-    out << ',' << number(r.residual_translation * 1e3) << ',' << number(r.residual_rotation * 180.0 / std::numbers::pi);
-    for (int k = 0; k < 6; ++k) out << ',' << number(r.twist[k]);
-    out << ',' << number(r.task.x_mm) << ',' << number(r.task.y_mm) << ',' << number(r.task.z_mm) << ','
-        << number(r.task.alpha_deg) << ',' << number(r.task.beta_deg) << ',' << number(r.task.gamma_deg) << ',';
-    std::string status = r.status;
-    std::replace(status.begin(), status.end(), ',', ';');
-    out << status << '\n';
-  }
-  });
+const std::vector<std::string>& known_output_names() {
+  static const std::vector<std::string> names{"summary.json", "log.csv",  "plots",       "frames",
+                                              "annotated",    "episode.mp4", "models"};
+  return names;
 }
 
-std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result) {
+std::vector<std::string> prepare_output_folder(const std::filesystem::path& dir, bool force) {
+  cli::check_output_folder(dir, "--out");
+  const auto& known = known_output_names();
+  std::vector<std::filesystem::path> earlier;
+  std::vector<std::string> removed;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    std::string name = entry.path().filename().string();
+    // Partial files of an interrupted write are ours too.
+    const std::string base = name.size() > 8 && name.ends_with(".partial") ? name.substr(0, name.size() - 8) : name;
+    if (std::find(known.begin(), known.end(), base) == known.end())
+      throw cli::UsageError(cli::kOutputError, "--out: " + dir.string() + " holds '" + name +
+                                                   "', which siftservo did not write: give an empty or new folder");
+    if (base != "models") earlier.push_back(entry.path());
+  }
+  if (earlier.empty()) return removed;
+  std::sort(earlier.begin(), earlier.end());
+  std::string list;
+  for (const auto& p : earlier) list += (list.empty() ? "" : ", ") + p.filename().string();
+  if (!force)
+    throw cli::UsageError(cli::kOutputError, "--out: " + dir.string() + " already holds the outputs of an earlier run (" +
+                                                 list + "): pass --force to replace them, or give another folder");
+  for (const auto& p : earlier) {
+    std::error_code ec;
+    std::filesystem::remove_all(p, ec);
+    if (ec) throw cli::UsageError(cli::kOutputError, p.string() + ": cannot remove: " + ec.message());
+    removed.push_back(p.filename().string());
+  }
+  return removed;
+}
+
+std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result,
+                                               const Scenario& scenario) {
+  (void)scenario;
   std::vector<std::filesystem::path> written;
   std::filesystem::create_directories(dir / "plots");
   for (const TargetOutcome& t : result.targets) {
     std::vector<std::array<double, 6>> image, task;
     for (const StepRecord& r : result.log) {
-      if (r.target != t.name || r.state != "SERVO") continue;
+      if (r.target != t.name || r.state != "SERVO") continue;  // NOLINT
       image.push_back({r.feature_error[0], r.feature_error[1], r.feature_error[2], r.feature_error[3],
                        r.feature_error[4], r.feature_error[5]});
       task.push_back({r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg});
@@ -152,20 +247,24 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
   return written;
 }
 
-FrameOutput::FrameOutput(const std::filesystem::path& dir, int every, bool video, double fps) {
+FrameOutput::FrameOutput(const std::filesystem::path& dir, int every, const std::optional<std::filesystem::path>& video,
+                         double fps) {
   if (every > 0) {
     plain_.emplace(dir / "frames", every);
     annotated_.emplace(dir / "annotated", every);
   }
   if (video) {
-    video_file_ = dir / "episode.mp4";
+    video_file_ = *video;
     video_ = std::make_unique<sim::Mp4Writer>(*video_file_, fps);
   }
 }
 
 void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
-  const long long k = offered_++;
-  const bool dump = plain_ && annotated_ && k % 1 == 0;
+  // Frames are named by the episode's frame counter: frame_NNNNNN.png is the row of log.csv whose
+  // `frame` column is NNNNNN.
+  ++offered_;
+  const long long k = info.index;
+  const bool dump = plain_ && annotated_;
   if (!dump && !video_) return;
   std::vector<sim::Annotation> marks;
   for (const auto& [current, reference] : info.matches) {

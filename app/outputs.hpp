@@ -28,20 +28,46 @@ class OutputError : public std::runtime_error {
 /// is removed, the real name is left as it was, and OutputError is thrown.
 void write_text_atomically(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write);
 
-/// summary.json: scenario, seed, controller, success, wall_time_s, sim_time_s and one object per
-/// target. Numbers are printed with 6 significant digits so that reruns compare byte for byte.
-void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult& result,
-                   double wall_time_s);
-/// log.csv: one row per control step (no wall-clock times, so reruns are identical).
-void write_log(const std::filesystem::path& file, const EpisodeResult& result);
-/// DIR/plots/NAME_image_error.png and NAME_task_error.png per target. Returns the files written.
-std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result);
+/// What summary.json says beyond the episode's result (docs/outputs.md).
+struct SummaryContext {
+  std::string command;        ///< "run" or "teach"
+  std::string scenario_path;  ///< as given on the command line
+  /// "success", "target_failed", "interrupted" or "error".
+  std::string outcome;
+  std::string error;           ///< the error or the signal ("SIGINT"), empty otherwise
+  double wall_time_s = 0.0;    ///< the only value that differs between identical runs
+  const std::vector<TaughtTarget>* taught = nullptr;  ///< the teaching report per target
+};
 
-/// Frame sink for run_episode: every K-th frame to DIR/frames and DIR/annotated, every frame to
-/// DIR/episode.mp4 when video is on.
+/// summary.json (schema in docs/outputs.md): indented JSON, doubles at full (round-trip)
+/// precision, NaN as null; written atomically. `result` may be a partial one (interrupted or
+/// failed runs) or null (before the episode started).
+void write_summary(const std::filesystem::path& file, const Scenario& scenario, const EpisodeResult* result,
+                   const SummaryContext& context);
+/// log.csv: one row per control step (no wall-clock times, so reruns are identical); units in
+/// the header names, empty cells for values that do not exist in a row (docs/outputs.md).
+void write_log(const std::filesystem::path& file, const std::vector<StepRecord>& log);
+
+/// What a command may find in its --out folder from an earlier run or teaching (the names
+/// siftservo writes there). Anything else in the folder makes it unusable.
+[[nodiscard]] const std::vector<std::string>& known_output_names();
+
+/// Makes `dir` ready for a command's outputs before any work (docs/outputs.md, "Output
+/// folders"): creates it, refuses (cli::UsageError, exit 3) a folder with files siftservo did not
+/// write, and one that holds an earlier run's outputs unless `force`, which removes them.
+/// Reference models (models/) stay: they are checked against their provenance when reused.
+/// Returns what was removed.
+std::vector<std::string> prepare_output_folder(const std::filesystem::path& dir, bool force);
+/// DIR/plots/NAME_image_error.png and NAME_task_error.png per target. Returns the files written.
+std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result,
+                                               const Scenario& scenario);
+
+/// Frame sink for run_episode: every K-th frame to DIR/frames and DIR/annotated (named by the
+/// episode's frame counter, the `frame` column of log.csv), every frame to the video file when
+/// one is given.
 class FrameOutput {
  public:
-  FrameOutput(const std::filesystem::path& dir, int every, bool video, double fps);
+  FrameOutput(const std::filesystem::path& dir, int every, const std::optional<std::filesystem::path>& video, double fps);
   void offer(const cv::Mat& frame, const FrameInfo& info);
   void close();
   [[nodiscard]] int frames_written() const { return plain_ ? plain_->written() : 0; }

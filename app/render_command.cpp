@@ -1,5 +1,7 @@
-// siftservo render SCENE.yaml [--camera x,y,z,roll,pitch,yaw] --out frame.png [...]
+// siftservo render SCENE.yaml --out FRAME.png [--camera x,y,z,roll,pitch,yaw] [--frames N] [...]
 // Renders views of a scene file (see scenarios/README.md) with the headless EGL renderer.
+#include "cli.hpp"
+
 #include "siftservo/sim/frame_io.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/scene_file.hpp"
@@ -17,26 +19,6 @@ namespace siftservo::app {
 
 namespace {
 
-constexpr const char* kRenderUsage =
-    "usage: siftservo render SCENE.yaml --out FRAME.png [options]\n"
-    "  --camera x,y,z,roll,pitch,yaw  camera pose X_WC in the world: metres and degrees,\n"
-    "                                 R = Rz(yaw) Ry(pitch) Rx(roll) applied to the camera frame\n"
-    "                                 (OpenCV: x right, y down, z optical axis); all angles zero\n"
-    "                                 looks up along world +z, roll 180 looks straight down.\n"
-    "                                 Default: the scene's camera mount.\n"
-    "  --time SECONDS                 simulated time before the (first) frame (default: the\n"
-    "                                 scene's physics.settle_time)\n"
-    "  --frames N                     render N frames, 1/FPS s of simulation apart (default 1);\n"
-    "                                 --out then receives the last frame\n"
-    "  --fps FPS                      frame rate of the sequence and the video (default 30)\n"
-    "  --dump DIR  --every K          write every K-th frame as DIR/frame_NNNNNN.png\n"
-    "  --video FILE.mp4               make a video of the frames with ffmpeg\n"
-    "exit status: 0 ok, 2 bad input (the message names the file, key or option)\n";
-
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 double parse_number(const std::string& text, const std::string& option) {
   try {
     std::size_t used = 0;
@@ -44,7 +26,7 @@ double parse_number(const std::string& text, const std::string& option) {
     if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
     return v;
   } catch (const std::exception&) {
-    throw BadInput(option + ": expected a number, got '" + text + "'");
+    throw cli::UsageError(cli::kBadInput, option + ": expected a number, got '" + text + "'");
   }
 }
 
@@ -53,7 +35,7 @@ Eigen::Isometry3d parse_camera(const std::string& text) {
   std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) v.push_back(parse_number(item, "--camera"));
-  if (v.size() != 6) throw BadInput("--camera: expected 6 comma-separated numbers x,y,z,roll,pitch,yaw, got '" + text + "'");
+  if (v.size() != 6) throw cli::UsageError(cli::kBadInput, "--camera: expected 6 comma-separated numbers x,y,z,roll,pitch,yaw, got '" + text + "'");
   constexpr double kDegree = 3.14159265358979323846 / 180.0;
   return sim::pose_from_xyz_rpy(v[0], v[1], v[2], v[3] * kDegree, v[4] * kDegree, v[5] * kDegree);
 }
@@ -63,57 +45,53 @@ Eigen::Isometry3d parse_camera(const std::string& text) {
 int run_render_command(int argc, char** argv) {
   std::string scene_file;
   std::string out;
-  std::optional<Eigen::Isometry3d> camera;
+  std::string camera_text;
   std::optional<double> time;
   int frames = 1;
   double fps = 30.0;
   std::string dump;
   int every = 1;
   std::string video;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw BadInput(a + ": missing value");
-        return argv[++i];
-      };
-      if (a == "--help" || a == "-h") {
-        std::cout << kRenderUsage;
-        return 0;
-      } else if (a == "--camera") {
-        camera = parse_camera(value());
-      } else if (a == "--out") {
-        out = value();
-      } else if (a == "--time") {
-        time = parse_number(value(), a);
-        if (*time < 0 || *time > 3600.0) throw BadInput("--time: must be in [0, 3600] s");
-      } else if (a == "--frames") {
-        const double f = parse_number(value(), a);  // a whole number in range, checked before the conversion
-        if (f != std::floor(f) || f < 1 || f > 100000) throw BadInput("--frames: must be a whole number in [1, 100000]");
-        frames = static_cast<int>(f);
-      } else if (a == "--fps") {
-        fps = parse_number(value(), a);
-        if (!(fps > 0)) throw BadInput("--fps: must be > 0");
-      } else if (a == "--dump") {
-        dump = value();
-      } else if (a == "--every") {
-        every = static_cast<int>(parse_number(value(), a));
-        if (every < 1) throw BadInput("--every: must be >= 1");
-      } else if (a == "--video") {
-        video = value();
-      } else if (!a.empty() && a[0] == '-') {
-        throw BadInput("unknown option '" + a + "'");
-      } else if (scene_file.empty()) {
-        scene_file = a;
-      } else {
-        throw BadInput("unexpected argument '" + a + "' (one scene file only)");
-      }
-    }
-    if (scene_file.empty()) throw BadInput("missing SCENE.yaml");
-    if (out.empty()) throw BadInput("missing --out FRAME.png");
-  } catch (const BadInput& e) {
-    std::cerr << "siftservo render: " << e.what() << "\n" << kRenderUsage;
-    return 2;
+  CLI::App app("Render views of a scene file (scenarios/README.md) with the headless EGL renderer; episode "
+               "scenarios render too (their episode section is not used).",
+               argv[0]);
+  cli::configure(app, "siftservo", cli::exit_status_text(false, false));
+  app.add_option("scene", scene_file, "the scene or scenario file")->required()->type_name("SCENE.yaml");
+  app.add_option("--out", out, "the image written (the last frame); PNG, JPEG, ... by its extension")
+      ->required()
+      ->type_name("FRAME.png");
+  app.add_option("--camera", camera_text,
+                 "camera pose X_WC in the world: metres and degrees, R = Rz(yaw) Ry(pitch) Rx(roll) applied to the "
+                 "camera frame (OpenCV: x right, y down, z optical axis); roll 180 looks straight down. Default: the "
+                 "scene's camera mount")
+      ->type_name("x,y,z,roll,pitch,yaw");
+  app.add_option("--time", time, "simulated time before the first frame [s] (default: the scene's settle_time)")
+      ->check(CLI::Range(0.0, 3600.0).description("in [0, 3600] s"))
+      ->type_name("SECONDS");
+  app.add_option("--frames", frames, "how many frames to render, 1/FPS s of simulation apart")
+      ->check(CLI::Range(1, 100000))
+      ->type_name("N");
+  app.add_option("--fps", fps, "frame rate of the sequence and the video")->check(CLI::PositiveNumber);
+  app.add_option("--dump", dump, "write every K-th frame (--every) as DIR/frame_NNNNNN.png")->type_name("DIR");
+  app.add_option("--every", every, "with --dump: write every K-th frame")->check(CLI::Range(1, 1000000))->type_name("K");
+  app.add_option("--video", video, "make a video of the frames with ffmpeg (default FILE: --out with .mp4)")
+      ->expected(0, 1)
+      ->type_name("[=FILE.mp4]");
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  std::optional<Eigen::Isometry3d> camera;
+  if (!camera_text.empty()) camera = parse_camera(camera_text);
+  const bool want_video = app.count("--video") > 0;
+  if (want_video && video.empty()) video = std::filesystem::path(out).replace_extension(".mp4").string();
+  // Every path before any work.
+  cli::check_input_file(scene_file, "scene");
+  if (!cv::haveImageWriter(out))
+    throw cli::UsageError(cli::kBadInput, "--out: " + out + ": no image format for this extension (use .png or .jpg)");
+  cli::check_output_file(out, "--out");
+  if (!dump.empty()) cli::check_output_folder(dump, "--dump");
+  if (want_video) {
+    if (std::filesystem::path(video).extension() != ".mp4")
+      throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + video + "' (write --video=FILE.mp4)");
+    cli::check_output_file(video, "--video");
   }
 
   sim::SceneDescription scene;
@@ -121,7 +99,7 @@ int run_render_command(int argc, char** argv) {
     scene = sim::load_scene_file(scene_file, {"episode"});  // scenario files render too (their episode is not used)
   } catch (const sim::SimError& e) {
     std::cerr << "siftservo render: " << e.what() << "\n";
-    return 2;
+    return cli::kBadInput;
   }
   auto world = sim::make_world(scene);
   if (camera) world->set_camera_mount("world", *camera);
@@ -142,7 +120,7 @@ int run_render_command(int argc, char** argv) {
   if (writer) writer->close();
   if (!cv::imwrite(out, image)) {
     std::cerr << "siftservo render: " << out << ": cannot write the image\n";
-    return 2;
+    return cli::kOutputError;
   }
   const Eigen::Isometry3d X_WC = world->camera_pose();
   std::cout << "rendered " << frames << " frame(s) of " << scene_file << " at t = " << world->time() << " s with "

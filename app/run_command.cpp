@@ -1,5 +1,6 @@
-// `siftservo run SCENARIO.yaml --out DIR`: teach (when no saved model is found), then the episode;
-// `siftservo teach SCENARIO.yaml --out DIR`: teaching alone.
+// `siftservo run SCENARIO.yaml --out DIR`: teach (unless a saved model of the same scene is
+// found), then the episode; `siftservo teach SCENARIO.yaml --out DIR`: teaching alone.
+#include "cli.hpp"
 #include "episode.hpp"
 #include "outputs.hpp"
 #include "scenario.hpp"
@@ -7,8 +8,10 @@
 
 #include "siftservo/sim/renderer.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <numbers>
@@ -19,81 +22,48 @@ namespace siftservo::app {
 
 namespace {
 
-constexpr const char* kRunUsage =
-    "usage: siftservo run SCENARIO.yaml --out DIR [options]\n"
-    "  --controller NAME   staged, jacobian, decoupled, weighted or point (default: the scenario's)\n"
-    "  --frames K          write every K-th frame to DIR/frames and DIR/annotated (0 = none, default 0)\n"
-    "  --video             write DIR/episode.mp4 (annotated frames, every state)\n"
-    "  --reteach           identify the reference models again even when DIR/models has them\n"
-    "  --quiet             progress every 10th servo step only\n"
-    "outputs: DIR/summary.json, DIR/log.csv, DIR/plots/*.png, DIR/models/*.model\n"
-    "exit status: 0 every target grasped, 1 a target failed, 2 bad input, 3 an output could not be written\n";
-
-constexpr const char* kTeachUsage =
-    "usage: siftservo teach SCENARIO.yaml --out DIR\n"
-    "  teaches every target: reference image at the pre-grasp pose, verification views, automatic\n"
-    "  feature identification; writes DIR/models/NAME.model and NAME_reference.png\n"
-    "exit status: 0 ok, 1 a target has too few verified features, 2 bad input, 3 an output could not be written\n";
-
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using Clock = std::chrono::steady_clock;
 
 struct Arguments {
   std::string scenario;
   std::string out;
-  std::optional<servo::ControllerKind> controller;
-  int frames = 0;
+  std::string controller;
+  int every = 0;
   bool video = false;
+  std::string video_file;
   bool reteach = false;
   bool quiet = false;
-  bool help = false;
+  bool force = false;
 };
 
-Arguments parse_arguments(int argc, char** argv, bool run) {
-  Arguments a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw BadInput(arg + ": missing value");
-      return argv[++i];
-    };
-    if (arg == "--help" || arg == "-h") {
-      a.help = true;
-    } else if (arg == "--out") {
-      a.out = value();
-    } else if (run && arg == "--controller") {
-      const std::string name = value();
-      a.controller = servo::parse_controller(name);
-      if (!a.controller) throw BadInput("--controller: expected staged, jacobian, decoupled, weighted or point, got '" + name + "'");
-    } else if (run && arg == "--frames") {
-      const std::string text = value();
-      try {
-        std::size_t used = 0;
-        a.frames = std::stoi(text, &used);
-        if (used != text.size() || a.frames < 0) throw std::invalid_argument(text);
-      } catch (const std::exception&) {
-        throw BadInput("--frames: expected a whole number >= 0, got '" + text + "'");
-      }
-    } else if (run && arg == "--video") {
-      a.video = true;
-    } else if (run && arg == "--reteach") {
-      a.reteach = true;
-    } else if (arg == "--quiet") {
-      a.quiet = true;
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw BadInput("unknown option '" + arg + "'");
-    } else if (a.scenario.empty()) {
-      a.scenario = arg;
-    } else {
-      throw BadInput("unexpected argument '" + arg + "' (one scenario file only)");
-    }
-  }
-  if (!a.help) {
-    if (a.scenario.empty()) throw BadInput("missing SCENARIO.yaml");
-    if (a.out.empty()) throw BadInput("missing --out DIR");
-  }
-  return a;
+// --- SIGINT / SIGTERM: the run stops at the next control step and writes a summary saying so ---
+
+std::atomic<int> g_signal{0};
+
+extern "C" void on_signal(int signal) {
+  g_signal = signal;
+  std::signal(signal, SIG_DFL);  // a second one ends the program at once
+}
+
+struct Interrupted {
+  int signal;
+};
+
+void check_interrupt() {
+  if (const int s = g_signal.load()) throw Interrupted{s};
+}
+
+const char* signal_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "a signal"; }
+
+// --- the command lines ----------------------------------------------------------------------------
+
+void add_common(CLI::App& app, Arguments& a) {
+  app.add_option("scenario", a.scenario, "the scenario file (scenarios/README.md)")->required()->type_name("SCENARIO.yaml");
+  app.add_option("--out", a.out, "output folder (created; see docs/outputs.md)")->required()->type_name("DIR");
+  app.add_flag("--force", a.force,
+               "replace the outputs of an earlier run in DIR (summary.json, log.csv, plots/, frames/, annotated/, "
+               "episode.mp4); without it such a folder is refused");
+  app.add_flag("--quiet", a.quiet, "progress every 10th servo step only");
 }
 
 void print_progress(const StepRecord& r, bool quiet, std::string& last_state) {
@@ -101,9 +71,10 @@ void print_progress(const StepRecord& r, bool quiet, std::string& last_state) {
   last_state = r.state;
   if (r.state == "SERVO") {
     if (quiet && r.step % 10 != 0) return;
-    std::printf("%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  residual %6.2f mm %5.2f deg  task %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
-                r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3, r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm,
-                r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg,
+    std::printf("%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  residual %6.2f mm %5.2f deg  true task error %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
+                r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3,
+                r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm, r.task.z_mm,
+                r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg,
                 r.status.rfind("hold", 0) == 0 ? "  (holding: features lost)" : "");
   } else if (changed || (!quiet && r.state != "TRANSFER")) {
     std::printf("%-10s %-8s t = %7.2f s  %s\n", r.target.c_str(), r.state.c_str(), r.time, r.status.c_str());
@@ -123,104 +94,197 @@ void print_table(const EpisodeResult& result, double wall) {
   }
   int grasped = 0;
   for (const auto& t : result.targets) grasped += t.grasped ? 1 : 0;
+  std::printf("(x_mm ... g_deg: the true task error from the simulator when the approach started)\n");
   std::printf("success: %s (%d of %zu grasped), controller %s, simulated %.1f s, wall time %.1f s\n",
               result.success ? "yes" : "no", grasped, result.targets.size(), result.controller.c_str(), result.sim_time,
               wall);
 }
 
-// Parses the command's arguments and loads its scenario. Returns the exit status when the command
-// ends here: 0 after --help, 2 for bad arguments (with the usage) or a bad scenario.
-std::optional<int> prepare(int argc, char** argv, bool run, const char* usage, Arguments& args, Scenario& scenario) {
-  const char* command = run ? "siftservo run: " : "siftservo teach: ";
+/// Loads the scenario and readies the output folder, before any work. Throws cli::UsageError.
+Scenario prepare(const Arguments& args) {
+  cli::check_input_file(args.scenario, "scenario");
+  Scenario scenario;
   try {
-    args = parse_arguments(argc, argv, run);
-    if (args.help) {
-      std::cout << usage;
-      return 0;
-    }
     scenario = load_scenario(args.scenario);
-  } catch (const BadInput& e) {
-    std::cerr << command << e.what() << "\n" << usage;
-    return 2;
   } catch (const ScenarioError& e) {
-    std::cerr << command << e.what() << "\n";
-    return 2;
+    throw cli::UsageError(cli::kBadInput, e.what());
   }
-  return std::nullopt;
+  const auto removed = prepare_output_folder(args.out, args.force);
+  if (!removed.empty()) {
+    std::cout << "--force: removed the earlier outputs in " << args.out << ":";
+    for (const auto& r : removed) std::cout << ' ' << r;
+    std::cout << "\n";
+  }
+  return scenario;
 }
-
-}  // namespace
-
-namespace {
 
 int run_run(int argc, char** argv) {
   Arguments args;
-  Scenario scenario;
-  if (const auto status = prepare(argc, argv, true, kRunUsage, args, scenario)) return *status;
-  const auto start = std::chrono::steady_clock::now();
+  CLI::App app("Run a grasp scenario: teach every target (or reuse a model taught from the same scene), servo "
+               "from rendered frames, approach, close, lift, verify, place.",
+               argv[0]);
+  cli::configure(app, "siftservo",
+                 "Outputs in DIR: summary.json (written last, also when the run fails or is interrupted), log.csv, "
+                 "plots/*.png, models/NAME.model (+ .provenance, _reference.png); frames/ and annotated/ with --every, "
+                 "episode.mp4 with --video. Formats: docs/outputs.md.\n" +
+                     cli::exit_status_text(true, true));
+  add_common(app, args);
+  app.add_option("--controller", args.controller, "staged, jacobian, decoupled, weighted or point (default: the scenario's)")
+      ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}))
+      ->type_name("NAME");
+  app.add_option("--every", args.every,
+                 "write every K-th frame to DIR/frames and DIR/annotated, named by the `frame` column of log.csv (0: none)")
+      ->check(CLI::Range(0, 1000000))
+      ->type_name("K");
+  app.add_option("--video", args.video_file,
+                 "write an mp4 of the annotated frames, every state (default FILE: DIR/episode.mp4)")
+      ->expected(0, 1)
+      ->type_name("[=FILE.mp4]");
+  app.add_flag("--reteach", args.reteach, "identify the reference models again even when DIR/models has them");
+  const cli::Renamed renamed{
+      {"--frames", "renamed to '--every K' (write every K-th frame); 'render --frames N' counts frames"}};
+  if (const auto status = cli::parse(app, argc, argv, renamed)) return *status;
+  args.video = app.count("--video") > 0;
   const std::filesystem::path out(args.out);
-  std::filesystem::create_directories(out);
+  if (args.video && args.video_file.empty()) args.video_file = (out / "episode.mp4").string();
+  if (args.video && std::filesystem::path(args.video_file).extension() != ".mp4")
+    throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + args.video_file +
+                                              "' (write --video=FILE.mp4 or put --video after the scenario)");
+  const Scenario scenario = prepare(args);
+  if (args.video) cli::check_output_file(args.video_file, "--video");
+  std::optional<servo::ControllerKind> controller;
+  if (!args.controller.empty()) controller = servo::parse_controller(args.controller);
 
-  sim::EglRenderer renderer;
-  std::cout << "scenario " << scenario.name << " (" << args.scenario << "), seed " << scenario.scene.seed << ", "
-            << scenario.targets.size() << " target(s); renderer: " << renderer.description() << "\n";
-  const auto taught = teach_scenario(scenario, renderer, out / "models", !args.reteach, &std::cout);
+  const auto start = Clock::now();
+  auto wall = [&]() { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  g_signal = 0;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
 
-  std::optional<FrameOutput> frames;
-  if (args.frames > 0 || args.video) frames.emplace(out, args.frames, args.video, 1.0 / scenario.control.period);
-  EpisodeOptions options;
-  options.controller = args.controller;
-  options.render_all_states = args.video;
-  if (frames) options.frame_sink = [&](const cv::Mat& f, const FrameInfo& i) { frames->offer(f, i); };
-  std::string last_state;
-  options.progress = [&](const StepRecord& r) { print_progress(r, args.quiet, last_state); };
-  const EpisodeResult result = run_episode(scenario, taught, renderer, options);
-  if (frames) frames->close();
+  std::vector<TaughtTarget> taught;
+  EpisodeResult partial;  // what the episode logged so far, for a summary when it stops early
+  partial.controller = servo::controller_name(controller.value_or(scenario.controller.kind));
+  SummaryContext context;
+  context.command = "run";
+  context.scenario_path = args.scenario;
+  context.taught = &taught;
+  // A run that stops early still leaves a summary saying why (and the log so far).
+  auto finish_early = [&](const std::string& outcome, const std::string& error) {
+    context.outcome = outcome;
+    context.error = error;
+    context.wall_time_s = wall();
+    try {
+      write_log(out / "log.csv", partial.log);
+      write_summary(out / "summary.json", scenario, &partial, context);
+      std::cerr << "siftservo run: " << outcome << " (" << error << "); summary in " << (out / "summary.json").string()
+                << "\n";
+    } catch (const OutputError& e) {
+      std::cerr << "siftservo run: " << e.what() << "\n";
+    }
+  };
 
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_summary(out / "summary.json", scenario, result, wall);
-  write_log(out / "log.csv", result);
-  const auto plots = write_plots(out, result);
-  print_table(result, wall);
-  std::cout << "outputs: " << (out / "summary.json").string() << ", " << (out / "log.csv").string() << ", "
-            << plots.size() << " plots in " << (out / "plots").string();
-  if (frames && args.frames > 0) std::cout << ", frames in " << (out / "frames").string() << " and " << (out / "annotated").string();
-  if (frames && frames->video_file()) std::cout << ", video " << frames->video_file()->string();
-  std::cout << "\n";
-  return result.success ? 0 : 1;
+  try {
+    sim::EglRenderer renderer;
+    std::cout << "scenario " << scenario.name << " (" << args.scenario << "), seed " << scenario.scene.seed << ", "
+              << scenario.targets.size() << " target(s); renderer: " << renderer.description() << "\n";
+    taught = teach_scenario(scenario, renderer, out / "models", !args.reteach, &std::cout);
+    check_interrupt();
+
+    std::optional<FrameOutput> frames;
+    if (args.every > 0 || args.video)
+      frames.emplace(out, args.every, args.video ? std::optional<std::filesystem::path>(args.video_file) : std::nullopt,
+                     1.0 / scenario.control.period);
+    EpisodeOptions options;
+    options.controller = controller;
+    options.render_all_states = args.video;
+    if (frames) options.frame_sink = [&](const cv::Mat& f, const FrameInfo& i) { frames->offer(f, i); };
+    std::string last_state, last_target;
+    std::size_t target_number = 0;
+    const auto episode_start = Clock::now();
+    options.progress = [&](const StepRecord& r) {
+      partial.log.push_back(r);
+      if (r.target != last_target && r.state != "TRANSFER" && r.state != "SETTLE") {
+        last_target = r.target;
+        ++target_number;
+        const double so_far = std::chrono::duration<double>(Clock::now() - episode_start).count();
+        std::printf("== target %zu of %zu: %s (%.0f s so far", target_number, scenario.targets.size(), r.target.c_str(),
+                    wall());
+        if (target_number > 1)
+          std::printf("; about %.0f s left", so_far / static_cast<double>(target_number - 1) *
+                                                 static_cast<double>(scenario.targets.size() - target_number + 1));
+        std::printf(")\n");
+      }
+      print_progress(r, args.quiet, last_state);
+      check_interrupt();
+    };
+    const EpisodeResult result = run_episode(scenario, taught, renderer, options);
+    if (frames) frames->close();
+
+    write_log(out / "log.csv", result.log);
+    const auto plots = write_plots(out, result, scenario);
+    context.outcome = result.success ? "success" : "target_failed";
+    context.wall_time_s = wall();
+    write_summary(out / "summary.json", scenario, &result, context);
+    print_table(result, context.wall_time_s);
+    std::cout << "outputs: " << (out / "summary.json").string() << ", " << (out / "log.csv").string() << ", "
+              << plots.size() << " plots in " << (out / "plots").string();
+    if (frames && args.every > 0)
+      std::cout << ", frames in " << (out / "frames").string() << " and " << (out / "annotated").string();
+    if (frames && frames->video_file()) std::cout << ", video " << frames->video_file()->string();
+    std::cout << "\n";
+    return result.success ? cli::kOk : cli::kFailed;
+  } catch (const Interrupted& i) {
+    finish_early("interrupted", std::string("stopped by ") + signal_name(i.signal));
+    return cli::kInterrupted;
+  } catch (const OutputError& e) {
+    finish_early("error", e.what());
+    return cli::kOutputError;
+  } catch (const servo::ModelFileError& e) {
+    finish_early("error", e.what());
+    return cli::kOutputError;
+  } catch (const ScenarioError& e) {
+    finish_early("error", e.what());
+    return cli::kBadInput;
+  } catch (const std::exception& e) {
+    finish_early("error", e.what());
+    return cli::kBadInput;
+  }
 }
 
 int run_teach(int argc, char** argv) {
   Arguments args;
-  Scenario scenario;
-  if (const auto status = prepare(argc, argv, false, kTeachUsage, args, scenario)) return *status;
-  sim::EglRenderer renderer;
-  const auto taught = teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);
-  bool ok = true;
-  for (const auto& t : taught)
-    if (static_cast<int>(t.model.features.size()) < scenario.control.min_features) {
-      std::cout << "teach " << t.name << ": only " << t.model.features.size() << " verified features\n";
-      ok = false;
-    }
-  return ok ? 0 : 1;
-}
-
-// Outputs that cannot be written end the command with status 3, naming the file and the reason.
-int with_output_errors(const char* command, int (*body)(int, char**), int argc, char** argv) {
+  CLI::App app("Teach every target of a scenario: reference image at the pre-grasp pose, verification views, "
+               "automatic feature identification.",
+               argv[0]);
+  cli::configure(app, "siftservo",
+                 "Outputs: DIR/models/NAME.model, NAME.provenance (what it was taught from) and NAME_reference.png; "
+                 "'siftservo run' with the same --out reuses them while the scene is the same.\n" +
+                     cli::exit_status_text(true, false) + " 1: a target has too few verified features.");
+  add_common(app, args);
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  const Scenario scenario = prepare(args);
   try {
-    return body(argc, argv);
+    sim::EglRenderer renderer;
+    const auto taught = teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);
+    bool ok = true;
+    for (const auto& t : taught)
+      if (static_cast<int>(t.model.features.size()) < scenario.control.min_features) {
+        std::cout << "teach " << t.name << ": only " << t.model.features.size() << " verified features\n";
+        ok = false;
+      }
+    return ok ? cli::kOk : cli::kFailed;
   } catch (const OutputError& e) {
-    std::cerr << "siftservo " << command << ": " << e.what() << "\n";
-    return 3;
+    std::cerr << "siftservo teach: " << e.what() << "\n";
+    return cli::kOutputError;
   } catch (const servo::ModelFileError& e) {
-    std::cerr << "siftservo " << command << ": " << e.what() << "\n";
-    return 3;
+    std::cerr << "siftservo teach: " << e.what() << "\n";
+    return cli::kOutputError;
   }
 }
 
 }  // namespace
 
-int run_run_command(int argc, char** argv) { return with_output_errors("run", run_run, argc, argv); }
-int run_teach_command(int argc, char** argv) { return with_output_errors("teach", run_teach, argc, argv); }
+int run_run_command(int argc, char** argv) { return run_run(argc, argv); }
+int run_teach_command(int argc, char** argv) { return run_teach(argc, argv); }
 
 }  // namespace siftservo::app

@@ -1,5 +1,8 @@
 // `siftservo synth`: the servo loop on the synthetic planar scene.
-#include "json_writer.hpp"
+#include "cli.hpp"
+#include "version.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include "siftservo/synth/synthetic_servo.hpp"
 
@@ -20,24 +23,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-const char* kHelp =
-    "usage: siftservo synth --controller {staged,jacobian,decoupled,weighted,point} [options]\n"
-    "  --noise PX          Gaussian pixel noise on u, v (orientation noise PX/sigma rad, scale noise PX px)\n"
-    "  --dropout P         probability that a matched feature is lost in a step (0..1)\n"
-    "  --start dx,dy,dz,da,db,dg   start displacement in mm and deg (task frame, dz > 0 = farther);\n"
-    "                      default the paper's -50,-60,50,23,0,-60\n"
-    "  --tilt DEG          tilt of the object plane to the reference image plane (default 0)\n"
-    "  --gain G            gain of every axis (default 0.25)\n"
-    "  --point-jacobian {current,desired,mean}   interaction matrix of the point controller (mean)\n"
-"  --jacobian-model {exact,paper}   matrix inverted by the jacobian controller (exact)\n"
-    "  --iterations N      iterations to run (default 400)\n"
-    "  --seed S            noise and dropout seed (default 1); --scene-seed S: the scene's points\n"
-    "  --json              print one JSON object instead of the table\n"
-    "  --log FILE          write one CSV row per iteration\n"
-    "  --quiet             no progress lines;  --table-only: only the final table row\n"
-    "  --tilt-sweep DEGS   the tilted-plane experiment: every controller at each tilt in the\n"
-    "                      comma-separated list; prints iterations to 1 mm / 0.5 deg or 'no'\n";
-
 double parse_number(const std::string& flag, const std::string& text) {
   std::size_t used = 0;
   double v = 0.0;
@@ -47,7 +32,7 @@ double parse_number(const std::string& flag, const std::string& text) {
     used = 0;
   }
   if (used != text.size() || !std::isfinite(v))
-    throw std::invalid_argument(flag + ": expected a finite number, got '" + text + "'");
+    throw cli::UsageError(cli::kBadInput, flag + ": expected a finite number, got '" + text + "'");
   return v;
 }
 
@@ -56,17 +41,16 @@ std::vector<double> parse_list(const std::string& flag, const std::string& text,
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) values.push_back(parse_number(flag, item));
-  if (values.size() != count)
-    throw std::invalid_argument(flag + ": expected " + std::to_string(count) + " comma-separated numbers, got '" +
-                                text + "'");
+  if (count > 0 && values.size() != count)
+    throw cli::UsageError(cli::kBadInput, flag + ": expected " + std::to_string(count) +
+                                              " comma-separated numbers, got '" + text + "'");
+  if (values.empty()) throw cli::UsageError(cli::kBadInput, flag + ": expected comma-separated numbers");
   return values;
 }
 
-void write_task(JsonWriter& j, const synth::TaskError& e) {
-  j.begin_object();
-  j.key("x_mm").value(e.x_mm).key("y_mm").value(e.y_mm).key("z_mm").value(e.z_mm);
-  j.key("alpha_deg").value(e.alpha_deg).key("beta_deg").value(e.beta_deg).key("gamma_deg").value(e.gamma_deg);
-  j.end_object();
+nlohmann::ordered_json task_json(const synth::TaskError& e) {
+  return {{"x_mm", e.x_mm},           {"y_mm", e.y_mm},         {"z_mm", e.z_mm},
+          {"alpha_deg", e.alpha_deg}, {"beta_deg", e.beta_deg}, {"gamma_deg", e.gamma_deg}};
 }
 
 }  // namespace
@@ -79,70 +63,54 @@ int run_synth_command(int argc, char** argv) {
   bool table_only = false;
   std::string log_path;
   double tilt_deg = 0.0;
-  std::vector<double> tilt_sweep;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + ": missing value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kHelp;
-      return 0;
-    } else if (a == "--controller") {
-      controller_text = next();
-    } else if (a == "--noise") {
-      options.noise.pixel = parse_number(a, next());
-      if (options.noise.pixel < 0.0) throw std::invalid_argument("--noise: must be >= 0");
-    } else if (a == "--dropout") {
-      options.noise.dropout = parse_number(a, next());
-      if (options.noise.dropout < 0.0 || options.noise.dropout >= 1.0)
-        throw std::invalid_argument("--dropout: must be in [0, 1)");
-    } else if (a == "--start") {
-      const auto s = parse_list(a, next(), 6);
-      for (int k = 0; k < 3; ++k) options.start[k] = s[static_cast<std::size_t>(k)] / 1000.0;
-      for (int k = 3; k < 6; ++k) options.start[k] = s[static_cast<std::size_t>(k)] * kDeg;
-    } else if (a == "--tilt") {
-      tilt_deg = parse_number(a, next());
-    } else if (a == "--tilt-sweep") {
-      const std::string list = next();
-      const auto count = static_cast<std::size_t>(std::count(list.begin(), list.end(), ',') + 1);
-      tilt_sweep = parse_list(a, list, count);
-    } else if (a == "--gain") {
-      const double g = parse_number(a, next());
-      if (g <= 0.0 || g > 1.0) throw std::invalid_argument("--gain: must be in (0, 1]");
-      options.controller.gains.setConstant(g);
-    } else if (a == "--point-jacobian") {
-      const std::string p = next();
-      if (p == "current") options.controller.point_jacobian = servo::PointJacobian::kCurrent;
-      else if (p == "desired") options.controller.point_jacobian = servo::PointJacobian::kDesired;
-      else if (p == "mean") options.controller.point_jacobian = servo::PointJacobian::kMean;
-      else throw std::invalid_argument("--point-jacobian: expected current, desired or mean, got '" + p + "'");
-    } else if (a == "--jacobian-model") {
-      const std::string p = next();
-      if (p == "exact") options.controller.jacobian_model = servo::JacobianModel::kExact;
-      else if (p == "paper") options.controller.jacobian_model = servo::JacobianModel::kPaper;
-      else throw std::invalid_argument("--jacobian-model: expected exact or paper, got '" + p + "'");
-    } else if (a == "--iterations") {
-      options.max_iterations = static_cast<int>(parse_number(a, next()));
-      if (options.max_iterations < 1) throw std::invalid_argument("--iterations: must be >= 1");
-    } else if (a == "--seed") {
-      options.seed = static_cast<std::uint64_t>(parse_number(a, next()));
-    } else if (a == "--scene-seed") {
-      options.scene.seed = static_cast<std::uint64_t>(parse_number(a, next()));
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--log") {
-      log_path = next();
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--table-only") {
-      table_only = true;
-      quiet = true;
-    } else {
-      throw std::invalid_argument("unknown option '" + a + "' (see --help)");
-    }
+  std::string start_text, sweep_text, point_jacobian = "mean", jacobian_model = "exact";
+  double gain = 0.25;
+  std::uint64_t seed = options.seed, scene_seed = options.scene.seed;
+
+  CLI::App app("Servo on the synthetic planar scene (keypoints projected by a pinhole camera; no rendering).",
+               argv[0]);
+  cli::configure(app, "siftservo", cli::exit_status_text(false, false) + " 1: the servo did not converge.");
+  app.add_option("--controller", controller_text, "staged, jacobian, decoupled, weighted or point (required unless --tilt-sweep)")
+      ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
+  app.add_option("--noise", options.noise.pixel, "Gaussian pixel noise on u, v [px] (orientation noise PX/sigma rad)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--dropout", options.noise.dropout, "probability that a matched feature is lost in a step, [0, 1)")
+      ->check(CLI::Range(0.0, 0.999999));
+  app.add_option("--start", start_text, "start displacement dx,dy,dz,da,db,dg in mm and deg (task frame, dz > 0 = farther)")
+      ->default_str("-50,-60,50,23,0,-60");
+  app.add_option("--tilt", tilt_deg, "tilt of the object plane to the reference image plane [deg]");
+  app.add_option("--gain", gain, "gain of every axis, (0, 1]")->check(CLI::Range(1e-9, 1.0));
+  app.add_option("--point-jacobian", point_jacobian, "interaction matrix of the point controller")
+      ->check(CLI::IsMember({"current", "desired", "mean"}));
+  app.add_option("--jacobian-model", jacobian_model, "matrix inverted by the jacobian controller")
+      ->check(CLI::IsMember({"exact", "paper"}));
+  app.add_option("--iterations", options.max_iterations, "iterations to run")->check(CLI::Range(1, 1000000));
+  app.add_option("--seed", seed, "noise and dropout seed");
+  app.add_option("--scene-seed", scene_seed, "seed of the scene's points");
+  app.add_flag("--json", json, "print one JSON object instead of the table");
+  app.add_option("--log", log_path, "write one CSV row per iteration to FILE")->type_name("FILE");
+  app.add_flag("--quiet", quiet, "no progress lines");
+  app.add_flag("--table-only", table_only, "only the final table row");
+  app.add_option("--tilt-sweep", sweep_text,
+                 "the tilted-plane experiment: every controller at each tilt of the comma-separated list [deg]")
+      ->type_name("DEGS");
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  if (table_only) quiet = true;
+  if (!start_text.empty()) {
+    const auto s = parse_list("--start", start_text, 6);
+    for (int k = 0; k < 3; ++k) options.start[k] = s[static_cast<std::size_t>(k)] / 1000.0;
+    for (int k = 3; k < 6; ++k) options.start[k] = s[static_cast<std::size_t>(k)] * kDeg;
   }
+  std::vector<double> tilt_sweep;
+  if (!sweep_text.empty()) tilt_sweep = parse_list("--tilt-sweep", sweep_text, 0);
+  if (app.count("--gain") > 0) options.controller.gains.setConstant(gain);
+  options.controller.point_jacobian = point_jacobian == "current"   ? servo::PointJacobian::kCurrent
+                                      : point_jacobian == "desired" ? servo::PointJacobian::kDesired
+                                                                    : servo::PointJacobian::kMean;
+  options.controller.jacobian_model = jacobian_model == "paper" ? servo::JacobianModel::kPaper : servo::JacobianModel::kExact;
+  options.seed = seed;
+  options.scene.seed = scene_seed;
+  if (!log_path.empty()) cli::check_output_file(log_path, "--log");
   if (!tilt_sweep.empty()) {
     // The tilted-plane experiment of section V: which controllers converge against the tilt.
     std::printf("tilted plane, start %.0f,%.0f,%.0f mm %.0f,%.0f,%.0f deg, noise %.2f px, dropout %.2f, %d iterations\n",
@@ -172,11 +140,9 @@ int run_synth_command(int argc, char** argv) {
                 " jac-paper: the jacobian controller inverting the matrix as printed in section IV)\n");
     return 0;
   }
-  if (controller_text.empty()) throw std::invalid_argument("--controller is required (see --help)");
+  if (controller_text.empty())
+    throw cli::UsageError(cli::kBadInput, "--controller is required (see 'siftservo synth --help')");
   const auto kind = servo::parse_controller(controller_text);
-  if (!kind)
-    throw std::invalid_argument("--controller: expected staged, jacobian, decoupled, weighted or point, got '" +
-                                controller_text + "'");
   options.controller.kind = *kind;
   options.scene.tilt = tilt_deg * kDeg;
 
@@ -194,7 +160,7 @@ int run_synth_command(int argc, char** argv) {
 
   if (!log_path.empty()) {
     std::ofstream log(log_path);
-    if (!log) throw std::runtime_error("cannot write log file '" + log_path + "'");
+    if (!log) throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file");
     log << "iteration,features_used,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,"
            "T_x,T_y,T_z,w_alpha,w_beta,w_gamma,condition,status\n";
     for (const auto& it : r.log) {
@@ -207,21 +173,22 @@ int run_synth_command(int argc, char** argv) {
   }
 
   if (json) {
-    JsonWriter j(std::cout);
-    j.begin_object();
-    j.key("controller").value(std::string(servo::controller_name(*kind)));
-    j.key("converged").value(r.converged);
-    j.key("iterations").value(r.iterations);
-    j.key("iterations_to_tolerance").value(r.iterations_to_tolerance);
-    j.key("final_task_error");
-    write_task(j, r.final_error);
-    j.key("min_features_used").value(r.min_features_used);
-    j.key("path_length_mm").value(r.path_length_mm).key("straight_line_mm").value(r.straight_line_mm);
-    j.key("noise_px").value(options.noise.pixel).key("dropout").value(options.noise.dropout);
-    j.key("tilt_deg").value(tilt_deg);
-    j.key("failure").text_or_null(r.failure);
-    j.end_object();
-    std::cout << "\n";
+    nlohmann::ordered_json j;
+    j["tool_version"] = tool_version();
+    j["git_revision"] = git_revision();
+    j["controller"] = servo::controller_name(*kind);
+    j["converged"] = r.converged;
+    j["iterations"] = r.iterations;
+    j["iterations_to_tolerance"] = r.iterations_to_tolerance;
+    j["final_task_error"] = task_json(r.final_error);
+    j["min_features_used"] = r.min_features_used;
+    j["path_length_mm"] = r.path_length_mm;
+    j["straight_line_mm"] = r.straight_line_mm;
+    j["noise_px"] = options.noise.pixel;
+    j["dropout"] = options.noise.dropout;
+    j["tilt_deg"] = tilt_deg;
+    j["failure"] = r.failure.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.failure);
+    std::cout << j.dump(2) << "\n";
   } else {
     const auto& e = r.final_error;
     if (!table_only) {

@@ -10,7 +10,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "version.hpp"
+
+#include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <iomanip>
 #include <limits>
 #include <numbers>
@@ -36,7 +43,155 @@ const sim::ObjectDescription& object_description(const Scenario& scenario, const
   throw ScenarioError(scenario.file.string() + ": no object named '" + name + "'");
 }
 
+/// 64-bit FNV-1a over bytes.
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ULL;
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    bytes(v.data(), v.size() * sizeof(T));
+  }
+  void mat(const cv::Mat& m) {
+    if (m.empty()) return;
+    const cv::Mat c = m.isContinuous() ? m : m.clone();
+    bytes(c.data, c.total() * c.elemSize());
+    const int dims[3] = {c.rows, c.cols, c.type()};
+    bytes(dims, sizeof dims);
+  }
+  [[nodiscard]] std::string hex() const {
+    char buffer[17];
+    std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
+    return buffer;
+  }
+};
+
+std::string exact(double v) {
+  char buffer[64];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, r.ptr);
+}
+
+std::string pose_text(const Eigen::Isometry3d& X) {
+  std::ostringstream os;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) os << (r + c > 0 ? " " : "") << exact(X.matrix()(r, c));
+  return os.str();
+}
+
+/// Mesh (geometry at its scale) and appearance (materials, textures) of a model, hashed apart.
+std::pair<std::string, std::string> model_hashes(const sim::Model* model) {
+  Fnv mesh, look;
+  if (model == nullptr) return {"none", "none"};
+  for (const auto& m : model->meshes) {
+    mesh.vec(m.positions);
+    mesh.vec(m.uvs);
+    mesh.vec(m.indices);
+    mesh.bytes(&m.material, sizeof m.material);
+  }
+  for (const auto& m : model->materials) {
+    look.bytes(m.diffuse.data(), 3 * sizeof(float));
+    look.bytes(m.specular.data(), 3 * sizeof(float));
+    look.bytes(&m.shininess, sizeof m.shininess);
+    look.bytes(&m.unlit, sizeof m.unlit);
+    look.mat(m.texture);
+  }
+  return {mesh.hex(), look.hex()};
+}
+
 }  // namespace
+
+std::string provenance_text(const Scenario& scenario, const sim::World& world, const TargetSpec& target,
+                            const TargetGeometry& geometry) {
+  std::ostringstream os;
+  os << "tool_version " << tool_version() << "\n";
+  os << "model_format 2\n";
+  os << "target " << target.name << "\n";
+  for (const auto& o : scenario.scene.world.objects) {
+    const auto [mesh, look] = model_hashes(o.model.get());
+    os << "object " << o.name << " mesh " << mesh << "\n";
+    os << "object " << o.name << " texture " << look << "\n";
+    os << "object " << o.name << " pose " << pose_text(world.pose(o.name)) << "\n";
+  }
+  const auto& table = scenario.scene.world.table;
+  const auto [table_mesh, table_look] = model_hashes(table.model.get());
+  os << "table " << exact(table.top_height) << ' ' << exact(table.size.x()) << ' ' << exact(table.size.y()) << ' '
+     << exact(table.centre_xy.x()) << ' ' << exact(table.centre_xy.y()) << ' ' << table_mesh << ' ' << table_look << "\n";
+  const auto& c = scenario.scene.camera;
+  os << "camera " << exact(c.fx) << ' ' << exact(c.fy) << ' ' << exact(c.cx) << ' ' << exact(c.cy) << ' ' << c.width << ' '
+     << c.height << ' ' << exact(c.near) << ' ' << exact(c.far) << "\n";
+  Fnv look;
+  for (const auto& l : scenario.scene.lights) {
+    look.bytes(l.light.direction_W.data(), 3 * sizeof(double));
+    look.bytes(l.light.colour.data(), 3 * sizeof(double));
+    look.bytes(&l.light.intensity, sizeof(double));
+    for (const auto& k : l.keyframes) {
+      look.bytes(&k.t, sizeof k.t);
+      look.bytes(&k.intensity, sizeof k.intensity);
+      look.bytes(k.direction_W.data(), 3 * sizeof(double));
+    }
+  }
+  look.bytes(scenario.scene.ambient.data(), 3 * sizeof(double));
+  look.bytes(&scenario.scene.background_colour, sizeof scenario.scene.background_colour);
+  look.mat(scenario.scene.background_texture);
+  look.bytes(&scenario.scene.shadows, sizeof(bool));
+  look.bytes(&scenario.scene.noise_sigma, sizeof(double));
+  os << "lights_background_noise " << look.hex() << " seed " << scenario.scene.seed << "\n";
+  os << "reference_pose " << pose_text(geometry.X_WR) << "\n";
+  const TeachOptions& t = scenario.teach;
+  os << "teach " << exact(t.z_ref) << ' ' << t.views << ' ' << exact(t.view_tilt) << ' ' << exact(t.view_shift) << ' '
+     << exact(t.view_roll) << ' ' << t.hide_occluders << "\n";
+  os << "reference_views";
+  for (double v : t.reference_view_tilts) os << ' ' << exact(v);
+  os << " azimuths " << t.reference_view_azimuths << " distance " << exact(t.reference_view_distance)
+     << " verification " << t.reference_view_verification << "\n";
+  const auto& id = t.identification;
+  os << "identification " << exact(id.ambiguity_distance) << ' ' << exact(id.ambiguity_median_ratio) << ' '
+     << exact(id.match_ratio) << ' ' << exact(id.orientation_tolerance) << ' ' << exact(id.epipolar_threshold) << ' '
+     << exact(id.min_view_share) << "\n";
+  const auto& so = scenario.sift;
+  os << "sift " << so.max_features << ' ' << exact(so.contrast_threshold) << ' ' << exact(so.edge_threshold) << ' '
+     << exact(so.sigma) << ' ' << so.n_octave_layers << "\n";
+  return os.str();
+}
+
+std::string provenance_hash(const std::string& text) {
+  Fnv f;
+  f.bytes(text.data(), text.size());
+  return f.hex();
+}
+
+std::vector<std::string> provenance_changes(const std::string& saved, const std::string& now) {
+  // Records are keyed by their words up to the first value: "object tea pose", "camera".
+  auto records = [](const std::string& text) {
+    std::map<std::string, std::string> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream words(line);
+      std::string w, key;
+      words >> w;
+      key = w;
+      if (w == "object") {
+        std::string name, what;
+        words >> name >> what;
+        key += " " + name + " " + what;
+      }
+      out[key] = line;
+    }
+    return out;
+  };
+  const auto a = records(saved), b = records(now);
+  std::vector<std::string> changed;
+  for (const auto& [key, line] : b) {
+    const auto it = a.find(key);
+    if (it == a.end() || it->second != line) changed.push_back(key);
+  }
+  for (const auto& [key, line] : a)
+    if (b.count(key) == 0U) changed.push_back(key + " (gone)");
+  return changed;
+}
 
 cv::Mat object_mask(const Scenario& scenario, const std::string& name, const TargetGeometry& geometry) {
   const sim::ObjectDescription& object = object_description(scenario, name);
@@ -165,13 +320,38 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     target.name = spec.name;
     target.geometry = target_geometry(scenario, *world, spec);
     const std::filesystem::path model_file = model_dir / (spec.name + ".model");
+    const std::filesystem::path provenance_file = model_dir / (spec.name + ".provenance");
+    const std::string provenance = provenance_text(scenario, *world, spec, target.geometry);
+    target.model_file = model_file;
+    target.provenance = provenance_hash(provenance);
     if (reuse && std::filesystem::exists(model_file)) {
-      target.model = servo::ReferenceModel::load(model_file);
-      target.loaded = true;
-      if (log) *log << "teach " << spec.name << ": loaded " << model_file.string() << " ("
-                    << target.model.features.size() << " features)\n";
-      taught.push_back(std::move(target));
-      continue;
+      // Reused only when taught from the same scene, teaching options and tool version.
+      std::ifstream in(provenance_file);
+      std::stringstream saved;
+      saved << in.rdbuf();
+      if (!in) {
+        target.reteach_reason = "the model has no provenance (" + provenance_file.filename().string() +
+                                " is missing): it may come from another scene";
+      } else {
+        std::string text = saved.str();
+        const std::string header = "siftservo-model-provenance 1\n";
+        if (text.rfind(header, 0) == 0) text = text.substr(header.size());
+        if (text != provenance) {
+          std::string list;
+          for (const auto& c : provenance_changes(text, provenance)) list += (list.empty() ? "" : ", ") + c;
+          target.reteach_reason = "it was taught from another scene or with other options (changed: " + list + ")";
+        }
+      }
+      if (target.reteach_reason.empty()) {
+        target.model = servo::ReferenceModel::load(model_file);
+        target.loaded = true;
+        if (log) *log << "teach " << spec.name << ": loaded " << model_file.string() << " ("
+                      << target.model.features.size() << " features, provenance " << target.provenance << ")\n";
+        taught.push_back(std::move(target));
+        continue;
+      }
+      if (log) *log << "teach " << spec.name << ": not reusing " << model_file.string() << ": " << target.reteach_reason
+                    << "; teaching it again\n";
     }
 
     // Reference image at the pre-grasp pose; verification views around it (frame seeds apart
@@ -221,6 +401,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       }
     }
     target.model.save(model_file);
+    write_text_atomically(provenance_file,
+                          [&](std::ostream& out) { out << "siftservo-model-provenance 1\n" << provenance; });
     const auto reference_file = model_dir / (spec.name + "_reference.png");
     if (!cv::imwrite(reference_file.string(), reference)) throw OutputError(reference_file.string() + ": cannot write the reference image");
     if (log) {

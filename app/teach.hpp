@@ -40,6 +40,9 @@ struct TaughtTarget {
   TargetGeometry geometry;
   servo::ReferenceModel model;
   bool loaded = false;  ///< read from a saved file instead of identified now
+  std::filesystem::path model_file;  ///< where the model was saved or read
+  std::string provenance;            ///< hash of what it was taught from (provenance_hash)
+  std::string reteach_reason;        ///< why a saved model was not reused (empty: none was found or it was reused)
   /// Reference camera pose in the object frame, X_OR = X_WO^-1 X_WR (ground truth for logs).
   [[nodiscard]] Eigen::Isometry3d X_OR() const { return geometry.X_WO.inverse() * geometry.X_WR; }
 };
@@ -66,9 +69,23 @@ struct TaughtTarget {
                                   const Eigen::Isometry3d& X_WC, std::uint64_t frame_index,
                                   const std::vector<sim::DrawItem>& extra = {});
 
+/// What a target's model is taught from, one "key value" record a line (docs/reference-model-format.md,
+/// "Provenance"): the tool version and model format, every object's mesh (vertices at the
+/// scenario's scale, uvs, indices), its texture and material contents and its settled pose, the
+/// table, the camera, the lights, background and noise, the pre-grasp pose and the teaching,
+/// SIFT and identification options.
+[[nodiscard]] std::string provenance_text(const Scenario& scenario, const sim::World& world, const TargetSpec& target,
+                                          const TargetGeometry& geometry);
+/// 64-bit FNV-1a of the text, 16 hex digits.
+[[nodiscard]] std::string provenance_hash(const std::string& text);
+/// The keys whose records differ between two provenance texts ("object tea pose", "camera").
+[[nodiscard]] std::vector<std::string> provenance_changes(const std::string& saved, const std::string& now);
+
 /// Teaches every target; models go to model_dir/NAME.model (and reference images to
-/// model_dir/NAME_reference.png). With reuse, a model already in model_dir is loaded instead of
-/// identified again. Stage counts are printed to `log` when given.
+/// model_dir/NAME_reference.png, its provenance to model_dir/NAME.provenance). With reuse, a
+/// model already in model_dir is loaded instead of identified again when its provenance matches
+/// this scenario's; otherwise (another scene, an older file without provenance) it is taught
+/// again and `log` says what changed. Stage counts are printed to `log` when given.
 [[nodiscard]] std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer& renderer,
                                                        const std::filesystem::path& model_dir, bool reuse,
                                                        std::ostream* log);

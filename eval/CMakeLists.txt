@@ -29,5 +29,5 @@ endif()
 add_executable(siftservo-eval src/main.cpp)
 # VISPConfig.cmake sets CMAKE_CXX_STANDARD for the rest of this folder: keep the project's standard.
 set_target_properties(siftservo-eval PROPERTIES CXX_STANDARD 20)
-target_link_libraries(siftservo-eval PRIVATE siftservo_eval siftservo_warnings)
+target_link_libraries(siftservo-eval PRIVATE siftservo_eval siftservo_cli siftservo_warnings)
 target_compile_definitions(siftservo-eval PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -64,6 +64,7 @@ void parallel_for(int n, const RunContext& ctx, const RigOptions& rig_options,
   std::atomic<int> next{0};
   std::atomic<int> done{0};
   std::mutex print;
+  const auto start = std::chrono::steady_clock::now();
   auto worker = [&]() {
     cv::setNumThreads(1);
     sim::EglRenderer renderer;
@@ -73,7 +74,9 @@ void parallel_for(int n, const RunContext& ctx, const RigOptions& rig_options,
       const int d = ++done;
       if (ctx.progress && (d % 10 == 0 || d == n)) {
         std::lock_guard<std::mutex> lock(print);
-        std::fprintf(stderr, "  %d/%d\n", d, n);
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::fprintf(stderr, "  %s: %d of %d done (%d %%), %.0f s so far, about %.0f s left\n", ctx.progress_label.c_str(), d,
+                     n, 100 * d / n, s, s / d * (n - d));
       }
     }
   };

@@ -48,6 +48,8 @@ struct RunContext {
   int shard = 0;
   int shards = 1;
   bool progress = true;
+  /// What the progress lines count, e.g. "gamma: rendered views" (set per part by main).
+  std::string progress_label = "work items";
   /// Controllers of the domain and hemisphere parts (empty: all of them).
   std::vector<std::string> controllers;
 };

@@ -1,4 +1,5 @@
 # Scenario validation (unit), determinism and end-to-end grasp runs (e2e) of the demonstrator.
+find_package(nlohmann_json 3 REQUIRED)
 if(NOT TARGET siftservo_app)
   return()
 endif()
@@ -8,6 +9,20 @@ siftservo_add_test(NAME app_scenario_tests
   LIBS siftservo_app LABELS unit)
 target_compile_definitions(app_scenario_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_scenario_tests siftservo)
+
+# The command line of every command (parsing, help, suggestions, paths checked first): no rendering.
+siftservo_add_test(NAME app_cli_tests
+  SOURCES test_cli.cpp
+  LIBS nlohmann_json::nlohmann_json LABELS "unit;cli")
+target_compile_definitions(app_cli_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
+add_dependencies(app_cli_tests siftservo)
+
+# Real runs of the command and their outputs (summary.json, log.csv, frames, folders, models).
+siftservo_add_test(NAME app_output_tests
+  SOURCES test_outputs.cpp
+  LIBS nlohmann_json::nlohmann_json LABELS "e2e;render;cli")
+target_compile_definitions(app_output_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
+add_dependencies(app_output_tests siftservo)
 
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
@@ -31,12 +46,12 @@ foreach(file ${scenario_files})
     list(APPEND labels slow)
   endif()
   add_test(NAME e2e_${name}
-    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --quiet --reteach)
+    COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name} --quiet --reteach --force)
   set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT 600)
   if(text MATCHES "kind: (jacobian|decoupled|weighted|point)")
     add_test(NAME e2e_${name}_staged
       COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name}_staged --controller staged
-              --quiet --reteach)
+              --quiet --reteach --force)
     set_tests_properties(e2e_${name}_staged PROPERTIES LABELS "${labels}" TIMEOUT 600)
   endif()
 endforeach()

@@ -239,10 +239,10 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
   // 1e12 s used to overflow the step count and render t = 0; 2.5 frames was truncated to 2.
   auto [status, output] = run_command("render " + scene + " --time 1e12 --out " + out);
   EXPECT_EQ(status, 2) << output;
-  EXPECT_NE(output.find("--time: must be in [0, 3600] s"), std::string::npos) << output;
+  EXPECT_NE(output.find("--time: Value 1e12 not in range"), std::string::npos) << output;
   std::tie(status, output) = run_command("render " + scene + " --frames 2.5 --out " + out);
   EXPECT_EQ(status, 2) << output;
-  EXPECT_NE(output.find("--frames: must be a whole number"), std::string::npos) << output;
+  EXPECT_NE(output.find("--frames: Value 2.5 not in range"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
@@ -267,19 +267,26 @@ TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
 namespace siftservo::app {
 namespace {
 
-TEST(RunCommand, AnOutputThatCannotBeWrittenIsExitThreeNamingThePath) {
-  // A folder where log.csv must go: the write fails after the episode; the command says which
-  // file and why, exits 3 (not 1, a failed target, nor 2, bad input) and leaves no partial file.
+TEST(RunCommand, AnOutputFolderThatCannotBeUsedIsExitThreeBeforeAnyWork) {
+  // A folder where log.csv must go used to fail after the whole episode; the folder is checked
+  // first now: exit 3 (not 1, a failed target, nor 2, bad input), naming it, nothing written.
   const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "unwritable";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "log.csv" / "in_the_way");
-  const auto file = scratch("unwritable.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
-                                                        "  control: {period: 0.25, latency: 0.1, max_steps: 2}"));
-  const auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  const auto file = scratch("unwritable.yaml", kGood);
+  auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
   EXPECT_EQ(status, 3) << output;
-  EXPECT_NE(output.find((dir / "log.csv").string() + ": cannot"), std::string::npos) << output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "log.csv.partial"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));  // written before, complete
+  EXPECT_NE(output.find(dir.string() + " already holds the outputs of an earlier run (log.csv)"), std::string::npos)
+      << output;
+  EXPECT_EQ(output.find("teach tea"), std::string::npos) << output;  // no work started
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
+  // A file where the folder must go.
+  std::filesystem::remove_all(dir);
+  std::ofstream(dir) << "not a folder\n";
+  std::tie(status, output) = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_NE(output.find(dir.string() + ": exists and is not a folder"), std::string::npos) << output;
+  std::filesystem::remove(dir);
 }
 
 TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {

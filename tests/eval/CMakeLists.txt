@@ -12,8 +12,23 @@ siftservo_add_test(NAME eval_rig_tests
   SOURCES test_rig.cpp
   LIBS siftservo_eval LABELS render)
 
+# Run from test_output/ with relative paths, the report in another folder than the results: the
+# paths are taken from the current folder and the report's links must resolve from its own.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
 add_test(NAME eval_quick_scale_depth
   COMMAND siftservo-eval --quick --only scale_depth --params ${PROJECT_SOURCE_DIR}/eval/params.yaml
-          --out ${PROJECT_BINARY_DIR}/test_output/eval --report ${PROJECT_BINARY_DIR}/test_output/eval/report.md)
+          --out eval --report eval_report/report.md
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
 set_tests_properties(eval_quick_scale_depth PROPERTIES LABELS render TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "report written to")
+  PASS_REGULAR_EXPRESSION "report written to eval_report/report.md"
+  FIXTURES_SETUP eval_report)
+add_test(NAME eval_report_links_resolve
+  COMMAND ${CMAKE_COMMAND} -DREPORT=${PROJECT_BINARY_DIR}/test_output/eval_report/report.md
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_report_links.cmake)
+set_tests_properties(eval_report_links_resolve PROPERTIES LABELS render FIXTURES_REQUIRED eval_report)
+# Progress lines say what they count and how long is left.
+add_test(NAME eval_progress_says_what_it_counts
+  COMMAND siftservo-eval --quick --only gamma --params ${PROJECT_SOURCE_DIR}/eval/params.yaml --out eval_progress
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
+set_tests_properties(eval_progress_says_what_it_counts PROPERTIES LABELS render TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "gamma: rendered views: [0-9]+ of [0-9]+ done \\([0-9]+ %\\), [0-9]+ s so far, about [0-9]+ s left")

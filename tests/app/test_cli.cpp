@@ -1,0 +1,126 @@
+// The command line of every command (CLI11): --help with defaults and exit statuses,
+// --version, `help CMD`, "did you mean" for misspelled commands and flags, renamed flags,
+// --opt=value, and the paths checked before any work. Only the real binary is run; none of
+// these tests renders a frame.
+#include "command.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <regex>
+#include <tuple>
+
+namespace siftservo::test {
+namespace {
+
+TEST(Cli, VersionNamesTheToolAndTheRevision) {
+  for (const char* args : {"--version", "run --version", "render --version", "synth --version"}) {
+    const auto [status, output] = siftservo(args);
+    EXPECT_EQ(status, 0) << args << ": " << output;
+    EXPECT_TRUE(std::regex_search(output, std::regex(R"(^siftservo \d+\.\d+\.\d+ \(git [^)]+\)\n$)"))) << output;
+  }
+}
+
+TEST(Cli, HelpListsTheCommandsAndEveryCommandHasHelpWithDefaultsAndExitStatuses) {
+  auto [status, output] = siftservo("--help");
+  EXPECT_EQ(status, 0) << output;
+  for (const char* command : {"synth", "render", "teach", "run", "help"}) EXPECT_TRUE(contains(output, command)) << output;
+  std::tie(status, output) = siftservo("help run");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "--every K:INT in [0 - 1000000]=0")) << output;  // the default
+  EXPECT_TRUE(contains(output, "Exit status: 0 ok, 1 a target failed")) << output;
+  EXPECT_TRUE(contains(output, "130 interrupted")) << output;
+  std::tie(status, output) = siftservo("render --help");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "--fps FLOAT:POSITIVE=30")) << output;
+  // No arguments at all: the usage on stderr and status 2.
+  std::tie(status, output) = siftservo("");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "Subcommands:")) << output;
+}
+
+TEST(Cli, MisspelledCommandsAndFlagsGetASuggestion) {
+  auto [status, output] = siftservo("rnu scenarios/x.yaml");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "unknown command 'rnu'; did you mean 'run'?")) << output;
+  std::tie(status, output) = siftservo("help rendr");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "did you mean 'render'?")) << output;
+  const std::string scenario = source("scenarios/paper_experiment.yaml").string();
+  const auto out = output_dir("never");
+  std::tie(status, output) = siftservo("run " + scenario + " --out " + out.string() + " --contoller staged");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "unknown option '--contoller'; did you mean '--controller'?")) << output;
+  std::tie(status, output) = siftservo("synth --controler point");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "did you mean '--controller'?")) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Cli, RenamedFlagsSayWhatToUseInstead) {
+  // run --frames K used to mean "every K-th frame" while render --frames N counts frames.
+  const auto out = output_dir("renamed");
+  const auto [status, output] =
+      siftservo("run " + source("scenarios/paper_experiment.yaml").string() + " --out " + out.string() + " --frames 5");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--frames: renamed to '--every K'")) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Cli, BadValuesAreExitTwoWithTheFlag) {
+  auto [status, output] = siftservo("run " + source("scenarios/paper_experiment.yaml").string() +
+                                    " --out=" + output_dir("bad_values").string() + " --controller=fast");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--controller: fast not in {staged,jacobian,decoupled,weighted,point}")) << output;
+  std::tie(status, output) = siftservo("run " + source("scenarios/paper_experiment.yaml").string() + " --out x --every=-1");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--every: Value -1 not in range")) << output;
+  std::tie(status, output) = siftservo("run --out x");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "scenario is required")) << output;
+}
+
+TEST(Cli, InputPathsAreCheckedBeforeAnyWork) {
+  const auto out = output_dir("missing_input");
+  auto [status, output] = siftservo("run " + (out.parent_path() / "nowhere.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "scenario: " + (out.parent_path() / "nowhere.yaml").string() + ": no such file")) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));  // nothing created
+  std::tie(status, output) = siftservo("teach " + out.parent_path().string() + " --out " + out.string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "is a folder, not a file")) << output;
+  std::tie(status, output) = siftservo("render " + source("scenarios/kitchen_table.yaml").string() + " --out " +
+                                       (out / "frame.xyz").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "no image format for this extension")) << output;
+  std::tie(status, output) = siftservo("render " + source("scenarios/kitchen_table.yaml").string() + " --out " +
+                                       (out / "f.png").string() + " --video=" + (out / "f.avi").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--video: expected a .mp4 file name")) << output;
+}
+
+TEST(Cli, OutputFoldersAreCheckedBeforeAnyWork) {
+  const std::string scenario = source("scenarios/paper_experiment.yaml").string();
+  const auto out = output_dir("foreign");
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "notes.txt") << "mine\n";
+  auto [status, output] = siftservo("run " + scenario + " --out " + out.string() + " --force");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, "holds 'notes.txt', which siftservo did not write")) << output;
+  EXPECT_TRUE(std::filesystem::exists(out / "notes.txt"));  // never removed, not even with --force
+  // A synth log where a folder is.
+  std::tie(status, output) = siftservo("synth --controller point --quiet --log " + out.string());
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, "--log: " + out.string() + ": is a folder, not a file")) << output;
+}
+
+TEST(Cli, SynthJsonIsIndentedWithTheToolVersion) {
+  const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " synth --controller decoupled --quiet --json 2>/dev/null");
+  EXPECT_EQ(status, 0) << output;
+  const auto j = nlohmann::json::parse(output);
+  EXPECT_TRUE(j.at("converged").get<bool>());
+  EXPECT_FALSE(j.at("tool_version").get<std::string>().empty());
+  EXPECT_TRUE(contains(output, "\n  \"controller\": \"decoupled\",\n")) << output;
+}
+
+}  // namespace
+}  // namespace siftservo::test

@@ -1,0 +1,153 @@
+// The outputs of real runs (docs/outputs.md): summary.json (indented, full precision, tool
+// version, tolerances, teaching report, frame counts), log.csv (units in the header, empty cells
+// where a value does not exist, frames named by the `frame` column), output folders that never
+// mix two runs, interrupted runs, and models reused only when taught from the same scene.
+#include "command.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <set>
+#include <vector>
+
+namespace siftservo::test {
+namespace {
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream s(line);
+  for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
+  const auto scenario = scratch_file("outputs_tea.yaml", kTeaScenario);
+  const auto out = output_dir("outputs");
+  auto [status, output] = siftservo("run " + scenario.string() + " --out=" + out.string() + " --every 1 --quiet");
+  ASSERT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "== target 1 of 1: tea")) << output;
+
+  const std::string text = read_text(out / "summary.json");
+  EXPECT_TRUE(contains(text, "{\n  \"schema\": \"siftservo-summary 2\",\n")) << text;  // indented
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_EQ(j.at("outcome"), "success");
+  EXPECT_EQ(j.at("scenario_file"), scenario.string());  // as given, not a bare file name
+  EXPECT_FALSE(j.at("tool").at("version").get<std::string>().empty());
+  EXPECT_FALSE(j.at("tool").at("git_revision").get<std::string>().empty());
+  EXPECT_DOUBLE_EQ(j.at("tolerances").at("translation_mm").get<double>(), 0.25);
+  const auto& t = j.at("targets").at(0);
+  EXPECT_EQ(t.at("name"), "tea");
+  EXPECT_TRUE(t.at("grasped").get<bool>());
+  EXPECT_GE(t.at("held_frames").get<int>(), 0);
+  EXPECT_GE(t.at("lost_frames").get<int>(), 0);
+  EXPECT_GT(t.at("teaching").at("after_verification").get<int>(), 8);
+  EXPECT_FALSE(t.at("teaching").at("loaded").get<bool>());
+  EXPECT_EQ(t.at("teaching").at("provenance").get<std::string>().size(), 16U);
+
+  std::ifstream log(out / "log.csv");
+  std::string header;
+  std::getline(log, header);
+  EXPECT_EQ(header,
+            "time_s,target,state,step,frame,detected,matched,used,e_x_px,e_y_px,e_z_px,e_alpha_px2,e_beta_px2,"
+            "e_gamma_deg,residual_mm,residual_deg,twist_x_mm,twist_y_mm,twist_z_mm,twist_alpha_deg,twist_beta_deg,"
+            "twist_gamma_deg,true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,true_task_beta_deg,"
+            "true_task_gamma_deg,status");
+  const auto names = split(header);
+  int servo_rows = 0, other_rows = 0;
+  std::set<std::string> frames;
+  for (std::string line; std::getline(log, line);) {
+    const auto cells = split(line);
+    ASSERT_EQ(cells.size(), names.size()) << line;
+    if (cells[2] == "SERVO") {
+      ++servo_rows;
+      EXPECT_EQ(cells[3], std::to_string(servo_rows - 1)) << line;
+      EXPECT_FALSE(cells[8].empty()) << line;
+      frames.insert(cells[4]);
+      // Every servo row has its frame, named by the frame column.
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06d.png", std::stoi(cells[4]));
+      EXPECT_TRUE(std::filesystem::exists(out / "frames" / name)) << name;
+      EXPECT_TRUE(std::filesystem::exists(out / "annotated" / name)) << name;
+    } else {
+      ++other_rows;
+      for (int k : {3, 5, 8, 13, 14, 16}) EXPECT_TRUE(cells[static_cast<std::size_t>(k)].empty()) << names[static_cast<std::size_t>(k)] << ": " << line;
+      EXPECT_FALSE(cells[22].empty()) << line;  // the ground truth exists in every row
+    }
+  }
+  EXPECT_EQ(servo_rows, t.at("servo_frames").get<int>());
+  EXPECT_GT(other_rows, 0);
+  EXPECT_EQ(static_cast<int>(frames.size()), servo_rows);
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(out / "frames")) ++files;
+  EXPECT_EQ(files, servo_rows);
+
+  // The same folder again: refused before any work, unless --force, which clears the old outputs.
+  std::tie(status, output) = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, "already holds the outputs of an earlier run (annotated, frames, log.csv, plots, summary.json)"))
+      << output;
+  std::tie(status, output) = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet --force");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "--force: removed the earlier outputs")) << output;
+  EXPECT_FALSE(std::filesystem::exists(out / "frames"));  // not asked for this time: gone
+  // The model taught by the first run, same scene: reused.
+  EXPECT_TRUE(contains(output, "teach tea: loaded")) << output;
+}
+
+TEST(Outputs, AnInterruptedRunWritesASummarySayingSo) {
+  // Tolerances of a nanometre never hold: the servo runs until the signal.
+  std::string text = kTeaScenario;
+  text += "  sequencer: {translation_tolerance_mm: 0.000001, rotation_tolerance_deg: 0.000001, lost_timeout: 600}\n";
+  text.replace(text.find("period: 0.25"), 12, "period: 0.25, max_steps: 100000");
+  const auto scenario = scratch_file("interrupted.yaml", text);
+  const auto out = output_dir("interrupted");
+  const auto progress = out.parent_path() / "interrupted.txt";
+  const std::string line = "( " + std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " + out.string() +
+                           " > " + progress.string() + " 2>&1 & pid=$!; for i in $(seq 600); do grep -q 'SERVO  step   5' " +
+                           progress.string() + " && break; sleep 0.1; done; kill -INT $pid; wait $pid; echo status=$? )";
+  const auto [status, output] = shell(line);
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "status=130")) << output << read_text(progress);
+  EXPECT_TRUE(contains(read_text(progress), "interrupted (stopped by SIGINT)")) << read_text(progress);
+  const auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(j.at("outcome"), "interrupted");
+  EXPECT_EQ(j.at("error"), "stopped by SIGINT");
+  EXPECT_FALSE(j.at("success").get<bool>());
+  EXPECT_GE(j.at("targets").at(0).at("servo_frames").get<int>(), 6);
+  EXPECT_FALSE(j.at("targets").at(0).at("done").get<bool>());
+  EXPECT_TRUE(std::filesystem::exists(out / "log.csv"));
+}
+
+TEST(Outputs, AModelOfAnotherSceneIsNeverReusedSilently) {
+  const auto a = scratch_file("provenance_a.yaml", kTeaScenario);
+  std::string moved = kTeaScenario;
+  moved.replace(moved.find("xyz: [0, 0, 0]"), 14, "xyz: [0.04, 0.02, 0]");
+  const auto b = scratch_file("provenance_b.yaml", moved);
+  const auto out = output_dir("provenance");
+  auto [status, output] = siftservo("teach " + a.string() + " --out " + out.string());
+  ASSERT_EQ(status, 0) << output;
+  EXPECT_TRUE(std::filesystem::exists(out / "models" / "tea.provenance"));
+  // The other scene: taught again, saying what changed.
+  std::tie(status, output) = siftservo("run " + b.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "teach tea: not reusing " + (out / "models" / "tea.model").string())) << output;
+  EXPECT_TRUE(contains(output, "changed: object tea pose, reference_pose")) << output;
+  auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_FALSE(j.at("targets").at(0).at("teaching").at("loaded").get<bool>());
+  EXPECT_TRUE(j.at("targets").at(0).at("teaching").at("retaught_because").is_string());
+  // A model without provenance (an older file): taught again with a message.
+  std::filesystem::remove(out / "models" / "tea.provenance");
+  std::tie(status, output) = siftservo("run " + b.string() + " --out " + out.string() + " --quiet --force");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "the model has no provenance")) << output;
+  // The same scene once more: reused.
+  std::tie(status, output) = siftservo("run " + b.string() + " --out " + out.string() + " --quiet --force");
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "teach tea: loaded")) << output;
+  j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_TRUE(j.at("targets").at(0).at("teaching").at("loaded").get<bool>());
+}
+
+}  // namespace
+}  // namespace siftservo::test
