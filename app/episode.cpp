@@ -84,7 +84,7 @@ class EpisodeRunner {
 
  private:
   Eigen::Isometry3d start_camera_pose(std::size_t i) const {
-    return taught_[i].geometry.X_WR * s_.targets[i].start.pose();
+    return taught_[i].geometry.X_WR * s_.targets[i].start.pose(s_.teach.z_ref);
   }
 
   /// Ground-truth task error of the camera to target i's reference pose, carried with the object.

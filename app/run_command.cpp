@@ -109,6 +109,20 @@ Scenario prepare(const Arguments& args) {
   } catch (const ScenarioError& e) {
     throw cli::UsageError(cli::kBadInput, e.what());
   }
+  // A target out of view at the start is an error unless the scenario says the start is blind.
+  for (const StartView& v : start_views(scenario)) {
+    char share[64];
+    std::snprintf(share, sizeof share, "%.0f %%", 100.0 * v.visible_share);
+    if (!v.in_view && !scenario.blind_start)
+      throw cli::UsageError(cli::kBadInput, scenario.file.string() + ": target " + v.target +
+                                                " is outside the start view: " + v.where +
+                                                " (set 'episode.blind_start: true' if the start is meant to be blind)");
+    if (!v.in_view)
+      std::cout << "target " << v.target << " starts out of view (" << v.where << "; blind_start)\n";
+    else if (v.visible_share < 1.0)
+      std::cout << "target " << v.target << " is partly outside the start view (" << share
+                << " of its vertices in the image)\n";
+  }
   const auto removed = prepare_output_folder(args.out, args.force);
   if (!removed.empty()) {
     std::cout << "--force: removed the earlier outputs in " << args.out << ":";

@@ -33,8 +33,25 @@ class Reader : public sim::YamlReader {
 
   void raise(const std::string& message) const override { throw ScenarioError(message); }
 
-  /// {xyz_mm: [dx, dy, dz], rpy_deg: [dalpha, dbeta, dgamma]} in the task frame.
+  /// {tilt_deg, azimuth_deg, roll_deg, distance}: an orbit about the target's face centre.
+  TaskDisplacement orbit(const YAML::Node& node, const std::string& key) const {
+    only_keys(node, key, {"tilt_deg", "azimuth_deg", "roll_deg", "distance"});
+    TaskDisplacement d;
+    d.about_object = true;
+    d.tilt = number_in(node, key, "tilt_deg", 0.0, 0.0, 89.0) * kDegree;
+    d.azimuth = number_in(node, key, "azimuth_deg", 0.0, -360.0, 360.0) * kDegree;
+    d.roll = number_in(node, key, "roll_deg", 0.0, -180.0, 180.0) * kDegree;
+    d.distance = number_in(node, key, "distance", 1.0, 0.2, 10.0);
+    return d;
+  }
+
+  /// {xyz_mm: [dx, dy, dz], rpy_deg: [dalpha, dbeta, dgamma]} in the task frame (about the
+  /// camera centre), or {orbit: {...}} about the target.
   TaskDisplacement displacement(const YAML::Node& node, const std::string& key) const {
+    if (node.IsMap() && node["orbit"]) {
+      only_keys(node, key, {"orbit"});
+      return orbit(node["orbit"], key + ".orbit");
+    }
     only_keys(node, key, {"xyz_mm", "rpy_deg"});
     TaskDisplacement d;
     if (node["xyz_mm"]) {
@@ -175,19 +192,21 @@ void read_gripper(const Reader& r, const YAML::Node& g, grasp::GripperDescriptio
 }
 
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
-  r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "controller", "control", "sift", "matcher",
-                             "teach", "sequencer", "gripper"});
+  r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift",
+                             "matcher", "teach", "sequencer", "gripper"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
+  s.blind_start = r.boolean(e, "episode", "blind_start", false);
 
   // Default start displacement for every target (the first may start from a camera pose).
   TaskDisplacement default_start;
   default_start.x = 0.02, default_start.y = -0.015, default_start.z = 0.03;
   default_start.alpha = 5.0 * kDegree, default_start.gamma = 10.0 * kDegree;
   if (const YAML::Node st = e["start"]) {
-    r.only_keys(st, "episode.start", {"displacement", "camera_pose"});
-    if (st["displacement"] && st["camera_pose"])
-      r.fail(st, "episode.start", "give either displacement or camera_pose, not both");
+    r.only_keys(st, "episode.start", {"displacement", "orbit", "camera_pose"});
+    if ((st["displacement"] ? 1 : 0) + (st["orbit"] ? 1 : 0) + (st["camera_pose"] ? 1 : 0) > 1)
+      r.fail(st, "episode.start", "give one of displacement, orbit or camera_pose");
     if (st["displacement"]) default_start = r.displacement(st["displacement"], "episode.start.displacement");
+    if (st["orbit"]) default_start = r.orbit(st["orbit"], "episode.start.orbit");
     if (st["camera_pose"]) s.start_camera_pose = r.pose(st["camera_pose"], "episode.start.camera_pose");
   }
 
@@ -275,7 +294,18 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
 
 }  // namespace
 
-Eigen::Isometry3d TaskDisplacement::pose() const { return synth::pose_from_task(x, y, z, alpha, beta, gamma); }
+Eigen::Isometry3d TaskDisplacement::pose(double z_ref) const {
+  if (!about_object) return synth::pose_from_task(x, y, z, alpha, beta, gamma);
+  // Tilting about the in-plane axis k turns the reference camera's offset from the face centre,
+  // (0, 0, -z_ref), towards +x for azimuth 0.
+  const Eigen::Vector3d k(std::sin(azimuth), -std::cos(azimuth), 0.0);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt, k).toRotationMatrix();
+  const Eigen::Vector3d centre(0.0, 0.0, z_ref);
+  Eigen::Isometry3d X_RC = Eigen::Isometry3d::Identity();
+  X_RC.linear() = R * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X_RC.translation() = centre + R * Eigen::Vector3d(0.0, 0.0, -distance * z_ref);
+  return X_RC;
+}
 
 Scenario load_scenario(const std::filesystem::path& file) {
   return parse_scenario(Reader(file).read_file("scenario"), file);

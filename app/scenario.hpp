@@ -32,12 +32,20 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Task-space displacement of the camera from a taught reference pose (synth::pose_from_task
-/// convention: z away from the object), in metres and radians.
+/// Where the servo starts, relative to a taught reference pose R. Either a task-space
+/// displacement of the camera (synth::pose_from_task convention: z away from the object; the
+/// rotation is about the camera centre), in metres and radians, or, with `about_object`, an
+/// orbit about the target: the camera on a sphere about the face centre (the point z_ref ahead
+/// of the reference camera), `tilt` off the reference optical axis towards `azimuth` (0 = the
+/// reference image's +x, 90 deg = +y), at `distance` times z_ref from the face centre, looking at
+/// it, rolled by `roll` about its optical axis (as the evaluation's hemisphere starts).
 struct TaskDisplacement {
   double x = 0.0, y = 0.0, z = 0.0;
   double alpha = 0.0, beta = 0.0, gamma = 0.0;
-  [[nodiscard]] Eigen::Isometry3d pose() const;  ///< X_RC
+  bool about_object = false;
+  double tilt = 0.0, azimuth = 0.0, roll = 0.0, distance = 1.0;
+  /// X_RC for a reference depth z_ref [m] (used by the orbit only).
+  [[nodiscard]] Eigen::Isometry3d pose(double z_ref) const;
 };
 
 /// One object to grasp, in order.
@@ -104,6 +112,9 @@ struct Scenario {
   std::vector<std::string> distractors;  ///< objects that must not be lifted
   /// Camera pose X_WC at the start (first target); empty: the first target's displacement.
   std::optional<Eigen::Isometry3d> start_camera_pose;
+  /// episode.blind_start: the start is meant to have targets out of view (the staged
+  /// controller's search); otherwise a start from which a target is not in view is an error.
+  bool blind_start = false;
   servo::ControllerOptions controller{};
   servo::SiftOptions sift{};
   servo::MatcherOptions matcher{};

@@ -103,6 +103,53 @@ std::pair<std::string, std::string> model_hashes(const sim::Model* model) {
 
 }  // namespace
 
+std::vector<StartView> start_views(const Scenario& scenario) {
+  const auto world = make_teach_world(scenario);
+  const sim::PinholeCamera& camera = scenario.scene.camera;
+  std::vector<StartView> out;
+  for (std::size_t i = 0; i < scenario.targets.size(); ++i) {
+    const TargetSpec& spec = scenario.targets[i];
+    const TargetGeometry g = target_geometry(scenario, *world, spec);
+    const Eigen::Isometry3d X_WC = i == 0 && scenario.start_camera_pose ? *scenario.start_camera_pose
+                                                                        : g.X_WR * spec.start.pose(scenario.teach.z_ref);
+    const Eigen::Isometry3d X_CW = X_WC.inverse();
+    StartView v;
+    v.target = spec.name;
+    const auto positions = object_description(scenario, spec.name).model->all_positions();
+    int inside = 0;
+    for (const Eigen::Vector3d& p_O : positions) {
+      const auto px = camera.project(X_CW * (g.X_WO * p_O));
+      if (px && px->x() >= -0.5 && px->x() <= camera.width - 0.5 && px->y() >= -0.5 && px->y() <= camera.height - 0.5)
+        ++inside;
+    }
+    v.visible_share = positions.empty() ? 0.0 : static_cast<double>(inside) / static_cast<double>(positions.size());
+    // The centre of the top face: below the pre-grasp camera by z_ref.
+    const Eigen::Vector3d centre_W = g.X_WR.translation() - Eigen::Vector3d(0.0, 0.0, scenario.teach.z_ref);
+    const Eigen::Vector3d centre_C = X_CW * centre_W;
+    const auto px = camera.project(centre_C);
+    if (!px) {
+      v.in_view = false;
+      v.where = "behind the camera";
+    } else {
+      std::vector<std::string> parts;
+      auto off = [&](double d, const char* side) {
+        parts.push_back(std::to_string(static_cast<long long>(std::lround(d))) + " px " + side);
+      };
+      if (px->x() > camera.width - 0.5) off(px->x() - (camera.width - 0.5), "right of");
+      if (px->x() < -0.5) off(-0.5 - px->x(), "left of");
+      if (px->y() > camera.height - 0.5) off(px->y() - (camera.height - 0.5), "below");
+      if (px->y() < -0.5) off(-0.5 - px->y(), "above");
+      if (!parts.empty()) {
+        v.in_view = false;
+        for (std::size_t k = 0; k < parts.size(); ++k) v.where += (k == 0 ? "" : " and ") + parts[k];
+        v.where += " the image";
+      }
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
 std::string provenance_text(const Scenario& scenario, const sim::World& world, const TargetSpec& target,
                             const TargetGeometry& geometry) {
   std::ostringstream os;

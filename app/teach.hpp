@@ -69,6 +69,18 @@ struct TaughtTarget {
                                   const Eigen::Isometry3d& X_WC, std::uint64_t frame_index,
                                   const std::vector<sim::DrawItem>& extra = {});
 
+/// Whether a target can be seen from where its servo starts.
+struct StartView {
+  std::string target;
+  bool in_view = true;         ///< the centre of the object's top face projects into the image
+  double visible_share = 1.0;  ///< share of the object's vertices that project into the image
+  std::string where;           ///< when not in view: "430 px right of the image", "behind the camera"
+};
+
+/// The start view of every target: the first from the scenario's start camera pose (or its
+/// displacement), the others from their displacements, in the world the targets are taught in.
+[[nodiscard]] std::vector<StartView> start_views(const Scenario& scenario);
+
 /// What a target's model is taught from, one "key value" record a line (docs/reference-model-format.md,
 /// "Provenance"): the tool version and model format, every object's mesh (vertices at the
 /// scenario's scale, uvs, indices), its texture and material contents and its settled pose, the

@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   const app::TaughtTarget& target = taught.front();
 
   auto world = sim::make_world(scenario.scene);
-  const Eigen::Isometry3d X_WC0 = target.geometry.X_WR * scenario.targets.front().start.pose();
+  const Eigen::Isometry3d X_WC0 = target.geometry.X_WR * scenario.targets.front().start.pose(scenario.teach.z_ref);
   grasp::Gripper gripper(*world, scenario.gripper, X_WC0 * scenario.gripper.X_PC.inverse());
   gripper.step(scenario.scene.settle_time);
   const servo::Intrinsics intrinsics = grasp::servo_intrinsics(scenario.scene.camera);

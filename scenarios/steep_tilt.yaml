@@ -13,6 +13,7 @@ ambient: 0.35
 noise: {sigma: 1.0}
 episode:
   targets: [tea]
+  blind_start: true   # the box is below the first frame: the staged controller searches for it
   start:
     displacement: {xyz_mm: [-20, 30, 60], rpy_deg: [58, 0, 25]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}

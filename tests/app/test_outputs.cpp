@@ -149,5 +149,46 @@ TEST(Outputs, AModelOfAnotherSceneIsNeverReusedSilently) {
   EXPECT_TRUE(j.at("targets").at(0).at("teaching").at("loaded").get<bool>());
 }
 
+TEST(StartView, ATargetOutOfViewIsReportedWhenTheScenarioIsLoaded) {
+  std::string text = kTeaScenario;
+  text.replace(text.find("{xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 46, "{xyz_mm: [250, 0, 0], rpy_deg: [0, 0, 0]}");
+  text.replace(text.find("period: 0.25"), 12, "period: 0.25, max_steps: 2");
+  const auto scenario = scratch_file("out_of_view.yaml", text);
+  const auto out = output_dir("out_of_view");
+  auto [status, output] = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, scenario.string() + ": target tea is outside the start view: 417 px left of the image "
+                               "(set 'episode.blind_start: true' if the start is meant to be blind)"))
+      << output;
+  EXPECT_FALSE(std::filesystem::exists(out));  // before any work
+  // Meant to be blind: a note, and the run goes on (two steps, not converged: status 1).
+  text.replace(text.find("  targets: [tea]\n"), 16, "  targets: [tea]\n  blind_start: true\n");
+  const auto blind = scratch_file("blind.yaml", text);
+  std::tie(status, output) = siftservo("run " + blind.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(status, 1) << output;
+  EXPECT_TRUE(contains(output, "target tea starts out of view (417 px left of the image; blind_start)")) << output;
+}
+
+TEST(StartView, AnOrbitAboutTheObjectKeepsItInView) {
+  // 40 deg off the face normal, about the face centre: the object stays in view (the same
+  // rotation about the camera centre puts it out of view, see steep_tilt.yaml).
+  std::string text = kTeaScenario;
+  text.replace(text.find("displacement: {xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 60,
+               "orbit: {tilt_deg: 40, azimuth_deg: 90, roll_deg: 20, distance: 1.2}");
+  text.replace(text.find("period: 0.25"), 12, "period: 0.25, max_steps: 1");
+  const auto scenario = scratch_file("orbit.yaml", text);
+  const auto out = output_dir("orbit");
+  const auto [status, output] = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(status, 1) << output;  // one step: not converged, but started in view
+  EXPECT_FALSE(contains(output, "is outside the start view")) << output;
+  std::ifstream log(out / "log.csv");
+  std::string header, first;
+  std::getline(log, header);
+  std::getline(log, first);
+  const auto cells = split(first);
+  ASSERT_GT(cells.size(), 27U) << first;
+  EXPECT_GT(std::stoi(cells[6]), 20) << first;  // matched in the first frame
+}
+
 }  // namespace
 }  // namespace siftservo::test

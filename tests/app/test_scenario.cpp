@@ -84,6 +84,25 @@ TEST(Scenario, ReadsTheEpisodeSection) {
   EXPECT_EQ(s.scene.world.objects.size(), 1U);
 }
 
+TEST(Scenario, AnOrbitStartCirclesTheFaceCentre) {
+  const auto file = scratch("orbit_start.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
+                                                         "orbit: {tilt_deg: 30, azimuth_deg: 0, roll_deg: 10, distance: 1.5}"));
+  const Scenario s = load_scenario(file);
+  const TaskDisplacement& d = s.targets[0].start;
+  ASSERT_TRUE(d.about_object);
+  const double z_ref = 0.13;
+  const Eigen::Isometry3d X_RC = d.pose(z_ref);
+  const Eigen::Vector3d centre(0.0, 0.0, z_ref);
+  // Looking at the face centre from 1.5 z_ref, 30 deg off the reference axis, towards +x.
+  EXPECT_NEAR((X_RC * Eigen::Vector3d(0.0, 0.0, 1.5 * z_ref) - centre).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((X_RC.translation() - centre).norm(), 1.5 * z_ref, 1e-12);
+  EXPECT_NEAR(std::acos(X_RC.linear().col(2).dot(Eigen::Vector3d::UnitZ())), 30.0 * 3.14159265358979323846 / 180.0, 1e-12);
+  EXPECT_GT(X_RC.translation().x(), 0.0);
+  expect_rejected("orbit_bad.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
+                                             "orbit: {tilt_deg: 95}"),
+                  "episode.start.orbit.tilt_deg: must be in [0, 89]");
+}
+
 TEST(Scenario, SyntaxErrorNamesFileAndLine) {
   expect_rejected("syntax.yaml", replaced(kGood, "targets: [tea]", "targets: [tea"), "syntax error");
 }
