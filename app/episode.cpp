@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <numbers>
@@ -140,6 +141,10 @@ class EpisodeRunner {
       info.target = row.target;
       info.state = state;
       info.caption = row.target + " " + state;
+      char line[160];
+      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(), state.c_str(), row.time,
+                    frame_index_);
+      info.caption_lines = {line, row.status};
       const cv::Mat frame = render(frame_index_++);
       options_.frame_sink(frame, info);
     }
@@ -339,6 +344,18 @@ class EpisodeRunner {
     os << row.target << " step " << row.step << "  matched " << row.matched << " used " << row.used << "  |dx| "
        << row.task.max_translation_mm() << " mm";
     info.caption = os.str();
+    const std::string phase = row.status.rfind("ok: ", 0) == 0 ? " (" + row.status.substr(4) + ")" : "";
+    char line1[200], line2[200];
+    std::snprintf(line1, sizeof line1, "%s  SERVO step %d%s  t = %.2f s  frame %lld", row.target.c_str(), row.step,
+                  phase.c_str(), row.time, frame_index_);
+    if (std::isfinite(row.residual_translation))
+      std::snprintf(line2, sizeof line2, "residual %.2f mm %.2f deg  matched %d  used %d  (%d detected)",
+                    1e3 * row.residual_translation, row.residual_rotation * 180.0 / std::numbers::pi, row.matched,
+                    row.used, row.detected);
+    else
+      std::snprintf(line2, sizeof line2, "residual -  matched %d  used %d  (%d detected)  %s", row.matched, row.used,
+                    row.detected, row.status.c_str());
+    info.caption_lines = {line1, line2};
     options_.frame_sink(frame, info);
   }
 

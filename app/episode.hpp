@@ -69,6 +69,9 @@ struct FrameInfo {
   /// Matched features: current position and reference position, image pixels.
   std::vector<std::pair<cv::Point2d, cv::Point2d>> matches;
   std::string caption;
+  /// Caption lines under the annotated frame (time, stage, residual, counts); `caption` is used
+  /// when empty.
+  std::vector<std::string> caption_lines;
 };
 
 struct EpisodeOptions {

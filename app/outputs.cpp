@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -216,33 +217,82 @@ std::vector<std::string> prepare_output_folder(const std::filesystem::path& dir,
   return removed;
 }
 
+namespace {
+
+/// The staged controller's phase from a log row's status ("ok: coarse (reference view 2)" ->
+/// "coarse"); empty for the other controllers and for holds.
+std::string phase_of(const std::string& status) {
+  if (status.rfind("ok: ", 0) != 0) return {};
+  const std::string rest = status.substr(4);
+  return rest.substr(0, rest.find(' '));
+}
+
+}  // namespace
+
 std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result,
                                                const Scenario& scenario) {
-  (void)scenario;
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::filesystem::path> written;
   std::filesystem::create_directories(dir / "plots");
   for (const TargetOutcome& t : result.targets) {
     std::vector<std::array<double, 6>> image, task;
+    std::vector<plot::Mark> stages;
+    plot::Series residual_mm{"residual [mm] (controller's estimate)", {}, {}, false};
+    plot::Series residual_deg{"residual [deg] (controller's estimate)", {}, {}, false};
+    plot::Series true_mm{"true error [mm] (simulator, largest axis)", {}, {}, false};
+    plot::Series true_deg{"true error [deg] (simulator, largest axis)", {}, {}, false};
+    std::string last_phase;
     for (const StepRecord& r : result.log) {
-      if (r.target != t.name || r.state != "SERVO") continue;  // NOLINT
-      image.push_back({r.feature_error[0], r.feature_error[1], r.feature_error[2], r.feature_error[3],
-                       r.feature_error[4], r.feature_error[5]});
+      if (r.target != t.name || r.state != "SERVO") continue;
+      const double x = r.step;
+      // Frames in which the features were lost (the gripper held still) are gaps in every curve.
+      const bool lost = r.status.rfind("hold", 0) == 0 || r.used == 0;
+      if (lost) {
+        image.push_back({kNaN, kNaN, kNaN, kNaN, kNaN, kNaN});
+      } else {
+        image.push_back({r.feature_error[0], r.feature_error[1], r.feature_error[2], r.feature_error[3],
+                         r.feature_error[4], r.feature_error[5]});
+      }
       task.push_back({r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg});
+      for (plot::Series* s : {&residual_mm, &residual_deg, &true_mm, &true_deg}) s->x.push_back(x);
+      residual_mm.y.push_back(lost ? kNaN : r.residual_translation * 1e3);
+      residual_deg.y.push_back(lost ? kNaN : r.residual_rotation * kDeg);
+      true_mm.y.push_back(r.task.max_translation_mm());
+      true_deg.y.push_back(r.task.max_rotation_deg());
+      const std::string phase = phase_of(r.status);
+      if (!phase.empty() && phase != last_phase) {
+        stages.push_back({x, phase});
+        last_phase = phase;
+      }
     }
     if (image.empty()) continue;
     const auto fa = dir / "plots" / (t.name + "_image_error.png");
     const auto fb = dir / "plots" / (t.name + "_task_error.png");
+    const auto fc = dir / "plots" / (t.name + "_residual.png");
     // f_z is the mean pair distance for the exact Jacobian (and the staged controller's fine phase).
     const bool pair_distance = result.controller == servo::controller_name(servo::ControllerKind::kJacobian) ||
                                result.controller == servo::controller_name(servo::ControllerKind::kStaged);
+    const auto& so = scenario.sequencer.options;
+    plot::PlotOptions residual_options{"Residual and true error (log scale), " + t.name + " (" + result.controller + ")",
+                                       "servo step", "mm, deg", 800, 420, true};
+    char tolerance_mm[64], tolerance_deg[64];
+    std::snprintf(tolerance_mm, sizeof tolerance_mm, "tolerance %.3g mm", so.translation_tolerance * 1e3);
+    std::snprintf(tolerance_deg, sizeof tolerance_deg, "tolerance %.3g deg", so.rotation_tolerance * kDeg);
+    residual_options.y_marks = {{so.translation_tolerance * 1e3, tolerance_mm}, {so.rotation_tolerance * kDeg, tolerance_deg}};
+    residual_options.x_marks = stages;
     try {
-      plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa);
-      plot::plot_task_error(task, "Task-space error, " + t.name + " (" + result.controller + ")", fb);
+      plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa,
+                             stages);
+      plot::plot_task_error(task, "True task-space error (simulator), " + t.name + " (" + result.controller + ")", fb,
+                            stages);
+      plot::plot({residual_mm, residual_deg, true_mm, true_deg}, residual_options, fc);
     } catch (const std::runtime_error& e) {
       throw OutputError(e.what());
     }
     written.push_back(fa);
     written.push_back(fb);
+    written.push_back(fc);
   }
   return written;
 }
@@ -266,17 +316,30 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
   const long long k = info.index;
   const bool dump = plain_ && annotated_;
   if (!dump && !video_) return;
+  // Small frames are drawn at twice their size (nearest neighbour) so that the marks and the
+  // caption under the frame stay legible.
+  const double zoom = frame.cols < 640 ? 2.0 : 1.0;
+  cv::Mat big;
+  cv::resize(frame, big, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+  auto scaled = [zoom](const cv::Point2d& p) { return cv::Point2d((p.x + 0.5) * zoom - 0.5, (p.y + 0.5) * zoom - 0.5); };
   std::vector<sim::Annotation> marks;
   for (const auto& [current, reference] : info.matches) {
     sim::Annotation a;
-    a.point = current;
-    a.line_to = reference;
+    a.point = scaled(current);
+    a.line_to = scaled(reference);
     a.colour = cv::Scalar(0, 255, 0);
-    a.radius = 2.5;
+    a.radius = 2.5 * zoom;
     marks.push_back(a);
   }
-  const cv::Mat annotated = sim::annotate(frame, marks, info.caption.empty() ? info.target + " " + info.state
-                                                                              : info.caption);
+  cv::Mat annotated = sim::annotate(big, marks);
+  const std::vector<std::string> lines =
+      info.caption_lines.empty() ? std::vector<std::string>{info.caption.empty() ? info.target + " " + info.state : info.caption}
+                                 : info.caption_lines;
+  cv::Mat banner(8 + 20 * static_cast<int>(lines.size()), annotated.cols, annotated.type(), cv::Scalar(32, 32, 32));
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    cv::putText(banner, lines[i], {6, 20 + 20 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::vconcat(annotated, banner, annotated);
   if (dump) {
     plain_->offer(frame, k);
     annotated_->offer(annotated, k);

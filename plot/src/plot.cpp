@@ -96,11 +96,50 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
       prev = p;
       have_prev = true;
     }
-    // Legend entry.
-    const int ly = area.y + 14 + 16 * static_cast<int>(k);
-    cv::line(img, {area.x + area.width - 150, ly - 4}, {area.x + area.width - 130, ly - 4}, c, 3);
-    cv::putText(img, s.label, {area.x + area.width - 125, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1,
-                cv::LINE_AA);
+  }
+  // Marks: tolerances (dashed, horizontal) and stage changes (dotted, vertical).
+  auto dashed = [&](cv::Point a, cv::Point b, int on, int off, const cv::Scalar& c) {
+    const double length = std::hypot(b.x - a.x, b.y - a.y);
+    for (double t = 0.0; t < length; t += on + off) {
+      const double t1 = std::min(length, t + on);
+      cv::line(img, {static_cast<int>(a.x + (b.x - a.x) * t / length), static_cast<int>(a.y + (b.y - a.y) * t / length)},
+               {static_cast<int>(a.x + (b.x - a.x) * t1 / length), static_cast<int>(a.y + (b.y - a.y) * t1 / length)}, c, 1,
+               cv::LINE_AA);
+    }
+  };
+  for (const Mark& m : o.y_marks) {
+    if (!std::isfinite(m.value) || (o.log_y && m.value <= 0.0)) continue;
+    const double t = ty(m.value);
+    if (t < y0 || t > y1) continue;
+    const int Y = static_cast<int>(std::lround(py(m.value)));
+    dashed({area.x, Y}, {area.x + area.width, Y}, 8, 5, {60, 60, 200});
+    cv::putText(img, m.label, {area.x + 4, Y - 4}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {60, 60, 200}, 1, cv::LINE_AA);
+  }
+  int mark_row = 0;
+  for (const Mark& m : o.x_marks) {
+    if (!std::isfinite(m.value) || m.value < x0 || m.value > x1) continue;
+    const int X = static_cast<int>(std::lround(px(m.value)));
+    dashed({X, area.y}, {X, area.y + area.height}, 3, 4, {90, 90, 90});
+    cv::putText(img, m.label, {X + 3, area.y + area.height - 6 - 13 * (mark_row++ % 3)}, cv::FONT_HERSHEY_SIMPLEX, 0.36,
+                {90, 90, 90}, 1, cv::LINE_AA);
+  }
+  // Legend: sized to the longest label, on a white box in the top right corner.
+  int label_width = 0;
+  for (const Series& s : series) {
+    int baseline = 0;
+    label_width = std::max(label_width, cv::getTextSize(s.label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &baseline).width);
+  }
+  if (!series.empty()) {
+    const int box_w = label_width + 40, box_h = 16 * static_cast<int>(series.size()) + 8;
+    const cv::Rect box(area.x + area.width - box_w - 6, area.y + 6, box_w, box_h);
+    cv::rectangle(img, box, {255, 255, 255}, cv::FILLED);
+    cv::rectangle(img, box, {200, 200, 200}, 1);
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      const cv::Scalar c = kColours[k % (sizeof kColours / sizeof kColours[0])];
+      const int ly = box.y + 16 + 16 * static_cast<int>(k);
+      cv::line(img, {box.x + 6, ly - 4}, {box.x + 26, ly - 4}, c, 3);
+      cv::putText(img, series[k].label, {box.x + 32, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1, cv::LINE_AA);
+    }
   }
   cv::putText(img, o.title, {left, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
   cv::putText(img, o.x_label, {area.x + area.width / 2 - 40, o.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
@@ -131,7 +170,7 @@ namespace {
 
 cv::Mat plot_six(const std::vector<std::array<double, 6>>& rows, const std::array<const char*, 6>& labels,
                  const std::array<double, 6>& scale, const std::string& title, const std::string& y_label,
-                 const std::filesystem::path& file) {
+                 const std::filesystem::path& file, const std::vector<Mark>& x_marks) {
   std::vector<Series> series(6);
   for (std::size_t k = 0; k < 6; ++k) {
     series[k].label = labels[k];
@@ -140,24 +179,26 @@ cv::Mat plot_six(const std::vector<std::array<double, 6>>& rows, const std::arra
       series[k].y.push_back(rows[i][k] * scale[k]);
     }
   }
-  return plot(series, {title, "iteration", y_label, 800, 420, false}, file);
+  PlotOptions options{title, "iteration", y_label, 800, 420, false};
+  options.x_marks = x_marks;
+  return plot(series, options, file);
 }
 
 }  // namespace
 
 cv::Mat plot_image_error(const std::vector<std::array<double, 6>>& feature_errors, bool z_is_pair_distance,
-                         const std::string& title, const std::filesystem::path& file) {
+                         const std::string& title, const std::filesystem::path& file, const std::vector<Mark>& x_marks) {
   return plot_six(feature_errors,
                   {"e_x [px]", "e_y [px]", z_is_pair_distance ? "e_z (f_z_d) [px]" : "10 e_z (f_z_sigma) [px]",
                    "e_alpha/10 [px^2]", "e_beta/10 [px^2]", "e_gamma [deg]"},
                   {1.0, 1.0, z_is_pair_distance ? 1.0 : 10.0, 0.1, 0.1, 180.0 / 3.14159265358979323846}, title,
-                  "feature error", file);
+                  "feature error", file, x_marks);
 }
 
 cv::Mat plot_task_error(const std::vector<std::array<double, 6>>& task_errors, const std::string& title,
-                        const std::filesystem::path& file) {
+                        const std::filesystem::path& file, const std::vector<Mark>& x_marks) {
   return plot_six(task_errors, {"x [mm]", "y [mm]", "z [mm]", "alpha [deg]", "beta [deg]", "gamma [deg]"},
-                  {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, title, "error [mm, deg]", file);
+                  {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, title, "error [mm, deg]", file, x_marks);
 }
 
 }  // namespace siftservo::plot

@@ -20,7 +20,7 @@ add_dependencies(app_cli_tests siftservo)
 # Real runs of the command and their outputs (summary.json, log.csv, frames, folders, models).
 siftservo_add_test(NAME app_output_tests
   SOURCES test_outputs.cpp
-  LIBS nlohmann_json::nlohmann_json LABELS "e2e;render;cli")
+  LIBS nlohmann_json::nlohmann_json opencv_imgcodecs LABELS "e2e;render;cli")
 target_compile_definitions(app_output_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_output_tests siftservo)
 

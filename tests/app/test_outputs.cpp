@@ -5,6 +5,7 @@
 #include "command.hpp"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <csignal>
 #include <set>
@@ -81,6 +82,13 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
   int files = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(out / "frames")) ++files;
   EXPECT_EQ(files, servo_rows);
+  // Plots: image and true task error, and the log-scale residual with the tolerances.
+  for (const char* plot : {"tea_image_error.png", "tea_task_error.png", "tea_residual.png"})
+    EXPECT_TRUE(std::filesystem::exists(out / "plots" / plot)) << plot;
+  // Annotated frames: twice the 320x240 frame, and a two-line caption under it.
+  const cv::Mat annotated = cv::imread((out / "annotated" / "frame_000000.png").string());
+  EXPECT_EQ(annotated.cols, 640);
+  EXPECT_EQ(annotated.rows, 480 + 48);
 
   // The same folder again: refused before any work, unless --force, which clears the old outputs.
   std::tie(status, output) = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");

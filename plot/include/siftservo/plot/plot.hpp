@@ -18,6 +18,13 @@ struct Series {
   bool points = false;  ///< markers instead of a line
 };
 
+/// A labelled line across the plot: horizontal at a y value (a tolerance) or vertical at an x
+/// value (a stage change).
+struct Mark {
+  double value = 0.0;
+  std::string label;
+};
+
 struct PlotOptions {
   std::string title;
   std::string x_label;
@@ -25,7 +32,11 @@ struct PlotOptions {
   int width = 720;
   int height = 420;
   bool log_y = false;  ///< logarithmic y axis (non-positive values skipped)
+  std::vector<Mark> y_marks{};  ///< dashed horizontal lines (e.g. tolerances), labelled at the left
+  std::vector<Mark> x_marks{};  ///< dotted vertical lines (e.g. stage changes), labelled at the top
 };
+// Non-finite values in a series are gaps: the line stops and starts again after them. The legend
+// is sized to its longest label and drawn on a white box.
 
 /// Draws the series and writes a PNG (none when `file` is empty); returns the image.
 cv::Mat plot(const std::vector<Series>& series, const PlotOptions& options, const std::filesystem::path& file);
@@ -37,11 +48,12 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& options, cons
 /// controller), e_alpha/10 and e_beta/10 in px^2 and e_gamma in deg, so that every curve is
 /// legible on one axis.
 cv::Mat plot_image_error(const std::vector<std::array<double, 6>>& feature_errors, bool z_is_pair_distance,
-                         const std::string& title, const std::filesystem::path& file);
+                         const std::string& title, const std::filesystem::path& file,
+                         const std::vector<Mark>& x_marks = {});
 
 /// The paper's Figs. 8 and 10: the task-space error per iteration (x, y, z [mm], alpha, beta,
 /// gamma [deg]).
 cv::Mat plot_task_error(const std::vector<std::array<double, 6>>& task_errors, const std::string& title,
-                        const std::filesystem::path& file);
+                        const std::filesystem::path& file, const std::vector<Mark>& x_marks = {});
 
 }  // namespace siftservo::plot
