@@ -48,6 +48,10 @@ class Reader : public YamlReader {
       else if (up != "z") fail(map["up_axis"], join(key, "up_axis"), "expected y or z, got '" + up + "'");
     }
     options.recentre = boolean(map, key, "recentre", false);
+    // A texture that is missing or cannot be read is an error unless the scene names the colour
+    // to draw instead.
+    const bool fallback = static_cast<bool>(map["texture_fallback"]);
+    if (fallback) options.fallback_colour = colour(map["texture_fallback"], join(key, "texture_fallback")).cast<float>();
     std::filesystem::path path;
     YAML::Node where;
     if (map["asset"]) {
@@ -61,11 +65,18 @@ class Reader : public YamlReader {
     } else {
       return nullptr;
     }
+    std::shared_ptr<const Model> model;
     try {
-      return load_model(path, options);
+      model = load_model(path, options);
     } catch (const ModelError& e) {
       fail(where, key, e.what());
     }
+    if (!fallback)
+      for (const Material& m : model->materials)
+        if (m.texture.empty() && !m.texture_source.empty())
+          fail(where, key, path.string() + ": material '" + m.name + "': texture " + m.texture_source +
+                               " is missing or unreadable (add texture_fallback: [r, g, b] to draw that colour instead)");
+    return model;
   }
 
   CollisionShape shape(const YAML::Node& map, const std::string& key, CollisionShape::Kind fallback) const {
@@ -132,7 +143,8 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
 
   // table
   if (const YAML::Node t = root["table"]) {
-    r.only_keys(t, "table", {"size", "top_height", "centre", "friction", "asset", "mesh", "scale", "up_axis", "recentre"});
+    r.only_keys(t, "table", {"size", "top_height", "centre", "friction", "asset", "mesh", "scale", "up_axis", "recentre",
+                             "texture_fallback"});
     if (t["size"]) {
       s.world.table.size = r.vector(t["size"], "table.size", 3);
       if (s.world.table.size.minCoeff() <= 0.0) r.fail(t["size"], "table.size", "sizes must be > 0");
@@ -149,8 +161,8 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const YAML::Node o = objects[i];
       const std::string key = "objects[" + std::to_string(i) + "]";
-      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "shape", "shape_size", "mass",
-                           "friction", "restitution", "pose", "on_table"});
+      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape",
+                           "shape_size", "mass", "friction", "restitution", "pose", "on_table"});
       ObjectDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.name(o["name"], key + ".name");
@@ -175,8 +187,8 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
     for (std::size_t i = 0; i < occluders.size(); ++i) {
       const YAML::Node o = occluders[i];
       const std::string key = "occluders[" + std::to_string(i) + "]";
-      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "box", "colour", "colliding",
-                           "shape", "shape_size", "keyframes", "trigger"});
+      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "box", "colour",
+                           "colliding", "shape", "shape_size", "keyframes", "trigger"});
       OccluderDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.name(o["name"], key + ".name");

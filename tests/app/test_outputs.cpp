@@ -157,6 +157,30 @@ TEST(Outputs, AModelOfAnotherSceneIsNeverReusedSilently) {
   EXPECT_TRUE(j.at("targets").at(0).at("teaching").at("loaded").get<bool>());
 }
 
+TEST(Textures, AMissingTextureIsAnErrorUnlessTheSceneNamesAFallbackColour) {
+  const auto dir = output_dir("texture");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "plate.obj") << "mtllib plate.mtl\nv -0.05 -0.05 0\nv 0.05 -0.05 0\nv 0.05 0.05 0\nv -0.05 0.05 0\n"
+                                      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl painted\n"
+                                      "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+  std::ofstream(dir / "plate.mtl") << "newmtl painted\nKd 1 1 1\nmap_Kd gone.png\n";
+  const std::string scene = "table: {top_height: 0.75}\nobjects:\n  - {name: plate, mesh: plate.obj, on_table: true}\n"
+                            "camera: {fx: 300, width: 320, height: 240}\n";
+  std::ofstream(dir / "scene.yaml") << scene;
+  auto [status, output] = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "a.png").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "objects[0]: " + (dir / "plate.obj").string() + ": material 'painted': texture " +
+                                   (dir / "gone.png").string() + " is missing or unreadable"))
+      << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.png"));
+  std::string fallback = scene;
+  fallback.replace(fallback.find("on_table: true}"), 15, "on_table: true, texture_fallback: [0.8, 0.2, 0.2]}");
+  std::ofstream(dir / "fallback.yaml") << fallback;
+  std::tie(status, output) = siftservo("render " + (dir / "fallback.yaml").string() + " --out " + (dir / "b.png").string());
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "b.png"));
+}
+
 TEST(StartView, ATargetOutOfViewIsReportedWhenTheScenarioIsLoaded) {
   std::string text = kTeaScenario;
   text.replace(text.find("{xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 46, "{xyz_mm: [250, 0, 0], rpy_deg: [0, 0, 0]}");
