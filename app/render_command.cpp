@@ -1,6 +1,12 @@
 // siftservo render SCENE.yaml --out FRAME.png [--camera x,y,z,roll,pitch,yaw] [--frames N] [...]
 // Renders views of a scene file (see scenarios/README.md) with the headless EGL renderer.
 #include "cli.hpp"
+#ifdef SIFTSERVO_HAVE_GRASP
+#include "scenario.hpp"
+#include "teach.hpp"
+
+#include "siftservo/grasp/gripper.hpp"
+#endif
 
 #include "siftservo/sim/frame_io.hpp"
 #include "siftservo/sim/renderer.hpp"
@@ -8,7 +14,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -62,8 +71,8 @@ int run_render_command(int argc, char** argv) {
       ->type_name("FRAME.png");
   app.add_option("--camera", camera_text,
                  "camera pose X_WC in the world: metres and degrees, R = Rz(yaw) Ry(pitch) Rx(roll) applied to the "
-                 "camera frame (OpenCV: x right, y down, z optical axis); roll 180 looks straight down. Default: the "
-                 "scene's camera mount")
+                 "camera frame (OpenCV: x right, y down, z optical axis); roll 180 looks straight down; 'start': the "
+                 "gripper's camera at the start pose (episode scenarios). Default: the scene's camera mount")
       ->type_name("x,y,z,roll,pitch,yaw");
   app.add_option("--time", time, "simulated time before the first frame [s] (default: the scene's settle_time)")
       ->check(CLI::Range(0.0, 3600.0).description("in [0, 3600] s"))
@@ -77,9 +86,25 @@ int run_render_command(int argc, char** argv) {
   app.add_option("--video", video, "make a video of the frames with ffmpeg (default FILE: --out with .mp4)")
       ->expected(0, 1)
       ->type_name("[=FILE.mp4]");
+#ifdef SIFTSERVO_HAVE_GRASP
+  std::string start_target;
+  app.add_option("--gripper-at-start", start_target,
+                 "episode scenarios: draw the gripper at the start pose of TARGET (default: the first target), "
+                 "where 'siftservo run' starts its servo")
+      ->expected(0, 1)
+      ->type_name("[=TARGET]");
+#endif
   if (const auto status = cli::parse(app, argc, argv)) return *status;
   std::optional<Eigen::Isometry3d> camera;
-  if (!camera_text.empty()) camera = parse_camera(camera_text);
+  // --camera start: the eye-in-hand camera of the gripper at its start pose.
+  const bool camera_at_start = camera_text == "start";
+  if (!camera_text.empty() && !camera_at_start) camera = parse_camera(camera_text);
+#ifdef SIFTSERVO_HAVE_GRASP
+  const bool gripper_at_start = app.count("--gripper-at-start") > 0 || camera_at_start;
+#else
+  const bool gripper_at_start = false;
+  if (camera_at_start) throw cli::UsageError(cli::kBadInput, "--camera start: this build has no gripper");
+#endif
   const bool want_video = app.count("--video") > 0;
   if (want_video && video.empty()) video = std::filesystem::path(out).replace_extension(".mp4").string();
   // Every path before any work.
@@ -103,7 +128,47 @@ int run_render_command(int argc, char** argv) {
   }
   auto world = sim::make_world(scene);
   if (camera) world->set_camera_mount("world", *camera);
-  world->step(time.value_or(scene.settle_time));
+  std::function<void(double)> step = [&](double seconds) { world->step(seconds); };
+  std::function<void(sim::SceneView&)> decorate = [](sim::SceneView&) {};
+#ifdef SIFTSERVO_HAVE_GRASP
+  std::unique_ptr<grasp::Gripper> gripper;
+  if (gripper_at_start) {
+    // Where `run` starts the servo for this target: its taught pre-grasp pose and start.
+    Scenario scenario;
+    try {
+      scenario = load_scenario(scene_file);
+    } catch (const ScenarioError& e) {
+      throw cli::UsageError(cli::kBadInput, std::string("--gripper-at-start: ") + e.what());
+    }
+    std::size_t index = 0;
+    if (!start_target.empty()) {
+      std::vector<std::string> names;
+      for (const auto& t : scenario.targets) names.push_back(t.name);
+      const auto it = std::find(names.begin(), names.end(), start_target);
+      if (it == names.end()) {
+        const auto guess = cli::closest(start_target, names);
+        throw cli::UsageError(cli::kBadInput, "--gripper-at-start: no target '" + start_target + "' in " + scene_file +
+                                                  (guess ? "; did you mean '" + *guess + "'?" : std::string()));
+      }
+      index = static_cast<std::size_t>(it - names.begin());
+    }
+    const auto teach_world = make_teach_world(scenario);
+    const TargetGeometry g = target_geometry(scenario, *teach_world, scenario.targets[index]);
+    const Eigen::Isometry3d X_WC = index == 0 && scenario.start_camera_pose
+                                       ? *scenario.start_camera_pose
+                                       : g.X_WR * scenario.targets[index].start.pose(scenario.teach.z_ref);
+    gripper = std::make_unique<grasp::Gripper>(*world, scenario.gripper, X_WC * scenario.gripper.X_PC.inverse());
+    step = [&](double seconds) { gripper->step(seconds); };
+    decorate = [&](sim::SceneView& view) {
+      const auto items = gripper->draw_items();
+      view.items.insert(view.items.end(), items.begin(), items.end());
+      if (camera_at_start) view.X_WC = gripper->camera_pose();
+    };
+    std::cout << "gripper at the start pose of " << scenario.targets[index].name << ": camera at "
+              << X_WC.translation().transpose() << "\n";
+  }
+#endif
+  step(time.value_or(scene.settle_time));
 
   sim::EglRenderer renderer;
   std::optional<sim::FrameDumper> dumper;
@@ -112,8 +177,10 @@ int run_render_command(int argc, char** argv) {
   if (!video.empty()) writer.emplace(video, fps);
   cv::Mat image;
   for (int k = 0; k < frames; ++k) {
-    if (k > 0) world->step(1.0 / fps);
-    image = renderer.render(sim::make_scene_view(scene, *world, static_cast<std::uint64_t>(k)));
+    if (k > 0) step(1.0 / fps);
+    sim::SceneView view = sim::make_scene_view(scene, *world, static_cast<std::uint64_t>(k));
+    decorate(view);
+    image = renderer.render(view);
     if (dumper) dumper->offer(image, k);
     if (writer) writer->write(image);
   }
@@ -122,7 +189,10 @@ int run_render_command(int argc, char** argv) {
     std::cerr << "siftservo render: " << out << ": cannot write the image\n";
     return cli::kOutputError;
   }
-  const Eigen::Isometry3d X_WC = world->camera_pose();
+  Eigen::Isometry3d X_WC = world->camera_pose();
+#ifdef SIFTSERVO_HAVE_GRASP
+  if (camera_at_start) X_WC = gripper->camera_pose();
+#endif
   std::cout << "rendered " << frames << " frame(s) of " << scene_file << " at t = " << world->time() << " s with "
             << renderer.description() << "; camera at " << X_WC.translation().transpose() << " -> " << out << "\n";
   return 0;

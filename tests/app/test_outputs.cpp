@@ -181,6 +181,24 @@ TEST(Textures, AMissingTextureIsAnErrorUnlessTheSceneNamesAFallbackColour) {
   EXPECT_TRUE(std::filesystem::exists(dir / "b.png"));
 }
 
+TEST(RenderAtStart, TheGripperCameraAtTheStartSeesTheRunsFirstFrame) {
+  const auto scenario = scratch_file("at_start.yaml", kTeaScenario);
+  const auto out = output_dir("at_start");
+  auto [status, output] = siftservo("run " + scenario.string() + " --out " + out.string() + " --every 1000 --quiet");
+  ASSERT_EQ(status, 0) << output;
+  const auto frame = out.parent_path() / "at_start.png";
+  std::tie(status, output) = siftservo("render " + scenario.string() + " --camera start --out " + frame.string());
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "gripper at the start pose of tea")) << output;
+  EXPECT_EQ(read_text(frame), read_text(out / "frames" / "frame_000000.png"));  // the very same image
+  // The gripper drawn at the start, seen from the scene's camera; a misspelled target.
+  std::tie(status, output) = siftservo("render " + scenario.string() + " --gripper-at-start=tea --out " + frame.string());
+  EXPECT_EQ(status, 0) << output;
+  std::tie(status, output) = siftservo("render " + scenario.string() + " --gripper-at-start=tee --out " + frame.string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "no target 'tee' in " + scenario.string() + "; did you mean 'tea'?")) << output;
+}
+
 TEST(StartView, ATargetOutOfViewIsReportedWhenTheScenarioIsLoaded) {
   std::string text = kTeaScenario;
   text.replace(text.find("{xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 46, "{xyz_mm: [250, 0, 0], rpy_deg: [0, 0, 0]}");
