@@ -187,8 +187,13 @@ int run_run(int argc, char** argv) {
     context.outcome = outcome;
     context.error = error;
     context.wall_time_s = wall();
+    // The log first (it may be what failed), the summary in any case.
     try {
       write_log(out / "log.csv", partial.log);
+    } catch (const OutputError& e) {
+      std::cerr << "siftservo run: " << e.what() << "\n";
+    }
+    try {
       write_summary(out / "summary.json", scenario, &partial, context);
       std::cerr << "siftservo run: " << outcome << " (" << error << "); summary in " << (out / "summary.json").string()
                 << "\n";

@@ -7,6 +7,7 @@
 #include "siftservo/synth/synthetic_servo.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -161,14 +162,23 @@ int run_synth_command(int argc, char** argv) {
   if (!log_path.empty()) {
     std::ofstream log(log_path);
     if (!log) throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file");
-    log << "iteration,features_used,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma,"
-           "T_x,T_y,T_z,w_alpha,w_beta,w_gamma,condition,status\n";
+    // Units in the column names (docs/outputs.md, "synth --log"); numbers at full precision.
+    auto num = [](double v) {
+      if (!std::isfinite(v)) return std::string();
+      char buffer[64];
+      const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+      return std::string(buffer, end);
+    };
+    log << "iteration,features_used,true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,"
+           "true_task_beta_deg,true_task_gamma_deg,e_x_px,e_y_px,e_z_px,e_alpha_px2,e_beta_px2,e_gamma_rad,"
+           "twist_x_m,twist_y_m,twist_z_m,twist_alpha_rad,twist_beta_rad,twist_gamma_rad,condition,status\n";
     for (const auto& it : r.log) {
-      log << it.iteration << ',' << it.diagnostics.used << ',' << it.task.x_mm << ',' << it.task.y_mm << ','
-          << it.task.z_mm << ',' << it.task.alpha_deg << ',' << it.task.beta_deg << ',' << it.task.gamma_deg;
-      for (int k = 0; k < 6; ++k) log << ',' << it.diagnostics.feature_error(k);
-      for (int k = 0; k < 6; ++k) log << ',' << it.twist.value(k);
-      log << ',' << it.diagnostics.condition_number << ',' << '"' << it.diagnostics.status << '"' << '\n';
+      log << it.iteration << ',' << it.diagnostics.used << ',' << num(it.task.x_mm) << ',' << num(it.task.y_mm) << ','
+          << num(it.task.z_mm) << ',' << num(it.task.alpha_deg) << ',' << num(it.task.beta_deg) << ','
+          << num(it.task.gamma_deg);
+      for (int k = 0; k < 6; ++k) log << ',' << num(it.diagnostics.feature_error(k));
+      for (int k = 0; k < 6; ++k) log << ',' << num(it.twist.value(k));
+      log << ',' << num(it.diagnostics.condition_number) << ',' << '"' << it.diagnostics.status << '"' << '\n';
     }
   }
 

@@ -120,6 +120,15 @@ TEST(Cli, SynthJsonIsIndentedWithTheToolVersion) {
   EXPECT_TRUE(j.at("converged").get<bool>());
   EXPECT_FALSE(j.at("tool_version").get<std::string>().empty());
   EXPECT_TRUE(contains(output, "\n  \"controller\": \"decoupled\",\n")) << output;
+  // Its per-iteration log names the units of every column.
+  const auto log = output_dir("synth_log") / "synth.csv";
+  const auto [log_status, log_output] = siftservo("synth --controller decoupled --quiet --log=" + log.string());
+  EXPECT_EQ(log_status, 0) << log_output;
+  const std::string text = read_text(log);
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "iteration,features_used,true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,"
+            "true_task_beta_deg,true_task_gamma_deg,e_x_px,e_y_px,e_z_px,e_alpha_px2,e_beta_px2,e_gamma_rad,"
+            "twist_x_m,twist_y_m,twist_z_m,twist_alpha_rad,twist_beta_rad,twist_gamma_rad,condition,status");
 }
 
 }  // namespace
