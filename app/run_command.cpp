@@ -183,6 +183,7 @@ int run_run(int argc, char** argv) {
   context.scenario_path = args.scenario;
   context.taught = &taught;
   // A run that stops early still leaves a summary saying why (and the log so far).
+  std::optional<EpisodeResult> finished;  // set once the episode ran to its end
   auto finish_early = [&](const std::string& outcome, const std::string& error) {
     context.outcome = outcome;
     context.error = error;
@@ -194,7 +195,7 @@ int run_run(int argc, char** argv) {
       std::cerr << "siftservo run: " << e.what() << "\n";
     }
     try {
-      write_summary(out / "summary.json", scenario, &partial, context);
+      write_summary(out / "summary.json", scenario, finished ? &*finished : &partial, context);
       std::cerr << "siftservo run: " << outcome << " (" << error << "); summary in " << (out / "summary.json").string()
                 << "\n";
     } catch (const OutputError& e) {
@@ -236,7 +237,8 @@ int run_run(int argc, char** argv) {
       print_progress(r, args.quiet, last_state);
       check_interrupt();
     };
-    const EpisodeResult result = run_episode(scenario, taught, renderer, options);
+    finished = run_episode(scenario, taught, renderer, options);
+    const EpisodeResult& result = *finished;
     if (frames) frames->close();
 
     write_log(out / "log.csv", result.log);

@@ -74,6 +74,7 @@ std::string relinked(std::string section, const std::string& link) {
 
 void write_report(const RunContext& ctx, const std::filesystem::path& report, const std::string& command) {
   const std::string link = link_to(ctx.out, report);
+  const std::string where = " --out " + ctx.out.generic_string() + " --report " + report.generic_string();
   std::string names;
   for (const std::string& name : kOrder) names += (names.empty() ? "" : ", ") + name;
   std::ostringstream md;
@@ -87,7 +88,7 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
      << "- Machine: " << machine_description() << "\n"
      << "- Seed: " << ctx.params.seed << " (noise of frame k and the random starts derive from it)\n"
      << "- Parameters: `eval/params.yaml`" << "\n"
-     << "- Regenerate everything: `" << command << "` (or the domain and hemisphere sweeps in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME` "
+     << "- Regenerate everything: `" << command << "` (or the domain and hemisphere sweeps in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME" << where << "` "
         "(names: " << names << "); each section below names its "
         "part. CSV files of every figure are beside the PNGs in `" << link << "/`.\n\n";
   // Findings: written by hand from the figures (docs/report/findings.md), kept with the data.
@@ -191,11 +192,11 @@ int main(int argc, char** argv) {
         any_hemisphere = any_hemisphere || entry.path().filename().string().rfind("hemisphere-shard-", 0) == 0;
       if (wanted("domain"))
         std::ofstream(ctx.out / "section-domain.md")
-            << "<!-- regenerate: build/eval/siftservo-eval --only domain, or --shard I/N per shard and merge (README.md) -->\n"
+            << "<!-- regenerate: build/eval/siftservo-eval --only domain" << where << ", or --shard I/N per shard and merge (README.md) -->\n"
             << merge_domain(ctx);
       if (wanted("hemisphere") && any_hemisphere)
         std::ofstream(ctx.out / "section-hemisphere.md")
-            << "<!-- regenerate: build/eval/siftservo-eval --only hemisphere, or --shard I/N per shard and merge (README.md) -->\n"
+            << "<!-- regenerate: build/eval/siftservo-eval --only hemisphere" << where << ", or --shard I/N per shard and merge (README.md) -->\n"
             << merge_hemisphere(ctx);
       write_report(ctx, report, "build/eval/siftservo-eval --jobs 2" + where);
       return 0;
@@ -225,7 +226,7 @@ int main(int argc, char** argv) {
       const std::string section = experiments.at(name)(ctx);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::ofstream(ctx.out / ("section-" + name + ".md"))
-          << "<!-- regenerate: build/eval/siftservo-eval --only " << name << (quick ? " --quick" : "") << " (" << s
+          << "<!-- regenerate: build/eval/siftservo-eval --only " << name << (quick ? " --quick" : "") << where << " (" << s
           << " s here) -->\n"
           << section;
       std::fprintf(stderr, "   %s done in %.1f s\n", name.c_str(), s);
