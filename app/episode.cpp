@@ -214,6 +214,9 @@ class EpisodeRunner {
       selector.emplace(taught.model, matcher_.options());
     }
 
+    // Online extraction with the settings the model was taught with (teaching adapts them).
+    const servo::SiftExtractor extractor =
+        taught.model.sift ? servo::SiftExtractor(servo::with_settings(s_.sift, *taught.model.sift)) : extractor_;
     // Servo: one frame per control period until the sequencer starts the approach.
     int step = 0;
     while (sequencer.state() == grasp::State::SERVO) {
@@ -224,7 +227,7 @@ class EpisodeRunner {
         break;
       }
       const cv::Mat frame = render(frame_index_);
-      const servo::KeypointSet current = extractor_.extract(frame, intrinsics_);
+      const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher_.match(taught.model.features, current);
       servo::ViewMatch driving;
       if (selector) driving = selector->select(current, matched);
@@ -249,9 +252,10 @@ class EpisodeRunner {
       row.used = d.used;
       row.feature_error = d.feature_error;
       const grasp::ServoResidual residual =
-          searching ? grasp::ServoResidual{1.0, std::numbers::pi}  // far: never within tolerance
+          searching ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // far: never within tolerance
                     : grasp::ServoResidual{d.axis_error.head<3>().cwiseAbs().maxCoeff(),
-                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff()};
+                                           d.axis_error.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
+                                           d.confidence.reason};
       // No residual exists while the staged controller searches: NaN in the log (not its sentinel).
       row.residual_translation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.translation;
       row.residual_rotation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.rotation;

@@ -60,7 +60,8 @@ nlohmann::ordered_json teaching_json(const TaughtTarget& t) {
           {"after_verification", r.after_verification},
           {"verification_views", r.views.size()},
           {"passed_per_view", views},
-          {"reference_view_features", refviews}};
+          {"reference_view_features", refviews},
+          {"sift_search", text_or_null(t.sift_report)}};
 }
 
 }  // namespace

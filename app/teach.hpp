@@ -43,6 +43,8 @@ struct TaughtTarget {
   std::filesystem::path model_file;  ///< where the model was saved or read
   std::string provenance;            ///< hash of what it was taught from (provenance_hash)
   std::string reteach_reason;        ///< why a saved model was not reused (empty: none was found or it was reused)
+  /// What teaching chose for SIFT and why (servo::describe_trials); empty for a loaded model.
+  std::string sift_report;
   /// Reference camera pose in the object frame, X_OR = X_WO^-1 X_WR (ground truth for logs).
   [[nodiscard]] Eigen::Isometry3d X_OR() const { return geometry.X_WO.inverse() * geometry.X_WR; }
 };

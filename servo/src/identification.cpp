@@ -93,10 +93,15 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
       sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
   const double threshold =
       std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
+  std::vector<double> norms(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) norms[static_cast<std::size_t>(i)] = cv::norm(descriptors.row(i), cv::NORM_L2);
   // Both members of every too-close pair go.
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
-      if (distances.at<double>(i, j) < threshold) {
+      const double pair_threshold =
+          std::max(threshold, options.ambiguity_norm_ratio * 0.5 *
+                                  (norms[static_cast<std::size_t>(i)] + norms[static_cast<std::size_t>(j)]));
+      if (distances.at<double>(i, j) < pair_threshold) {
         ambiguous[static_cast<std::size_t>(i)] = true;
         ambiguous[static_cast<std::size_t>(j)] = true;
       }
@@ -128,13 +133,15 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
                                  const IdentificationOptions& options) {
   // Input checks, printing the offending values.
   if (!(z_ref > 0.0) || !std::isfinite(z_ref) || options.ambiguity_distance < 0.0 ||
-      options.ambiguity_median_ratio < 0.0 || !(options.match_ratio > 0.0) ||
+      options.ambiguity_median_ratio < 0.0 || !(options.ambiguity_norm_ratio >= 0.0) ||
+      !(options.match_ratio > 0.0) ||
       !(options.orientation_tolerance >= 0.0) || !(options.epipolar_threshold >= 0.0) ||
       !(options.min_view_share >= 0.0 && options.min_view_share <= 1.0)) {
     std::ostringstream message;
     message << "identify_features: invalid input: z_ref=" << z_ref
             << " ambiguity_distance=" << options.ambiguity_distance
             << " ambiguity_median_ratio=" << options.ambiguity_median_ratio
+            << " ambiguity_norm_ratio=" << options.ambiguity_norm_ratio
             << " match_ratio=" << options.match_ratio
             << " orientation_tolerance=" << options.orientation_tolerance
             << " epipolar_threshold=" << options.epipolar_threshold
@@ -303,6 +310,67 @@ ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometr
     identified.features.descriptors.row(keep[j]).copyTo(out.features.descriptors.row(static_cast<int>(j)));
   }
   return out;
+}
+
+ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const cv::Mat& reference_mask,
+                                          const Intrinsics& intrinsics, double z_ref,
+                                          const std::vector<VerificationImage>& views, const SiftOptions& sift,
+                                          const IdentificationOptions& options, const SiftAdaptation& adaptation,
+                                          std::vector<SiftTrial>* trials) {
+  if (adaptation.enabled && (!(adaptation.step > 0.0 && adaptation.step < 1.0) ||
+                             !(adaptation.min_contrast_threshold > 0.0) || adaptation.target_features < 1))
+    throw std::invalid_argument("identify_features_adaptive: step must be in (0, 1), min_contrast_threshold > 0, "
+                                "target_features >= 1");
+  const auto run = [&](const SiftSettings& settings, SiftTrial& trial) {
+    SiftOptions masked = with_settings(sift, settings);
+    masked.mask = reference_mask;
+    const KeypointSet candidates = SiftExtractor(masked).extract(reference_image, intrinsics);
+    const SiftExtractor extractor(with_settings(sift, settings));
+    std::vector<VerificationView> features;
+    features.reserve(views.size());
+    for (const VerificationImage& v : views) features.push_back({extractor.extract(v.image, intrinsics), v.X_RV});
+    ReferenceModel model = identify_features(candidates, intrinsics, z_ref, features, options);
+    model.sift = settings;
+    trial = {settings, model.report.candidates, model.report.after_verification};
+    if (trials) trials->push_back(trial);
+    return model;
+  };
+  SiftSettings settings = settings_of(sift);
+  SiftTrial trial;
+  ReferenceModel best = run(settings, trial);
+  if (!adaptation.enabled) return best;
+  int best_count = trial.verified;
+  while (best_count < adaptation.target_features &&
+         settings.contrast_threshold * adaptation.step >= adaptation.min_contrast_threshold * (1.0 - 1e-9)) {
+    settings.contrast_threshold *= adaptation.step;
+    ReferenceModel model = run(settings, trial);
+    if (trial.verified > best_count) {
+      best_count = trial.verified;
+      best = std::move(model);
+    }
+  }
+  if (best_count < adaptation.target_features && adaptation.max_octave_layers > settings.n_octave_layers) {
+    settings.n_octave_layers = adaptation.max_octave_layers;
+    ReferenceModel model = run(settings, trial);
+    if (trial.verified > best_count) best = std::move(model);
+  }
+  return best;
+}
+
+std::string describe_trials(const std::vector<SiftTrial>& trials, const SiftSettings& chosen, int target_features) {
+  std::ostringstream os;
+  os << "SIFT";
+  for (std::size_t k = 0; k < trials.size(); ++k) {
+    os << (k == 0 ? " contrast " : ", ") << trials[k].settings.contrast_threshold;
+    if (k > 0 && trials[k].settings.n_octave_layers != trials[k - 1].settings.n_octave_layers)
+      os << " with " << trials[k].settings.n_octave_layers << " layers";
+    os << ": " << trials[k].verified << " verified";
+  }
+  os << " (target " << target_features << "): ";
+  if (trials.size() <= 1) os << "kept";
+  else os << "chose";
+  os << " contrast " << chosen.contrast_threshold << ", " << chosen.n_octave_layers << " layers";
+  return os.str();
 }
 
 }  // namespace siftservo::servo
