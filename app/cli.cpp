@@ -108,8 +108,22 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv, const Renamed& re
         std::find(shorts.begin(), shorts.end(), a) == shorts.end())
       return bad("unknown option '" + a + "'");
   }
+  // An optional-value flag right before a scene file: the flag goes last, so that the file stays
+  // the positional argument.
+  std::vector<char*> args(argv, argv + argc);
+  auto is_scene = [](const std::string& a) { return a.ends_with(".yaml") || a.ends_with(".yml"); };
+  for (std::size_t i = 1; i + 1 < args.size(); ++i) {
+    const std::string a = args[i];
+    if (a.rfind("--", 0) != 0 || a.find('=') != std::string::npos || !is_scene(args[i + 1])) continue;
+    const CLI::Option* o = app.get_option_no_throw(a);
+    if (o == nullptr || o->get_expected_min() != 0 || o->get_expected_max() != 1) continue;
+    char* flag = args[i];
+    args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+    args.push_back(flag);
+    break;
+  }
   try {
-    app.parse(argc, argv);
+    app.parse(static_cast<int>(args.size()), args.data());
   } catch (const CLI::CallForHelp&) {
     std::cout << app.help();
     return kOk;

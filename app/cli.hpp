@@ -54,6 +54,8 @@ using Renamed = std::map<std::string, std::string>;
 /// Parses the arguments (argv[0] is the command's name). Returns the exit status when the
 /// command ends here: 0 after --help or --version, 2 for a bad argument, with the message, a
 /// suggestion for a misspelled flag and where to find the options. nullopt: go on.
+/// Flags whose value is optional (--video[=FILE]) never take a following scenario or scene file
+/// (*.yaml, *.yml) as their value: `run --video scene.yaml` means the flag and the file.
 [[nodiscard]] std::optional<int> parse(CLI::App& app, int argc, char** argv, const Renamed& renamed = {});
 
 /// Prints "NAME: message" to stderr and returns the error's status.

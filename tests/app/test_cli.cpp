@@ -74,6 +74,11 @@ TEST(Cli, BadValuesAreExitTwoWithTheFlag) {
   std::tie(status, output) = siftservo("run " + source("scenarios/paper_experiment.yaml").string() + " --out x --every=-1");
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "--every: Value -1 not in range")) << output;
+  // An optional-value flag before the scenario does not swallow it.
+  std::tie(status, output) =
+      siftservo("run --video " + source("scenarios/paper_experiment.yaml").string() + " --out x --controller fast");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--controller: fast not in")) << output;
   std::tie(status, output) = siftservo("run --out x");
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "scenario is required")) << output;
