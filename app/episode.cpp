@@ -132,6 +132,11 @@ class EpisodeRunner {
        << (gripper_->in_contact_with(row.target) ? ", both fingers on the target" : "") << ", object z "
        << 1e3 * world_->pose(row.target).translation().z() << " mm";
     row.status = os.str();
+    push_with_frame(row);
+  }
+
+  /// A row outside the servo; with render_all_states, its frame too.
+  void push_with_frame(StepRecord& row) {
     const bool rendered = options_.frame_sink && options_.render_all_states;
     if (rendered) row.frame = frame_index_;
     push(row);
@@ -139,13 +144,15 @@ class EpisodeRunner {
       FrameInfo info;
       info.index = frame_index_;
       info.target = row.target;
-      info.state = state;
-      info.caption = row.target + " " + state;
+      info.state = row.state;
+      info.caption = row.target + " " + row.state;
       char line[160];
-      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(), state.c_str(), row.time,
+      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(), row.state.c_str(), row.time,
                     frame_index_);
       info.caption_lines = {line, row.status};
-      const cv::Mat frame = render(frame_index_++);
+      // Frames of the other states draw their noise apart from the servo's, so that rendering
+      // them (for --video or --every) never changes what the servo sees.
+      const cv::Mat frame = render(kStateFrameSeed + frame_index_++);
       options_.frame_sink(frame, info);
     }
   }
@@ -226,7 +233,7 @@ class EpisodeRunner {
         out.failure = os.str();
         break;
       }
-      const cv::Mat frame = render(frame_index_);
+      const cv::Mat frame = render(servo_frames_++);
       const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher_.match(taught.model.features, current);
       servo::ViewMatch driving;
@@ -314,7 +321,7 @@ class EpisodeRunner {
     row.state = out.grasped ? "DONE" : "FAILED";
     row.task = task_error(i);
     row.status = out.grasped ? "grasped" : out.failure;
-    push(row);
+    push_with_frame(row);
     return out;
   }
 
@@ -378,7 +385,9 @@ class EpisodeRunner {
   long long period_steps_ = 1;
   long long latency_steps_ = 0;
   long long step_count_ = 0;
-  long long frame_index_ = 0;
+  long long frame_index_ = 0;   ///< every rendered frame: names and the log's `frame` column
+  long long servo_frames_ = 0;  ///< servo frames: their noise seed (the same with or without other frames)
+  static constexpr long long kStateFrameSeed = 500000000;
   std::deque<Command> pending_;
   long long active_until_ = -1;
   std::vector<double> distractor_z0_;

@@ -216,7 +216,9 @@ int run_run(int argc, char** argv) {
                      1.0 / scenario.control.period);
     EpisodeOptions options;
     options.controller = controller;
-    options.render_all_states = args.video;
+    // Frames of every state, so that every row of log.csv has its frame (the servo's own frames
+    // are the same either way).
+    options.render_all_states = args.video || args.every > 0;
     if (frames) options.frame_sink = [&](const cv::Mat& f, const FrameInfo& i) { frames->offer(f, i); };
     std::string last_state, last_target;
     std::size_t target_number = 0;

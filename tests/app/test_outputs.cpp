@@ -57,19 +57,22 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
   const auto names = split(header);
   int servo_rows = 0, other_rows = 0;
   std::set<std::string> frames;
+  std::vector<std::string> servo_truth;  // the true task error of every servo row
   for (std::string line; std::getline(log, line);) {
     const auto cells = split(line);
     ASSERT_EQ(cells.size(), names.size()) << line;
+    // With --every 1 every row has its frame, named by the frame column.
+    ASSERT_FALSE(cells[4].empty()) << line;
+    frames.insert(cells[4]);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.png", std::stoi(cells[4]));
+    EXPECT_TRUE(std::filesystem::exists(out / "frames" / name)) << name;
+    EXPECT_TRUE(std::filesystem::exists(out / "annotated" / name)) << name;
     if (cells[2] == "SERVO") {
       ++servo_rows;
       EXPECT_EQ(cells[3], std::to_string(servo_rows - 1)) << line;
       EXPECT_FALSE(cells[8].empty()) << line;
-      frames.insert(cells[4]);
-      // Every servo row has its frame, named by the frame column.
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%06d.png", std::stoi(cells[4]));
-      EXPECT_TRUE(std::filesystem::exists(out / "frames" / name)) << name;
-      EXPECT_TRUE(std::filesystem::exists(out / "annotated" / name)) << name;
+      servo_truth.push_back(cells[22] + "," + cells[27]);
     } else {
       ++other_rows;
       for (int k : {3, 5, 8, 13, 14, 16}) EXPECT_TRUE(cells[static_cast<std::size_t>(k)].empty()) << names[static_cast<std::size_t>(k)] << ": " << line;
@@ -78,10 +81,10 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
   }
   EXPECT_EQ(servo_rows, t.at("servo_frames").get<int>());
   EXPECT_GT(other_rows, 0);
-  EXPECT_EQ(static_cast<int>(frames.size()), servo_rows);
+  EXPECT_EQ(static_cast<int>(frames.size()), servo_rows + other_rows);
   int files = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(out / "frames")) ++files;
-  EXPECT_EQ(files, servo_rows);
+  EXPECT_EQ(files, servo_rows + other_rows);
   // Plots: image and true task error, and the log-scale residual with the tolerances.
   for (const char* plot : {"tea_image_error.png", "tea_task_error.png", "tea_residual.png"})
     EXPECT_TRUE(std::filesystem::exists(out / "plots" / plot)) << plot;
@@ -99,6 +102,15 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
   EXPECT_EQ(status, 0) << output;
   EXPECT_TRUE(contains(output, "--force: removed the earlier outputs")) << output;
   EXPECT_FALSE(std::filesystem::exists(out / "frames"));  // not asked for this time: gone
+  // Without frames the servo saw the very same images: the same true errors, row by row.
+  std::ifstream again(out / "log.csv");
+  std::getline(again, header);
+  std::vector<std::string> truth_again;
+  for (std::string line; std::getline(again, line);) {
+    const auto cells = split(line);
+    if (cells.size() == names.size() && cells[2] == "SERVO") truth_again.push_back(cells[22] + "," + cells[27]);
+  }
+  EXPECT_EQ(truth_again, servo_truth);
   // The model taught by the first run, same scene: reused.
   EXPECT_TRUE(contains(output, "teach tea: loaded")) << output;
 }
