@@ -24,7 +24,7 @@ using namespace siftservo::eval;
 namespace {
 
 const std::vector<std::string> kOrder{"gamma",  "scale_depth", "trajectories", "tilt",
-                                      "domain", "occlusion",   "compute",      "matching", "hemisphere", "roll"};
+                                      "domain", "occlusion",   "compute",      "matching", "hemisphere", "roll", "objects"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -216,13 +216,16 @@ int main(int argc, char** argv) {
     }
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{
         {"gamma", experiment_gamma},   {"scale_depth", experiment_scale_depth}, {"trajectories", experiment_trajectories},
-        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere}, {"roll", experiment_roll},           {"occlusion", experiment_occlusion},
+        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere}, {"roll", experiment_roll},
+        {"objects", experiment_objects},           {"occlusion", experiment_occlusion},
         {"compute", experiment_compute},   {"matching", experiment_matching}};
     for (const std::string& name : kOrder) {
       if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
       const auto t0 = std::chrono::steady_clock::now();
       std::fprintf(stderr, "== part %s\n", name.c_str());
-      ctx.progress_label = name + ": " + (name == "gamma" || name == "scale_depth" ? "rendered views" : "servo runs");
+      ctx.progress_label = name + ": " + (name == "gamma" || name == "scale_depth" ? "rendered views"
+                                         : name == "objects"                       ? "grasp episodes"
+                                                                                   : "servo runs");
       const std::string section = experiments.at(name)(ctx);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::ofstream(ctx.out / ("section-" + name + ".md"))
