@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <numbers>
@@ -84,7 +85,7 @@ class EpisodeRunner {
 
  private:
   Eigen::Isometry3d start_camera_pose(std::size_t i) const {
-    return taught_[i].geometry.X_WR * s_.targets[i].start.pose();
+    return taught_[i].geometry.X_WR * s_.targets[i].start.pose(s_.teach.z_ref);
   }
 
   /// Ground-truth task error of the camera to target i's reference pose, carried with the object.
@@ -131,14 +132,27 @@ class EpisodeRunner {
        << (gripper_->in_contact_with(row.target) ? ", both fingers on the target" : "") << ", object z "
        << 1e3 * world_->pose(row.target).translation().z() << " mm";
     row.status = os.str();
+    push_with_frame(row);
+  }
+
+  /// A row outside the servo; with render_all_states, its frame too.
+  void push_with_frame(StepRecord& row) {
+    const bool rendered = options_.frame_sink && options_.render_all_states;
+    if (rendered) row.frame = frame_index_;
     push(row);
-    if (options_.frame_sink && options_.render_all_states) {
+    if (rendered) {
       FrameInfo info;
       info.index = frame_index_;
       info.target = row.target;
-      info.state = state;
-      info.caption = row.target + " " + state;
-      const cv::Mat frame = render(frame_index_++);
+      info.state = row.state;
+      info.caption = row.target + " " + row.state;
+      char line[160];
+      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(), row.state.c_str(), row.time,
+                    frame_index_);
+      info.caption_lines = {line, row.status};
+      // Frames of the other states draw their noise apart from the servo's, so that rendering
+      // them (for --video or --every) never changes what the servo sees.
+      const cv::Mat frame = render(kStateFrameSeed + frame_index_++);
       options_.frame_sink(frame, info);
     }
   }
@@ -262,7 +276,7 @@ class EpisodeRunner {
         out.failure += ")";
         break;
       }
-      const cv::Mat frame = render(frame_index_);
+      const cv::Mat frame = render(servo_frames_++);
       const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
       const servo::MatchResult matched = matcher.match(taught.model.features, current);
       servo::ViewMatch driving;
@@ -282,6 +296,7 @@ class EpisodeRunner {
       row.target = taught.name;
       row.state = "SERVO";
       row.step = step;
+      row.frame = frame_index_;
       row.detected = static_cast<int>(current.size());
       row.matched = static_cast<int>(matched.matches.size());
       row.used = d.used;
@@ -369,7 +384,7 @@ class EpisodeRunner {
     row.state = out.grasped ? "DONE" : "FAILED";
     row.task = task_error(i);
     row.status = out.grasped ? "grasped" : out.failure;
-    push(row);
+    push_with_frame(row);
     return out;
   }
 
@@ -403,6 +418,18 @@ class EpisodeRunner {
     os << row.target << " step " << row.step << "  matched " << row.matched << " used " << row.used << "  |dx| "
        << row.task.max_translation_mm() << " mm";
     info.caption = os.str();
+    const std::string phase = row.status.rfind("ok: ", 0) == 0 ? " (" + row.status.substr(4) + ")" : "";
+    char line1[200], line2[200];
+    std::snprintf(line1, sizeof line1, "%s  SERVO step %d%s  t = %.2f s  frame %lld", row.target.c_str(), row.step,
+                  phase.c_str(), row.time, frame_index_);
+    if (std::isfinite(row.residual_translation))
+      std::snprintf(line2, sizeof line2, "residual %.2f mm %.2f deg  matched %d  used %d  (%d detected)",
+                    1e3 * row.residual_translation, row.residual_rotation * 180.0 / std::numbers::pi, row.matched,
+                    row.used, row.detected);
+    else
+      std::snprintf(line2, sizeof line2, "residual -  matched %d  used %d  (%d detected)  %s", row.matched, row.used,
+                    row.detected, row.status.c_str());
+    info.caption_lines = {line1, line2};
     options_.frame_sink(frame, info);
   }
 
@@ -421,7 +448,9 @@ class EpisodeRunner {
   long long period_steps_ = 1;
   long long latency_steps_ = 0;
   long long step_count_ = 0;
-  long long frame_index_ = 0;
+  long long frame_index_ = 0;   ///< every rendered frame: names and the log's `frame` column
+  long long servo_frames_ = 0;  ///< servo frames: their noise seed (the same with or without other frames)
+  static constexpr long long kStateFrameSeed = 500000000;
   std::deque<Command> pending_;
   long long active_until_ = -1;
   std::vector<double> distractor_z0_;

@@ -1,6 +1,6 @@
 # Runs `siftservo run SCENARIO` and checks that the target was refused at teaching: exit status 1
 # and the reason on the output.
-execute_process(COMMAND ${EXE} run ${SCENARIO} --out ${OUT} --reteach
+execute_process(COMMAND ${EXE} run ${SCENARIO} --out ${OUT} --reteach --force
                 RESULT_VARIABLE status OUTPUT_VARIABLE output ERROR_VARIABLE errors)
 if(NOT status EQUAL 1)
   message(FATAL_ERROR "expected exit status 1, got ${status}:\n${output}\n${errors}")

@@ -84,6 +84,25 @@ TEST(Scenario, ReadsTheEpisodeSection) {
   EXPECT_EQ(s.scene.world.objects.size(), 1U);
 }
 
+TEST(Scenario, AnOrbitStartCirclesTheFaceCentre) {
+  const auto file = scratch("orbit_start.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
+                                                         "orbit: {tilt_deg: 30, azimuth_deg: 0, roll_deg: 10, distance: 1.5}"));
+  const Scenario s = load_scenario(file);
+  const TaskDisplacement& d = s.targets[0].start;
+  ASSERT_TRUE(d.about_object);
+  const double z_ref = 0.13;
+  const Eigen::Isometry3d X_RC = d.pose(z_ref);
+  const Eigen::Vector3d centre(0.0, 0.0, z_ref);
+  // Looking at the face centre from 1.5 z_ref, 30 deg off the reference axis, towards +x.
+  EXPECT_NEAR((X_RC * Eigen::Vector3d(0.0, 0.0, 1.5 * z_ref) - centre).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((X_RC.translation() - centre).norm(), 1.5 * z_ref, 1e-12);
+  EXPECT_NEAR(std::acos(X_RC.linear().col(2).dot(Eigen::Vector3d::UnitZ())), 30.0 * 3.14159265358979323846 / 180.0, 1e-12);
+  EXPECT_GT(X_RC.translation().x(), 0.0);
+  expect_rejected("orbit_bad.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
+                                             "orbit: {tilt_deg: 95}"),
+                  "episode.start.orbit.tilt_deg: must be in [0, 89]");
+}
+
 TEST(Scenario, SyntaxErrorNamesFileAndLine) {
   expect_rejected("syntax.yaml", replaced(kGood, "targets: [tea]", "targets: [tea"), "syntax error");
 }
@@ -239,10 +258,10 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
   // 1e12 s used to overflow the step count and render t = 0; 2.5 frames was truncated to 2.
   auto [status, output] = run_command("render " + scene + " --time 1e12 --out " + out);
   EXPECT_EQ(status, 2) << output;
-  EXPECT_NE(output.find("--time: must be in [0, 3600] s"), std::string::npos) << output;
+  EXPECT_NE(output.find("--time: Value 1e12 not in range"), std::string::npos) << output;
   std::tie(status, output) = run_command("render " + scene + " --frames 2.5 --out " + out);
   EXPECT_EQ(status, 2) << output;
-  EXPECT_NE(output.find("--frames: must be a whole number"), std::string::npos) << output;
+  EXPECT_NE(output.find("--frames: Value 2.5 not in range"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
@@ -267,19 +286,26 @@ TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
 namespace siftservo::app {
 namespace {
 
-TEST(RunCommand, AnOutputThatCannotBeWrittenIsExitThreeNamingThePath) {
-  // A folder where log.csv must go: the write fails after the episode; the command says which
-  // file and why, exits 3 (not 1, a failed target, nor 2, bad input) and leaves no partial file.
+TEST(RunCommand, AnOutputFolderThatCannotBeUsedIsExitThreeBeforeAnyWork) {
+  // A folder where log.csv must go used to fail after the whole episode; the folder is checked
+  // first now: exit 3 (not 1, a failed target, nor 2, bad input), naming it, nothing written.
   const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "unwritable";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "log.csv" / "in_the_way");
-  const auto file = scratch("unwritable.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
-                                                        "  control: {period: 0.25, latency: 0.1, max_steps: 2}"));
-  const auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  const auto file = scratch("unwritable.yaml", kGood);
+  auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
   EXPECT_EQ(status, 3) << output;
-  EXPECT_NE(output.find((dir / "log.csv").string() + ": cannot"), std::string::npos) << output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "log.csv.partial"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));  // written before, complete
+  EXPECT_NE(output.find(dir.string() + " already holds the outputs of an earlier run (log.csv)"), std::string::npos)
+      << output;
+  EXPECT_EQ(output.find("teach tea"), std::string::npos) << output;  // no work started
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
+  // A file where the folder must go.
+  std::filesystem::remove_all(dir);
+  std::ofstream(dir) << "not a folder\n";
+  std::tie(status, output) = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_NE(output.find(dir.string() + ": exists and is not a folder"), std::string::npos) << output;
+  std::filesystem::remove(dir);
 }
 
 TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {
