@@ -247,13 +247,30 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
     }
   }
   if (points.size() >= 4) {
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const auto& p : points) centroid += p;
-    centroid /= static_cast<double>(points.size());
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (const auto& p : points) scatter += (p - centroid) * (p - centroid).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-    model.plane_rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / static_cast<double>(points.size()));
+    // Least-squares plane, then again over the points within 3 robust sigmas of it (a feature
+    // matched in views of little parallax has a poor depth; it must not make a flat face look
+    // curved). A curved face spreads every point, not a few: its rms stays.
+    const auto fit = [](const std::vector<Eigen::Vector3d>& p, Eigen::Vector3d& centroid, Eigen::Vector3d& normal) {
+      centroid.setZero();
+      for (const auto& q : p) centroid += q;
+      centroid /= static_cast<double>(p.size());
+      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+      for (const auto& q : p) scatter += (q - centroid) * (q - centroid).transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+      normal = eig.eigenvectors().col(0);
+      return std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / static_cast<double>(p.size()));
+    };
+    Eigen::Vector3d centroid, normal;
+    model.plane_rms = fit(points, centroid, normal);
+    std::vector<double> distance;
+    for (const auto& q : points) distance.push_back(std::abs(normal.dot(q - centroid)));
+    std::vector<double> sorted = distance;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double robust_sigma = 1.4826 * sorted[sorted.size() / 2];
+    std::vector<Eigen::Vector3d> inliers;
+    for (std::size_t k = 0; k < points.size(); ++k)
+      if (distance[k] <= 3.0 * robust_sigma) inliers.push_back(points[k]);
+    if (inliers.size() >= 4 && inliers.size() < points.size()) model.plane_rms = fit(inliers, centroid, normal);
     model.planar = model.plane_rms <= options.planar_tolerance * z_ref;
   }
   if (views.empty()) model.depths.clear();
