@@ -24,6 +24,8 @@
 #include <random>
 #include <sstream>
 
+#include <unistd.h>
+
 namespace siftservo::eval {
 namespace {
 
@@ -137,7 +139,9 @@ std::string experiment_objects(const RunContext& ctx) {
   for (std::size_t c = 0; c < cases.size(); ++c) {
     std::mt19937_64 rng(p.seed * 7919ULL + c);
     std::uniform_real_distribution<double> xy(-30.0, 30.0), z(-20.0, 40.0), tilt(-12.0, 12.0), roll(-60.0, 60.0);
-    const std::filesystem::path models = ctx.out / "objects-models" / std::to_string(c);
+    // Models go to a temporary folder (they are not results; the scenarios kept reproduce them).
+    const std::filesystem::path models = std::filesystem::temp_directory_path() /
+                                         ("siftservo-objects-" + std::to_string(::getpid())) / std::to_string(c);
     std::filesystem::remove_all(models);
     for (int s = 0; s < starts; ++s) {
       const double start[6] = {xy(rng), xy(rng), z(rng), tilt(rng), tilt(rng), roll(rng)};
@@ -180,6 +184,7 @@ std::string experiment_objects(const RunContext& ctx) {
       if (r.sift.empty()) r.sift = runs[c].front().sift;
   }
 
+  std::filesystem::remove_all(std::filesystem::temp_directory_path() / ("siftservo-objects-" + std::to_string(::getpid())));
   std::filesystem::create_directories(ctx.out);
   std::ofstream csv(ctx.out / "objects.csv");
   if (!csv) throw std::runtime_error("cannot write " + (ctx.out / "objects.csv").string());

@@ -120,8 +120,12 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
         if (cv::checkRange(r) && cv::checkRange(t)) candidates.push_back(to_isometry(r, t));
       }
     };
-    solve(cv::SOLVEPNP_IPPE);
-    if (candidates.empty()) solve(cv::SOLVEPNP_SQPNP);  // OpenCV 4.6's IPPE returns NaN on some near-degenerate sets
+    // Points off one plane (per-feature depths of a curved object): SQPnP, the general solver;
+    // on a plane IPPE, with SQPnP where it fails (OpenCV 4.6's IPPE returns NaN on some
+    // near-degenerate sets).
+    const bool flat = eig.eigenvalues()(0) < 1e-6 * eig.eigenvalues()(2);
+    if (flat) solve(cv::SOLVEPNP_IPPE);
+    if (candidates.empty()) solve(cv::SOLVEPNP_SQPNP);
     if (candidates.empty()) {
       out.reason = "no finite pose (IPPE and SQPnP failed)";
       return out;

@@ -117,5 +117,26 @@ TEST(PlanarPose, DegenerateInputIsInvalidWithAReason) {
   }
 }
 
+// Points off one plane (a curved object's triangulated features): the pose is recovered too.
+TEST(PlanarPose, PointsOffOnePlaneGiveThePose) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-120.0, 120.0), v(-90.0, 90.0), z(0.10, 0.16);
+  const Eigen::Isometry3d X_CR = pose(0.01, -0.015, 0.02, 0.1, -0.05, 0.4);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> image;
+  for (int i = 0; i < 40; ++i) {
+    const double depth = z(rng);
+    const Eigen::Vector3d P = depth * Eigen::Vector3d(u(rng) / kLambda, v(rng) / kLambda, 1.0);
+    const Eigen::Vector3d q = X_CR * P;
+    points.push_back(P);
+    image.emplace_back(kLambda * q.x() / q.z(), kLambda * q.y() / q.z());
+  }
+  const PlanarPose p = estimate_planar_pose(points, image, kLambda);
+  ASSERT_TRUE(p.valid) << p.reason;
+  EXPECT_LT((p.X_CR.translation() - X_CR.translation()).norm(), 1e-6);
+  EXPECT_LT(rotation_vector(p.X_CR.linear() * X_CR.linear().transpose()).norm(), 1e-6);
+  EXPECT_LT(p.rms_px, 1e-6);
+}
+
 }  // namespace
 }  // namespace siftservo::servo

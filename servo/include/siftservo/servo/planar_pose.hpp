@@ -38,7 +38,8 @@ struct PlanarPose {
   std::string reason;   ///< why not valid
 };
 
-/// Pose from at least 4 correspondences of points on one plane (reference frame) and their
+/// Pose from at least 4 correspondences of points on one plane (reference frame; points off one
+/// plane, e.g. the triangulated features of a curved object, go to SQPnP directly) and their
 /// current image positions (u, v relative to the principal point, focal lambda): OpenCV's IPPE
 /// (both of its solutions; the one with the lower reprojection error, or the one nearer `prior`
 /// when the two explain the points about equally well), SQPnP where IPPE fails, refined by

@@ -1,0 +1,21 @@
+# siftservo-eval part 13 (objects): cereal box, light change, start 1
+seed: 1
+physics: {time_step: 0.004166666666666667, settle_time: 0.5}
+table: {asset: table, top_height: 0.75}
+objects:
+  - {name: target, asset: cereal_box, scale: 0.5, mass: 0.2, shape: box, on_table: true, pose: {xyz: [0.0, 0.0, 0], rpy_deg: [-90, 0, 0]}}
+camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
+lights:
+  - direction: [0.3, 0.4, -1.0]
+    intensity: 0.75
+    keyframes:
+      - {t: 0, intensity: 0.75, direction: [0.3, 0.4, -1.0]}
+      - {t: 8, intensity: 0.3, direction: [-0.6, 0.1, -0.8]}
+ambient: 0.3
+noise: {sigma: 1}
+episode:
+  targets: [target]
+  start:
+    displacement: {xyz_mm: [-13.12386075, -1.251076733, 38.23148598], rpy_deg: [-2.506179208, 10.41240951, -50.36921676]}
+  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
+  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -1,0 +1,17 @@
+# siftservo-eval part 13 (objects): duck (Collada), start 4
+seed: 4
+physics: {time_step: 0.004166666666666667, settle_time: 0.5}
+table: {asset: table, top_height: 0.75}
+objects:
+  - {name: target, mesh: /usr/share/assimp/models/Collada/duck.dae, scale: 0.05, up_axis: y, recentre: true, mass: 0.1, shape: hull, on_table: true, pose: {xyz: [0.0, 0.0, 0], rpy_deg: [0, 0, 0]}}
+camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
+lights:
+  - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
+ambient: 0.35
+noise: {sigma: 1}
+episode:
+  targets: [target]
+  start:
+    displacement: {xyz_mm: [-29.41898661, 12.97494741, -18.05816554], rpy_deg: [-9.8278431, -8.906903413, -26.3130492]}
+  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
+  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}

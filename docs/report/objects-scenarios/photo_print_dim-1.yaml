@@ -1,0 +1,17 @@
+# siftservo-eval part 13 (objects): photo print, dim, start 1
+seed: 1
+physics: {time_step: 0.004166666666666667, settle_time: 0.5}
+table: {asset: table, top_height: 0.75}
+objects:
+  - {name: target, asset: photo_box, mass: 0.12, shape: box, on_table: true, pose: {xyz: [0.0, 0.0, 0], rpy_deg: [-90, 0, 0]}}
+camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
+lights:
+  - {direction: [0.3, 0.4, -1.0], intensity: 0.25}
+ambient: 0.12
+noise: {sigma: 2}
+episode:
+  targets: [target]
+  start:
+    displacement: {xyz_mm: [-27.01653886, 6.40177672, -16.33885552], rpy_deg: [-5.117566772, 7.27670149, -47.01393664]}
+  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
+  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
