@@ -87,7 +87,7 @@ struct IdentificationOptions {
 /// strongest features), else the one that kept the most.
 struct SiftAdaptation {
   bool enabled = true;
-  int target_features = 60;
+  int target_features = 150;
   double step = 0.7;                     ///< factor of the threshold from one try to the next
   double min_contrast_threshold = 0.005;
   int max_octave_layers = 5;             ///< tried last, at the lowest threshold (0: never)
