@@ -196,9 +196,15 @@ class EpisodeRunner {
     if (out.reference_features < needed) {
       out.min_features_used = 0;
       out.final_task_error = task_error(i);
+      const servo::IdentificationReport& report = taught.model.report;
       out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) + " verified feature" +
-                    (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) +
-                    " needed; the texture has too few stable features";
+                    (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) + " needed; ";
+      // Most candidates rejected as ambiguous: the print repeats itself.
+      if (report.candidates >= 20 && 2 * report.after_ambiguity < report.candidates)
+        out.failure += "the texture repeats itself (" + std::to_string(report.candidates - report.after_ambiguity) +
+                       " of " + std::to_string(report.candidates) + " candidates have a twin)";
+      else
+        out.failure += "the texture has too few stable features";
       return out;
     }
     // Nor can a model whose features, all of them in view, could not support a confident

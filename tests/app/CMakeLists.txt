@@ -66,9 +66,12 @@ foreach(kind jacobian weighted)
 endforeach()
 
 # Textures too weak to servo are refused at teaching, with the reason and exit status 1.
+set(reason_tiled_print "the texture repeats itself")
+set(reason_one_word "cannot support a confident pose even all in view")
 foreach(case tiled_print one_word)
   add_test(NAME e2e_refused_${case}
     COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo> -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/data/${case}.yaml
-            -DOUT=${PROJECT_BINARY_DIR}/test_output/e2e/refused_${case} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
+            -DOUT=${PROJECT_BINARY_DIR}/test_output/e2e/refused_${case} "-DREASON=${reason_${case}}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
   set_tests_properties(e2e_refused_${case} PROPERTIES LABELS "e2e;render" TIMEOUT 600)
 endforeach()
