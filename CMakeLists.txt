@@ -1,18 +1,28 @@
 cmake_minimum_required(VERSION 3.25)
-project(siftservo VERSION 0.1.0 LANGUAGES C CXX)
+project(siftservo VERSION 0.2.0 LANGUAGES C CXX)
 
-# Release by default: the servo loop and the tests are numeric and slow in Debug.
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Release by default: the servo loop and the tests are numeric and slow in Debug. A parent
+# project that adds this tree keeps its own build type and standard (consumers get C++20 from the
+# targets' compile features).
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)
-set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(PROJECT_IS_TOP_LEVEL)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+endif()
 
 option(SIFTSERVO_WERROR "Treat warnings as errors (on in CI)" OFF)
-option(SIFTSERVO_BUILD_TESTS "Build the test suite" ON)
+# The heavy parts default off when this tree is a subproject: the servo library needs only Eigen
+# and OpenCV.
+option(SIFTSERVO_BUILD_SIM "Build the simulator, the gripper and the generated assets (Bullet, assimp, EGL)"
+       ${PROJECT_IS_TOP_LEVEL})
+option(SIFTSERVO_BUILD_APPS "Build the siftservo command and the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(SIFTSERVO_BUILD_EVAL "Build siftservo-eval (needs the simulator)" ${PROJECT_IS_TOP_LEVEL})
+option(SIFTSERVO_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 
 # Warnings for the project's own targets (third-party headers are included as SYSTEM).
 add_library(siftservo_warnings INTERFACE)
@@ -27,23 +37,27 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 
 # Each folder is one library target; dependencies point downward only
 # (servo and sim never include each other; nothing includes app).
-add_subdirectory(plot)
 add_subdirectory(servo)
-add_subdirectory(synth)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+if(SIFTSERVO_BUILD_SIM OR SIFTSERVO_BUILD_APPS OR SIFTSERVO_BUILD_EVAL OR SIFTSERVO_BUILD_TESTS)
+  add_subdirectory(plot)
+  add_subdirectory(synth)
+endif()
+if(SIFTSERVO_BUILD_SIM)
   add_subdirectory(sim)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/grasp/CMakeLists.txt)
   add_subdirectory(grasp)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/assets/CMakeLists.txt)
   add_subdirectory(assets)
 endif()
-add_subdirectory(app)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(SIFTSERVO_BUILD_APPS)
+  add_subdirectory(app)
   add_subdirectory(bench)
 endif()
-add_subdirectory(eval)
+if(SIFTSERVO_BUILD_EVAL)
+  add_subdirectory(eval)
+endif()
+
+# The installed package: the servo library, its headers, siftservoConfig.cmake (find_package with
+# COMPONENTS servo) and siftservo.pc.
+include(cmake/Package.cmake)
 
 if(SIFTSERVO_BUILD_TESTS)
   enable_testing()

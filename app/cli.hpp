@@ -27,7 +27,7 @@ enum Exit : int {
 /// The footer of every --help: the exit statuses.
 [[nodiscard]] std::string exit_status_text(bool with_target_failure, bool with_interrupt);
 
-/// "siftservo 0.1.0 (git 0123456789ab)".
+/// "siftservo 0.2.0 (git 0123456789ab)".
 [[nodiscard]] std::string version_text(const std::string& tool);
 
 /// A bad argument or input (exit 2) or an unusable output path (exit 3), found before any work.

@@ -1,4 +1,5 @@
 # servo: the paper's method. Eigen + OpenCV (features2d, calib3d) only.
+include(GNUInstallDirs)
 add_library(servo
   src/geometry.cpp
   src/moments.cpp
@@ -13,7 +14,10 @@ add_library(servo
   src/reference_model.cpp
 )
 add_library(siftservo::servo ALIAS servo)
-target_include_directories(servo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_include_directories(servo SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# Installed as libsiftservo_servo.a, imported by consumers as siftservo::servo.
+set_target_properties(servo PROPERTIES OUTPUT_NAME siftservo_servo EXPORT_NAME servo)
+target_compile_features(servo PUBLIC cxx_std_20)
+target_include_directories(servo PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                        $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(servo PUBLIC Eigen3::Eigen opencv_core opencv_features2d
-  PRIVATE opencv_imgproc opencv_calib3d siftservo_warnings)
+  PRIVATE opencv_imgproc opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)

@@ -13,8 +13,23 @@ function(siftservo_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Tests of the parts this build has (SIFTSERVO_BUILD_SIM, _APPS, _EVAL).
+set(needs_sim grasp sim)
 foreach(dir servo synth sim grasp app eval)
+  if(dir IN_LIST needs_sim AND NOT TARGET sim)
+    continue()
+  endif()
+  if(dir STREQUAL "eval" AND NOT TARGET siftservo_eval)
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The installed package from a consumer's side: cmake --install into a temporary prefix, then
+# examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run.
+add_test(NAME package_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
+          -DWORK=${PROJECT_BINARY_DIR}/test_output/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
+set_tests_properties(package_consumer PROPERTIES LABELS "package" TIMEOUT 600)

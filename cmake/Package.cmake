@@ -1,0 +1,22 @@
+# The installed package (cmake --install): the servo library and its public headers, exported as
+# siftservo::servo, with siftservoConfig.cmake, a version file and siftservo.pc.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+install(TARGETS servo EXPORT siftservoTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/servo/include/siftservo DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+set(SIFTSERVO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/siftservo)
+install(EXPORT siftservoTargets NAMESPACE siftservo:: DESTINATION ${SIFTSERVO_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/siftservoConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/siftservoConfig.cmake INSTALL_DESTINATION ${SIFTSERVO_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/siftservoConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/siftservoConfig.cmake ${PROJECT_BINARY_DIR}/siftservoConfigVersion.cmake
+        DESTINATION ${SIFTSERVO_CMAKE_DIR})
+
+configure_file(${PROJECT_SOURCE_DIR}/cmake/siftservo.pc.in ${PROJECT_BINARY_DIR}/siftservo.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/siftservo.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
