@@ -18,8 +18,11 @@ target_include_directories(siftservo_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(siftservo_cli PUBLIC siftservo_version PRIVATE siftservo_warnings)
 target_link_libraries(siftservo_cli PUBLIC CLI11::CLI11)
 
-add_executable(siftservo main.cpp synth_command.cpp)
-target_link_libraries(siftservo PRIVATE servo synth siftservo_cli nlohmann_json::nlohmann_json siftservo_warnings)
+# `servo` (your own frames: a folder, a video file or a camera) needs only the servo library.
+find_package(OpenCV REQUIRED COMPONENTS videoio imgcodecs imgproc)
+add_executable(siftservo main.cpp synth_command.cpp servo_command.cpp)
+target_link_libraries(siftservo PRIVATE servo synth siftservo_cli nlohmann_json::nlohmann_json
+  opencv_videoio opencv_imgcodecs opencv_imgproc siftservo_warnings)
 # Commands that need the simulator are compiled in when the sim target exists.
 if(TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp)
   target_sources(siftservo PRIVATE render_command.cpp)

@@ -9,6 +9,7 @@
 
 namespace siftservo::app {
 int run_synth_command(int argc, char** argv);
+int run_servo_command(int argc, char** argv);
 #ifdef SIFTSERVO_HAVE_SIM
 int run_render_command(int argc, char** argv);
 #endif
@@ -29,6 +30,8 @@ struct Command {
 const std::vector<Command>& commands() {
   static const std::vector<Command> list{
       {"synth", "servo on the synthetic planar scene (no rendering)", siftservo::app::run_synth_command},
+      {"servo", "servo on your own frames (images, a video or a camera) against a taught model",
+       siftservo::app::run_servo_command},
 #ifdef SIFTSERVO_HAVE_SIM
       {"render", "render views of a scene or scenario file", siftservo::app::run_render_command},
 #endif

@@ -75,3 +75,9 @@ foreach(case tiled_print one_word)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
   set_tests_properties(e2e_refused_${case} PROPERTIES LABELS "e2e;render" TIMEOUT 600)
 endforeach()
+
+# siftservo servo on recorded frames (and its errors).
+add_test(NAME e2e_servo_recorded_frames
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo> -DSOURCE=${PROJECT_SOURCE_DIR}
+          -DWORK=${PROJECT_BINARY_DIR}/test_output/e2e/servo_recorded -P ${CMAKE_CURRENT_SOURCE_DIR}/servo_images.cmake)
+set_tests_properties(e2e_servo_recorded_frames PROPERTIES LABELS "e2e;render;cli" TIMEOUT 600)

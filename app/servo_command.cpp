@@ -1,0 +1,210 @@
+// siftservo servo: the perception and the controller on your own frames (a folder of images, a
+// video file or a camera), without the simulator. For each frame it writes the commanded twist
+// and the diagnostics (servo.csv, and JSON lines on stdout with --json).
+#include "cli.hpp"
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace siftservo::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool is_image(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" ||
+         ext == ".pgm" || ext == ".ppm";
+}
+
+/// A frame source: the sorted images of a folder, or cv::VideoCapture (a video file or a device
+/// number).
+class Frames {
+ public:
+  explicit Frames(const std::string& source) {
+    if (fs::is_directory(source)) {
+      for (const auto& e : fs::directory_iterator(source))
+        if (e.is_regular_file() && is_image(e.path())) files_.push_back(e.path());
+      std::sort(files_.begin(), files_.end());
+      if (files_.empty()) throw cli::UsageError(cli::kBadInput, "--images: " + source + " holds no image files");
+      return;
+    }
+    const bool device = !source.empty() && std::all_of(source.begin(), source.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (device) capture_.open(std::stoi(source));
+    else if (fs::is_regular_file(source)) capture_.open(source);
+    if (!capture_.isOpened())
+      throw cli::UsageError(cli::kBadInput, "--images: cannot open '" + source + "' (not a folder of images, a video file OpenCV can read, or a camera number)");
+  }
+
+  /// The next frame as 8-bit grey, and its name; false at the end.
+  bool next(cv::Mat& grey, std::string& name) {
+    cv::Mat frame;
+    if (!files_.empty()) {
+      if (index_ >= files_.size()) return false;
+      const fs::path file = files_[index_++];
+      name = file.filename().string();
+      frame = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+      if (frame.empty()) throw cli::UsageError(cli::kBadInput, file.string() + ": cannot read the image");
+    } else {
+      if (!capture_.read(frame) || frame.empty()) return false;
+      name = "frame " + std::to_string(index_++);
+    }
+    if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    else if (frame.channels() == 4) cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
+    else grey = frame;
+    if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
+    return true;
+  }
+
+ private:
+  std::vector<fs::path> files_;
+  std::size_t index_ = 0;
+  cv::VideoCapture capture_;
+};
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
+}
+
+std::string json_number(double v) { return std::isfinite(v) ? number(v) : "null"; }
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) continue;
+    out += c;
+  }
+  return out + "\"";
+}
+
+int run_servo(int argc, char** argv) {
+  std::string model_file, images, out, controller_name = "staged";
+  bool json = false;
+  int max_frames = 0;
+  CLI::App app("Servo on your own frames: SIFT, matching against a taught reference model and the controller, frame "
+               "by frame; writes the camera twist each frame commands (the camera is not moved: recorded frames).",
+               argv[0]);
+  cli::configure(app, "siftservo",
+                 "Outputs: DIR/servo.csv, one row per frame (twist in m and rad per control step, camera frame; "
+                 "docs/outputs.md). --json: one JSON object per frame on stdout.\n" +
+                     cli::exit_status_text(false, false));
+  app.add_option("--model", model_file, "reference model (siftservo teach, or your own: docs/reference-model-format.md)")
+      ->required();
+  app.add_option("--images", images, "a folder of images (sorted by name), a video file or a camera number")->required();
+  app.add_option("--out", out, "output folder")->required();
+  app.add_option("--controller", controller_name, "staged, jacobian, decoupled, weighted or point")
+      ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
+  app.add_flag("--json", json, "one JSON object per frame on stdout");
+  app.add_option("--max-frames", max_frames, "stop after this many frames (0: all)")->check(CLI::Range(0, 100000000));
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  try {
+    cli::check_input_file(model_file, "--model");
+    cli::check_output_folder(out, "--out");
+    servo::ReferenceModel model;
+    try {
+      model = servo::ReferenceModel::load(model_file);
+    } catch (const servo::ModelFileError& e) {
+      throw cli::UsageError(cli::kBadInput, e.what());
+    }
+    if (model.features.size() < 4)
+      throw cli::UsageError(cli::kBadInput, model_file + ": the model has " + std::to_string(model.features.size()) +
+                                                " features; at least 4 are needed to servo");
+    Frames frames(images);
+
+    const servo::SiftExtractor extractor(model.sift ? servo::with_settings({}, *model.sift) : servo::SiftOptions{});
+    servo::MatcherOptions matcher_options;
+    if (!model.planar) matcher_options.geometric_model = servo::GeometricModel::kFundamental;
+    const servo::Matcher matcher(matcher_options);
+    servo::ControllerOptions options;
+    options.kind = *servo::parse_controller(controller_name);
+    options.staged.image_width = model.intrinsics.width;
+    options.staged.image_height = model.intrinsics.height;
+    servo::Controller controller(options, model.features.keypoints, model.z_ref, model.intrinsics.lambda());
+    controller.set_face_plane(model.face_plane());
+    if (!model.planar) controller.set_depths(model.depths);
+
+    const fs::path csv_file = fs::path(out) / "servo.csv";
+    std::ofstream csv(csv_file);
+    if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": cannot write");
+    csv << "frame,source,detected,matched,used,phase,status,residual_mm,residual_deg,confident,twist_x_mm,twist_y_mm,"
+           "twist_z_mm,twist_alpha_deg,twist_beta_deg,twist_gamma_deg\n";
+    constexpr double kDeg = 180.0 / std::numbers::pi;
+    cv::Mat grey;
+    std::string name;
+    int index = 0, without_features = 0;
+    while ((max_frames == 0 || index < max_frames) && frames.next(grey, name)) {
+      if (grey.cols != model.intrinsics.width || grey.rows != model.intrinsics.height)
+        throw cli::UsageError(cli::kBadInput, "--images: " + name + " is " + std::to_string(grey.cols) + "x" +
+                                                  std::to_string(grey.rows) + ", the model was taught at " +
+                                                  std::to_string(model.intrinsics.width) + "x" +
+                                                  std::to_string(model.intrinsics.height) +
+                                                  " (the same camera and size are needed)");
+      const servo::KeypointSet current = extractor.extract(grey, model.intrinsics);
+      const servo::MatchResult matched = matcher.match(model.features, current);
+      const servo::ControlOutput c =
+          controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
+      const servo::Diagnostics& d = c.diagnostics;
+      std::string status = d.status;
+      if (current.size() == 0) {
+        status = "hold: no features in the frame";
+        ++without_features;
+      }
+      const double r_mm = 1e3 * d.axis_error.head<3>().cwiseAbs().maxCoeff();
+      const double r_deg = kDeg * d.axis_error.tail<3>().cwiseAbs().maxCoeff();
+      const bool searching = d.phase == "search";
+      const auto& v = c.twist.value;
+      csv << index << ",\"" << name << "\"," << current.size() << ',' << matched.matches.size() << ',' << d.used << ','
+          << d.phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
+          << (searching ? "" : number(r_deg)) << ',' << (d.confidence.high ? 1 : 0) << ',' << number(1e3 * v(0)) << ','
+          << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ','
+          << number(kDeg * v(4)) << ',' << number(kDeg * v(5)) << '\n';
+      if (json) {
+        std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name) << ", \"detected\": " << current.size()
+                  << ", \"matched\": " << matched.matches.size() << ", \"used\": " << d.used
+                  << ", \"phase\": " << json_string(d.phase) << ", \"status\": " << json_string(status)
+                  << ", \"residual_mm\": " << (searching ? "null" : json_number(r_mm))
+                  << ", \"residual_deg\": " << (searching ? "null" : json_number(r_deg))
+                  << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": [" << json_number(v(0))
+                  << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", " << json_number(v(3)) << ", "
+                  << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
+      }
+      ++index;
+    }
+    csv.close();
+    if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": writing failed");
+    if (index == 0) throw cli::UsageError(cli::kBadInput, "--images: " + images + " gave no frames");
+    std::cerr << "servo: " << index << " frame" << (index == 1 ? "" : "s") << " -> " << csv_file.string();
+    if (without_features > 0) std::cerr << " (" << without_features << " without any feature)";
+    std::cerr << "\n";
+    return cli::kOk;
+  } catch (const cli::UsageError& e) {
+    return cli::report("siftservo servo", e);
+  }
+}
+
+}  // namespace
+
+int run_servo_command(int argc, char** argv) { return run_servo(argc, argv); }
+
+}  // namespace siftservo::app

@@ -1,0 +1,52 @@
+# siftservo servo on recorded frames: the raw frames and the model of a real run are servoed
+# again frame by frame; then the errors (a folder without images, a frame of another size).
+file(REMOVE_RECURSE ${WORK})
+execute_process(COMMAND ${EXE} run ${SOURCE}/scenarios/paper_experiment.yaml --out ${WORK}/run --every 3 --quiet
+                RESULT_VARIABLE status OUTPUT_QUIET)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "the run that records the frames failed (${status})")
+endif()
+file(GLOB frames ${WORK}/run/frames/*.png)
+list(LENGTH frames count)
+execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/run/frames --out ${WORK}/servo
+                        --controller decoupled --json
+                RESULT_VARIABLE status OUTPUT_VARIABLE json ERROR_VARIABLE errors)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "siftservo servo failed (${status}): ${errors}")
+endif()
+file(STRINGS ${WORK}/servo/servo.csv rows)
+list(LENGTH rows lines)
+math(EXPR expected "${count} + 1")
+if(NOT lines EQUAL expected)
+  message(FATAL_ERROR "servo.csv has ${lines} lines for ${count} frames")
+endif()
+# The first frame (the paper's start: 50 mm too far, among others) matches the model and the
+# controller moves the camera forward (T_z > 0), like the run did.
+list(GET rows 1 first)
+string(REPLACE ",," ",-," filled "${first}")  # CMake lists drop empty elements
+string(REPLACE "," ";" fields "${filled}")
+list(GET fields 3 matched)
+list(GET fields 12 tz)
+if(matched LESS 50 OR NOT tz GREATER 0)
+  message(FATAL_ERROR "first frame: ${matched} matched, T_z ${tz} mm: ${first}")
+endif()
+string(REGEX MATCHALL "\\{\"frame\"" objects "${json}")
+list(LENGTH objects n)
+if(NOT n EQUAL count)
+  message(FATAL_ERROR "--json printed ${n} objects for ${count} frames")
+endif()
+# Errors: no images; a frame of another size.
+file(MAKE_DIRECTORY ${WORK}/empty)
+execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/empty --out ${WORK}/e1
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "holds no image files")
+  message(FATAL_ERROR "empty folder: ${status} ${errors}")
+endif()
+file(MAKE_DIRECTORY ${WORK}/big)
+file(COPY ${SOURCE}/docs/report/fig3_gamma_error.png DESTINATION ${WORK}/big)
+execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/big --out ${WORK}/e2
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "the model was taught at 320x240")
+  message(FATAL_ERROR "other size: ${status} ${errors}")
+endif()
+message(STATUS "servo on ${count} recorded frames: ok")
