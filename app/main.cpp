@@ -3,13 +3,16 @@
 // version and `siftservo help CMD`, and suggests a command for a misspelled one.
 #include "cli.hpp"
 
+#include <algorithm>
 #include <iostream>
+#include <string_view>
 #include <string>
 #include <vector>
 
 namespace siftservo::app {
 int run_synth_command(int argc, char** argv);
 int run_servo_command(int argc, char** argv);
+int run_teach_image_command(int argc, char** argv);
 #ifdef SIFTSERVO_HAVE_SIM
 int run_render_command(int argc, char** argv);
 #endif
@@ -97,6 +100,12 @@ int main(int argc, char** argv) {
     return c->run(2, args);
   }
   const Command* c = find(command);
+  // `teach --image REF.png ...` teaches from photographs (no scenario, no simulator).
+  static const Command teach_image{"teach", "teach a model from photographs", siftservo::app::run_teach_image_command};
+  if (command == "teach" && std::any_of(argv + 2, argv + argc, [](const char* a) {
+        return std::string_view(a).rfind("--image", 0) == 0;
+      }))
+    c = &teach_image;
   if (c == nullptr) return unknown_command(command);
   // The command sees "siftservo CMD" as its name (for its messages and its help).
   std::string name = "siftservo " + command;

@@ -277,7 +277,7 @@ int run_run(int argc, char** argv) {
 int run_teach(int argc, char** argv) {
   Arguments args;
   CLI::App app("Teach every target of a scenario: reference image at the pre-grasp pose, verification views, "
-               "automatic feature identification.",
+               "automatic feature identification. From photographs instead: 'siftservo teach --image REF.png --help'.",
                argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs: DIR/models/NAME.model, NAME.provenance (what it was taught from) and NAME_reference.png; "

@@ -208,3 +208,150 @@ int run_servo(int argc, char** argv) {
 int run_servo_command(int argc, char** argv) { return run_servo(argc, argv); }
 
 }  // namespace siftservo::app
+
+// --- siftservo teach --image: a reference model from photographs ----------------------------------
+
+#include "siftservo/servo/identification.hpp"
+
+#include <opencv2/core/persistence.hpp>
+
+#include <sstream>
+
+namespace siftservo::app {
+namespace {
+
+servo::Intrinsics read_camera(const std::string& file, int width, int height) {
+  servo::Intrinsics K;
+  K.width = width;
+  K.height = height;
+  cv::FileStorage fs;
+  try {
+    // OpenCV reads YAML only after a "%YAML:1.0" line: plain YAML files get it added.
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string content = text.str();
+    const std::string ext = fs::path(file).extension().string();
+    if ((ext == ".yaml" || ext == ".yml") && content.rfind("%YAML", 0) != 0) content = "%YAML:1.0\n" + content;
+    fs.open(content, cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                         ((ext == ".yaml" || ext == ".yml") ? cv::FileStorage::FORMAT_YAML : 0));
+  } catch (const cv::Exception&) {
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": not a YAML, JSON or XML file OpenCV can read");
+  }
+  if (!fs.isOpened()) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": cannot read it");
+  cv::Mat M;
+  if (!fs["camera_matrix"].empty()) fs["camera_matrix"] >> M;  // OpenCV's calibration output
+  if (!M.empty()) {
+    if (M.rows != 3 || M.cols != 3) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": camera_matrix is not 3x3");
+    M.convertTo(M, CV_64F);
+    K.fx = M.at<double>(0, 0);
+    K.fy = M.at<double>(1, 1);
+    K.cx = M.at<double>(0, 2);
+    K.cy = M.at<double>(1, 2);
+  } else {
+    if (fs["fx"].empty()) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": needs fx (and fy, cx, cy) or camera_matrix");
+    K.fx = static_cast<double>(fs["fx"]);
+    K.fy = fs["fy"].empty() ? K.fx : static_cast<double>(fs["fy"]);
+    K.cx = fs["cx"].empty() ? 0.5 * (width - 1) : static_cast<double>(fs["cx"]);
+    K.cy = fs["cy"].empty() ? 0.5 * (height - 1) : static_cast<double>(fs["cy"]);
+  }
+  if (!(K.fx > 0 && K.fy > 0 && std::isfinite(K.cx) && std::isfinite(K.cy)))
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": focal lengths must be > 0 and the principal point finite");
+  return K;
+}
+
+/// Lines "FILE x y z rx ry rz": the view camera's pose in the reference camera frame (metres, a
+/// rotation vector in radians); '#' comments.
+std::vector<servo::VerificationImage> read_views(const std::string& dir, const std::string& poses, const cv::Size& size) {
+  std::ifstream in(poses);
+  if (!in) throw cli::UsageError(cli::kBadInput, "--poses: cannot read " + poses);
+  std::vector<servo::VerificationImage> views;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    std::istringstream split(line);
+    std::string name;
+    double p[6];
+    if (!(split >> name >> p[0] >> p[1] >> p[2] >> p[3] >> p[4] >> p[5]) ||
+        !std::all_of(p, p + 6, [](double v) { return std::isfinite(v); }))
+      throw cli::UsageError(cli::kBadInput, poses + ":" + std::to_string(number) +
+                                                ": expected 'FILE x y z rx ry rz' (m, rotation vector in rad)");
+    servo::VerificationImage view;
+    const fs::path file = fs::path(dir) / name;
+    view.image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+    if (view.image.empty()) throw cli::UsageError(cli::kBadInput, poses + ":" + std::to_string(number) + ": cannot read " + file.string());
+    if (view.image.size() != size)
+      throw cli::UsageError(cli::kBadInput, file.string() + ": the views must have the reference image's size");
+    const Eigen::Vector3d r(p[3], p[4], p[5]);
+    view.X_RV.linear() = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    view.X_RV.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+    views.push_back(std::move(view));
+  }
+  if (views.empty()) throw cli::UsageError(cli::kBadInput, "--poses: " + poses + " names no view");
+  return views;
+}
+
+int run_teach_image(int argc, char** argv) {
+  std::string image_file, camera_file, views_dir, poses_file, out, name;
+  double z_ref = 0.0;
+  CLI::App app("Teach a reference model from photographs: the reference image (the camera at the pose the servo "
+               "should reach) and, optionally, verification views with their poses; SIFT adapted to the image.",
+               argv[0]);
+  cli::configure(app, "siftservo",
+                 "Outputs: DIR/NAME.model (docs/reference-model-format.md), for 'siftservo servo --model'.\n" +
+                     cli::exit_status_text(true, false) + " 1: too few verified features.");
+  app.add_option("--image", image_file, "the reference image")->required();
+  app.add_option("--camera", camera_file, "intrinsics: a YAML/JSON/XML file with fx, fy, cx, cy, or OpenCV's camera_matrix")
+      ->required();
+  app.add_option("--z-ref", z_ref, "distance from the camera to the object's face at the reference pose [m]")
+      ->required()
+      ->check(CLI::Range(0.01, 100.0));
+  app.add_option("--views", views_dir, "folder of verification views (with --poses)");
+  app.add_option("--poses", poses_file, "one line per view: FILE x y z rx ry rz, the view camera in the reference camera frame (m, rad)");
+  app.add_option("--out", out, "output folder")->required();
+  app.add_option("--name", name, "model name (default: the image's file name without extension)");
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  try {
+    cli::check_input_file(image_file, "--image");
+    cli::check_input_file(camera_file, "--camera");
+    if (views_dir.empty() != poses_file.empty()) throw cli::UsageError(cli::kBadInput, "--views and --poses go together");
+    if (!poses_file.empty()) cli::check_input_file(poses_file, "--poses");
+    cli::check_output_folder(out, "--out");
+    const cv::Mat reference = cv::imread(image_file, cv::IMREAD_GRAYSCALE);
+    if (reference.empty()) throw cli::UsageError(cli::kBadInput, "--image: " + image_file + ": cannot read the image");
+    const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
+    const std::vector<servo::VerificationImage> views =
+        poses_file.empty() ? std::vector<servo::VerificationImage>{} : read_views(views_dir, poses_file, reference.size());
+    std::vector<servo::SiftTrial> trials;
+    const servo::SiftAdaptation adaptation;
+    servo::ReferenceModel model = servo::identify_features_adaptive(reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{},
+                                                                    servo::IdentificationOptions{}, adaptation, &trials);
+    if (name.empty()) name = fs::path(image_file).stem().string();
+    const fs::path model_file = fs::path(out) / (name + ".model");
+    try {
+      model.save(model_file);
+    } catch (const servo::ModelFileError& e) {
+      throw cli::UsageError(cli::kOutputError, e.what());
+    }
+    const auto& r = model.report;
+    std::cout << "teach " << name << ": " << r.candidates << " candidates -> " << r.after_ambiguity << " unambiguous -> "
+              << r.after_verification << " verified in " << views.size() << " views; "
+              << servo::describe_trials(trials, *model.sift, adaptation.target_features) << "; "
+              << (views.empty() ? std::string("no views: structure unknown")
+                                : std::string(model.planar ? "planar" : "not planar")) << " -> " << model_file.string() << "\n";
+    if (model.features.size() < 8) {
+      std::cout << "teach " << name << " failed: " << model.features.size()
+                << " verified features, 8 needed; the image has too few stable features\n";
+      return cli::kFailed;
+    }
+    return cli::kOk;
+  } catch (const cli::UsageError& e) {
+    return cli::report("siftservo teach", e);
+  }
+}
+
+}  // namespace
+
+int run_teach_image_command(int argc, char** argv) { return run_teach_image(argc, argv); }
+
+}  // namespace siftservo::app

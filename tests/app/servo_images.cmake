@@ -49,4 +49,24 @@ execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --imag
 if(NOT status EQUAL 2 OR NOT errors MATCHES "the model was taught at 320x240")
   message(FATAL_ERROR "other size: ${status} ${errors}")
 endif()
+# From photographs: teach from the run's reference image and a camera file, then servo.
+file(WRITE ${WORK}/camera.yaml "fx: 300\ncx: 159.5\ncy: 119.5\n")
+execute_process(COMMAND ${EXE} teach --image ${WORK}/run/models/tea_reference.png --camera ${WORK}/camera.yaml
+                        --z-ref 0.13 --out ${WORK}/photo --name tea
+                RESULT_VARIABLE status OUTPUT_VARIABLE output ERROR_VARIABLE errors)
+if(NOT status EQUAL 0 OR NOT output MATCHES "teach tea: [0-9]+ candidates")
+  message(FATAL_ERROR "teach --image failed (${status}): ${output} ${errors}")
+endif()
+execute_process(COMMAND ${EXE} servo --model ${WORK}/photo/tea.model --images ${WORK}/run/frames --out ${WORK}/photo_servo
+                        --max-frames 3 RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "servo with the photo-taught model failed (${status}): ${errors}")
+endif()
+file(WRITE ${WORK}/poses.txt "view1.png 0.01 0 0 0 0\n")
+execute_process(COMMAND ${EXE} teach --image ${WORK}/run/models/tea_reference.png --camera ${WORK}/camera.yaml
+                        --z-ref 0.13 --views ${WORK}/run/frames --poses ${WORK}/poses.txt --out ${WORK}/photo2
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "poses.txt:1: expected 'FILE x y z rx ry rz'")
+  message(FATAL_ERROR "a short poses line: ${status} ${errors}")
+endif()
 message(STATUS "servo on ${count} recorded frames: ok")
