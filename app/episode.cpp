@@ -314,12 +314,7 @@ class EpisodeRunner {
       if (ok && !searching && estimate.allFinite()) {
         recent.push_back(estimate);
         while (static_cast<int>(recent.size()) > window) recent.pop_front();
-        for (int k = 0; k < 6; ++k) {
-          std::vector<double> v;
-          for (const auto& r : recent) v.push_back(r(k));
-          std::sort(v.begin(), v.end());
-          estimate(k) = v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-        }
+        estimate = servo::per_axis_median(recent);
       } else {
         recent.clear();
       }

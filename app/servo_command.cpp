@@ -4,10 +4,12 @@
 #include "cli.hpp"
 
 #include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -19,6 +21,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -118,107 +121,89 @@ int run_servo(int argc, char** argv) {
   app.add_flag("--json", json, "one JSON object per frame on stdout");
   app.add_option("--max-frames", max_frames, "stop after this many frames (0: all)")->check(CLI::Range(0, 100000000));
   if (const auto status = cli::parse(app, argc, argv)) return *status;
+  // A cli::UsageError goes to main(), which reports it with the command's name and status.
+  cli::check_input_file(model_file, "--model");
+  cli::check_output_folder(out, "--out");
+  servo::ReferenceModel model;
   try {
-    cli::check_input_file(model_file, "--model");
-    cli::check_output_folder(out, "--out");
-    servo::ReferenceModel model;
-    try {
-      model = servo::ReferenceModel::load(model_file);
-    } catch (const servo::ModelFileError& e) {
-      throw cli::UsageError(cli::kBadInput, e.what());
-    }
-    if (model.features.size() < 4)
-      throw cli::UsageError(cli::kBadInput, model_file + ": the model has " + std::to_string(model.features.size()) +
-                                                " features; at least 4 are needed to servo");
-    Frames frames(images);
-
-    const servo::SiftExtractor extractor(model.sift ? servo::with_settings({}, *model.sift) : servo::SiftOptions{});
-    servo::MatcherOptions matcher_options;
-    if (!model.planar) matcher_options.geometric_model = servo::GeometricModel::kFundamental;
-    const servo::Matcher matcher(matcher_options);
-    servo::ControllerOptions options;
-    options.kind = *servo::parse_controller(controller_name);
-    options.staged.image_width = model.intrinsics.width;
-    options.staged.image_height = model.intrinsics.height;
-    servo::Controller controller(options, model.features.keypoints, model.z_ref, model.intrinsics.lambda());
-    controller.set_face_plane(model.face_plane());
-    if (!model.planar) controller.set_depths(model.depths);
-
-    const fs::path csv_file = fs::path(out) / "servo.csv";
-    std::ofstream csv(csv_file);
-    if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": cannot write");
-    csv << "frame,source,detected,matched,used,phase,status,residual_mm,residual_deg,confident,twist_x_mm,twist_y_mm,"
-           "twist_z_mm,twist_alpha_deg,twist_beta_deg,twist_gamma_deg\n";
-    constexpr double kDeg = 180.0 / std::numbers::pi;
-    cv::Mat grey;
-    std::string name;
-    int index = 0, without_features = 0;
-    while ((max_frames == 0 || index < max_frames) && frames.next(grey, name)) {
-      if (grey.cols != model.intrinsics.width || grey.rows != model.intrinsics.height)
-        throw cli::UsageError(cli::kBadInput, "--images: " + name + " is " + std::to_string(grey.cols) + "x" +
-                                                  std::to_string(grey.rows) + ", the model was taught at " +
-                                                  std::to_string(model.intrinsics.width) + "x" +
-                                                  std::to_string(model.intrinsics.height) +
-                                                  " (the same camera and size are needed)");
-      const servo::KeypointSet current = extractor.extract(grey, model.intrinsics);
-      const servo::MatchResult matched = matcher.match(model.features, current);
-      const servo::ControlOutput c =
-          controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
-      const servo::Diagnostics& d = c.diagnostics;
-      std::string status = d.status;
-      if (current.size() == 0) {
-        status = "hold: no features in the frame";
-        ++without_features;
-      }
-      const double r_mm = 1e3 * d.axis_error.head<3>().cwiseAbs().maxCoeff();
-      const double r_deg = kDeg * d.axis_error.tail<3>().cwiseAbs().maxCoeff();
-      const bool searching = d.phase == "search";
-      const auto& v = c.twist.value;
-      csv << index << ",\"" << name << "\"," << current.size() << ',' << matched.matches.size() << ',' << d.used << ','
-          << d.phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
-          << (searching ? "" : number(r_deg)) << ',' << (d.confidence.high ? 1 : 0) << ',' << number(1e3 * v(0)) << ','
-          << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ','
-          << number(kDeg * v(4)) << ',' << number(kDeg * v(5)) << '\n';
-      if (json) {
-        std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name) << ", \"detected\": " << current.size()
-                  << ", \"matched\": " << matched.matches.size() << ", \"used\": " << d.used
-                  << ", \"phase\": " << json_string(d.phase) << ", \"status\": " << json_string(status)
-                  << ", \"residual_mm\": " << (searching ? "null" : json_number(r_mm))
-                  << ", \"residual_deg\": " << (searching ? "null" : json_number(r_deg))
-                  << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": [" << json_number(v(0))
-                  << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", " << json_number(v(3)) << ", "
-                  << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
-      }
-      ++index;
-    }
-    csv.close();
-    if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": writing failed");
-    if (index == 0) throw cli::UsageError(cli::kBadInput, "--images: " + images + " gave no frames");
-    std::cerr << "servo: " << index << " frame" << (index == 1 ? "" : "s") << " -> " << csv_file.string();
-    if (without_features > 0) std::cerr << " (" << without_features << " without any feature)";
-    std::cerr << "\n";
-    return cli::kOk;
-  } catch (const cli::UsageError& e) {
-    return cli::report("siftservo servo", e);
+    model = servo::ReferenceModel::load(model_file);
+  } catch (const servo::ModelFileError& e) {
+    throw cli::UsageError(cli::kBadInput, e.what());
   }
+  if (model.features.size() < 4)
+    throw cli::UsageError(cli::kBadInput, model_file + ": the model has " + std::to_string(model.features.size()) +
+                                              " features; at least 4 are needed to servo");
+  Frames frames(images);
+
+  const servo::SiftExtractor extractor(model.sift ? servo::with_settings({}, *model.sift) : servo::SiftOptions{});
+  servo::MatcherOptions matcher_options;
+  if (!model.planar) matcher_options.geometric_model = servo::GeometricModel::kFundamental;
+  const servo::Matcher matcher(matcher_options);
+  servo::ControllerOptions options;
+  options.kind = *servo::parse_controller(controller_name);
+  options.staged.image_width = model.intrinsics.width;
+  options.staged.image_height = model.intrinsics.height;
+  servo::Controller controller(options, model.features.keypoints, model.z_ref, model.intrinsics.lambda());
+  controller.set_face_plane(model.face_plane());
+  if (!model.planar) controller.set_depths(model.depths);
+
+  const fs::path csv_file = fs::path(out) / "servo.csv";
+  std::ofstream csv(csv_file);
+  if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": cannot write");
+  csv << "frame,source,detected,matched,used,phase,status,residual_mm,residual_deg,confident,twist_x_mm,twist_y_mm,"
+         "twist_z_mm,twist_alpha_deg,twist_beta_deg,twist_gamma_deg\n";
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  cv::Mat grey;
+  std::string name;
+  int index = 0, without_features = 0;
+  while ((max_frames == 0 || index < max_frames) && frames.next(grey, name)) {
+    if (grey.cols != model.intrinsics.width || grey.rows != model.intrinsics.height)
+      throw cli::UsageError(cli::kBadInput, "--images: " + name + " is " + std::to_string(grey.cols) + "x" +
+                                                std::to_string(grey.rows) + ", the model was taught at " +
+                                                std::to_string(model.intrinsics.width) + "x" +
+                                                std::to_string(model.intrinsics.height) +
+                                                " (the same camera and size are needed)");
+    const servo::KeypointSet current = extractor.extract(grey, model.intrinsics);
+    const servo::MatchResult matched = matcher.match(model.features, current);
+    const servo::ControlOutput c =
+        controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
+    const servo::Diagnostics& d = c.diagnostics;
+    std::string status = d.status;
+    if (current.size() == 0) {
+      status = "hold: no features in the frame";
+      ++without_features;
+    }
+    const double r_mm = 1e3 * d.axis_error.head<3>().cwiseAbs().maxCoeff();
+    const double r_deg = kDeg * d.axis_error.tail<3>().cwiseAbs().maxCoeff();
+    const bool searching = d.phase == "search";
+    const auto& v = c.twist.value;
+    csv << index << ",\"" << name << "\"," << current.size() << ',' << matched.matches.size() << ',' << d.used << ','
+        << d.phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
+        << (searching ? "" : number(r_deg)) << ',' << (d.confidence.high ? 1 : 0) << ',' << number(1e3 * v(0)) << ','
+        << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ','
+        << number(kDeg * v(4)) << ',' << number(kDeg * v(5)) << '\n';
+    if (json) {
+      std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name) << ", \"detected\": " << current.size()
+                << ", \"matched\": " << matched.matches.size() << ", \"used\": " << d.used
+                << ", \"phase\": " << json_string(d.phase) << ", \"status\": " << json_string(status)
+                << ", \"residual_mm\": " << (searching ? "null" : json_number(r_mm))
+                << ", \"residual_deg\": " << (searching ? "null" : json_number(r_deg))
+                << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": [" << json_number(v(0))
+                << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", " << json_number(v(3)) << ", "
+                << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
+    }
+    ++index;
+  }
+  csv.close();
+  if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": writing failed");
+  if (index == 0) throw cli::UsageError(cli::kBadInput, "--images: " + images + " gave no frames");
+  std::cerr << "servo: " << index << " frame" << (index == 1 ? "" : "s") << " -> " << csv_file.string();
+  if (without_features > 0) std::cerr << " (" << without_features << " without any feature)";
+  std::cerr << "\n";
+  return cli::kOk;
 }
 
-}  // namespace
-
-int run_servo_command(int argc, char** argv) { return run_servo(argc, argv); }
-
-}  // namespace siftservo::app
-
 // --- siftservo teach --image: a reference model from photographs ----------------------------------
-
-#include "siftservo/servo/identification.hpp"
-
-#include <opencv2/core/persistence.hpp>
-
-#include <sstream>
-
-namespace siftservo::app {
-namespace {
 
 servo::Intrinsics read_camera(const std::string& file, int width, int height) {
   servo::Intrinsics K;
@@ -311,47 +296,45 @@ int run_teach_image(int argc, char** argv) {
   app.add_option("--out", out, "output folder")->required();
   app.add_option("--name", name, "model name (default: the image's file name without extension)");
   if (const auto status = cli::parse(app, argc, argv)) return *status;
+  // A cli::UsageError goes to main(), which reports it with the command's name and status.
+  cli::check_input_file(image_file, "--image");
+  cli::check_input_file(camera_file, "--camera");
+  if (views_dir.empty() != poses_file.empty()) throw cli::UsageError(cli::kBadInput, "--views and --poses go together");
+  if (!poses_file.empty()) cli::check_input_file(poses_file, "--poses");
+  cli::check_output_folder(out, "--out");
+  const cv::Mat reference = cv::imread(image_file, cv::IMREAD_GRAYSCALE);
+  if (reference.empty()) throw cli::UsageError(cli::kBadInput, "--image: " + image_file + ": cannot read the image");
+  const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
+  const std::vector<servo::VerificationImage> views =
+      poses_file.empty() ? std::vector<servo::VerificationImage>{} : read_views(views_dir, poses_file, reference.size());
+  std::vector<servo::SiftTrial> trials;
+  const servo::SiftAdaptation adaptation;
+  servo::ReferenceModel model = servo::identify_features_adaptive(reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{},
+                                                                  servo::IdentificationOptions{}, adaptation, &trials);
+  if (name.empty()) name = fs::path(image_file).stem().string();
+  const fs::path model_file = fs::path(out) / (name + ".model");
   try {
-    cli::check_input_file(image_file, "--image");
-    cli::check_input_file(camera_file, "--camera");
-    if (views_dir.empty() != poses_file.empty()) throw cli::UsageError(cli::kBadInput, "--views and --poses go together");
-    if (!poses_file.empty()) cli::check_input_file(poses_file, "--poses");
-    cli::check_output_folder(out, "--out");
-    const cv::Mat reference = cv::imread(image_file, cv::IMREAD_GRAYSCALE);
-    if (reference.empty()) throw cli::UsageError(cli::kBadInput, "--image: " + image_file + ": cannot read the image");
-    const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
-    const std::vector<servo::VerificationImage> views =
-        poses_file.empty() ? std::vector<servo::VerificationImage>{} : read_views(views_dir, poses_file, reference.size());
-    std::vector<servo::SiftTrial> trials;
-    const servo::SiftAdaptation adaptation;
-    servo::ReferenceModel model = servo::identify_features_adaptive(reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{},
-                                                                    servo::IdentificationOptions{}, adaptation, &trials);
-    if (name.empty()) name = fs::path(image_file).stem().string();
-    const fs::path model_file = fs::path(out) / (name + ".model");
-    try {
-      model.save(model_file);
-    } catch (const servo::ModelFileError& e) {
-      throw cli::UsageError(cli::kOutputError, e.what());
-    }
-    const auto& r = model.report;
-    std::cout << "teach " << name << ": " << r.candidates << " candidates -> " << r.after_ambiguity << " unambiguous -> "
-              << r.after_verification << " verified in " << views.size() << " views; "
-              << servo::describe_trials(trials, *model.sift, adaptation.target_features) << "; "
-              << (views.empty() ? std::string("no views: structure unknown")
-                                : std::string(model.planar ? "planar" : "not planar")) << " -> " << model_file.string() << "\n";
-    if (model.features.size() < 8) {
-      std::cout << "teach " << name << " failed: " << model.features.size()
-                << " verified features, 8 needed; the image has too few stable features\n";
-      return cli::kFailed;
-    }
-    return cli::kOk;
-  } catch (const cli::UsageError& e) {
-    return cli::report("siftservo teach", e);
+    model.save(model_file);
+  } catch (const servo::ModelFileError& e) {
+    throw cli::UsageError(cli::kOutputError, e.what());
   }
+  const auto& r = model.report;
+  std::cout << "teach " << name << ": " << r.candidates << " candidates -> " << r.after_ambiguity << " unambiguous -> "
+            << r.after_verification << " verified in " << views.size() << " views; "
+            << servo::describe_trials(trials, *model.sift, adaptation.target_features) << "; "
+            << (views.empty() ? std::string("no views: structure unknown")
+                              : std::string(model.planar ? "planar" : "not planar")) << " -> " << model_file.string() << "\n";
+  if (model.features.size() < 8) {
+    std::cout << "teach " << name << " failed: " << model.features.size()
+              << " verified features, 8 needed; the image has too few stable features\n";
+    return cli::kFailed;
+  }
+  return cli::kOk;
 }
 
 }  // namespace
 
+int run_servo_command(int argc, char** argv) { return run_servo(argc, argv); }
 int run_teach_image_command(int argc, char** argv) { return run_teach_image(argc, argv); }
 
 }  // namespace siftservo::app

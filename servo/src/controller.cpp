@@ -121,6 +121,18 @@ std::vector<Match> Controller::apply_budget(std::span<const Match> matches) cons
   return subset;
 }
 
+Vector6d per_axis_median(const std::deque<Vector6d>& window) {
+  Vector6d median = Vector6d::Zero();
+  if (window.empty()) return median;
+  std::vector<double> v(window.size());
+  for (int k = 0; k < 6; ++k) {
+    for (std::size_t i = 0; i < window.size(); ++i) v[i] = window[i](k);
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    median(k) = v[v.size() / 2];
+  }
+  return median;
+}
+
 ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
                                int view) {
   ControlOutput out;
@@ -579,12 +591,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   if (fine_phase_) {
     residuals_.push_back(displacement);
     while (static_cast<int>(residuals_.size()) > so.residual_window) residuals_.pop_front();
-    for (int k = 0; k < 6; ++k) {
-      std::vector<double> v;
-      for (const Vector6d& r : residuals_) v.push_back(r(k));
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      dd.axis_error(k) = v[v.size() / 2];
-    }
+    dd.axis_error = per_axis_median(residuals_);
     // Until the window is full, the estimate is not trusted for convergence: report the worst.
     if (static_cast<int>(residuals_.size()) < so.residual_window)
       for (const Vector6d& r : residuals_)

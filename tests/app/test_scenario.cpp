@@ -4,6 +4,8 @@
 #include "outputs.hpp"
 #include "teach.hpp"
 
+#include "command.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -46,17 +48,6 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return text;
 }
 
-/// Runs the command, returns (exit status, stderr + stdout).
-std::pair<int, std::string> run_command(const std::string& args) {
-  const std::string command = std::string(SIFTSERVO_EXE) + " " + args + " 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 512> buffer{};
-  while (fgets(buffer.data(), buffer.size(), pipe.get()) != nullptr) out += buffer.data();
-  const int status = pclose(pipe.release());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
 void expect_rejected(const std::string& name, const std::string& text, const std::string& needle) {
   const auto file = scratch(name, text);
   try {
@@ -67,7 +58,7 @@ void expect_rejected(const std::string& name, const std::string& text, const std
     EXPECT_NE(message.find(file.string()), std::string::npos) << message;
     EXPECT_NE(message.find(needle), std::string::npos) << message;
   }
-  const auto [status, output] = run_command("run " + file.string() + " --out " + (file.parent_path() / "bad").string());
+  const auto [status, output] = test::siftservo("run " + file.string() + " --out " + (file.parent_path() / "bad").string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find(file.string()), std::string::npos) << output;
   EXPECT_NE(output.find(needle), std::string::npos) << output;
@@ -256,10 +247,10 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
   const std::string scene = std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/kitchen_table.yaml";
   const std::string out = (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "never.png").string();
   // 1e12 s used to overflow the step count and render t = 0; 2.5 frames was truncated to 2.
-  auto [status, output] = run_command("render " + scene + " --time 1e12 --out " + out);
+  auto [status, output] = test::siftservo("render " + scene + " --time 1e12 --out " + out);
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find("--time: Value 1e12 not in range"), std::string::npos) << output;
-  std::tie(status, output) = run_command("render " + scene + " --frames 2.5 --out " + out);
+  std::tie(status, output) = test::siftservo("render " + scene + " --frames 2.5 --out " + out);
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find("--frames: Value 2.5 not in range"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(out));
@@ -270,12 +261,12 @@ TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
   const std::string file = std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/paper_experiment.yaml";
   const std::string out = (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "preview.png").string();
   std::filesystem::remove(out);
-  const auto [status, output] = run_command("render " + file + " --out " + out);
+  const auto [status, output] = test::siftservo("render " + file + " --out " + out);
   EXPECT_EQ(status, 0) << output;
   EXPECT_TRUE(std::filesystem::exists(out));
   // A broken episode section is still a YAML error with its line.
   const auto bad = scratch("render_bad_episode.yaml", std::string(kGood) + "  control: [\n");
-  const auto [bad_status, bad_output] = run_command("render " + bad.string() + " --out " + out);
+  const auto [bad_status, bad_output] = test::siftservo("render " + bad.string() + " --out " + out);
   EXPECT_EQ(bad_status, 2) << bad_output;
   EXPECT_NE(bad_output.find(bad.string() + ":"), std::string::npos) << bad_output;
 }
@@ -293,7 +284,7 @@ TEST(RunCommand, AnOutputFolderThatCannotBeUsedIsExitThreeBeforeAnyWork) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "log.csv" / "in_the_way");
   const auto file = scratch("unwritable.yaml", kGood);
-  auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  auto [status, output] = test::siftservo("run " + file.string() + " --out " + dir.string() + " --quiet");
   EXPECT_EQ(status, 3) << output;
   EXPECT_NE(output.find(dir.string() + " already holds the outputs of an earlier run (log.csv)"), std::string::npos)
       << output;
@@ -302,7 +293,7 @@ TEST(RunCommand, AnOutputFolderThatCannotBeUsedIsExitThreeBeforeAnyWork) {
   // A file where the folder must go.
   std::filesystem::remove_all(dir);
   std::ofstream(dir) << "not a folder\n";
-  std::tie(status, output) = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  std::tie(status, output) = test::siftservo("run " + file.string() + " --out " + dir.string() + " --quiet");
   EXPECT_EQ(status, 3) << output;
   EXPECT_NE(output.find(dir.string() + ": exists and is not a folder"), std::string::npos) << output;
   std::filesystem::remove(dir);
@@ -340,7 +331,7 @@ TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
                                      "  teach: {epipolar_threshold: 0.000001}\n  control:"));
   const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "failed_teach";
   std::filesystem::remove_all(dir);
-  const auto [status, output] = run_command("run " + file.string() + " --out " + dir.string() + " --quiet");
+  const auto [status, output] = test::siftservo("run " + file.string() + " --out " + dir.string() + " --quiet");
   EXPECT_EQ(status, 1) << output;
   EXPECT_NE(output.find("teaching tea failed: 0 verified features, 8 needed; the texture has too few stable features"),
             std::string::npos)

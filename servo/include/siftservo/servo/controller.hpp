@@ -46,6 +46,11 @@ enum class PointJacobian { kCurrent, kDesired, kMean };
 enum class JacobianModel { kExact, kPaper };
 
 const char* controller_name(ControllerKind kind);
+
+/// Per-axis median of a window of residual estimates (the upper of the two middle values for an
+/// even count); zero for an empty window. The staged controller's and the episode's convergence
+/// residual.
+[[nodiscard]] Vector6d per_axis_median(const std::deque<Vector6d>& window);
 /// Parses "jacobian", "decoupled", "weighted", "point", "staged"; std::nullopt otherwise.
 std::optional<ControllerKind> parse_controller(const std::string& name);
 
