@@ -44,6 +44,7 @@ if(SIFTSERVO_BUILD_SIM OR SIFTSERVO_BUILD_APPS OR SIFTSERVO_BUILD_EVAL OR SIFTSE
 endif()
 if(SIFTSERVO_BUILD_SIM)
   add_subdirectory(sim)
+  add_subdirectory(robot)
   add_subdirectory(grasp)
   add_subdirectory(assets)
 endif()

@@ -14,8 +14,8 @@ function(siftservo_add_test)
 endfunction()
 
 # Tests of the parts this build has (SIFTSERVO_BUILD_SIM, _APPS, _EVAL).
-set(needs_sim grasp sim)
-foreach(dir servo synth sim grasp app eval)
+set(needs_sim grasp robot sim)
+foreach(dir servo synth sim robot grasp app eval)
   if(dir IN_LIST needs_sim AND NOT TARGET sim)
     continue()
   endif()

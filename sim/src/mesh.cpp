@@ -112,6 +112,94 @@ std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size, const M
   return model;
 }
 
+std::shared_ptr<const Model> make_cylinder_model(double radius, double length, const Material& material,
+                                                int segments) {
+  if (!(radius > 0.0) || !(length > 0.0) || !std::isfinite(radius) || !std::isfinite(length))
+    throw ModelError("cylinder: radius and length must be finite and > 0");
+  if (segments < 3 || segments > 256) throw ModelError("cylinder: segments must be in [3, 256]");
+  auto model = std::make_shared<Model>();
+  model->source = "cylinder";
+  model->materials.push_back(material);
+  SubMesh mesh;
+  mesh.name = "cylinder";
+  const double h = length / 2;
+  auto push = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n, double s, double t) {
+    for (int k = 0; k < 3; ++k) {
+      mesh.positions.push_back(static_cast<float>(p[k]));
+      mesh.normals.push_back(static_cast<float>(n[k]));
+    }
+    mesh.uvs.push_back(static_cast<float>(s));
+    mesh.uvs.push_back(static_cast<float>(t));
+  };
+  // Sides: a ring of vertex pairs (bottom, top) with outward normals.
+  for (int i = 0; i <= segments; ++i) {
+    const double a = 2.0 * 3.14159265358979323846 * i / segments;
+    const Eigen::Vector3d n(std::cos(a), std::sin(a), 0.0);
+    push(Eigen::Vector3d(radius * n.x(), radius * n.y(), -h), n, static_cast<double>(i) / segments, 1.0);
+    push(Eigen::Vector3d(radius * n.x(), radius * n.y(), h), n, static_cast<double>(i) / segments, 0.0);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const auto b = static_cast<std::uint32_t>(2 * i);
+    for (std::uint32_t k : {b, b + 2, b + 3, b, b + 3, b + 1}) mesh.indices.push_back(k);
+  }
+  // Caps: a centre vertex and a ring each.
+  for (int side = -1; side <= 1; side += 2) {
+    const Eigen::Vector3d n(0, 0, side);
+    const auto centre = static_cast<std::uint32_t>(mesh.vertex_count());
+    push(Eigen::Vector3d(0, 0, side * h), n, 0.5, 0.5);
+    for (int i = 0; i < segments; ++i) {
+      const double a = 2.0 * 3.14159265358979323846 * i / segments;
+      push(Eigen::Vector3d(radius * std::cos(a), radius * std::sin(a), side * h), n, 0.5 + 0.5 * std::cos(a),
+           0.5 - 0.5 * std::sin(a));
+    }
+    for (int i = 0; i < segments; ++i) {
+      const std::uint32_t a = centre + 1 + static_cast<std::uint32_t>(i);
+      const std::uint32_t b = centre + 1 + static_cast<std::uint32_t>((i + 1) % segments);
+      if (side > 0) {
+        for (std::uint32_t k : {centre, a, b}) mesh.indices.push_back(k);
+      } else {
+        for (std::uint32_t k : {centre, b, a}) mesh.indices.push_back(k);
+      }
+    }
+  }
+  model->meshes.push_back(std::move(mesh));
+  model->finalize();
+  return model;
+}
+
+std::shared_ptr<const Model> make_sphere_model(double radius, const Material& material, int segments) {
+  if (!(radius > 0.0) || !std::isfinite(radius)) throw ModelError("sphere: radius must be finite and > 0");
+  if (segments < 4 || segments > 256) throw ModelError("sphere: segments must be in [4, 256]");
+  auto model = std::make_shared<Model>();
+  model->source = "sphere";
+  model->materials.push_back(material);
+  SubMesh mesh;
+  mesh.name = "sphere";
+  const int rings = segments / 2;
+  for (int r = 0; r <= rings; ++r) {
+    const double polar = 3.14159265358979323846 * r / rings;
+    for (int i = 0; i <= segments; ++i) {
+      const double a = 2.0 * 3.14159265358979323846 * i / segments;
+      const Eigen::Vector3d n(std::sin(polar) * std::cos(a), std::sin(polar) * std::sin(a), std::cos(polar));
+      for (int k = 0; k < 3; ++k) {
+        mesh.positions.push_back(static_cast<float>(radius * n[k]));
+        mesh.normals.push_back(static_cast<float>(n[k]));
+      }
+      mesh.uvs.push_back(static_cast<float>(static_cast<double>(i) / segments));
+      mesh.uvs.push_back(static_cast<float>(static_cast<double>(r) / rings));
+    }
+  }
+  const auto row = static_cast<std::uint32_t>(segments + 1);
+  for (int r = 0; r < rings; ++r)
+    for (int i = 0; i < segments; ++i) {
+      const std::uint32_t a = static_cast<std::uint32_t>(r) * row + static_cast<std::uint32_t>(i);
+      for (std::uint32_t k : {a, a + row, a + row + 1, a, a + row + 1, a + 1}) mesh.indices.push_back(k);
+    }
+  model->meshes.push_back(std::move(mesh));
+  model->finalize();
+  return model;
+}
+
 std::shared_ptr<const Model> make_quad_model(double side, const Material& material) {
   auto model = std::make_shared<Model>();
   model->source = "quad";

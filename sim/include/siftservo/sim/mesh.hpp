@@ -85,6 +85,12 @@ struct LoadOptions {
 /// Box centred at the origin, size [m] along x, y, z, one material.
 [[nodiscard]] std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size,
                                                           const Material& material);
+/// Cylinder centred at the origin along z: radius and length [m], `segments` sides (3..256),
+/// smooth sides and flat caps, one material.
+[[nodiscard]] std::shared_ptr<const Model> make_cylinder_model(double radius, double length, const Material& material,
+                                                               int segments = 24);
+/// Sphere centred at the origin, radius [m], `segments` around (4..256), one material.
+[[nodiscard]] std::shared_ptr<const Model> make_sphere_model(double radius, const Material& material, int segments = 16);
 /// Square in the model's z = 0 plane, side [m], normal +z, texture spanning it (s along +x,
 /// t along -y, so the image reads upright when seen from +z with the camera's y pointing -y).
 [[nodiscard]] std::shared_ptr<const Model> make_quad_model(double side, const Material& material);
