@@ -9,5 +9,5 @@ add_library(grasp
 add_library(siftservo::grasp ALIAS grasp)
 target_include_directories(grasp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp
-  PUBLIC sim servo
+  PUBLIC sim robot servo
   PRIVATE siftservo::bullet siftservo_warnings)

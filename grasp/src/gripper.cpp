@@ -28,6 +28,8 @@ constexpr int kSettledSteps = 12;            // consecutive steps at rest -> set
 constexpr double kContactDistance = 0.002;   // [m] contact points closer than this count
 constexpr double kGoalTolerance = 1e-6;      // [m] / [rad] palm motion snaps to the goal within
 constexpr double kBrakeMargin = 0.9;         // palm motion brakes at 90 % of the accel limit
+constexpr double kArmGoalDistance = 2e-4;    // [m] an arm's palm motion ends within this
+constexpr double kArmGoalAngle = 2e-3;       // [rad]
 
 
 void check_positive(double value, const char* name) {
@@ -59,6 +61,12 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
 
 }  // namespace
 
+Eigen::Isometry3d default_palm_mount(double palm_thickness) {
+  Eigen::Isometry3d X_FP = Eigen::Isometry3d::Identity();
+  X_FP.translation() = Eigen::Vector3d(0.0, 0.0, palm_thickness / 2.0);
+  return X_FP;
+}
+
 Eigen::Isometry3d default_camera_mount(double palm_thickness) {
   Eigen::Isometry3d X_PC = Eigen::Isometry3d::Identity();
   X_PC.translation() = Eigen::Vector3d(0.0, 0.0, palm_thickness / 2.0);
@@ -85,6 +93,7 @@ void GripperDescription::validate() const {
     throw sim::SimError("gripper: solver_iterations must be in [1, 1000] (got " +
                         std::to_string(solver_iterations) + ")");
   check_pose(X_PC, "gripper: X_PC");
+  check_pose(X_FP, "gripper: X_FP");
 }
 
 struct Gripper::Impl {
@@ -111,6 +120,12 @@ struct Gripper::Impl {
   Eigen::Isometry3d X_WP_goal = Eigen::Isometry3d::Identity();
   double motion_speed = 0.0;
   bool at_goal = true;
+
+  // The arm carrying the palm (null: floating). Declared before nothing that it outlives: the
+  // destructor body removes the palm and fingers first, then the members go (arm last of all).
+  std::unique_ptr<robot::Arm> arm;
+  bool held_joints = false;  // continuous mode: hold held_qdot
+  Eigen::VectorXd held_qdot;
 
   // Fingers.
   bool closing = false;
@@ -189,6 +204,23 @@ struct Gripper::Impl {
     v_C += clamp_norm(v_des - v_C, d.max_linear_accel * h);
     w_C += clamp_norm(w_des - w_C, d.max_angular_accel * h);
 
+    if (arm) {
+      // The arm realises the limited twist: palm-origin velocity and angular velocity in the
+      // world, resolved into joint velocities on the measured joints; the kinematic palm goes
+      // where the flange will be after this step.
+      if (mode == Mode::Twist && held_joints) {
+        (void)arm->command_joint_velocity(held_qdot, h);
+      } else {
+        const Eigen::Isometry3d X_WC = X_WP * d.X_PC;
+        const Eigen::Vector3d w_W = X_WC.linear() * w_C;
+        robot::Vector6d twist_W;
+        twist_W << X_WC.linear() * v_C + w_W.cross(X_WP.translation() - X_WC.translation()), w_W;
+        (void)arm->command_tool_twist(twist_W, h);
+      }
+      palm.motion->setWorldTransform(to_bullet(arm->commanded_tool_pose()));
+      return;
+    }
+
     // Integrate: camera twist -> world angular velocity and palm-origin velocity.
     const Eigen::Isometry3d X_WC = X_WP * d.X_PC;
     const Eigen::Vector3d w_W = X_WC.linear() * w_C;
@@ -238,6 +270,22 @@ struct Gripper::Impl {
   }
 
   void after_step() {
+    if (arm) {
+      const double h = dt();
+      (void)h;
+      X_WP = arm->commanded_tool_pose();
+      // A palm motion ends at the goal, at rest, within what the joint motors track.
+      if (mode == Mode::Motion && !at_goal) {
+        const double distance = (X_WP_goal.translation() - X_WP.translation()).norm();
+        const double angle_left = Eigen::AngleAxisd(X_WP_goal.linear() * X_WP.linear().transpose()).angle();
+        if (distance < kArmGoalDistance && angle_left < kArmGoalAngle && v_C.norm() <= 2.0 * d.max_linear_accel * h &&
+            w_C.norm() <= 2.0 * d.max_angular_accel * h) {
+          v_C.setZero();
+          w_C.setZero();
+          at_goal = true;
+        }
+      }
+    }
     const double o = opening();
     const double rate = std::abs(o - last_opening) / dt();
     last_opening = o;
@@ -245,9 +293,26 @@ struct Gripper::Impl {
   }
 };
 
+Gripper::Gripper(sim::World& world, const GripperDescription& description, const ArmMount& mount)
+    : impl_(std::make_unique<Impl>()) {
+  description.validate();
+  impl_->arm = std::make_unique<robot::Arm>(world, mount.model, mount.X_WB, mount.q0, description.X_FP, mount.options);
+  build(world, description, impl_->arm->commanded_tool_pose());
+  // The palm and the fingers sit on the flange: no contacts between them and the arm's links.
+  for (btCollisionObject* link : impl_->arm->colliders()) {
+    impl_->palm.body->setIgnoreCollisionCheck(link, true);
+    for (auto& f : impl_->fingers) f.body->setIgnoreCollisionCheck(link, true);
+  }
+  impl_->palm.motion->setWorldTransform(to_bullet(impl_->arm->commanded_tool_pose()));
+}
+
 Gripper::Gripper(sim::World& world, const GripperDescription& description, const Eigen::Isometry3d& X_WP)
     : impl_(std::make_unique<Impl>()) {
   description.validate();
+  build(world, description, X_WP);
+}
+
+void Gripper::build(sim::World& world, const GripperDescription& description, const Eigen::Isometry3d& X_WP) {
   check_pose(X_WP, "gripper: X_WP");
   Impl& g = *impl_;
   g.world = &world;
@@ -336,12 +401,36 @@ Gripper::Gripper(sim::World& world, const GripperDescription& description, const
 
 Gripper::~Gripper() = default;
 
+void Gripper::command_camera_twist_held(const servo::Vector6d& twist_C) {
+  command_camera_twist(twist_C);
+  Impl& g = *impl_;
+  if (!g.arm) return;
+  // Joint velocities for this twist at the current joints (damped least squares, no
+  // acceleration limit: command_joint_velocity applies the limits every step).
+  const Eigen::Isometry3d X_WC = g.X_WP * g.d.X_PC;
+  const Eigen::Vector3d w_W = X_WC.linear() * twist_C.tail<3>();
+  robot::Vector6d twist_W;
+  twist_W << X_WC.linear() * twist_C.head<3>() + w_W.cross(g.X_WP.translation() - X_WC.translation()), w_W;
+  const robot::RobotModel& m = g.arm->model();
+  const Eigen::VectorXd q = g.arm->q();
+  const Eigen::Matrix3d R_BW = g.arm->base_pose().linear().transpose();
+  robot::Vector6d twist_B;
+  twist_B << R_BW * twist_W.head<3>(), R_BW * twist_W.tail<3>();
+  robot::ResolveOptions o;
+  o.max_acceleration = Eigen::VectorXd::Constant(m.dofs(), 1e9);
+  const robot::Resolution r =
+      robot::resolve_twist(m, q, robot::tool_jacobian(m, q, g.d.X_FP), twist_B, g.arm->commanded_qdot(), g.dt(), o);
+  g.held_qdot = r.qdot;
+  g.held_joints = true;
+}
+
 void Gripper::command_camera_twist(const servo::Vector6d& twist_C) {
   if (!twist_C.allFinite()) {
     std::ostringstream os;
     os << "Gripper::command_camera_twist: twist is not finite (" << twist_C.transpose() << ")";
     throw sim::SimError(os.str());
   }
+  impl_->held_joints = false;
   impl_->mode = Impl::Mode::Twist;
   impl_->v_C_command = twist_C.head<3>();
   impl_->w_C_command = twist_C.tail<3>();
@@ -349,6 +438,7 @@ void Gripper::command_camera_twist(const servo::Vector6d& twist_C) {
 }
 
 void Gripper::command_palm_motion(const Eigen::Isometry3d& X_WP_goal, double speed) {
+  impl_->held_joints = false;
   check_pose(X_WP_goal, "Gripper::command_palm_motion: goal");
   if (!std::isfinite(speed) || speed <= 0.0)
     throw sim::SimError("Gripper::command_palm_motion: speed must be finite and > 0 (got " +
@@ -361,6 +451,7 @@ void Gripper::command_palm_motion(const Eigen::Isometry3d& X_WP_goal, double spe
 }
 
 void Gripper::stop() {
+  impl_->held_joints = false;
   impl_->mode = Impl::Mode::Stop;
   impl_->at_goal = false;
 }
@@ -394,6 +485,7 @@ void Gripper::step_n(int n) {
   for (int i = 0; i < n; ++i) {
     impl_->advance_palm();
     impl_->centre_fingers();
+    if (impl_->arm) impl_->arm->step(impl_->dt());
     impl_->world->step_n(1);
     impl_->after_step();
   }
@@ -423,9 +515,12 @@ Eigen::Isometry3d Gripper::finger_pose(int index) const {
 }
 
 std::vector<sim::DrawItem> Gripper::draw_items() const {
-  return {{impl_->palm_model, impl_->X_WP},
-          {impl_->finger_model, impl_->finger_pose(0)},
-          {impl_->finger_model, impl_->finger_pose(1)}};
+  std::vector<sim::DrawItem> items{{impl_->palm_model, impl_->X_WP},
+                                   {impl_->finger_model, impl_->finger_pose(0)},
+                                   {impl_->finger_model, impl_->finger_pose(1)}};
+  if (impl_->arm)
+    for (auto& item : impl_->arm->draw_items()) items.push_back(std::move(item));
+  return items;
 }
 
 bool Gripper::in_contact_with(const std::string& object_name) const {
@@ -466,5 +561,9 @@ bool Gripper::in_contact_with(const std::string& object_name) const {
 }
 
 const GripperDescription& Gripper::description() const { return impl_->d; }
+
+const robot::Arm* Gripper::arm() const { return impl_->arm.get(); }
+
+std::string Gripper::fault() const { return impl_->arm ? impl_->arm->fault() : std::string(); }
 
 }  // namespace siftservo::grasp

@@ -1,3 +1,10 @@
+// The arm as a Bullet btMultiBody in a multibody world of its own, stepped in lockstep with the
+// sim::World: rigid-body contacts solved by btMultiBodyConstraintSolver are softer than in the
+// plain world (the gripper's pads sink 2.5 mm into a held box and it slips out within a second,
+// measured), so the objects and the gripper stay in the plain world. The arm world holds the
+// table (the static bodies of the sim::World, sharing their shapes) for the arm's collisions;
+// the links appear in the sim::World as kinematic bodies that push the objects.
+//
 // The arm as a Bullet btMultiBody. Link frames of Bullet sit at each link's centre of mass with
 // the link frame's axes (inertias are taken diagonal in those axes), as Bullet's own URDF
 // importer builds them: for a joint from parent P to child C with origin X_PJ,
@@ -56,6 +63,7 @@ void ArmOptions::validate() const {
   if (motor_position_gain > 1.0) throw RobotError("arm options: motor_position_gain must be <= 1");
   positive(singular_fault, "singular_fault");
   positive(fault_time, "fault_time");
+  positive(tracking_fault, "tracking_fault");
   positive(resolve.singular_threshold, "singular_threshold");
   positive(resolve.max_damping, "max_damping");
   positive(resolve.limit_margin, "limit_margin");
@@ -64,7 +72,14 @@ void ArmOptions::validate() const {
 
 struct Arm::Impl {
   sim::World* world = nullptr;
-  btMultiBodyDynamicsWorld* bullet = nullptr;
+  btDiscreteDynamicsWorld* main = nullptr;  // the sim::World's dynamics world (link proxies)
+  // The arm's own multibody world; destroyed after everything in it is removed.
+  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btBroadphaseInterface> broadphase;
+  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> bullet;
+  std::vector<std::unique_ptr<btCollisionObject>> statics;  // copies of the table and other statics
   RobotModel model;
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FT = Eigen::Isometry3d::Identity();
@@ -73,6 +88,8 @@ struct Arm::Impl {
   std::vector<std::unique_ptr<btCollisionShape>> shapes;  // children and compounds
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<int> collider_link;  // model link index of each collider
+  std::vector<std::unique_ptr<btDefaultMotionState>> proxy_motion;
+  std::vector<std::unique_ptr<btRigidBody>> proxies;  // kinematic link copies in the sim::World
   std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;
   std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits;
   std::vector<int> moving;  // joint index (= multibody link index) of each moving joint
@@ -80,6 +97,7 @@ struct Arm::Impl {
   Resolution last;
   bool commanded = false;  // a non-zero motion was asked for in this step
   double singular_time = 0.0, blocked_time = 0.0;
+  double max_tracking = 0.0;
   std::string fault;
   struct Visual {
     int link = 0;
@@ -89,11 +107,19 @@ struct Arm::Impl {
   std::vector<Visual> visuals;
 
   ~Impl() {
-    if (bullet == nullptr) return;
+    if (main != nullptr)
+      for (auto& p : proxies) main->removeRigidBody(p.get());
+    if (!bullet) return;
     for (auto& m : motors) bullet->removeMultiBodyConstraint(m.get());
     for (auto& l : limits) bullet->removeMultiBodyConstraint(l.get());
     for (auto& c : colliders) bullet->removeCollisionObject(c.get());
+    for (auto& c : statics) bullet->removeCollisionObject(c.get());
     if (body) bullet->removeMultiBody(body.get());
+  }
+
+  /// Link proxies in the sim::World at the colliders' poses (Bullet derives their velocity).
+  void place_proxies() {
+    for (std::size_t i = 0; i < proxies.size(); ++i) proxy_motion[i]->setWorldTransform(colliders[i]->getWorldTransform());
   }
 
   [[nodiscard]] Eigen::VectorXd measured_q() const {
@@ -154,9 +180,29 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
                     m.name.c_str(), names[static_cast<std::size_t>(i)].c_str(), deg(q0(i)), deg(lo(i)), deg(hi(i)));
       throw RobotError(buf);
     }
-  auto* mbw = dynamic_cast<btMultiBodyDynamicsWorld*>(&sim::bullet_world(world));
-  if (mbw == nullptr) throw RobotError(m.name + ": the world is not articulated (WorldDescription::articulated)");
   const double h = world.time_step();
+  btDiscreteDynamicsWorld& main = sim::bullet_world(world);
+  a.configuration = std::make_unique<btDefaultCollisionConfiguration>();
+  a.dispatcher = std::make_unique<btCollisionDispatcher>(a.configuration.get());
+  a.broadphase = std::make_unique<btDbvtBroadphase>();
+  a.solver = std::make_unique<btMultiBodyConstraintSolver>();
+  a.bullet = std::make_unique<btMultiBodyDynamicsWorld>(a.dispatcher.get(), a.broadphase.get(), a.solver.get(),
+                                                        a.configuration.get());
+  a.bullet->setGravity(main.getGravity());
+  btMultiBodyDynamicsWorld* mbw = a.bullet.get();
+  // The static bodies of the sim::World (the table), sharing their shapes.
+  const btCollisionObjectArray& objects = main.getCollisionObjectArray();
+  for (int i = 0; i < objects.size(); ++i) {
+    const btCollisionObject* o = objects[i];
+    if (!o->isStaticObject() || o->isKinematicObject()) continue;
+    auto copy = std::make_unique<btCollisionObject>();
+    copy->setCollisionShape(const_cast<btCollisionShape*>(o->getCollisionShape()));
+    copy->setWorldTransform(o->getWorldTransform());
+    copy->setFriction(o->getFriction());
+    mbw->addCollisionObject(copy.get(), btBroadphaseProxy::StaticFilter,
+                            btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
+    a.statics.push_back(std::move(copy));
+  }
 
   // The multibody: fixed base, one link per joint (fixed joints included, so the flange exists).
   const int n_links = static_cast<int>(m.joints.size());
@@ -190,7 +236,6 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
   a.body->setCanSleep(false);
   for (std::size_t i = 0; i < a.moving.size(); ++i) a.body->setJointPos(a.moving[i], static_cast<btScalar>(q0(static_cast<Eigen::Index>(i))));
   mbw->addMultiBody(a.body.get());
-  a.bullet = mbw;  // from here on the destructor removes what was added
 
   // Colliders: one compound per link with collision shapes, in the link's COM frame.
   btAlignedObjectArray<btQuaternion> scratch_q;
@@ -222,6 +267,17 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
     collider->setActivationState(DISABLE_DEACTIVATION);
     mbw->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
     a.body->getLink(k).m_collider = collider.get();
+    // Its kinematic copy in the sim::World.
+    auto motion = std::make_unique<btDefaultMotionState>(collider->getWorldTransform());
+    btRigidBody::btRigidBodyConstructionInfo info(0.0F, motion.get(), compound.get());
+    info.m_friction = 0.6F;
+    auto proxy = std::make_unique<btRigidBody>(info);
+    proxy->setCollisionFlags(proxy->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+    proxy->setActivationState(DISABLE_DEACTIVATION);
+    main.addRigidBody(proxy.get());
+    a.main = &main;
+    a.proxy_motion.push_back(std::move(motion));
+    a.proxies.push_back(std::move(proxy));
     a.shapes.push_back(std::move(compound));
     a.collider_link.push_back(k + 1);
     a.colliders.push_back(std::move(collider));
@@ -280,6 +336,12 @@ Eigen::Isometry3d Arm::tool_pose() const {
 Eigen::Isometry3d Arm::predicted_tool_pose(double h) const {
   return impl_->X_WB * robot::tool_pose(impl_->model, impl_->measured_q() + impl_->qdot_cmd * h, impl_->X_FT);
 }
+
+Eigen::Isometry3d Arm::commanded_tool_pose() const {
+  return impl_->X_WB * robot::tool_pose(impl_->model, impl_->q_des, impl_->X_FT);
+}
+
+double Arm::tracking_error() const { return impl_->max_tracking; }
 
 Eigen::MatrixXd Arm::jacobian_world() const {
   Eigen::MatrixXd J = tool_jacobian(impl_->model, impl_->measured_q(), impl_->X_FT);
@@ -377,6 +439,16 @@ void Arm::after_step(double h) {
     }
   }
   if (!a.fault.empty()) return;
+  const Eigen::Vector3d p_measured = (a.X_WB * robot::tool_pose(a.model, a.measured_q(), a.X_FT)).translation();
+  const double tracking = (p_measured - (a.X_WB * robot::tool_pose(a.model, a.q_des, a.X_FT)).translation()).norm();
+  a.max_tracking = std::max(a.max_tracking, tracking);
+  char track[160];
+  if (tracking > a.options.tracking_fault) {
+    std::snprintf(track, sizeof track, "tracking: the arm is %.1f mm from its commanded pose (blocked or overloaded)",
+                  1e3 * tracking);
+    a.fault = track;
+    return;
+  }
   const Resolution& r = a.last;
   if (a.commanded && r.sigma_min < a.options.singular_fault) {
     a.singular_time += h;
@@ -419,8 +491,16 @@ std::vector<sim::DrawItem> Arm::draw_items() const {
 
 std::vector<btCollisionObject*> Arm::colliders() const {
   std::vector<btCollisionObject*> out;
-  for (const auto& c : impl_->colliders) out.push_back(c.get());
+  for (const auto& p : impl_->proxies) out.push_back(p.get());
   return out;
+}
+
+void Arm::step(double h) {
+  Impl& a = *impl_;
+  if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(a.model.name + ": time step must be > 0");
+  a.bullet->stepSimulation(static_cast<btScalar>(h), 0);
+  a.place_proxies();
+  after_step(h);
 }
 
 }  // namespace siftservo::robot

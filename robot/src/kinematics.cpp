@@ -199,7 +199,15 @@ IkResult solve_ik(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, c
   std::vector<Eigen::VectorXd> seeds;
   for (const auto& s : options.seeds)
     if (s.size() == n && s.allFinite()) seeds.push_back(s.cwiseMax(lo).cwiseMin(hi));
+  if (model.home.size() == n) seeds.insert(seeds.begin() + (seeds.empty() ? 0 : 1), model.home);
   const Eigen::VectorXd preferred = seeds.empty() ? Eigen::VectorXd(0.5 * (lo + hi)) : seeds.front();
+  // Above the table: link frames after the first moving link, and the tool.
+  auto clear_of_table = [&](const Eigen::VectorXd& q) {
+    const auto X = link_poses(model, q);
+    for (std::size_t k = 2; k < X.size(); ++k)
+      if (X[k].translation().z() < options.min_link_z) return false;
+    return (X.back() * X_FT).translation().z() >= options.min_link_z;
+  };
   for (auto& s : spread_seeds(model, 40)) seeds.push_back(std::move(s));
 
   IkResult best;
@@ -233,7 +241,8 @@ IkResult solve_ik(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, c
       }
     }
     const double pe = e.head<3>().norm(), re = e.tail<3>().norm();
-    const bool converged = pe < options.position_tolerance && (options.position_only || re < options.rotation_tolerance);
+    const bool converged = pe < options.position_tolerance &&
+                           (options.position_only || re < options.rotation_tolerance) && clear_of_table(q);
     const double distance = (q - preferred).norm();
     const bool better = converged ? (!best_converged || distance < best_distance) : (!best_converged && cost < best_cost);
     if (better) {

@@ -227,6 +227,19 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
     link = child;
   }
   if (model.dofs() < 1) fail(file, "the chain has no moving joint");
+  const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
+  constexpr double kPi = std::numbers::pi;
+  if (model.name == "arm6" && model.dofs() == 6) {
+    model.home.resize(6);
+    model.home << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0;  // flange down in front of the base (-x)
+  } else if (model.name == "katana5" && model.dofs() == 5) {
+    model.home.resize(5);
+    model.home << 0.0, 0.8, 1.3, 1.04, 0.0;  // flange down in front of the base (+x)
+  } else {
+    model.home = (0.5 * (lo + hi)).cwiseMax(Eigen::VectorXd::Constant(lo.size(), -kPi))
+                     .cwiseMin(Eigen::VectorXd::Constant(lo.size(), kPi));
+  }
+  model.home = model.home.cwiseMax(lo).cwiseMin(hi);
   return model;
 }
 

@@ -6,8 +6,6 @@
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
 #include <LinearMath/btConvexHullComputer.h>
 #include <btBulletDynamicsCommon.h>
-#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
-#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 
 #include <cmath>
 #include <limits>
@@ -259,17 +257,9 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
   w.configuration = std::make_unique<btDefaultCollisionConfiguration>();
   w.dispatcher = std::make_unique<btCollisionDispatcher>(w.configuration.get());
   w.broadphase = std::make_unique<btDbvtBroadphase>();
-  if (description.articulated) {
-    auto solver = std::make_unique<btMultiBodyConstraintSolver>();
-    btMultiBodyConstraintSolver* mb_solver = solver.get();
-    w.solver = std::move(solver);
-    w.world = std::make_unique<btMultiBodyDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), mb_solver,
-                                                         w.configuration.get());
-  } else {
-    w.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-    w.world = std::make_unique<btDiscreteDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), w.solver.get(),
-                                                        w.configuration.get());
-  }
+  w.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+  w.world = std::make_unique<btDiscreteDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), w.solver.get(),
+                                                      w.configuration.get());
   const Eigen::Vector3d& g = description.gravity;
   w.world->setGravity(btVector3(static_cast<btScalar>(g.x()), static_cast<btScalar>(g.y()), static_cast<btScalar>(g.z())));
 

@@ -168,7 +168,9 @@ TEST(Kinematics, InverseKinematicsReachesAndExplainsWhatItCannot) {
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::VectorXd q = random_q(m, rng);
     const Eigen::Isometry3d goal = tool_pose(m, q);
-    const IkResult r = solve_ik(m, goal, Eigen::Isometry3d::Identity());
+    IkOptions o;
+    o.min_link_z = -1e9;  // random configurations may reach below the base
+    const IkResult r = solve_ik(m, goal, Eigen::Isometry3d::Identity(), o);
     EXPECT_TRUE(r.converged) << trial;
     EXPECT_LT(pose_error(tool_pose(m, r.q), goal).head<3>().norm(), 1e-4);
   }
@@ -243,7 +245,6 @@ TEST(Kinematics, FiveDofArmHasOneUncontrollableTwistAndRollMovesOnlyTheWrist) {
 std::unique_ptr<sim::World> make_world() {
   sim::WorldDescription d;
   d.table.top_height = kTableTop;
-  d.articulated = true;
   return std::make_unique<sim::World>(d);
 }
 
@@ -288,8 +289,8 @@ TEST(Arm, TracksACommandedToolTwistAndHoldsStill) {
   const int steps = 480;
   for (int i = 0; i < steps; ++i) {
     (void)arm.command_tool_twist(twist, h);
+    arm.step(h);
     world.step_n(1);
-    arm.after_step(h);
     ASSERT_TRUE(arm.fault().empty()) << arm.fault();
     if (i > 60) {  // after the acceleration ramp: measured tool velocity against the command
       const Eigen::MatrixXd J = arm.jacobian_world();
@@ -307,14 +308,14 @@ TEST(Arm, TracksACommandedToolTwistAndHoldsStill) {
   // Hold: the arm comes to rest and stays (gravity is carried by the motors).
   for (int i = 0; i < 240; ++i) {
     arm.hold(h);
+    arm.step(h);
     world.step_n(1);
-    arm.after_step(h);
   }
   const Eigen::Isometry3d Xh = arm.tool_pose();
   for (int i = 0; i < 480; ++i) {
     arm.hold(h);
+    arm.step(h);
     world.step_n(1);
-    arm.after_step(h);
   }
   EXPECT_LT((arm.tool_pose().translation() - Xh.translation()).norm(), 2e-4);
   EXPECT_LT(arm.qdot().norm(), 1e-3);
@@ -333,8 +334,8 @@ TEST(Arm, JointLimitsAreNeverExceededAndABlockedMotionIsReported) {
     Vector6d twist = Vector6d::Zero();
     twist.tail<3>() = 1.0 * arm.tool_pose().linear().col(2);  // roll further
     (void)arm.command_tool_twist(twist, h);
+    arm.step(h);
     world.step_n(1);
-    arm.after_step(h);
     worst = std::max(worst, ((arm.q() - hi).array().max((lo - arm.q()).array())).maxCoeff());
   }
   EXPECT_LT(worst, 1e-3) << "rad beyond a limit";
@@ -353,8 +354,8 @@ TEST(Arm, SingularityAndTableCollisionAreReported) {
     up(2) = 0.05;
     for (int i = 0; i < 480 && arm.fault().empty(); ++i) {
       (void)arm.command_tool_twist(up, h);
+      arm.step(h);
       world.step_n(1);
-      arm.after_step(h);
     }
     EXPECT_EQ(arm.fault().rfind("singularity: ", 0), 0U) << arm.fault();
   }
@@ -367,14 +368,14 @@ TEST(Arm, SingularityAndTableCollisionAreReported) {
     down(2) = -0.15;
     for (int i = 0; i < 2400 && arm.fault().empty(); ++i) {
       (void)arm.command_tool_twist(down, h);
+      arm.step(h);
       world.step_n(1);
-      arm.after_step(h);
     }
     EXPECT_EQ(arm.fault().rfind("collision with the table: ", 0), 0U) << arm.fault();
   }
 }
 
-TEST(Arm, RefusesAStartOutsideTheLimitsAndAPlainWorld) {
+TEST(Arm, RefusesAStartOutsideTheLimits) {
   auto world_ptr = make_world();
   sim::World& world = *world_ptr;
   Eigen::VectorXd q = arm6_ready();
@@ -386,9 +387,6 @@ TEST(Arm, RefusesAStartOutsideTheLimitsAndAPlainWorld) {
     EXPECT_NE(std::string(e.what()).find("start joint elbow = 200.5 deg is outside its limits"), std::string::npos)
         << e.what();
   }
-  sim::WorldDescription plain;
-  sim::World rigid(plain);
-  EXPECT_THROW(Arm(rigid, arm6(), base_on_table(), arm6_ready(), Eigen::Isometry3d::Identity()), RobotError);
 }
 
 }  // namespace

@@ -10,12 +10,21 @@
 //    centre on the palm face, optical axis = palm +z, camera X = palm x, camera Y = palm y, so
 //    that with the fingers open (pads 130 mm apart) they stay outside a 320x240 image with a
 //    focal length of 300 px (half field of view 28 deg < 33 deg to the pads' inner edge).
+//  - Flange F of an arm (robot::Arm's last link, z out of the flange): the palm is mounted at
+//    X_FP (default: palm centre half a palm thickness out along the flange's z, axes aligned).
+//
+// Two ways to carry the palm: floating (a kinematic body integrated from the limited twist, the
+// rig of the evaluation) or mounted on an arm (robot::Arm), whose joints realise the same
+// limited twist through the arm's Jacobian each physics step; the palm then follows the
+// flange, and the arm's faults (table collision, joint limit, singularity) are reported by
+// fault().
 //
 // Deterministic: the same world, description and sequence of calls give the same poses bit for
 // bit. Call Gripper::step instead of World::step while the gripper exists: it updates the
 // kinematic palm and the finger motors before every fixed physics step.
 #pragma once
 
+#include "siftservo/robot/arm.hpp"
 #include "siftservo/servo/types.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
@@ -32,6 +41,10 @@ namespace siftservo::grasp {
 /// Camera mount used by GripperDescription by default: camera on the palm face, looking along
 /// the fingers (see the header notes). palm_thickness: palm_size.z [m].
 [[nodiscard]] Eigen::Isometry3d default_camera_mount(double palm_thickness = 0.02);
+
+/// Palm mount on an arm's flange used by GripperDescription by default: the palm's centre half a
+/// palm thickness out along the flange's z, axes aligned.
+[[nodiscard]] Eigen::Isometry3d default_palm_mount(double palm_thickness = 0.02);
 
 /// Geometry, motor and limit settings of the gripper. validate() throws sim::SimError naming the
 /// offending value; the Gripper constructor calls it.
@@ -54,10 +67,20 @@ struct GripperDescription {
   double max_angular_accel = 8.0;  ///< [rad/s^2]
   /// Camera mount in the palm frame (X_WC = X_WP * X_PC).
   Eigen::Isometry3d X_PC = default_camera_mount(0.02);
+  /// Palm on an arm's flange (X_WP = X_WF * X_FP); unused by a floating palm.
+  Eigen::Isometry3d X_FP = default_palm_mount(0.02);
   /// Solver iterations of the dynamics world (the gripper raises Bullet's default of 10).
   int solver_iterations = 50;
 
   void validate() const;
+};
+
+/// An arm to carry the gripper: its description, base pose in the world and start joints.
+struct ArmMount {
+  robot::RobotModel model;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd q0;
+  robot::ArmOptions options{};
 };
 
 /// The gripper in a world. Not copyable; removes its bodies and constraints from the world in
@@ -67,6 +90,10 @@ class Gripper {
   /// Adds the palm (kinematic) and the fingers (dynamic, fully open) to `world` with the palm at
   /// X_WP. Throws sim::SimError for a bad description or pose.
   Gripper(sim::World& world, const GripperDescription& description, const Eigen::Isometry3d& X_WP);
+  /// The gripper on an arm built by `world` (robot::Arm) at mount.q0; the palm
+  /// starts at the flange pose times X_FP. Throws sim::SimError (robot::RobotError) for a bad
+  /// description, mount or start.
+  Gripper(sim::World& world, const GripperDescription& description, const ArmMount& mount);
   ~Gripper();
   Gripper(const Gripper&) = delete;
   Gripper& operator=(const Gripper&) = delete;
@@ -76,6 +103,9 @@ class Gripper {
   /// limits (the linear and angular parts are each scaled down as a vector, keeping direction).
   /// A non-finite twist is rejected (sim::SimError). Cancels a palm motion.
   void command_camera_twist(const servo::Vector6d& twist_C);
+  /// Continuous mode on an arm: the twist is resolved into joint velocities once, now, and those
+  /// are held (under the joint limits) until the next command; a floating palm holds the twist.
+  void command_camera_twist_held(const servo::Vector6d& twist_C);
   /// Moves the palm along a straight line (translation) and a slerp (rotation) to X_WP_goal,
   /// at most `speed` [m/s] (and the speed limits), with the acceleration limits, stopping at the
   /// goal. For approach, lift and place: the arm's own motion, not a teleport.
@@ -118,8 +148,13 @@ class Gripper {
   [[nodiscard]] bool in_contact_with(const std::string& object_name) const;
 
   [[nodiscard]] const GripperDescription& description() const;
+  /// The arm carrying the palm, or nullptr for a floating palm.
+  [[nodiscard]] const robot::Arm* arm() const;
+  /// Why the arm cannot go on (robot::Arm::fault), empty while none or for a floating palm.
+  [[nodiscard]] std::string fault() const;
 
  private:
+  void build(sim::World& world, const GripperDescription& description, const Eigen::Isometry3d& X_WP);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,10 +1,14 @@
-// An arm in a sim::World: a fixed-base Bullet btMultiBody (Featherstone) built from a
+// An arm by a sim::World: a fixed-base Bullet btMultiBody (Featherstone) built from a
 // RobotModel, with a velocity/position motor and a limit constraint per joint, link colliders
-// that touch the table and the objects (neighbouring links do not collide with each other), and
-// the twist-to-joint mapping of kinematics.hpp on its measured joint positions.
+// that touch the table (neighbouring links do not collide with each other), and the
+// twist-to-joint mapping of kinematics.hpp on its measured joint positions.
 //
-// The world must be articulated (sim::WorldDescription::articulated). Call command_tool_twist
-// (or hold) before each physics step and after_step after it. Deterministic.
+// The multibody lives in a dynamics world of its own (with copies of the sim::World's static
+// bodies), stepped by step(): Bullet's multibody solver softens the rigid contacts of a world
+// it shares (a held box slips out of the gripper), so the links appear in the sim::World as
+// kinematic bodies that push the objects. Objects do not load the arm. Per physics step: command
+// (command_tool_twist, command_joint_velocity or hold), step(h), then step the sim::World.
+// Deterministic.
 #pragma once
 
 #include "siftservo/robot/kinematics.hpp"
@@ -33,15 +37,17 @@ struct ArmOptions {
   /// A joint limit that holds the commanded motion below 5 % of itself for fault_time seconds
   /// -> fault "joint limit".
   double fault_time = 0.5;  ///< [s]
+  /// The measured tool position this far from the commanded one -> fault "tracking" [m].
+  double tracking_fault = 0.005;
   void validate() const;
 };
 
 class Arm {
  public:
-  /// Builds the arm in `world` with its base at X_WB and the joints at q0 (within the limits).
+  /// Builds the arm by `world` with its base at X_WB and the joints at q0 (within the limits).
   /// X_FT: the tool frame on the flange (the gripper's palm), the frame command_tool_twist and
-  /// tool_pose speak of. Throws RobotError for a world that is not articulated, a q0 of the
-  /// wrong size, outside the limits or not finite, a bad pose or options.
+  /// tool_pose speak of. Throws RobotError for a q0 of the wrong size, outside the limits or
+  /// not finite, a bad pose or options. The world's static bodies must be in place (the table).
   Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, const Eigen::VectorXd& q0,
       const Eigen::Isometry3d& X_FT, const ArmOptions& options = {});
   ~Arm();
@@ -60,6 +66,12 @@ class Arm {
   [[nodiscard]] Eigen::Isometry3d tool_pose() const;
   /// Tool pose after one more step of h seconds at the commanded joint velocity.
   [[nodiscard]] Eigen::Isometry3d predicted_tool_pose(double h) const;
+  /// Tool pose at the joint motors' position targets (the commanded joints, integrated from the
+  /// commanded velocities): smooth, where the measured pose carries the motors' small tracking
+  /// ripple. The gripper's palm follows this one.
+  [[nodiscard]] Eigen::Isometry3d commanded_tool_pose() const;
+  /// Largest distance [m] between the measured and the commanded tool position so far.
+  [[nodiscard]] double tracking_error() const;
   /// Tool Jacobian in the world frame at the measured joints ([v_tool; omega] = J qdot).
   [[nodiscard]] Eigen::MatrixXd jacobian_world() const;
   /// Link frames in the world as Bullet has them (the multibody's own forward kinematics).
@@ -73,8 +85,9 @@ class Arm {
   Eigen::VectorXd command_joint_velocity(const Eigen::VectorXd& qdot, double h);
   /// Brakes to rest under the acceleration limits.
   void hold(double h);
-  /// Checks contacts and the fault timers; call after every physics step.
-  void after_step(double h);
+  /// Advances the arm's own world by one step of h [s] (the sim::World's step), moves the link
+  /// bodies in the sim::World and checks contacts and the fault timers.
+  void step(double h);
   /// Why the arm cannot go on ("collision with the table: link3", "joint limit: elbow at
   /// 179.8 deg", "singularity: ..."), empty while none. Sticky.
   [[nodiscard]] const std::string& fault() const;
@@ -83,10 +96,11 @@ class Arm {
 
   /// Link shapes for the renderer.
   [[nodiscard]] std::vector<sim::DrawItem> draw_items() const;
-  /// Bullet collision objects of the links (for the gripper's ignore lists).
+  /// The links' kinematic bodies in the sim::World (for the gripper's ignore lists).
   [[nodiscard]] std::vector<btCollisionObject*> colliders() const;
 
  private:
+  void after_step(double h);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

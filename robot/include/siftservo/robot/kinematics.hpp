@@ -85,9 +85,12 @@ struct IkOptions {
   double rotation_tolerance = 1e-3;   ///< [rad]
   bool position_only = false;         ///< ignore the orientation (reach checks)
   int max_iterations = 300;
-  /// Start points tried in order, before the built-in spread over the joint ranges; the solution
-  /// closest to the first one (or to the middle of the ranges) among those that converge wins.
+  /// Start points tried in order, after the model's home and before a spread over the joint
+  /// ranges; the solution closest to the first seed (or the home) among those that converge wins.
   std::vector<Eigen::VectorXd> seeds;
+  /// A solution must keep every link frame after the first moving link, and the tool, at least
+  /// this high in the base frame's z [m] (above the table the base stands on).
+  double min_link_z = 0.02;
 };
 
 struct IkResult {

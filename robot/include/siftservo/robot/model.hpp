@@ -59,6 +59,10 @@ struct RobotModel {
   std::filesystem::path file;
   std::vector<Link> links;
   std::vector<Joint> joints;
+  /// A ready configuration: the first seed of inverse kinematics, so that it picks the
+  /// elbow-up, flange-down branch of the built-in arms (their own table; the middle of the
+  /// ranges, within +-pi, for other files).
+  Eigen::VectorXd home;
 
   /// Number of moving joints.
   [[nodiscard]] int dofs() const;

@@ -80,10 +80,6 @@ struct WorldDescription {
   TableDescription table;
   std::vector<ObjectDescription> objects;
   std::vector<OccluderDescription> occluders;
-  /// Build a world that can hold articulated bodies (Bullet's Featherstone btMultiBody, for
-  /// arms): a btMultiBodyDynamicsWorld with its constraint solver. Off: the plain rigid-body
-  /// world of before.
-  bool articulated = false;
 };
 
 /// Pose of an occluder at time t from its keyframes (exposed for tests and renderers).
