@@ -35,7 +35,7 @@ if(TARGET grasp AND TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/run_comman
   add_library(siftservo_app STATIC scenario.cpp teach.cpp episode.cpp outputs.cpp)
   target_include_directories(siftservo_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(siftservo_app PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_imgproc
-    opencv_imgcodecs PRIVATE yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)
+    opencv_imgcodecs PRIVATE siftservo_sim_private yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)
   target_sources(siftservo PRIVATE run_command.cpp)
   target_link_libraries(siftservo PRIVATE siftservo_app)
   target_compile_definitions(siftservo PRIVATE SIFTSERVO_HAVE_GRASP=1)

@@ -1,13 +1,15 @@
-# The installed package (cmake --install): the servo library and its public headers, exported as
-# siftservo::servo, with siftservoConfig.cmake, a version file and siftservo.pc.
+# The installed package (cmake --install): the servo libraries and their public headers, exported
+# as siftservo::servo_core and siftservo::servo, with siftservoConfig.cmake, a version file,
+# siftservo.pc and siftservo_core.pc.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-install(TARGETS servo EXPORT siftservoTargets
+install(TARGETS servo_core servo EXPORT siftservoTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/servo/include/siftservo DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/servo/core/include/siftservo ${PROJECT_SOURCE_DIR}/servo/include/siftservo
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 set(SIFTSERVO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/siftservo)
 install(EXPORT siftservoTargets NAMESPACE siftservo:: DESTINATION ${SIFTSERVO_CMAKE_DIR})
@@ -19,4 +21,6 @@ install(FILES ${PROJECT_BINARY_DIR}/siftservoConfig.cmake ${PROJECT_BINARY_DIR}/
         DESTINATION ${SIFTSERVO_CMAKE_DIR})
 
 configure_file(${PROJECT_SOURCE_DIR}/cmake/siftservo.pc.in ${PROJECT_BINARY_DIR}/siftservo.pc @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/siftservo.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/siftservo_core.pc.in ${PROJECT_BINARY_DIR}/siftservo_core.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/siftservo.pc ${PROJECT_BINARY_DIR}/siftservo_core.pc
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

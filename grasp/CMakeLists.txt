@@ -1,6 +1,6 @@
 # grasp: the parallel-jaw gripper as Bullet bodies and motors, the grasp sequencer and its
 # success check. Depends on sim (world, draw items) and servo (its twist type); Bullet stays
-# private (reached through sim/bullet_access.hpp).
+# private (reached through sim/bullet_access.hpp, a private header of sim).
 add_library(grasp
   src/camera.cpp
   src/gripper.cpp
@@ -10,4 +10,4 @@ add_library(siftservo::grasp ALIAS grasp)
 target_include_directories(grasp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grasp
   PUBLIC sim servo
-  PRIVATE siftservo::bullet siftservo_warnings)
+  PRIVATE siftservo_sim_private siftservo::bullet siftservo_warnings)

@@ -1,12 +1,34 @@
-# servo: the paper's method. Eigen + OpenCV (features2d, calib3d) only.
+# The paper's method in two libraries:
+#  servo_core: visual moments, interaction rows, controllers, geometry, planar pose, confidence and
+#              task-space types. Its headers (core/include) need Eigen only, for people with their
+#              own tracker; OpenCV's calib3d (IPPE and SQPnP for the staged controller's planar
+#              pose) is linked privately.
+#  servo:      SIFT extraction, matching, identification, reference models (OpenCV core and
+#              features2d in its headers; imgproc and calib3d private), on top of servo_core.
 include(GNUInstallDirs)
+
+add_library(servo_core
+  core/src/geometry.cpp
+  core/src/task_space.cpp
+  core/src/moments.cpp
+  core/src/interaction.cpp
+  core/src/controller.cpp
+  core/src/planar_pose.cpp
+  core/src/confidence.cpp
+)
+add_library(siftservo::servo_core ALIAS servo_core)
+# Installed as libsiftservo_servo_core.a, imported by consumers as siftservo::servo_core.
+set_target_properties(servo_core PROPERTIES OUTPUT_NAME siftservo_servo_core EXPORT_NAME servo_core)
+target_compile_features(servo_core PUBLIC cxx_std_20)
+# Position-independent, so that shared libraries (the Python module, a consumer's plugin) can link
+# the static libraries.
+set_target_properties(servo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(servo_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(servo_core PUBLIC Eigen3::Eigen
+  PRIVATE opencv_core opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)
+
 add_library(servo
-  src/geometry.cpp
-  src/moments.cpp
-  src/interaction.cpp
-  src/controller.cpp
-  src/planar_pose.cpp
-  src/confidence.cpp
   src/view_selection.cpp
   src/sift_extractor.cpp
   src/matcher.cpp
@@ -17,7 +39,8 @@ add_library(siftservo::servo ALIAS servo)
 # Installed as libsiftservo_servo.a, imported by consumers as siftservo::servo.
 set_target_properties(servo PROPERTIES OUTPUT_NAME siftservo_servo EXPORT_NAME servo)
 target_compile_features(servo PUBLIC cxx_std_20)
+set_target_properties(servo PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(servo PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(servo PUBLIC Eigen3::Eigen opencv_core opencv_features2d
+target_link_libraries(servo PUBLIC servo_core Eigen3::Eigen opencv_core opencv_features2d
   PRIVATE opencv_imgproc opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)

@@ -18,11 +18,15 @@ add_library(sim
 )
 add_library(siftservo::sim ALIAS sim)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Headers for the project's own libraries only, never public or installed: yaml_reader.hpp
+# (yaml-cpp) for the scenario reader, bullet_access.hpp (Bullet) for the gripper.
+add_library(siftservo_sim_private INTERFACE)
+target_include_directories(siftservo_sim_private INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/private)
 target_include_directories(sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_include_directories(sim SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(sim
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
+  PRIVATE siftservo_sim_private siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
           opencv_imgproc opencv_imgcodecs siftservo_warnings)
 # Where the generated assets land (assets/CMakeLists.txt); scene files resolve `asset:` names there.
 target_compile_definitions(sim PRIVATE

@@ -10,14 +10,6 @@
 namespace siftservo::synth {
 
 namespace {
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-
-// The task frame T expressed in the camera frame: x_T = x_C, y_T = -y_C, z_T = -z_C.
-const Eigen::Matrix3d& task_from_camera() {
-  static const Eigen::Matrix3d C = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
-  return C;
-}
-
 // Bit-reproducible standard normal (Box-Muller over the raw engine output).
 double unit_uniform(std::mt19937_64& rng) { return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
 double normal(std::mt19937_64& rng) {
@@ -26,35 +18,6 @@ double normal(std::mt19937_64& rng) {
   return std::sqrt(-2.0 * std::log(a)) * std::cos(2.0 * std::numbers::pi * b);
 }
 }  // namespace
-
-double TaskError::max_translation_mm() const { return std::max({std::abs(x_mm), std::abs(y_mm), std::abs(z_mm)}); }
-double TaskError::max_rotation_deg() const {
-  return std::max({std::abs(alpha_deg), std::abs(beta_deg), std::abs(gamma_deg)});
-}
-
-Eigen::Isometry3d pose_from_task(double dx, double dy, double dz, double alpha, double beta, double gamma) {
-  const Eigen::Matrix3d& C = task_from_camera();
-  const Eigen::Matrix3d R_T = servo::rotation_z(gamma) * servo::rotation_y(beta) * servo::rotation_x(alpha);
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = C * R_T * C;  // C is its own inverse
-  X.translation() = C * Eigen::Vector3d(dx, dy, dz);
-  return X;
-}
-
-TaskError task_error(const Eigen::Isometry3d& X_RC) {
-  const Eigen::Matrix3d& C = task_from_camera();
-  const Eigen::Matrix3d R = C * X_RC.linear() * C;
-  const Eigen::Vector3d t = C * X_RC.translation();
-  // R = Rz(g) Ry(b) Rx(a): b = -asin(R20), a = atan2(R21, R22), g = atan2(R10, R00).
-  TaskError e;
-  e.x_mm = 1000.0 * t.x();
-  e.y_mm = 1000.0 * t.y();
-  e.z_mm = 1000.0 * t.z();
-  e.beta_deg = -std::asin(std::clamp(R(2, 0), -1.0, 1.0)) * kRadToDeg;
-  e.alpha_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
-  e.gamma_deg = std::atan2(R(1, 0), R(0, 0)) * kRadToDeg;
-  return e;
-}
 
 SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
                                     const std::function<void(const SyntheticIteration&)>& progress) {

@@ -19,11 +19,54 @@ message(STATUS "${output}")
 if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
   message(FATAL_ERROR "servo_two_images failed (${status}):\n${output}")
 endif()
+# The core alone (COMPONENTS servo_core, siftservo::servo_core): a consumer with its own tracker,
+# whose include path reaches no OpenCV header (examples/consumer_core/main.cpp checks).
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/consumer_core -B ${WORK}/build_core
+                        -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE status)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "configuring examples/consumer_core against the installed package failed (${status})")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/build_core RESULT_VARIABLE status)
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "building examples/consumer_core failed (${status})")
+endif()
+execute_process(COMMAND ${WORK}/build_core/servo_own_tracker RESULT_VARIABLE status OUTPUT_VARIABLE output)
+message(STATUS "${output}")
+if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
+  message(FATAL_ERROR "servo_own_tracker failed (${status}):\n${output}")
+endif()
+# An unknown component is refused with the installed ones named.
+file(WRITE ${WORK}/unknown/CMakeLists.txt "cmake_minimum_required(VERSION 3.25)\nproject(u LANGUAGES CXX)\n"
+     "find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS servo_gpu)\n")
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${WORK}/unknown -B ${WORK}/unknown/build -DCMAKE_PREFIX_PATH=${WORK}/prefix
+                RESULT_VARIABLE status OUTPUT_VARIABLE log ERROR_VARIABLE log)
+if(status EQUAL 0 OR NOT log MATCHES "unknown or not installed component 'servo_gpu'")
+  message(FATAL_ERROR "COMPONENTS servo_gpu was not refused (${status}):\n${log}")
+endif()
+# The Python package is installed under the prefix where the build has it.
+if(PYTHON_SUBDIR)
+  if(NOT EXISTS ${WORK}/prefix/${PYTHON_SUBDIR}/siftservo/__init__.py)
+    message(FATAL_ERROR "the Python package is not installed in ${WORK}/prefix/${PYTHON_SUBDIR}")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${WORK}/prefix/${PYTHON_SUBDIR}
+                          ${PYTHON} -c "import siftservo; print(siftservo.__file__, siftservo.__version__)"
+                  RESULT_VARIABLE status OUTPUT_VARIABLE output ERROR_VARIABLE output)
+  message(STATUS "${output}")
+  if(NOT status EQUAL 0 OR NOT output MATCHES "${WORK}/prefix/")
+    message(FATAL_ERROR "import siftservo from the installed prefix failed (${status}):\n${output}")
+  endif()
+endif()
+
 # pkg-config finds the library too, relative to where the prefix was installed.
 execute_process(COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${WORK}/prefix/lib/pkgconfig
                         pkg-config --libs --cflags siftservo OUTPUT_VARIABLE flags RESULT_VARIABLE status)
-if(NOT status EQUAL 0 OR NOT flags MATCHES "-lsiftservo_servo")
+if(NOT status EQUAL 0 OR NOT flags MATCHES "-lsiftservo_servo -lsiftservo_servo_core")
   message(FATAL_ERROR "pkg-config --libs siftservo: ${status} ${flags}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${WORK}/prefix/lib/pkgconfig
+                        pkg-config --libs --cflags siftservo_core OUTPUT_VARIABLE flags RESULT_VARIABLE status)
+if(NOT status EQUAL 0 OR NOT flags MATCHES "-lsiftservo_servo_core" OR flags MATCHES "opencv")
+  message(FATAL_ERROR "pkg-config --libs siftservo_core: ${status} ${flags}")
 endif()
 
 # The source tree as a subproject: C++20 reaches the consumer through the target, and the heavy

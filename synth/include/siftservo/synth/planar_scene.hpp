@@ -8,7 +8,7 @@
 // passes through (0, 0, z_ref) and is tilted by `tilt` about the reference camera's x axis.
 #pragma once
 
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <cstdint>
 #include <vector>

@@ -1,13 +1,10 @@
 // The closed servo loop over the synthetic planar scene: observe -> match by id -> controller ->
 // twist -> integrate the camera pose. Optional pixel noise and random per-step dropout.
-//
-// Task space (the paper's Fig. 1): coordinates of the current camera relative to the reference
-// camera in the task frame T, whose x axis is the camera's x, whose z axis points away from the
-// object (the manipulator's vertical) and y = z cross x (= -camera y). So dz > 0 is farther from
-// the object. Orientation: R_T = Rz(gamma) Ry(beta) Rx(alpha), all about T's axes at the camera.
+// Task-space displacements (the paper's Fig. 1): siftservo/servo/task_space.hpp.
 #pragma once
 
 #include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/task_space.hpp"
 #include "siftservo/synth/planar_scene.hpp"
 
 #include <cstdint>
@@ -17,18 +14,10 @@
 
 namespace siftservo::synth {
 
-/// Task-space displacement of the camera from the reference: mm and degrees.
-struct TaskError {
-  double x_mm = 0.0, y_mm = 0.0, z_mm = 0.0;
-  double alpha_deg = 0.0, beta_deg = 0.0, gamma_deg = 0.0;
-  [[nodiscard]] double max_translation_mm() const;
-  [[nodiscard]] double max_rotation_deg() const;
-};
-
-/// X_RC (camera in the reference camera frame) from a task-space displacement (m, rad).
-Eigen::Isometry3d pose_from_task(double dx, double dy, double dz, double alpha, double beta, double gamma);
-/// The task-space displacement of X_RC.
-TaskError task_error(const Eigen::Isometry3d& X_RC);
+// The task-space displacement moved to the servo core (siftservo/servo/task_space.hpp).
+using servo::pose_from_task;
+using servo::task_error;
+using servo::TaskError;
 
 struct SyntheticNoise {
   double pixel = 0.0;    ///< [px] std of Gaussian noise on u and v. Orientation and scale noise

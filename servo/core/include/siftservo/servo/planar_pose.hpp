@@ -4,7 +4,7 @@
 // estimate near the reference, where a pose from a couple of hundred points is well conditioned.
 #pragma once
 
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <optional>
 #include <span>

@@ -29,7 +29,7 @@
 //    depths and inverse-depth gradients; the controllers choose which estimates to feed them.
 #pragma once
 
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <array>
 #include <optional>

@@ -2,7 +2,7 @@
 // rotations of image points and the SE(3) pose composition used by the servo loop.
 #pragma once
 
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <span>
 

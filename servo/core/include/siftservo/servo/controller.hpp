@@ -26,7 +26,7 @@
 #include "siftservo/servo/confidence.hpp"
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/servo/planar_pose.hpp"
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <array>
 #include <deque>

@@ -12,7 +12,7 @@
 #pragma once
 
 #include "siftservo/servo/planar_pose.hpp"
-#include "siftservo/servo/types.hpp"
+#include "siftservo/servo/basic_types.hpp"
 
 #include <limits>
 #include <numbers>
