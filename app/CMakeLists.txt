@@ -40,3 +40,7 @@ if(TARGET grasp AND TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/run_comman
   target_link_libraries(siftservo PRIVATE siftservo_app)
   target_compile_definitions(siftservo PRIVATE SIFTSERVO_HAVE_GRASP=1)
 endif()
+
+# Installed with the package (PREFIX/bin/siftservo finds the assets in PREFIX/share/siftservo).
+include(GNUInstallDirs)
+install(TARGETS siftservo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

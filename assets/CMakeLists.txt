@@ -16,3 +16,9 @@ add_custom_target(siftservo_assets ALL DEPENDS ${SIFTSERVO_ASSET_DIR}/catalog.tx
 if(TARGET sim)
   add_dependencies(sim siftservo_assets)
 endif()
+# Installed with the package: the installed siftservo finds them in PREFIX/share/siftservo/assets.
+include(GNUInstallDirs)
+# (The folder is also this directory's build folder: only the generated files are installed.)
+install(DIRECTORY ${SIFTSERVO_ASSET_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/siftservo/assets
+        FILES_MATCHING PATTERN "*.obj" PATTERN "*.mtl" PATTERN "*.png" PATTERN "catalog.txt"
+        PATTERN "CMakeFiles" EXCLUDE)

@@ -15,6 +15,7 @@ add_library(sim
   src/world.cpp
   src/scene_file.cpp
   src/frame_io.cpp
+  src/data_dirs.cpp
 )
 add_library(siftservo::sim ALIAS sim)
 target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -28,9 +29,12 @@ target_link_libraries(sim
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE siftservo_sim_private siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
           opencv_imgproc opencv_imgcodecs siftservo_warnings)
-# Where the generated assets land (assets/CMakeLists.txt); scene files resolve `asset:` names there.
+# Where the generated assets are found at run time (data_dirs.hpp): $SIFTSERVO_ASSET_DIR, the
+# installed share folder (assets/CMakeLists.txt installs them there), the build tree.
+include(GNUInstallDirs)
 target_compile_definitions(sim PRIVATE
-  SIFTSERVO_DEFAULT_ASSET_DIR="${PROJECT_BINARY_DIR}/assets")
+  SIFTSERVO_DEFAULT_ASSET_DIR="${PROJECT_BINARY_DIR}/assets"
+  SIFTSERVO_INSTALL_ASSET_DIR="${CMAKE_INSTALL_FULL_DATADIR}/siftservo/assets")
 if(TARGET siftservo_assets)
   add_dependencies(sim siftservo_assets)
 endif()

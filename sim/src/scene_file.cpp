@@ -109,11 +109,6 @@ double lowest_z(const Model& model, const Eigen::Matrix3d& R) {
 
 }  // namespace
 
-std::filesystem::path default_asset_dir() {
-  if (const char* env = std::getenv("SIFTSERVO_ASSET_DIR"); env != nullptr && *env != '\0') return env;
-  return SIFTSERVO_DEFAULT_ASSET_DIR;
-}
-
 SceneDescription load_scene_file(const std::filesystem::path& file) {
   return parse_scene(Reader(file).read_file("scene"), file);
 }

@@ -2,6 +2,7 @@
 // their changes over time, background and noise. Errors name the file, the line and the key.
 #pragma once
 
+#include "siftservo/sim/data_dirs.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
 
@@ -53,8 +54,7 @@ struct SceneDescription {
 [[nodiscard]] SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
                                            const std::set<std::string>& ignored = {});
 
-/// Where `asset: NAME` is looked up: $SIFTSERVO_ASSET_DIR if set, else the build's assets folder.
-[[nodiscard]] std::filesystem::path default_asset_dir();
+// Where `asset: NAME` is looked up: default_asset_dir() in data_dirs.hpp.
 
 /// Builds the world of a scene and mounts its camera.
 [[nodiscard]] std::unique_ptr<World> make_world(const SceneDescription& scene);
