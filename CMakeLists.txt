@@ -23,6 +23,8 @@ option(SIFTSERVO_BUILD_SIM "Build the simulator, the gripper and the generated a
 option(SIFTSERVO_BUILD_APPS "Build the siftservo command and the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(SIFTSERVO_BUILD_EVAL "Build siftservo-eval (needs the simulator)" ${PROJECT_IS_TOP_LEVEL})
 option(SIFTSERVO_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(SIFTSERVO_BUILD_PYTHON "Build the Python module (when Python's headers and pybind11 are found)"
+       ${PROJECT_IS_TOP_LEVEL})
 
 # Warnings for the project's own targets (third-party headers are included as SYSTEM).
 add_library(siftservo_warnings INTERFACE)
@@ -54,9 +56,12 @@ endif()
 if(SIFTSERVO_BUILD_EVAL)
   add_subdirectory(eval)
 endif()
+if(SIFTSERVO_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
-# The installed package: the servo library, its headers, siftservoConfig.cmake (find_package with
-# COMPONENTS servo) and siftservo.pc.
+# The installed package: the servo libraries, their headers, siftservoConfig.cmake (find_package
+# with COMPONENTS servo or servo_core), siftservo.pc, siftservo_core.pc and the Python module.
 include(cmake/Package.cmake)
 
 if(SIFTSERVO_BUILD_TESTS)

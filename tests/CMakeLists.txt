@@ -28,8 +28,29 @@ foreach(dir servo synth sim grasp app eval)
 endforeach()
 
 # The installed package from a consumer's side: cmake --install into a temporary prefix, then
-# examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run.
+# examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run;
+# examples/consumer_core with COMPONENTS servo_core; the installed Python module imported.
 add_test(NAME package_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
-          -DWORK=${PROJECT_BINARY_DIR}/test_output/package -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
+          -DWORK=${PROJECT_BINARY_DIR}/test_output/package
+          "-DPYTHON_SUBDIR=$<$<TARGET_EXISTS:siftservo_python>:${SIFTSERVO_PYTHON_INSTALL_DIR}>"
+          -DPYTHON=${SIFTSERVO_PYTHON_EXECUTABLE} -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES LABELS "package" TIMEOUT 600)
+
+# The Python module: the pytest suite (python/tests) and the example that servos a camera over a
+# warped planar print (examples/python), with PYTHONPATH at the build's module.
+if(TARGET siftservo_python)
+  execute_process(COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} -c "import pytest, cv2" RESULT_VARIABLE _python_test_modules
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_python_test_modules EQUAL 0)
+    add_test(NAME python_pytest
+      COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+    add_test(NAME python_example_servo_planar
+      COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/servo_planar.py)
+    set_tests_properties(python_pytest python_example_servo_planar PROPERTIES LABELS "unit;python"
+      ENVIRONMENT "PYTHONPATH=${SIFTSERVO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1" TIMEOUT 300)
+  else()
+    message(WARNING "siftservo: python_pytest and the Python example need pytest and cv2 for "
+                    "${SIFTSERVO_PYTHON_EXECUTABLE} (Debian's python3-pytest, python3-opencv)")
+  endif()
+endif()
