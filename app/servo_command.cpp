@@ -2,6 +2,10 @@
 // video file or a camera), without the simulator. For each frame it writes the commanded twist
 // and the diagnostics (servo.csv, and JSON lines on stdout with --json).
 #include "cli.hpp"
+#if SIFTSERVO_HAVE_GRASP
+#include "episode.hpp"
+#include "outputs.hpp"
+#endif
 
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/identification.hpp"
@@ -21,6 +25,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -104,13 +109,15 @@ std::string json_string(const std::string& s) {
 int run_servo(int argc, char** argv) {
   std::string model_file, images, out, controller_name = "staged";
   bool json = false;
+  [[maybe_unused]] double fps = 3.0;
   int max_frames = 0;
   CLI::App app("Servo on your own frames: SIFT, matching against a taught reference model and the controller, frame "
                "by frame; writes the camera twist each frame commands (the camera is not moved: recorded frames).",
                argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs: DIR/servo.csv, one row per frame (twist in m and rad per control step, camera frame; "
-                 "docs/outputs.md). --json: one JSON object per frame on stdout.\n" +
+                 "docs/outputs.md). --json: one JSON object per frame on stdout. --every K: DIR/frames, "
+                 "DIR/annotated; --video: DIR/servo.mp4.\n" +
                      cli::exit_status_text(false, false));
   app.add_option("--model", model_file, "reference model (siftservo teach, or your own: docs/reference-model-format.md)")
       ->required();
@@ -120,7 +127,27 @@ int run_servo(int argc, char** argv) {
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
   app.add_flag("--json", json, "one JSON object per frame on stdout");
   app.add_option("--max-frames", max_frames, "stop after this many frames (0: all)")->check(CLI::Range(0, 100000000));
+#if SIFTSERVO_HAVE_GRASP
+  int every = 0;
+  std::string video_file;
+  app.add_option("--every", every,
+                 "write every K-th frame to DIR/frames and DIR/annotated (the matched features, the phase, the "
+                 "residual), named by the `frame` column of servo.csv (0: none)")
+      ->check(CLI::Range(0, 1000000))
+      ->type_name("K");
+  app.add_option("--video", video_file, "write an mp4 of the annotated frames (default FILE: DIR/servo.mp4)")
+      ->expected(0, 1)
+      ->type_name("[=FILE.mp4]");
+  app.add_option("--fps", fps, "frame rate of the --video file")->check(CLI::Range(0.1, 1000.0));
+#endif
   if (const auto status = cli::parse(app, argc, argv)) return *status;
+#if SIFTSERVO_HAVE_GRASP
+  const bool video = app.count("--video") > 0;
+  if (video && video_file.empty()) video_file = (fs::path(out) / "servo.mp4").string();
+  if (video && fs::path(video_file).extension() != ".mp4")
+    throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + video_file +
+                                              "' (write --video=FILE.mp4)");
+#endif
   // A cli::UsageError goes to main(), which reports it with the command's name and status.
   cli::check_input_file(model_file, "--model");
   cli::check_output_folder(out, "--out");
@@ -147,6 +174,12 @@ int run_servo(int argc, char** argv) {
   controller.set_face_plane(model.face_plane());
   if (!model.planar) controller.set_depths(model.depths);
 
+#if SIFTSERVO_HAVE_GRASP
+  if (video) cli::check_output_file(video_file, "--video");
+  std::optional<app::FrameOutput> frame_output;
+  if (every > 0 || video)
+    frame_output.emplace(fs::path(out), every, video ? std::optional<fs::path>(video_file) : std::nullopt, fps);
+#endif
   const fs::path csv_file = fs::path(out) / "servo.csv";
   std::ofstream csv(csv_file);
   if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": cannot write");
@@ -192,12 +225,42 @@ int run_servo(int argc, char** argv) {
                 << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", " << json_number(v(3)) << ", "
                 << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
     }
+#if SIFTSERVO_HAVE_GRASP
+    if (frame_output) {
+      app::FrameInfo info;
+      info.index = index;
+      const auto& K = model.intrinsics;
+      for (const servo::Match& m : matched.matches) {
+        const servo::Keypoint& c = current.keypoints[static_cast<std::size_t>(m.current)];
+        const servo::Keypoint& r = model.features.keypoints[static_cast<std::size_t>(m.reference)];
+        info.matches.push_back({{c.u + K.cx, c.v + K.cy}, {r.u + K.cx, r.v + K.cy}});
+      }
+      std::ostringstream residual;
+      residual.precision(3);
+      residual << "residual " << r_mm << " mm " << r_deg << " deg" << (d.confidence.high ? "" : " (low confidence)");
+      info.caption_lines = {"frame " + std::to_string(index) + "  " + name,
+                            (d.phase.empty() ? std::string() : d.phase + ": ") + status,
+                            std::to_string(current.size()) + " detected, " + std::to_string(matched.matches.size()) +
+                                " matched, " + std::to_string(d.used) + " used; " +
+                                (searching ? std::string("searching") : residual.str())};
+      cv::Mat bgr;
+      cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+      frame_output->offer(bgr, info);
+    }
+#endif
     ++index;
   }
   csv.close();
+#if SIFTSERVO_HAVE_GRASP
+  if (frame_output) frame_output->close();
+#endif
   if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": writing failed");
   if (index == 0) throw cli::UsageError(cli::kBadInput, "--images: " + images + " gave no frames");
   std::cerr << "servo: " << index << " frame" << (index == 1 ? "" : "s") << " -> " << csv_file.string();
+#if SIFTSERVO_HAVE_GRASP
+  if (frame_output && every > 0) std::cerr << ", " << (fs::path(out) / "annotated").string();
+  if (frame_output && frame_output->video_file()) std::cerr << ", " << frame_output->video_file()->string();
+#endif
   if (without_features > 0) std::cerr << " (" << without_features << " without any feature)";
   std::cerr << "\n";
   return cli::kOk;

@@ -69,4 +69,24 @@ execute_process(COMMAND ${EXE} teach --image ${WORK}/run/models/tea_reference.pn
 if(NOT status EQUAL 2 OR NOT errors MATCHES "poses.txt:1: expected 'FILE x y z rx ry rz'")
   message(FATAL_ERROR "a short poses line: ${status} ${errors}")
 endif()
+# Annotated frames and an mp4 of them, as `run` writes them.
+execute_process(COMMAND ${EXE} servo --model ${WORK}/photo/tea.model --images ${WORK}/run/frames --out ${WORK}/annotated
+                        --max-frames 4 --every 2 --video
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+file(GLOB annotated ${WORK}/annotated/annotated/*.png)
+file(GLOB plain ${WORK}/annotated/frames/*.png)
+list(LENGTH annotated n_annotated)
+list(LENGTH plain n_plain)
+if(NOT status EQUAL 0 OR NOT n_annotated EQUAL 2 OR NOT n_plain EQUAL 2 OR NOT EXISTS ${WORK}/annotated/servo.mp4)
+  message(FATAL_ERROR "servo --every 2 --video: ${status}, ${n_annotated} annotated and ${n_plain} plain frames: ${errors}")
+endif()
+file(SIZE ${WORK}/annotated/servo.mp4 bytes)
+if(bytes LESS 1000 OR NOT errors MATCHES "servo.mp4")
+  message(FATAL_ERROR "servo.mp4 has ${bytes} bytes; the command said: ${errors}")
+endif()
+execute_process(COMMAND ${EXE} servo --model ${WORK}/photo/tea.model --images ${WORK}/run/frames --out ${WORK}/e3
+                        --video=clip.avi RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "expected a .mp4 file name")
+  message(FATAL_ERROR "--video=clip.avi: ${status} ${errors}")
+endif()
 message(STATUS "servo on ${count} recorded frames: ok")
