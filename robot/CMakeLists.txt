@@ -11,4 +11,4 @@ target_include_directories(robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(robot PRIVATE SIFTSERVO_ROBOT_DIR="${PROJECT_SOURCE_DIR}/assets/robots")
 target_link_libraries(robot
   PUBLIC sim Eigen3::Eigen
-  PRIVATE urdfdom::urdfdom_model siftservo::bullet siftservo_warnings)
+  PRIVATE siftservo_sim_private urdfdom::urdfdom_model siftservo::bullet siftservo_warnings)
