@@ -2,7 +2,10 @@
 #include "episode.hpp"
 
 #include "siftservo/grasp/camera.hpp"
+#include "robot_setup.hpp"
+
 #include "siftservo/grasp/gripper.hpp"
+#include "siftservo/robot/kinematics.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/matcher.hpp"
@@ -34,14 +37,6 @@ Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eige
   return X_WC * d.X_PC.inverse();
 }
 
-/// Drop-zone palm pose of target i: jaws down, at the drop position plus i spacings.
-Eigen::Isometry3d drop_pose(const Scenario& s, std::size_t i) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = servo::rotation_x(std::numbers::pi);
-  X.translation() = s.sequencer.drop_xyz + static_cast<double>(i) * s.sequencer.drop_spacing;
-  return X;
-}
-
 class EpisodeRunner {
  public:
   EpisodeRunner(const Scenario& scenario, const std::vector<TaughtTarget>& taught, sim::Renderer& renderer,
@@ -55,6 +50,7 @@ class EpisodeRunner {
         intrinsics_(grasp::servo_intrinsics(scenario.scene.camera)) {
     controller_options_ = s_.controller;
     if (options_.controller) controller_options_.kind = *options_.controller;
+    gripper_description_ = gripper_for_robot(s_);
   }
 
   EpisodeResult run() {
@@ -66,12 +62,33 @@ class EpisodeRunner {
 
     // The gripper starts at the first target's start pose (or the scenario's camera pose).
     const Eigen::Isometry3d X_WC0 = s_.start_camera_pose.value_or(start_camera_pose(0));
-    gripper_ = std::make_unique<grasp::Gripper>(*world_, s_.gripper, palm_for_camera(s_.gripper, X_WC0));
+    const Eigen::Isometry3d X_WP0 = palm_for_camera(gripper_description_, X_WC0);
+    if (s_.robot.is_arm()) {
+      // The arm stands by the first target; its joints start where the palm's start pose is.
+      gripper_ = std::make_unique<grasp::Gripper>(
+          *world_, gripper_description_, arm_mount(s_, taught_.front().geometry.X_WO.translation(), X_WP0));
+      // A 5-DOF arm: alpha and beta become one rotation about the axis the arm can turn (the
+      // paper's KATANA), updated every step from its Jacobian.
+      if (gripper_->arm()->model().dofs() < 6) controller_options_.aggregate_alpha_beta = true;
+    } else {
+      gripper_ = std::make_unique<grasp::Gripper>(*world_, gripper_description_, X_WP0);
+    }
+    result_.robot = robot_description(s_, *gripper_);
     if (s_.scene.settle_time > 0.0) advance(std::llround(s_.scene.settle_time / dt_), "SETTLE", "", nullptr);
     for (const auto& name : s_.distractors) distractor_z0_.push_back(world_->pose(name).translation().z());
 
     result_.success = true;
     for (std::size_t i = 0; i < s_.targets.size(); ++i) {
+      if (!arm_fault_.empty()) {
+        // The arm stopped: the targets after it are not attempted.
+        TargetOutcome skipped;
+        skipped.name = s_.targets[i].name;
+        skipped.final_task_error = task_error(i);
+        skipped.failure = "not attempted: the arm stopped (" + arm_fault_ + ")";
+        result_.success = false;
+        result_.targets.push_back(std::move(skipped));
+        continue;
+      }
       if (i > 0) transfer(i);
       TargetOutcome outcome = run_target(i);
       check_distractors(outcome);
@@ -100,9 +117,16 @@ class EpisodeRunner {
   void advance(long long n, const std::string& state_name, const std::string& target, grasp::Sequencer* sequencer,
                std::size_t target_index = 0) {
     for (long long k = 0; k < n; ++k) {
+      if (!arm_fault_.empty()) return;
       if (!pending_.empty() && pending_.front().at <= step_count_) {
-        gripper_->command_camera_twist(pending_.front().velocity);
-        active_until_ = pending_.front().at + period_steps_;
+        if (s_.control.mode == ControlMode::kContinuous) {
+          // Held until the next command (on an arm: its joint velocities).
+          gripper_->command_camera_twist_held(pending_.front().velocity);
+          active_until_ = -1;
+        } else {
+          gripper_->command_camera_twist(pending_.front().velocity);
+          active_until_ = pending_.front().at + period_steps_;
+        }
         pending_.pop_front();
       } else if (active_until_ >= 0 && step_count_ >= active_until_) {
         gripper_->stop();
@@ -113,9 +137,18 @@ class EpisodeRunner {
         if (sequencer->finished()) return;
         if (step_count_ % period_steps_ == 0) log_state(grasp::to_string(sequencer->state()), target_index);
       }
-      gripper_->step_n(1);
-      ++step_count_;
+      step_once();
       (void)state_name;
+    }
+  }
+
+  /// One physics step of the gripper (and arm); an arm fault stops the episode's motion.
+  void step_once() {
+    gripper_->step_n(1);
+    ++step_count_;
+    if (arm_fault_.empty() && !gripper_->fault().empty()) {
+      arm_fault_ = gripper_->fault();
+      gripper_->stop();
     }
   }
 
@@ -172,12 +205,13 @@ class EpisodeRunner {
     pending_.clear();
     active_until_ = -1;
     gripper_->open();
-    gripper_->command_palm_motion(palm_for_camera(s_.gripper, start_camera_pose(i)), s_.sequencer.transfer_speed);
+    gripper_->command_palm_motion(palm_for_camera(gripper_description_, start_camera_pose(i)),
+                                  s_.sequencer.transfer_speed);
     const long long limit = std::llround(60.0 / dt_);
-    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()); ++k) {
+    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
+         ++k) {
       if (step_count_ % period_steps_ == 0) log_state("TRANSFER", i);
-      gripper_->step_n(1);
-      ++step_count_;
+      step_once();
     }
   }
 
@@ -288,6 +322,7 @@ class EpisodeRunner {
       servo::ViewMatch driving;
       if (selector) driving = selector->select(current, matched);
       else driving.result = matched;
+      if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) controller.set_aggregate_axis(aggregate_axis());
       const servo::ControlOutput control = controller.step(driving.result.matches, current.keypoints,
                                                            driving.result.report.geometry_applied, driving.view);
       const servo::Diagnostics& d = control.diagnostics;
@@ -355,16 +390,14 @@ class EpisodeRunner {
       out.iterations = step;
       if (sequencer.state() != grasp::State::SERVO) break;
       advance(period_steps_, "SERVO", taught.name, nullptr);
+      if (!arm_fault_.empty()) break;
     }
 
     // The approach starts from where the servo converged: stop (no queued motion), measure.
     pending_.clear();
     active_until_ = -1;
     gripper_->stop();
-    for (int k = 0; k < 200 && !gripper_->motion_done(); ++k) {
-      gripper_->step_n(1);
-      ++step_count_;
-    }
+    for (int k = 0; k < 200 && !gripper_->motion_done() && arm_fault_.empty(); ++k) step_once();
     out.final_task_error = task_error(i);
     out.converged = sequencer.state() == grasp::State::APPROACH;
     if (out.min_features_used == std::numeric_limits<int>::max()) out.min_features_used = 0;
@@ -373,8 +406,9 @@ class EpisodeRunner {
       // Scripted occluders triggered by the approach start now (scenes: `trigger: approach`).
       world_->fire("approach");
       advance(std::llround(120.0 / dt_), "", taught.name, &sequencer, i);
-      if (!sequencer.finished()) out.failure = "grasp sequence did not finish within 120 s";
+      if (!sequencer.finished() && arm_fault_.empty()) out.failure = "grasp sequence did not finish within 120 s";
     }
+    if (!arm_fault_.empty() && out.failure.empty()) out.failure = "arm: " + arm_fault_;
     if (sequencer.state() == grasp::State::FAILED && out.failure.empty()) out.failure = sequencer.failure();
     out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::DONE;
     out.lift_height_m = sequencer.lift_height_m();
@@ -434,8 +468,19 @@ class EpisodeRunner {
     options_.frame_sink(frame, info);
   }
 
+  /// The camera's xy-plane rotation axis that a 5-DOF arm can turn about: perpendicular to the
+  /// rotational part of the camera twist it cannot make.
+  Eigen::Vector2d aggregate_axis() const {
+    const robot::Vector6d u_W = robot::uncontrollable_twist(gripper_->arm()->jacobian_world());
+    const Eigen::Vector3d w_C = gripper_->camera_pose().linear().transpose() * u_W.tail<3>();
+    const Eigen::Vector2d a(-w_C.y(), w_C.x());
+    return a.norm() > 1e-6 ? Eigen::Vector2d(a.normalized()) : Eigen::Vector2d::UnitX();
+  }
+
   const Scenario& s_;
   const std::vector<TaughtTarget>& taught_;
+  grasp::GripperDescription gripper_description_;
+  std::string arm_fault_;  ///< the arm's fault once it stopped
   sim::Renderer& renderer_;
   const EpisodeOptions& options_;
   servo::SiftExtractor extractor_;

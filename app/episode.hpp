@@ -55,6 +55,9 @@ struct TargetOutcome {
 struct EpisodeResult {
   bool success = false;  ///< every target grasped
   std::string controller;
+  /// What carried the gripper ("arm6, 6 joints", "floating palm (no arm)"), with the axis a
+  /// 5-DOF arm cannot control.
+  std::string robot;
   std::vector<TargetOutcome> targets;
   std::vector<StepRecord> log;
   double sim_time = 0.0;  ///< [s]

@@ -105,6 +105,9 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
   j["seed"] = scenario.scene.seed;
   j["controller"] = result ? result->controller
                            : std::string(servo::controller_name(scenario.controller.kind));
+  j["robot"] = {{"model", scenario.robot.model},
+                {"description", result ? text_or_null(result->robot) : nullptr},
+                {"control_mode", scenario.control.mode == ControlMode::kContinuous ? "continuous" : "look_then_move"}};
   j["success"] = result != nullptr && c.outcome == "success" && result->success;
   j["wall_time_s"] = c.wall_time_s;
   j["sim_time_s"] = result ? finite_or_null(result->sim_time) : nullptr;

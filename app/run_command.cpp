@@ -3,6 +3,7 @@
 #include "cli.hpp"
 #include "episode.hpp"
 #include "outputs.hpp"
+#include "robot_setup.hpp"
 #include "scenario.hpp"
 #include "teach.hpp"
 
@@ -28,6 +29,7 @@ struct Arguments {
   std::string scenario;
   std::string out;
   std::string controller;
+  std::string robot;
   int every = 0;
   bool video = false;
   std::string video_file;
@@ -95,6 +97,7 @@ void print_table(const EpisodeResult& result, double wall) {
   int grasped = 0;
   for (const auto& t : result.targets) grasped += t.grasped ? 1 : 0;
   std::printf("(x_mm ... g_deg: the true task error from the simulator when the approach started)\n");
+  std::printf("robot: %s\n", result.robot.c_str());
   std::printf("success: %s (%d of %zu grasped), controller %s, simulated %.1f s, wall time %.1f s\n",
               result.success ? "yes" : "no", grasped, result.targets.size(), result.controller.c_str(), result.sim_time,
               wall);
@@ -106,10 +109,18 @@ Scenario prepare(const Arguments& args) {
   Scenario scenario;
   try {
     scenario = load_scenario(args.scenario);
+    if (!args.robot.empty()) use_robot(scenario, args.robot);
   } catch (const ScenarioError& e) {
     throw cli::UsageError(cli::kBadInput, e.what());
   }
   // A target out of view at the start is an error unless the scenario says the start is blind.
+  // An arm that cannot reach a pose of the episode: refused before any work.
+  if (const auto problems = reach_problems(scenario); !problems.empty()) {
+    std::string text = scenario.file.string() + (scenario.robot.line > 0 ? ":" + std::to_string(scenario.robot.line) : "") +
+                       ": episode.robot: " + scenario.robot.model + " cannot reach ";
+    for (std::size_t k = 0; k < problems.size(); ++k) text += (k == 0 ? "" : "; ") + problems[k];
+    throw cli::UsageError(cli::kBadInput, text);
+  }
   for (const StartView& v : start_views(scenario)) {
     char share[64];
     std::snprintf(share, sizeof share, "%.0f %%", 100.0 * v.visible_share);
@@ -146,6 +157,11 @@ int run_run(int argc, char** argv) {
   app.add_option("--controller", args.controller, "staged, jacobian, decoupled, weighted or point (default: the scenario's)")
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}))
       ->type_name("NAME");
+  app.add_option("--robot", args.robot,
+                 "carry the gripper with this arm instead of the scenario's episode.robot (its base at its default "
+                 "place unless the scenario gives one)")
+      ->check(CLI::IsMember({"katana5", "arm6", "floating"}))
+      ->type_name("MODEL");
   app.add_option("--every", args.every,
                  "write every K-th frame to DIR/frames and DIR/annotated, named by the `frame` column of log.csv (0: none)")
       ->check(CLI::Range(0, 1000000))

@@ -215,9 +215,61 @@ void read_gripper(const Reader& r, const YAML::Node& g, grasp::GripperDescriptio
   o.max_angular_accel = r.number_in(g, k, "max_angular_accel", o.max_angular_accel, 0.0, 200.0, true);
 }
 
+void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
+  const std::string k = "episode.robot";
+  RobotSpec& spec = s.robot;
+  spec.line = n.Mark().line + 1;
+  if (n.IsScalar()) {
+    spec.model = r.text(n, k);
+  } else {
+    r.only_keys(n, k, {"model", "urdf", "base", "start_joints_deg", "home_deg", "palm_yaw_deg"});
+    if (!n["model"]) r.fail(n, k, "missing key 'model' (katana5, arm6 or floating)");
+    spec.model = r.text(n["model"], k + ".model");
+    if (n["urdf"]) {
+      spec.urdf = r.text(n["urdf"], k + ".urdf");
+      if (spec.urdf.is_relative()) spec.urdf = s.file.parent_path() / spec.urdf;
+    }
+    if (n["base"]) spec.base = r.pose(n["base"], k + ".base");
+    if (n["palm_yaw_deg"]) spec.palm_yaw = r.number_in(n, k, "palm_yaw_deg", 0.0, -360.0, 360.0) * kDegree;
+  }
+  const YAML::Node model_node = n.IsScalar() ? n : n["model"];
+  if (spec.model == "floating") {
+    if (n.IsMap() && n.size() > 1) r.fail(n, k, "a floating palm takes no other keys");
+    return;
+  }
+  try {
+    if (!spec.urdf.empty()) {
+      spec.description = robot::load_urdf(spec.urdf);
+    } else {
+      spec.description = robot::load_urdf(robot::builtin_robot_file(spec.model));
+    }
+  } catch (const robot::RobotError& ex) {
+    r.fail(spec.urdf.empty() ? model_node : n["urdf"], spec.urdf.empty() ? k + ".model" : k + ".urdf", ex.what());
+  }
+  const int dofs = spec.description->dofs();
+  auto joints = [&](const char* key) -> std::optional<Eigen::VectorXd> {
+    if (!n.IsMap() || !n[key]) return std::nullopt;
+    const Eigen::VectorXd v = r.vector(n[key], k + "." + key, dofs) * kDegree;
+    const Eigen::VectorXd lo = spec.description->lower_limits(), hi = spec.description->upper_limits();
+    const auto names = spec.description->joint_names();
+    for (int j = 0; j < dofs; ++j)
+      if (v(j) < lo(j) - 1e-9 || v(j) > hi(j) + 1e-9) {
+        std::ostringstream os;
+        os.setf(std::ios::fixed);
+        os.precision(1);
+        os << "joint " << names[static_cast<std::size_t>(j)] << " = " << v(j) / kDegree << " deg is outside its limits ["
+           << lo(j) / kDegree << ", " << hi(j) / kDegree << "] deg";
+        r.fail(n[key], k + "." + key, os.str());
+      }
+    return v;
+  };
+  spec.start_joints = joints("start_joints_deg");
+  spec.home = joints("home_deg");
+}
+
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift",
-                             "matcher", "teach", "sequencer", "gripper"});
+                             "matcher", "teach", "sequencer", "gripper", "robot"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
   s.blind_start = r.boolean(e, "episode", "blind_start", false);
 
@@ -273,7 +325,17 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   if (e["controller"]) read_controller(r, e["controller"], s.controller);
   if (const YAML::Node c = e["control"]) {
     const std::string k = "episode.control";
-    r.only_keys(c, k, {"period", "latency", "max_steps", "min_features", "residual_window"});
+    r.only_keys(c, k, {"mode", "period", "latency", "max_steps", "min_features", "residual_window"});
+    if (c["mode"]) {
+      const std::string mode = r.text(c["mode"], k + ".mode");
+      if (mode == "look_then_move") {
+        s.control.mode = ControlMode::kLookThenMove;
+      } else if (mode == "continuous") {
+        s.control.mode = ControlMode::kContinuous;
+      } else {
+        r.fail(c["mode"], k + ".mode", "expected look_then_move or continuous, got '" + mode + "'");
+      }
+    }
     s.control.period = r.number_in(c, k, "period", s.control.period, 0.0, 10.0, true);
     s.control.latency = r.number_in(c, k, "latency", s.control.latency, 0.0, 10.0);
     s.control.max_steps = r.integer_in(c, k, "max_steps", s.control.max_steps, 1, 100000);
@@ -310,6 +372,7 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   if (e["teach"]) read_teach(r, e["teach"], s.teach);
   if (e["sequencer"]) read_sequencer(r, e["sequencer"], s.sequencer);
   if (e["gripper"]) read_gripper(r, e["gripper"], s.gripper);
+  if (e["robot"]) read_robot(r, e["robot"], s);
   try {
     s.gripper.validate();
   } catch (const std::exception& ex) {
@@ -318,6 +381,23 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
 }
 
 }  // namespace
+
+void use_robot(Scenario& scenario, const std::string& model) {
+  RobotSpec& r = scenario.robot;
+  if (model == r.model && r.urdf.empty()) return;
+  r.model = model;
+  r.urdf.clear();
+  r.description.reset();
+  r.start_joints.reset();
+  r.home.reset();
+  r.palm_yaw.reset();
+  if (model == "floating") return;
+  try {
+    r.description = robot::load_urdf(robot::builtin_robot_file(model));
+  } catch (const robot::RobotError& e) {
+    throw ScenarioError(scenario.file.string() + ": --robot " + model + ": " + e.what());
+  }
+}
 
 Eigen::Isometry3d TaskDisplacement::pose(double z_ref) const {
   if (!about_object) return synth::pose_from_task(x, y, z, alpha, beta, gamma);

@@ -84,7 +84,13 @@ struct TeachOptions {
 };
 
 /// The servo loop's timing (look-then-move with a delay).
+/// How the servo's twists reach the arm. Look-then-move (the paper's): each command lasts one
+/// control period, then the arm stops until the next; continuous: the arm keeps the joint
+/// velocities of the last command until the next one.
+enum class ControlMode { kLookThenMove, kContinuous };
+
 struct ControlTiming {
+  ControlMode mode = ControlMode::kLookThenMove;
   double period = 1.0 / 3.0;  ///< [s] between two frames (the paper's 3 Hz)
   /// [s] from taking a frame to the start of the motion it commands (the paper's 300 ms). The
   /// motion lasts one period; commands queue when latency exceeds the period.
@@ -111,6 +117,20 @@ struct SequencerSettings {
   double transfer_speed = 0.12;  ///< [m/s] palm motion from the drop zone to the next start
 };
 
+/// episode.robot: what carries the gripper and its camera.
+struct RobotSpec {
+  std::string model = "floating";  ///< katana5, arm6, or floating (the kinematic palm)
+  std::filesystem::path urdf;      ///< an own URDF file (model then names it in messages)
+  std::optional<robot::RobotModel> description;  ///< loaded at scenario load for arms
+  /// Base pose X_WB; empty: the model's default place at the table (see robot_setup.hpp).
+  std::optional<Eigen::Isometry3d> base;
+  std::optional<Eigen::VectorXd> start_joints;  ///< [rad]; empty: inverse kinematics of the start
+  std::optional<Eigen::VectorXd> home;          ///< [rad] the IK seed; empty: the model's
+  std::optional<double> palm_yaw;  ///< [rad] palm about the flange axis; empty: the model's
+  int line = 0;                    ///< of episode.robot in the file (1-based; 0: absent)
+  [[nodiscard]] bool is_arm() const { return model != "floating"; }
+};
+
 struct Scenario {
   std::filesystem::path file;
   std::string name;  ///< episode.name or the file's stem
@@ -129,7 +149,12 @@ struct Scenario {
   TeachOptions teach{};
   SequencerSettings sequencer{};
   grasp::GripperDescription gripper{};
+  RobotSpec robot{};
 };
+
+/// Replaces the scenario's robot by a built-in model (katana5, arm6, floating), keeping a base
+/// the scenario gives. Throws ScenarioError when the model cannot be loaded.
+void use_robot(Scenario& scenario, const std::string& model);
 
 /// Reads and validates a scenario. Throws ScenarioError naming the file, line and key.
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& file);

@@ -428,11 +428,21 @@ void Arm::after_step(double h) {
       const btCollisionObject* other = nullptr;
       if (manifold->getBody0() == ours) other = manifold->getBody1();
       if (manifold->getBody1() == ours) other = manifold->getBody0();
-      if (other == nullptr || !other->isStaticObject() || other->isKinematicObject()) continue;
-      if (btMultiBodyLinkCollider::upcast(other) != nullptr) continue;
+      if (other == nullptr) continue;
+      if (const auto* link = btMultiBodyLinkCollider::upcast(other); link != nullptr) {
+        for (int p = 0; p < manifold->getNumContacts(); ++p)
+          if (manifold->getContactPoint(p).getDistance() < 0.0005F) {
+            a.fault = "self-collision: " + a.model.links[static_cast<std::size_t>(a.collider_link[c])].name + " and " +
+                      a.model.links[static_cast<std::size_t>(link->m_link + 1)].name;
+            break;
+          }
+        if (!a.fault.empty()) break;
+        continue;
+      }
+      if (!other->isStaticObject() || other->isKinematicObject()) continue;
       if (a.collider_link[c] <= 1) continue;  // the first link turns on the base, at the table top
       for (int p = 0; p < manifold->getNumContacts(); ++p)
-        if (manifold->getContactPoint(p).getDistance() < 0.0F) {
+        if (manifold->getContactPoint(p).getDistance() < 0.0005F) {
           a.fault = "collision with the table: " + a.model.links[static_cast<std::size_t>(a.collider_link[c])].name;
           break;
         }
@@ -444,8 +454,12 @@ void Arm::after_step(double h) {
   a.max_tracking = std::max(a.max_tracking, tracking);
   char track[160];
   if (tracking > a.options.tracking_fault) {
-    std::snprintf(track, sizeof track, "tracking: the arm is %.1f mm from its commanded pose (blocked or overloaded)",
-                  1e3 * tracking);
+    const Eigen::VectorXd lag = a.q_des - a.measured_q();
+    Eigen::Index worst = 0;
+    lag.cwiseAbs().maxCoeff(&worst);
+    std::snprintf(track, sizeof track,
+                  "tracking: the arm is %.1f mm from its commanded pose (%s lags %.2f deg: blocked or overloaded)",
+                  1e3 * tracking, a.model.joint_names()[static_cast<std::size_t>(worst)].c_str(), deg(lag(worst)));
     a.fault = track;
     return;
   }

@@ -219,17 +219,24 @@ IkResult solve_ik(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, c
   for (const Eigen::VectorXd& seed : seeds) {
     Eigen::VectorXd q = seed;
     double lambda = 1e-3;
+    const double wr = options.rotation_weight;
+    auto weighted = [wr](Vector6d v) {
+      v.tail<3>() *= wr;
+      return v;
+    };
     Vector6d e = pose_error(tool_pose(model, q, X_FT), X_BT_goal);
-    double cost = e.head(rows).squaredNorm();
+    double cost = weighted(e).head(rows).squaredNorm();
     for (int it = 0; it < options.max_iterations; ++it) {
       const double pe = e.head<3>().norm(), re = e.tail<3>().norm();
       if (pe < options.position_tolerance && (options.position_only || re < options.rotation_tolerance)) break;
-      const Eigen::MatrixXd J = tool_jacobian(model, q, X_FT).topRows(rows);
+      Eigen::MatrixXd Jw = tool_jacobian(model, q, X_FT);
+      Jw.bottomRows<3>() *= wr;
+      const Eigen::MatrixXd J = Jw.topRows(rows);
       const Eigen::MatrixXd A = J.transpose() * J + lambda * Eigen::MatrixXd::Identity(n, n);
-      const Eigen::VectorXd dq = A.ldlt().solve(J.transpose() * e.head(rows));
+      const Eigen::VectorXd dq = A.ldlt().solve(J.transpose() * weighted(e).head(rows));
       const Eigen::VectorXd q_try = (q + dq).cwiseMax(lo).cwiseMin(hi);
       const Vector6d e_try = pose_error(tool_pose(model, q_try, X_FT), X_BT_goal);
-      const double cost_try = e_try.head(rows).squaredNorm();
+      const double cost_try = weighted(e_try).head(rows).squaredNorm();
       if (cost_try < cost) {
         q = q_try;
         e = e_try;
@@ -259,7 +266,7 @@ IkResult solve_ik(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, c
 }
 
 std::string reach_problem(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, const Eigen::Isometry3d& X_FT,
-                          const std::vector<Eigen::VectorXd>& seeds, Eigen::VectorXd* q) {
+                          const std::vector<Eigen::VectorXd>& seeds, Eigen::VectorXd* q, double max_rotation_off) {
   IkOptions o;
   o.seeds = seeds;
   const IkResult full = solve_ik(model, X_BT_goal, X_FT, o);
@@ -267,15 +274,30 @@ std::string reach_problem(const RobotModel& model, const Eigen::Isometry3d& X_BT
     if (q != nullptr) *q = full.q;
     return {};
   }
-  o.position_only = true;
-  const IkResult pos = solve_ik(model, X_BT_goal, X_FT, o);
   char buf[160];
-  if (!pos.converged) {
-    std::snprintf(buf, sizeof buf, "out of reach by %.0f mm", 1000.0 * pos.position_error);
+  IkOptions pos = o;
+  pos.position_only = true;
+  const IkResult at = solve_ik(model, X_BT_goal, X_FT, pos);
+  if (!at.converged) {
+    std::snprintf(buf, sizeof buf, "out of reach by %.0f mm", 1000.0 * at.position_error);
     return buf;
   }
-  std::snprintf(buf, sizeof buf, "orientation not reachable: %.1f deg off (%d joints)",
-                full.rotation_error * 180.0 / 3.14159265358979323846, model.dofs());
+  // The position can be reached: the nearest orientation there (position first).
+  IkOptions near = o;
+  near.rotation_weight = 0.02;
+  near.rotation_tolerance = std::max(max_rotation_off, o.rotation_tolerance);
+  const IkResult r = solve_ik(model, X_BT_goal, X_FT, near);
+  if (r.converged && max_rotation_off > 0.0) {
+    if (q != nullptr) *q = r.q;
+    return {};
+  }
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  if (r.position_error <= 10.0 * o.position_tolerance)
+    std::snprintf(buf, sizeof buf, "orientation not reachable: %.1f deg off (%d joints)", r.rotation_error * kDeg,
+                  model.dofs());
+  else
+    std::snprintf(buf, sizeof buf, "out of reach in this orientation: %.0f mm and %.1f deg off (%d joints)",
+                  1000.0 * r.position_error, r.rotation_error * kDeg, model.dofs());
   return buf;
 }
 

@@ -38,7 +38,7 @@ struct ArmOptions {
   /// -> fault "joint limit".
   double fault_time = 0.5;  ///< [s]
   /// The measured tool position this far from the commanded one -> fault "tracking" [m].
-  double tracking_fault = 0.005;
+  double tracking_fault = 0.01;
   void validate() const;
 };
 

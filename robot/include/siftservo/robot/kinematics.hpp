@@ -84,6 +84,9 @@ struct IkOptions {
   double position_tolerance = 1e-4;   ///< [m]
   double rotation_tolerance = 1e-3;   ///< [rad]
   bool position_only = false;         ///< ignore the orientation (reach checks)
+  /// Weight of the orientation rows against the position rows [m per rad]; below 1 the solver
+  /// gives the position priority (an arm with fewer than six joints reaching its nearest pose).
+  double rotation_weight = 1.0;
   int max_iterations = 300;
   /// Start points tried in order, after the model's home and before a spread over the joint
   /// ranges; the solution closest to the first seed (or the home) among those that converge wins.
@@ -106,11 +109,14 @@ struct IkResult {
                                 const Eigen::Isometry3d& X_FT, const IkOptions& options = {});
 
 /// Why a tool pose cannot be reached, or empty: "out of reach by 84 mm" (no joint
-/// configuration brings the tool origin there), or "orientation not reachable: 12.3 deg off"
-/// (a 5-DOF arm). `seeds` as IkOptions::seeds; `q` receives the solution when reachable.
+/// configuration brings the tool origin there), "out of reach in this orientation: 62 mm and
+/// 0.5 deg off" (the position alone can be reached), or "orientation not reachable: 12.3 deg
+/// off" (a 5-DOF arm). `seeds` as IkOptions::seeds; `q` receives the solution when reachable.
+/// With max_rotation_off > 0 an arm may settle for the nearest orientation within that angle
+/// [rad] at the exact position (a 5-DOF arm's start pose).
 [[nodiscard]] std::string reach_problem(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal,
                                         const Eigen::Isometry3d& X_FT, const std::vector<Eigen::VectorXd>& seeds,
-                                        Eigen::VectorXd* q = nullptr);
+                                        Eigen::VectorXd* q = nullptr, double max_rotation_off = 0.0);
 
 /// The twist direction (unit 6-vector [v; omega] in J's frame) that an arm with fewer than 6
 /// joints cannot produce: the left singular vector of J with no joint motion behind it; zero for

@@ -206,6 +206,12 @@ class Controller {
     if (fine_) fine_->set_depths(depths_);
   }
 
+  /// The axis of a 5-DOF arm's aggregated alpha/beta rotation (ControllerOptions::aggregate_axis),
+  /// for an arm whose available axis turns with its configuration; ignored unless finite and
+  /// non-zero.
+  void set_aggregate_axis(const Eigen::Vector2d& axis) {
+    if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
+  }
   [[nodiscard]] const ControllerOptions& options() const { return options_; }
   void reset();
 

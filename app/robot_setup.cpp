@@ -1,0 +1,153 @@
+#include "robot_setup.hpp"
+
+#include "siftservo/robot/kinematics.hpp"
+#include "siftservo/servo/geometry.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+namespace siftservo::app {
+
+namespace {
+
+std::string where(const Scenario& s) {
+  return s.file.string() + (s.robot.line > 0 ? ":" + std::to_string(s.robot.line) : std::string()) + ": episode.robot";
+}
+
+Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {
+  return X_WC * d.X_PC.inverse();
+}
+
+/// An arm with fewer than six joints starts at the nearest orientation within 5 deg of the
+/// scenario's start (its start displacement cannot be arbitrary); the log's task error says
+/// where it really started.
+double start_rotation_slack(const robot::RobotModel& m) { return m.dofs() < 6 ? 5.0 * std::numbers::pi / 180.0 : 0.0; }
+
+std::vector<Eigen::VectorXd> seeds(const Scenario& s) {
+  std::vector<Eigen::VectorXd> out;
+  if (s.robot.home) out.push_back(*s.robot.home);
+  return out;
+}
+
+}  // namespace
+
+Eigen::Isometry3d drop_pose(const Scenario& s, std::size_t i) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = servo::rotation_x(std::numbers::pi);
+  X.translation() = s.sequencer.drop_xyz + static_cast<double>(i) * s.sequencer.drop_spacing;
+  return X;
+}
+
+Eigen::Isometry3d robot_base(const Scenario& s, const Eigen::Vector3d& first_target) {
+  if (s.robot.base) return *s.robot.base;
+  const sim::TableDescription& t = s.scene.world.table;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const bool katana = s.robot.description && s.robot.description->name == "katana5";
+  const double behind = katana ? 0.2 : 0.45;
+  X.translation() = Eigen::Vector3d(first_target.x() - behind, first_target.y(), t.top_height);
+  // arm6's ready configuration reaches along its base's -x: turn it to face +x.
+  if (!katana) X.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return X;
+}
+
+grasp::GripperDescription gripper_for_robot(const Scenario& s) {
+  grasp::GripperDescription d = s.gripper;
+  if (!s.robot.is_arm()) return d;
+  const bool katana = s.robot.description && s.robot.description->name == "katana5";
+  const double yaw = s.robot.palm_yaw.value_or(katana ? std::numbers::pi : 0.0);
+  d.X_FP = grasp::default_palm_mount(d.palm_size.z()) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+  return d;
+}
+
+grasp::ArmMount arm_mount(const Scenario& s, const Eigen::Vector3d& first_target, const Eigen::Isometry3d& X_WP) {
+  grasp::ArmMount m;
+  m.model = *s.robot.description;
+  if (s.robot.home) m.model.home = *s.robot.home;
+  m.X_WB = robot_base(s, first_target);
+  const grasp::GripperDescription d = gripper_for_robot(s);
+  if (s.robot.start_joints) {
+    m.q0 = *s.robot.start_joints;
+    return m;
+  }
+  Eigen::VectorXd q;
+  const std::string why =
+      robot::reach_problem(m.model, m.X_WB.inverse() * X_WP, d.X_FP, seeds(s), &q, start_rotation_slack(m.model));
+  if (!why.empty()) throw ScenarioError(where(s) + ": the start pose is " + why + " for " + m.model.name);
+  m.q0 = q;
+  return m;
+}
+
+std::vector<std::string> reach_problems(const Scenario& s) {
+  std::vector<std::string> out;
+  if (!s.robot.is_arm()) return out;
+  const auto world = make_teach_world(s);
+  const grasp::GripperDescription d = gripper_for_robot(s);
+  const robot::RobotModel& model = *s.robot.description;
+  robot::RobotModel seeded = model;
+  if (s.robot.home) seeded.home = *s.robot.home;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < s.targets.size(); ++i) {
+    const TargetSpec& spec = s.targets[i];
+    const TargetGeometry g = target_geometry(s, *world, spec);
+    if (i == 0) first = g.X_WO.translation();
+    const Eigen::Isometry3d X_WB = robot_base(s, first);
+    const Eigen::Isometry3d X_BW = X_WB.inverse();
+    const Eigen::Isometry3d X_WC_start =
+        i == 0 && s.start_camera_pose ? *s.start_camera_pose : g.X_WR * spec.start.pose(s.teach.z_ref);
+    Eigen::Isometry3d X_WC_grasp = g.X_WR;
+    X_WC_grasp.translation() += g.X_WR.linear().col(2) * g.approach_offset;
+    Eigen::Isometry3d X_WP_lift = palm_for_camera(d, X_WC_grasp);
+    X_WP_lift.translation().z() += s.sequencer.options.lift_height;
+    const std::pair<const char*, Eigen::Isometry3d> poses[] = {
+        {"start", palm_for_camera(d, X_WC_start)},
+        {"pre-grasp pose", palm_for_camera(d, g.X_WR)},
+        {"grasp pose", palm_for_camera(d, X_WC_grasp)},
+        {"lift pose", X_WP_lift},
+        {"drop pose", drop_pose(s, i)},
+    };
+    if (s.robot.start_joints && i == 0) {
+      // The first start is where the given joints put the palm: nothing to solve.
+    }
+    for (const auto& [what, X_WP] : poses) {
+      if (s.robot.start_joints && i == 0 && std::string(what) == "start") continue;
+      const bool start = std::string(what) == "start";
+      const std::string why =
+          robot::reach_problem(seeded, X_BW * X_WP, d.X_FP, seeds(s), nullptr, start ? start_rotation_slack(model) : 0.0);
+      if (!why.empty()) out.push_back("target " + spec.name + ": " + what + " " + why);
+    }
+  }
+  return out;
+}
+
+std::string robot_description(const Scenario& s, const grasp::Gripper& gripper) {
+  const robot::Arm* arm = gripper.arm();
+  if (arm == nullptr) return "floating palm (no arm)";
+  const robot::RobotModel& m = arm->model();
+  std::string out = m.name + ", " + std::to_string(m.dofs()) + " joints";
+  if (m.dofs() < 6) {
+    // The camera twist it cannot make, in the camera frame at the current pose.
+    const Eigen::MatrixXd J = arm->jacobian_world();
+    const robot::Vector6d u_W = robot::uncontrollable_twist(J);
+    const Eigen::Matrix3d R_CW = gripper.camera_pose().linear().transpose();
+    const Eigen::Vector3d w = R_CW * u_W.tail<3>();
+    const Eigen::Vector3d v = R_CW * u_W.head<3>();
+    char buf[240];
+    if (w.norm() > 1e-6) {
+      const Eigen::Vector3d a = w.normalized();
+      // The translation that goes with that rotation in the missing twist, per degree of it.
+      std::snprintf(buf, sizeof buf,
+                    "; the motion it lacks turns the camera about its axis (%.2f, %.2f, %.2f) with a sideways shift, so "
+                    "alpha and beta are aggregated into the tilt it can make",
+                    a.x(), a.y(), a.z());
+    } else {
+      const Eigen::Vector3d a = v.normalized();
+      std::snprintf(buf, sizeof buf, "; cannot move the camera along (%.2f, %.2f, %.2f)", a.x(), a.y(), a.z());
+    }
+    out += buf;
+  }
+  (void)s;
+  return out;
+}
+
+}  // namespace siftservo::app
