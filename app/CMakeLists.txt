@@ -32,7 +32,7 @@ endif()
 # The grasp demonstrator (teach, run) needs the gripper library.
 if(TARGET grasp AND TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/run_command.cpp)
   find_package(yaml-cpp REQUIRED)
-  add_library(siftservo_app STATIC scenario.cpp teach.cpp episode.cpp outputs.cpp)
+  add_library(siftservo_app STATIC scenario.cpp observer.cpp teach.cpp episode.cpp video.cpp outputs.cpp)
   target_include_directories(siftservo_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(siftservo_app PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_imgproc
     opencv_imgcodecs PRIVATE yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)

@@ -67,6 +67,7 @@ class EpisodeRunner {
     // The gripper starts at the first target's start pose (or the scenario's camera pose).
     const Eigen::Isometry3d X_WC0 = s_.start_camera_pose.value_or(start_camera_pose(0));
     gripper_ = std::make_unique<grasp::Gripper>(*world_, s_.gripper, palm_for_camera(s_.gripper, X_WC0));
+    if (options_.video_sink) start_video(X_WC0);
     if (s_.scene.settle_time > 0.0) advance(std::llround(s_.scene.settle_time / dt_), "SETTLE", "", nullptr);
     for (const auto& name : s_.distractors) distractor_z0_.push_back(world_->pose(name).translation().z());
 
@@ -111,10 +112,10 @@ class EpisodeRunner {
       if (sequencer) {
         sequencer->update(*gripper_, *world_, target, world_->time());
         if (sequencer->finished()) return;
+        set_video_state(grasp::to_string(sequencer->state()));
         if (step_count_ % period_steps_ == 0) log_state(grasp::to_string(sequencer->state()), target_index);
       }
-      gripper_->step_n(1);
-      ++step_count_;
+      physics_step();
       (void)state_name;
     }
   }
@@ -174,10 +175,11 @@ class EpisodeRunner {
     gripper_->open();
     gripper_->command_palm_motion(palm_for_camera(s_.gripper, start_camera_pose(i)), s_.sequencer.transfer_speed);
     const long long limit = std::llround(60.0 / dt_);
+    video_.target = i;
+    set_video_state("TRANSFER");
     for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()); ++k) {
       if (step_count_ % period_steps_ == 0) log_state("TRANSFER", i);
-      gripper_->step_n(1);
-      ++step_count_;
+      physics_step();
     }
   }
 
@@ -228,6 +230,9 @@ class EpisodeRunner {
       }
     }
 
+    video_.target = i;
+    video_.object_z0 = world_->pose(taught.name).translation().z();
+    set_video_state("SERVO");
     grasp::SequencerOptions so = s_.sequencer.options;
     so.approach_offset = taught.geometry.approach_offset;
     so.X_W_drop = drop_pose(s_, i);
@@ -333,6 +338,7 @@ class EpisodeRunner {
                       : d.status.rfind("hold", 0) == 0 ? d.status
                                                        : "hold: features lost (" + std::to_string(d.used) + " used)";
       push(row);
+      if (options_.video_sink) anchor_video_marks(row, d.phase, matched.matches, current, taught);
       out.min_features_used = std::min(out.min_features_used, d.used);
       if (options_.frame_sink) emit_frame(frame, row, matched.matches, current, taught);
       ++frame_index_;
@@ -361,10 +367,7 @@ class EpisodeRunner {
     pending_.clear();
     active_until_ = -1;
     gripper_->stop();
-    for (int k = 0; k < 200 && !gripper_->motion_done(); ++k) {
-      gripper_->step_n(1);
-      ++step_count_;
-    }
+    for (int k = 0; k < 200 && !gripper_->motion_done(); ++k) physics_step();
     out.final_task_error = task_error(i);
     out.converged = sequencer.state() == grasp::State::APPROACH;
     if (out.min_features_used == std::numeric_limits<int>::max()) out.min_features_used = 0;
@@ -386,7 +389,151 @@ class EpisodeRunner {
     row.task = task_error(i);
     row.status = out.grasped ? "grasped" : out.failure;
     push_with_frame(row);
+    set_video_state(row.state);
+    video_.failure = out.failure;
     return out;
+  }
+
+  /// One physics step of the gripper and the world, and a video frame when one is due.
+  void physics_step() {
+    gripper_->step_n(1);
+    ++step_count_;
+    if (options_.video_sink && step_count_ >= std::llround(static_cast<double>(video_frames_) * steps_per_video_frame_))
+      video_frame();
+  }
+
+  // --- the demo video (video.hpp): its own views, rendered at a fixed simulated frame period ---
+
+  /// A matched feature of the last servo frame, carried with the object so that its mark stays on
+  /// the feature while the camera moves between servo frames (display only).
+  struct AnchoredMark {
+    Eigen::Vector3d p_O;      ///< on the object's top face, object frame
+    cv::Point2d reference;    ///< in the reference image, servo image pixels
+  };
+
+  struct VideoState {
+    std::size_t target = 0;
+    std::string state = "SETTLE";
+    VideoOverlay servo;  ///< the counts and residual of the last servo step
+    bool counts = false;
+    std::vector<AnchoredMark> marks;
+    std::string failure;
+    double object_z0 = 0.0;
+  };
+
+  void start_video(const Eigen::Isometry3d& X_WC0) {
+    std::vector<Eigen::Isometry3d> cameras{X_WC0};
+    for (std::size_t i = 0; i < s_.targets.size(); ++i) cameras.push_back(start_camera_pose(i));
+    observer_.emplace(make_observer(s_, *world_, gripper_->draw_items(), cameras, options_.observer_size));
+    steps_per_video_frame_ = 1.0 / (options_.video_fps * dt_);
+    // The wrist camera of the video: the servo's camera scaled to the video's size.
+    const sim::PinholeCamera& c = s_.scene.camera;
+    wrist_scale_ = std::min(static_cast<double>(options_.wrist_size.width) / c.width,
+                            static_cast<double>(options_.wrist_size.height) / c.height);
+    wrist_camera_ = c;
+    wrist_camera_.width = static_cast<int>(std::lround(c.width * wrist_scale_));
+    wrist_camera_.height = static_cast<int>(std::lround(c.height * wrist_scale_));
+    wrist_camera_.fx = c.fx * wrist_scale_;
+    wrist_camera_.fy = c.fy * wrist_scale_;
+    wrist_camera_.cx = (c.cx + 0.5) * wrist_scale_ - 0.5;
+    wrist_camera_.cy = (c.cy + 0.5) * wrist_scale_ - 0.5;
+    video_frame();  // at t = 0
+  }
+
+  void set_video_state(const std::string& state) {
+    if (!options_.video_sink) return;
+    if (state != video_.state && state != "SERVO") {
+      video_.marks.clear();
+      video_.counts = false;
+    }
+    if (state == "SERVO" && video_.state != "SERVO") video_.counts = false;
+    video_.state = state;
+  }
+
+  void anchor_video_marks(const StepRecord& row, const std::string& phase, const std::vector<servo::Match>& matches,
+                          const servo::KeypointSet& current, const TaughtTarget& taught) {
+    VideoOverlay& o = video_.servo;
+    o.step = row.step;
+    o.phase = phase;
+    o.detected = row.detected;
+    o.matched = row.matched;
+    o.used = row.used;
+    o.residual_mm = 1e3 * row.residual_translation;
+    o.residual_deg = row.residual_rotation * 180.0 / std::numbers::pi;
+    o.status = row.status;
+    video_.counts = true;
+    video_.marks.clear();
+    // Each match's ray through the camera, cut with the object's top face (ground truth, for the
+    // picture only), kept in the object's frame.
+    const Eigen::Isometry3d X_WO = world_->pose(taught.name);
+    const Eigen::Isometry3d X_OR = taught.X_OR();
+    const Eigen::Isometry3d X_RC = (X_WO * X_OR).inverse() * gripper_->camera_pose();
+    const auto& reference = taught.model.features.keypoints;
+    for (const servo::Match& m : matches) {
+      const auto& c = current.keypoints[static_cast<std::size_t>(m.current)];
+      const auto& r = reference[static_cast<std::size_t>(m.reference)];
+      const Eigen::Vector3d ray = X_RC.linear() * Eigen::Vector3d(c.u / intrinsics_.lambda(), c.v / intrinsics_.lambda(), 1.0);
+      if (std::abs(ray.z()) < 1e-9) continue;
+      const double depth = (taught.model.z_ref - X_RC.translation().z()) / ray.z();
+      if (!(depth > 0.0)) continue;
+      const Eigen::Vector3d p_R = X_RC.translation() + depth * ray;
+      video_.marks.push_back({X_OR * p_R, cv::Point2d(r.u + intrinsics_.cx, r.v + intrinsics_.cy)});
+    }
+  }
+
+  void video_frame() {
+    VideoFrame f;
+    f.index = video_frames_++;
+    f.target_index = video_.target;
+    const std::string& target = s_.targets[video_.target].name;
+    const std::vector<sim::DrawItem> robot = gripper_->draw_items();
+    f.observer = renderer_.render(observer_view(s_, *world_, *observer_, robot, options_.observer_shadows));
+    sim::SceneView wrist = sim::make_scene_view(s_.scene, *world_, 0);
+    wrist.camera = wrist_camera_;
+    wrist.X_WC = gripper_->camera_pose();
+    wrist.items.insert(wrist.items.end(), robot.begin(), robot.end());
+    wrist.noise_sigma = 0.0;
+    f.wrist = renderer_.render(wrist);
+    if (video_.state == "SERVO" && !video_.marks.empty()) {
+      const Eigen::Isometry3d X_WO = world_->pose(target);
+      const Eigen::Isometry3d X_CW = gripper_->camera_pose().inverse();
+      for (const AnchoredMark& m : video_.marks) {
+        const auto px = wrist_camera_.project(X_CW * (X_WO * m.p_O));
+        if (!px) continue;
+        f.marks.push_back({cv::Point2d(px->x(), px->y()),
+                           cv::Point2d((m.reference.x + 0.5) * wrist_scale_ - 0.5, (m.reference.y + 0.5) * wrist_scale_ - 0.5)});
+      }
+    }
+    // Labels on the observer view: the target, and the occluders.
+    const Eigen::Isometry3d X_CW_observer = observer_->pose(world_->time()).inverse();
+    auto label = [&](const Eigen::Vector3d& p_W, const std::string& text, bool is_target) {
+      if (const auto px = observer_->camera().project(X_CW_observer * p_W)) f.labels.push_back({{px->x(), px->y()}, text, is_target});
+    };
+    label(world_->pose(target).translation(), "target: " + target, true);
+    for (const std::string& name : world_->occluder_names()) label(world_->pose(name).translation(), "occluder", false);
+
+    VideoOverlay& o = f.overlay;
+    if (video_.counts) o = video_.servo;
+    o.counts = video_.counts && video_.state == "SERVO";
+    o.target_number = static_cast<int>(video_.target) + 1;
+    o.target_count = static_cast<int>(s_.targets.size());
+    o.target = target;
+    o.state = video_.state;
+    o.time = world_->time();
+    o.failure = video_.failure;
+    if (video_.state != "SERVO") {
+      o.step = -1;
+      std::ostringstream os;
+      os.setf(std::ios::fixed);
+      os.precision(1);
+      os << "Gripper opening " << 1e3 * gripper_->opening() << " mm"
+         << (gripper_->in_contact_with(target) ? ", both fingers on the object" : "") << "; " << target << " "
+         << 1e3 * (world_->pose(target).translation().z() - video_.object_z0) << " mm above where it stood";
+      o.status = os.str();
+    } else if (!video_.counts) {
+      o.status = "waiting for the first servo frame";
+    }
+    options_.video_sink(f);
   }
 
   void check_distractors(TargetOutcome& outcome) {
@@ -456,9 +603,52 @@ class EpisodeRunner {
   long long active_until_ = -1;
   std::vector<double> distractor_z0_;
   EpisodeResult result_;
+  // The demo video.
+  std::optional<Observer> observer_;
+  sim::PinholeCamera wrist_camera_;
+  double wrist_scale_ = 1.0;
+  double steps_per_video_frame_ = 16.0;
+  long long video_frames_ = 0;
+  VideoState video_;
 };
 
 }  // namespace
+
+std::vector<Eigen::Vector3d> observer_framed_points(const Scenario& s, const sim::World& world,
+                                                    const std::vector<sim::DrawItem>& robot_items,
+                                                    const std::vector<Eigen::Isometry3d>& cameras) {
+  // The table is seen around them; framing all of it would make the objects small.
+  std::vector<Eigen::Vector3d> points;
+  std::vector<sim::DrawItem> objects;
+  for (const sim::ObjectDescription& o : s.scene.world.objects) objects.push_back({o.model, world.pose(o.name)});
+  append_item_corners(objects, points);
+  append_item_corners(robot_items, points);
+  for (const Eigen::Isometry3d& X : cameras) points.push_back(X.translation());
+  for (std::size_t i = 0; i < s.targets.size(); ++i) {
+    const Eigen::Vector3d drop = drop_pose(s, i).translation();
+    points.push_back(drop);
+    points.push_back(drop - Eigen::Vector3d(0.0, 0.0, s.gripper.finger_length + 0.02));
+  }
+  return points;
+}
+
+Observer make_observer(const Scenario& scenario, const sim::World& world, const std::vector<sim::DrawItem>& robot_items,
+                       const std::vector<Eigen::Isometry3d>& cameras, cv::Size size) {
+  return Observer(scenario.observer, observer_framed_points(scenario, world, robot_items, cameras), size.width,
+                  size.height);
+}
+
+sim::SceneView observer_view(const Scenario& scenario, const sim::World& world, const Observer& observer,
+                             const std::vector<sim::DrawItem>& robot_items, bool shadows) {
+  sim::SceneView view = sim::make_scene_view(scenario.scene, world, 0);
+  view.camera = observer.camera();
+  view.X_WC = observer.pose(world.time());
+  view.items.insert(view.items.end(), robot_items.begin(), robot_items.end());
+  view.noise_sigma = 0.0;
+  view.background_texture = cv::Mat();  // a backdrop meant for the wrist camera's view
+  view.shadows = shadows && (observer.spec().shadows || scenario.scene.shadows);
+  return view;
+}
 
 EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught, sim::Renderer& renderer,
                           const EpisodeOptions& options) {

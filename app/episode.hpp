@@ -10,6 +10,7 @@
 
 #include "scenario.hpp"
 #include "teach.hpp"
+#include "video.hpp"
 
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
@@ -82,7 +83,32 @@ struct EpisodeOptions {
   bool render_all_states = false;
   /// Called after every log row.
   std::function<void(const StepRecord&)> progress;
+  /// Receives the demo video's frames (video.hpp): the observer and the wrist view rendered every
+  /// 1/video_fps simulated seconds, between control steps too, in every state. They are rendered
+  /// apart from the servo's frames (without noise), so the servo sees the same images either way.
+  std::function<void(const VideoFrame&)> video_sink;
+  double video_fps = 15.0;
+  cv::Size observer_size{kVideoPanelWidth, kVideoPanelHeight};  ///< rendered size of the observer view
+  cv::Size wrist_size{kVideoPanelWidth, kVideoPanelHeight};     ///< the wrist view of the video
+  bool observer_shadows = true;  ///< false: no shadows in the observer view whatever the scenario says
 };
+
+/// The world points the default observer view frames: every object's bounding box, the robot's
+/// draw items (`robot_items`: the gripper and the arm at the start), the given camera poses (the
+/// targets' start poses) and the drop zone of every target; the table is seen around them.
+[[nodiscard]] std::vector<Eigen::Vector3d> observer_framed_points(const Scenario& scenario, const sim::World& world,
+                                                                  const std::vector<sim::DrawItem>& robot_items,
+                                                                  const std::vector<Eigen::Isometry3d>& cameras);
+
+/// The scenario's observer for that world (observer.hpp), framing observer_framed_points.
+[[nodiscard]] Observer make_observer(const Scenario& scenario, const sim::World& world,
+                                     const std::vector<sim::DrawItem>& robot_items,
+                                     const std::vector<Eigen::Isometry3d>& cameras, cv::Size size);
+
+/// The observer's view of the world at its time, with `robot_items` drawn (no noise; the first
+/// light casts shadows unless the observer says not, or `shadows` is false).
+[[nodiscard]] sim::SceneView observer_view(const Scenario& scenario, const sim::World& world, const Observer& observer,
+                                           const std::vector<sim::DrawItem>& robot_items, bool shadows = true);
 
 /// Runs the episode on a fresh world of the scenario with the taught targets (same order).
 [[nodiscard]] EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught,

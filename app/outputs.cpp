@@ -298,16 +298,17 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
   return written;
 }
 
-FrameOutput::FrameOutput(const std::filesystem::path& dir, int every, const std::optional<std::filesystem::path>& video,
-                         double fps) {
+FrameOutput::FrameOutput(const std::filesystem::path& dir, int every) {
   if (every > 0) {
     plain_.emplace(dir / "frames", every);
     annotated_.emplace(dir / "annotated", every);
   }
-  if (video) {
-    video_file_ = *video;
-    video_ = std::make_unique<sim::Mp4Writer>(*video_file_, fps);
-  }
+}
+
+std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir, const std::vector<TaughtTarget>& taught) {
+  std::vector<cv::Mat> images;
+  for (const TaughtTarget& t : taught) images.push_back(cv::imread((model_dir / (t.name + "_reference.png")).string()));
+  return images;
 }
 
 void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
@@ -315,8 +316,7 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
   // `frame` column is NNNNNN.
   ++offered_;
   const long long k = info.index;
-  const bool dump = plain_ && annotated_;
-  if (!dump && !video_) return;
+  if (!plain_ || !annotated_) return;
   // Small frames are drawn at twice their size (nearest neighbour) so that the marks and the
   // caption under the frame stay legible.
   const double zoom = frame.cols < 640 ? 2.0 : 1.0;
@@ -341,15 +341,8 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
     cv::putText(banner, lines[i], {6, 20 + 20 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   cv::vconcat(annotated, banner, annotated);
-  if (dump) {
-    plain_->offer(frame, k);
-    annotated_->offer(annotated, k);
-  }
-  if (video_) video_->write(annotated);
-}
-
-void FrameOutput::close() {
-  if (video_) video_->close();
+  plain_->offer(frame, k);
+  annotated_->offer(annotated, k);
 }
 
 }  // namespace siftservo::app

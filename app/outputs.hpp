@@ -63,22 +63,22 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
                                                const Scenario& scenario);
 
 /// Frame sink for run_episode: every K-th frame to DIR/frames and DIR/annotated (named by the
-/// episode's frame counter, the `frame` column of log.csv), every frame to the video file when
-/// one is given.
+/// episode's frame counter, the `frame` column of log.csv). The video is video.hpp's.
 class FrameOutput {
  public:
-  FrameOutput(const std::filesystem::path& dir, int every, const std::optional<std::filesystem::path>& video, double fps);
+  FrameOutput(const std::filesystem::path& dir, int every);
   void offer(const cv::Mat& frame, const FrameInfo& info);
-  void close();
   [[nodiscard]] int frames_written() const { return plain_ ? plain_->written() : 0; }
-  [[nodiscard]] std::optional<std::filesystem::path> video_file() const { return video_file_; }
 
  private:
   std::optional<sim::FrameDumper> plain_;
   std::optional<sim::FrameDumper> annotated_;
-  std::unique_ptr<sim::Mp4Writer> video_;
-  std::optional<std::filesystem::path> video_file_;
   long long offered_ = 0;
 };
+
+/// The reference image of every target that teaching saved (DIR/models/NAME_reference.png), in
+/// target order; an empty image where there is none.
+[[nodiscard]] std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir,
+                                                    const std::vector<TaughtTarget>& taught);
 
 }  // namespace siftservo::app

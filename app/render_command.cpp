@@ -5,12 +5,16 @@
 #include "scenario.hpp"
 #include "teach.hpp"
 
+#include "episode.hpp"
+#include "observer.hpp"
+
 #include "siftservo/grasp/gripper.hpp"
 #endif
 
 #include "siftservo/sim/frame_io.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/scene_file.hpp"
+#include "siftservo/sim/yaml_reader.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -72,7 +76,9 @@ int run_render_command(int argc, char** argv) {
   app.add_option("--camera", camera_text,
                  "camera pose X_WC in the world: metres and degrees, R = Rz(yaw) Ry(pitch) Rx(roll) applied to the "
                  "camera frame (OpenCV: x right, y down, z optical axis); roll 180 looks straight down; 'start': the "
-                 "gripper's camera at the start pose (episode scenarios). Default: the scene's camera mount")
+                 "gripper's camera at the start pose (episode scenarios); 'observer': the demo video's outside view "
+                 "(the file's observer: key or its default, 640x480; episode scenarios with the gripper at its start "
+                 "pose). Default: the scene's camera mount")
       ->type_name("x,y,z,roll,pitch,yaw");
   app.add_option("--time", time, "simulated time before the first frame [s] (default: the scene's settle_time)")
       ->check(CLI::Range(0.0, 3600.0).description("in [0, 3600] s"))
@@ -98,12 +104,15 @@ int run_render_command(int argc, char** argv) {
   std::optional<Eigen::Isometry3d> camera;
   // --camera start: the eye-in-hand camera of the gripper at its start pose.
   const bool camera_at_start = camera_text == "start";
-  if (!camera_text.empty() && !camera_at_start) camera = parse_camera(camera_text);
+  // --camera observer: the outside view of the demo video.
+  const bool camera_observer = camera_text == "observer";
+  if (!camera_text.empty() && !camera_at_start && !camera_observer) camera = parse_camera(camera_text);
 #ifdef SIFTSERVO_HAVE_GRASP
-  const bool gripper_at_start = app.count("--gripper-at-start") > 0 || camera_at_start;
+  bool gripper_at_start = app.count("--gripper-at-start") > 0 || camera_at_start;
 #else
   const bool gripper_at_start = false;
   if (camera_at_start) throw cli::UsageError(cli::kBadInput, "--camera start: this build has no gripper");
+  if (camera_observer) throw cli::UsageError(cli::kBadInput, "--camera observer: this build has no episode scenarios");
 #endif
   const bool want_video = app.count("--video") > 0;
   if (want_video && video.empty()) video = std::filesystem::path(out).replace_extension(".mp4").string();
@@ -120,25 +129,36 @@ int run_render_command(int argc, char** argv) {
   }
 
   sim::SceneDescription scene;
+  bool episode_file = false;  // the file has an episode: section
   try {
-    scene = sim::load_scene_file(scene_file, {"episode"});  // scenario files render too (their episode is not used)
+    // Scenario files render too (their episode is not used but for the gripper's start).
+    scene = sim::load_scene_file(scene_file, {"episode", "observer"});
+    const sim::YamlReader reader(scene_file);
+    episode_file = static_cast<bool>(reader.parse_mapping(reader.read_file("scene"), "scene")["episode"]);
   } catch (const sim::SimError& e) {
     std::cerr << "siftservo render: " << e.what() << "\n";
     return cli::kBadInput;
   }
+#ifdef SIFTSERVO_HAVE_GRASP
+  // The observer's preview of an episode shows its start state: the gripper where the servo starts.
+  if (camera_observer && episode_file) gripper_at_start = true;
+#else
+  (void)episode_file;
+#endif
   auto world = sim::make_world(scene);
   if (camera) world->set_camera_mount("world", *camera);
   std::function<void(double)> step = [&](double seconds) { world->step(seconds); };
   std::function<void(sim::SceneView&)> decorate = [](sim::SceneView&) {};
 #ifdef SIFTSERVO_HAVE_GRASP
   std::unique_ptr<grasp::Gripper> gripper;
+  Scenario scenario;  // the episode scenario (with --gripper-at-start or --camera start|observer)
+  std::vector<Eigen::Isometry3d> start_cameras;  // where each target's servo starts
   if (gripper_at_start) {
     // Where `run` starts the servo for this target: its taught pre-grasp pose and start.
-    Scenario scenario;
     try {
       scenario = load_scenario(scene_file);
     } catch (const ScenarioError& e) {
-      throw cli::UsageError(cli::kBadInput, std::string("--gripper-at-start: ") + e.what());
+      throw cli::UsageError(cli::kBadInput, std::string(camera_observer ? "" : "--gripper-at-start: ") + e.what());
     }
     std::size_t index = 0;
     if (!start_target.empty()) {
@@ -153,10 +173,13 @@ int run_render_command(int argc, char** argv) {
       index = static_cast<std::size_t>(it - names.begin());
     }
     const auto teach_world = make_teach_world(scenario);
-    const TargetGeometry g = target_geometry(scenario, *teach_world, scenario.targets[index]);
-    const Eigen::Isometry3d X_WC = index == 0 && scenario.start_camera_pose
-                                       ? *scenario.start_camera_pose
-                                       : g.X_WR * scenario.targets[index].start.pose(scenario.teach.z_ref);
+    for (std::size_t i = 0; i < scenario.targets.size(); ++i) {
+      const TargetGeometry g = target_geometry(scenario, *teach_world, scenario.targets[i]);
+      start_cameras.push_back(i == 0 && scenario.start_camera_pose
+                                  ? *scenario.start_camera_pose
+                                  : g.X_WR * scenario.targets[i].start.pose(scenario.teach.z_ref));
+    }
+    const Eigen::Isometry3d X_WC = start_cameras[index];
     gripper = std::make_unique<grasp::Gripper>(*world, scenario.gripper, X_WC * scenario.gripper.X_PC.inverse());
     step = [&](double seconds) { gripper->step(seconds); };
     decorate = [&](sim::SceneView& view) {
@@ -169,6 +192,30 @@ int run_render_command(int argc, char** argv) {
   }
 #endif
   step(time.value_or(scene.settle_time));
+#ifdef SIFTSERVO_HAVE_GRASP
+  // The observer frames the scene as it is now (the gripper at its start pose).
+  std::optional<Observer> observer;
+  if (camera_observer) {
+    if (!gripper) {
+      // A scene without an episode: its own observer: key, framing the table and the objects.
+      scenario = Scenario{};
+      scenario.scene = scene;
+      try {
+        const sim::YamlReader reader(scene_file);
+        if (const YAML::Node node = reader.parse_mapping(reader.read_file("scene"), "scene")["observer"])
+          scenario.observer = read_observer(reader, node);
+      } catch (const sim::SimError& e) {
+        std::cerr << "siftservo render: " << e.what() << "\n";
+        return cli::kBadInput;
+      }
+    }
+    const std::vector<sim::DrawItem> robot = gripper ? gripper->draw_items() : std::vector<sim::DrawItem>{};
+    observer.emplace(make_observer(scenario, *world, robot, start_cameras, {kVideoPanelWidth, kVideoPanelHeight}));
+    decorate = [&](sim::SceneView& view) {
+      view = observer_view(scenario, *world, *observer, gripper ? gripper->draw_items() : std::vector<sim::DrawItem>{});
+    };
+  }
+#endif
 
   sim::EglRenderer renderer;
   std::optional<sim::FrameDumper> dumper;
@@ -192,6 +239,7 @@ int run_render_command(int argc, char** argv) {
   Eigen::Isometry3d X_WC = world->camera_pose();
 #ifdef SIFTSERVO_HAVE_GRASP
   if (camera_at_start) X_WC = gripper->camera_pose();
+  if (observer) X_WC = observer->pose(world->time());
 #endif
   std::cout << "rendered " << frames << " frame(s) of " << scene_file << " at t = " << world->time() << " s with "
             << renderer.description() << "; camera at " << X_WC.translation().transpose() << " -> " << out << "\n";

@@ -31,6 +31,8 @@ struct Arguments {
   int every = 0;
   bool video = false;
   std::string video_file;
+  double video_fps = 15.0;
+  bool fast_video = false;
   bool reteach = false;
   bool quiet = false;
   bool force = false;
@@ -151,9 +153,16 @@ int run_run(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000))
       ->type_name("K");
   app.add_option("--video", args.video_file,
-                 "write an mp4 of the annotated frames, every state (default FILE: DIR/episode.mp4)")
+                 "write the demo video: the observer view and the wrist view side by side with what happens, "
+                 "every state, at --video-fps frames per simulated second (H.264 mp4; default FILE: DIR/episode.mp4)")
       ->expected(0, 1)
       ->type_name("[=FILE.mp4]");
+  app.add_option("--video-fps", args.video_fps, "frames of the video per simulated second (default 15)")
+      ->check(CLI::Range(1.0, 60.0))
+      ->type_name("FPS");
+  app.add_flag("--fast-video", args.fast_video,
+               "a faster video: its two views rendered at 320x240 (a quarter of the pixels) and scaled to the "
+               "640x480 panels, no shadows in the observer view, x264's superfast preset");
   app.add_flag("--reteach", args.reteach, "identify the reference models again even when DIR/models has them");
   const cli::Renamed renamed{
       {"--frames", "renamed to '--every K' (write every K-th frame); 'render --frames N' counts frames"}};
@@ -211,15 +220,24 @@ int run_run(int argc, char** argv) {
     check_interrupt();
 
     std::optional<FrameOutput> frames;
-    if (args.every > 0 || args.video)
-      frames.emplace(out, args.every, args.video ? std::optional<std::filesystem::path>(args.video_file) : std::nullopt,
-                     1.0 / scenario.control.period);
+    if (args.every > 0) frames.emplace(out, args.every);
+    std::optional<VideoOutput> video;
+    if (args.video)
+      video.emplace(args.video_file, args.video_fps, reference_images(out / "models", taught), args.fast_video);
     EpisodeOptions options;
     options.controller = controller;
     // Frames of every state, so that every row of log.csv has its frame (the servo's own frames
     // are the same either way).
-    options.render_all_states = args.video || args.every > 0;
+    options.render_all_states = args.every > 0;
     if (frames) options.frame_sink = [&](const cv::Mat& f, const FrameInfo& i) { frames->offer(f, i); };
+    if (video) {
+      options.video_sink = [&](const VideoFrame& f) { video->offer(f); };
+      options.video_fps = args.video_fps;
+      if (args.fast_video) {
+        options.observer_size = options.wrist_size = cv::Size(kVideoPanelWidth / 2, kVideoPanelHeight / 2);
+        options.observer_shadows = false;
+      }
+    }
     std::string last_state, last_target;
     std::size_t target_number = 0;
     const auto episode_start = Clock::now();
@@ -241,7 +259,7 @@ int run_run(int argc, char** argv) {
     };
     finished = run_episode(scenario, taught, renderer, options);
     const EpisodeResult& result = *finished;
-    if (frames) frames->close();
+    if (video) video->close();
 
     write_log(out / "log.csv", result.log);
     const auto plots = write_plots(out, result, scenario);
@@ -253,7 +271,9 @@ int run_run(int argc, char** argv) {
               << plots.size() << " plots in " << (out / "plots").string();
     if (frames && args.every > 0)
       std::cout << ", frames in " << (out / "frames").string() << " and " << (out / "annotated").string();
-    if (frames && frames->video_file()) std::cout << ", video " << frames->video_file()->string();
+    if (video)
+      std::cout << ", video " << video->file().string() << " (" << video->frames() << " frames at " << args.video_fps
+                << " per simulated second)";
     std::cout << "\n";
     return result.success ? cli::kOk : cli::kFailed;
   } catch (const Interrupted& i) {

@@ -346,11 +346,12 @@ Scenario parse_scenario(const std::string& text, const std::filesystem::path& fi
   s.file = file;
   s.name = file.stem().string();
   try {
-    s.scene = sim::parse_scene(text, file, {"episode"});
+    s.scene = sim::parse_scene(text, file, {"episode", "observer"});
   } catch (const sim::SimError& e) {
     throw ScenarioError(e.what());
   }
   read_episode(r, episode, s);
+  if (const YAML::Node observer = root["observer"]) s.observer = read_observer(r, observer);
   return s;
 }
 

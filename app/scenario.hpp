@@ -7,6 +7,8 @@
 // episode lines blanked out, so that both report errors at the file's own line numbers.
 #pragma once
 
+#include "observer.hpp"
+
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
@@ -129,6 +131,8 @@ struct Scenario {
   TeachOptions teach{};
   SequencerSettings sequencer{};
   grasp::GripperDescription gripper{};
+  /// The demo video's outside view (top-level `observer:`); the default frames the scene.
+  ObserverSpec observer{};
 };
 
 /// Reads and validates a scenario. Throws ScenarioError naming the file, line and key.

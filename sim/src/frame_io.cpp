@@ -68,7 +68,7 @@ std::string ffmpeg_codec() {
   return {};
 }
 
-Mp4Writer::Mp4Writer(std::filesystem::path file, double fps) : file_(std::move(file)), fps_(fps) {
+Mp4Writer::Mp4Writer(std::filesystem::path file, double fps, bool fast) : file_(std::move(file)), fps_(fps), fast_(fast) {
   if (!(fps_ > 0.0 && fps_ <= 1000.0)) throw SimError("Mp4Writer: fps must be in (0, 1000]");
   codec_ = ffmpeg_codec();
   if (file_.string().find('\'') != std::string::npos)
@@ -90,7 +90,8 @@ void Mp4Writer::write(const cv::Mat& image) {
     std::ostringstream cmd;
     cmd << "ffmpeg -y -hide_banner -loglevel error -f rawvideo -pix_fmt bgr24 -s " << size_.width << 'x' << size_.height
         << " -r " << fps_ << " -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v " << codec_
-        << (codec_ == "libx264" ? " -preset veryfast -crf 20" : " -q:v 3") << " -pix_fmt yuv420p '" << file_.string()
+        << (codec_ == "libx264" ? (fast_ ? " -preset superfast -crf 23" : " -preset veryfast -crf 20") : " -q:v 3")
+        << " -pix_fmt yuv420p -movflags +faststart '" << file_.string()
         << "'";
     pipe_ = popen(cmd.str().c_str(), "w");
     if (pipe_ == nullptr) throw SimError(file_.string() + ": cannot start ffmpeg");

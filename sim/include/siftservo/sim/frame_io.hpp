@@ -45,12 +45,14 @@ struct Annotation {
 [[nodiscard]] cv::Mat annotate(const cv::Mat& image, const std::vector<Annotation>& annotations,
                                const std::string& caption = {});
 
-/// Pipes raw frames into `ffmpeg` to make an H.264 mp4 (libx264) or, when this ffmpeg lacks it,
-/// MPEG-4 part 2. All frames must have the size of the first; odd sizes are padded to even.
+/// Pipes raw frames into `ffmpeg` to make an H.264 mp4 (libx264, yuv420p, plays in common
+/// players) or, when this ffmpeg lacks it, MPEG-4 part 2. All frames must have the size of the
+/// first; odd sizes are padded to even.
 class Mp4Writer {
  public:
-  /// Throws SimError when ffmpeg cannot be found or started.
-  Mp4Writer(std::filesystem::path file, double fps = 30.0);
+  /// Throws SimError when ffmpeg cannot be found or started. `fast`: x264's superfast preset at
+  /// its default quality (crf 23) instead of veryfast at crf 20, about half the encoding time.
+  Mp4Writer(std::filesystem::path file, double fps = 30.0, bool fast = false);
   ~Mp4Writer();
   Mp4Writer(const Mp4Writer&) = delete;
   Mp4Writer& operator=(const Mp4Writer&) = delete;
@@ -65,6 +67,7 @@ class Mp4Writer {
  private:
   std::filesystem::path file_;
   double fps_;
+  bool fast_ = false;
   std::string codec_;
   std::FILE* pipe_ = nullptr;
   cv::Size size_;
