@@ -176,6 +176,7 @@ class EpisodeRunner {
     gripper_->command_palm_motion(palm_for_camera(s_.gripper, start_camera_pose(i)), s_.sequencer.transfer_speed);
     const long long limit = std::llround(60.0 / dt_);
     video_.target = i;
+    video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();
     set_video_state("TRANSFER");
     for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()); ++k) {
       if (step_count_ % period_steps_ == 0) log_state("TRANSFER", i);
@@ -526,9 +527,11 @@ class EpisodeRunner {
       std::ostringstream os;
       os.setf(std::ios::fixed);
       os.precision(1);
+      const double rise = world_->pose(target).translation().z() - video_.object_z0;
       os << "Gripper opening " << 1e3 * gripper_->opening() << " mm"
-         << (gripper_->in_contact_with(target) ? ", both fingers on the object" : "") << "; " << target << " "
-         << 1e3 * (world_->pose(target).translation().z() - video_.object_z0) << " mm above where it stood";
+         << (gripper_->in_contact_with(target) ? ", both fingers on the object" : "") << "; " << target;
+      if (rise < 0.003) os << " on the table";
+      else os << " lifted " << 1e3 * rise << " mm";
       o.status = os.str();
     } else if (!video_.counts) {
       o.status = "waiting for the first servo frame";
@@ -624,10 +627,13 @@ std::vector<Eigen::Vector3d> observer_framed_points(const Scenario& s, const sim
   append_item_corners(objects, points);
   append_item_corners(robot_items, points);
   for (const Eigen::Isometry3d& X : cameras) points.push_back(X.translation());
+  // The drop zone: the gripper above it and the object put down, down to the table.
+  const double table_z = s.scene.world.table.top_height;
   for (std::size_t i = 0; i < s.targets.size(); ++i) {
     const Eigen::Vector3d drop = drop_pose(s, i).translation();
-    points.push_back(drop);
-    points.push_back(drop - Eigen::Vector3d(0.0, 0.0, s.gripper.finger_length + 0.02));
+    for (const double dx : {-0.08, 0.08})
+      for (const double dy : {-0.08, 0.08})
+        for (const double z : {drop.z() + 0.03, table_z}) points.emplace_back(drop.x() + dx, drop.y() + dy, z);
   }
   return points;
 }

@@ -27,7 +27,7 @@ struct ObserverSpec {
   std::optional<Eigen::Vector3d> eye;      ///< [m] fixed position (excludes azimuth/elevation/distance/orbit)
   std::optional<Eigen::Vector3d> look_at;  ///< [m] default: the centre of the framed points
   double azimuth = -90.0 * 3.14159265358979323846 / 180.0;    ///< [rad] at t = 0
-  double elevation = 35.0 * 3.14159265358979323846 / 180.0;   ///< [rad]
+  double elevation = 45.0 * 3.14159265358979323846 / 180.0;   ///< [rad]
   std::optional<double> distance;  ///< [m] default: frame everything
   double orbit_period = 0.0;       ///< [s] one turn of the azimuth; 0: fixed
   bool shadows = true;             ///< the first light casts shadows in the observer view

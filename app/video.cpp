@@ -14,7 +14,7 @@ namespace {
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 constexpr double kMinScale = 0.4;
 /// At most this many matches are drawn (evenly chosen), so that the object stays visible.
-constexpr std::size_t kMaxMarks = 80;
+constexpr std::size_t kMaxMarks = 60;
 
 const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kGrey(190, 190, 190);

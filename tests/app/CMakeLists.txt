@@ -24,6 +24,18 @@ siftservo_add_test(NAME app_output_tests
 target_compile_definitions(app_output_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_output_tests siftservo)
 
+# The demo video without rendering: the frame's layout, the observer's framing, observer: errors.
+siftservo_add_test(NAME app_video_tests
+  SOURCES test_video.cpp
+  LIBS siftservo_app LABELS unit)
+
+# The demo video of a real run (ffprobe: H.264, yuv420p, the frame count) and render's observer preview.
+siftservo_add_test(NAME app_video_run_tests
+  SOURCES test_video_run.cpp
+  LIBS nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc LABELS "e2e;render;cli")
+target_compile_definitions(app_video_run_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
+add_dependencies(app_video_run_tests siftservo)
+
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
   LIBS siftservo_app LABELS "e2e;render")
