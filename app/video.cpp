@@ -110,14 +110,15 @@ cv::Mat compose_video_frame(const VideoFrame& f, const cv::Mat& reference, Video
                         static_cast<int>(std::lround((label.at.y + 0.5) * sy - 0.5)));
       if (!cv::Rect({}, panel).contains(p)) continue;
       const cv::Scalar colour = label.target ? kTarget : kOccluder;
-      // A small triangle pointing down at the point, the text above it.
-      const int tip_y = std::max(p.y - 6, 30);
-      const std::vector<cv::Point> triangle{{p.x, tip_y}, {p.x - 7, tip_y - 12}, {p.x + 7, tip_y - 12}};
-      cv::fillConvexPoly(view, triangle, colour, cv::LINE_AA);
+      // A small triangle pointing up at the point, the text under it: the gripper comes from
+      // above, so a label there would hide it.
       int baseline = 0;
       const cv::Size size = cv::getTextSize(label.text, kFont, 0.5, 1, &baseline);
+      const int tip_y = std::min(p.y + 14, panel.height - size.height - baseline - 24);
+      const std::vector<cv::Point> triangle{{p.x, tip_y}, {p.x - 7, tip_y + 12}, {p.x + 7, tip_y + 12}};
+      cv::fillConvexPoly(view, triangle, colour, cv::LINE_AA);
       const int x = std::clamp(p.x - size.width / 2, 6, std::max(6, panel.width - 6 - size.width));
-      const int y = std::max(tip_y - 18, size.height + 36);
+      const int y = tip_y + 18 + size.height;
       VideoLayout labels;
       put_text(view, labels, label.text, {x, y}, panel.width - 12, 0.5, 1, colour, true);
       for (auto& [text, box] : labels.texts) L.texts.emplace_back(text, box + L.observer.tl());
