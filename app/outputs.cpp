@@ -337,9 +337,15 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
       info.caption_lines.empty() ? std::vector<std::string>{info.caption.empty() ? info.target + " " + info.state : info.caption}
                                  : info.caption_lines;
   cv::Mat banner(8 + 20 * static_cast<int>(lines.size()), annotated.cols, annotated.type(), cv::Scalar(32, 32, 32));
-  for (std::size_t i = 0; i < lines.size(); ++i)
-    cv::putText(banner, lines[i], {6, 20 + 20 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    // A line too long for the frame is drawn smaller rather than cut off at the right edge.
+    double scale = 0.5;
+    int baseline = 0;
+    while (scale > 0.3 && cv::getTextSize(lines[i], cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width > banner.cols - 12)
+      scale *= 0.95;
+    cv::putText(banner, lines[i], {6, 20 + 20 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, scale,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
   cv::vconcat(annotated, banner, annotated);
   plain_->offer(frame, k);
   annotated_->offer(annotated, k);
