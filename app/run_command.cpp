@@ -161,7 +161,7 @@ int run_run(int argc, char** argv) {
       ->check(CLI::Range(1.0, 60.0))
       ->type_name("FPS");
   app.add_flag("--fast-video", args.fast_video,
-               "a faster video: its two views rendered at 320x240 (a quarter of the pixels) and scaled to the "
+               "a faster video: its two views rendered at 256x192 (a sixth of the pixels) and scaled to the "
                "640x480 panels, no shadows in the observer view, x264's superfast preset");
   app.add_flag("--reteach", args.reteach, "identify the reference models again even when DIR/models has them");
   const cli::Renamed renamed{
@@ -234,7 +234,7 @@ int run_run(int argc, char** argv) {
       options.video_sink = [&](const VideoFrame& f) { video->offer(f); };
       options.video_fps = args.video_fps;
       if (args.fast_video) {
-        options.observer_size = options.wrist_size = cv::Size(kVideoPanelWidth / 2, kVideoPanelHeight / 2);
+        options.observer_size = options.wrist_size = cv::Size(kVideoPanelWidth * 2 / 5, kVideoPanelHeight * 2 / 5);
         options.observer_shadows = false;
       }
     }
