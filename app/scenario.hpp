@@ -7,6 +7,8 @@
 // episode lines blanked out, so that both report errors at the file's own line numbers.
 #pragma once
 
+#include "observer.hpp"
+
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
@@ -150,6 +152,8 @@ struct Scenario {
   SequencerSettings sequencer{};
   grasp::GripperDescription gripper{};
   RobotSpec robot{};
+  /// The demo video's outside view (top-level `observer:`); the default frames the scene.
+  ObserverSpec observer{};
 };
 
 /// Replaces the scenario's robot by a built-in model (katana5, arm6, floating), keeping a base
