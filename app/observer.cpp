@@ -1,6 +1,10 @@
 // The observer camera, see observer.hpp.
 #include "observer.hpp"
 
+#include "siftservo/sim/yaml_reader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>

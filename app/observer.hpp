@@ -11,13 +11,18 @@
 
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/types.hpp"
-#include "siftservo/sim/yaml_reader.hpp"
 
 #include <Eigen/Geometry>
-#include <yaml-cpp/yaml.h>
 
 #include <optional>
 #include <vector>
+
+namespace YAML {
+class Node;
+}  // namespace YAML
+namespace siftservo::sim {
+class YamlReader;
+}  // namespace siftservo::sim
 
 namespace siftservo::app {
 

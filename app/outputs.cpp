@@ -314,12 +314,7 @@ std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir, co
   return images;
 }
 
-void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
-  // Frames are named by the episode's frame counter: frame_NNNNNN.png is the row of log.csv whose
-  // `frame` column is NNNNNN.
-  ++offered_;
-  const long long k = info.index;
-  if (!plain_ || !annotated_) return;
+cv::Mat annotated_frame(const cv::Mat& frame, const FrameInfo& info) {
   // Small frames are drawn at twice their size (nearest neighbour) so that the marks and the
   // caption under the frame stay legible.
   const double zoom = frame.cols < 640 ? 2.0 : 1.0;
@@ -350,8 +345,17 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
   cv::vconcat(annotated, banner, annotated);
+  return annotated;
+}
+
+void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
+  // Frames are named by the episode's frame counter: frame_NNNNNN.png is the row of log.csv whose
+  // `frame` column is NNNNNN.
+  ++offered_;
+  const long long k = info.index;
+  if (!plain_ || !annotated_) return;
   plain_->offer(frame, k);
-  annotated_->offer(annotated, k);
+  annotated_->offer(annotated_frame(frame, info), k);
 }
 
 }  // namespace siftservo::app

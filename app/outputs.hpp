@@ -76,6 +76,10 @@ class FrameOutput {
   long long offered_ = 0;
 };
 
+/// A frame with its matches drawn (twice the size below 640 px wide) and the caption lines in a
+/// band under it: what DIR/annotated holds.
+[[nodiscard]] cv::Mat annotated_frame(const cv::Mat& frame, const FrameInfo& info);
+
 /// The reference image of every target that teaching saved (DIR/models/NAME_reference.png), in
 /// target order; an empty image where there is none.
 [[nodiscard]] std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir,

@@ -5,6 +5,7 @@
 #if SIFTSERVO_HAVE_GRASP
 #include "episode.hpp"
 #include "outputs.hpp"
+#include "siftservo/sim/frame_io.hpp"
 #endif
 
 #include "siftservo/servo/controller.hpp"
@@ -177,8 +178,9 @@ int run_servo(int argc, char** argv) {
 #if SIFTSERVO_HAVE_GRASP
   if (video) cli::check_output_file(video_file, "--video");
   std::optional<app::FrameOutput> frame_output;
-  if (every > 0 || video)
-    frame_output.emplace(fs::path(out), every, video ? std::optional<fs::path>(video_file) : std::nullopt, fps);
+  std::optional<sim::Mp4Writer> video_writer;
+  if (every > 0) frame_output.emplace(fs::path(out), every);
+  if (video) video_writer.emplace(fs::path(video_file), fps);
 #endif
   const fs::path csv_file = fs::path(out) / "servo.csv";
   std::ofstream csv(csv_file);
@@ -226,7 +228,7 @@ int run_servo(int argc, char** argv) {
                 << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
     }
 #if SIFTSERVO_HAVE_GRASP
-    if (frame_output) {
+    if (frame_output || video_writer) {
       app::FrameInfo info;
       info.index = index;
       const auto& K = model.intrinsics;
@@ -245,21 +247,22 @@ int run_servo(int argc, char** argv) {
                                 (searching ? std::string("searching") : residual.str())};
       cv::Mat bgr;
       cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
-      frame_output->offer(bgr, info);
+      if (frame_output) frame_output->offer(bgr, info);
+      if (video_writer) video_writer->write(app::annotated_frame(bgr, info));
     }
 #endif
     ++index;
   }
   csv.close();
 #if SIFTSERVO_HAVE_GRASP
-  if (frame_output) frame_output->close();
+  if (video_writer) video_writer->close();
 #endif
   if (!csv) throw cli::UsageError(cli::kOutputError, csv_file.string() + ": writing failed");
   if (index == 0) throw cli::UsageError(cli::kBadInput, "--images: " + images + " gave no frames");
   std::cerr << "servo: " << index << " frame" << (index == 1 ? "" : "s") << " -> " << csv_file.string();
 #if SIFTSERVO_HAVE_GRASP
   if (frame_output && every > 0) std::cerr << ", " << (fs::path(out) / "annotated").string();
-  if (frame_output && frame_output->video_file()) std::cerr << ", " << frame_output->video_file()->string();
+  if (video_writer) std::cerr << ", " << video_file;
 #endif
   if (without_features > 0) std::cerr << " (" << without_features << " without any feature)";
   std::cerr << "\n";
