@@ -64,9 +64,10 @@ class EpisodeRunner {
     const Eigen::Isometry3d X_WC0 = s_.start_camera_pose.value_or(start_camera_pose(0));
     const Eigen::Isometry3d X_WP0 = palm_for_camera(gripper_description_, X_WC0);
     if (s_.robot.is_arm()) {
-      // The arm stands by the first target; its joints start where the palm's start pose is.
-      gripper_ = std::make_unique<grasp::Gripper>(
-          *world_, gripper_description_, arm_mount(s_, taught_.front().geometry.X_WO.translation(), X_WP0));
+      // The arm stands in front of the targets; its joints start where the palm's start pose is.
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const TaughtTarget& t : taught_) centre += t.geometry.X_WO.translation() / static_cast<double>(taught_.size());
+      gripper_ = std::make_unique<grasp::Gripper>(*world_, gripper_description_, arm_mount(s_, centre, X_WP0));
       // A 5-DOF arm: alpha and beta become one rotation about the axis the arm can turn (the
       // paper's KATANA), updated every step from its Jacobian.
       if (gripper_->arm()->model().dofs() < 6) controller_options_.aggregate_alpha_beta = true;

@@ -39,15 +39,18 @@ Eigen::Isometry3d drop_pose(const Scenario& s, std::size_t i) {
   return X;
 }
 
-Eigen::Isometry3d robot_base(const Scenario& s, const Eigen::Vector3d& first_target) {
+Eigen::Isometry3d robot_base(const Scenario& s, const Eigen::Vector3d& targets_centre) {
   if (s.robot.base) return *s.robot.base;
   const sim::TableDescription& t = s.scene.world.table;
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   const bool katana = s.robot.description && s.robot.description->name == "katana5";
-  const double behind = katana ? 0.2 : 0.45;
-  X.translation() = Eigen::Vector3d(first_target.x() - behind, first_target.y(), t.top_height);
-  // arm6's ready configuration reaches along its base's -x: turn it to face +x.
-  if (!katana) X.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  // In front of the targets (toward the table's -y edge), on the table, facing +y.
+  const double behind = katana ? 0.2 : 0.4;
+  const double edge = t.centre_xy.y() - t.size.y() / 2 + 0.06;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(targets_centre.x(), std::max(targets_centre.y() - behind, edge), t.top_height);
+  // katana5's ready configuration reaches along its base's +x, arm6's along -x.
+  X.linear() = Eigen::AngleAxisd(katana ? std::numbers::pi / 2 : -std::numbers::pi / 2, Eigen::Vector3d::UnitZ())
+                   .toRotationMatrix();
   return X;
 }
 
@@ -60,11 +63,11 @@ grasp::GripperDescription gripper_for_robot(const Scenario& s) {
   return d;
 }
 
-grasp::ArmMount arm_mount(const Scenario& s, const Eigen::Vector3d& first_target, const Eigen::Isometry3d& X_WP) {
+grasp::ArmMount arm_mount(const Scenario& s, const Eigen::Vector3d& targets_centre, const Eigen::Isometry3d& X_WP) {
   grasp::ArmMount m;
   m.model = *s.robot.description;
   if (s.robot.home) m.model.home = *s.robot.home;
-  m.X_WB = robot_base(s, first_target);
+  m.X_WB = robot_base(s, targets_centre);
   const grasp::GripperDescription d = gripper_for_robot(s);
   if (s.robot.start_joints) {
     m.q0 = *s.robot.start_joints;
@@ -86,12 +89,14 @@ std::vector<std::string> reach_problems(const Scenario& s) {
   const robot::RobotModel& model = *s.robot.description;
   robot::RobotModel seeded = model;
   if (s.robot.home) seeded.home = *s.robot.home;
-  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  std::vector<TargetGeometry> geometry;
+  for (const TargetSpec& spec : s.targets) geometry.push_back(target_geometry(s, *world, spec));
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const TargetGeometry& g : geometry) centre += g.X_WO.translation() / static_cast<double>(geometry.size());
+  const Eigen::Isometry3d X_WB = robot_base(s, centre);
   for (std::size_t i = 0; i < s.targets.size(); ++i) {
     const TargetSpec& spec = s.targets[i];
-    const TargetGeometry g = target_geometry(s, *world, spec);
-    if (i == 0) first = g.X_WO.translation();
-    const Eigen::Isometry3d X_WB = robot_base(s, first);
+    const TargetGeometry& g = geometry[i];
     const Eigen::Isometry3d X_BW = X_WB.inverse();
     const Eigen::Isometry3d X_WC_start =
         i == 0 && s.start_camera_pose ? *s.start_camera_pose : g.X_WR * spec.start.pose(s.teach.z_ref);

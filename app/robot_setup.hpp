@@ -14,10 +14,10 @@
 
 namespace siftservo::app {
 
-/// Base pose X_WB of the scenario's arm: episode.robot.base, or the model's default place at the
-/// table's -x edge, in line with the first target, facing +x (arm6 0.45 m behind that target,
-/// katana5 0.2 m: the KATANA reaches about a third of a metre).
-[[nodiscard]] Eigen::Isometry3d robot_base(const Scenario& scenario, const Eigen::Vector3d& first_target);
+/// Base pose X_WB of the scenario's arm: episode.robot.base, or the model's default place: on the
+/// table, in front of the targets' centre (toward the table's -y edge: arm6 0.4 m, katana5 0.2 m,
+/// the KATANA reaching about a third of a metre), facing +y.
+[[nodiscard]] Eigen::Isometry3d robot_base(const Scenario& scenario, const Eigen::Vector3d& targets_centre);
 
 /// The gripper description with the palm's flange mount for the scenario's arm: the palm turned
 /// by episode.robot.palm_yaw_deg about the flange axis (default: 180 deg on katana5, whose
@@ -28,7 +28,7 @@ namespace siftservo::app {
 /// The mount of the scenario's arm with the palm at X_WP (start joints from the scenario or
 /// inverse kinematics seeded by the home configuration). Throws ScenarioError
 /// "FILE:LINE: episode.robot: ..." when the palm pose cannot be reached.
-[[nodiscard]] grasp::ArmMount arm_mount(const Scenario& scenario, const Eigen::Vector3d& first_target,
+[[nodiscard]] grasp::ArmMount arm_mount(const Scenario& scenario, const Eigen::Vector3d& targets_centre,
                                         const Eigen::Isometry3d& X_WP);
 
 /// Every pose of the episode the arm must reach, with what is wrong with each ("target tea:

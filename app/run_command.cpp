@@ -160,8 +160,8 @@ int run_run(int argc, char** argv) {
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}))
       ->type_name("NAME");
   app.add_option("--robot", args.robot,
-                 "carry the gripper with this arm instead of the scenario's episode.robot (its base at its default "
-                 "place unless the scenario gives one)")
+                 "carry the gripper with this arm instead of the scenario's episode.robot, its base at the model's "
+                 "default place")
       ->check(CLI::IsMember({"katana5", "arm6", "floating"}))
       ->type_name("MODEL");
   app.add_option("--every", args.every,

@@ -391,6 +391,7 @@ void use_robot(Scenario& scenario, const std::string& model) {
   r.start_joints.reset();
   r.home.reset();
   r.palm_yaw.reset();
+  r.base.reset();  // a base placed for another arm does not suit this one
   if (model == "floating") return;
   try {
     r.description = robot::load_urdf(robot::builtin_robot_file(model));

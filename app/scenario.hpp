@@ -156,8 +156,9 @@ struct Scenario {
   ObserverSpec observer{};
 };
 
-/// Replaces the scenario's robot by a built-in model (katana5, arm6, floating), keeping a base
-/// the scenario gives. Throws ScenarioError when the model cannot be loaded.
+/// Replaces the scenario's robot by a built-in model (katana5, arm6, floating) at the model's
+/// default base (a base placed for another arm does not suit this one). Throws ScenarioError
+/// when the model cannot be loaded.
 void use_robot(Scenario& scenario, const std::string& model);
 
 /// Reads and validates a scenario. Throws ScenarioError naming the file, line and key.

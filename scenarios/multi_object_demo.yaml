@@ -1,7 +1,8 @@
 # The multi-object demo: four targets grasped in order (cracker box, cereal box, book, a smaller
 # cracker box taught on its own),
 # look-alike distractors next to them (a cereal box with a similar print, a soup can), and a bar
-# that sweeps across the view during the first servo.
+# that sweeps across the view during the first servo. The gripper rides on the 6-DOF arm
+# (assets/robots/arm6.urdf), its base behind the row of targets, facing the drop zone in front.
 seed: 42
 physics: {time_step: 0.004166666666666667, settle_time: 0.5}
 table: {asset: table, top_height: 0.75}
@@ -26,6 +27,7 @@ lights:
 ambient: 0.35
 noise: {sigma: 0.0}
 episode:
+  robot: {model: arm6, base: {xyz: [0.0, 0.34, 0.75], rpy_deg: [0, 0, 90]}}
   targets: [crackers, cereal, {name: book, grasp_depth: 0.016}, small_crackers]
   distractors: [fake_cereal, fake_soup]
   start:

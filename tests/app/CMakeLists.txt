@@ -66,7 +66,22 @@ foreach(file ${scenario_files})
               --quiet --reteach --force)
     set_tests_properties(e2e_${name}_staged PROPERTIES LABELS "${labels}" TIMEOUT 600)
   endif()
+  # The same scenario with the gripper on the 6-DOF arm at its default base (a scenario that
+  # places its own arm keeps it).
+  if(NOT text MATCHES "\n  robot:")
+    add_test(NAME e2e_${name}_arm6
+      COMMAND siftservo run ${file} --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name}_arm6 --robot arm6 --quiet --force)
+    set_tests_properties(e2e_${name}_arm6 PROPERTIES LABELS "${labels};arm" TIMEOUT 600)
+  endif()
 endforeach()
+
+# An arm that cannot reach the start is refused before any work, with the reason (exit 2).
+add_test(NAME e2e_refused_katana_out_of_reach
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo>
+          "-DARGS=run;${PROJECT_SOURCE_DIR}/scenarios/paper_experiment.yaml;--robot;katana5;--out;${PROJECT_BINARY_DIR}/test_output/e2e/refused_katana;--force"
+          -DSTATUS=2 "-DPATTERN=episode.robot: katana5 cannot reach target tea: start orientation not reachable: [0-9.]+ deg off"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+set_tests_properties(e2e_refused_katana_out_of_reach PROPERTIES LABELS "e2e;arm" TIMEOUT 300)
 
 # Dim light with 2 grey levels of noise: every moment controller converges and grasps (the file
 # names the decoupled one; the loop above adds the staged one).
