@@ -7,6 +7,7 @@
 
 #include "episode.hpp"
 #include "observer.hpp"
+#include "robot_setup.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 #endif
@@ -180,7 +181,21 @@ int run_render_command(int argc, char** argv) {
                                   : g.X_WR * scenario.targets[i].start.pose(scenario.teach.z_ref));
     }
     const Eigen::Isometry3d X_WC = start_cameras[index];
-    gripper = std::make_unique<grasp::Gripper>(*world, scenario.gripper, X_WC * scenario.gripper.X_PC.inverse());
+    const grasp::GripperDescription description = gripper_for_robot(scenario);
+    const Eigen::Isometry3d X_WP = X_WC * description.X_PC.inverse();
+    if (scenario.robot.is_arm()) {
+      // The arm as `run` builds it: in front of the targets, its joints solved for the start.
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const auto& t : scenario.targets)
+        centre += target_geometry(scenario, *teach_world, t).X_WO.translation() / static_cast<double>(scenario.targets.size());
+      try {
+        gripper = std::make_unique<grasp::Gripper>(*world, description, arm_mount(scenario, centre, X_WP));
+      } catch (const ScenarioError& e) {
+        throw cli::UsageError(cli::kBadInput, e.what());
+      }
+    } else {
+      gripper = std::make_unique<grasp::Gripper>(*world, description, X_WP);
+    }
     step = [&](double seconds) { gripper->step(seconds); };
     decorate = [&](sim::SceneView& view) {
       const auto items = gripper->draw_items();

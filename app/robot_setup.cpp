@@ -43,14 +43,13 @@ Eigen::Isometry3d robot_base(const Scenario& s, const Eigen::Vector3d& targets_c
   if (s.robot.base) return *s.robot.base;
   const sim::TableDescription& t = s.scene.world.table;
   const bool katana = s.robot.description && s.robot.description->name == "katana5";
-  // In front of the targets (toward the table's -y edge), on the table, facing +y.
-  const double behind = katana ? 0.2 : 0.4;
-  const double edge = t.centre_xy.y() - t.size.y() / 2 + 0.06;
+  // Beside the targets toward the table's -x edge (on the table), facing +x.
+  const double behind = katana ? 0.2 : 0.45;
+  const double edge = t.centre_xy.x() - t.size.x() / 2 + 0.06;
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(targets_centre.x(), std::max(targets_centre.y() - behind, edge), t.top_height);
+  X.translation() = Eigen::Vector3d(std::max(targets_centre.x() - behind, edge), targets_centre.y(), t.top_height);
   // katana5's ready configuration reaches along its base's +x, arm6's along -x.
-  X.linear() = Eigen::AngleAxisd(katana ? std::numbers::pi / 2 : -std::numbers::pi / 2, Eigen::Vector3d::UnitZ())
-                   .toRotationMatrix();
+  if (!katana) X.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return X;
 }
 

@@ -15,8 +15,8 @@
 namespace siftservo::app {
 
 /// Base pose X_WB of the scenario's arm: episode.robot.base, or the model's default place: on the
-/// table, in front of the targets' centre (toward the table's -y edge: arm6 0.4 m, katana5 0.2 m,
-/// the KATANA reaching about a third of a metre), facing +y.
+/// table beside the targets' centre toward the table's -x edge (arm6 0.45 m, katana5 0.2 m: the
+/// KATANA reaches about a third of a metre), facing +x.
 [[nodiscard]] Eigen::Isometry3d robot_base(const Scenario& scenario, const Eigen::Vector3d& targets_centre);
 
 /// The gripper description with the palm's flange mount for the scenario's arm: the palm turned

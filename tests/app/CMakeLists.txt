@@ -79,7 +79,7 @@ endforeach()
 add_test(NAME e2e_refused_katana_out_of_reach
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo>
           "-DARGS=run;${PROJECT_SOURCE_DIR}/scenarios/paper_experiment.yaml;--robot;katana5;--out;${PROJECT_BINARY_DIR}/test_output/e2e/refused_katana;--force"
-          -DSTATUS=2 "-DPATTERN=episode.robot: katana5 cannot reach target tea: start orientation not reachable: [0-9.]+ deg off"
+          -DSTATUS=2 "-DPATTERN=episode.robot: katana5 cannot reach target tea: start (orientation not reachable|out of reach)"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(e2e_refused_katana_out_of_reach PROPERTIES LABELS "e2e;arm" TIMEOUT 300)
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -128,6 +129,49 @@ TEST(Scenario, NanDisplacementIsRejected) {
 TEST(Scenario, UnknownTargetIsRejected) {
   expect_rejected("unknown_target.yaml", replaced(kGood, "targets: [tea]", "targets: [coffee]"),
                   "no object named 'coffee'");
+}
+
+TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
+  // Absent: the floating palm, look-then-move.
+  const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood));
+  EXPECT_FALSE(plain.robot.is_arm());
+  EXPECT_EQ(plain.control.mode, ControlMode::kLookThenMove);
+  const Scenario s = load_scenario(scratch(
+      "robot.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
+                             "  control: {mode: continuous, period: 0.25, latency: 0.1}\n"
+                             "  robot: {model: arm6, base: {xyz: [0, -0.3, 0.75], rpy_deg: [0, 0, -90]},\n"
+                             "          start_joints_deg: [0, -109, 109, -90, -90, 0], palm_yaw_deg: 90}")));
+  ASSERT_TRUE(s.robot.is_arm());
+  ASSERT_TRUE(s.robot.description);
+  EXPECT_EQ(s.robot.description->dofs(), 6);
+  EXPECT_EQ(s.control.mode, ControlMode::kContinuous);
+  ASSERT_TRUE(s.robot.start_joints);
+  EXPECT_NEAR((*s.robot.start_joints)(1), -109.0 * std::numbers::pi / 180, 1e-12);
+  ASSERT_TRUE(s.robot.base);
+  EXPECT_NEAR(s.robot.base->translation().y(), -0.3, 1e-12);
+  EXPECT_NEAR(*s.robot.palm_yaw, std::numbers::pi / 2, 1e-12);
+  EXPECT_EQ(s.robot.line, 12);
+
+  const std::string at = "  control: {period: 0.25, latency: 0.1}";
+  expect_rejected("robot_unknown.yaml", replaced(kGood, at, at + "\n  robot: puma"),
+                  ":12:10: episode.robot.model: unknown robot model 'puma' (known: katana5, arm6, floating)");
+  expect_rejected("robot_nan.yaml", replaced(kGood, at, at + "\n  robot: {model: arm6, base: {xyz: [0, .nan, 0.75]}}"),
+                  "must be finite");
+  expect_rejected("robot_joints.yaml", replaced(kGood, at, at + "\n  robot: {model: katana5, start_joints_deg: [0, 0, 0]}"),
+                  "episode.robot.start_joints_deg: expected a list of 5 numbers");
+  expect_rejected("robot_limit.yaml",
+                  replaced(kGood, at, at + "\n  robot: {model: katana5, start_joints_deg: [0, 150, 0, 0, 0]}"),
+                  "joint shoulder = 150.0 deg is outside its limits [-30.0, 110.0] deg");
+  expect_rejected("robot_mode.yaml", replaced(kGood, "control: {period", "control: {mode: jerky, period"),
+                  "episode.control.mode: expected look_then_move or continuous, got 'jerky'");
+  // Out of reach: refused by `run` before any work, at the robot's line.
+  const auto far = scratch("robot_far.yaml",
+                           replaced(kGood, at, at + "\n  robot: {model: katana5, base: {xyz: [-0.9, 0, 0.75]}}"));
+  const auto [status, output] = test::siftservo("run " + far.string() + " --out " + (far.parent_path() / "far").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_NE(output.find(far.string() + ":12: episode.robot: katana5 cannot reach target tea: start out of reach by "),
+            std::string::npos)
+      << output;
 }
 
 TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
