@@ -102,6 +102,30 @@ TEST(GripperOnArm, CameraTwistIsRealisedThroughTheJoints) {
   EXPECT_GT((g.camera_pose().translation() - X0.translation()).norm(), 0.015);
 }
 
+// Continuous mode: the joint velocities of one command are held (the camera's twist drifts as
+// the arm moves); the per-step mode re-resolves the twist every step and keeps it.
+TEST(GripperOnArm, HeldCommandKeepsItsJointVelocities) {
+  sim::World world(world_with({}));
+  const GripperDescription d;
+  Gripper g(world, d, mount_for("arm6", d, palm_down(0.0, 0.0, kTableTop + 0.30)));
+  servo::Vector6d twist;
+  twist << 0.02, 0.0, 0.0, 0.0, 0.0, 0.4;
+  g.command_camera_twist_held(twist);
+  g.step(0.5);  // past the acceleration ramp
+  const Eigen::VectorXd q1 = g.arm()->commanded_qdot();
+  g.step(0.5);
+  const Eigen::VectorXd q2 = g.arm()->commanded_qdot();
+  EXPECT_LT((q2 - q1).norm(), 1e-12) << "held joint velocities changed";
+  EXPECT_GT(q1.norm(), 0.1);
+  g.command_camera_twist(twist);
+  g.step(0.5);
+  const Eigen::VectorXd p1 = g.arm()->commanded_qdot();
+  g.step(0.5);
+  const Eigen::VectorXd p2 = g.arm()->commanded_qdot();
+  EXPECT_GT((p2 - p1).norm(), 1e-4) << "a re-resolved twist moves the joints differently as the arm turns";
+  EXPECT_LT((g.camera_twist() - twist).norm(), 1e-9);
+}
+
 TEST(GripperOnArm, GraspsLiftsAndHoldsABox) {
   sim::World world(world_with({table_object("target", {0.065, 0.15, 0.075}, 0.12, 0.0, 0.0)}));
   world.step(0.5);
