@@ -18,14 +18,16 @@ std::string read(const std::filesystem::path& file) {
   return s.str();
 }
 
-TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
-  const auto base = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "determinism";
-  const auto scenario = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / "paper_experiment.yaml";
+/// Runs `siftservo run SCENARIO ARGS` twice into separate folders and compares the outputs.
+void expect_same_twice(const std::string& name, const std::string& scenario_file, const std::string& args) {
+  const auto base = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "determinism" / name;
+  const auto scenario = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / scenario_file;
   std::filesystem::create_directories(base);
   for (const char* run : {"a", "b"}) {
     std::filesystem::remove_all(base / run);
     const std::string command = std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " +
-                                (base / run).string() + " --quiet > " + (base / (std::string(run) + ".txt")).string();
+                                (base / run).string() + " --quiet " + args + " > " +
+                                (base / (std::string(run) + ".txt")).string();
     const int status = std::system(command.c_str());
     ASSERT_TRUE(WIFEXITED(status)) << command;
     ASSERT_NE(WEXITSTATUS(status), 2) << command;
@@ -39,6 +41,16 @@ TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
   EXPECT_GT(log_a.size(), 1000U);
   EXPECT_EQ(log_a, read(base / "b" / "log.csv"));
   EXPECT_EQ(read(base / "a" / "models" / "tea.model"), read(base / "b" / "models" / "tea.model"));
+}
+
+TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
+  expect_same_twice("floating", "paper_experiment.yaml", "");
+}
+
+// The arm's own multibody world steps in lockstep: still bit for bit.
+TEST(Determinism, SameScenarioOnTheArmsTwiceGivesTheSameOutputs) {
+  expect_same_twice("katana5", "paper_experiment_katana.yaml", "");
+  expect_same_twice("arm6", "paper_experiment.yaml", "--robot arm6");
 }
 
 }  // namespace
