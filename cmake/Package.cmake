@@ -13,6 +13,20 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/servo/core/include/siftservo ${PROJECT_S
 
 set(SIFTSERVO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/siftservo)
 install(EXPORT siftservoTargets NAMESPACE siftservo:: DESTINATION ${SIFTSERVO_CMAKE_DIR})
+
+# The simulator, the arms and the gripper (components sim, robot, grasp), in an export set of
+# their own so that a servo-only consumer needs none of Bullet, assimp, EGL, yaml-cpp, urdfdom.
+if(TARGET sim AND TARGET robot AND TARGET grasp)
+  set_target_properties(siftservo_bullet PROPERTIES EXPORT_NAME bullet)
+  install(TARGETS sim robot grasp siftservo_bullet EXPORT siftservoSimTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/sim/include/siftservo ${PROJECT_SOURCE_DIR}/robot/include/siftservo
+                    ${PROJECT_SOURCE_DIR}/grasp/include/siftservo
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT siftservoSimTargets NAMESPACE siftservo:: DESTINATION ${SIFTSERVO_CMAKE_DIR})
+endif()
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/siftservoConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/siftservoConfig.cmake INSTALL_DESTINATION ${SIFTSERVO_CMAKE_DIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/siftservoConfigVersion.cmake

@@ -1,3 +1,4 @@
+include(GNUInstallDirs)
 # sim: the simulated world (Bullet), textured meshes (assimp), offscreen rendering (EGL + OpenGL),
 # scene files (yaml-cpp), frame dumps and videos. Knows nothing of servoing: never links servo.
 set(OpenGL_GL_PREFERENCE GLVND)
@@ -18,7 +19,8 @@ add_library(sim
   src/data_dirs.cpp
 )
 add_library(siftservo::sim ALIAS sim)
-target_include_directories(sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Headers for the project's own libraries only, never public or installed: yaml_reader.hpp
 # (yaml-cpp) for the scenario reader, bullet_access.hpp (Bullet) for the gripper.
 add_library(siftservo_sim_private INTERFACE)
@@ -27,8 +29,8 @@ target_include_directories(sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_include_directories(sim SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(sim
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE siftservo_sim_private siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
-          opencv_imgproc opencv_imgcodecs siftservo_warnings)
+  PRIVATE $<BUILD_INTERFACE:siftservo_sim_private> siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
+          opencv_imgproc opencv_imgcodecs $<BUILD_INTERFACE:siftservo_warnings>)
 # Where the generated assets are found at run time (data_dirs.hpp): $SIFTSERVO_ASSET_DIR, the
 # installed share folder (assets/CMakeLists.txt installs them there), the build tree.
 include(GNUInstallDirs)

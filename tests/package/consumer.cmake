@@ -35,6 +35,26 @@ message(STATUS "${output}")
 if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
   message(FATAL_ERROR "servo_own_tracker failed (${status}):\n${output}")
 endif()
+# The simulator, arms and gripper (COMPONENTS grasp, siftservo::grasp), when this build has them.
+file(GLOB_RECURSE sim_targets ${WORK}/prefix/*/siftservoSimTargets.cmake)
+if(sim_targets)
+  execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/consumer_sim -B ${WORK}/build_sim
+                          -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE status)
+  if(NOT status EQUAL 0)
+    message(FATAL_ERROR "configuring examples/consumer_sim against the installed package failed (${status})")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/build_sim RESULT_VARIABLE status)
+  if(NOT status EQUAL 0)
+    message(FATAL_ERROR "building examples/consumer_sim failed (${status})")
+  endif()
+  # From the prefix alone: the robot files come from PREFIX/share/siftservo/robots.
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env SIFTSERVO_ROBOTS=${WORK}/prefix/share/siftservo/robots
+                          ${WORK}/build_sim/arm_reach RESULT_VARIABLE status OUTPUT_VARIABLE output)
+  message(STATUS "${output}")
+  if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
+    message(FATAL_ERROR "arm_reach failed (${status}):\n${output}")
+  endif()
+endif()
 # An unknown component is refused with the installed ones named.
 file(WRITE ${WORK}/unknown/CMakeLists.txt "cmake_minimum_required(VERSION 3.25)\nproject(u LANGUAGES CXX)\n"
      "find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS servo_gpu)\n")
