@@ -12,7 +12,10 @@ namespace siftservo::app {
 namespace {
 
 std::string where(const Scenario& s) {
-  return s.file.string() + (s.robot.line > 0 ? ":" + std::to_string(s.robot.line) : std::string()) + ": episode.robot";
+  std::string out = s.file.string();
+  if (s.robot.line > 0) out.append(":").append(std::to_string(s.robot.line));
+  out.append(": episode.robot");
+  return out;
 }
 
 Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {

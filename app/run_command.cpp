@@ -118,8 +118,9 @@ Scenario prepare(const Arguments& args) {
   // A target out of view at the start is an error unless the scenario says the start is blind.
   // An arm that cannot reach a pose of the episode: refused before any work.
   if (const auto problems = reach_problems(scenario); !problems.empty()) {
-    std::string text = scenario.file.string() + (scenario.robot.line > 0 ? ":" + std::to_string(scenario.robot.line) : "") +
-                       ": episode.robot: " + scenario.robot.model + " cannot reach ";
+    std::string text = scenario.file.string();
+    if (scenario.robot.line > 0) text.append(":").append(std::to_string(scenario.robot.line));
+    text.append(": episode.robot: ").append(scenario.robot.model).append(" cannot reach ");
     for (std::size_t k = 0; k < problems.size(); ++k) text += (k == 0 ? "" : "; ") + problems[k];
     throw cli::UsageError(cli::kBadInput, text);
   }
