@@ -9,6 +9,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -39,9 +41,10 @@ std::string strip_prefix(std::string s) {
   return s;
 }
 
-}  // namespace
+using TextureReader = std::function<cv::Mat(const std::filesystem::path&)>;
 
-std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const LoadOptions& options) {
+std::shared_ptr<const Model> import_model(const std::filesystem::path& path, const LoadOptions& options,
+                                          const TextureReader& read_texture) {
   const std::string file = path.string();
   auto fail = [&](const std::string& what) -> void { throw ModelError(file + ": " + what); };
   if (!std::isfinite(options.scale) || options.scale <= 0.0)
@@ -67,6 +70,18 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
   }
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0U || scene->mNumMeshes == 0)
     fail("empty mesh: the file holds no triangle meshes");
+
+  // Limits before anything is copied or a texture read: the whole file's vertices and triangles.
+  std::size_t vertices = 0;
+  std::size_t triangles = 0;
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    vertices += scene->mMeshes[i]->mNumVertices;
+    triangles += scene->mMeshes[i]->mNumFaces;
+  }
+  if (vertices > options.max_vertices)
+    fail(std::to_string(vertices) + " vertices: too many (at most " + std::to_string(options.max_vertices) + ")");
+  if (triangles > options.max_triangles)
+    fail(std::to_string(triangles) + " faces: too many (at most " + std::to_string(options.max_triangles) + ")");
 
   auto model = std::make_shared<Model>();
   model->source = file;
@@ -101,7 +116,7 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
       } else {
         std::filesystem::path tex_path(ref);
         if (tex_path.is_relative()) tex_path = dir / tex_path;
-        material.texture = read_texture_file(tex_path);
+        material.texture = read_texture(tex_path);
         material.texture_source = tex_path.string();
       }
       if (material.texture.empty()) {
@@ -181,6 +196,43 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
   }
   model->finalize();  // its errors name the file (model->source)
   return model;
+}
+
+/// The canonical form of a path for the cache keys (the absolute path where it cannot be resolved).
+std::string canonical_key(const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::weakly_canonical(path, ec);
+  if (ec) p = std::filesystem::absolute(path, ec);
+  return (ec ? path : p).string();
+}
+
+}  // namespace
+
+std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const LoadOptions& options) {
+  return import_model(path, options, [](const std::filesystem::path& p) { return read_texture_file(p); });
+}
+
+std::shared_ptr<const Model> ModelCache::load(const std::filesystem::path& path, const LoadOptions& options) {
+  char key_options[160];
+  std::snprintf(key_options, sizeof key_options, "|%.17g|%d|%d|%.9g,%.9g,%.9g|%zu|%zu", options.scale,
+                options.up_axis == UpAxis::Y ? 1 : 0, options.recentre ? 1 : 0,
+                static_cast<double>(options.fallback_colour.x()), static_cast<double>(options.fallback_colour.y()),
+                static_cast<double>(options.fallback_colour.z()), options.max_vertices, options.max_triangles);
+  const std::string key = canonical_key(path) + key_options;
+  if (const auto it = models_.find(key); it != models_.end()) return it->second;
+  auto model = import_model(path, options, [this](const std::filesystem::path& p) { return texture(p); });
+  ++model_loads_;
+  models_.emplace(key, model);
+  return model;
+}
+
+cv::Mat ModelCache::texture(const std::filesystem::path& path) {
+  const std::string key = canonical_key(path);
+  if (const auto it = textures_.find(key); it != textures_.end()) return it->second;
+  cv::Mat image = read_texture_file(path);
+  ++texture_loads_;
+  textures_.emplace(key, image);
+  return image;
 }
 
 }  // namespace siftservo::sim

@@ -189,6 +189,57 @@ TEST(ModelLoading, GeneratedAssetsLoadClean) {
   }
 }
 
+// The mesh limits are checked on the imported counts, before anything is copied.
+TEST(ModelLoading, TooManyVerticesOrFacesAreRefused) {
+  const auto file = write("limit_quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n");
+  EXPECT_NO_THROW((void)load_model(file));
+  LoadOptions few_vertices;
+  few_vertices.max_vertices = 3;
+  try {
+    (void)load_model(file, few_vertices);
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string() + ": 4 vertices: too many (at most 3)"), std::string::npos) << e.what();
+  }
+  LoadOptions few_faces;
+  few_faces.max_triangles = 1;
+  try {
+    (void)load_model(file, few_faces);
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 faces: too many (at most 1)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(LoadOptions{}.max_vertices, 2'000'000U);
+  EXPECT_EQ(LoadOptions{}.max_triangles, 2'000'000U);
+}
+
+// The cache reads a file once per key (canonical path and options): the same pointer back, and a
+// texture shared by two keys of the same file is read once.
+TEST(ModelCache, LoadsEachFileOnce) {
+  write("cached.mtl", "newmtl m\nKd 1 1 1\nmap_Kd cached.png\n");
+  cv::imwrite((scratch() / "cached.png").string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar(0, 255, 0)));
+  const auto file = write("cached.obj", quad_obj("cached.mtl"));
+  ModelCache cache;
+  const auto a = cache.load(file);
+  const auto b = cache.load(scratch() / "." / ".." / "broken" / "cached.obj");  // another spelling
+  EXPECT_EQ(a.get(), b.get());
+  EXPECT_EQ(cache.model_loads(), 1U);
+  EXPECT_EQ(cache.texture_loads(), 1U);
+  LoadOptions scaled;
+  scaled.scale = 0.5;
+  const auto c = cache.load(file, scaled);
+  EXPECT_NE(c.get(), a.get());
+  EXPECT_FLOAT_EQ(static_cast<float>(c->bounds.sizes().x()), 0.5F);
+  EXPECT_EQ(cache.model_loads(), 2U);
+  EXPECT_EQ(cache.texture_loads(), 1U);  // the texture is the same file
+  EXPECT_EQ(cache.load(file, scaled).get(), c.get());
+  EXPECT_EQ(cache.model_loads(), 2U);
+  // Errors are not cached: a missing file fails every time.
+  EXPECT_THROW((void)cache.load(scratch() / "no_such_cached.obj"), ModelError);
+  EXPECT_THROW((void)cache.load(scratch() / "no_such_cached.obj"), ModelError);
+  EXPECT_EQ(cache.model_loads(), 2U);
+}
+
 }  // namespace
 }  // namespace siftservo::sim
 

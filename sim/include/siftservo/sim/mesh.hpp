@@ -13,7 +13,9 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <cstddef>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -66,6 +68,10 @@ struct Model {
   [[nodiscard]] std::vector<Eigen::Vector3d> all_positions() const;
 };
 
+/// Mesh limits, checked right after the import (all meshes of a file together).
+inline constexpr std::size_t kMaxModelVertices = 2'000'000;
+inline constexpr std::size_t kMaxModelTriangles = 2'000'000;
+
 /// Up axis of the file's coordinates; models are returned Z-up.
 enum class UpAxis { Z, Y };
 
@@ -74,13 +80,36 @@ struct LoadOptions {
   UpAxis up_axis = UpAxis::Z;
   bool recentre = false;     ///< move the model origin to the centre of its bounding box
   Eigen::Vector3f fallback_colour{1.0F, 0.0F, 1.0F};  ///< used when a texture cannot be read
+  std::size_t max_vertices = kMaxModelVertices;    ///< a file with more is refused
+  std::size_t max_triangles = kMaxModelTriangles;  ///< (faces, after triangulation)
 };
 
 /// Loads OBJ+MTL, glTF/GLB (embedded textures too), PLY, Collada and the other formats assimp
 /// reads. Throws ModelError naming the file and the problem. Non-fatal problems (a missing
-/// texture, texture without uvs) end in Model::warnings and are printed to stderr.
+/// texture, texture without uvs) end in Model::warnings and are printed to stderr. A file of
+/// more than options.max_vertices vertices or options.max_triangles faces is refused.
 [[nodiscard]] std::shared_ptr<const Model> load_model(const std::filesystem::path& path,
                                                       const LoadOptions& options = {});
+
+/// Loads each file once: models keyed by the file's canonical path and the load options,
+/// textures by their canonical path; the same key gives the same std::shared_ptr (one Model id,
+/// so the renderer uploads it once too). Errors are not remembered: they are thrown each time.
+class ModelCache {
+ public:
+  /// load_model() through the cache (its textures through texture()).
+  [[nodiscard]] std::shared_ptr<const Model> load(const std::filesystem::path& path, const LoadOptions& options = {});
+  /// read_texture_file() through the cache (an unreadable file is remembered as empty).
+  [[nodiscard]] cv::Mat texture(const std::filesystem::path& path);
+  /// Files actually read so far.
+  [[nodiscard]] std::size_t model_loads() const { return model_loads_; }
+  [[nodiscard]] std::size_t texture_loads() const { return texture_loads_; }
+
+ private:
+  std::map<std::string, std::shared_ptr<const Model>> models_;
+  std::map<std::string, cv::Mat> textures_;
+  std::size_t model_loads_ = 0;
+  std::size_t texture_loads_ = 0;
+};
 
 /// Box centred at the origin, size [m] along x, y, z, one material.
 [[nodiscard]] std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size,
