@@ -67,7 +67,7 @@ class Reader : public YamlReader {
     }
     std::shared_ptr<const Model> model;
     try {
-      model = load_model(path, options);
+      model = cache_.load(path, options);
     } catch (const ModelError& e) {
       fail(where, key, e.what());
     }
@@ -98,6 +98,24 @@ class Reader : public YamlReader {
     return s;
   }
 
+  /// A texture file through the cache (empty when unreadable).
+  cv::Mat texture(const std::filesystem::path& path) const { return cache_.texture(path); }
+
+  /// A list of at most `limit` entries (an error at the list's line otherwise).
+  void at_most(const YAML::Node& list, const std::string& key, std::size_t limit, const std::string& what) const {
+    if (list.size() > limit)
+      fail(list, key, std::to_string(list.size()) + " " + what + ": too many (at most " + std::to_string(limit) + ")");
+  }
+
+  /// A keyframe time: finite and in [0, kMaxSimulatedTime] s.
+  double keyframe_time(const YAML::Node& keyframe, const std::string& key) const {
+    if (!keyframe["t"]) fail(keyframe, key, "missing key 't'");
+    return number_in(keyframe, key, "t", 0.0, 0.0, kMaxSimulatedTime);
+  }
+
+ private:
+  // Each mesh and texture file is read once per scene, however many objects use it.
+  mutable ModelCache cache_;
 };
 
 /// Lowest z of a model's vertices after rotation R.
@@ -154,6 +172,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   // objects
   if (const YAML::Node objects = root["objects"]) {
     if (!objects.IsSequence()) r.fail(objects, "objects", "expected a list");
+    r.at_most(objects, "objects", kMaxSceneObjects, "objects");
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const YAML::Node o = objects[i];
       const std::string key = "objects[" + std::to_string(i) + "]";
@@ -180,6 +199,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   // occluders
   if (const YAML::Node occluders = root["occluders"]) {
     if (!occluders.IsSequence()) r.fail(occluders, "occluders", "expected a list");
+    r.at_most(occluders, "occluders", kMaxSceneOccluders, "occluders");
     for (std::size_t i = 0; i < occluders.size(); ++i) {
       const YAML::Node o = occluders[i];
       const std::string key = "occluders[" + std::to_string(i) + "]";
@@ -205,11 +225,11 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
       }
       const YAML::Node k = o["keyframes"];
       if (!k || !k.IsSequence() || k.size() == 0) r.fail(o, key + ".keyframes", "expected a non-empty list");
+      r.at_most(k, key + ".keyframes", kMaxKeyframes, "keyframes");
       for (std::size_t j = 0; j < k.size(); ++j) {
         const std::string kk = key + ".keyframes[" + std::to_string(j) + "]";
         Keyframe f;
-        if (!k[j]["t"]) r.fail(k[j], kk, "missing key 't'");
-        f.t = r.number(k[j]["t"], kk + ".t");
+        f.t = r.keyframe_time(k[j], kk);
         f.X_WO = r.pose(k[j], kk, {"t"});
         if (!d.keyframes.empty() && !(f.t > d.keyframes.back().t))
           r.fail(k[j]["t"], kk + ".t", "keyframe times must increase strictly");
@@ -250,7 +270,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   // lights
   if (const YAML::Node lights = root["lights"]) {
     if (!lights.IsSequence()) r.fail(lights, "lights", "expected a list");
-    if (lights.size() > 8) r.fail(lights, "lights", "at most 8 lights");
+    r.at_most(lights, "lights", kMaxSceneLights, "lights");
     for (std::size_t i = 0; i < lights.size(); ++i) {
       const YAML::Node l = lights[i];
       const std::string key = "lights[" + std::to_string(i) + "]";
@@ -265,12 +285,12 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
       sl.light.intensity = r.number_in(l, key, "intensity", 0.8, 0.0, 100.0);
       if (const YAML::Node k = l["keyframes"]) {
         if (!k.IsSequence()) r.fail(k, key + ".keyframes", "expected a list");
+        r.at_most(k, key + ".keyframes", kMaxKeyframes, "keyframes");
         for (std::size_t j = 0; j < k.size(); ++j) {
           const std::string kk = key + ".keyframes[" + std::to_string(j) + "]";
           r.only_keys(k[j], kk, {"t", "intensity", "direction"});
           LightKeyframe f;
-          if (!k[j]["t"]) r.fail(k[j], kk, "missing key 't'");
-          f.t = r.number(k[j]["t"], kk + ".t");
+          f.t = r.keyframe_time(k[j], kk);
           f.intensity = r.number_in(k[j], kk, "intensity", sl.light.intensity, 0.0, 100.0);
           f.direction_W = sl.light.direction_W;
           if (k[j]["direction"]) {
@@ -301,7 +321,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
     }
     if (b["texture"]) {
       const auto path = r.relative_file(b["texture"], "background.texture");
-      s.background_texture = read_texture_file(path);
+      s.background_texture = r.texture(path);
       if (s.background_texture.empty()) r.fail(b["texture"], "background.texture", "cannot read image " + path.string());
     }
   }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <chrono>
 #include <cstring>
 
 namespace siftservo::sim {
@@ -77,6 +78,52 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
   expect_scene_error("objects:\n  - {name: a, asset: soup_can}\n  - {name: a, asset: soup_can}\n", {"used twice"});
   expect_scene_error("table: {size: [1, 1, -1]}\n", {"table.size"});
   expect_scene_error("colour_of_sky: blue\n", {"colour_of_sky", "unknown key"});
+}
+
+/// A scene of `n` objects of the same asset in a row on the floor.
+std::string many_objects(std::size_t n) {
+  std::string text = "objects:\n";
+  for (std::size_t i = 0; i < n; ++i)
+    text += "  - {name: can" + std::to_string(i) + ", asset: soup_can, pose: {xyz: [" + std::to_string(0.1 * static_cast<double>(i)) +
+            ", 0, 1]}}\n";
+  return text;
+}
+
+// 50 objects of one asset: the mesh is read once (every object holds the same model) and the
+// scene loads in a moment (it used to read the mesh and the texture once per object).
+TEST(SceneFile, TheSameAssetIsLoadedOnce) {
+  const auto start = std::chrono::steady_clock::now();
+  const SceneDescription s = parse_scene(many_objects(50), "/scenes/many.yaml");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(s.world.objects.size(), 50U);
+  for (const auto& o : s.world.objects) EXPECT_EQ(o.model.get(), s.world.objects[0].model.get()) << o.name;
+  EXPECT_LT(seconds, 10.0);
+}
+
+// Limits (scenarios/README.md): counts of objects, occluders, lights and keyframes, keyframe times.
+TEST(SceneFile, LimitsAreErrorsAtTheirLine) {
+  EXPECT_NO_THROW((void)parse_scene(many_objects(kMaxSceneObjects), "/scenes/test.yaml"));
+  expect_scene_error(many_objects(kMaxSceneObjects + 1), {"/scenes/test.yaml:2:", "objects: 65 objects: too many (at most 64)"});
+  std::string occluders = "occluders:\n";
+  for (std::size_t i = 0; i <= kMaxSceneOccluders; ++i)
+    occluders += "  - {name: o" + std::to_string(i) + ", box: [0.1, 0.1, 0.1], keyframes: [{t: 0}]}\n";
+  expect_scene_error(occluders, {"test.yaml:2:", "occluders: 33 occluders: too many (at most 32)"});
+  std::string lights = "lights:\n";
+  for (std::size_t i = 0; i <= kMaxSceneLights; ++i) lights += "  - {intensity: 0.1}\n";
+  expect_scene_error(lights, {"test.yaml:2:", "lights: 9 lights: too many (at most 8)"});
+  std::string keyframes = "occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n";
+  for (std::size_t i = 0; i <= kMaxKeyframes; ++i) keyframes += "      - {t: " + std::to_string(i) + "}\n";
+  expect_scene_error(keyframes, {"test.yaml:5:", "occluders[0].keyframes: 1001 keyframes: too many (at most 1000)"});
+  std::string light_keyframes = "lights:\n  - keyframes:\n";
+  for (std::size_t i = 0; i <= kMaxKeyframes; ++i) light_keyframes += "      - {t: " + std::to_string(i) + "}\n";
+  expect_scene_error(light_keyframes, {"test.yaml:3:", "lights[0].keyframes: 1001 keyframes: too many (at most 1000)"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: 0}, {t: 3601}]\n",
+                     {"test.yaml:4:", "occluders[0].keyframes[1].t", "must be in [0, 3600] (got 3601)"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: -1}]\n",
+                     {"occluders[0].keyframes[0].t", "must be in [0, 3600]"});
+  expect_scene_error("lights:\n  - keyframes: [{t: 1e12}]\n", {"test.yaml:2:", "lights[0].keyframes[0].t", "must be in [0, 3600]"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: .inf}]\n",
+                     {"occluders[0].keyframes[0].t", "must be finite"});
 }
 
 TEST(SceneFile, OccluderTriggerIsRead) {

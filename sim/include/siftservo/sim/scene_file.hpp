@@ -6,6 +6,7 @@
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <set>
@@ -27,6 +28,13 @@ struct SceneLight {
   Light light;                          ///< used when there are no keyframes
   std::vector<LightKeyframe> keyframes;  ///< illumination change over time
 };
+
+/// Limits of a scene file (scenarios/README.md), errors at the key's line when exceeded.
+inline constexpr std::size_t kMaxSceneObjects = 64;
+inline constexpr std::size_t kMaxSceneOccluders = 32;
+inline constexpr std::size_t kMaxSceneLights = 8;       ///< what the renderer draws
+inline constexpr std::size_t kMaxKeyframes = 1000;      ///< per occluder or light
+inline constexpr double kMaxSimulatedTime = 3600.0;     ///< [s] keyframe times, `render --time`
 
 struct SceneDescription {
   std::filesystem::path file;     ///< where it was read from (for messages)
