@@ -82,7 +82,7 @@ int run_render_command(int argc, char** argv) {
                  "pose). Default: the scene's camera mount")
       ->type_name("x,y,z,roll,pitch,yaw");
   app.add_option("--time", time, "simulated time before the first frame [s] (default: the scene's settle_time)")
-      ->check(CLI::Range(0.0, 3600.0).description("in [0, 3600] s"))
+      ->check(CLI::Range(0.0, sim::kMaxSimulatedTime).description("in [0, 3600] s"))
       ->type_name("SECONDS");
   app.add_option("--frames", frames, "how many frames to render, 1/FPS s of simulation apart")
       ->check(CLI::Range(1, 100000))
@@ -102,6 +102,10 @@ int run_render_command(int argc, char** argv) {
       ->type_name("[=TARGET]");
 #endif
   if (const auto status = cli::parse(app, argc, argv)) return *status;
+  // The range check lets a NaN through (no comparison holds for it).
+  if (time && !std::isfinite(*time))
+    throw cli::UsageError(cli::kBadInput, "--time: must be a finite number of seconds in [0, 3600] (got " +
+                                              std::to_string(*time) + ")");
   std::optional<Eigen::Isometry3d> camera;
   // --camera start: the eye-in-hand camera of the gripper at its start pose.
   const bool camera_at_start = camera_text == "start";

@@ -294,6 +294,11 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
   auto [status, output] = test::siftservo("render " + scene + " --time 1e12 --out " + out);
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find("--time: Value 1e12 not in range"), std::string::npos) << output;
+  for (const char* value : {"nan", "-nan", "inf", "-1"}) {
+    std::tie(status, output) = test::siftservo("render " + scene + " --time " + value + " --out " + out);
+    EXPECT_EQ(status, 2) << value << ": " << output;
+    EXPECT_NE(output.find("--time: "), std::string::npos) << value << ": " << output;
+  }
   std::tie(status, output) = test::siftservo("render " + scene + " --frames 2.5 --out " + out);
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find("--frames: Value 2.5 not in range"), std::string::npos) << output;
