@@ -3,6 +3,7 @@
 #include "outputs.hpp"
 
 #include "siftservo/grasp/camera.hpp"
+#include "siftservo/plot/plot.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
@@ -18,6 +19,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <iomanip>
 #include <limits>
 #include <numbers>
@@ -455,7 +457,11 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     write_text_atomically(provenance_file,
                           [&](std::ostream& out) { out << "siftservo-model-provenance 1\n" << provenance; });
     const auto reference_file = model_dir / (spec.name + "_reference.png");
-    if (!cv::imwrite(reference_file.string(), reference)) throw OutputError(reference_file.string() + ": cannot write the reference image");
+    try {
+      plot::write_image(reference, reference_file, "reference image");
+    } catch (const std::runtime_error& e) {
+      throw OutputError(e.what());
+    }
     if (log) {
       const auto& r = target.model.report;
       *log << "teach " << spec.name << ": " << r.candidates << " candidates -> " << r.after_ambiguity

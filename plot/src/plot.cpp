@@ -4,8 +4,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <limits>
 
 namespace siftservo::plot {
@@ -32,6 +35,34 @@ std::string format(double v) {
 }
 
 }  // namespace
+
+void write_image(const cv::Mat& image, const std::filesystem::path& file, const std::string& what) {
+  auto failed = [&](const std::string& why) {
+    throw std::runtime_error(file.string() + ": cannot write the " + what + ": " + why);
+  };
+  if (!file.parent_path().empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(file.parent_path(), ec);
+    if (ec) failed(ec.message());
+  }
+  // Encoded in memory, then written and checked: imwrite reports no error of the write itself
+  // (on a full disk the file came out empty while it returned true).
+  std::vector<unsigned char> bytes;
+  try {
+    const std::string extension = file.extension().empty() ? ".png" : file.extension().string();
+    if (!cv::imencode(extension, image, bytes)) failed("cannot encode the image");
+  } catch (const cv::Exception& e) {
+    failed(e.what());
+  }
+  errno = 0;
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) failed(errno != 0 ? std::strerror(errno) : "cannot open it");
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.flush();
+  const int error = errno;
+  out.close();
+  if (out.fail()) failed(error != 0 ? std::strerror(error) : errno != 0 ? std::strerror(errno) : "write failed");
+}
 
 cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std::filesystem::path& file) {
   cv::Mat img(o.height, o.width, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -153,16 +184,7 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
   cv::Mat mask;
   cv::cvtColor(rotated, mask, cv::COLOR_BGR2GRAY);
   rotated.copyTo(roi, mask < 250);
-  if (!file.empty()) {
-    std::filesystem::create_directories(file.parent_path());
-    bool ok = false;
-    try {
-      ok = cv::imwrite(file.string(), img);
-    } catch (const cv::Exception& e) {
-      throw std::runtime_error(file.string() + ": cannot write the plot: " + e.what());
-    }
-    if (!ok) throw std::runtime_error(file.string() + ": cannot write the plot");
-  }
+  if (!file.empty()) write_image(img, file);
   return img;
 }
 

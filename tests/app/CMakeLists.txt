@@ -5,7 +5,7 @@ if(NOT TARGET siftservo_app)
 endif()
 
 siftservo_add_test(NAME app_scenario_tests
-  SOURCES test_scenario.cpp
+  SOURCES test_scenario.cpp test_writes.cpp
   LIBS siftservo_app LABELS unit)
 target_compile_definitions(app_scenario_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_scenario_tests siftservo)

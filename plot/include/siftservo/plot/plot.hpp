@@ -38,7 +38,12 @@ struct PlotOptions {
 // Non-finite values in a series are gaps: the line stops and starts again after them. The legend
 // is sized to its longest label and drawn on a white box.
 
-/// Draws the series and writes a PNG (none when `file` is empty); returns the image.
+/// Writes an image file (PNG unless the extension names another format), creating its folder;
+/// every step is checked: throws std::runtime_error "FILE: cannot write the WHAT: REASON" (the OS
+/// error, e.g. no space left on device).
+void write_image(const cv::Mat& image, const std::filesystem::path& file, const std::string& what = "plot");
+
+/// Draws the series and writes a PNG (none when `file` is empty, see write_image); returns the image.
 cv::Mat plot(const std::vector<Series>& series, const PlotOptions& options, const std::filesystem::path& file);
 
 /// The paper's Figs. 7 and 9: the six feature errors of a servo run over its iterations, one entry
