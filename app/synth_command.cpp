@@ -7,9 +7,11 @@
 #include "siftservo/synth/synthetic_servo.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <numbers>
@@ -160,8 +162,11 @@ int run_synth_command(int argc, char** argv) {
   const synth::SyntheticResult r = synth::run_synthetic_servo(options, progress);
 
   if (!log_path.empty()) {
+    errno = 0;
     std::ofstream log(log_path);
-    if (!log) throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file");
+    if (!log)
+      throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file" +
+                                                   (errno != 0 ? std::string(": ") + std::strerror(errno) : std::string()));
     // Units in the column names (docs/outputs.md, "synth --log"); numbers at full precision.
     auto num = [](double v) {
       if (!std::isfinite(v)) return std::string();
@@ -179,6 +184,16 @@ int run_synth_command(int argc, char** argv) {
       for (int k = 0; k < 6; ++k) log << ',' << num(it.diagnostics.feature_error(k));
       for (int k = 0; k < 6; ++k) log << ',' << num(it.twist.value(k));
       log << ',' << num(it.diagnostics.condition_number) << ',' << '"' << it.diagnostics.status << '"' << '\n';
+    }
+    // The stream's state after the last byte reached the file (a full disk shows only here).
+    errno = 0;
+    log.flush();
+    const int flush_error = errno;
+    log.close();
+    if (log.fail()) {
+      const int error = flush_error != 0 ? flush_error : errno;
+      throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file" +
+                                                   (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
     }
   }
 

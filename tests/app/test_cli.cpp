@@ -136,5 +136,14 @@ TEST(Cli, SynthJsonIsIndentedWithTheToolVersion) {
             "twist_x_m,twist_y_m,twist_z_m,twist_alpha_rad,twist_beta_rad,twist_gamma_rad,condition,status");
 }
 
+// A write that fails after the file opened (a full disk) is an output error naming the file and
+// the OS error, not a silent success.
+TEST(Cli, ASynthLogOnAFullDiskIsAnOutputError) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const auto [status, output] = siftservo("synth --controller point --quiet --log /dev/full");
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, "/dev/full: cannot write the log file: No space left on device")) << output;
+}
+
 }  // namespace
 }  // namespace siftservo::test
