@@ -1,4 +1,5 @@
 #include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/image_header.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -216,11 +217,15 @@ std::shared_ptr<const Model> make_quad_model(double side, const Material& materi
   return model;
 }
 
-std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<unsigned char> b(1 << 20);
-  in.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(b.size()));
-  b.resize(static_cast<std::size_t>(in.gcount()));
+std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
+                                                                const std::string& extension) {
+  struct Bytes {
+    const unsigned char* data;
+    std::size_t n;
+    [[nodiscard]] std::size_t size() const { return n; }
+    unsigned char operator[](std::size_t i) const { return data[i]; }
+  };
+  const Bytes b{data, size};
   auto be16 = [&b](std::size_t i) { return static_cast<long long>(b[i]) << 8 | b[i + 1]; };
   auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
   auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
@@ -246,10 +251,24 @@ std::optional<std::pair<long long, long long>> image_file_size(const std::filesy
     }
     return std::nullopt;
   }
+  if (extension == ".tga" && b.size() >= 18) return std::pair{le16(12), le16(14)};
+  return std::nullopt;
+}
+
+std::string texture_size_problem(long long w, long long h) {
+  if (w <= kMaxTextureSide && h <= kMaxTextureSide && w * h <= kMaxTexturePixels) return {};
+  return "image of " + std::to_string(w) + " x " + std::to_string(h) + " px is over the limit (" +
+         std::to_string(kMaxTextureSide) + " px a side, " + std::to_string(kMaxTexturePixels / 1000000) + " Mpx in all)";
+}
+
+std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> b(1 << 20);
+  in.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  b.resize(static_cast<std::size_t>(in.gcount()));
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".tga" && b.size() >= 18) return std::pair{le16(12), le16(14)};
-  return std::nullopt;
+  return image_header_size(b.data(), b.size(), ext);
 }
 
 cv::Mat read_texture_file(const std::filesystem::path& path) {
@@ -257,11 +276,8 @@ cv::Mat read_texture_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) return {};
   // The declared size is checked before any decoder allocates for it.
   if (const auto size = image_file_size(path)) {
-    const auto [w, h] = *size;
-    if (w > kMaxTextureSide || h > kMaxTextureSide || w * h > kMaxTexturePixels)
-      throw SimError(path.string() + ": image of " + std::to_string(w) + " x " + std::to_string(h) +
-                     " px is over the limit (" + std::to_string(kMaxTextureSide) + " px a side, " +
-                     std::to_string(kMaxTexturePixels / 1000000) + " Mpx in all)");
+    const std::string problem = texture_size_problem(size->first, size->second);
+    if (!problem.empty()) throw SimError(path.string() + ": " + problem);
   }
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   if (!image.empty()) return image;

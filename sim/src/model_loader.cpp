@@ -1,5 +1,6 @@
 // load_model: assimp import, checks, conversion to sim::Model.
 #include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/image_header.hpp"
 
 #include <assimp/Importer.hpp>
 #include <assimp/material.h>
@@ -8,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -18,14 +20,24 @@ namespace siftservo::sim {
 
 namespace {
 
-/// Decodes an assimp embedded texture (compressed file bytes, or raw BGRA texels).
-cv::Mat decode_embedded(const aiTexture* texture) {
+/// Decodes an assimp embedded texture (compressed file bytes, or raw BGRA texels). Throws
+/// ModelError naming the file when the size it declares is over the texture limits.
+cv::Mat decode_embedded(const aiTexture* texture, const std::string& file, const std::string& ref) {
+  auto check = [&](long long w, long long h) {
+    const std::string problem = texture_size_problem(w, h);
+    if (!problem.empty()) throw ModelError(file + ": embedded texture '" + ref + "': " + problem);
+  };
   if (texture->mHeight == 0) {
+    std::string hint = std::string(".") + texture->achFormatHint;
+    for (char& c : hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (const auto size = image_header_size(reinterpret_cast<const unsigned char*>(texture->pcData), texture->mWidth, hint))
+      check(size->first, size->second);
     const cv::Mat bytes(1, static_cast<int>(texture->mWidth), CV_8UC1,
                         const_cast<aiTexel*>(texture->pcData));
     cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
     return image;
   }
+  check(texture->mWidth, texture->mHeight);
   cv::Mat bgra(static_cast<int>(texture->mHeight), static_cast<int>(texture->mWidth), CV_8UC4,
                const_cast<aiTexel*>(texture->pcData));  // aiTexel is b, g, r, a
   cv::Mat bgr;
@@ -111,7 +123,7 @@ std::shared_ptr<const Model> import_model(const std::filesystem::path& path, con
     if (has_texture) {
       const std::string ref = strip_prefix(texture_path.C_Str());
       if (const aiTexture* embedded = scene->GetEmbeddedTexture(texture_path.C_Str())) {
-        material.texture = decode_embedded(embedded);
+        material.texture = decode_embedded(embedded, file, ref);
         material.texture_source = "embedded:" + ref;
       } else {
         std::filesystem::path tex_path(ref);

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 
 namespace siftservo::sim {
@@ -211,6 +213,36 @@ TEST(ModelLoading, TooManyVerticesOrFacesAreRefused) {
   }
   EXPECT_EQ(LoadOptions{}.max_vertices, 2'000'000U);
   EXPECT_EQ(LoadOptions{}.max_triangles, 2'000'000U);
+}
+
+// A texture embedded in a model file is held to the same limits as a texture file, from its
+// header, before it is decoded (it went straight to the decoder).
+TEST(ModelLoading, AHugeEmbeddedTextureIsRefusedBeforeDecoding) {
+  // Three vertices, their uvs, the indices and a PNG header declaring 30000 x 30000 px.
+  std::string bin(68, '\0');
+  const float positions[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const float uvs[6] = {0, 0, 1, 0, 0, 1};
+  const std::uint16_t indices[3] = {0, 1, 2};
+  std::memcpy(bin.data(), positions, sizeof positions);
+  std::memcpy(bin.data() + 36, uvs, sizeof uvs);
+  std::memcpy(bin.data() + 60, indices, sizeof indices);
+  const unsigned char png[33] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0};
+  bin.append(reinterpret_cast<const char*>(png), sizeof png);
+  write("huge_embedded.bin", bin);
+  const std::string gltf = R"({"asset": {"version": "2.0"},
+  "buffers": [{"uri": "huge_embedded.bin", "byteLength": 101}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24},
+                  {"buffer": 0, "byteOffset": 60, "byteLength": 6}, {"buffer": 0, "byteOffset": 68, "byteLength": 33}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+                {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+                {"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+  "images": [{"bufferView": 3, "mimeType": "image/png"}],
+  "textures": [{"source": 0}],
+  "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+  "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0})";
+  expect_model_error(write("huge_embedded.gltf", gltf), "embedded texture '*0': image of 30000 x 30000 px is over the limit");
 }
 
 // The cache reads a file once per key (canonical path and options): the same pointer back, and a
