@@ -264,14 +264,14 @@ std::filesystem::path builtin_robot_file(const std::string& name) {
     for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
     throw RobotError("unknown robot model '" + name + "' (known: " + list + ", floating)");
   }
-  // The environment first, then the source tree this library was built from, then the installed
-  // share folder (a library used from an install prefix, the source tree gone).
+  // The environment first, then the installed share folder, then the source tree this library
+  // was built from (a build that was never installed).
   if (const char* dir = std::getenv("SIFTSERVO_ROBOTS"); dir != nullptr && *dir != '\0')
     return std::filesystem::path(dir) / (name + ".urdf");
-  const std::filesystem::path source = std::filesystem::path(SIFTSERVO_ROBOT_DIR) / (name + ".urdf");
+  const std::filesystem::path installed = std::filesystem::path(SIFTSERVO_INSTALL_ROBOT_DIR) / (name + ".urdf");
   std::error_code ec;
-  if (std::filesystem::exists(source, ec)) return source;
-  return std::filesystem::path(SIFTSERVO_INSTALL_ROBOT_DIR) / (name + ".urdf");
+  if (std::filesystem::exists(installed, ec)) return installed;
+  return std::filesystem::path(SIFTSERVO_ROBOT_DIR) / (name + ".urdf");
 }
 
 }  // namespace siftservo::robot

@@ -87,7 +87,7 @@ struct RobotModel {
 /// The arms committed under assets/robots: "katana5", "arm6".
 [[nodiscard]] std::vector<std::string> builtin_robots();
 /// The URDF file of a built-in arm: $SIFTSERVO_ROBOTS/NAME.urdf when that variable is set, else
-/// the source tree's assets/robots when it exists, else the installed PREFIX/share/siftservo/robots. Throws RobotError for an unknown name (listing the known).
+/// the installed PREFIX/share/siftservo/robots when it exists, else the source tree's assets/robots. Throws RobotError for an unknown name (listing the known).
 [[nodiscard]] std::filesystem::path builtin_robot_file(const std::string& name);
 
 }  // namespace siftservo::robot
