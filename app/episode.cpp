@@ -32,10 +32,6 @@ struct Command {
   servo::Vector6d velocity = servo::Vector6d::Zero();
 };
 
-/// Palm pose for a camera pose, X_WP = X_WC X_PC^-1.
-Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {
-  return X_WC * d.X_PC.inverse();
-}
 
 class EpisodeRunner {
  public:

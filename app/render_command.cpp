@@ -186,7 +186,7 @@ int run_render_command(int argc, char** argv) {
     }
     const Eigen::Isometry3d X_WC = start_cameras[index];
     const grasp::GripperDescription description = gripper_for_robot(scenario);
-    const Eigen::Isometry3d X_WP = X_WC * description.X_PC.inverse();
+    const Eigen::Isometry3d X_WP = palm_for_camera(description, X_WC);
     if (scenario.robot.is_arm()) {
       // The arm as `run` builds it: in front of the targets, its joints solved for the start.
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();

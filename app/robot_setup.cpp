@@ -18,10 +18,6 @@ std::string where(const Scenario& s) {
   return out;
 }
 
-Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {
-  return X_WC * d.X_PC.inverse();
-}
-
 /// An arm with fewer than six joints starts at the nearest orientation within 5 deg of the
 /// scenario's start (its start displacement cannot be arbitrary); the log's task error says
 /// where it really started.
@@ -34,6 +30,10 @@ std::vector<Eigen::VectorXd> seeds(const Scenario& s) {
 }
 
 }  // namespace
+
+Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC) {
+  return X_WC * d.X_PC.inverse();
+}
 
 Eigen::Isometry3d drop_pose(const Scenario& s, std::size_t i) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -113,10 +113,8 @@ std::vector<std::string> reach_problems(const Scenario& s) {
         {"lift pose", X_WP_lift},
         {"drop pose", drop_pose(s, i)},
     };
-    if (s.robot.start_joints && i == 0) {
-      // The first start is where the given joints put the palm: nothing to solve.
-    }
     for (const auto& [what, X_WP] : poses) {
+      // The first start is where given start joints put the palm: nothing to solve.
       if (s.robot.start_joints && i == 0 && std::string(what) == "start") continue;
       const bool start = std::string(what) == "start";
       const std::string why =

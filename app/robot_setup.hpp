@@ -37,6 +37,9 @@ namespace siftservo::app {
 /// pose.
 [[nodiscard]] std::vector<std::string> reach_problems(const Scenario& scenario);
 
+/// Palm pose for a camera pose, X_WP = X_WC X_PC^-1.
+[[nodiscard]] Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC);
+
 /// Drop-zone palm pose of target i: jaws down, at the drop position plus i spacings.
 [[nodiscard]] Eigen::Isometry3d drop_pose(const Scenario& scenario, std::size_t i);
 

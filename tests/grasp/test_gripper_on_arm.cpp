@@ -37,6 +37,21 @@ void run_until_done(Gripper& g) {
                 << ", fault '" << g.fault() << "'";
 }
 
+/// From 8 cm above: down to the palm height z_palm around "target", close, lift 6 cm, hold 2 s.
+/// Returns the object's rise.
+double grasp_lift_and_hold(Gripper& g, const sim::World& world, double z_palm) {
+  g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
+  run_until_done(g);
+  g.close();
+  g.step(0.1);
+  for (int i = 0; i < 2400 && !g.fingers_settled(); ++i) g.step_n(1);
+  const double z0 = world.pose("target").translation().z();
+  g.command_palm_motion(palm_down(0, 0, z_palm + 0.06), 0.05);
+  run_until_done(g);
+  g.step(2.0);
+  return world.pose("target").translation().z() - z0;
+}
+
 /// The arm's base on the table, facing the object at the origin (arm6 reaches along its base's
 /// -x, the KATANA along +x), joints solved for X_WP.
 ArmMount mount_for(const std::string& model, const GripperDescription& d, const Eigen::Isometry3d& X_WP) {
@@ -132,17 +147,9 @@ TEST(GripperOnArm, GraspsLiftsAndHoldsABox) {
   const GripperDescription d;
   const double z_palm = std::max(test::palm_height_for_tips(d, 0.01), kTableTop + 0.075 + 0.01 + d.palm_size.z() / 2);
   Gripper g(world, d, mount_for("arm6", d, palm_down(0, 0, z_palm + 0.08)));
-  g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
-  run_until_done(g);
-  g.close();
-  g.step(0.1);
-  for (int i = 0; i < 2400 && !g.fingers_settled(); ++i) g.step_n(1);
-  const double z0 = world.pose("target").translation().z();
-  g.command_palm_motion(palm_down(0, 0, z_palm + 0.06), 0.05);
-  run_until_done(g);
-  g.step(2.0);
+  const double rise = grasp_lift_and_hold(g, world, z_palm);
   EXPECT_TRUE(g.in_contact_with("target"));
-  EXPECT_NEAR(world.pose("target").translation().z() - z0, 0.06, 0.005);
+  EXPECT_NEAR(rise, 0.06, 0.005);
   EXPECT_TRUE(g.fault().empty()) << g.fault();
 }
 
@@ -156,16 +163,8 @@ TEST(GripperOnArm, AnArmBesideLeavesAFloatingGraspFirm) {
   ArmMount am = mount_for("arm6", d, palm_down(0.2, 0.2, z_palm + 0.2));
   robot::Arm arm(world, am.model, am.X_WB, am.q0, d.X_FP);
   Gripper g(world, d, palm_down(0, 0, z_palm + 0.08));
-  g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
-  run_until_done(g);
-  g.close();
-  g.step(0.1);
-  for (int i = 0; i < 2400 && !g.fingers_settled(); ++i) g.step_n(1);
-  const double z0 = world.pose("target").translation().z();
-  g.command_palm_motion(palm_down(0, 0, z_palm + 0.06), 0.05);
-  run_until_done(g);
-  g.step(2.0);
-  EXPECT_NEAR(world.pose("target").translation().z() - z0, 0.06, 0.005);
+  const double rise = grasp_lift_and_hold(g, world, z_palm);
+  EXPECT_NEAR(rise, 0.06, 0.005);
 }
 
 }  // namespace
