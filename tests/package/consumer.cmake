@@ -5,55 +5,35 @@ execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD} --prefix ${WORK}/pre
 if(NOT status EQUAL 0)
   message(FATAL_ERROR "cmake --install failed (${status})")
 endif()
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/consumer -B ${WORK}/build
-                        -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE status)
-if(NOT status EQUAL 0)
-  message(FATAL_ERROR "configuring examples/consumer against the installed package failed (${status})")
-endif()
-execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/build RESULT_VARIABLE status)
-if(NOT status EQUAL 0)
-  message(FATAL_ERROR "building examples/consumer failed (${status})")
-endif()
-execute_process(COMMAND ${WORK}/build/servo_two_images RESULT_VARIABLE status OUTPUT_VARIABLE output)
-message(STATUS "${output}")
-if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
-  message(FATAL_ERROR "servo_two_images failed (${status}):\n${output}")
-endif()
-# The core alone (COMPONENTS servo_core, siftservo::servo_core): a consumer with its own tracker,
-# whose include path reaches no OpenCV header (examples/consumer_core/main.cpp checks).
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/consumer_core -B ${WORK}/build_core
-                        -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE status)
-if(NOT status EQUAL 0)
-  message(FATAL_ERROR "configuring examples/consumer_core against the installed package failed (${status})")
-endif()
-execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/build_core RESULT_VARIABLE status)
-if(NOT status EQUAL 0)
-  message(FATAL_ERROR "building examples/consumer_core failed (${status})")
-endif()
-execute_process(COMMAND ${WORK}/build_core/servo_own_tracker RESULT_VARIABLE status OUTPUT_VARIABLE output)
-message(STATUS "${output}")
-if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
-  message(FATAL_ERROR "servo_own_tracker failed (${status}):\n${output}")
-endif()
-# The simulator, arms and gripper (COMPONENTS grasp, siftservo::grasp), when this build has them.
-file(GLOB_RECURSE sim_targets ${WORK}/prefix/*/siftservoSimTargets.cmake)
-if(sim_targets)
-  execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/consumer_sim -B ${WORK}/build_sim
+# Configures examples/EXAMPLE against the installed prefix into WORK/BUILD_DIR, builds it, runs
+# PROGRAM (through `cmake -E env` with the ENV assignments given) and expects "ok" on a line.
+function(build_and_run example build_dir program)
+  execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE}/examples/${example} -B ${WORK}/${build_dir}
                           -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE status)
   if(NOT status EQUAL 0)
-    message(FATAL_ERROR "configuring examples/consumer_sim against the installed package failed (${status})")
+    message(FATAL_ERROR "configuring examples/${example} against the installed package failed (${status})")
   endif()
-  execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/build_sim RESULT_VARIABLE status)
+  execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK}/${build_dir} RESULT_VARIABLE status)
   if(NOT status EQUAL 0)
-    message(FATAL_ERROR "building examples/consumer_sim failed (${status})")
+    message(FATAL_ERROR "building examples/${example} failed (${status})")
   endif()
-  # From the prefix alone: the robot files come from PREFIX/share/siftservo/robots.
-  execute_process(COMMAND ${CMAKE_COMMAND} -E env SIFTSERVO_ROBOTS=${WORK}/prefix/share/siftservo/robots
-                          ${WORK}/build_sim/arm_reach RESULT_VARIABLE status OUTPUT_VARIABLE output)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env ${ARGN} ${WORK}/${build_dir}/${program}
+                  RESULT_VARIABLE status OUTPUT_VARIABLE output)
   message(STATUS "${output}")
   if(NOT status EQUAL 0 OR NOT output MATCHES "\nok\n")
-    message(FATAL_ERROR "arm_reach failed (${status}):\n${output}")
+    message(FATAL_ERROR "${program} failed (${status}):\n${output}")
   endif()
+endfunction()
+
+build_and_run(consumer build servo_two_images)
+# The core alone (COMPONENTS servo_core, siftservo::servo_core): a consumer with its own tracker,
+# whose include path reaches no OpenCV header (examples/consumer_core/main.cpp checks).
+build_and_run(consumer_core build_core servo_own_tracker)
+# The simulator, arms and gripper (COMPONENTS grasp, siftservo::grasp), when this build has them,
+# from the prefix alone: the robot files come from PREFIX/share/siftservo/robots.
+file(GLOB_RECURSE sim_targets ${WORK}/prefix/*/siftservoSimTargets.cmake)
+if(sim_targets)
+  build_and_run(consumer_sim build_sim arm_reach SIFTSERVO_ROBOTS=${WORK}/prefix/share/siftservo/robots)
 endif()
 # An unknown component is refused with the installed ones named.
 file(WRITE ${WORK}/unknown/CMakeLists.txt "cmake_minimum_required(VERSION 3.25)\nproject(u LANGUAGES CXX)\n"
