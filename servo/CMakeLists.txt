@@ -15,6 +15,7 @@ add_library(servo_core
   core/src/controller.cpp
   core/src/planar_pose.cpp
   core/src/confidence.cpp
+  core/src/pair_sums.cpp
 )
 add_library(siftservo::servo_core ALIAS servo_core)
 # Installed as libsiftservo_servo_core.a, imported by consumers as siftservo::servo_core.
@@ -25,6 +26,9 @@ target_compile_features(servo_core PUBLIC cxx_std_20)
 set_target_properties(servo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(servo_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The pass over the point pairs (core/src/pair_sums.cpp) is written for the compiler's vectoriser:
+# its reductions are marked with OpenMP's simd directive (no threads, no OpenMP runtime).
+target_compile_options(servo_core PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fopenmp-simd>)
 target_link_libraries(servo_core PUBLIC Eigen3::Eigen
   PRIVATE opencv_core opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)
 

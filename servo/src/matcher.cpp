@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -23,12 +25,15 @@ void check_set(const KeypointSet& set, const char* name) {
   }
 }
 
-// Indices of the matches whose positions agree with one RANSAC model; nullopt when no model was
-// found (too few matches, degenerate configuration).
-std::optional<std::vector<std::size_t>> geometric_inliers(const std::vector<Match>& matches,
-                                                          const KeypointSet& reference,
-                                                          const KeypointSet& current,
-                                                          const MatcherOptions& options) {
+struct Inliers {
+  std::vector<std::size_t> indices;
+  Eigen::Matrix3d model;
+};
+
+// Indices of the matches whose positions agree with one RANSAC model, and the model; nullopt when
+// no model was found (too few matches, degenerate configuration).
+std::optional<Inliers> geometric_inliers(const std::vector<Match>& matches, const KeypointSet& reference,
+                                         const KeypointSet& current, const MatcherOptions& options) {
   const std::size_t minimum = options.geometric_model == GeometricModel::kHomography ? 4 : 8;
   const std::size_t n = matches.size();
   if (n < std::max<std::size_t>(minimum, static_cast<std::size_t>(std::max(options.geometric_min_matches, 0))))
@@ -58,7 +63,10 @@ std::optional<std::vector<std::size_t>> geometric_inliers(const std::vector<Matc
     return std::nullopt;
   // The inliers of the final (refined) model: transfer error for the homography, the larger of
   // the two distances to the epipolar lines for the fundamental matrix.
-  std::vector<std::size_t> inliers;
+  Inliers result;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) result.model(r, c) = M(r, c);
+  std::vector<std::size_t>& inliers = result.indices;
   for (std::size_t k = 0; k < n; ++k) {
     const cv::Vec3d p(r[k].x, r[k].y, 1.0);
     const cv::Vec3d q(c[k].x, c[k].y, 1.0);
@@ -76,7 +84,17 @@ std::optional<std::vector<std::size_t>> geometric_inliers(const std::vector<Matc
     }
     if (error <= tol) inliers.push_back(k);
   }
-  return inliers;
+  return result;
+}
+
+// Squared L2 distance of two 128-float descriptors (or any length), in one fixed order.
+float squared_distance(const float* a, const float* b, int length) {
+  float sum = 0.0F;
+  for (int k = 0; k < length; ++k) {
+    const float d = a[k] - b[k];
+    sum += d * d;
+  }
+  return sum;
 }
 
 }  // namespace
@@ -99,13 +117,11 @@ std::optional<GeometricModel> parse_geometric_model(const std::string& name) {
 double estimate_rotation(std::span<const double> angle_differences, double tolerance) {
   const std::size_t n = angle_differences.size();
   if (n == 0) return 0.0;
-  // Consensus vote: the angle with most neighbours within the tolerance.
-  std::size_t best = 0;
-  int best_count = -1;
-  double best_spread = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    int count = 0;
-    double spread = 0.0;
+  // Consensus vote: the angle with most neighbours within the tolerance. Exact score of one
+  // candidate (count, then spread):
+  const auto score = [&](std::size_t i, int& count, double& spread) {
+    count = 0;
+    spread = 0.0;
     for (std::size_t j = 0; j < n; ++j) {
       const double deviation = std::abs(wrap_angle(angle_differences[j] - angle_differences[i]));
       if (deviation <= tolerance) {
@@ -113,8 +129,67 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
         spread += deviation;
       }
     }
+  };
+  // Approximate counts of every angle from a sliding window over the sorted angles (doubled
+  // around the circle), then the exact score of the leading candidates: those within one of the
+  // largest approximate count (rounding at the window's edge), at most kCandidates of them by
+  // approximate count and spread, ties by index.
+  std::vector<std::pair<double, std::size_t>> sorted(n);
+  for (std::size_t i = 0; i < n; ++i) sorted[i] = {wrap_angle(angle_differences[i]), i};
+  std::sort(sorted.begin(), sorted.end());
+  // Three copies: a[k] - 2 pi, a[k], a[k] + 2 pi, so that every window about the middle copy
+  // (half-width at most pi) lies inside the array.
+  std::vector<double> a(3 * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    a[k] = sorted[k].first - 2.0 * std::numbers::pi;
+    a[k + n] = sorted[k].first;
+    a[k + 2 * n] = sorted[k].first + 2.0 * std::numbers::pi;
+  }
+  std::vector<double> prefix(3 * n + 1, 0.0);
+  for (std::size_t k = 0; k < 3 * n; ++k) prefix[k + 1] = prefix[k] + a[k];
+  struct Candidate {
+    int count;
+    double spread;
+    std::size_t index;
+  };
+  std::vector<Candidate> approx(n);
+  const double window = std::min(tolerance, std::numbers::pi);
+  std::size_t lo = 0;
+  std::size_t hi = n;
+  for (std::size_t k = n; k < 2 * n; ++k) {
+    while (a[lo] < a[k] - window) ++lo;
+    if (hi < k) hi = k;
+    while (hi + 1 < 3 * n && a[hi + 1] <= a[k] + window) ++hi;
+    const std::size_t count = std::min<std::size_t>(hi - lo + 1, n);
+    const double left = static_cast<double>(k - lo) * a[k] - (prefix[k] - prefix[lo]);
+    const double right = (prefix[hi + 1] - prefix[k + 1]) - static_cast<double>(hi - k) * a[k];
+    approx[k - n] = {static_cast<int>(count), left + right, sorted[k - n].second};
+  }
+  int top = 0;
+  for (const Candidate& c : approx) top = std::max(top, c.count);
+  std::vector<Candidate> leading;
+  for (const Candidate& c : approx)
+    if (c.count + 1 >= top) leading.push_back(c);
+  constexpr std::size_t kCandidates = 64;
+  if (leading.size() > kCandidates) {
+    std::partial_sort(leading.begin(), leading.begin() + kCandidates, leading.end(),
+                      [](const Candidate& x, const Candidate& y) {
+                        if (x.count != y.count) return x.count > y.count;
+                        if (x.spread != y.spread) return x.spread < y.spread;
+                        return x.index < y.index;
+                      });
+    leading.resize(kCandidates);
+  }
+  std::sort(leading.begin(), leading.end(), [](const Candidate& x, const Candidate& y) { return x.index < y.index; });
+  std::size_t best = leading.front().index;
+  int best_count = -1;
+  double best_spread = 0.0;
+  for (const Candidate& c : leading) {
+    int count = 0;
+    double spread = 0.0;
+    score(c.index, count, spread);
     if (count > best_count || (count == best_count && spread < best_spread)) {
-      best = i;
+      best = c.index;
       best_count = count;
       best_spread = spread;
     }
@@ -145,11 +220,20 @@ Matcher::Matcher(MatcherOptions options) : options_(options) {
             << " geometric_tolerance=" << options_.geometric_tolerance;
     throw std::invalid_argument(message.str());
   }
+  if (!(options_.search_radius > 0.0) || !std::isfinite(options_.search_radius) ||
+      !(options_.search_widening >= 1.0) || !std::isfinite(options_.search_widening) ||
+      !(options_.search_accept_share >= 0.0 && options_.search_accept_share <= 1.0)) {
+    std::ostringstream message;
+    message << "Matcher: invalid options: search_radius=" << options_.search_radius
+            << " (> 0), search_widening=" << options_.search_widening
+            << " (>= 1), search_accept_share=" << options_.search_accept_share << " (in [0, 1])";
+    throw std::invalid_argument(message.str());
+  }
 }
 
-MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current) const {
-  MatchResult result;
-  if (reference.size() == 0 || current.size() == 0) return result;
+namespace {
+
+void check_pair(const KeypointSet& reference, const KeypointSet& current) {
   check_set(reference, "reference");
   check_set(current, "current");
   if (reference.descriptors.cols != current.descriptors.cols) {
@@ -158,12 +242,20 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
             << ", current " << current.descriptors.cols;
     throw std::invalid_argument(message.str());
   }
+}
+
+}  // namespace
+
+MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current) const {
+  MatchResult result;
+  if (reference.size() == 0 || current.size() == 0) return result;
+  check_pair(reference, current);
 
   // Two nearest current descriptors for each reference descriptor.
   cv::BFMatcher matcher(cv::NORM_L2, false);
   std::vector<std::vector<cv::DMatch>> knn;
-  knn.clear();
   matcher.knnMatch(reference.descriptors, current.descriptors, knn, 2);
+  result.report.descriptor_comparisons = static_cast<long>(reference.size()) * static_cast<long>(current.size());
 
   // Ratio test (a single current keypoint has no second neighbour: accepted).
   std::vector<Match> matches;
@@ -179,7 +271,150 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     matches.push_back(Match{first.queryIdx, first.trainIdx, first.distance});
   }
   result.report.after_ratio = static_cast<int>(matches.size());
+  filter(reference, current, matches, result);
+  return result;
+}
 
+MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current, const MatchPrior& prior) const {
+  if (reference.size() == 0 || current.size() == 0) return MatchResult{};
+  check_pair(reference, current);
+  if (!prior.homography.allFinite() || !(std::abs(prior.homography.determinant()) > 1e-12)) {
+    MatchResult result = match(reference, current);
+    result.report.search = "brute force (the prior's homography is not usable)";
+    return result;
+  }
+  const int floor = std::max(options_.geometric_min_matches, 4);
+  const auto enough = [&](const MatchResult& r) {
+    return r.report.geometry_applied && r.report.after_geometry >= floor &&
+           static_cast<double>(r.report.after_geometry) >= options_.search_accept_share * prior.expected_matches;
+  };
+  long comparisons = 0;
+  MatchResult result = match_near(reference, current, prior.homography, options_.search_radius);
+  comparisons += result.report.descriptor_comparisons;
+  if (!enough(result) && options_.search_widening > 1.0) {
+    MatchResult wide = match_near(reference, current, prior.homography, options_.search_radius * options_.search_widening);
+    comparisons += wide.report.descriptor_comparisons;
+    result = std::move(wide);
+  }
+  if (!enough(result)) {
+    MatchResult exact = match(reference, current);
+    comparisons += exact.report.descriptor_comparisons;
+    // The brute force is the last word unless the predicted search kept more.
+    if (exact.report.after_geometry >= result.report.after_geometry) {
+      result = std::move(exact);
+      result.report.search = "brute force after a predicted search";
+    }
+  }
+  result.report.descriptor_comparisons = comparisons;
+  return result;
+}
+
+MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet& current,
+                                const Eigen::Matrix3d& homography, double radius) const {
+  MatchResult result;
+  char text[48];
+  std::snprintf(text, sizeof text, "predicted, %.0f px", radius);
+  result.report.search = text;
+  // A grid of cells of the radius' size over the current keypoints.
+  double min_u = INFINITY;
+  double min_v = INFINITY;
+  double max_u = -INFINITY;
+  double max_v = -INFINITY;
+  for (const Keypoint& k : current.keypoints) {
+    if (!std::isfinite(k.u) || !std::isfinite(k.v)) continue;
+    min_u = std::min(min_u, k.u);
+    min_v = std::min(min_v, k.v);
+    max_u = std::max(max_u, k.u);
+    max_v = std::max(max_v, k.v);
+  }
+  if (!(max_u >= min_u) || !(radius > 0.0)) return result;
+  const double cell = radius;
+  const int columns = std::min(4096, static_cast<int>((max_u - min_u) / cell) + 1);
+  const int rows = std::min(4096, static_cast<int>((max_v - min_v) / cell) + 1);
+  const auto cell_of = [&](double u, double v, int& cx, int& cy) {
+    cx = std::clamp(static_cast<int>((u - min_u) / cell), 0, columns - 1);
+    cy = std::clamp(static_cast<int>((v - min_v) / cell), 0, rows - 1);
+  };
+  // Counting sort of the keypoints by cell: start[c] .. start[c + 1] in `order`.
+  const std::size_t cells = static_cast<std::size_t>(columns) * static_cast<std::size_t>(rows);
+  std::vector<int> start(cells + 1, 0);
+  std::vector<int> cell_index(current.size(), -1);
+  for (std::size_t k = 0; k < current.size(); ++k) {
+    const Keypoint& p = current.keypoints[k];
+    if (!std::isfinite(p.u) || !std::isfinite(p.v)) continue;
+    int cx = 0;
+    int cy = 0;
+    cell_of(p.u, p.v, cx, cy);
+    cell_index[k] = cy * columns + cx;
+    ++start[static_cast<std::size_t>(cell_index[k]) + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  std::vector<int> order(static_cast<std::size_t>(start[cells]));
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (std::size_t k = 0; k < current.size(); ++k)
+      if (cell_index[k] >= 0) order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_index[k])]++)] = static_cast<int>(k);
+  }
+
+  const int length = reference.descriptors.cols;
+  const double r2 = radius * radius;
+  const double ratio2 = options_.ratio * options_.ratio;
+  std::vector<Match> matches;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    const Keypoint& r = reference.keypoints[i];
+    const Eigen::Vector3d q = homography * Eigen::Vector3d(r.u, r.v, 1.0);
+    if (!(q.z() > 1e-9) && !(q.z() < -1e-9)) continue;
+    const double pu = q.x() / q.z();
+    const double pv = q.y() / q.z();
+    if (!std::isfinite(pu) || !std::isfinite(pv) || pu < min_u - radius || pu > max_u + radius ||
+        pv < min_v - radius || pv > max_v + radius)
+      continue;
+    int cx0 = 0;
+    int cy0 = 0;
+    int cx1 = 0;
+    int cy1 = 0;
+    cell_of(pu - radius, pv - radius, cx0, cy0);
+    cell_of(pu + radius, pv + radius, cx1, cy1);
+    const float* a = reference.descriptors.ptr<float>(static_cast<int>(i));
+    float best = INFINITY;
+    float second = INFINITY;
+    int best_index = -1;
+    int seen = 0;
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      for (int cx = cx0; cx <= cx1; ++cx) {
+        const std::size_t c = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns) + static_cast<std::size_t>(cx);
+        for (int t = start[c]; t < start[c + 1]; ++t) {
+          const int k = order[static_cast<std::size_t>(t)];
+          const Keypoint& p = current.keypoints[static_cast<std::size_t>(k)];
+          const double du = p.u - pu;
+          const double dv = p.v - pv;
+          if (du * du + dv * dv > r2) continue;
+          ++seen;
+          const float d = squared_distance(a, current.descriptors.ptr<float>(k), length);
+          // Ties go to the lower current index, as in the brute force.
+          if (d < best || (d == best && k < best_index)) {
+            second = best;
+            best = d;
+            best_index = k;
+          } else if (d < second) {
+            second = d;
+          }
+        }
+      }
+    }
+    result.report.descriptor_comparisons += seen;
+    if (best_index < 0) continue;
+    ++result.report.candidates;
+    if (options_.ratio < 1.0 && seen > 1 && !(static_cast<double>(best) < ratio2 * static_cast<double>(second))) continue;
+    matches.push_back(Match{static_cast<int>(i), best_index, std::sqrt(best)});
+  }
+  result.report.after_ratio = static_cast<int>(matches.size());
+  filter(reference, current, matches, result);
+  return result;
+}
+
+void Matcher::filter(const KeypointSet& reference, const KeypointSet& current, std::vector<Match>& matches,
+                     MatchResult& result) const {
   // Uniqueness: for each current keypoint keep the closest reference feature (ties: lower index).
   if (options_.unique) {
     std::vector<int> owner(current.size(), -1);
@@ -227,19 +462,19 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
   if (options_.geometric_model != GeometricModel::kNone) {
     if (const auto inliers = geometric_inliers(matches, reference, current, options_)) {
       std::vector<Match> consistent;
-      consistent.reserve(inliers->size());
-      for (const std::size_t k : *inliers) consistent.push_back(matches[k]);
+      consistent.reserve(inliers->indices.size());
+      for (const std::size_t k : inliers->indices) consistent.push_back(matches[k]);
       matches.swap(consistent);
       result.report.geometry_applied = true;
+      if (options_.geometric_model == GeometricModel::kHomography) result.homography = inliers->model;
     }
   }
   result.report.after_geometry = static_cast<int>(matches.size());
 
-  // knnMatch answers in query order already; sort anyway to make the contract explicit.
+  // Both searches answer in reference order already; sort anyway to make the contract explicit.
   std::sort(matches.begin(), matches.end(),
             [](const Match& a, const Match& b) { return a.reference < b.reference; });
   result.matches = std::move(matches);
-  return result;
 }
 
 }  // namespace siftservo::servo

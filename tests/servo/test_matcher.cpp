@@ -324,4 +324,146 @@ TEST(Matcher, EstimateRotationSurvivesManyOutliers) {
   EXPECT_EQ(estimate_rotation({}, 0.3), 0.0);
 }
 
+
+namespace {
+
+// The vote as it was before the sorted window: every angle against every other.
+double quadratic_rotation_vote(const std::vector<double>& a, double tolerance) {
+  const std::size_t n = a.size();
+  std::size_t best = 0;
+  int best_count = -1;
+  double best_spread = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    int count = 0;
+    double spread = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double deviation = std::abs(wrap(a[j] - a[i]));
+      if (deviation <= tolerance) {
+        ++count;
+        spread += deviation;
+      }
+    }
+    if (count > best_count || (count == best_count && spread < best_spread)) {
+      best = i;
+      best_count = count;
+      best_spread = spread;
+    }
+  }
+  double centre = wrap(a[best]);
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    double s = 0.0;
+    double c = 0.0;
+    for (const double angle : a)
+      if (std::abs(wrap(angle - centre)) <= tolerance) {
+        s += std::sin(angle);
+        c += std::cos(angle);
+      }
+    if (s == 0.0 && c == 0.0) break;
+    centre = wrap(std::atan2(s, c));
+  }
+  return centre;
+}
+
+}  // namespace
+
+TEST(Matcher, TheSortedRotationVoteGivesTheQuadraticVotesEstimate) {
+  cv::RNG rng(5);
+  int cases = 0;
+  for (const double rotation : {0.0, 0.3, -3.1, 3.1, 1.7}) {
+    for (const int n : {1, 2, 5, 40, 300, 1500}) {
+      for (const double outliers : {0.0, 0.3, 0.6}) {
+        std::vector<double> a(static_cast<std::size_t>(n));
+        for (double& x : a) {
+          x = rng.uniform(0.0, 1.0) < outliers ? rng.uniform(-std::numbers::pi, std::numbers::pi)
+                                               : wrap(rotation + rng.gaussian(0.05));
+        }
+        // Repeated values and exact ties too.
+        if (n > 4) a[1] = a[0], a[3] = a[2];
+        for (const double tolerance : {20.0 * kDegree, 5.0 * kDegree}) {
+          EXPECT_EQ(estimate_rotation(a, tolerance), quadratic_rotation_vote(a, tolerance))
+              << "rotation " << rotation << " n " << n << " outliers " << outliers;
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 180);
+}
+
+TEST(Matcher, APredictedSearchFindsTheBruteForceMatchesWithFarFewerComparisons) {
+  const Intrinsics K;
+  const cv::Mat image = make_textured_image(320, 240, 21);
+  const double theta = 12.0 * kDegree;
+  const double c = std::cos(theta);
+  const double s = std::sin(theta);
+  const cv::Point2d centre(159.5, 119.5);
+  const cv::Point2d shift(9.0, -6.0);
+  const cv::Matx23d map(c, -s, centre.x + shift.x - c * centre.x + s * centre.y, s, c,
+                        centre.y + shift.y - s * centre.x - c * centre.y);
+  cv::Mat moved;
+  cv::warpAffine(image, moved, cv::Mat(map), image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const SiftExtractor extractor;
+  const KeypointSet reference = extractor.extract(image, K);
+  const KeypointSet current = extractor.extract(moved, K);
+  const Matcher matcher;
+  const MatchResult exact = matcher.match(reference, current);
+  ASSERT_TRUE(exact.homography.has_value());
+  ASSERT_GT(exact.matches.size(), 100U);
+
+  // The true motion in (u, v) coordinates, off by a few pixels and a degree as a prediction is.
+  const double err = 1.0 * kDegree;
+  Eigen::Matrix3d H;
+  H << std::cos(theta + err), -std::sin(theta + err), shift.x + 4.0, std::sin(theta + err), std::cos(theta + err),
+      shift.y - 3.0, 0.0, 0.0, 1.0;
+  MatchPrior prior;
+  prior.homography = H;
+  prior.expected_matches = static_cast<int>(exact.matches.size());
+  const MatchResult near = matcher.match(reference, current, prior);
+  EXPECT_EQ(near.report.search, "predicted, 24 px");
+  int common = 0;
+  for (const Match& m : exact.matches)
+    for (const Match& q : near.matches)
+      if (q.reference == m.reference && q.current == m.current) ++common;
+  std::printf("predicted search: %zu matches (%d of the brute force's %zu), %ld comparisons instead of %ld\n",
+              near.matches.size(), common, exact.matches.size(), near.report.descriptor_comparisons,
+              exact.report.descriptor_comparisons);
+  EXPECT_GE(common, static_cast<int>(0.97 * static_cast<double>(exact.matches.size())));
+  EXPECT_LE(near.matches.size(), exact.matches.size() + exact.matches.size() / 20);
+  EXPECT_LT(near.report.descriptor_comparisons * 10, exact.report.descriptor_comparisons);
+  ASSERT_TRUE(near.homography.has_value());
+  EXPECT_LT((*near.homography / (*near.homography)(2, 2) - *exact.homography / (*exact.homography)(2, 2)).norm(), 0.05);
+
+  // A prediction 80 px off: the widened search or the brute force, and still the matches.
+  Eigen::Matrix3d off = H;
+  off(0, 2) += 80.0;
+  prior.homography = off;
+  const MatchResult recovered = matcher.match(reference, current, prior);
+  EXPECT_NE(recovered.report.search, "predicted, 24 px");
+  EXPECT_GE(recovered.matches.size(), static_cast<std::size_t>(0.97 * static_cast<double>(exact.matches.size())));
+  // A prediction that cannot be used at all.
+  prior.homography = Eigen::Matrix3d::Zero();
+  EXPECT_EQ(matcher.match(reference, current, prior).report.search,
+            "brute force (the prior's homography is not usable)");
+  // Deterministic.
+  prior.homography = H;
+  const MatchResult again = matcher.match(reference, current, prior);
+  ASSERT_EQ(again.matches.size(), near.matches.size());
+  for (std::size_t k = 0; k < near.matches.size(); ++k) {
+    EXPECT_EQ(again.matches[k].reference, near.matches[k].reference);
+    EXPECT_EQ(again.matches[k].current, near.matches[k].current);
+  }
+}
+
+TEST(Matcher, SearchOptionsAreValidated) {
+  MatcherOptions o;
+  o.search_radius = 0.0;
+  EXPECT_THROW(Matcher{o}, std::invalid_argument);
+  o = {};
+  o.search_widening = 0.5;
+  EXPECT_THROW(Matcher{o}, std::invalid_argument);
+  o = {};
+  o.search_accept_share = 1.5;
+  EXPECT_THROW(Matcher{o}, std::invalid_argument);
+}
+
 }  // namespace siftservo::servo::test

@@ -204,5 +204,93 @@ TEST(Moments, DegenerateSubsetsAreReportedNotFatal) {
   EXPECT_EQ(m.invalid, 2);
 }
 
+
+// The pair features as eq 7, 10 and 11 print them: one term per pair, summed directly.
+struct DirectPairs {
+  double f_z_d = 0.0;
+  double f_alpha = 0.0;
+  double f_beta = 0.0;
+};
+DirectPairs direct_pairs(const std::vector<Eigen::Vector2d>& p, const std::vector<Keypoint>& weights) {
+  DirectPairs d;
+  const std::size_t n = p.size();
+  const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) d.f_z_d += (p[j] - p[i]).norm() / pairs;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double l = (p[j] - p[i]).norm() - d.f_z_d;
+      d.f_alpha += -(weights[i].v + weights[j].v) * l / pairs;
+      d.f_beta += -(weights[i].u + weights[j].u) * l / pairs;
+    }
+  return d;
+}
+
+TEST(Moments, PairFeaturesAgreeWithTheDirectSumOverThePairs) {
+  for (const int n : {3, 4, 17, 250}) {
+    const std::vector<Keypoint> ref = random_keypoints(n, 11U + static_cast<unsigned>(n));
+    std::vector<Keypoint> cur = random_keypoints(n, 90U + static_cast<unsigned>(n));
+    const Moments m = compute_moments_aligned(ref, cur, 0.13);
+    std::vector<Eigen::Vector2d> rp;
+    for (const auto& k : ref) rp.emplace_back(k.u, k.v);
+    const DirectPairs r = direct_pairs(rp, ref);
+    const DirectPairs c = direct_pairs(m.derotated, ref);
+    const double tol = 1e-9;
+    EXPECT_NEAR(m.reference.f_z_d, r.f_z_d, tol * std::abs(r.f_z_d)) << n;
+    EXPECT_NEAR(m.reference.f_alpha, r.f_alpha, tol * 1e4) << n;
+    EXPECT_NEAR(m.reference.f_beta, r.f_beta, tol * 1e4) << n;
+    EXPECT_NEAR(m.current.f_z_d, c.f_z_d, tol * std::abs(c.f_z_d)) << n;
+    EXPECT_NEAR(m.current.f_alpha, c.f_alpha, tol * 1e4) << n;
+    EXPECT_NEAR(m.current.f_beta, c.f_beta, tol * 1e4) << n;
+  }
+}
+
+TEST(Moments, TheReferenceSideIsTheReferenceAgainstItself) {
+  const std::vector<Keypoint> ref = random_keypoints(60, 3U);
+  const std::vector<Keypoint> cur = random_keypoints(60, 4U);
+  const double z = 0.13;
+  const double lambda = 300.0;
+  const Moments m = compute_moments_aligned(ref, cur, z);
+  const Moments direct = compute_moments_aligned(ref, ref, z);
+  const Moments side = reference_side_moments(m, z);
+  EXPECT_EQ(side.n, direct.n);
+  EXPECT_EQ(side.valid, direct.valid);
+  EXPECT_NEAR(side.current.f_z_d, direct.current.f_z_d, 1e-9);
+  EXPECT_NEAR(side.current.f_alpha, direct.current.f_alpha, 1e-7);
+  EXPECT_NEAR(side.depth_estimate, direct.depth_estimate, 1e-15);
+  const auto a = interaction_rows(side, DepthModel::uniform(ref.size(), z), lambda);
+  const auto b = interaction_rows(direct, DepthModel::uniform(ref.size(), z), lambda);
+  for (int f = 0; f < kFeatureCount; ++f)
+    EXPECT_LT((a[static_cast<std::size_t>(f)] - b[static_cast<std::size_t>(f)]).norm(),
+              1e-9 * (1.0 + b[static_cast<std::size_t>(f)].norm()))
+        << feature_name(static_cast<Feature>(f));
+}
+
+TEST(Moments, InteractionRowsAreTheSameWithOrWithoutTheStoredPairSums) {
+  const std::vector<Keypoint> ref = random_keypoints(80, 5U);
+  const std::vector<Keypoint> cur = random_keypoints(80, 6U);
+  MomentOptions without;
+  without.current_pair_gradients = false;
+  without.reference_pair_gradients = false;
+  const Moments kept = compute_moments_aligned(ref, cur, 0.13);
+  const Moments bare = compute_moments_aligned(ref, cur, 0.13, without);
+  ASSERT_EQ(kept.current_pair_gradients.size(), 6U * 80U);
+  EXPECT_TRUE(bare.current_pair_gradients.empty());
+  EXPECT_EQ(kept.error, bare.error);
+  const auto a = interaction_rows(kept, DepthModel::uniform(80, 0.2), 300.0);
+  const auto b = interaction_rows(bare, DepthModel::uniform(80, 0.2), 300.0);
+  for (int f = 0; f < kFeatureCount; ++f) EXPECT_EQ(a[static_cast<std::size_t>(f)], b[static_cast<std::size_t>(f)]);
+  // Without the pair features at all: marked, the others unchanged.
+  MomentOptions none;
+  none.pair_features = false;
+  const Moments cheap = compute_moments_aligned(ref, cur, 0.13, none);
+  for (const Feature f : {Feature::kZDistance, Feature::kAlpha, Feature::kBeta}) {
+    EXPECT_FALSE(cheap.valid[static_cast<std::size_t>(f)]);
+    EXPECT_EQ(cheap.reason[static_cast<std::size_t>(f)], "not computed");
+  }
+  EXPECT_EQ(cheap.error[static_cast<std::size_t>(Feature::kX)], kept.error[static_cast<std::size_t>(Feature::kX)]);
+  EXPECT_EQ(cheap.error[static_cast<std::size_t>(Feature::kGamma)], kept.error[static_cast<std::size_t>(Feature::kGamma)]);
+}
+
 }  // namespace
 }  // namespace siftservo::servo

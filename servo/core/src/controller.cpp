@@ -87,6 +87,20 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
   }
 }
 
+MomentOptions Controller::moment_options() const {
+  // Only what this controller's law reads: point IBVS none of the pair features, the decoupled
+  // laws the reference side's interaction rows (the nominal diagonal), the exact-Jacobian law
+  // both sides'.
+  // The staged controller forms the moments for its diagnostics only (its fine phase steps the
+  // moment controller, which forms its own).
+  MomentOptions o = options_.moments;
+  const ControllerKind kind = options_.kind;
+  o.pair_features = kind != ControllerKind::kPoint;
+  o.reference_pair_gradients = o.pair_features && kind != ControllerKind::kStaged;
+  o.current_pair_gradients = kind == ControllerKind::kJacobian && options_.jacobian_model == JacobianModel::kExact;
+  return o;
+}
+
 Controller::Controller(Controller&&) noexcept = default;
 Controller& Controller::operator=(Controller&&) noexcept = default;
 Controller::~Controller() = default;
@@ -164,7 +178,7 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
   }
   // The matched subset (after the budget) and its moments, common to every controller.
   out.diagnostics.matched = static_cast<int>(matches.size());
-  out.moments = compute_moments(reference_, current, apply_budget(matches), z_ref_, options_.moments);
+  out.moments = compute_moments(reference_, current, apply_budget(matches), z_ref_, moment_options());
   out.diagnostics.used = out.moments.n;
   out.diagnostics.invalid = out.moments.invalid;
   out.diagnostics.depth_estimate = out.moments.depth_estimate;
@@ -213,8 +227,7 @@ void Controller::step_moments(ControlOutput& out) const {
   }
 
   // Nominal diagonal at the reference pose: the subset's reference side seen at z_ref.
-  const Moments at_reference = compute_moments_aligned(m.reference_points, m.reference_points, z_ref_,
-                                                       options_.moments);
+  const Moments at_reference = reference_side_moments(m, z_ref_, options_.moments);
   const auto nominal = interaction_rows(at_reference, DepthModel::uniform(m.reference_points.size(), z_ref_),
                                         lambda_);
   std::array<Feature, 6> features = axis_features(options_.kind);
@@ -450,7 +463,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
   if (!enough) {
     // Never move on unverified matches: search while the object has not been seen, hold after.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
     d.used = 0;
     d.invalid = out.moments.invalid;
     if (acquired_ && !reached_fine_ && ++held_steps_ > so.research_after) {
@@ -511,7 +524,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   d.pose_valid = pose.valid;
   d.pose_rms_px = pose.rms_px;
   if (!pose.valid) {
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
     d.used = 0;
     d.phase = "hold";
     d.status = "hold: planar pose failed: " + pose.reason;
@@ -552,7 +565,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     //    centre moves on a straight line in the image (it stays in view).
     // The first drives while the object's centre is well inside the image; towards the border
     // the second takes over, fully from `visibility_full` of the half image.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, options_.moments);
+    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
     d.used = static_cast<int>(points.size());
     d.invalid = static_cast<int>(matches.size()) - d.used;
     d.depth_estimate = out.moments.depth_estimate;

@@ -1,6 +1,7 @@
 // Interaction matrices of the moments (section IV), derived as the exact time derivatives of the
 // features computed in moments.cpp. Every row is checked against finite differences of the
 // feature functions in tests/servo/test_interaction.cpp.
+#include "pair_sums.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/moments.hpp"
 
@@ -145,29 +146,42 @@ std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& m, const 
   rows[static_cast<std::size_t>(Feature::kYWeighted)] = weighted_row(1, m.weights_y);
 
   // Pair lengths l_ij (rotation invariant, so the original points serve): f_z_d (eq 7),
-  // f_alpha and f_beta (eq 10, 11) with constant reference weights c_ij.
+  // f_alpha and f_beta (eq 10, 11) with constant reference weights c_ij. With e_ij the pair's
+  // unit vector, dl_ij/dt = e_ij^T (L_j - L_i); the sums over the pairs are regrouped per point
+  // (pair_sums.hpp), so that they cost O(n) once the pass over the pairs is done.
   if (n >= 2) {
+    detail::PairGradients local;
+    const detail::PairGradients* g = &m.current_pair_gradients;
+    if (g->size() != 6 * n) {
+      std::vector<double> soa(4 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        soa[i] = cp[i].u;
+        soa[n + i] = cp[i].v;
+        soa[2 * n + i] = rp[i].u;
+        soa[3 * n + i] = rp[i].v;
+      }
+      detail::pair_sums(soa.data(), soa.data() + n, soa.data() + 2 * n, soa.data() + 3 * n, n, &local);
+      g = &local;
+    }
     const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
     RowVector6d Lzd = RowVector6d::Zero();
     RowVector6d La = RowVector6d::Zero();
     RowVector6d Lb = RowVector6d::Zero();
-    double ca_sum = 0.0;
-    double cb_sum = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = i + 1; j < n; ++j) {
-        const Eigen::Vector2d d(cp[j].u - cp[i].u, cp[j].v - cp[i].v);
-        const double l = d.norm();
-        const double ca = -(rp[i].v + rp[j].v);
-        const double cb = -(rp[i].u + rp[j].u);
-        ca_sum += ca;
-        cb_sum += cb;
-        if (l <= 0.0) continue;  // coincident points: the length is not differentiable
-        const RowVector6d Ll = d.transpose() * (Lp[j] - Lp[i]) / l;
-        Lzd += Ll;
-        La += ca * Ll;
-        Lb += cb * Ll;
-      }
+    double su = 0.0;
+    double sv = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double* gk = g->data() + 6 * k;
+      const Eigen::Vector2d E(gk[0], gk[1]);
+      const Eigen::Vector2d Fu(gk[2], gk[3]);
+      const Eigen::Vector2d Fv(gk[4], gk[5]);
+      Lzd += E.transpose() * Lp[k];
+      La -= (rp[k].v * E + Fv).transpose() * Lp[k];
+      Lb -= (rp[k].u * E + Fu).transpose() * Lp[k];
+      su += rp[k].u;
+      sv += rp[k].v;
     }
+    const double ca_sum = -static_cast<double>(n - 1) * sv;
+    const double cb_sum = -static_cast<double>(n - 1) * su;
     Lzd /= pairs;
     rows[static_cast<std::size_t>(Feature::kZDistance)] = Lzd;
     if (m.valid[static_cast<std::size_t>(Feature::kAlpha)]) {

@@ -1,5 +1,6 @@
 #include "siftservo/servo/moments.hpp"
 
+#include "pair_sums.hpp"
 #include "siftservo/servo/geometry.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -25,25 +26,6 @@ bool finite_keypoint(const Keypoint& k) {
 
 constexpr int idx(Feature f) { return static_cast<int>(f); }
 
-// Mean pairwise distance (eq 7) over points.
-double mean_pair_distance(const std::vector<Eigen::Vector2d>& p) {
-  const std::size_t n = p.size();
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j) sum += (p[j] - p[i]).norm();
-  return sum / (0.5 * static_cast<double>(n) * static_cast<double>(n - 1));
-}
-
-// Pair dilation feature (eq 10 / 11): mean over pairs of c_ij * (l_ij - f_z_d), with the pair
-// weights c_ij = -(w_i + w_j) taken from the reference side (w = v^ for alpha, u^ for beta).
-double pair_dilation(const std::vector<Eigen::Vector2d>& p, const std::vector<double>& w, double f_z_d) {
-  const std::size_t n = p.size();
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j) sum += -(w[i] + w[j]) * ((p[j] - p[i]).norm() - f_z_d);
-  return sum / (0.5 * static_cast<double>(n) * static_cast<double>(n - 1));
-}
-
 // Eq 18 weights over coordinates c, normalised to sum to one; empty when degenerate.
 std::vector<double> centroid_weights(const std::vector<double>& c, double min_weight_sum) {
   const std::size_t n = c.size();
@@ -64,6 +46,20 @@ std::vector<double> centroid_weights(const std::vector<double>& c, double min_we
   if (total < min_weight_sum) return {};
   for (double& x : w) x /= total;
   return w;
+}
+
+// The reference points' smaller principal axis is at least `ratio` of the larger one.
+bool spread_enough(const std::vector<Keypoint>& points, double ratio) {
+  const double inv_n = 1.0 / static_cast<double>(points.size());
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& k : points) mean += Eigen::Vector2d(k.u, k.v) * inv_n;
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& k : points) {
+    const Eigen::Vector2d d = Eigen::Vector2d(k.u, k.v) - mean;
+    cov += d * d.transpose() * inv_n;
+  }
+  const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues();
+  return ev(1) > 0.0 && std::sqrt(std::max(ev(0), 0.0) / ev(1)) >= ratio;
 }
 
 }  // namespace
@@ -136,11 +132,7 @@ Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<c
   // Derotation (eq 5) of the current points onto the reference orientation.
   const Eigen::Matrix2d R = rotation2d(m.delta_gamma);
   m.derotated.resize(n);
-  std::vector<Eigen::Vector2d> ref_points(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    m.derotated[i] = R * Eigen::Vector2d(cp[i].u, cp[i].v);
-    ref_points[i] = Eigen::Vector2d(rp[i].u, rp[i].v);
-  }
+  for (std::size_t i = 0; i < n; ++i) m.derotated[i] = R * Eigen::Vector2d(cp[i].u, cp[i].v);
 
   // Centroid (eq 6) and mean scale (eq 8).
   const double inv_n = 1.0 / static_cast<double>(n);
@@ -172,35 +164,41 @@ Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<c
     m.weights_y = centroid_weights(cv, options.min_weight_sum);
   }
 
-  // Pair features need two points (f_z_d) or three non-collinear ones (f_alpha, f_beta).
-  if (n >= 2) {
-    m.current.f_z_d = mean_pair_distance(m.derotated);
-    m.reference.f_z_d = mean_pair_distance(ref_points);
-  } else {
-    mark(Feature::kZDistance, "needs 2 or more features");
-  }
-  bool spread = false;
-  if (n >= 3) {
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (const auto& p : ref_points) mean += p * inv_n;
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const auto& p : ref_points) cov += (p - mean) * (p - mean).transpose() * inv_n;
-    const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues();
-    spread = ev(1) > 0.0 && std::sqrt(std::max(ev(0), 0.0) / ev(1)) >= options.min_spread_ratio;
-  }
-  if (spread) {
-    std::vector<double> rv(n);
-    std::vector<double> ru(n);
+  // Pair features need two points (f_z_d) or three non-collinear ones (f_alpha, f_beta). One
+  // pass over the pairs of each side; pair lengths do not change under the derotation, so the
+  // current side uses the points as seen.
+  detail::PairSums cur_pairs;
+  detail::PairSums ref_pairs;
+  if (n >= 2 && options.pair_features) {
+    std::vector<double> soa(4 * n);
+    double* cx = soa.data();
+    double* cy = cx + n;
+    double* rx = cy + n;
+    double* ry = rx + n;
     for (std::size_t i = 0; i < n; ++i) {
-      rv[i] = rp[i].v;
-      ru[i] = rp[i].u;
+      cx[i] = cp[i].u;
+      cy[i] = cp[i].v;
+      rx[i] = rp[i].u;
+      ry[i] = rp[i].v;
     }
-    m.current.f_alpha = pair_dilation(m.derotated, rv, m.current.f_z_d);
-    m.current.f_beta = pair_dilation(m.derotated, ru, m.current.f_z_d);
-    m.reference.f_alpha = pair_dilation(ref_points, rv, m.reference.f_z_d);
-    m.reference.f_beta = pair_dilation(ref_points, ru, m.reference.f_z_d);
+    cur_pairs = detail::pair_sums(cx, cy, rx, ry, n, options.current_pair_gradients ? &m.current_pair_gradients : nullptr);
+    ref_pairs = detail::pair_sums(rx, ry, rx, ry, n, options.reference_pair_gradients ? &m.reference_pair_gradients : nullptr);
+    m.current.f_z_d = cur_pairs.length / cur_pairs.pairs;
+    m.reference.f_z_d = ref_pairs.length / ref_pairs.pairs;
   } else {
-    const std::string why = n < 3 ? "needs 3 or more features" : "features are collinear";
+    mark(Feature::kZDistance, options.pair_features ? "needs 2 or more features" : "not computed");
+  }
+  const bool spread = options.pair_features && n >= 3 && spread_enough(rp, options.min_spread_ratio);
+  if (spread) {
+    // eq 10, 11: mean over pairs of c_ij (l_ij - f_z_d) = (sum c_ij l_ij - f_z_d sum c_ij) / pairs.
+    m.current.f_alpha = (cur_pairs.ca_length - m.current.f_z_d * cur_pairs.ca) / cur_pairs.pairs;
+    m.current.f_beta = (cur_pairs.cb_length - m.current.f_z_d * cur_pairs.cb) / cur_pairs.pairs;
+    m.reference.f_alpha = (ref_pairs.ca_length - m.reference.f_z_d * ref_pairs.ca) / ref_pairs.pairs;
+    m.reference.f_beta = (ref_pairs.cb_length - m.reference.f_z_d * ref_pairs.cb) / ref_pairs.pairs;
+  } else {
+    const std::string why = !options.pair_features ? "not computed"
+                             : n < 3                ? "needs 3 or more features"
+                                                    : "features are collinear";
     mark(Feature::kAlpha, why);
     mark(Feature::kBeta, why);
   }
@@ -228,6 +226,45 @@ Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<c
   set(Feature::kBeta, spread ? m.current.f_beta - m.reference.f_beta : 0.0);
   set(Feature::kGamma, m.valid[idx(Feature::kGamma)] ? -m.delta_gamma : 0.0);
   return m;
+}
+
+Moments reference_side_moments(const Moments& moments, double z_ref, const MomentOptions& options) {
+  Moments r;
+  const std::size_t n = moments.reference_points.size();
+  r.n = static_cast<int>(n);
+  r.reference_points = moments.reference_points;
+  r.current_points = moments.reference_points;
+  r.valid = moments.valid;
+  r.reason = moments.reason;
+  if (n == 0) return r;
+  // The reference side against itself: no rotation, the reference features' values and depth.
+  r.current = moments.reference;
+  r.reference = moments.reference;
+  r.valid[static_cast<std::size_t>(idx(Feature::kGamma))] = true;
+  r.reason[static_cast<std::size_t>(idx(Feature::kGamma))].clear();
+  r.delta_gamma = 0.0;
+  r.current.f_gamma = moments.reference.f_gamma;
+  r.depth_estimate = z_ref > 0.0 ? z_ref : 0.0;
+  r.derotated.resize(n);
+  std::vector<double> ru(n);
+  std::vector<double> rv(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.derotated[i] = Eigen::Vector2d(r.reference_points[i].u, r.reference_points[i].v);
+    ru[i] = r.reference_points[i].u;
+    rv[i] = r.reference_points[i].v;
+  }
+  r.weights_x = centroid_weights(ru, options.min_weight_sum);
+  r.weights_y = centroid_weights(rv, options.min_weight_sum);
+  const bool weighted = !r.weights_x.empty() && !r.weights_y.empty();
+  for (const Feature f : {Feature::kXWeighted, Feature::kYWeighted}) {
+    r.valid[static_cast<std::size_t>(idx(f))] = weighted;
+    r.reason[static_cast<std::size_t>(idx(f))] =
+        weighted ? std::string() : "weighted centroid degenerate (one feature or no spread)";
+  }
+  r.error.fill(0.0);
+  if (moments.reference_pair_gradients.size() == 6 * n) r.current_pair_gradients = moments.reference_pair_gradients;
+  r.reference_pair_gradients = r.current_pair_gradients;
+  return r;
 }
 
 }  // namespace siftservo::servo

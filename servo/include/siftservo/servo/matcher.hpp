@@ -6,6 +6,8 @@
 
 #include "siftservo/servo/types.hpp"
 
+#include <Eigen/Core>
+
 #include <numbers>
 #include <optional>
 #include <span>
@@ -45,6 +47,27 @@ struct MatcherOptions {
   /// Fewer matches than this (at least 4 for a homography, 8 for a fundamental matrix): the
   /// check is skipped (MatchReport::geometry_applied false).
   int geometric_min_matches = 8;
+  /// Matching with a MatchPrior: the radius [px] around each reference feature's predicted
+  /// position within which current keypoints are candidates.
+  double search_radius = 24.0;
+  /// ... widened by this factor once when the predicted search keeps too few matches, then
+  /// exact brute force as the last fallback.
+  double search_widening = 4.0;
+  /// The predicted search is accepted when it keeps at least this share of
+  /// MatchPrior::expected_matches (and at least geometric_min_matches).
+  double search_accept_share = 0.6;
+};
+
+/// Where the reference features are expected in the current image, for a match() that does not
+/// compare every reference descriptor with every current one.
+struct MatchPrior {
+  /// Homography from reference to current image coordinates (u, v relative to the principal
+  /// point), e.g. the last frame's MatchResult::homography, possibly moved by the predicted
+  /// camera motion.
+  Eigen::Matrix3d homography = Eigen::Matrix3d::Identity();
+  /// Matches the caller expects (e.g. the last frame's count): the search widens, then falls
+  /// back to brute force, below MatcherOptions::search_accept_share of it.
+  int expected_matches = 0;
 };
 
 /// How many matches survived each stage of one match() call.
@@ -59,18 +82,27 @@ struct MatchReport {
   /// 0 when there was nothing to estimate it from (rotation_valid false).
   double rotation = 0.0;
   bool rotation_valid = false;
+  /// How the candidates were found: "brute force", or "predicted, R px" with a MatchPrior
+  /// (R the radius of the search that was kept; "brute force after a predicted search" when the
+  /// fallback ran).
+  std::string search = "brute force";
+  long descriptor_comparisons = 0;  ///< reference-current descriptor distances computed
 };
 
 struct MatchResult {
   std::vector<Match> matches;  ///< sorted by reference index
   MatchReport report;
+  /// The geometric check's homography from reference to current image coordinates (u, v), when
+  /// it ran with GeometricModel::kHomography and found one: the next frame's MatchPrior.
+  std::optional<Eigen::Matrix3d> homography;
 };
 
 /// Robust estimate of the common rotation among angle differences [rad]: the angle with the most
 /// others within `tolerance` (a consensus vote; ties go to the smaller circular spread, then the
 /// lower index), refined as the circular mean of those inliers. Unlike a trimmed mean started from
 /// the plain mean, it stays correct with up to half of the angles being outliers anywhere.
-/// Returns 0 for an empty input.
+/// Returns 0 for an empty input. O(n log n): a sorted sliding window counts the neighbours; the
+/// leading candidates are then scored exactly as above.
 double estimate_rotation(std::span<const double> angle_differences, double tolerance);
 
 /// Matches reference descriptors against current descriptors (cv::BFMatcher, NORM_L2, k = 2).
@@ -83,9 +115,22 @@ class Matcher {
   /// descriptor lengths differ. Deterministic for the same input.
   [[nodiscard]] MatchResult match(const KeypointSet& reference, const KeypointSet& current) const;
 
+  /// The same stages with the candidates of each reference feature taken from around its
+  /// predicted position (a grid over the current keypoints; Lowe's ratio among those
+  /// candidates): time linear in the features instead of their product. Too few matches kept:
+  /// the search widens once, then falls back to match() above (MatchReport::search says which).
+  [[nodiscard]] MatchResult match(const KeypointSet& reference, const KeypointSet& current,
+                                  const MatchPrior& prior) const;
+
   [[nodiscard]] const MatcherOptions& options() const { return options_; }
 
  private:
+  /// The stages after the candidates: uniqueness, orientation, geometry.
+  void filter(const KeypointSet& reference, const KeypointSet& current, std::vector<Match>& matches,
+              MatchResult& result) const;
+  [[nodiscard]] MatchResult match_near(const KeypointSet& reference, const KeypointSet& current,
+                                       const Eigen::Matrix3d& homography, double radius) const;
+
   MatcherOptions options_;
 };
 

@@ -216,6 +216,7 @@ class Controller {
   void reset();
 
  private:
+  [[nodiscard]] MomentOptions moment_options() const;
   void step_moments(ControlOutput& out) const;
   void step_points(ControlOutput& out) const;
   void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,

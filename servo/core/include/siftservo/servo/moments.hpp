@@ -63,6 +63,15 @@ struct MomentOptions {
   /// Below this normalised weight sum (var/mean-square) the weighted centroid falls back to
   /// the plain centroid (a single point, or all points on one column/row).
   double min_weight_sum = 0.05;
+  /// Keep, from the one pass over the pairs that forms f_z_d, f_alpha and f_beta, the per-feature
+  /// sums their interaction rows need (Moments::current_pair_gradients,
+  /// reference_pair_gradients): interaction_rows() is then linear in the number of features.
+  /// Off: the rows make a pass of their own when asked. The results are the same either way.
+  bool current_pair_gradients = true;
+  bool reference_pair_gradients = true;
+  /// Form the pair features at all (f_z_d, f_alpha, f_beta: quadratic in the number of
+  /// features); off, they are marked not valid ("not computed"). Point IBVS does not use them.
+  bool pair_features = true;
 };
 
 /// The paper's moments for one side (current or reference) of a matched subset.
@@ -92,6 +101,12 @@ struct Moments {
   std::vector<Eigen::Vector2d> derotated;     ///< p'_i = R(delta_gamma) p_i, eq 5
   std::vector<double> weights_x;              ///< normalised eq 18 weights over u'_i
   std::vector<double> weights_y;              ///< the same over v'_i
+  /// Sums over the pairs of each feature's unit vectors to the others (6 per feature), from
+  /// which interaction_rows() forms the pair features' rows in O(n); empty when not kept
+  /// (MomentOptions::current_pair_gradients). The current side's are over the points as seen.
+  std::vector<double> current_pair_gradients;
+  /// The same over the reference points (reference_side_moments() hands them on).
+  std::vector<double> reference_pair_gradients;
 };
 
 /// Gathers the subset named by `matches` (reference index, current index) and computes its
@@ -103,6 +118,12 @@ Moments compute_moments(std::span<const Keypoint> reference, std::span<const Key
 /// Same, for subsets already aligned by index (reference[i] corresponds to current[i]).
 Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<const Keypoint> current,
                                 double z_ref, const MomentOptions& options = {});
+
+/// The moments of the reference side of `moments` seen from the reference pose: the same as
+/// compute_moments_aligned(moments.reference_points, moments.reference_points, z_ref, options),
+/// built from `moments` without a second pass over the pairs (a controller's nominal
+/// interaction matrix at the reference pose, every step).
+Moments reference_side_moments(const Moments& moments, double z_ref, const MomentOptions& options = {});
 
 /// Depth knowledge fed to the interaction matrices, per feature of the subset (current side):
 /// depth Z_i [m] and the gradient of the inverse depth over normalised image coordinates
