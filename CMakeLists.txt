@@ -35,7 +35,7 @@ target_compile_options(siftservo_warnings INTERFACE -Wall -Wextra -Wpedantic
 add_compile_options(-ffp-contract=off)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d video)
 
 # Each folder is one library target; dependencies point downward only
 # (servo and sim never include each other; nothing includes app).

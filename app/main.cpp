@@ -1,6 +1,7 @@
 // siftservo: the command line. Each subcommand lives in its own file and parses its own flags
 // with the shared CLI11 setup of cli.hpp; this file dispatches, prints the command list, the
 // version and `siftservo help CMD`, and suggests a command for a misspelled one.
+#include "siftservo/servo/sift_extractor.hpp"
 #include "cli.hpp"
 
 #include <algorithm>
@@ -74,6 +75,7 @@ const Command* find(const std::string& name) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  siftservo::servo::keep_sift_memory();
   if (argc < 2) {
     std::cerr << usage();
     return siftservo::cli::kBadInput;

@@ -16,3 +16,4 @@ if(benchmark_FOUND AND TARGET synth)
   add_executable(siftservo_servo_core_bench servo_core_bench.cpp)
   target_link_libraries(siftservo_servo_core_bench PRIVATE servo_core synth benchmark::benchmark siftservo_warnings)
 endif()
+# siftservo_pipeline_bench (pipeline_bench.cpp) is defined in eval/CMakeLists.txt: it needs the evaluation rig.

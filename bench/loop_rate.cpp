@@ -27,6 +27,7 @@ double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 }  // namespace
 
 int main(int argc, char** argv) {
+  siftservo::servo::keep_sift_memory();
   const std::string file = argc > 1 ? argv[1] : std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/paper_experiment.yaml";
   const int steps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 60;
   app::Scenario scenario;

@@ -37,3 +37,10 @@ add_executable(siftservo-eval src/main.cpp)
 set_target_properties(siftservo-eval PROPERTIES CXX_STANDARD 20)
 target_link_libraries(siftservo-eval PRIVATE siftservo_eval siftservo_cli siftservo_warnings)
 target_compile_definitions(siftservo-eval PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The full-frame and the fast perception pipelines side by side (part 9), built into bench/.
+add_executable(siftservo_pipeline_bench ${PROJECT_SOURCE_DIR}/bench/pipeline_bench.cpp)
+set_target_properties(siftservo_pipeline_bench PROPERTIES CXX_STANDARD 20
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+target_link_libraries(siftservo_pipeline_bench PRIVATE siftservo_eval siftservo_warnings)
+target_compile_definitions(siftservo_pipeline_bench PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -27,6 +27,7 @@ hemisphere_max_distance: 2.5
 hidden_shares: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 total_occlusion_lengths: [0, 5, 10, 20, 30, 40]
 compute_frames: 30
+pipeline_domain_starts: 50       # 9: starts of the domain run through both pipelines
 matching_frames: 20              # 10: noisy frames per pose for the geometric-check ablation
 matching_hidden_shares: [0.0, 0.5, 0.6, 0.7]
 object_starts: 4                 # 13: seeded starts per object
@@ -43,6 +44,7 @@ quick:
   total_occlusion_lengths: [0, 20, 40]
   iterations: 90
   compute_frames: 10
+  pipeline_domain_starts: 4
   matching_frames: 5
   matching_hidden_shares: [0.6]
   object_starts: 1

@@ -38,6 +38,7 @@ add_library(servo
   src/matcher.cpp
   src/identification.cpp
   src/reference_model.cpp
+  src/tracker.cpp
 )
 add_library(siftservo::servo ALIAS servo)
 # Installed as libsiftservo_servo.a, imported by consumers as siftservo::servo.
@@ -47,4 +48,4 @@ set_target_properties(servo PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(servo PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(servo PUBLIC servo_core Eigen3::Eigen opencv_core opencv_features2d
-  PRIVATE opencv_imgproc opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)
+  PRIVATE opencv_imgproc opencv_calib3d opencv_video $<BUILD_INTERFACE:siftservo_warnings>)

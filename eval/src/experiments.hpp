@@ -33,6 +33,8 @@ struct Params {
   std::vector<double> hidden_shares{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
   std::vector<int> total_occlusion_lengths{0, 5, 10, 20, 30, 40};
   int compute_frames = 30;
+  /// Part 9: starts of the convergence domain run through both pipelines.
+  int pipeline_domain_starts = 50;
   int matching_frames = 20;                             // 10: noisy frames per pose
   std::vector<double> matching_hidden_shares{0.0, 0.5, 0.6, 0.7};
   /// Objects part: seeded starts per object.
@@ -77,6 +79,48 @@ std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split = s
 std::string merge_domain(const RunContext& ctx, std::optional<int> split = std::nullopt);
 std::string experiment_occlusion(const RunContext& ctx);    // 7
 std::string experiment_compute(const RunContext& ctx);      // 9
+
+/// Mean time of one stage per frame [ms].
+struct StageMs {
+  double cpu_ms = 0.0;
+  double wall_ms = 0.0;
+};
+/// One pipeline's episode from the paper's start: per-frame stage times and the result.
+struct PipelineStages {
+  int frames = 0;
+  int sift_frames = 0;
+  StageMs render, sift, match, track, control, loop;
+  bool success = false;
+  int iterations = 0;
+  double final_mm = 0.0;
+  double final_deg = 0.0;
+};
+/// The full-frame-SIFT pipeline and the fast one (servo::FeatureTracker) at one resolution.
+struct PipelineComparison {
+  int width = 0;
+  int height = 0;
+  int model_features = 0;
+  PipelineStages full;
+  PipelineStages fast;
+  double overhead_over_sift = 0.0;  ///< full frame: (match + moments + control) / SIFT, CPU time
+  double loop_speedup = 0.0;        ///< loop time of the full-frame pipeline over the fast one's
+};
+/// Both pipelines at 320x240 and 640x480 (the rig of `p`, one OpenCV thread).
+std::vector<PipelineComparison> compare_pipelines(const Params& p);
+/// The comparisons as a JSON list, one object per resolution.
+std::string pipeline_json(const std::vector<PipelineComparison>& comparisons);
+/// A matched subset of n synthetic features (a planar scene at 640x480, the camera off the
+/// reference pose) for timing controller steps.
+struct StepFixture {
+  std::vector<servo::Keypoint> reference;
+  std::vector<servo::Keypoint> current;
+  std::vector<servo::Match> matches;
+  double z_ref = 0.3;
+  double lambda = 600.0;
+};
+StepFixture step_fixture(int n);
+/// Markdown: the point controller's step against ViSP's vpServo for the same points.
+std::string visp_step_comparison();
 std::string experiment_matching(const RunContext& ctx);     // 10: the geometric check, with and without
 /// 13: grasp episodes on objects that differ in texture, shape, light and noise (eval/src/objects.cpp).
 std::string experiment_objects(const RunContext& ctx);

@@ -4,6 +4,7 @@
 //   siftservo-eval --shard I/N [--jobs N] ...     one shard of the convergence-domain sweep
 //   siftservo-eval merge [--out DIR] [--report FILE]   summarise the shards and write the report
 // Paths are relative to the current folder (default --out eval-report, --report DIR/report.md).
+#include "siftservo/servo/sift_extractor.hpp"
 #include "cli.hpp"
 #include "experiments.hpp"
 #include "siftservo/servo/controller.hpp"
@@ -107,6 +108,7 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
 }  // namespace
 
 int main(int argc, char** argv) {
+  siftservo::servo::keep_sift_memory();
   namespace cli = siftservo::cli;
   try {
     std::filesystem::path params_file = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "eval/params.yaml";

@@ -144,15 +144,47 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   r.min_matched = static_cast<int>(model_.features.size());
   int lost = 0;
   int still = 0;
+  std::optional<servo::FeatureTracker> tracker;
+  if (o.tracker) tracker.emplace(extractor_.options(), o.matcher.value_or(matcher_.options()), *o.tracker);
   for (int k = 0; k < o.max_iterations; ++k) {
     Occlusion occ;
     occ.hidden = o.hidden;
     occ.total = o.total_occlusion_from >= 0 && k >= o.total_occlusion_from &&
                 k < o.total_occlusion_from + o.total_occlusion_length;
-    // Look: render, SIFT, match; then control.
-    const servo::KeypointSet current = extract(render(X_RC, occ, static_cast<std::uint64_t>(k + 100)));
-    const servo::MatchResult matched = o.matcher ? match(current, *o.matcher) : match(current);
-    const servo::ControlOutput out = control(matched, current);
+    // Look: render, SIFT, match (or the fast pipeline); then control.
+    cv::Mat image;
+    {
+      const servo::StageClock clock(r.times.render);
+      image = render(X_RC, occ, static_cast<std::uint64_t>(k + 100));
+    }
+    servo::KeypointSet current;
+    servo::MatchResult matched;
+    if (tracker) {
+      servo::TrackedFrame frame = tracker->process(image, intrinsics_, model_.features);
+      r.times.sift.cpu_ms += frame.sift_time.cpu_ms;
+      r.times.sift.wall_ms += frame.sift_time.wall_ms;
+      r.times.match.cpu_ms += frame.match_time.cpu_ms;
+      r.times.match.wall_ms += frame.match_time.wall_ms;
+      r.times.track.cpu_ms += frame.track_time.cpu_ms;
+      r.times.track.wall_ms += frame.track_time.wall_ms;
+      r.times.sift_frames += frame.sift ? 1 : 0;
+      current = std::move(frame.current);
+      matched = std::move(frame.matched);
+    } else {
+      {
+        const servo::StageClock clock(r.times.sift);
+        current = extract(image);
+      }
+      const servo::StageClock clock(r.times.match);
+      matched = o.matcher ? match(current, *o.matcher) : match(current);
+      ++r.times.sift_frames;
+    }
+    ++r.times.frames;
+    servo::ControlOutput out;
+    {
+      const servo::StageClock clock(r.times.control);
+      out = control(matched, current);
+    }
     IterationLog it;
     it.iteration = k;
     it.task = synth::task_error(X_RC);

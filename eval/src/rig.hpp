@@ -9,6 +9,7 @@
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/tracker.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 
@@ -66,6 +67,21 @@ struct EpisodeOptions {
   std::optional<Eigen::Isometry3d> start_pose;
   /// Matching for this episode; unset: the rig's (the library's defaults).
   std::optional<servo::MatcherOptions> matcher;
+  /// Perception through the fast pipeline (servo::FeatureTracker: SIFT in the predicted region
+  /// every few frames, tracked features between); unset: full-frame SIFT and brute-force
+  /// matching every frame.
+  std::optional<servo::TrackerOptions> tracker;
+};
+
+/// Time spent per stage over an episode (render is the simulator's, not the loop's).
+struct EpisodeTimes {
+  servo::StageTime render;
+  servo::StageTime sift;
+  servo::StageTime match;
+  servo::StageTime track;
+  servo::StageTime control;  ///< moments and the control law (the controller's step)
+  int frames = 0;
+  int sift_frames = 0;
 };
 
 struct IterationLog {
@@ -94,6 +110,7 @@ struct EpisodeResult {
   /// at the last iteration), "diverged"; empty on success.
   std::string failure_class;
   std::vector<IterationLog> log;
+  EpisodeTimes times;
 };
 
 class Rig {

@@ -1,5 +1,14 @@
 #include "visp_baseline.hpp"
 
+#include "experiments.hpp"
+
+#include "siftservo/servo/tracker.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+
 #include "visp_law.hpp"
 
 #include <algorithm>
@@ -81,6 +90,47 @@ TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, doub
     out.diagnostics.status = "ok";
     return out;
   };
+}
+
+std::string visp_step_comparison() {
+  std::ostringstream md;
+  md << "The point controller's step (classical IBVS over n matched points: stacked interaction matrix at the mean "
+        "of current and desired, least squares) against ViSP " SIFTSERVO_VISP_VERSION "'s vpServo for the same points "
+        "(vpFeaturePoint each, MEAN interaction matrix, pseudo-inverse; the task built each step, as a changing matched "
+        "subset needs). Synthetic planar scene at 640x480, CPU time per step, minimum of 5 repeats.\n\n"
+        "| n | ours [us] | vpServo [us] | ours / vpServo |\n|---|---|---|---|\n";
+  for (const int n : {100, 250, 500, 1000, 2000}) {
+    const StepFixture f = step_fixture(n);
+    servo::ControllerOptions o;
+    o.kind = servo::ControllerKind::kPoint;
+    servo::Controller controller(o, f.reference, f.z_ref, f.lambda);
+    std::vector<VispPoint> points;
+    for (const servo::Match& m : f.matches) {
+      const servo::Keypoint& r = f.reference[static_cast<std::size_t>(m.reference)];
+      const servo::Keypoint& c = f.current[static_cast<std::size_t>(m.current)];
+      points.push_back({c.u / f.lambda, c.v / f.lambda, f.z_ref * r.sigma / c.sigma, r.u / f.lambda, r.v / f.lambda, f.z_ref});
+    }
+    const int reps = n >= 1000 ? 20 : 100;
+    const auto best_of = [&](const std::function<void()>& step) {
+      double best = INFINITY;
+      for (int r = 0; r < 5; ++r) {
+        servo::StageTime t;
+        {
+          const servo::StageClock clock(t);
+          for (int k = 0; k < reps; ++k) step();
+        }
+        best = std::min(best, 1e3 * t.cpu_ms / reps);
+      }
+      return best;
+    };
+    double twist[6];
+    const double ours = best_of([&] { (void)controller.step(f.matches, f.current); });
+    const double visp = best_of([&] { visp_control_law(points, 0.25, twist); });
+    char line[160];
+    std::snprintf(line, sizeof line, "| %zu | %.1f | %.1f | %.2f |\n", f.matches.size(), ours, visp, ours / visp);
+    md << line;
+  }
+  return md.str();
 }
 
 }  // namespace siftservo::eval

@@ -14,4 +14,6 @@ TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel&, double, co
   throw std::runtime_error("the ViSP baseline was not built: ViSP (libvisp-dev) was not found at configure time");
 }
 
+std::string visp_step_comparison() { return "(ViSP was not found at configure time: no vpServo comparison.)\n"; }
+
 }  // namespace siftservo::eval

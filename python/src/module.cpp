@@ -378,7 +378,10 @@ PYBIND11_MODULE(_siftservo, m) {
            py::arg("geometric_min_matches") = 8,
            "ratio: kept when d1 < ratio * d2; orientation_tolerance [rad]; geometric_model: 'none', 'homography'\n"
            "or 'fundamental'; geometric_tolerance [px]; fewer matches than geometric_min_matches skip the check.")
-      .def("match", &sv::Matcher::match, py::arg("reference"), py::arg("current"),
+      .def("match",
+           static_cast<sv::MatchResult (sv::Matcher::*)(const sv::KeypointSet&, const sv::KeypointSet&) const>(
+               &sv::Matcher::match),
+           py::arg("reference"), py::arg("current"),
            "Matches KeypointSet `reference` (a model's features) against `current`. Empty sets give an empty\n"
            "result; ValueError when descriptor rows do not match the keypoint counts or the lengths differ.");
 

@@ -87,13 +87,25 @@ std::optional<Inliers> geometric_inliers(const std::vector<Match>& matches, cons
   return result;
 }
 
-// Squared L2 distance of two 128-float descriptors (or any length), in one fixed order.
+// Squared L2 distance of two 128-float descriptors (or any length), in one fixed order: eight
+// running sums (lane k takes elements k, k + 8, ...; the vectoriser maps them to SIMD registers of
+// any width with the same result), added up in order at the end.
 float squared_distance(const float* a, const float* b, int length) {
-  float sum = 0.0F;
-  for (int k = 0; k < length; ++k) {
-    const float d = a[k] - b[k];
-    sum += d * d;
+  constexpr int kLanes = 8;
+  float lane[kLanes] = {};
+  int k = 0;
+  for (; k + kLanes <= length; k += kLanes) {
+    for (int l = 0; l < kLanes; ++l) {
+      const float d = a[k + l] - b[k + l];
+      lane[l] += d * d;
+    }
   }
+  for (int l = 0; k < length; ++k, ++l) {
+    const float d = a[k] - b[k];
+    lane[l] += d * d;
+  }
+  float sum = 0.0F;
+  for (const float x : lane) sum += x;
   return sum;
 }
 
@@ -409,6 +421,20 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     matches.push_back(Match{static_cast<int>(i), best_index, std::sqrt(best)});
   }
   result.report.after_ratio = static_cast<int>(matches.size());
+  filter(reference, current, matches, result);
+  return result;
+}
+
+MatchResult Matcher::verify(const KeypointSet& reference, const KeypointSet& current,
+                            std::vector<Match> matches) const {
+  MatchResult result;
+  result.report.search = "given";
+  std::erase_if(matches, [&](const Match& m) {
+    return m.reference < 0 || m.current < 0 || static_cast<std::size_t>(m.reference) >= reference.size() ||
+           static_cast<std::size_t>(m.current) >= current.size();
+  });
+  result.report.candidates = static_cast<int>(matches.size());
+  result.report.after_ratio = result.report.candidates;
   filter(reference, current, matches, result);
   return result;
 }

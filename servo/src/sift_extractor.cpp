@@ -12,7 +12,20 @@
 #include <stdexcept>
 #include <tuple>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace siftservo::servo {
+
+void keep_sift_memory() {
+#if defined(__GLIBC__)
+  // 32 MiB, glibc's largest on 64 bits: above any one pyramid image (a 640x480 frame's upsampled
+  // first octave is 4.9 MB of floats), so they come from the heap and stay there.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+#endif
+}
 namespace {
 
 // Strict weak order over keypoints that does not depend on detection order.

@@ -90,13 +90,13 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
 MomentOptions Controller::moment_options() const {
   // Only what this controller's law reads: point IBVS none of the pair features, the decoupled
   // laws the reference side's interaction rows (the nominal diagonal), the exact-Jacobian law
-  // both sides'.
+  // the current side's.
   // The staged controller forms the moments for its diagnostics only (its fine phase steps the
   // moment controller, which forms its own).
   MomentOptions o = options_.moments;
   const ControllerKind kind = options_.kind;
   o.pair_features = kind != ControllerKind::kPoint;
-  o.reference_pair_gradients = o.pair_features && kind != ControllerKind::kStaged;
+  o.reference_pair_gradients = o.pair_features && kind != ControllerKind::kStaged && kind != ControllerKind::kJacobian;
   o.current_pair_gradients = kind == ControllerKind::kJacobian && options_.jacobian_model == JacobianModel::kExact;
   return o;
 }
@@ -226,10 +226,20 @@ void Controller::step_moments(ControlOutput& out) const {
     return;
   }
 
-  // Nominal diagonal at the reference pose: the subset's reference side seen at z_ref.
-  const Moments at_reference = reference_side_moments(m, z_ref_, options_.moments);
-  const auto nominal = interaction_rows(at_reference, DepthModel::uniform(m.reference_points.size(), z_ref_),
-                                        lambda_);
+  // The exact-Jacobian law inverts the interaction matrix at the current pose (one depth from
+  // eq 9, or the printed approximation); its diagonal also says which axes have sensitivity.
+  // The decoupled laws divide by the nominal diagonal at the reference pose: the subset's
+  // reference side seen at z_ref.
+  const bool jacobian = options_.kind == ControllerKind::kJacobian;
+  const double z_now = m.depth_estimate > 0.0 ? m.depth_estimate : z_ref_;
+  std::array<RowVector6d, kFeatureCount> rows;
+  if (jacobian)
+    rows = options_.jacobian_model == JacobianModel::kPaper
+               ? paper_interaction_rows(m, z_now, lambda_)
+               : interaction_rows(m, DepthModel::uniform(static_cast<std::size_t>(m.n), z_now), lambda_);
+  const auto nominal = jacobian ? rows
+                                : interaction_rows(reference_side_moments(m, z_ref_, options_.moments),
+                                                   DepthModel::uniform(m.reference_points.size(), z_ref_), lambda_);
   std::array<Feature, 6> features = axis_features(options_.kind);
   Vector6d e = Vector6d::Zero();
   Vector6d diag = Vector6d::Zero();
@@ -266,10 +276,6 @@ void Controller::step_moments(ControlOutput& out) const {
   if (options_.kind == ControllerKind::kJacobian) {
     // Exact inverse-Jacobian law (eq 13) on the valid features and unmasked axes:
     // L_VC v_C = -K_V e_V (least squares where the mask leaves fewer axes than features).
-    const double z = m.depth_estimate > 0.0 ? m.depth_estimate : z_ref_;
-    const auto rows = options_.jacobian_model == JacobianModel::kPaper
-                          ? paper_interaction_rows(m, z, lambda_)
-                          : interaction_rows(m, DepthModel::uniform(static_cast<std::size_t>(m.n), z), lambda_);
     std::vector<int> used_rows;
     std::vector<int> used_cols;
     for (int k = 0; k < 6; ++k) {
@@ -339,52 +345,59 @@ void Controller::step_points(ControlOutput& out) const {
     for (auto& r : d.reason) r = d.status.substr(6);
     return;
   }
-  // Stacked point errors and interaction matrices; each point's depth from its scale (eq 9).
-  const auto n = static_cast<Eigen::Index>(m.n);
+  // Stacked point errors and interaction matrices; each point's depth from its scale (eq 9). The
+  // least-squares solution through the normal equations, accumulated point by point: L^T L and
+  // L^T e (6x6 and 6), linear in the number of points.
+  const auto n = static_cast<std::size_t>(m.n);
   std::vector<int> cols;
   for (int k = 0; k < 6; ++k)
     if (options_.dof_mask[static_cast<std::size_t>(k)]) cols.push_back(k);
-  Eigen::VectorXd e(2 * n);
-  Eigen::MatrixXd L(2 * n, static_cast<Eigen::Index>(cols.size()));
+  Matrix6d LtL = Matrix6d::Zero();
+  Vector6d Lte = Vector6d::Zero();
   double sum_sq = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Keypoint& c = m.current_points[static_cast<std::size_t>(i)];
-    const Keypoint& r = m.reference_points[static_cast<std::size_t>(i)];
-    e(2 * i) = c.u - r.u;
-    e(2 * i + 1) = c.v - r.v;
-    sum_sq += e(2 * i) * e(2 * i) + e(2 * i + 1) * e(2 * i + 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Keypoint& c = m.current_points[i];
+    const Keypoint& r = m.reference_points[i];
+    const Eigen::Vector2d e(c.u - r.u, c.v - r.v);
+    sum_sq += e.squaredNorm();
     const double z_i = z_ref_ * r.sigma / c.sigma;
-    Eigen::Matrix<double, 2, 6> Li;
-    switch (options_.point_jacobian) {
-      case PointJacobian::kCurrent: Li = point_interaction(c.u, c.v, z_i, lambda_); break;
-      case PointJacobian::kDesired: Li = point_interaction(r.u, r.v, z_ref_, lambda_); break;
-      case PointJacobian::kMean:
-        Li = 0.5 * (point_interaction(c.u, c.v, z_i, lambda_) + point_interaction(r.u, r.v, z_ref_, lambda_));
-        break;
-    }
-    for (std::size_t k = 0; k < cols.size(); ++k) L.block<2, 1>(2 * i, static_cast<Eigen::Index>(k)) = Li.col(cols[k]);
+    const Eigen::Matrix<double, 2, 6> Li =
+        options_.point_jacobian == PointJacobian::kCurrent ? point_interaction(c.u, c.v, z_i, lambda_)
+        : options_.point_jacobian == PointJacobian::kDesired
+            ? point_interaction(r.u, r.v, z_ref_, lambda_)
+            : Eigen::Matrix<double, 2, 6>(0.5 * (point_interaction(c.u, c.v, z_i, lambda_) +
+                                                 point_interaction(r.u, r.v, z_ref_, lambda_)));
+    LtL.noalias() += Li.transpose() * Li;
+    Lte.noalias() += Li.transpose() * e;
   }
   d.point_error_rms = std::sqrt(sum_sq / static_cast<double>(n));
   if (cols.empty()) return;
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const auto k = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd A(k, k);
+  Eigen::VectorXd b(k);
+  for (Eigen::Index r = 0; r < k; ++r) {
+    b(r) = Lte(cols[static_cast<std::size_t>(r)]);
+    for (Eigen::Index c = 0; c < k; ++c) A(r, c) = LtL(cols[static_cast<std::size_t>(r)], cols[static_cast<std::size_t>(c)]);
+  }
+  // The singular values of L are the square roots of those of L^T L.
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
-  d.condition_number = sv(sv.size() - 1) > 0.0 ? sv(0) / sv(sv.size() - 1) : INFINITY;
+  d.condition_number = sv(sv.size() - 1) > 0.0 ? std::sqrt(sv(0) / sv(sv.size() - 1)) : INFINITY;
   if (!std::isfinite(d.condition_number) || d.condition_number > 1e8) {
     d.status = "hold: point interaction matrix singular (collinear points?)";
     for (auto& r : d.reason) r = "point interaction matrix singular";
     return;
   }
-  const Eigen::VectorXd displacement = svd.solve(e);
-  for (std::size_t k = 0; k < cols.size(); ++k) d.axis_error(cols[k]) = displacement(static_cast<Eigen::Index>(k));
+  const Eigen::VectorXd displacement = svd.solve(b);
+  for (std::size_t c = 0; c < cols.size(); ++c) d.axis_error(cols[c]) = displacement(static_cast<Eigen::Index>(c));
   d.normalised_error = d.axis_error.cwiseAbs().maxCoeff();
   const Eigen::VectorXd sol = -options_.gains(0) * displacement;
-  for (std::size_t k = 0; k < cols.size(); ++k) {
-    out.twist.value(cols[k]) = sol(static_cast<Eigen::Index>(k));
-    d.axis_controlled[static_cast<std::size_t>(cols[k])] = true;
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    out.twist.value(cols[c]) = sol(static_cast<Eigen::Index>(c));
+    d.axis_controlled[static_cast<std::size_t>(cols[c])] = true;
   }
-  for (int k = 0; k < 6; ++k)
-    if (!options_.dof_mask[static_cast<std::size_t>(k)]) d.reason[static_cast<std::size_t>(k)] = "axis masked";
-  return;
+  for (int a = 0; a < 6; ++a)
+    if (!options_.dof_mask[static_cast<std::size_t>(a)]) d.reason[static_cast<std::size_t>(a)] = "axis masked";
 }
 
 void Controller::finish(ControlOutput& out) const {

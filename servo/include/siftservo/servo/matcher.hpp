@@ -124,6 +124,12 @@ class Matcher {
 
   [[nodiscard]] const MatcherOptions& options() const { return options_; }
 
+  /// The stages after the descriptors (uniqueness, orientation consistency, geometric check) on
+  /// correspondences found otherwise, e.g. features tracked from a matched frame; `current` needs
+  /// no descriptors. MatchReport::candidates and after_ratio are the count handed in.
+  [[nodiscard]] MatchResult verify(const KeypointSet& reference, const KeypointSet& current,
+                                   std::vector<Match> matches) const;
+
  private:
   /// The stages after the candidates: uniqueness, orientation, geometry.
   void filter(const KeypointSet& reference, const KeypointSet& current, std::vector<Match>& matches,

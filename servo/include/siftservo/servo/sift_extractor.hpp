@@ -51,6 +51,12 @@ struct SiftSettings {
   return {options.contrast_threshold, options.edge_threshold, options.sigma, options.n_octave_layers};
 }
 
+/// Keeps the memory SIFT allocates for its pyramids in the process between frames (glibc: raises
+/// the mmap and trim thresholds; elsewhere nothing). glibc otherwise maps and unmaps the large
+/// pyramid buffers at every frame, and the page faults made SIFT up to 5x slower in a long-running
+/// loop. Process-wide: the executables call it once at start; a library never does on its own.
+void keep_sift_memory();
+
 /// Extracts SIFT keypoints and descriptors from one image.
 ///
 /// Output conventions (pinned by tests/servo/test_sift_extractor.cpp):
