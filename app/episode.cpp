@@ -298,6 +298,10 @@ class EpisodeRunner {
     // Online extraction with the settings the model was taught with (teaching adapts them).
     const servo::SiftExtractor extractor =
         taught.model.sift ? servo::SiftExtractor(servo::with_settings(s_.sift, *taught.model.sift)) : extractor_;
+    // The fast pipeline (episode.tracking): SIFT in the predicted region every few frames, the
+    // matched features tracked between; a new tracker for each target.
+    std::optional<servo::FeatureTracker> tracker;
+    if (s_.tracking) tracker.emplace(extractor.options(), matcher_options, *s_.tracking);
     // Servo: one frame per control period until the sequencer starts the approach.
     std::deque<servo::Vector6d> recent;  // the last residual estimates (control.residual_window)
     grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
@@ -321,10 +325,22 @@ class EpisodeRunner {
         break;
       }
       const cv::Mat frame = render(servo_frames_++);
-      const servo::KeypointSet current = extractor.extract(frame, intrinsics_);
-      const servo::MatchResult matched = matcher.match(taught.model.features, current);
+      servo::KeypointSet current;
+      servo::MatchResult matched;
+      bool described = true;  // `current` carries descriptors (a SIFT frame)
+      if (tracker) {
+        servo::TrackedFrame tracked = tracker->process(frame, intrinsics_, taught.model.features);
+        described = tracked.sift;
+        current = std::move(tracked.current);
+        matched = std::move(tracked.matched);
+      } else {
+        current = extractor.extract(frame, intrinsics_);
+        matched = matcher.match(taught.model.features, current);
+      }
       servo::ViewMatch driving;
-      if (selector) driving = selector->select(current, matched);
+      // The other reference views are matched on SIFT frames; tracked frames follow the reference
+      // view's features.
+      if (selector && described) driving = selector->select(current, matched);
       else driving.result = matched;
       if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) controller.set_aggregate_axis(aggregate_axis());
       const servo::ControlOutput control = controller.step(driving.result.matches, current.keypoints,
@@ -371,6 +387,7 @@ class EpisodeRunner {
       row.status = ok ? (d.status == "ok" && !d.phase.empty() ? "ok: " + d.phase + view_note : d.status)
                       : d.status.rfind("hold", 0) == 0 ? d.status
                                                        : "hold: features lost (" + std::to_string(d.used) + " used)";
+      if (tracker) row.status += described ? " [sift]" : " [tracked]";
       push(row);
       if (options_.video_sink) anchor_video_marks(row, d.phase, matched.matches, current, taught);
       out.min_features_used = std::min(out.min_features_used, d.used);

@@ -30,6 +30,7 @@ struct Arguments {
   std::string out;
   std::string controller;
   std::string robot;
+  bool tracking = false;
   int every = 0;
   bool video = false;
   std::string video_file;
@@ -112,6 +113,7 @@ Scenario prepare(const Arguments& args) {
   try {
     scenario = load_scenario(args.scenario);
     if (!args.robot.empty()) use_robot(scenario, args.robot);
+    if (args.tracking && !scenario.tracking) scenario.tracking = servo::TrackerOptions{};
   } catch (const ScenarioError& e) {
     throw cli::UsageError(cli::kBadInput, e.what());
   }
@@ -165,6 +167,9 @@ int run_run(int argc, char** argv) {
                  "default place")
       ->check(CLI::IsMember({"katana5", "arm6", "floating"}))
       ->type_name("MODEL");
+  app.add_flag("--tracking", args.tracking,
+               "the fast perception pipeline: SIFT in the predicted region every 8th frame, the matched features "
+               "tracked between (the scenario's episode.tracking settings when it has them)");
   app.add_option("--every", args.every,
                  "write every K-th frame to DIR/frames and DIR/annotated, named by the `frame` column of log.csv (0: none)")
       ->check(CLI::Range(0, 1000000))

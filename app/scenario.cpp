@@ -269,7 +269,7 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
 
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift",
-                             "matcher", "teach", "sequencer", "gripper", "robot"});
+                             "matcher", "tracking", "teach", "sequencer", "gripper", "robot"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
   s.blind_start = r.boolean(e, "episode", "blind_start", false);
 
@@ -368,6 +368,18 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
     }
     s.matcher.geometric_tolerance =
         r.number_in(c, k, "geometric_tolerance_px", s.matcher.geometric_tolerance, 0.0, 1000.0, true);
+  }
+  if (const YAML::Node t = e["tracking"]) {
+    const std::string k = "episode.tracking";
+    r.only_keys(t, k, {"enabled", "sift_period", "full_frame_period", "max_features", "crop_margin_px"});
+    if (r.boolean(t, k, "enabled", true)) {
+      servo::TrackerOptions o;
+      o.sift_period = r.integer_in(t, k, "sift_period", o.sift_period, 1, 1000);
+      o.full_frame_period = r.integer_in(t, k, "full_frame_period", o.full_frame_period, 0, 1000);
+      o.max_features = r.integer_in(t, k, "max_features", o.max_features, 0, 100000);
+      o.crop_margin = r.number_in(t, k, "crop_margin_px", o.crop_margin, 0.0, 10000.0, false);
+      s.tracking = o;
+    }
   }
   if (e["teach"]) read_teach(r, e["teach"], s.teach);
   if (e["sequencer"]) read_sequencer(r, e["sequencer"], s.sequencer);

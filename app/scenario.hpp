@@ -14,6 +14,7 @@
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/tracker.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/sim/scene_file.hpp"
 
@@ -147,6 +148,9 @@ struct Scenario {
   servo::ControllerOptions controller{};
   servo::SiftOptions sift{};
   servo::MatcherOptions matcher{};
+  /// episode.tracking: the fast perception pipeline (servo::FeatureTracker); unset (the
+  /// default): full-frame SIFT and matching every frame.
+  std::optional<servo::TrackerOptions> tracking;
   ControlTiming control{};
   TeachOptions teach{};
   SequencerSettings sequencer{};

@@ -75,6 +75,17 @@ foreach(file ${scenario_files})
   endif()
 endforeach()
 
+# The fast perception pipeline (--tracking) converges and grasps on the paper's experiment and on
+# an occlusion scenario (tracked features lost behind the occluder, SIFT finds them again).
+foreach(name paper_experiment total_occlusion sweeping_bar large_roll half_occluded)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml)
+    add_test(NAME e2e_${name}_tracking
+      COMMAND siftservo run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
+              --out ${PROJECT_BINARY_DIR}/test_output/e2e/${name}_tracking --tracking --quiet --force)
+    set_tests_properties(e2e_${name}_tracking PROPERTIES LABELS "e2e;tracking" TIMEOUT 600)
+  endif()
+endforeach()
+
 # An arm that cannot reach the start is refused before any work, with the reason (exit 2).
 add_test(NAME e2e_refused_katana_out_of_reach
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo>

@@ -53,4 +53,9 @@ TEST(Determinism, SameScenarioOnTheArmsTwiceGivesTheSameOutputs) {
   expect_same_twice("arm6", "paper_experiment.yaml", "--robot arm6");
 }
 
+// The fast pipeline (tracked features between SIFT frames): still bit for bit.
+TEST(Determinism, TheFastPipelineTwiceGivesTheSameOutputs) {
+  expect_same_twice("tracking_sweeping_bar", "sweeping_bar.yaml", "--tracking");
+}
+
 }  // namespace

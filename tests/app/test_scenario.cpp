@@ -131,6 +131,24 @@ TEST(Scenario, UnknownTargetIsRejected) {
                   "no object named 'coffee'");
 }
 
+TEST(Scenario, TrackingIsReadAndValidated) {
+  // Absent: full-frame SIFT every frame, as before.
+  EXPECT_FALSE(load_scenario(scratch("tracking_default.yaml", kGood)).tracking.has_value());
+  const std::string at = "  control: {period: 0.25, latency: 0.1}";
+  const Scenario s = load_scenario(
+      scratch("tracking.yaml", replaced(kGood, at, at + "\n  tracking: {sift_period: 4, max_features: 0, crop_margin_px: 20}")));
+  ASSERT_TRUE(s.tracking.has_value());
+  EXPECT_EQ(s.tracking->sift_period, 4);
+  EXPECT_EQ(s.tracking->max_features, 0);
+  EXPECT_EQ(s.tracking->crop_margin, 20.0);
+  EXPECT_EQ(s.tracking->full_frame_period, servo::TrackerOptions{}.full_frame_period);
+  EXPECT_FALSE(load_scenario(scratch("tracking_off.yaml", replaced(kGood, at, at + "\n  tracking: {enabled: false}")))
+                   .tracking.has_value());
+  expect_rejected("tracking_period.yaml", replaced(kGood, at, at + "\n  tracking: {sift_period: 0}"),
+                  "episode.tracking.sift_period: must be in [1, 1000] (got 0)");
+  expect_rejected("tracking_key.yaml", replaced(kGood, at, at + "\n  tracking: {period: 3}"), "episode.tracking");
+}
+
 TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   // Absent: the floating palm, look-then-move.
   const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood));
