@@ -21,6 +21,9 @@ ViewMatch ViewSelector::select(const KeypointSet& current, const MatchResult& re
     active_ = 0;
     return out;
   }
+  // Tracked features carry no descriptors: only the reference view's matches (FeatureTracker)
+  // exist for them.
+  if (current.descriptors.rows != static_cast<int>(current.size())) return out;
   // The active additional view while it still has enough.
   if (active_ > 0 && static_cast<std::size_t>(active_) <= model_.views.size()) {
     MatchResult r = matcher_.match(model_.views[static_cast<std::size_t>(active_ - 1)].features, current);

@@ -388,6 +388,7 @@ Eigen::Matrix4f to_float(const Eigen::Matrix4d& m) { return m.cast<float>(); }
 // -----------------------------------------------------------------------------------------------
 
 struct EglRenderer::Impl {
+  cv::Mat readback_;  ///< glReadPixels' buffer, reused from frame to frame
   struct GpuMesh {
     GlVertexArray vao;
     GlBuffer vertices;
@@ -725,7 +726,9 @@ struct EglRenderer::Impl {
     glBindVertexArray(0);
 
     // Readback: GL rows are bottom-up, the image's top-down.
-    cv::Mat bottom_up(H, W, CV_8UC3);
+    // The readback buffer is kept between frames; the returned image is the caller's own.
+    readback_.create(H, W, CV_8UC3);
+    cv::Mat& bottom_up = readback_;
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, W, H, GL_BGR, GL_UNSIGNED_BYTE, bottom_up.data);
     const GLenum error = glGetError();

@@ -15,9 +15,11 @@ cv::Mat FakeRenderer::render(const SceneView& view) {
 void add_gaussian_noise(cv::Mat& image, double sigma, std::uint64_t seed) {
   if (sigma <= 0.0 || image.empty()) return;
   cv::RNG rng(seed == 0 ? 0x9E3779B97F4A7C15ULL : seed);
-  cv::Mat noise(image.size(), CV_32FC(image.channels()));
+  // The float buffers of the last frame are reused (one per thread: renderers are per thread).
+  thread_local cv::Mat noise;
+  thread_local cv::Mat sum;
+  noise.create(image.size(), CV_32FC(image.channels()));
   rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
-  cv::Mat sum;
   image.convertTo(sum, CV_32F);
   sum += noise;
   sum.convertTo(image, image.type());  // saturating, rounding

@@ -85,4 +85,20 @@ TEST(ViewSelector, ReferenceViewFirstThenTheBestAdditionalViewWithHysteresis) {
 }
 
 }  // namespace
+TEST(ViewSelector, TrackedFeaturesWithoutDescriptorsKeepTheReferenceViewsResult) {
+  cv::RNG rng(4);
+  ReferenceModel model;
+  model.z_ref = 0.13;
+  model.features = grid(40, rng);
+  model.views.push_back(ReferenceView{Eigen::Isometry3d::Identity(), grid(40, rng)});
+  ViewSelector selector(model);
+  KeypointSet tracked = seen(model.views[0].features, 1.0, 1.0, rng);
+  tracked.descriptors.release();  // as FeatureTracker hands out tracked features
+  MatchResult few;
+  few.matches = {Match{0, 0, 0.0F}, Match{1, 1, 0.0F}};
+  const ViewMatch m = selector.select(tracked, few);
+  EXPECT_EQ(m.view, 0);
+  EXPECT_EQ(m.result.matches.size(), 2U);
+}
+
 }  // namespace siftservo::servo::test

@@ -25,6 +25,7 @@ class ViewSelector {
   ViewSelector(const ReferenceModel& model, MatcherOptions options = {}, int min_verified = 12);
 
   /// `reference`: the current frame already matched against the reference view's features.
+  /// A `current` without descriptors (features tracked by FeatureTracker) gets `reference` back.
   [[nodiscard]] ViewMatch select(const KeypointSet& current, const MatchResult& reference);
   void reset() { active_ = 0; }
   [[nodiscard]] int active() const { return active_; }
