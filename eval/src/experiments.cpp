@@ -1054,7 +1054,8 @@ std::string experiment_compute(const RunContext& ctx) {
         "stage on this machine (render is the simulator's and not part of the loop; 'moments + control' is the "
         "controller's step, which forms the moments once). Full frame: SIFT on the whole frame every frame, "
         "matching around the predicted positions. Fast: servo::FeatureTracker (SIFT in the predicted region every "
-        "5th frame, the matched features tracked by Lucas-Kanade between). Printed as JSON by "
+     << servo::TrackerOptions{}.sift_period << "th frame, at most " << servo::TrackerOptions{}.max_features
+     << " of the matched features tracked by Lucas-Kanade between). Printed as JSON by "
         "`build/bench/siftservo_pipeline_bench --json`.\n\n"
      << "| resolution | pipeline | SIFT frames | render [ms] | SIFT [ms] | match [ms] | track [ms] | moments + control [ms] "
         "| loop [ms] | loop rate [Hz] | final error mm / deg |\n|---|---|---|---|---|---|---|---|---|---|---|\n";

@@ -144,7 +144,7 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
   };
   // Approximate counts of every angle from a sliding window over the sorted angles (doubled
   // around the circle), then the exact score of the leading candidates: those within one of the
-  // largest approximate count (rounding at the window's edge), at most kCandidates of them by
+  // largest approximate count (rounding at the window's edge), at most kCandidates (8) of them by
   // approximate count and spread, ties by index.
   std::vector<std::pair<double, std::size_t>> sorted(n);
   for (std::size_t i = 0; i < n; ++i) sorted[i] = {wrap_angle(angle_differences[i]), i};
@@ -182,7 +182,7 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
   std::vector<Candidate> leading;
   for (const Candidate& c : approx)
     if (c.count + 1 >= top) leading.push_back(c);
-  constexpr std::size_t kCandidates = 64;
+  constexpr std::size_t kCandidates = 8;
   if (leading.size() > kCandidates) {
     std::partial_sort(leading.begin(), leading.begin() + kCandidates, leading.end(),
                       [](const Candidate& x, const Candidate& y) {
