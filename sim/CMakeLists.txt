@@ -11,6 +11,7 @@ add_library(sim
   src/types.cpp
   src/mesh.cpp
   src/model_loader.cpp
+  src/model_import.cpp
   src/process_guard.cpp
   src/egl_renderer.cpp
   src/fake_renderer.cpp

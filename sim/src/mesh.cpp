@@ -8,9 +8,13 @@
 #include <atomic>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #define STB_IMAGE_IMPLEMENTATION
 #define STBI_NO_STDIO_WARNINGS
@@ -230,9 +234,23 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
   auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
   auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
   auto le32 = [&](std::size_t i) { return le16(i + 2) << 16 | le16(i); };
-  if (b.size() >= 24 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return std::pair{be32(16), be32(20)};
-  if (b.size() >= 26 && b[0] == 'B' && b[1] == 'M') return std::pair{le32(18), std::llabs(static_cast<int>(le32(22)))};
-  if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+  if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') {
+    // The IHDR chunk comes first: length 13, then width and height.
+    if (b.size() < 24 || be32(8) != 13 || b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R')
+      return std::nullopt;
+    return std::pair{be32(16), be32(20)};
+  }
+  if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') {
+    if (b.size() < 26) return std::nullopt;
+    const long long header = le32(14);
+    if (header == 12) return std::pair{le16(18), le16(20)};  // BITMAPCOREHEADER: 16-bit sizes
+    if (header < 40) return std::nullopt;
+    // 32-bit signed sizes; a negative height is a top-down bitmap.
+    const auto w = static_cast<std::int32_t>(static_cast<std::uint32_t>(le32(18)));
+    const auto h = static_cast<std::int32_t>(static_cast<std::uint32_t>(le32(22)));
+    return std::pair{static_cast<long long>(w), std::llabs(static_cast<long long>(h))};
+  }
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8) {
     // JPEG: walk the marker segments to the frame header (SOF0-SOF15 but DHT, JPG, DAC).
     std::size_t i = 2;
     while (i + 9 < b.size()) {
@@ -251,7 +269,14 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
     }
     return std::nullopt;
   }
-  if (extension == ".tga" && b.size() >= 18) return std::pair{le16(12), le16(14)};
+  if (extension == ".tga" && b.size() >= 18) {
+    // No signature: the header's colour map type, image type and depth must be ones TGA has.
+    const unsigned char map = b[1], type = b[2], depth = b[16];
+    const bool known_type = type == 1 || type == 2 || type == 3 || type == 9 || type == 10 || type == 11;
+    const bool known_depth = depth == 8 || depth == 15 || depth == 16 || depth == 24 || depth == 32;
+    if (map > 1 || !known_type || !known_depth) return std::nullopt;
+    return std::pair{le16(12), le16(14)};
+  }
   return std::nullopt;
 }
 
@@ -261,42 +286,128 @@ std::string texture_size_problem(long long w, long long h) {
          std::to_string(kMaxTextureSide) + " px a side, " + std::to_string(kMaxTexturePixels / 1000000) + " Mpx in all)";
 }
 
-std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<unsigned char> b(1 << 20);
-  in.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(b.size()));
-  b.resize(static_cast<std::size_t>(in.gcount()));
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return image_header_size(b.data(), b.size(), ext);
+std::string quoted_start(const unsigned char* data, std::size_t size, std::size_t count) {
+  std::string out = "\"";
+  for (std::size_t i = 0; i < std::min(size, count); ++i) {
+    const unsigned char c = data[i];
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c >= 0x20 && c < 0x7F) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", c);
+      out += hex;
+    }
+  }
+  out += size > count ? "...\"" : "\"";
+  return out;
 }
 
-cv::Mat read_texture_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return {};
-  // The declared size is checked before any decoder allocates for it.
-  if (const auto size = image_file_size(path)) {
-    const std::string problem = texture_size_problem(size->first, size->second);
-    if (!problem.empty()) throw SimError(path.string() + ": " + problem);
-  }
-  cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (!image.empty()) return image;
-  // stb_image reads what OpenCV does not: TGA only (assimp's Collada duck uses one). Files that
-  // OpenCV refused in its own formats are not handed to a second decoder (a corrupt JPEG made
-  // stb_image read out of bounds).
+namespace {
+
+std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext != ".tga") return {};
-  int w = 0;
-  int h = 0;
-  int channels = 0;
-  unsigned char* data = stbi_load(path.string().c_str(), &w, &h, &channels, 3);
-  if (data == nullptr) return {};
-  cv::Mat rgb(h, w, CV_8UC3, data);
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  stbi_image_free(data);
-  return bgr;
+  return ext;
+}
+
+/// The file's bytes, at most `limit` + 1 of them.
+std::vector<unsigned char> read_bytes(const std::filesystem::path& path, long long limit) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> bytes;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec) bytes.reserve(static_cast<std::size_t>(std::min<unsigned long long>(size, static_cast<unsigned long long>(limit) + 1)));
+  char buffer[1 << 16];
+  while (in && static_cast<long long>(bytes.size()) <= limit) {
+    in.read(buffer, sizeof buffer);
+    bytes.insert(bytes.end(), buffer, buffer + in.gcount());
+  }
+  return bytes;
+}
+
+}  // namespace
+
+DecodedImage decode_image(const unsigned char* data, std::size_t size, const std::string& extension) {
+  enum class Format { Png, Jpeg, Bmp, Tga };
+  Format format = Format::Tga;
+  const char* name = "TGA";
+  if (size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1A\n", 8) == 0) {
+    format = Format::Png;
+    name = "PNG";
+  } else if (size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) {
+    format = Format::Jpeg;
+    name = "JPEG";
+  } else if (size >= 2 && data[0] == 'B' && data[1] == 'M') {
+    format = Format::Bmp;
+    name = "BMP";
+  } else if (extension != ".tga") {
+    if (size == 0) return {{}, "the file is empty"};
+    return {{}, "not a PNG, JPEG, BMP or TGA image (starts with " + quoted_start(data, size) + ")"};
+  }
+  const auto declared = image_header_size(data, size, format == Format::Tga ? ".tga" : extension);
+  if (!declared) return {{}, std::string("not a readable ") + name + " image (its header is broken or cut short)"};
+  const auto [w, h] = *declared;
+  const std::string problem = texture_size_problem(w, h);
+  if (!problem.empty()) throw TextureLimitError(problem);
+  if (w <= 0 || h <= 0)
+    return {{}, std::string(name) + " image of " + std::to_string(w) + " x " + std::to_string(h) + " px"};
+  DecodedImage out;
+  if (format == Format::Tga) {
+    // stb_image reads TGA, which OpenCV does not (assimp's Collada duck uses one); nothing else goes
+    // to it (a corrupt JPEG made it read out of bounds).
+    int sw = 0;
+    int sh = 0;
+    int channels = 0;
+    unsigned char* rgb = stbi_load_from_memory(data, static_cast<int>(size), &sw, &sh, &channels, 3);
+    if (rgb == nullptr) return {{}, "the TGA decoder could not read it"};
+    cv::cvtColor(cv::Mat(sh, sw, CV_8UC3, rgb), out.image, cv::COLOR_RGB2BGR);
+    stbi_image_free(rgb);
+  } else {
+    try {
+      const cv::Mat bytes(1, static_cast<int>(size), CV_8UC1, const_cast<unsigned char*>(data));
+      out.image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    } catch (const cv::Exception& e) {
+      return {{}, std::string("the ") + name + " decoder could not read it (" + e.what() + ")"};
+    }
+    if (out.image.empty()) out.problem = std::string("the ") + name + " decoder could not read it";
+  }
+  return out;
+}
+
+DecodedImage read_image_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return {{}, "file not found"};
+  if (!std::filesystem::is_regular_file(path, ec)) return {{}, "not a regular file"};
+  const auto too_big = [] {
+    return TextureLimitError("file of more than " + std::to_string(kMaxTextureFileBytes >> 20) + " MiB is over the limit");
+  };
+  if (const auto size = std::filesystem::file_size(path, ec); !ec && size > static_cast<std::uintmax_t>(kMaxTextureFileBytes))
+    throw too_big();
+  const std::vector<unsigned char> bytes = read_bytes(path, kMaxTextureFileBytes);
+  if (static_cast<long long>(bytes.size()) > kMaxTextureFileBytes) throw too_big();
+  return decode_image(bytes.data(), bytes.size(), lower_extension(path));
+}
+
+std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path) {
+  const std::vector<unsigned char> b = read_bytes(path, kMaxTextureFileBytes);
+  return image_header_size(b.data(), b.size(), lower_extension(path));
+}
+
+cv::Mat read_texture_file(const std::filesystem::path& path, std::string* problem) {
+  try {
+    DecodedImage d = read_image_file(path);
+    if (problem != nullptr) *problem = d.problem;
+    return d.image;
+  } catch (const TextureLimitError& e) {
+    throw SimError(path.string() + ": " + e.what());
+  }
 }
 
 }  // namespace siftservo::sim

@@ -75,7 +75,8 @@ class Reader : public YamlReader {
       for (const Material& m : model->materials)
         if (m.texture.empty() && !m.texture_source.empty())
           fail(where, key, path.string() + ": material '" + m.name + "': texture " + m.texture_source +
-                               " is missing or unreadable (add texture_fallback: [r, g, b] to draw that colour instead)");
+                               " is missing or unreadable: " + m.texture_problem +
+                               " (add texture_fallback: [r, g, b] to draw that colour instead)");
     return model;
   }
 

@@ -12,7 +12,7 @@ add_dependencies(app_scenario_tests siftservo)
 
 # The command line of every command (parsing, help, suggestions, paths checked first): no rendering.
 siftservo_add_test(NAME app_cli_tests
-  SOURCES test_cli.cpp
+  SOURCES test_cli.cpp test_untrusted.cpp
   LIBS nlohmann_json::nlohmann_json LABELS "unit;cli")
 target_compile_definitions(app_cli_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_cli_tests siftservo)

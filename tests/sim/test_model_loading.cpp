@@ -113,7 +113,37 @@ TEST(ModelLoading, TextureWithoutUvsWarns) {
 }
 
 TEST(ModelLoading, GarbageFile) {
-  expect_model_error(write("garbage.glb", "this is not a binary glTF"), "cannot be read");
+  // The signature fits, the rest does not: assimp's error.
+  expect_model_error(write("garbage.glb", "glTF is what this is not"), "cannot be read");
+}
+
+// The first bytes must fit the format the extension names (assimp picks its reader by the
+// extension): refused before any reader sees the file.
+TEST(ModelLoading, FileSignaturesMustFitTheirExtension) {
+  expect_model_error(write("not_a.glb", "this is not a binary glTF"),
+                     "not a binary glTF file (starts with \"this is not ...\")");
+  expect_model_error(write("not_a.ply", "solid cube\nfacet normal 0 0 1\n"), "not a PLY file (starts with \"solid cube\\nf...\")");
+  expect_model_error(write("empty.ply", ""), "not a PLY file (it is empty)");
+  expect_model_error(write("not_a.dae", "{\"asset\": {}}"), "not a Collada file (starts with \"{\\\"asset\\\": {}...\")");
+  expect_model_error(write("not_a.gltf", "<?xml version=\"1.0\"?>"), "not a glTF file");
+  expect_model_error(write("not_a.obj", std::string("v 0 0 0\0\x01\x02", 10)), "not an OBJ file (starts with \"v 0 0 0\\x00\\x01\\x02\")");
+  expect_model_error(write("not_a.stl", std::string(100, 'x')), "not an STL file");
+  expect_model_error(write("not_a.3ds", "MM"), "cannot be read");  // the signature fits
+  expect_model_error(write("not_a_3ds.3ds", "3DS?"), "not a 3DS file");
+  // What fits its signature goes on (white space and a byte order mark before text formats too).
+  expect_model_error(write("fits.dae", "\xEF\xBB\xBF\n  <?xml version=\"1.0\"?><COLLADA></COLLADA>"), "cannot be read");
+  auto message = [](const std::filesystem::path& p) {
+    try {
+      (void)load_model(p);
+    } catch (const ModelError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string stl(84, '\0');  // a binary STL of no triangles: the size fits
+  EXPECT_EQ(message(write("fits.stl", stl)).find("not an STL"), std::string::npos);
+  EXPECT_NE(message(write("cut.stl", stl + "x")).find("not an STL file"), std::string::npos);
+  EXPECT_EQ(load_model(write("tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"))->meshes.size(), 1U);
 }
 
 TEST(ModelLoading, ObjWithTextureLoadsTopLeftUvs) {
@@ -320,12 +350,110 @@ TEST(TextureFiles, AHugeDeclaredSizeIsRefusedBeforeDecoding) {
   }
 }
 
+/// A PNG whose IHDR declares w x h px, followed by an IDAT chunk of `garbage` bytes.
+std::vector<unsigned char> png_declaring(std::uint32_t w, std::uint32_t h, std::size_t garbage) {
+  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
+  for (const std::uint32_t v : {w, h})
+    for (int shift = 24; shift >= 0; shift -= 8) png.push_back(static_cast<unsigned char>(v >> shift));
+  png.insert(png.end(), {8, 2, 0, 0, 0, 0, 0, 0, 0});  // depth, colour type, ..., CRC
+  for (int shift = 24; shift >= 0; shift -= 8) png.push_back(static_cast<unsigned char>(garbage >> shift));
+  png.insert(png.end(), {'I', 'D', 'A', 'T'});
+  for (std::size_t i = 0; i < garbage; ++i) png.push_back(static_cast<unsigned char>(i * 7919 % 256));
+  return png;
+}
+
+// The 875 KB PNG of 30000 x 30000 px: its header alone refuses it, as a texture file, as a mesh's
+// texture (naming the mesh and the texture) and through the cache.
+TEST(TextureFiles, AHugePngIsRefusedByItsHeaderAlsoAsAMeshTexture) {
+  const auto dir = texture_scratch("huge_mesh");
+  std::filesystem::create_directories(dir);
+  const auto png = dir / "huge.png";
+  write_bytes(png, png_declaring(30000, 30000, 875 * 1000));
+  EXPECT_EQ(image_file_size(png), (std::pair<long long, long long>{30000, 30000}));
+  EXPECT_THROW((void)read_texture_file(png), SimError);
+  std::ofstream(dir / "huge.mtl") << "newmtl m\nKd 1 1 1\nmap_Kd huge.png\n";
+  std::ofstream(dir / "huge.obj") << "mtllib huge.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                     "usemtl m\nf 1/1 2/2 3/3\n";
+  const std::string expected = (dir / "huge.obj").string() + ": texture " + png.string() +
+                               ": image of 30000 x 30000 px is over the limit (16384 px a side, 64 Mpx in all)";
+  try {
+    (void)load_model(dir / "huge.obj");
+    ADD_FAILURE() << "accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()), expected);
+  }
+  ModelCache cache;
+  try {
+    (void)cache.load(dir / "huge.obj");
+    ADD_FAILURE() << "accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()), expected);
+  }
+  EXPECT_THROW((void)cache.texture(png), SimError);
+}
+
+// Only PNG, JPEG, BMP (by their signature) and TGA (by its extension, with a header that is one)
+// reach a decoder; anything else is unreadable, with the reason.
+TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
+  auto problem_of = [](const std::filesystem::path& file) {
+    std::string problem;
+    EXPECT_TRUE(read_texture_file(file, &problem).empty()) << file;
+    return problem;
+  };
+  // A PPM that declares 30000 x 30000 px (OpenCV's PxM decoder would allocate 2.7 GB for it).
+  const std::string ppm = "P6\n30000 30000\n255\n";
+  for (const char* name : {"huge.ppm", "ppm_named.png"}) {
+    const auto file = texture_scratch(name);
+    write_bytes(file, std::vector<unsigned char>(ppm.begin(), ppm.end()));
+    EXPECT_NE(problem_of(file).find("not a PNG, JPEG, BMP or TGA image (starts with \"P6\\n30000 300...\")"),
+              std::string::npos)
+        << problem_of(file);
+  }
+  // A .tga whose header is of no TGA type.
+  const auto tga = texture_scratch("not_a.tga");
+  write_bytes(tga, {0, 0, 77, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 0, 3, 0, 24, 0, 1, 2, 3});
+  EXPECT_EQ(problem_of(tga), "not a readable TGA image (its header is broken or cut short)");
+  // A JPEG without a frame header, a PNG without its IHDR.
+  const auto jpeg = texture_scratch("no_frame.jpg");
+  write_bytes(jpeg, {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x00, 0x00, 0xFF, 0xD9, 0, 0, 0});
+  EXPECT_EQ(problem_of(jpeg), "not a readable JPEG image (its header is broken or cut short)");
+  const auto png = texture_scratch("no_ihdr.png");
+  write_bytes(png, {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'D', 'A', 'T', 0, 0, 0, 4, 0, 0, 0, 4});
+  EXPECT_EQ(problem_of(png), "not a readable PNG image (its header is broken or cut short)");
+  EXPECT_EQ(problem_of(texture_scratch("no_such_texture.png")), "file not found");
+  // Textures named by a mesh: the warning says why.
+  const auto dir = texture_scratch("why");
+  std::filesystem::create_directories(dir);
+  write_bytes(dir / "t.png", {'G', 'I', 'F', '8', '9', 'a', 1, 0, 1, 0});
+  std::ofstream(dir / "why.mtl") << "newmtl m\nKd 1 1 1\nmap_Kd t.png\n";
+  std::ofstream(dir / "why.obj") << "mtllib why.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                    "usemtl m\nf 1/1 2/2 3/3\n";
+  const auto model = load_model(dir / "why.obj");
+  ASSERT_EQ(model->warnings.size(), 1U);
+  EXPECT_NE(model->warnings[0].find("texture 't.png' is missing or unreadable (not a PNG, JPEG, BMP or TGA image "
+                                    "(starts with \"GIF89a\\x01\\x00\\x01\\x00\"))"),
+            std::string::npos)
+      << model->warnings[0];
+  EXPECT_EQ(model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material)).texture_problem, "not a PNG, JPEG, BMP or TGA image (starts with \"GIF89a\\x01\\x00\\x01\\x00\")");
+}
+
 TEST(TextureFiles, ACorruptJpegIsUnreadableAndATgaIsReadByStb) {
   std::vector<unsigned char> jpeg{0xFF, 0xD8, 0xFF, 0xC4, 0x00, 0x05, 0xFF, 0xFF, 0xFF};
   for (int i = 0; i < 300; ++i) jpeg.push_back(static_cast<unsigned char>(i * 37));
   const auto bad = texture_scratch("corrupt.jpg");
   write_bytes(bad, jpeg);
-  EXPECT_TRUE(read_texture_file(bad).empty());
+  // Its header has no frame: refused before OpenCV, and never handed to stb_image.
+  std::string problem;
+  EXPECT_TRUE(read_texture_file(bad, &problem).empty());
+  EXPECT_EQ(problem, "not a readable JPEG image (its header is broken or cut short)");
+  // One whose header is fine but whose data OpenCV cannot decode: OpenCV's refusal stands.
+  std::vector<unsigned char> broken{0xFF, 0xD8, 0xFF, 0xC0, 0x00, 0x11, 0x08, 0x00, 0x10, 0x00, 0x10, 0x03,
+                                    0x01, 0x22, 0x00, 0x02, 0x11, 0x01, 0x03, 0x11, 0x01, 0xFF, 0xDA};
+  for (int i = 0; i < 300; ++i) broken.push_back(static_cast<unsigned char>(i * 53));
+  const auto broken_file = texture_scratch("broken_data.jpg");
+  write_bytes(broken_file, broken);
+  EXPECT_TRUE(read_texture_file(broken_file, &problem).empty());
+  EXPECT_EQ(problem, "the JPEG decoder could not read it");
   // An uncompressed 24-bit TGA of 4 x 3 px.
   std::vector<unsigned char> tga{0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 0, 3, 0, 24, 0};
   for (int i = 0; i < 12; ++i) tga.insert(tga.end(), {20, 40, 60});

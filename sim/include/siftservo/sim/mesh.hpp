@@ -39,6 +39,7 @@ struct Material {
   bool unlit = false;       ///< true: colour = texture * diffuse, no lighting, no noise-free change
   cv::Mat texture;          ///< 8-bit BGR (CV_8UC3), row 0 at t = 0; empty for none
   std::string texture_source;  ///< file or "embedded:N", for reports
+  std::string texture_problem;  ///< why `texture` is empty although the material names one
 };
 
 /// One mesh with one material. Arrays are flat: 3 floats per position/normal, 2 per uv.
@@ -75,6 +76,17 @@ inline constexpr std::size_t kMaxModelTriangles = 2'000'000;
 /// Up axis of the file's coordinates; models are returned Z-up.
 enum class UpAxis { Z, Y };
 
+/// Where the mesh importer (assimp) runs. Guarded: in a child process with a wall-clock timeout
+/// and a memory limit, so that a file on which the importer crashes, hangs or allocates without
+/// end is an error naming the file (the model is the same, bit for bit). InProcess: in this
+/// process, unprotected (for fuzzing and debugging the importer).
+enum class ImportMode { Guarded, InProcess };
+
+/// Defaults of the guard; the environment variables SIFTSERVO_IMPORT_TIMEOUT_S and
+/// SIFTSERVO_IMPORT_MEMORY_MIB replace them for loads that do not set their own.
+inline constexpr double kDefaultImportTimeout = 20.0;          ///< [s] wall clock per file
+inline constexpr std::size_t kDefaultImportMemoryMiB = 2048;   ///< the importer's own allocations
+
 struct LoadOptions {
   double scale = 1.0;        ///< file units to metres (e.g. 0.001 for millimetre files)
   UpAxis up_axis = UpAxis::Z;
@@ -82,12 +94,21 @@ struct LoadOptions {
   Eigen::Vector3f fallback_colour{1.0F, 0.0F, 1.0F};  ///< used when a texture cannot be read
   std::size_t max_vertices = kMaxModelVertices;    ///< a file with more is refused
   std::size_t max_triangles = kMaxModelTriangles;  ///< (faces, after triangulation)
+  ImportMode import_mode = ImportMode::Guarded;
+  std::optional<double> import_timeout_s{};        ///< Guarded: default kDefaultImportTimeout
+  std::optional<std::size_t> import_memory_mib{};  ///< Guarded: default kDefaultImportMemoryMiB
 };
 
 /// Loads OBJ+MTL, glTF/GLB (embedded textures too), PLY, Collada and the other formats assimp
 /// reads. Throws ModelError naming the file and the problem. Non-fatal problems (a missing
 /// texture, texture without uvs) end in Model::warnings and are printed to stderr. A file of
-/// more than options.max_vertices vertices or options.max_triangles faces is refused.
+/// more than options.max_vertices vertices or options.max_triangles faces is refused, and so is
+/// a file whose first bytes do not fit the format its extension names ("FILE: not a PLY file
+/// (starts with ...)"). The importer runs as options.import_mode says: guarded, a crash is
+/// "FILE: the mesh importer crashed (signal 11: SIGSEGV)", a hang "FILE: the mesh importer did
+/// not finish within 20 s", an exhausted budget "FILE: the mesh importer ran out of its memory
+/// limit (2048 MiB)". Textures are decoded here, after their header checks (read_texture_file);
+/// one over the texture limits is "FILE: texture TEX: image of W x H px is over the limit ...".
 [[nodiscard]] std::shared_ptr<const Model> load_model(const std::filesystem::path& path,
                                                       const LoadOptions& options = {});
 
@@ -105,8 +126,13 @@ class ModelCache {
   [[nodiscard]] std::size_t texture_loads() const { return texture_loads_; }
 
  private:
+  struct Texture {
+    cv::Mat image;
+    std::string problem;  ///< why `image` is empty
+  };
+  [[nodiscard]] const Texture& texture_entry(const std::filesystem::path& path);
   std::map<std::string, std::shared_ptr<const Model>> models_;
-  std::map<std::string, cv::Mat> textures_;
+  std::map<std::string, Texture> textures_;
   std::size_t model_loads_ = 0;
   std::size_t texture_loads_ = 0;
 };
@@ -128,12 +154,19 @@ class ModelCache {
 inline constexpr long long kMaxTextureSide = 16384;
 inline constexpr long long kMaxTexturePixels = 64LL * 1000 * 1000;
 
+/// Texture files larger than this are refused before they are read.
+inline constexpr long long kMaxTextureFileBytes = 256LL << 20;
+
 /// Width and height an image file declares in its header (PNG, JPEG, BMP; TGA by extension),
 /// read without decoding; nullopt when the format is not recognised.
 [[nodiscard]] std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path);
 
-/// Reads an image file to 8-bit BGR: OpenCV first, stb_image for TGA files second; empty when
-/// unreadable. Throws SimError naming the file when its declared size is over the limits.
-[[nodiscard]] cv::Mat read_texture_file(const std::filesystem::path& path);
+/// Reads an image file to 8-bit BGR. The format comes from the file's signature (PNG, JPEG,
+/// BMP; TGA by the extension, with its header checked), and its header's size is checked against
+/// the limits before any decoder sees the bytes; PNG, JPEG and BMP are decoded by OpenCV, TGA by
+/// stb_image (no other format, and nothing OpenCV refused, goes to a second decoder). Empty when
+/// missing or unreadable (`problem`, when given, says why). Throws SimError naming the file when
+/// the file or its declared size is over the limits.
+[[nodiscard]] cv::Mat read_texture_file(const std::filesystem::path& path, std::string* problem = nullptr);
 
 }  // namespace siftservo::sim

@@ -1,0 +1,87 @@
+// Untrusted input files through the real commands: a mesh on which the importer crashes, aborts,
+// spins or allocates without end, and a texture whose header declares a huge image, are bad input
+// (exit status 2) with a message naming the file and the problem; nothing is written. No
+// rendering: the scenes fail while they load.
+#include "command.hpp"
+
+#include <fstream>
+#include <vector>
+
+namespace siftservo::test {
+namespace {
+
+struct HostileMesh {
+  const char* file;     ///< under tests/data/hostile
+  const char* problem;  ///< what the message says after "FILE: "
+};
+
+const std::vector<HostileMesh>& hostile_meshes() {
+  static const std::vector<HostileMesh> list{
+      {"mtl_without_newmtl.obj", "the mesh importer crashed (signal 11: SIGSEGV)"},
+      {"negative_face_count.ply", "the mesh importer crashed (signal 6: SIGABRT)"},
+      {"no_end_header.ply", "the mesh importer did not finish within 1 s"},
+      {"text_in_p.dae", "the mesh importer ran out of its memory limit (128 MiB)"},
+  };
+  return list;
+}
+
+/// The importer's limits made short for the test (the defaults are 20 s and 2048 MiB).
+const std::string kShortLimits = "SIFTSERVO_IMPORT_TIMEOUT_S=1 SIFTSERVO_IMPORT_MEMORY_MIB=128 ";
+
+TEST(Untrusted, HostileMeshesAreBadInputOfRender) {
+  const auto dir = output_dir("untrusted_render");
+  std::filesystem::create_directories(dir);
+  for (const HostileMesh& h : hostile_meshes()) {
+    const std::filesystem::path mesh = source("tests/data/hostile") / h.file;
+    const auto scene = dir / (std::string(h.file) + ".yaml");
+    std::ofstream(scene) << "objects:\n  - name: thing\n    mesh: " << mesh.string() << "\n";
+    const auto out = dir / (std::string(h.file) + ".png");
+    const auto [status, output] = shell(kShortLimits + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, scene.string() + ":3:11: objects[0]: " + mesh.string() + ": " + h.problem)) << output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << out;
+  }
+}
+
+TEST(Untrusted, HostileMeshesAreBadInputOfRun) {
+  const auto dir = output_dir("untrusted_run");
+  std::filesystem::create_directories(dir);
+  for (const HostileMesh& h : hostile_meshes()) {
+    const std::filesystem::path mesh = source("tests/data/hostile") / h.file;
+    const auto scenario = dir / (std::string(h.file) + ".yaml");
+    std::ofstream(scenario) << "objects:\n  - {name: thing, mesh: " << mesh.string() << "}\nepisode:\n  targets: [thing]\n";
+    const auto out = dir / (std::string(h.file) + "_out");
+    const auto [status, output] = shell(kShortLimits + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, mesh.string() + ": " + h.problem)) << output;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << out;
+  }
+}
+
+// A texture file of 875 KB whose PNG header declares 30000 x 30000 px: refused by its header,
+// naming the mesh and the texture (decoding it took 120 s and 3.2 GB).
+TEST(Untrusted, AHugeTextureOfAMeshIsBadInput) {
+  const auto dir = output_dir("untrusted_texture");
+  std::filesystem::create_directories(dir);
+  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0,
+                                 0, 0x0D, 0x59, 0xD8, 'I', 'D', 'A', 'T'};
+  png.resize(png.size() + 875 * 1000, 0x5A);
+  std::ofstream(dir / "huge.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()),
+                                                          static_cast<std::streamsize>(png.size()));
+  std::ofstream(dir / "plate.mtl") << "newmtl painted\nKd 1 1 1\nmap_Kd huge.png\n";
+  std::ofstream(dir / "plate.obj") << "mtllib plate.mtl\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                      "usemtl painted\nf 1/1 2/2 3/3\n";
+  // With a fallback colour too: the limit is not a missing texture.
+  std::ofstream(dir / "scene.yaml") << "objects:\n  - {name: plate, mesh: plate.obj, texture_fallback: 0.5}\n";
+  const auto [status, output] =
+      siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "a.png").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, (dir / "plate.obj").string() + ": texture " + (dir / "huge.png").string() +
+                                   ": image of 30000 x 30000 px is over the limit"))
+      << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.png"));
+}
+
+}  // namespace
+}  // namespace siftservo::test
