@@ -26,7 +26,7 @@ target_link_libraries(siftservo PRIVATE servo synth siftservo_cli nlohmann_json:
 # Commands that need the simulator are compiled in when the sim target exists.
 if(TARGET sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp)
   target_sources(siftservo PRIVATE render_command.cpp)
-  target_link_libraries(siftservo PRIVATE sim siftservo_sim_private)
+  target_link_libraries(siftservo PRIVATE sim siftservo_sim_private siftservo_plot)
   target_compile_definitions(siftservo PRIVATE SIFTSERVO_HAVE_SIM=1)
 endif()
 # The grasp demonstrator (teach, run) needs the gripper library.

@@ -354,8 +354,12 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
   ++offered_;
   const long long k = info.index;
   if (!plain_ || !annotated_) return;
-  plain_->offer(frame, k);
-  annotated_->offer(annotated_frame(frame, info), k);
+  try {
+    plain_->offer(frame, k);
+    annotated_->offer(annotated_frame(frame, info), k);
+  } catch (const sim::WriteError& e) {
+    throw OutputError(e.what());
+  }
 }
 
 }  // namespace siftservo::app

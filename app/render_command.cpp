@@ -12,6 +12,7 @@
 #include "siftservo/grasp/gripper.hpp"
 #endif
 
+#include "siftservo/plot/plot.hpp"
 #include "siftservo/sim/frame_io.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/scene_file.hpp"
@@ -242,17 +243,25 @@ int run_render_command(int argc, char** argv) {
   std::optional<sim::Mp4Writer> writer;
   if (!video.empty()) writer.emplace(video, fps);
   cv::Mat image;
-  for (int k = 0; k < frames; ++k) {
-    if (k > 0) step(1.0 / fps);
-    sim::SceneView view = sim::make_scene_view(scene, *world, static_cast<std::uint64_t>(k));
-    decorate(view);
-    image = renderer.render(view);
-    if (dumper) dumper->offer(image, k);
-    if (writer) writer->write(image);
+  try {
+    for (int k = 0; k < frames; ++k) {
+      if (k > 0) step(1.0 / fps);
+      sim::SceneView view = sim::make_scene_view(scene, *world, static_cast<std::uint64_t>(k));
+      decorate(view);
+      image = renderer.render(view);
+      if (dumper) dumper->offer(image, k);
+      if (writer) writer->write(image);
+    }
+    if (writer) writer->close();
+  } catch (const sim::WriteError& e) {  // a frame of --dump
+    std::cerr << "siftservo render: " << e.what() << "\n";
+    return cli::kOutputError;
   }
-  if (writer) writer->close();
-  if (!cv::imwrite(out, image)) {
-    std::cerr << "siftservo render: " << out << ": cannot write the image\n";
+  try {
+    // Encoded in memory, written and checked (a full disk is an error naming the file and why).
+    plot::write_image(image, out, "image");
+  } catch (const std::runtime_error& e) {
+    std::cerr << "siftservo render: " << e.what() << "\n";
     return cli::kOutputError;
   }
   Eigen::Isometry3d X_WC = world->camera_pose();

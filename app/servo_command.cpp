@@ -247,7 +247,13 @@ int run_servo(int argc, char** argv) {
                                 (searching ? std::string("searching") : residual.str())};
       cv::Mat bgr;
       cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
-      if (frame_output) frame_output->offer(bgr, info);
+      if (frame_output) {
+        try {
+          frame_output->offer(bgr, info);
+        } catch (const app::OutputError& e) {
+          throw cli::UsageError(cli::kOutputError, e.what());
+        }
+      }
       if (video_writer) video_writer->write(app::annotated_frame(bgr, info));
     }
 #endif

@@ -18,7 +18,10 @@ install(EXPORT siftservoTargets NAMESPACE siftservo:: DESTINATION ${SIFTSERVO_CM
 # their own so that a servo-only consumer needs none of Bullet, assimp, EGL, yaml-cpp, urdfdom.
 if(TARGET sim AND TARGET robot AND TARGET grasp)
   set_target_properties(siftservo_bullet PROPERTIES EXPORT_NAME bullet)
-  install(TARGETS sim robot grasp siftservo_bullet EXPORT siftservoSimTargets
+  # The plot library is linked into sim (checked image writes of the frame dumps); its headers
+  # are not installed.
+  set_target_properties(siftservo_plot PROPERTIES EXPORT_NAME plot)
+  install(TARGETS sim robot grasp siftservo_bullet siftservo_plot EXPORT siftservoSimTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -31,7 +31,7 @@ target_include_directories(sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_include_directories(sim SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(sim
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE $<BUILD_INTERFACE:siftservo_sim_private> siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
+  PRIVATE $<BUILD_INTERFACE:siftservo_sim_private> siftservo_plot siftservo::bullet assimp::assimp OpenGL::OpenGL OpenGL::EGL yaml-cpp
           opencv_imgproc opencv_imgcodecs $<BUILD_INTERFACE:siftservo_warnings>)
 # Where the generated assets are found at run time (data_dirs.hpp): $SIFTSERVO_ASSET_DIR, the
 # installed share folder (assets/CMakeLists.txt installs them there), the build tree.

@@ -1,4 +1,5 @@
 #include "siftservo/sim/frame_io.hpp"
+#include "siftservo/plot/plot.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -24,7 +25,11 @@ std::filesystem::path FrameDumper::offer(const cv::Mat& image, long long index) 
   std::ostringstream name;
   name << prefix_ << std::setw(6) << std::setfill('0') << index << ".png";
   const auto path = folder_ / name.str();
-  if (!cv::imwrite(path.string(), image)) throw SimError(path.string() + ": cannot write frame");
+  try {
+    plot::write_image(image, path, "frame");
+  } catch (const std::runtime_error& e) {
+    throw WriteError(e.what());
+  }
   ++written_;
   return path;
 }

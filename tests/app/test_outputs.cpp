@@ -193,6 +193,28 @@ TEST(Textures, AMissingTextureIsAnErrorUnlessTheSceneNamesAFallbackColour) {
   EXPECT_TRUE(std::filesystem::exists(dir / "b.png"));
 }
 
+// A full disk (/dev/full behind a link of the expected name): render's image and its frame dumps
+// are output errors (exit 3) naming the file and the OS's reason; they used to be reported as
+// written, or as bad input.
+TEST(Outputs, RenderOnAFullDiskIsAnOutputError) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const auto dir = output_dir("full_disk");
+  std::filesystem::create_directories(dir / "frames");
+  std::ofstream(dir / "scene.yaml") << "seed: 1\ncamera: {fx: 100, width: 64, height: 48}\n";
+  std::filesystem::create_symlink("/dev/full", dir / "full.png");
+  auto [status, output] = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "full.png").string());
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, (dir / "full.png").string() + ": cannot write the image: No space left on device")) << output;
+  std::filesystem::create_symlink("/dev/full", dir / "frames" / "frame_000000.png");
+  std::tie(status, output) = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "ok.png").string() +
+                                       " --dump " + (dir / "frames").string());
+  EXPECT_EQ(status, 3) << output;
+  EXPECT_TRUE(contains(output, (dir / "frames" / "frame_000000.png").string() +
+                                   ": cannot write the frame: No space left on device"))
+      << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "ok.png"));
+}
+
 TEST(RenderAtStart, TheGripperCameraAtTheStartSeesTheRunsFirstFrame) {
   const auto scenario = scratch_file("at_start.yaml", kTeaScenario);
   const auto out = output_dir("at_start");

@@ -1,4 +1,5 @@
 // Checked writes: a plot that cannot be written is an error naming the file and the reason.
+#include "outputs.hpp"
 #include "siftservo/plot/plot.hpp"
 
 #include <gtest/gtest.h>
@@ -49,6 +50,28 @@ TEST(Writes, APlotThatCannotBeWrittenNamesTheFileAndTheReason) {
   if (std::filesystem::exists("/dev/full")) {
     const std::string full = plot_into("/dev/full");
     EXPECT_NE(full.find("/dev/full: cannot write the plot: No space left on device"), std::string::npos) << full;
+  }
+}
+
+// The frames of `run --every` and `servo --every`: a failed write is an OutputError (exit 3)
+// naming the file and the reason, not a silent success or bad input.
+TEST(Writes, AFrameThatCannotBeWrittenIsAnOutputError) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const auto dir = scratch("frames");
+  app::FrameOutput frames(dir, 1);
+  const cv::Mat frame(24, 32, CV_8UC3, cv::Scalar(10, 20, 30));
+  app::FrameInfo info;
+  info.index = 0;
+  EXPECT_NO_THROW(frames.offer(frame, info));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "frame_000000.png"));
+  std::filesystem::create_symlink("/dev/full", dir / "annotated" / "frame_000001.png");
+  info.index = 1;
+  try {
+    frames.offer(frame, info);
+    ADD_FAILURE() << "no error";
+  } catch (const app::OutputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "annotated" / "frame_000001.png").string() + ": cannot write the frame: No space left on device");
   }
 }
 

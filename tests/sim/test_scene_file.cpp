@@ -157,6 +157,17 @@ TEST(FrameIo, DumpsEveryKthFrame) {
   EXPECT_TRUE(std::filesystem::exists(dir / "frame_000009.png"));
   EXPECT_FALSE(std::filesystem::exists(dir / "frame_000001.png"));
   EXPECT_THROW(FrameDumper(dir, 0), SimError);
+  // A write that fails (a full disk behind the frame's name) is a WriteError naming the file.
+  if (std::filesystem::exists("/dev/full")) {
+    std::filesystem::create_symlink("/dev/full", dir / "frame_000012.png");
+    try {
+      dumper.offer(image, 12);
+      ADD_FAILURE() << "no error";
+    } catch (const WriteError& e) {
+      EXPECT_EQ(std::string(e.what()), (dir / "frame_000012.png").string() + ": cannot write the frame: No space left on device");
+    }
+    EXPECT_EQ(dumper.written(), 4);
+  }
 }
 
 TEST(FrameIo, AnnotatesPoints) {

@@ -9,17 +9,27 @@
 #include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace siftservo::sim {
+
+/// An output file could not be written (a full disk, no permission, a folder in the way): the
+/// message is "FILE: cannot write the WHAT: REASON" with the OS's reason. Not a SimError (that is
+/// bad input): the commands exit with their output-error status on it.
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Writes frame_NNNNNN.png for every `every`-th frame offered (frame 0, k, 2k, ...).
 class FrameDumper {
  public:
   /// Creates the folder; throws SimError when it cannot, or when every < 1.
   FrameDumper(std::filesystem::path folder, int every = 1, std::string prefix = "frame_");
-  /// Offers frame `index`; writes it when index % every == 0. Returns the path written or empty.
+  /// Offers frame `index`; writes it when index % every == 0 (encoded in memory, written and
+  /// checked). Returns the path written or empty; throws WriteError when the write fails.
   std::filesystem::path offer(const cv::Mat& image, long long index);
   [[nodiscard]] int written() const { return written_; }
 
