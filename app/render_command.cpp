@@ -136,9 +136,11 @@ int run_render_command(int argc, char** argv) {
 
   sim::SceneDescription scene;
   bool episode_file = false;  // the file has an episode: section
+  // The scene and, for the start pose, the scenario: one cache, each mesh and texture read once.
+  sim::ModelCache models;
   try {
     // Scenario files render too (their episode is not used but for the gripper's start).
-    scene = sim::load_scene_file(scene_file, {"episode", "observer"});
+    scene = sim::load_scene_file(scene_file, {"episode", "observer"}, &models);
     const sim::YamlReader reader(scene_file);
     episode_file = static_cast<bool>(reader.parse_mapping(reader.read_file("scene"), "scene")["episode"]);
   } catch (const sim::SimError& e) {
@@ -162,7 +164,7 @@ int run_render_command(int argc, char** argv) {
   if (gripper_at_start) {
     // Where `run` starts the servo for this target: its taught pre-grasp pose and start.
     try {
-      scenario = load_scenario(scene_file);
+      scenario = load_scenario(scene_file, &models);
     } catch (const ScenarioError& e) {
       throw cli::UsageError(cli::kBadInput, std::string(camera_observer ? "" : "--gripper-at-start: ") + e.what());
     }

@@ -413,11 +413,11 @@ Eigen::Isometry3d TaskDisplacement::pose(double z_ref) const {
   return X_RC;
 }
 
-Scenario load_scenario(const std::filesystem::path& file) {
-  return parse_scenario(Reader(file).read_file("scenario"), file);
+Scenario load_scenario(const std::filesystem::path& file, sim::ModelCache* cache) {
+  return parse_scenario(Reader(file).read_file("scenario"), file, cache);
 }
 
-Scenario parse_scenario(const std::string& text, const std::filesystem::path& file) {
+Scenario parse_scenario(const std::string& text, const std::filesystem::path& file, sim::ModelCache* cache) {
   const Reader r(file);
   const YAML::Node root = r.parse_mapping(text, "scenario");
   const YAML::Node episode = root["episode"];
@@ -427,7 +427,7 @@ Scenario parse_scenario(const std::string& text, const std::filesystem::path& fi
   s.file = file;
   s.name = file.stem().string();
   try {
-    s.scene = sim::parse_scene(text, file, {"episode", "observer"});
+    s.scene = sim::parse_scene(text, file, {"episode", "observer"}, cache);
   } catch (const sim::SimError& e) {
     throw ScenarioError(e.what());
   }

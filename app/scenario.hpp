@@ -161,9 +161,12 @@ struct Scenario {
 /// when the model cannot be loaded.
 void use_robot(Scenario& scenario, const std::string& model);
 
-/// Reads and validates a scenario. Throws ScenarioError naming the file, line and key.
-[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file);
+/// Reads and validates a scenario. Throws ScenarioError naming the file, line and key. Its meshes
+/// and textures are read through `cache` when given (a command that loads the file's scene more
+/// than once reads each file once).
+[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file, sim::ModelCache* cache = nullptr);
 /// The same from text (`file` names it in messages and resolves relative paths).
-[[nodiscard]] Scenario parse_scenario(const std::string& text, const std::filesystem::path& file);
+[[nodiscard]] Scenario parse_scenario(const std::string& text, const std::filesystem::path& file,
+                                      sim::ModelCache* cache = nullptr);
 
 }  // namespace siftservo::app

@@ -18,7 +18,11 @@ constexpr double kDegree = 3.14159265358979323846 / 180.0;
 /// Reads typed values out of YAML nodes, reporting "file:line:col: key: problem".
 class Reader : public YamlReader {
  public:
-  using YamlReader::YamlReader;
+  /// Meshes and textures through `cache` when given (shared by several loads), else its own.
+  explicit Reader(const std::filesystem::path& file, ModelCache* cache = nullptr)
+      : YamlReader(file), cache_(cache != nullptr ? cache : &own_cache_) {}
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
 
   Eigen::Vector3d colour(const YAML::Node& node, const std::string& key) const {
     if (node.IsScalar()) {
@@ -67,7 +71,7 @@ class Reader : public YamlReader {
     }
     std::shared_ptr<const Model> model;
     try {
-      model = cache_.load(path, options);
+      model = cache_->load(path, options);
     } catch (const ModelError& e) {
       fail(where, key, e.what());
     }
@@ -100,7 +104,7 @@ class Reader : public YamlReader {
   }
 
   /// A texture file through the cache (empty when unreadable).
-  cv::Mat texture(const std::filesystem::path& path) const { return cache_.texture(path); }
+  cv::Mat texture(const std::filesystem::path& path) const { return cache_->texture(path); }
 
   /// A list of at most `limit` entries (an error at the list's line otherwise).
   void at_most(const YAML::Node& list, const std::string& key, std::size_t limit, const std::string& what) const {
@@ -115,8 +119,9 @@ class Reader : public YamlReader {
   }
 
  private:
-  // Each mesh and texture file is read once per scene, however many objects use it.
-  mutable ModelCache cache_;
+  // Each mesh and texture file is read once per scene (or per cache), however many objects use it.
+  ModelCache own_cache_;
+  ModelCache* cache_;
 };
 
 /// Lowest z of a model's vertices after rotation R.
@@ -132,13 +137,14 @@ SceneDescription load_scene_file(const std::filesystem::path& file) {
   return parse_scene(Reader(file).read_file("scene"), file);
 }
 
-SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored) {
-  return parse_scene(Reader(file).read_file("scene"), file, ignored);
+SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored,
+                                 ModelCache* cache) {
+  return parse_scene(Reader(file).read_file("scene"), file, ignored, cache);
 }
 
 SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
-                             const std::set<std::string>& ignored) {
-  const Reader r(file);
+                             const std::set<std::string>& ignored, ModelCache* cache) {
+  const Reader r(file, cache);
   const YAML::Node root = r.parse_mapping(text, "scene");
   std::set<std::string> allowed{"seed",  "physics",    "table", "objects", "occluders", "camera",
                                 "lights", "ambient", "background", "noise", "shadows"};

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <numbers>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -389,6 +390,30 @@ TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
   std::stringstream text;
   text << summary.rdbuf();
   EXPECT_NE(text.str().find("teaching tea failed"), std::string::npos) << text.str();
+}
+
+// `render` of an episode scenario reads its scene twice (the scene, then the scenario for the
+// start pose): through one cache, each mesh file is imported once and both loads hold the same
+// models. Without a shared cache each load imports the files again.
+TEST(Scenario, OneCacheAcrossTheLoadsOfACommandImportsEachFileOnce) {
+  const auto file = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / "paper_experiment.yaml";
+  sim::ModelCache cache;
+  const Scenario scenario = load_scenario(file, &cache);
+  std::set<std::string> files{scenario.scene.world.table.model->source};
+  for (const auto& o : scenario.scene.world.objects) files.insert(o.model->source);
+  for (const auto& o : scenario.scene.world.occluders)
+    if (o.model->source != "box") files.insert(o.model->source);
+  ASSERT_GE(files.size(), 3U);
+  EXPECT_EQ(cache.model_loads(), files.size());
+  const sim::SceneDescription scene = sim::load_scene_file(file, {"episode", "observer"}, &cache);
+  EXPECT_EQ(cache.model_loads(), files.size());
+  ASSERT_EQ(scene.world.objects.size(), scenario.scene.world.objects.size());
+  for (std::size_t i = 0; i < scene.world.objects.size(); ++i)
+    EXPECT_EQ(scene.world.objects[i].model.get(), scenario.scene.world.objects[i].model.get()) << i;
+  // Without one, the second load reads every file again (other models, other ids).
+  const sim::SceneDescription apart = sim::load_scene_file(file, {"episode", "observer"});
+  EXPECT_NE(apart.world.objects.at(0).model.get(), scene.world.objects.at(0).model.get());
+  EXPECT_EQ(cache.model_loads(), files.size());
 }
 
 }  // namespace

@@ -56,11 +56,14 @@ struct SceneDescription {
 [[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file);
 /// The same for a file that may carry other top-level sections the scene does not use (an episode
 /// scenario's `episode:`): the keys in `ignored` are parsed as YAML (so a syntax error there is
-/// still reported) and otherwise skipped.
-[[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored);
+/// still reported) and otherwise skipped. Meshes and textures are read through `cache` when
+/// given, so that several loads in one command read each file once (without one, each load has
+/// its own cache: a file is read once per load).
+[[nodiscard]] SceneDescription load_scene_file(const std::filesystem::path& file, const std::set<std::string>& ignored,
+                                               ModelCache* cache = nullptr);
 /// Same from text; `file` names it in messages and relative paths resolve against its folder.
 [[nodiscard]] SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
-                                           const std::set<std::string>& ignored = {});
+                                           const std::set<std::string>& ignored = {}, ModelCache* cache = nullptr);
 
 // Where `asset: NAME` is looked up: default_asset_dir() in data_dirs.hpp.
 
