@@ -3,6 +3,9 @@ if(TARGET sim)
   add_executable(siftservo_sim_bench sim_bench.cpp)
   target_link_libraries(siftservo_sim_bench PRIVATE sim opencv_features2d opencv_imgproc siftservo_warnings)
   target_compile_definitions(siftservo_sim_bench PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The guarded mesh import against the in-process one. Run: <build>/bench/siftservo_import_bench
+  add_executable(siftservo_import_bench import_bench.cpp)
+  target_link_libraries(siftservo_import_bench PRIVATE sim siftservo_warnings)
 endif()
 # Servo loop rate (render, SIFT, match, moments + control). Run: <build>/bench/siftservo_loop_rate
 if(TARGET siftservo_app)
