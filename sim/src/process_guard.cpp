@@ -68,7 +68,13 @@ void on_allocation_failure() { ::_exit(kExitOutOfMemory); }
   sigemptyset(&none);
   ::sigprocmask(SIG_SETMASK, &none, nullptr);
   // Standard streams to /dev/null; no other descriptor of the parent stays open (a sibling's
-  // pipe kept open here would delay its end of file).
+  // pipe kept open here would delay its end of file). The pipe first moves above them (a parent
+  // without a standard input got it as descriptor 0).
+  if (fd < 3) {
+    const int moved = ::fcntl(fd, F_DUPFD, 3);
+    if (moved < 0) ::_exit(kExitFailed);
+    fd = moved;
+  }
   const int null = ::open("/dev/null", O_RDWR);
   if (null >= 0) {
     for (int std_fd = 0; std_fd < 3; ++std_fd)
