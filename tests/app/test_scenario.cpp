@@ -43,6 +43,13 @@ std::filesystem::path scratch(const std::string& name, const std::string& text) 
   return file;
 }
 
+/// One model cache for the scenario files of these tests: they check what the YAML says, and
+/// every guarded import of the same asset would cost a process.
+sim::ModelCache& models() {
+  static sim::ModelCache cache;
+  return cache;
+}
+
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
@@ -53,7 +60,7 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 void expect_rejected(const std::string& name, const std::string& text, const std::string& needle) {
   const auto file = scratch(name, text);
   try {
-    (void)load_scenario(file);
+    (void)load_scenario(file, &models());
     ADD_FAILURE() << name << ": accepted";
   } catch (const ScenarioError& e) {
     const std::string message = e.what();
@@ -67,7 +74,7 @@ void expect_rejected(const std::string& name, const std::string& text, const std
 }
 
 TEST(Scenario, ReadsTheEpisodeSection) {
-  const Scenario s = load_scenario(scratch("good.yaml", kGood));
+  const Scenario s = load_scenario(scratch("good.yaml", kGood), &models());
   ASSERT_EQ(s.targets.size(), 1U);
   EXPECT_EQ(s.targets[0].name, "tea");
   EXPECT_NEAR(s.targets[0].start.x, -0.050, 1e-12);
@@ -80,7 +87,7 @@ TEST(Scenario, ReadsTheEpisodeSection) {
 TEST(Scenario, AnOrbitStartCirclesTheFaceCentre) {
   const auto file = scratch("orbit_start.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
                                                          "orbit: {tilt_deg: 30, azimuth_deg: 0, roll_deg: 10, distance: 1.5}"));
-  const Scenario s = load_scenario(file);
+  const Scenario s = load_scenario(file, &models());
   const TaskDisplacement& d = s.targets[0].start;
   ASSERT_TRUE(d.about_object);
   const double z_ref = 0.13;
@@ -134,14 +141,14 @@ TEST(Scenario, UnknownTargetIsRejected) {
 
 TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   // Absent: the floating palm, look-then-move.
-  const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood));
+  const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood), &models());
   EXPECT_FALSE(plain.robot.is_arm());
   EXPECT_EQ(plain.control.mode, ControlMode::kLookThenMove);
   const Scenario s = load_scenario(scratch(
       "robot.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
                              "  control: {mode: continuous, period: 0.25, latency: 0.1}\n"
                              "  robot: {model: arm6, base: {xyz: [0, -0.3, 0.75], rpy_deg: [0, 0, -90]},\n"
-                             "          start_joints_deg: [0, -109, 109, -90, -90, 0], palm_yaw_deg: 90}")));
+                             "          start_joints_deg: [0, -109, 109, -90, -90, 0], palm_yaw_deg: 90}")), &models());
   ASSERT_TRUE(s.robot.is_arm());
   ASSERT_TRUE(s.robot.description);
   EXPECT_EQ(s.robot.description->dofs(), 6);
@@ -177,10 +184,11 @@ TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
 
 TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
   const Scenario s = load_scenario(scratch(
-      "matcher.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: fundamental, geometric_tolerance_px: 1.5}\n  control:")));
+      "matcher.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: fundamental, geometric_tolerance_px: 1.5}\n  control:")),
+      &models());
   EXPECT_EQ(s.matcher.geometric_model, servo::GeometricModel::kFundamental);
   EXPECT_DOUBLE_EQ(s.matcher.geometric_tolerance, 1.5);
-  EXPECT_EQ(load_scenario(scratch("matcher_default.yaml", kGood)).matcher.geometric_model,
+  EXPECT_EQ(load_scenario(scratch("matcher_default.yaml", kGood), &models()).matcher.geometric_model,
             servo::GeometricModel::kHomography);
   expect_rejected("bad_model.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: affine}\n  control:"),
                   "episode.matcher.geometric_model: expected homography, fundamental or none, got 'affine'");
@@ -192,7 +200,8 @@ TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
 TEST(Scenario, SequencerTolerancesAreReadInTheirUnits) {
   const Scenario s = load_scenario(scratch(
       "tolerances.yaml",
-      replaced(kGood, "  control:", "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")));
+      replaced(kGood, "  control:", "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")),
+      &models());
   EXPECT_DOUBLE_EQ(s.sequencer.options.translation_tolerance, 0.4e-3);
   EXPECT_NEAR(s.sequencer.options.rotation_tolerance, 0.2 * 3.14159265358979323846 / 180.0, 1e-15);
   expect_rejected("negative_tolerance.yaml",
@@ -228,7 +237,7 @@ TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
   const Scenario s = load_scenario(scratch(
       "staged.yaml", replaced(kGood, "  controller: {kind: decoupled}",
                               "  controller: {staged: {fine: decoupled, gain: 0.4, min_matches: 10, search_step_deg: 10, "
-                              "search_pitch_deg: 20, search_max_tilt_deg: 60}}")));
+                              "search_pitch_deg: 20, search_max_tilt_deg: 60}}")), &models());
   EXPECT_EQ(s.controller.kind, servo::ControllerKind::kStaged);
   EXPECT_EQ(s.controller.staged.fine, servo::ControllerKind::kDecoupled);
   EXPECT_DOUBLE_EQ(s.controller.staged.gain, 0.4);
@@ -236,7 +245,7 @@ TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
   EXPECT_NEAR(s.controller.staged.search.step, 10.0 * 3.14159265358979323846 / 180.0, 1e-15);
   EXPECT_NEAR(s.controller.staged.search.max_tilt, 60.0 * 3.14159265358979323846 / 180.0, 1e-15);
   // A file that names its kind keeps it.
-  EXPECT_EQ(load_scenario(scratch("named.yaml", kGood)).controller.kind, servo::ControllerKind::kDecoupled);
+  EXPECT_EQ(load_scenario(scratch("named.yaml", kGood), &models()).controller.kind, servo::ControllerKind::kDecoupled);
   expect_rejected("bad_fine.yaml", replaced(kGood, "  controller: {kind: decoupled}", "  controller: {staged: {fine: point}}"),
                   "episode.controller.staged.fine: expected jacobian, decoupled or weighted, got 'point'");
   expect_rejected("bad_kind.yaml", replaced(kGood, "{kind: decoupled}", "{kind: stagged}"),
@@ -246,10 +255,12 @@ TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
 }
 
 TEST(Scenario, ReferenceViewsAreReadAndValidated) {
-  EXPECT_TRUE(load_scenario(scratch("no_views.yaml", kGood)).teach.reference_view_tilts.empty());  // today's behaviour
+  // Today's behaviour: none.
+  EXPECT_TRUE(load_scenario(scratch("no_views.yaml", kGood), &models()).teach.reference_view_tilts.empty());
   const Scenario s = load_scenario(scratch(
       "views.yaml", replaced(kGood, "  control:",
-                             "  teach: {reference_views: {tilts_deg: [30, 55], azimuths: 4, distance: 1.5}}\n  control:")));
+                             "  teach: {reference_views: {tilts_deg: [30, 55], azimuths: 4, distance: 1.5}}\n  control:")),
+                             &models());
   ASSERT_EQ(s.teach.reference_view_tilts.size(), 2U);
   EXPECT_NEAR(s.teach.reference_view_tilts[1], 55.0 * 3.14159265358979323846 / 180.0, 1e-15);
   EXPECT_EQ(s.teach.reference_view_azimuths, 4);

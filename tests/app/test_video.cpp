@@ -21,6 +21,12 @@
 namespace siftservo::app {
 namespace {
 
+/// One model cache for the scenario files of these tests (every guarded import costs a process).
+sim::ModelCache& models() {
+  static sim::ModelCache cache;
+  return cache;
+}
+
 std::filesystem::path source(const std::string& relative) {
   return std::filesystem::path(SIFTSERVO_SOURCE_DIR) / relative;
 }
@@ -134,7 +140,7 @@ struct StartState {
 
 StartState start_state(const std::filesystem::path& file) {
   StartState s;
-  s.scenario = load_scenario(file);
+  s.scenario = load_scenario(file, &models());
   const auto teach_world = make_teach_world(s.scenario);
   for (const TargetSpec& t : s.scenario.targets)
     s.cameras.push_back(target_geometry(s.scenario, *teach_world, t).X_WR * t.start.pose(s.scenario.teach.z_ref));
@@ -239,7 +245,7 @@ TEST(Observer, BadValuesAreRefusedAtTheirLine) {
   for (const Case& c : cases) {
     const std::string text = base + c.observer + "\n";
     try {
-      (void)parse_scenario(text, "scenarios/observer_test.yaml");
+      (void)parse_scenario(text, "scenarios/observer_test.yaml", &models());
       ADD_FAILURE() << "accepted: " << c.observer;
     } catch (const ScenarioError& e) {
       const std::string what = e.what();
@@ -250,12 +256,12 @@ TEST(Observer, BadValuesAreRefusedAtTheirLine) {
   // Valid values are read.
   const Scenario s = parse_scenario(base + "observer: {fov_deg: 60, azimuth_deg: -60, elevation_deg: 50, orbit_period: 30, "
                                            "shadows: false}\n",
-                                    "scenarios/observer_test.yaml");
+                                    "scenarios/observer_test.yaml", &models());
   EXPECT_NEAR(s.observer.fov, 60.0 * 3.14159265358979323846 / 180.0, 1e-12);
   EXPECT_DOUBLE_EQ(s.observer.orbit_period, 30.0);
   EXPECT_FALSE(s.observer.shadows);
   // Without the key: the default.
-  const Scenario d = parse_scenario(base, "scenarios/observer_test.yaml");
+  const Scenario d = parse_scenario(base, "scenarios/observer_test.yaml", &models());
   EXPECT_FALSE(d.observer.eye.has_value());
   EXPECT_DOUBLE_EQ(d.observer.orbit_period, 0.0);
 }

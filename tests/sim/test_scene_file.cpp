@@ -15,12 +15,13 @@ namespace {
 const std::filesystem::path kScenarios = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios";
 
 TEST(SceneFile, ExampleScenesLoad) {
+  ModelCache cache;  // the two files share assets: each imported once
   for (const char* name : {"kitchen_table.yaml", "eye_in_hand_can.yaml"}) {
-    const SceneDescription s = load_scene_file(kScenarios / name);
+    const SceneDescription s = load_scene_file(kScenarios / name, {}, &cache);
     EXPECT_FALSE(s.world.objects.empty()) << name;
     EXPECT_NO_THROW(s.camera.validate());
   }
-  const SceneDescription k = load_scene_file(kScenarios / "kitchen_table.yaml");
+  const SceneDescription k = load_scene_file(kScenarios / "kitchen_table.yaml", {}, &cache);
   EXPECT_EQ(k.seed, 7U);
   EXPECT_EQ(k.world.objects.size(), 8U);
   EXPECT_EQ(k.world.occluders.size(), 1U);
