@@ -15,12 +15,13 @@ namespace {
 const std::filesystem::path kScenarios = std::filesystem::path(SIFTSERVO_SOURCE_DIR) / "scenarios";
 
 TEST(SceneFile, ExampleScenesLoad) {
+  ModelCache cache;  // the two files share assets: each imported once
   for (const char* name : {"kitchen_table.yaml", "eye_in_hand_can.yaml"}) {
-    const SceneDescription s = load_scene_file(kScenarios / name);
+    const SceneDescription s = load_scene_file(kScenarios / name, {}, &cache);
     EXPECT_FALSE(s.world.objects.empty()) << name;
     EXPECT_NO_THROW(s.camera.validate());
   }
-  const SceneDescription k = load_scene_file(kScenarios / "kitchen_table.yaml");
+  const SceneDescription k = load_scene_file(kScenarios / "kitchen_table.yaml", {}, &cache);
   EXPECT_EQ(k.seed, 7U);
   EXPECT_EQ(k.world.objects.size(), 8U);
   EXPECT_EQ(k.world.occluders.size(), 1U);
@@ -157,6 +158,17 @@ TEST(FrameIo, DumpsEveryKthFrame) {
   EXPECT_TRUE(std::filesystem::exists(dir / "frame_000009.png"));
   EXPECT_FALSE(std::filesystem::exists(dir / "frame_000001.png"));
   EXPECT_THROW(FrameDumper(dir, 0), SimError);
+  // A write that fails (a full disk behind the frame's name) is a WriteError naming the file.
+  if (std::filesystem::exists("/dev/full")) {
+    std::filesystem::create_symlink("/dev/full", dir / "frame_000012.png");
+    try {
+      dumper.offer(image, 12);
+      ADD_FAILURE() << "no error";
+    } catch (const WriteError& e) {
+      EXPECT_EQ(std::string(e.what()), (dir / "frame_000012.png").string() + ": cannot write the frame: No space left on device");
+    }
+    EXPECT_EQ(dumper.written(), 4);
+  }
 }
 
 TEST(FrameIo, AnnotatesPoints) {
