@@ -8,6 +8,7 @@
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/tracker.hpp"
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
@@ -340,7 +341,10 @@ PYBIND11_MODULE(_siftservo, m) {
                     "the geometric check ran and found a model")
       .def_readonly("rotation", &sv::MatchReport::rotation,
                     "overall image rotation, the robust circular mean of phi_cur - phi_ref [rad]")
-      .def_readonly("rotation_valid", &sv::MatchReport::rotation_valid);
+      .def_readonly("rotation_valid", &sv::MatchReport::rotation_valid)
+      .def_readonly("search", &sv::MatchReport::search,
+                    "'brute force', 'predicted, R px' (a matcher with a prior) or 'tracked' (FeatureTracker)")
+      .def_readonly("descriptor_comparisons", &sv::MatchReport::descriptor_comparisons);
 
   py::class_<sv::MatchResult>(m, "MatchResult", "The matches of one match() call and its report.")
       .def_property_readonly("matches", [](const sv::MatchResult& r) { return matches_to(r.matches); },
@@ -384,6 +388,53 @@ PYBIND11_MODULE(_siftservo, m) {
            py::arg("reference"), py::arg("current"),
            "Matches KeypointSet `reference` (a model's features) against `current`. Empty sets give an empty\n"
            "result; ValueError when descriptor rows do not match the keypoint counts or the lengths differ.");
+
+  py::class_<sv::TrackedFrame>(m, "TrackedFrame", "What FeatureTracker saw in one frame.")
+      .def_readonly("current", &sv::TrackedFrame::current,
+                    "KeypointSet: SIFT keypoints on a SIFT frame, the tracked features (no descriptors) otherwise")
+      .def_readonly("matched", &sv::TrackedFrame::matched, "MatchResult of the reference features to `current`")
+      .def_readonly("source", &sv::TrackedFrame::source, "'sift (full frame)', 'sift (crop WxH)' or 'tracked'")
+      .def_readonly("sift", &sv::TrackedFrame::sift, "a SIFT frame")
+      .def_property_readonly("times_ms", [](const sv::TrackedFrame& f) {
+        py::dict d;
+        d["sift"] = f.sift_time.cpu_ms;
+        d["match"] = f.match_time.cpu_ms;
+        d["track"] = f.track_time.cpu_ms;
+        return d;
+      }, "CPU time of this frame's stages [ms]: sift, match, track");
+
+  py::class_<sv::FeatureTracker>(
+      m, "FeatureTracker",
+      "The fast perception pipeline: SIFT in the region where the reference features are predicted every\n"
+      "`sift_period` frames, the matched features tracked by pyramidal Lucas-Kanade between (orientation and\n"
+      "scale from the local homography), every frame's set checked against the reference.")
+      .def(py::init([](const sv::SiftExtractor& sift, int sift_period, int max_features, int full_frame_period,
+                       double crop_margin) {
+             sv::TrackerOptions o;
+             o.sift_period = sift_period;
+             o.max_features = max_features;
+             o.full_frame_period = full_frame_period;
+             o.crop_margin = crop_margin;
+             return std::make_unique<sv::FeatureTracker>(sift.options(), sv::MatcherOptions{}, o);
+           }),
+           py::arg("sift") = sv::SiftExtractor(), py::arg("sift_period") = sv::TrackerOptions{}.sift_period,
+           py::arg("max_features") = sv::TrackerOptions{}.max_features,
+           py::arg("full_frame_period") = sv::TrackerOptions{}.full_frame_period,
+           py::arg("crop_margin") = sv::TrackerOptions{}.crop_margin,
+           "sift: the extractor whose settings SIFT frames use; max_features: tracked at most (0: all);\n"
+           "full_frame_period: every this many SIFT frames the whole frame (0: only after a loss); crop_margin [px].\n"
+           "ValueError for invalid values.")
+      .def(
+          "process",
+          [](sv::FeatureTracker& self, const py::object& image, const sv::Intrinsics& intrinsics,
+             const sv::KeypointSet& reference) {
+            const ImageView view = image_from(image, "image");
+            return self.process(view.mat, intrinsics, reference);
+          },
+          py::arg("image"), py::arg("intrinsics"), py::arg("reference"),
+          "One frame (uint8 gray, BGR or BGRA, the intrinsics' size) against the reference features\n"
+          "(a ReferenceModel's `features`). ValueError for an image of another size.")
+      .def("reset", &sv::FeatureTracker::reset, "Forget the tracked features: the next frame is a full-frame SIFT frame.");
 
   py::class_<sv::ReferenceModel>(
       m, "ReferenceModel",

@@ -77,6 +77,29 @@ def test_teach_with_views_triangulates_depths(print_image):
     assert model.planar
 
 
+def test_the_tracker_follows_a_shifted_print(print_image):
+    """FeatureTracker: a SIFT frame, then tracked frames whose features moved with the image."""
+    intrinsics = siftservo.Intrinsics()
+    reference = siftservo.SiftExtractor().extract(print_image, intrinsics)
+    tracker = siftservo.FeatureTracker(sift_period=4)
+    sources = []
+    for k in range(5):
+        shift = np.float32([[1, 0, 0.8 * k], [0, 1, -0.5 * k]])
+        frame = cv2.warpAffine(print_image, shift, (print_image.shape[1], print_image.shape[0]),
+                               borderMode=cv2.BORDER_REFLECT)
+        seen = tracker.process(frame, intrinsics, reference)
+        sources.append(seen.source)
+        assert seen.matched.verified and len(seen.matched) > 40
+        m = seen.matched.matches
+        moved = seen.current.keypoints[m[:, 1], :2] - reference.keypoints[m[:, 0], :2]
+        assert np.median(np.abs(moved[:, 0] - 0.8 * k)) < 0.3
+        assert np.median(np.abs(moved[:, 1] + 0.5 * k)) < 0.3
+        assert set(seen.times_ms) == {"sift", "match", "track"}
+    assert sources[0] == "sift (full frame)" and sources[1:4] == ["tracked"] * 3 and sources[4].startswith("sift")
+    with pytest.raises(ValueError, match="does not fit the intrinsics"):
+        tracker.process(np.zeros((10, 10), np.uint8), intrinsics, reference)
+
+
 def test_load_errors_keep_their_messages(tmp_path):
     missing = tmp_path / "none.model"
     with pytest.raises(siftservo.ModelFileError, match="none.model"):
