@@ -342,6 +342,9 @@ class EpisodeRunner {
       // view's features.
       if (selector && described) driving = selector->select(current, matched);
       else driving.result = matched;
+      // Another reference view drives: the tracker follows the reference view's features only,
+      // so the next frame is a whole-frame SIFT frame again.
+      if (tracker && driving.view != 0) tracker->reset();
       if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) controller.set_aggregate_axis(aggregate_axis());
       const servo::ControlOutput control = controller.step(driving.result.matches, current.keypoints,
                                                            driving.result.report.geometry_applied, driving.view);

@@ -232,12 +232,12 @@ Matcher::Matcher(MatcherOptions options) : options_(options) {
             << " geometric_tolerance=" << options_.geometric_tolerance;
     throw std::invalid_argument(message.str());
   }
-  if (!(options_.search_radius > 0.0) || !std::isfinite(options_.search_radius) ||
+  if (!(options_.search_radius >= 1.0) || !std::isfinite(options_.search_radius) ||
       !(options_.search_widening >= 1.0) || !std::isfinite(options_.search_widening) ||
       !(options_.search_accept_share >= 0.0 && options_.search_accept_share <= 1.0)) {
     std::ostringstream message;
     message << "Matcher: invalid options: search_radius=" << options_.search_radius
-            << " (> 0), search_widening=" << options_.search_widening
+            << " (>= 1 px), search_widening=" << options_.search_widening
             << " (>= 1), search_accept_share=" << options_.search_accept_share << " (in [0, 1])";
     throw std::invalid_argument(message.str());
   }
@@ -306,7 +306,8 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
   if (!enough(result) && options_.search_widening > 1.0) {
     MatchResult wide = match_near(reference, current, prior.homography, options_.search_radius * options_.search_widening);
     comparisons += wide.report.descriptor_comparisons;
-    result = std::move(wide);
+    // A wider search can make the ratio test stricter: keep whichever verified more.
+    if (wide.report.after_geometry >= result.report.after_geometry) result = std::move(wide);
   }
   if (!enough(result)) {
     MatchResult exact = match(reference, current);
@@ -340,12 +341,13 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     max_v = std::max(max_v, k.v);
   }
   if (!(max_u >= min_u) || !(radius > 0.0)) return result;
-  const double cell = radius;
-  const int columns = std::min(4096, static_cast<int>((max_u - min_u) / cell) + 1);
-  const int rows = std::min(4096, static_cast<int>((max_v - min_v) / cell) + 1);
+  // At most 1024 x 1024 cells (a radius below the keypoints' extent / 1024 gets larger cells).
+  const double cell = std::max(radius, std::max(max_u - min_u, max_v - min_v) / 1024.0);
+  const int columns = static_cast<int>(std::min(1024.0, std::floor((max_u - min_u) / cell)) + 1.0);
+  const int rows = static_cast<int>(std::min(1024.0, std::floor((max_v - min_v) / cell)) + 1.0);
   const auto cell_of = [&](double u, double v, int& cx, int& cy) {
-    cx = std::clamp(static_cast<int>((u - min_u) / cell), 0, columns - 1);
-    cy = std::clamp(static_cast<int>((v - min_v) / cell), 0, rows - 1);
+    cx = static_cast<int>(std::clamp(std::floor((u - min_u) / cell), 0.0, static_cast<double>(columns - 1)));
+    cy = static_cast<int>(std::clamp(std::floor((v - min_v) / cell), 0.0, static_cast<double>(rows - 1)));
   };
   // Counting sort of the keypoints by cell: start[c] .. start[c + 1] in `order`.
   const std::size_t cells = static_cast<std::size_t>(columns) * static_cast<std::size_t>(rows);
@@ -410,6 +412,25 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
             best_index = k;
           } else if (d < second) {
             second = d;
+          }
+        }
+      }
+    }
+    if (seen == 1 && options_.ratio < 1.0) {
+      // A lone candidate: its second neighbour for the ratio test is the nearest descriptor among
+      // the keypoints of the same cells outside the radius (a twin nearby still rejects it).
+      for (int cy = cy0; cy <= cy1; ++cy) {
+        for (int cx = cx0; cx <= cx1; ++cx) {
+          const std::size_t c = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns) + static_cast<std::size_t>(cx);
+          for (int t = start[c]; t < start[c + 1]; ++t) {
+            const int k = order[static_cast<std::size_t>(t)];
+            if (k == best_index) continue;
+            const Keypoint& p = current.keypoints[static_cast<std::size_t>(k)];
+            const double du = p.u - pu;
+            const double dv = p.v - pv;
+            if (du * du + dv * dv <= r2) continue;
+            ++seen;
+            second = std::min(second, squared_distance(a, current.descriptors.ptr<float>(k), length));
           }
         }
       }

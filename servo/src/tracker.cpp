@@ -82,6 +82,7 @@ void FeatureTracker::reset() {
   frames_since_sift_ = 0;
   sift_frames_ = 0;
   last_sift_matches_ = 0;
+  expected_matches_ = 0;
 }
 
 TrackedFrame FeatureTracker::process(const cv::Mat& image, const Intrinsics& intrinsics, const KeypointSet& reference) {
@@ -163,7 +164,7 @@ TrackedFrame FeatureTracker::sift_frame(const cv::Mat& gray, const Intrinsics& i
     if (!homography_) return matcher_.match(reference, current);
     MatchPrior prior;
     prior.homography = *homography_;
-    prior.expected_matches = std::max(last_sift_matches_, static_cast<int>(matches_.size()));
+    prior.expected_matches = expected_matches_;
     return matcher_.match(reference, current, prior);
   };
   out.current = extract(crop);
@@ -182,7 +183,9 @@ TrackedFrame FeatureTracker::sift_frame(const cv::Mat& gray, const Intrinsics& i
   else source << "sift (crop " << crop.width << "x" << crop.height << ")";
   out.source = source.str();
 
-  // The matched features (the model's first max_features of them) become the tracked set.
+  // The matched features (the model's first max_features of them) become the tracked set; the
+  // next SIFT frame expects as many matches as this one verified before the cap.
+  expected_matches_ = out.matched.report.after_geometry;
   if (options_.max_features > 0 && static_cast<int>(out.matched.matches.size()) > options_.max_features)
     out.matched.matches.resize(static_cast<std::size_t>(options_.max_features));  // sorted by reference index
   ++sift_frames_;
@@ -252,7 +255,7 @@ bool FeatureTracker::track_frame(const cv::Mat& gray, const Intrinsics& intrinsi
       from.push_back(before[k]);
       to.push_back(after[k]);
     }
-    if (kept.size() < 8) return false;
+    if (static_cast<int>(kept.size()) < std::max(matcher_options_.geometric_min_matches, 4)) return false;
     std::vector<unsigned char> inlier;
     try {
       H_step = cv::findHomography(from, to, cv::RANSAC, options_.step_tolerance_px, inlier, 2000, 0.995);

@@ -2,6 +2,7 @@
 
 #include "siftservo/servo/geometry.hpp"
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -259,7 +260,8 @@ void Controller::step_moments(ControlOutput& out) const {
       d.reason[ku] = std::string(feature_name(f)) + ": " + m.reason[fi];
     } else if (!(std::abs(diag(k)) > 1e-12)) {
       valid[ku] = false;
-      d.reason[ku] = std::string(feature_name(f)) + ": no sensitivity at the reference pose";
+      d.reason[ku] = std::string(feature_name(f)) +
+                     (jacobian ? ": no sensitivity at the current pose" : ": no sensitivity at the reference pose");
     } else if (!options_.dof_mask[ku]) {
       valid[ku] = false;
       d.reason[ku] = "axis masked";
@@ -339,6 +341,7 @@ void Controller::step_moments(ControlOutput& out) const {
 void Controller::step_points(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
   const Moments& m = out.moments;
+  // The moments' errors for the log; point IBVS forms no pair moments (their errors stay 0).
   for (int k = 0; k < 6; ++k) d.feature_error(k) = m.error[static_cast<std::size_t>(axis_features(ControllerKind::kDecoupled)[static_cast<std::size_t>(k)])];
   if (m.n < 3) {
     d.status = m.n == 0 ? "hold: no matched features" : "hold: point IBVS needs 3 or more points";
@@ -346,20 +349,24 @@ void Controller::step_points(ControlOutput& out) const {
     return;
   }
   // Stacked point errors and interaction matrices; each point's depth from its scale (eq 9). The
-  // least-squares solution through the normal equations, accumulated point by point: L^T L and
-  // L^T e (6x6 and 6), linear in the number of points.
+  // least-squares solution through a Householder QR of the stacked 2n x k matrix and an SVD of its
+  // k x k triangle (the singular values of L itself): linear in the number of points.
   const auto n = static_cast<std::size_t>(m.n);
   std::vector<int> cols;
   for (int k = 0; k < 6; ++k)
     if (options_.dof_mask[static_cast<std::size_t>(k)]) cols.push_back(k);
-  Matrix6d LtL = Matrix6d::Zero();
-  Vector6d Lte = Vector6d::Zero();
+  const auto rows = static_cast<Eigen::Index>(2 * n);
+  const auto k = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd L(rows, std::max<Eigen::Index>(k, 1));
+  Eigen::VectorXd e(rows);
   double sum_sq = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Keypoint& c = m.current_points[i];
     const Keypoint& r = m.reference_points[i];
-    const Eigen::Vector2d e(c.u - r.u, c.v - r.v);
-    sum_sq += e.squaredNorm();
+    const auto row = static_cast<Eigen::Index>(2 * i);
+    e(row) = c.u - r.u;
+    e(row + 1) = c.v - r.v;
+    sum_sq += e(row) * e(row) + e(row + 1) * e(row + 1);
     const double z_i = z_ref_ * r.sigma / c.sigma;
     const Eigen::Matrix<double, 2, 6> Li =
         options_.point_jacobian == PointJacobian::kCurrent ? point_interaction(c.u, c.v, z_i, lambda_)
@@ -367,22 +374,16 @@ void Controller::step_points(ControlOutput& out) const {
             ? point_interaction(r.u, r.v, z_ref_, lambda_)
             : Eigen::Matrix<double, 2, 6>(0.5 * (point_interaction(c.u, c.v, z_i, lambda_) +
                                                  point_interaction(r.u, r.v, z_ref_, lambda_)));
-    LtL.noalias() += Li.transpose() * Li;
-    Lte.noalias() += Li.transpose() * e;
+    for (Eigen::Index c2 = 0; c2 < k; ++c2) L.block<2, 1>(row, c2) = Li.col(cols[static_cast<std::size_t>(c2)]);
   }
   d.point_error_rms = std::sqrt(sum_sq / static_cast<double>(n));
   if (cols.empty()) return;
-  const auto k = static_cast<Eigen::Index>(cols.size());
-  Eigen::MatrixXd A(k, k);
-  Eigen::VectorXd b(k);
-  for (Eigen::Index r = 0; r < k; ++r) {
-    b(r) = Lte(cols[static_cast<std::size_t>(r)]);
-    for (Eigen::Index c = 0; c < k; ++c) A(r, c) = LtL(cols[static_cast<std::size_t>(r)], cols[static_cast<std::size_t>(c)]);
-  }
-  // The singular values of L are the square roots of those of L^T L.
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(L);
+  const Eigen::MatrixXd R = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+  const Eigen::VectorXd b = (qr.householderQ().transpose() * e).head(k);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
-  d.condition_number = sv(sv.size() - 1) > 0.0 ? std::sqrt(sv(0) / sv(sv.size() - 1)) : INFINITY;
+  d.condition_number = sv(sv.size() - 1) > 0.0 ? sv(0) / sv(sv.size() - 1) : INFINITY;
   if (!std::isfinite(d.condition_number) || d.condition_number > 1e8) {
     d.status = "hold: point interaction matrix singular (collinear points?)";
     for (auto& r : d.reason) r = "point interaction matrix singular";

@@ -48,7 +48,8 @@ struct MatcherOptions {
   /// check is skipped (MatchReport::geometry_applied false).
   int geometric_min_matches = 8;
   /// Matching with a MatchPrior: the radius [px] around each reference feature's predicted
-  /// position within which current keypoints are candidates.
+  /// position within which current keypoints are candidates (>= 1). A lone candidate is compared
+  /// for Lowe's ratio with the keypoints just outside the radius.
   double search_radius = 24.0;
   /// ... widened by this factor once when the predicted search keeps too few matches, then
   /// exact brute force as the last fallback.

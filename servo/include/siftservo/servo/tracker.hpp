@@ -39,7 +39,7 @@ struct TrackerOptions {
   /// A crop above this share of the frame is not worth it: the whole frame.
   double max_crop_share = 0.8;
   /// At most this many matched features are tracked and handed on (the reference model's first,
-  /// its most stable, when more match); 0: all. The moments cost grows with the square of the
+  /// its strongest SIFT responses, when more match); 0: all. The moments cost grows with the square of the
   /// features; a few hundred pin down the six moments as well as a thousand.
   int max_features = 300;
   /// Re-detect with SIFT when fewer than this share of the last SIFT frame's matches remain.
@@ -127,7 +127,8 @@ class FeatureTracker {
   std::optional<Eigen::Matrix3d> homography_;  ///< reference -> last frame (u, v)
   int frames_since_sift_ = 0;
   int sift_frames_ = 0;
-  int last_sift_matches_ = 0;
+  int last_sift_matches_ = 0;  ///< tracked features after the last SIFT frame (after the cap)
+  int expected_matches_ = 0;   ///< matches the last SIFT frame verified (before the cap)
 };
 
 }  // namespace siftservo::servo
