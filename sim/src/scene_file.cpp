@@ -13,8 +13,6 @@ namespace siftservo::sim {
 
 namespace {
 
-constexpr double kDegree = 3.14159265358979323846 / 180.0;
-
 /// Reads typed values out of YAML nodes, reporting "file:line:col: key: problem".
 class Reader : public YamlReader {
  public:
