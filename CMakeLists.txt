@@ -26,6 +26,24 @@ option(SIFTSERVO_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(SIFTSERVO_BUILD_PYTHON "Build the Python module (when Python's headers and pybind11 are found)"
        ${PROJECT_IS_TOP_LEVEL})
 
+# Fuzz targets (fuzz/, scripts/run-fuzz): clang's libFuzzer with AddressSanitizer and
+# UndefinedBehaviorSanitizer; every target of the build gets the sanitizers and the coverage
+# instrumentation, the fuzz targets link libFuzzer.
+option(SIFTSERVO_FUZZ "Build the fuzz targets in fuzz/ (clang only: libFuzzer, ASan, UBSan)" OFF)
+if(SIFTSERVO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SIFTSERVO_FUZZ=ON needs clang (libFuzzer) as the C and C++ compiler, not "
+      "${CMAKE_CXX_COMPILER_ID}: configure with -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ "
+      "(scripts/run-fuzz does)")
+  endif()
+  if(NOT SIFTSERVO_BUILD_SIM OR NOT SIFTSERVO_BUILD_APPS)
+    message(FATAL_ERROR "SIFTSERVO_FUZZ=ON needs SIFTSERVO_BUILD_SIM and SIFTSERVO_BUILD_APPS (the readers)")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings for the project's own targets (third-party headers are included as SYSTEM).
 add_library(siftservo_warnings INTERFACE)
 target_compile_options(siftservo_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -40,6 +58,11 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 # Each folder is one library target; dependencies point downward only
 # (servo and sim never include each other; nothing includes app).
 add_subdirectory(servo)
+if(SIFTSERVO_FUZZ)
+  # The sanitizers' checks keep clang from vectorising the `omp simd` loops of pair_sums.cpp,
+  # which it reports as a warning (-Wpass-failed).
+  target_compile_options(servo_core PRIVATE -Wno-pass-failed)
+endif()
 if(SIFTSERVO_BUILD_SIM OR SIFTSERVO_BUILD_APPS OR SIFTSERVO_BUILD_EVAL OR SIFTSERVO_BUILD_TESTS)
   add_subdirectory(plot)
   add_subdirectory(synth)
@@ -64,6 +87,10 @@ endif()
 # The installed package: the servo libraries, their headers, siftservoConfig.cmake (find_package
 # with COMPONENTS servo or servo_core), siftservo.pc, siftservo_core.pc and the Python module.
 include(cmake/Package.cmake)
+
+if(SIFTSERVO_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(SIFTSERVO_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,14 @@
+# The paper's experiment (section V): teach the tea box at 130 mm, start displaced by
+# dx = -50 mm, dy = -60 mm, dz = +50 mm, dalpha = 23 deg, dgamma = -60 deg, servo with the
+# decoupled controller at 3 Hz with 300 ms latency, then grasp, lift and place it.
+seed: 1
+physics: {time_step: 0.004166666666666667, settle_time: 0.5}
+table: {asset: table, top_height: 0.75}
+objects:
+  - {name: tea, asset: tea_box, scale: 0.8, mass: 0.12, shape: box, on_table: true, pose: {xyz: [0.0, 0.0, 0], rpy_deg: [-90, 0, 0]}}
+  - {name: fake_cereal, asset: distractor_cereal_box, scale: 0.45, mass: 0.15, shape: box, on_table: true, pose: {xyz: [0.30, 0.20, 0], rpy_deg: [-90, 0, 0]}}
+camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
+lights:
+  - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
+ambient: 0.35
+noise: {sigma: 0.0}
