@@ -135,7 +135,7 @@ class Reader {
   std::vector<T> array(std::size_t limit, const char* what) {
     const std::size_t n = count(sizeof(T), limit, what);
     std::vector<T> v(n);
-    std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));  // an empty v's data() may be null
     pos_ += n * sizeof(T);
     return v;
   }
