@@ -94,7 +94,7 @@ void expect_same_model(const Model& a, const Model& b, const std::string& name) 
   EXPECT_EQ(a.bounds.max(), b.bounds.max());
   ASSERT_EQ(a.meshes.size(), b.meshes.size());
   auto same_bytes = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
   };
   for (std::size_t i = 0; i < a.meshes.size(); ++i) {
     EXPECT_EQ(a.meshes[i].name, b.meshes[i].name);
