@@ -358,6 +358,21 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
   if (!problem.empty()) throw TextureLimitError(problem);
   if (w <= 0 || h <= 0)
     return {{}, std::string(name) + " image of " + std::to_string(w) + " x " + std::to_string(h) + " px"};
+  if (format == Format::Tga) {
+    // TGA has no compression but run lengths (at most 128 px a packet): a file shorter than its
+    // header, colour map and the least pixel data its size needs is cut short (else the decoder
+    // would make up the missing millions of pixels, for seconds, from a few bytes).
+    const auto le16 = [&](std::size_t i) { return static_cast<long long>(data[i] | (data[i + 1] << 8)); };
+    const long long type = data[2];
+    const long long pixel_bytes = (data[16] + 7) / 8;
+    const long long map_bytes = data[1] == 1 ? le16(5) * ((data[7] + 7) / 8) : 0;
+    const long long pixels = w * h;
+    const long long pixel_data = type >= 9 ? (pixels + 127) / 128 * (1 + pixel_bytes) : pixels * pixel_bytes;
+    const long long needed = 18 + data[0] + map_bytes + pixel_data;
+    if (static_cast<long long>(size) < needed)
+      return {{}, "TGA image of " + std::to_string(w) + " x " + std::to_string(h) + " px cut short (" +
+                      std::to_string(size) + " bytes, at least " + std::to_string(needed) + " needed)"};
+  }
   DecodedImage out;
   if (format == Format::Tga) {
     // stb_image reads TGA, which OpenCV does not (assimp's Collada duck uses one); nothing else goes

@@ -413,6 +413,22 @@ TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
   const auto tga = texture_scratch("not_a.tga");
   write_bytes(tga, {0, 0, 77, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 0, 3, 0, 24, 0, 1, 2, 3});
   EXPECT_EQ(problem_of(tga), "not a readable TGA image (its header is broken or cut short)");
+  // A run-length TGA of 162 bytes that declares 4096 x 6144 px (stb_image would decode 25 Mpx
+  // of made-up pixels from it), and an uncompressed one without its last pixel.
+  std::vector<unsigned char> rle = {49, 0, 10, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 16, 0, 24, 32, 0x81};
+  rle.resize(162, 0x81);
+  const auto bomb = texture_scratch("bomb.tga");
+  write_bytes(bomb, rle);
+  EXPECT_EQ(problem_of(bomb), "TGA image of 4096 x 6144 px cut short (162 bytes, at least 983107 needed)");
+  std::vector<unsigned char> raw = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 2, 0, 24, 0};
+  raw.resize(18 + 3 * 4, 200);
+  const auto whole = texture_scratch("whole.tga");
+  write_bytes(whole, raw);
+  EXPECT_EQ(read_texture_file(whole).size(), cv::Size(2, 2));
+  raw.pop_back();
+  const auto cut = texture_scratch("cut.tga");
+  write_bytes(cut, raw);
+  EXPECT_EQ(problem_of(cut), "TGA image of 2 x 2 px cut short (29 bytes, at least 30 needed)");
   // A JPEG without a frame header, a PNG without its IHDR.
   const auto jpeg = texture_scratch("no_frame.jpg");
   write_bytes(jpeg, {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x00, 0x00, 0xFF, 0xD9, 0, 0, 0});
