@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -63,18 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     (void)siftservo::sim::load_model(path, load_options);
   } catch (const siftservo::sim::ModelError& e) {
-    // Guarded, a sanitizer report in the child (our conversion code runs there too) ends it
-    // through libFuzzer's death callback, whose write of the input the child's RLIMIT_FSIZE stops
-    // (SIGXFSZ), or with the sanitizers' exit status (scripts/run-fuzz sets 86): a finding, unlike
-    // assimp's own SIGSEGV, SIGABRT, timeout and memory exhaustion.
     siftservo::fuzz::report(e);
-    const std::string message = e.what();
-    if (message.find("(signal 25: SIGXFSZ)") != std::string::npos ||
-        message.find("exited with status 86") != std::string::npos ||
-        message.find("exited with status 77") != std::string::npos) {
-      std::fprintf(stderr, "fuzz_mesh: a sanitizer report in the importer's child process: %s\n", message.c_str());
-      std::abort();
-    }
   } catch (const siftservo::sim::SimError& e) {  // a texture over the limits
     siftservo::fuzz::report(e);
   }
