@@ -13,10 +13,6 @@ if(TARGET siftservo_app)
   target_link_libraries(siftservo_loop_rate PRIVATE siftservo_app siftservo_warnings)
   target_compile_definitions(siftservo_loop_rate PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
-# Servo core per step against the number of matched features (Google Benchmark).
-find_package(benchmark QUIET)
-if(benchmark_FOUND AND TARGET synth)
-  add_executable(siftservo_servo_core_bench servo_core_bench.cpp)
-  target_link_libraries(siftservo_servo_core_bench PRIVATE servo_core synth benchmark::benchmark siftservo_warnings)
-endif()
+# siftservo_servo_core_bench (servo_core_bench.cpp) is defined in eval/CMakeLists.txt: it uses the
+# compute part's synthetic fixture.
 # siftservo_pipeline_bench (pipeline_bench.cpp) is defined in eval/CMakeLists.txt: it needs the evaluation rig.

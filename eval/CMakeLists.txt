@@ -44,3 +44,12 @@ set_target_properties(siftservo_pipeline_bench PROPERTIES CXX_STANDARD 20
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 target_link_libraries(siftservo_pipeline_bench PRIVATE siftservo_eval siftservo_warnings)
 target_compile_definitions(siftservo_pipeline_bench PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Servo core per step against the number of matched features (Google Benchmark), built into bench/.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(siftservo_servo_core_bench ${PROJECT_SOURCE_DIR}/bench/servo_core_bench.cpp)
+  set_target_properties(siftservo_servo_core_bench PROPERTIES CXX_STANDARD 20
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+  target_link_libraries(siftservo_servo_core_bench PRIVATE siftservo_eval benchmark::benchmark siftservo_warnings)
+endif()
