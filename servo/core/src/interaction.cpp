@@ -153,14 +153,7 @@ std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& m, const 
     detail::PairGradients local;
     const detail::PairGradients* g = &m.current_pair_gradients;
     if (g->size() != 6 * n) {
-      std::vector<double> soa(4 * n);
-      for (std::size_t i = 0; i < n; ++i) {
-        soa[i] = cp[i].u;
-        soa[n + i] = cp[i].v;
-        soa[2 * n + i] = rp[i].u;
-        soa[3 * n + i] = rp[i].v;
-      }
-      detail::pair_sums(soa.data(), soa.data() + n, soa.data() + 2 * n, soa.data() + 3 * n, n, &local);
+      detail::pair_sums(cp, rp, &local);
       g = &local;
     }
     const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);

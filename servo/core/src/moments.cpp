@@ -170,19 +170,8 @@ Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<c
   detail::PairSums cur_pairs;
   detail::PairSums ref_pairs;
   if (n >= 2 && options.pair_features) {
-    std::vector<double> soa(4 * n);
-    double* cx = soa.data();
-    double* cy = cx + n;
-    double* rx = cy + n;
-    double* ry = rx + n;
-    for (std::size_t i = 0; i < n; ++i) {
-      cx[i] = cp[i].u;
-      cy[i] = cp[i].v;
-      rx[i] = rp[i].u;
-      ry[i] = rp[i].v;
-    }
-    cur_pairs = detail::pair_sums(cx, cy, rx, ry, n, options.current_pair_gradients ? &m.current_pair_gradients : nullptr);
-    ref_pairs = detail::pair_sums(rx, ry, rx, ry, n, options.reference_pair_gradients ? &m.reference_pair_gradients : nullptr);
+    cur_pairs = detail::pair_sums(cp, rp, options.current_pair_gradients ? &m.current_pair_gradients : nullptr);
+    ref_pairs = detail::pair_sums(rp, rp, options.reference_pair_gradients ? &m.reference_pair_gradients : nullptr);
     m.current.f_z_d = cur_pairs.length / cur_pairs.pairs;
     m.reference.f_z_d = ref_pairs.length / ref_pairs.pairs;
   } else {

@@ -1,5 +1,6 @@
 #include "pair_sums.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace siftservo::servo::detail {
@@ -152,6 +153,18 @@ PairSums pair_sums(const double* x, const double* y, const double* ru, const dou
     g[5] = fvy[k];
   }
   return s;
+}
+
+PairSums pair_sums(std::span<const Keypoint> points, std::span<const Keypoint> weights, PairGradients* gradients) {
+  const std::size_t n = std::min(points.size(), weights.size());
+  std::vector<double> soa(4 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    soa[i] = points[i].u;
+    soa[n + i] = points[i].v;
+    soa[2 * n + i] = weights[i].u;
+    soa[3 * n + i] = weights[i].v;
+  }
+  return pair_sums(soa.data(), soa.data() + n, soa.data() + 2 * n, soa.data() + 3 * n, n, gradients);
 }
 
 }  // namespace siftservo::servo::detail

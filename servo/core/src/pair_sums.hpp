@@ -3,7 +3,10 @@
 // interaction row follows in O(n) for any depth model. Private to servo_core.
 #pragma once
 
+#include "siftservo/servo/basic_types.hpp"
+
 #include <cstddef>
+#include <span>
 #include <vector>
 
 namespace siftservo::servo::detail {
@@ -33,5 +36,9 @@ using PairGradients = std::vector<double>;
 /// numbers) when it is not null. Deterministic: one fixed order of summation for a build.
 PairSums pair_sums(const double* x, const double* y, const double* ru, const double* rv, std::size_t n,
                    PairGradients* gradients);
+
+/// The same over keypoints: the points' (u, v), the weights' (u, v) (the reference side of the
+/// same subset), aligned by index.
+PairSums pair_sums(std::span<const Keypoint> points, std::span<const Keypoint> weights, PairGradients* gradients);
 
 }  // namespace siftservo::servo::detail
