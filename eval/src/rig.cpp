@@ -161,12 +161,9 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     servo::MatchResult matched;
     if (tracker) {
       servo::TrackedFrame frame = tracker->process(image, intrinsics_, model_.features);
-      r.times.sift.cpu_ms += frame.sift_time.cpu_ms;
-      r.times.sift.wall_ms += frame.sift_time.wall_ms;
-      r.times.match.cpu_ms += frame.match_time.cpu_ms;
-      r.times.match.wall_ms += frame.match_time.wall_ms;
-      r.times.track.cpu_ms += frame.track_time.cpu_ms;
-      r.times.track.wall_ms += frame.track_time.wall_ms;
+      r.times.sift += frame.sift_time;
+      r.times.match += frame.match_time;
+      r.times.track += frame.track_time;
       r.times.sift_frames += frame.sift ? 1 : 0;
       current = std::move(frame.current);
       matched = std::move(frame.matched);

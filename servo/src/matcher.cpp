@@ -295,7 +295,7 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
     result.report.search = "brute force (the prior's homography is not usable)";
     return result;
   }
-  const int floor = std::max(options_.geometric_min_matches, 4);
+  const int floor = min_verified();
   const auto enough = [&](const MatchResult& r) {
     return r.report.geometry_applied && r.report.after_geometry >= floor &&
            static_cast<double>(r.report.after_geometry) >= options_.search_accept_share * prior.expected_matches;

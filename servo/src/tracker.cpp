@@ -51,7 +51,7 @@ StageClock::~StageClock() {
 }
 
 FeatureTracker::FeatureTracker(SiftOptions sift, MatcherOptions matcher, TrackerOptions options)
-    : sift_options_(std::move(sift)), matcher_options_(matcher), options_(options), matcher_(matcher) {
+    : sift_options_(std::move(sift)), options_(options), matcher_(matcher) {
   const TrackerOptions& o = options_;
   if (o.sift_period < 1 || o.full_frame_period < 0 || !(o.crop_margin >= 0.0) || !std::isfinite(o.crop_margin) ||
       !(o.max_crop_share > 0.0 && o.max_crop_share <= 1.0) || !(o.min_tracked_share >= 0.0 && o.min_tracked_share <= 1.0) ||
@@ -104,8 +104,7 @@ TrackedFrame FeatureTracker::process(const cv::Mat& image, const Intrinsics& int
     // Lost track: SIFT now, with the time already spent counted.
     TrackedFrame sift = sift_frame(gray, intrinsics, reference, false);
     sift.track_time = out.track_time;
-    sift.match_time.cpu_ms += out.match_time.cpu_ms;
-    sift.match_time.wall_ms += out.match_time.wall_ms;
+    sift.match_time += out.match_time;
     return sift;
   }
   const bool whole = !homography_ || (options_.full_frame_period > 0 && sift_frames_ % options_.full_frame_period == 0);
@@ -169,7 +168,7 @@ TrackedFrame FeatureTracker::sift_frame(const cv::Mat& gray, const Intrinsics& i
   };
   out.current = extract(crop);
   out.matched = match(out.current);
-  const int floor = std::max(matcher_options_.geometric_min_matches, 4);
+  const int floor = matcher_.min_verified();
   if (crop != frame && out.matched.report.after_geometry < floor) {
     // Nothing (enough) where it was predicted: the whole frame.
     crop = frame;
@@ -255,7 +254,7 @@ bool FeatureTracker::track_frame(const cv::Mat& gray, const Intrinsics& intrinsi
       from.push_back(before[k]);
       to.push_back(after[k]);
     }
-    if (static_cast<int>(kept.size()) < std::max(matcher_options_.geometric_min_matches, 4)) return false;
+    if (static_cast<int>(kept.size()) < matcher_.min_verified()) return false;
     std::vector<unsigned char> inlier;
     try {
       H_step = cv::findHomography(from, to, cv::RANSAC, options_.step_tolerance_px, inlier, 2000, 0.995);
@@ -300,7 +299,7 @@ bool FeatureTracker::track_frame(const cv::Mat& gray, const Intrinsics& intrinsi
     out.matched = matcher_.verify(reference, current, matches);
   }
   out.matched.report.search = "tracked";
-  const int floor = std::max(matcher_options_.geometric_min_matches, 4);
+  const int floor = matcher_.min_verified();
   if (!out.matched.report.geometry_applied || out.matched.report.after_geometry < floor) return false;
   out.current = std::move(current);
 

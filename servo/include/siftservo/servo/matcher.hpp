@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <numbers>
 #include <optional>
 #include <span>
@@ -124,6 +125,9 @@ class Matcher {
                                   const MatchPrior& prior) const;
 
   [[nodiscard]] const MatcherOptions& options() const { return options_; }
+  /// The fewest matches a search or a tracked set must verify to count (geometric_min_matches,
+  /// and at least the 4 a homography needs).
+  [[nodiscard]] int min_verified() const { return std::max(options_.geometric_min_matches, 4); }
 
   /// The stages after the descriptors (uniqueness, orientation consistency, geometric check) on
   /// correspondences found otherwise, e.g. features tracked from a matched frame; `current` needs

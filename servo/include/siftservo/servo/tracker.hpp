@@ -60,6 +60,11 @@ struct TrackerOptions {
 struct StageTime {
   double cpu_ms = 0.0;
   double wall_ms = 0.0;
+  StageTime& operator+=(const StageTime& other) {
+    cpu_ms += other.cpu_ms;
+    wall_ms += other.wall_ms;
+    return *this;
+  }
 };
 
 /// Adds the CPU (this thread) and wall time from its construction to its destruction to a
@@ -116,7 +121,6 @@ class FeatureTracker {
   std::vector<cv::Mat> pyramid(const cv::Mat& gray) const;
 
   SiftOptions sift_options_;
-  MatcherOptions matcher_options_;
   TrackerOptions options_;
   Matcher matcher_;
   // State since the last SIFT frame.
