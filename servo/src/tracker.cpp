@@ -315,18 +315,9 @@ bool FeatureTracker::track_frame(const cv::Mat& gray, const Intrinsics& intrinsi
   // Keep `current` and the matches aligned with the tracked set handed out.
   out.current.keypoints = tracked_;
   out.matched.matches = matches_;
-  if (out.matched.homography) {
-    homography_ = out.matched.homography;
-  } else if (homography_) {
-    Eigen::Matrix3d S;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) S(r, c) = H_step.at<double>(r, c);
-    // The step maps pixels; the prediction maps (u, v): shift by the principal point.
-    Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
-    T(0, 2) = intrinsics.cx;
-    T(1, 2) = intrinsics.cy;
-    homography_ = T.inverse() * S * T * *homography_;
-  }
+  // The check's homography is the next prediction (a fundamental-matrix model has none, and its
+  // SIFT frames never set one either).
+  homography_ = out.matched.homography;
   return true;
 }
 
