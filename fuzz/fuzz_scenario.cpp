@@ -1,29 +1,18 @@
 // Scenario YAML: parse_scenario, the code path of load_scenario (which reads the file and parses
 // its text). Relative paths in the input resolve against the scratch folder.
 #include "fuzz_common.hpp"
+#include "fuzz_model_cache.hpp"
 #include "scenario.hpp"
-
-#include "siftservo/sim/mesh.hpp"
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
-namespace {
-
-/// One cache for the whole run: the meshes and textures a scene names are read once (the mesh
-/// readers have targets of their own), so that the executions go to the YAML and its checks.
-siftservo::sim::ModelCache& cache() {
-  static siftservo::sim::ModelCache instance;
-  return instance;
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    (void)siftservo::app::parse_scenario(text, siftservo::fuzz::scratch_dir() / "scenario.yaml", &cache());
+    (void)siftservo::app::parse_scenario(text, siftservo::fuzz::scratch_dir() / "scenario.yaml",
+                                         &siftservo::fuzz::model_cache());
   } catch (const siftservo::app::ScenarioError& e) {
     siftservo::fuzz::report(e);
   } catch (const siftservo::sim::SimError& e) {
