@@ -28,7 +28,11 @@ target_include_directories(servo_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The pass over the point pairs (core/src/pair_sums.cpp) is written for the compiler's vectoriser:
 # its reductions are marked with OpenMP's simd directive (no threads, no OpenMP runtime).
-target_compile_options(servo_core PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fopenmp-simd>)
+# -fno-math-errno and -fno-trapping-math let the square roots and divisions there be vector
+# instructions (with errno or traps to honour, the loops do not vectorise); neither changes a
+# value: the square root and the division are correctly rounded either way.
+target_compile_options(servo_core PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fopenmp-simd -fno-math-errno -fno-trapping-math>)
 target_link_libraries(servo_core PUBLIC Eigen3::Eigen
   PRIVATE opencv_core opencv_calib3d $<BUILD_INTERFACE:siftservo_warnings>)
 
@@ -49,3 +53,7 @@ target_include_directories(servo PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE
                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(servo PUBLIC servo_core Eigen3::Eigen opencv_core opencv_features2d
   PRIVATE opencv_imgproc opencv_calib3d opencv_video $<BUILD_INTERFACE:siftservo_warnings>)
+# The matcher's descriptor loops vectorise only without errno and traps to honour (values are the
+# same: see servo_core above).
+set_source_files_properties(src/matcher.cpp PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno;-fno-trapping-math>")

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 #include <sstream>
@@ -107,6 +108,41 @@ float squared_distance(const float* a, const float* b, int length) {
   float sum = 0.0F;
   for (const float x : lane) sum += x;
   return sum;
+}
+
+// SIFT descriptors as OpenCV writes them are whole numbers 0..255 stored as floats; their squared
+// distances are then exact in float (at most 258 * 255^2 < 2^24, whatever the order of the sums),
+// so the same sums over bytes in integers give the same numbers, several times faster. False
+// (and `bytes` unusable) when some value is not such a whole number or the rows are longer.
+bool as_bytes(const cv::Mat& descriptors, std::vector<std::uint8_t>& bytes) {
+  if (descriptors.type() != CV_32F || descriptors.cols > 258) return false;
+  bytes.resize(descriptors.total());
+  const int rows = descriptors.rows;
+  const int cols = descriptors.cols;  // a local: the byte stores below may alias anything
+  for (int r = 0; r < rows; ++r) {
+    const float* row = descriptors.ptr<float>(r);
+    std::uint8_t* out = bytes.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+    int whole = 1;  // branch-free (vectorisable); NaN fails the comparison
+    for (int c = 0; c < cols; ++c) {
+      const float x = row[c];
+      const float clamped = x >= 0.0F ? (x <= 255.0F ? x : 255.0F) : 0.0F;
+      const auto b = static_cast<std::int32_t>(clamped);
+      whole &= static_cast<int>(static_cast<float>(b) == x);
+      out[c] = static_cast<std::uint8_t>(b);
+    }
+    if (whole == 0) return false;
+  }
+  return true;
+}
+
+float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
+  // Differences as 16-bit integers, products summed in 32 bits: the vectoriser's dot product.
+  std::int32_t sum = 0;
+  for (int k = 0; k < length; ++k) {
+    const auto d = static_cast<std::int16_t>(static_cast<std::int16_t>(a[k]) - static_cast<std::int16_t>(b[k]));
+    sum += static_cast<std::int32_t>(d) * static_cast<std::int32_t>(d);
+  }
+  return static_cast<float>(sum);
 }
 
 }  // namespace
@@ -371,6 +407,17 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
   }
 
   const int length = reference.descriptors.cols;
+  std::vector<std::uint8_t> reference_bytes;
+  std::vector<std::uint8_t> current_bytes;
+  const bool bytes = as_bytes(reference.descriptors, reference_bytes) && as_bytes(current.descriptors, current_bytes);
+  const auto descriptor_distance = [&](std::size_t i, int k) {
+    if (bytes)
+      return squared_distance_bytes(reference_bytes.data() + i * static_cast<std::size_t>(length),
+                                    current_bytes.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(length),
+                                    length);
+    return squared_distance(reference.descriptors.ptr<float>(static_cast<int>(i)), current.descriptors.ptr<float>(k),
+                            length);
+  };
   const double r2 = radius * radius;
   const double ratio2 = options_.ratio * options_.ratio;
   std::vector<Match> matches;
@@ -389,7 +436,6 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     int cy1 = 0;
     cell_of(pu - radius, pv - radius, cx0, cy0);
     cell_of(pu + radius, pv + radius, cx1, cy1);
-    const float* a = reference.descriptors.ptr<float>(static_cast<int>(i));
     float best = INFINITY;
     float second = INFINITY;
     int best_index = -1;
@@ -404,7 +450,7 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
           const double dv = p.v - pv;
           if (du * du + dv * dv > r2) continue;
           ++seen;
-          const float d = squared_distance(a, current.descriptors.ptr<float>(k), length);
+          const float d = descriptor_distance(i, k);
           // Ties go to the lower current index, as in the brute force.
           if (d < best || (d == best && k < best_index)) {
             second = best;
@@ -430,7 +476,7 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
             const double dv = p.v - pv;
             if (du * du + dv * dv <= r2) continue;
             ++seen;
-            second = std::min(second, squared_distance(a, current.descriptors.ptr<float>(k), length));
+            second = std::min(second, descriptor_distance(i, k));
           }
         }
       }

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 namespace siftservo::servo {
@@ -16,6 +18,34 @@ TEST(Geometry, WrapAngleIntoHalfOpenInterval) {
   EXPECT_NEAR(wrap_angle(3.0 * kPi / 2.0), -kPi / 2.0, 1e-15);
   EXPECT_NEAR(wrap_angle(-5.0 * kPi / 2.0), -kPi / 2.0, 1e-15);
   EXPECT_NEAR(wrap_angle(0.1 + 20.0 * kPi), 0.1, 1e-12);
+}
+
+// wrap_angle's shortcuts give the remainder's result bit for bit: on random angles over +-8 pi,
+// on the differences of wrapped angles, and at the edges of each shortcut.
+TEST(Geometry, WrapAngleIsTheRemainderBitForBit) {
+  const auto by_remainder = [](double angle) {
+    double a = std::remainder(angle, 2.0 * kPi);
+    if (a <= -kPi) a += 2.0 * kPi;
+    return a;
+  };
+  std::vector<double> angles{0.0, -0.0, kPi, -kPi, 2.0 * kPi, -2.0 * kPi, std::nextafter(kPi, 10.0),
+                             std::nextafter(-kPi, -10.0), std::nextafter(2.0 * kPi, 10.0),
+                             std::nextafter(-2.0 * kPi, -10.0), std::nextafter(2.0 * kPi, 0.0), 3.0 * kPi, -3.0 * kPi,
+                             1e300, -1e300, 5e-324};
+  std::mt19937_64 rng(5U);
+  std::uniform_real_distribution<double> wide(-8.0 * kPi, 8.0 * kPi);
+  std::uniform_real_distribution<double> wrapped(-kPi, kPi);
+  for (int k = 0; k < 200000; ++k) {
+    angles.push_back(wide(rng));
+    angles.push_back(wrapped(rng) - wrapped(rng));
+  }
+  for (const double a : angles) {
+    const double expected = by_remainder(a);
+    ASSERT_EQ(std::signbit(wrap_angle(a)), std::signbit(expected)) << a;
+    ASSERT_EQ(wrap_angle(a), expected) << a;
+  }
+  EXPECT_TRUE(std::isnan(wrap_angle(std::nan(""))));
+  EXPECT_TRUE(std::isnan(wrap_angle(INFINITY)));
 }
 
 TEST(Geometry, CircularMeanAcrossTheSeam) {

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -242,6 +243,96 @@ TEST(Moments, PairFeaturesAgreeWithTheDirectSumOverThePairs) {
     EXPECT_NEAR(m.current.f_z_d, c.f_z_d, tol * std::abs(c.f_z_d)) << n;
     EXPECT_NEAR(m.current.f_alpha, c.f_alpha, tol * 1e4) << n;
     EXPECT_NEAR(m.current.f_beta, c.f_beta, tol * 1e4) << n;
+  }
+}
+
+// The pass over the pairs in plain scalar code, in the order servo_core fixes for every build
+// (pair_sums.cpp: j summed in lane (j - i - 1) mod 8 of each i, the eight lanes added in order;
+// the per-point sums added in i order): servo_core's vectorised pass must give the same numbers
+// bit for bit, whatever the instruction set it chose at run time.
+struct ScalarPairs {
+  double length = 0.0, ca_length = 0.0, cb_length = 0.0, ca = 0.0, cb = 0.0, pairs = 0.0;
+  std::vector<double> gradients;  // 6 per point, as Moments::current_pair_gradients
+};
+
+ScalarPairs scalar_pairs(const std::vector<Eigen::Vector2d>& p, const std::vector<Keypoint>& w) {
+  const std::size_t n = p.size();
+  ScalarPairs s;
+  s.pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
+  double su = 0.0;
+  double sv = 0.0;
+  for (const Keypoint& k : w) {
+    su += k.u;
+    sv += k.v;
+  }
+  s.ca = -static_cast<double>(n - 1) * sv;
+  s.cb = -static_cast<double>(n - 1) * su;
+  std::vector<std::array<double, 6>> g(n, std::array<double, 6>{});
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    std::array<std::array<double, 9>, 8> lane{};
+    for (std::size_t j = i + 1; j < n; ++j) {
+      auto& a = lane[(j - i - 1) % 8];
+      const double dx = p[j].x() - p[i].x();
+      const double dy = p[j].y() - p[i].y();
+      const double l = std::sqrt(dx * dx + dy * dy);
+      const double inv = l > 0.0 ? 1.0 / l : 0.0;
+      const double cx = dx * inv;
+      const double cy = dy * inv;
+      const double e[9] = {l, w[j].u * l, w[j].v * l, cx, cy, w[j].u * cx, w[j].u * cy, w[j].v * cx, w[j].v * cy};
+      for (int c = 0; c < 9; ++c) a[static_cast<std::size_t>(c)] += e[c];
+      const double f[6] = {cx, cy, w[i].u * cx, w[i].u * cy, w[i].v * cx, w[i].v * cy};
+      for (int c = 0; c < 6; ++c) g[j][static_cast<std::size_t>(c)] += f[c];
+    }
+    std::array<double, 9> r{};
+    for (const auto& a : lane)
+      for (int c = 0; c < 9; ++c) r[static_cast<std::size_t>(c)] += a[static_cast<std::size_t>(c)];
+    s.length += r[0];
+    s.ca_length -= w[i].v * r[0] + r[2];
+    s.cb_length -= w[i].u * r[0] + r[1];
+    for (int c = 0; c < 6; ++c) g[i][static_cast<std::size_t>(c)] -= r[static_cast<std::size_t>(c) + 3];
+  }
+  for (const auto& k : g) s.gradients.insert(s.gradients.end(), k.begin(), k.end());
+  return s;
+}
+
+TEST(Moments, ThePairPassIsTheScalarOrderBitForBit) {
+  for (const int n : {2, 3, 8, 9, 17, 250, 1001}) {
+    const std::vector<Keypoint> ref = random_keypoints(n, 21U + static_cast<unsigned>(n));
+    std::vector<Keypoint> cur = random_keypoints(n, 7U + static_cast<unsigned>(n));
+    cur[1] = cur[0];  // coincident points: a pair of length 0
+    for (const bool gradients : {false, true}) {
+      MomentOptions o;
+      o.current_pair_gradients = gradients;
+      o.reference_pair_gradients = gradients;
+      const Moments m = compute_moments_aligned(ref, cur, 0.13, o);
+      ASSERT_EQ(m.n, n);
+      // The current side's pass is over the points as seen (lengths do not change under the
+      // derotation).
+      std::vector<Eigen::Vector2d> cp;
+      std::vector<Eigen::Vector2d> rp;
+      for (const auto& k : m.current_points) cp.emplace_back(k.u, k.v);
+      for (const auto& k : m.reference_points) rp.emplace_back(k.u, k.v);
+      const ScalarPairs c = scalar_pairs(cp, m.reference_points);
+      const ScalarPairs r = scalar_pairs(rp, m.reference_points);
+      const double cz = c.length / c.pairs;
+      const double rz = r.length / r.pairs;
+      EXPECT_EQ(m.current.f_z_d, cz) << n;
+      EXPECT_EQ(m.reference.f_z_d, rz) << n;
+      if (m.valid[static_cast<std::size_t>(Feature::kAlpha)]) {
+        EXPECT_EQ(m.current.f_alpha, (c.ca_length - cz * c.ca) / c.pairs) << n;
+        EXPECT_EQ(m.current.f_beta, (c.cb_length - cz * c.cb) / c.pairs) << n;
+        EXPECT_EQ(m.reference.f_alpha, (r.ca_length - rz * r.ca) / r.pairs) << n;
+        EXPECT_EQ(m.reference.f_beta, (r.cb_length - rz * r.cb) / r.pairs) << n;
+      }
+      if (gradients) {
+        ASSERT_EQ(m.current_pair_gradients.size(), c.gradients.size()) << n;
+        ASSERT_EQ(m.reference_pair_gradients.size(), r.gradients.size()) << n;
+        for (std::size_t k = 0; k < c.gradients.size(); ++k) {
+          ASSERT_EQ(m.current_pair_gradients[k], c.gradients[k]) << n << " " << k;
+          ASSERT_EQ(m.reference_pair_gradients[k], r.gradients[k]) << n << " " << k;
+        }
+      }
+    }
   }
 }
 

@@ -138,5 +138,43 @@ TEST(PlanarPose, PointsOffOnePlaneGiveThePose) {
   EXPECT_LT(p.rms_px, 1e-6);
 }
 
+// The refinement reaches the least-squares pose: with pixel noise no small rotation or
+// translation of the returned pose lowers the sum of squared reprojection errors (a
+// first-order optimality check by finite steps), and it is at least as good as IPPE alone.
+TEST(PlanarPose, TheRefinedPoseIsALocalMinimumOfTheReprojectionError) {
+  const FacePlane plane{Eigen::Vector3d(0.0, std::sin(0.2), std::cos(0.2)), 0.13};
+  for (const std::uint64_t seed : {1U, 2U, 3U}) {
+    const Eigen::Isometry3d X_CR = pose(0.01, -0.02, 0.03, 8.0 * kDeg, -5.0 * kDeg, 30.0 * kDeg);
+    Projected p = project(plane, X_CR, 300, seed);
+    std::mt19937_64 rng(seed + 10U);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    for (auto& q : p.image) q += Eigen::Vector2d(noise(rng), noise(rng));
+    const PlanarPose est = estimate_planar_pose(p.points, p.image, kLambda, std::nullopt);
+    ASSERT_TRUE(est.valid) << est.reason;
+    const auto cost = [&](const Eigen::Isometry3d& X) {
+      double c = 0.0;
+      for (std::size_t i = 0; i < p.points.size(); ++i) {
+        const Eigen::Vector3d q = X * p.points[i];
+        c += (kLambda * q.head<2>() / q.z() - p.image[i]).squaredNorm();
+      }
+      return c;
+    };
+    const double c0 = cost(est.X_CR);
+    EXPECT_NEAR(std::sqrt(c0 / 300.0), est.rms_px, 1e-9);
+    EXPECT_GT(est.rms_px, 1.0);  // the noise is there (the minimum is not the true pose)
+    EXPECT_LT(est.rms_px, 1.6);
+    for (int k = 0; k < 6; ++k) {
+      for (const double sign : {-1.0, 1.0}) {
+        Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+        const double eps = sign * 1e-5;
+        if (k < 3) step.linear() = Eigen::AngleAxisd(eps, Eigen::Vector3d::Unit(k)).toRotationMatrix();
+        else step.translation()(k - 3) = 0.1 * eps;
+        // A step of 1e-5 rad (1e-6 m) from the minimum raises the cost by second order only.
+        EXPECT_GT(cost(step * est.X_CR), c0 - 1e-7 * c0) << seed << " axis " << k << " sign " << sign;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace siftservo::servo

@@ -64,7 +64,7 @@ double homography_residual(std::span<const Keypoint> reference, std::span<const 
     Eigen::Matrix<double, 2, 9> a;
     a << 0, 0, 0, -y.z() * x.transpose(), y.y() * x.transpose(),  //
         y.z() * x.transpose(), 0, 0, 0, -y.x() * x.transpose();
-    M.noalias() += a.transpose() * a;
+    M.noalias() += a.transpose().lazyProduct(a);  // coefficient-wise: 9 x 9 from depth 2 is no GEMM
   }
   if (!M.allFinite()) return std::numeric_limits<double>::quiet_NaN();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(M);

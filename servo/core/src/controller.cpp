@@ -169,8 +169,17 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
           used.push_back(reference_[static_cast<std::size_t>(m.reference)]);
           seen.push_back(current[static_cast<std::size_t>(m.current)]);
         }
-      out.diagnostics.confidence =
-          assess_confidence(used, seen, plane_, lambda_, reference_hull_area_, options_.confidence);
+      // The fine phase's moment controller assessed the same features already (its subset is
+      // the matches in reference order, none dropped): the same numbers, not computed twice.
+      const auto same = [](std::span<const Keypoint> a, std::span<const Keypoint> b) {
+        return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](const Keypoint& x, const Keypoint& y) {
+                 return x.u == y.u && x.v == y.v && x.phi == y.phi && x.sigma == y.sigma;
+               });
+      };
+      if (!(out.diagnostics.phase == "fine" && out.diagnostics.used > 0 && same(used, out.moments.reference_points) &&
+            same(seen, out.moments.current_points)))
+        out.diagnostics.confidence =
+            assess_confidence(used, seen, plane_, lambda_, reference_hull_area_, options_.confidence);
     } else {
       out.diagnostics.confidence = Confidence{};
       out.diagnostics.confidence.reason = "matches of reference view " + std::to_string(view);

@@ -25,8 +25,15 @@ Eigen::Matrix3d Intrinsics::matrix() const {
 
 double wrap_angle(double angle) {
   constexpr double kPi = std::numbers::pi;
-  double a = std::remainder(angle, 2.0 * kPi);  // in [-pi, pi]
-  if (a <= -kPi) a += 2.0 * kPi;
+  constexpr double kTwoPi = 2.0 * kPi;
+  // Shortcuts that give std::remainder's result bit for bit (the difference of two wrapped
+  // angles, the common case, takes the second): within [-pi, pi] the remainder is the angle
+  // itself; within (pi, 2 pi) it is angle - 2 pi (angle + 2 pi below -pi), exact by Sterbenz.
+  const double magnitude = std::abs(angle);
+  if (magnitude <= kPi) return angle > -kPi ? angle : angle + kTwoPi;
+  if (magnitude < kTwoPi) return angle > 0.0 ? angle - kTwoPi : angle + kTwoPi;
+  double a = std::remainder(angle, kTwoPi);  // in [-pi, pi]
+  if (a <= -kPi) a += kTwoPi;
   return a;
 }
 

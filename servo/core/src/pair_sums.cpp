@@ -9,6 +9,7 @@ namespace {
 constexpr int kLanes = 8;
 }  // namespace
 
+__attribute__((target_clones("avx512f", "avx2", "default")))
 PairSums pair_sums(const double* x, const double* y, const double* ru, const double* rv, std::size_t n,
                    PairGradients* gradients) {
   PairSums s;
@@ -89,11 +90,14 @@ PairSums pair_sums(const double* x, const double* y, const double* ru, const dou
     double suy[kLanes] = {};
     double svx[kLanes] = {};  // sum_j rv_j e_ij
     double svy[kLanes] = {};
-    const auto add = [&](std::size_t j, int lane) {
+    // The pointers by value: stores through them cannot change them (the loop vectorises).
+    const auto add = [&, x, y, ru, rv, ex, ey, fux, fuy, fvx, fvy](std::size_t j, int lane) {
       const double dx = x[j] - xi;
       const double dy = y[j] - yi;
       const double l = std::sqrt(dx * dx + dy * dy);
-      const double inv = l > 0.0 ? 1.0 / l : 0.0;
+      // Branch-free (vectorisable): 1 / l, 0 for coincident points.
+      const double q = 1.0 / (l > 0.0 ? l : 1.0);
+      const double inv = l > 0.0 ? q : 0.0;
       const double cx = dx * inv;
       const double cy = dy * inv;
       length[lane] += l;

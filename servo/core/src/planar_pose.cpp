@@ -3,6 +3,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
@@ -49,6 +50,74 @@ double rms_error(std::span<const Eigen::Vector3d> p, std::span<const Eigen::Vect
 double pose_distance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   const Eigen::Isometry3d d = a.inverse() * b;
   return d.translation().norm() + 0.1 * Eigen::AngleAxisd(d.linear()).angle();
+}
+
+
+// Levenberg-Marquardt on the reprojection error sum_i |lambda q_xy / q_z - uv_i|^2, q = X p_i,
+// over a left perturbation X <- exp(delta) X, delta = (omega, v): the 2 x 6 Jacobian of a point
+// is J_pi [-[q]x, I]; the normal equations are 6 x 6, so each iteration is O(n) (OpenCV's
+// solvePnPRefineLM forms the 2n x 15 Jacobian of projectPoints, intrinsics and distortion
+// included, every iteration: most of the pose's time at 900 points).
+Eigen::Isometry3d refine_pose(std::span<const Eigen::Vector3d> p, std::span<const Eigen::Vector2d> uv, double lambda,
+                              Eigen::Isometry3d X) {
+  const auto cost_of = [&](const Eigen::Isometry3d& T) {
+    double c = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Eigen::Vector3d q = T * p[i];
+      if (!(q.z() > 0.0)) return std::numeric_limits<double>::infinity();
+      c += (lambda * q.head<2>() / q.z() - uv[i]).squaredNorm();
+    }
+    return c;
+  };
+  double cost = cost_of(X);
+  if (!std::isfinite(cost)) return X;
+  double mu = 1e-3;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Eigen::Vector3d q = X * p[i];
+      const double iz = 1.0 / q.z();
+      const double x = q.x() * iz;
+      const double y = q.y() * iz;
+      const Eigen::Vector2d r(lambda * x - uv[i].x(), lambda * y - uv[i].y());
+      Eigen::Matrix<double, 2, 3> Jp;
+      Jp << lambda * iz, 0.0, -lambda * x * iz, 0.0, lambda * iz, -lambda * y * iz;
+      Eigen::Matrix3d minus_skew;
+      minus_skew << 0.0, q.z(), -q.y(), -q.z(), 0.0, q.x(), q.y(), -q.x(), 0.0;
+      Eigen::Matrix<double, 2, 6> J;
+      J.leftCols<3>() = Jp * minus_skew;
+      J.rightCols<3>() = Jp;
+      H.noalias() += J.transpose() * J;  // fixed size: inlined (rankUpdate goes through the GEMM kernel)
+      g.noalias() += J.transpose() * r;
+    }
+    bool improved = false;
+    while (mu < 1e12) {
+      Eigen::Matrix<double, 6, 6> A = H;
+      A.diagonal() += mu * H.diagonal().cwiseMax(1e-12);
+      const Eigen::Matrix<double, 6, 1> delta = -A.ldlt().solve(g);
+      if (!delta.allFinite()) break;
+      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+      const double angle = delta.head<3>().norm();
+      if (angle > 0.0) step.linear() = Eigen::AngleAxisd(angle, delta.head<3>() / angle).toRotationMatrix();
+      step.translation() = delta.tail<3>();
+      const Eigen::Isometry3d candidate = step * X;
+      const double c = cost_of(candidate);
+      if (c < cost) {
+        // Converged: the cost fell by less than 1e-12 of itself, or the step is below 1e-12 (m
+        // and rad), far below what the pixels resolve.
+        const bool converged = cost - c <= 1e-12 * cost || delta.norm() < 1e-12;
+        X = candidate;
+        cost = c;
+        mu = std::max(mu * 0.1, 1e-12);
+        improved = !converged;
+        break;
+      }
+      mu *= 10.0;
+    }
+    if (!improved) break;
+  }
+  return X;
 }
 
 }  // namespace
@@ -145,19 +214,10 @@ PlanarPose estimate_planar_pose(std::span<const Eigen::Vector3d> points_R, std::
             pose_distance(candidates[k], *prior) < pose_distance(candidates[best], *prior))
           best = k;
     }
-    // Levenberg-Marquardt refinement of the chosen solution (in the plane's frame).
-    const Eigen::Isometry3d X0 = candidates[best] * X_PR.inverse();
-    cv::Mat R0;
-    cv::eigen2cv(Eigen::Matrix3d(X0.linear()), R0);
-    cv::Mat rvec;
-    cv::Rodrigues(R0, rvec);
-    cv::Mat tvec = (cv::Mat_<double>(3, 1) << X0.translation().x(), X0.translation().y(), X0.translation().z());
-    cv::solvePnPRefineLM(obj, img, K, cv::noArray(), rvec, tvec);
+    // Levenberg-Marquardt refinement of the chosen solution.
     Eigen::Isometry3d X = candidates[best];
-    if (cv::checkRange(rvec) && cv::checkRange(tvec)) {
-      const Eigen::Isometry3d refined = to_isometry(rvec, tvec) * X_PR;
-      if (rms_error(points_R, image, refined, lambda) <= err[best]) X = refined;
-    }
+    const Eigen::Isometry3d refined = refine_pose(points_R, image, lambda, X);
+    if (rms_error(points_R, image, refined, lambda) <= err[best]) X = refined;
     out.X_CR = X;
     out.rms_px = rms_error(points_R, image, X, lambda);
     if (!std::isfinite(out.rms_px)) {
