@@ -429,8 +429,19 @@ Scenario load_scenario(const std::filesystem::path& file, sim::ModelCache* cache
   return parse_scenario(Reader(file).read_file("scenario"), file, cache);
 }
 
+namespace {
+Scenario parse_scenario_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
+                             sim::ModelCache* cache);
+}  // namespace
+
 Scenario parse_scenario(const std::string& text, const std::filesystem::path& file, sim::ModelCache* cache) {
   const Reader r(file);
+  return r.guarded([&] { return parse_scenario_with(r, text, file, cache); });
+}
+
+namespace {
+Scenario parse_scenario_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
+                             sim::ModelCache* cache) {
   const YAML::Node root = r.parse_mapping(text, "scenario");
   const YAML::Node episode = root["episode"];
   if (!episode) throw ScenarioError(file.string() + ": missing the top-level 'episode:' section (targets, start, ...)");
@@ -447,5 +458,6 @@ Scenario parse_scenario(const std::string& text, const std::filesystem::path& fi
   if (const YAML::Node observer = root["observer"]) s.observer = read_observer(r, observer);
   return s;
 }
+}  // namespace
 
 }  // namespace siftservo::app

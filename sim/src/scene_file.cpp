@@ -112,6 +112,7 @@ class Reader : public YamlReader {
 
   /// A keyframe time: finite and in [0, kMaxSimulatedTime] s.
   double keyframe_time(const YAML::Node& keyframe, const std::string& key) const {
+    if (!keyframe.IsMap()) fail(keyframe, key, "expected a mapping {t: ..., xyz: ..., rpy_deg: ...}");
     if (!keyframe["t"]) fail(keyframe, key, "missing key 't'");
     return number_in(keyframe, key, "t", 0.0, 0.0, kMaxSimulatedTime);
   }
@@ -140,9 +141,20 @@ SceneDescription load_scene_file(const std::filesystem::path& file, const std::s
   return parse_scene(Reader(file).read_file("scene"), file, ignored, cache);
 }
 
+namespace {
+SceneDescription parse_scene_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
+                                  const std::set<std::string>& ignored);
+}  // namespace
+
 SceneDescription parse_scene(const std::string& text, const std::filesystem::path& file,
                              const std::set<std::string>& ignored, ModelCache* cache) {
   const Reader r(file, cache);
+  return r.guarded([&] { return parse_scene_with(r, text, file, ignored); });
+}
+
+namespace {
+SceneDescription parse_scene_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
+                                  const std::set<std::string>& ignored) {
   const YAML::Node root = r.parse_mapping(text, "scene");
   std::set<std::string> allowed{"seed",  "physics",    "table", "objects", "occluders", "camera",
                                 "lights", "ambient", "background", "noise", "shadows"};
@@ -344,6 +356,7 @@ SceneDescription parse_scene(const std::string& text, const std::filesystem::pat
   }
   return s;
 }
+}  // namespace
 
 std::unique_ptr<World> make_world(const SceneDescription& scene) {
   auto world = std::make_unique<World>(scene.world);

@@ -58,6 +58,69 @@ void expect_scene_error(const std::string& text, const std::vector<std::string>&
   }
 }
 
+// Every value of a scene replaced by a node of another kind (a number, a list, a mapping, null):
+// the reader either takes it or reports an error with the file, never a yaml-cpp exception
+// without one (a list item given as a number once escaped as yaml-cpp's "operator[] call on a
+// scalar" from keyframes: fuzz/corpus/scene/keyframe_scalar.yaml).
+TEST(SceneFile, EveryValueOfAnotherKindIsAcceptedOrAnErrorWithTheFile) {
+  const std::vector<std::string> lines{
+      "seed: 3",
+      "physics: {time_step: 0.004, settle_time: 0.1}",
+      "table: {size: [1.0, 0.8, 0.05], top_height: 0.75}",
+      "objects:",
+      "  - {name: a, box: [0.05, 0.05, 0.05], mass: 0.1, on_table: true, pose: {xyz: [0, 0, 0], rpy_deg: [0, 0, 10]}}",
+      "occluders:",
+      "  - name: h",
+      "    box: [0.1, 0.1, 0.1]",
+      "    keyframes:",
+      "      - {t: 0, xyz: [0.2, 0, 0.9]}",
+      "      - {t: 1, xyz: [-0.2, 0, 0.9]}",
+      "camera: {fx: 300, width: 64, height: 48, near: 0.01, far: 5}",
+      "lights:",
+      "  - {direction: [0.3, 0.4, -1.0], intensity: 0.75}",
+      "ambient: 0.35",
+      "noise: {sigma: 1.0}",
+  };
+  const std::vector<std::string> others{"5", "[5]", "{z: 1}", "~", "'x'", "[[1, 2], {a: 1}]"};
+  int mutated = 0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    // Every value position: after each ': ' and each '- ' (a list item).
+    for (std::size_t at = 0; at < lines[i].size(); ++at) {
+      const bool value = lines[i].compare(at, 2, ": ") == 0 || lines[i].compare(at, 2, "- ") == 0;
+      if (!value) continue;
+      const std::size_t start = at + 2;
+      // The value ends at the next ',' or '}' at the same nesting depth, or the end of the line.
+      int depth = 0;
+      std::size_t end = start;
+      for (; end < lines[i].size(); ++end) {
+        const char c = lines[i][end];
+        if (c == '[' || c == '{') ++depth;
+        if (c == ']' || c == '}') {
+          if (depth == 0) break;
+          --depth;
+        }
+        if (c == ',' && depth == 0) break;
+      }
+      for (const std::string& other : others) {
+        std::string text;
+        for (std::size_t k = 0; k < lines.size(); ++k)
+          text += (k == i ? lines[k].substr(0, start) + other + lines[k].substr(end) : lines[k]) + "\n";
+        ++mutated;
+        try {
+          (void)parse_scene(text, "/scenes/test.yaml");
+        } catch (const SimError& e) {
+          EXPECT_NE(std::string(e.what()).find("/scenes/test.yaml"), std::string::npos) << e.what() << "\n" << text;
+        } catch (const std::exception& e) {
+          ADD_FAILURE() << "not a SimError: " << e.what() << "\nfor:\n" << text;
+        }
+      }
+    }
+  }
+  EXPECT_GT(mutated, 200);
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - 6]}\n",
+                     {"test.yaml:5:9", "occluders[0].keyframes[0]", "expected a mapping"});
+}
+
 TEST(SceneFile, ErrorsNameFileLineAndKey) {
   expect_scene_error("seed: 1\nobjects:\n  - name: a\n    asset: soup_can\n    mass: -2\n",
                      {"/scenes/test.yaml:5:", "objects[0].mass", "(got -2)"});

@@ -164,6 +164,20 @@ class YamlReader {
     return root;
   }
 
+  /// Runs `body` (a reader's walk over its document) and reports a yaml-cpp exception that gets
+  /// past the reader's own checks (a node of one kind read as another) as the reader's error,
+  /// with the file and the position, instead of letting it through without them.
+  template <class Body>
+  auto guarded(Body&& body) const -> decltype(body()) {
+    try {
+      return body();
+    } catch (const YAML::Exception& e) {
+      std::string at = file_.string();
+      if (e.mark.line >= 0) at += ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1);
+      fail_plain(at + ": unexpected YAML structure: " + e.msg);
+    }
+  }
+
  protected:
   static constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
