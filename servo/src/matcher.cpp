@@ -135,7 +135,7 @@ bool as_bytes(const cv::Mat& descriptors, std::vector<std::uint8_t>& bytes) {
   return true;
 }
 
-float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
+__attribute__((target_clones("avx2", "default"))) float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
   // Differences as 16-bit integers, products summed in 32 bits: the vectoriser's dot product.
   std::int32_t sum = 0;
   for (int k = 0; k < length; ++k) {
@@ -292,6 +292,52 @@ void check_pair(const KeypointSet& reference, const KeypointSet& current) {
   }
 }
 
+// Squared distances of one byte descriptor `a` to each of `rows` byte descriptors in `b` (the
+// brute force's inner loop, vectorised for the instruction set found at run time; integer sums,
+// so the same numbers on every one).
+__attribute__((target_clones("avx2", "default"))) void squared_distances_bytes(const std::uint8_t* a,
+                                                                               const std::uint8_t* b, int rows,
+                                                                               int length, float* out) {
+  for (int r = 0; r < rows; ++r) {
+    const std::uint8_t* row = b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length);
+    std::int32_t sum = 0;
+    for (int k = 0; k < length; ++k) {
+      const auto d = static_cast<std::int16_t>(static_cast<std::int16_t>(a[k]) - static_cast<std::int16_t>(row[k]));
+      sum += static_cast<std::int32_t>(d) * static_cast<std::int32_t>(d);
+    }
+    out[r] = static_cast<float>(sum);
+  }
+}
+
+// The two nearest current descriptors of each reference descriptor, as cv::BFMatcher::knnMatch
+// (NORM_L2, k = 2) gives them: the distances are the same numbers (exact sums, then the float
+// square root), ties keep the lower index.
+std::vector<std::vector<cv::DMatch>> two_nearest_bytes(const std::vector<std::uint8_t>& reference, int reference_rows,
+                                                       const std::vector<std::uint8_t>& current, int current_rows,
+                                                       int length) {
+  std::vector<std::vector<cv::DMatch>> knn(static_cast<std::size_t>(reference_rows));
+  std::vector<float> d(static_cast<std::size_t>(current_rows));
+  for (int i = 0; i < reference_rows; ++i) {
+    squared_distances_bytes(reference.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(length),
+                            current.data(), current_rows, length, d.data());
+    int best = -1;
+    int second = -1;
+    for (int k = 0; k < current_rows; ++k) {
+      const float x = d[static_cast<std::size_t>(k)];
+      if (best < 0 || x < d[static_cast<std::size_t>(best)]) {
+        second = best;
+        best = k;
+      } else if (second < 0 || x < d[static_cast<std::size_t>(second)]) {
+        second = k;
+      }
+    }
+    auto& out = knn[static_cast<std::size_t>(i)];
+    if (best >= 0) out.emplace_back(i, best, std::sqrt(d[static_cast<std::size_t>(best)]));
+    if (second >= 0) out.emplace_back(i, second, std::sqrt(d[static_cast<std::size_t>(second)]));
+  }
+  return knn;
+}
+
 }  // namespace
 
 MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current) const {
@@ -299,10 +345,18 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
   if (reference.size() == 0 || current.size() == 0) return result;
   check_pair(reference, current);
 
-  // Two nearest current descriptors for each reference descriptor.
-  cv::BFMatcher matcher(cv::NORM_L2, false);
+  // Two nearest current descriptors for each reference descriptor: over bytes where the
+  // descriptors are whole numbers (as_bytes), else OpenCV's brute force.
   std::vector<std::vector<cv::DMatch>> knn;
-  matcher.knnMatch(reference.descriptors, current.descriptors, knn, 2);
+  std::vector<std::uint8_t> reference_bytes;
+  std::vector<std::uint8_t> current_bytes;
+  if (as_bytes(reference.descriptors, reference_bytes) && as_bytes(current.descriptors, current_bytes)) {
+    knn = two_nearest_bytes(reference_bytes, reference.descriptors.rows, current_bytes, current.descriptors.rows,
+                            reference.descriptors.cols);
+  } else {
+    cv::BFMatcher matcher(cv::NORM_L2, false);
+    matcher.knnMatch(reference.descriptors, current.descriptors, knn, 2);
+  }
   result.report.descriptor_comparisons = static_cast<long>(reference.size()) * static_cast<long>(current.size());
 
   // Ratio test (a single current keypoint has no second neighbour: accepted).

@@ -5,8 +5,10 @@
 #include "siftservo/servo/sift_extractor.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -452,6 +454,80 @@ TEST(Matcher, APredictedSearchFindsTheBruteForceMatchesWithFarFewerComparisons) 
     EXPECT_EQ(again.matches[k].reference, near.matches[k].reference);
     EXPECT_EQ(again.matches[k].current, near.matches[k].current);
   }
+}
+
+// SIFT descriptors are whole numbers 0..255 stored as floats; the matcher then compares bytes
+// (exact integer sums). The same matches, distances bit for bit, as the float path (taken when one
+// row is not whole: an extra far row here that never matches) and as OpenCV's brute force, with
+// many exact ties (small values, duplicated rows) and a lone current keypoint.
+TEST(Matcher, WholeNumberDescriptorsMatchAsTheFloatPathAndOpenCVsBruteForce) {
+  cv::RNG rng(77);
+  const int n = 300;
+  KeypointSet reference;
+  reference.descriptors = cv::Mat(n, 128, CV_32F);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 128; ++k) reference.descriptors.at<float>(i, k) = static_cast<float>(rng.uniform(0, 12));
+  KeypointSet current;
+  current.descriptors = reference.descriptors.clone();
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < 128; ++k) {
+      float& x = current.descriptors.at<float>(i, k);
+      x = std::clamp(x + static_cast<float>(rng.uniform(-2, 3)), 0.0F, 255.0F);
+    }
+    if (i % 17 == 0 && i > 0) current.descriptors.row(i - 1).copyTo(current.descriptors.row(i));  // exact ties
+    Keypoint kp;
+    kp.u = rng.uniform(-150.0, 150.0);
+    kp.v = rng.uniform(-110.0, 110.0);
+    kp.phi = rng.uniform(-3.0, 3.0);
+    kp.sigma = 2.0;
+    reference.keypoints.push_back(kp);
+    kp.u += rng.uniform(-1.0, 1.0);
+    current.keypoints.push_back(kp);
+  }
+  KeypointSet with_float_row = current;
+  with_float_row.descriptors.push_back(cv::Mat(1, 128, CV_32F, cv::Scalar(255.5F)));
+  Keypoint far;
+  far.u = 1000.0;
+  with_float_row.keypoints.push_back(far);
+
+  MatcherOptions o;
+  o.unique = false;
+  o.orientation_filter = false;
+  o.geometric_model = GeometricModel::kNone;
+  const Matcher matcher(o);
+  const auto same = [](const MatchResult& a, const MatchResult& b) {
+    ASSERT_EQ(a.matches.size(), b.matches.size());
+    for (std::size_t k = 0; k < a.matches.size(); ++k) {
+      EXPECT_EQ(a.matches[k].reference, b.matches[k].reference) << k;
+      EXPECT_EQ(a.matches[k].current, b.matches[k].current) << k;
+      EXPECT_EQ(a.matches[k].distance, b.matches[k].distance) << k;
+    }
+  };
+  const MatchResult bytes = matcher.match(reference, current);
+  same(bytes, matcher.match(reference, with_float_row));
+  MatchPrior prior;
+  prior.expected_matches = 10;
+  same(matcher.match(reference, current, prior), matcher.match(reference, with_float_row, prior));
+
+  // OpenCV's brute force and the same ratio test.
+  cv::BFMatcher bf(cv::NORM_L2, false);
+  std::vector<std::vector<cv::DMatch>> knn;
+  bf.knnMatch(reference.descriptors, current.descriptors, knn, 2);
+  MatchResult opencv;
+  for (const auto& nb : knn)
+    if (nb.size() == 2 && static_cast<double>(nb[0].distance) < o.ratio * static_cast<double>(nb[1].distance))
+      opencv.matches.push_back(Match{nb[0].queryIdx, nb[0].trainIdx, nb[0].distance});
+  same(bytes, opencv);
+  EXPECT_GT(bytes.matches.size(), 100U);
+  EXPECT_LT(bytes.matches.size(), static_cast<std::size_t>(n));  // the ties were rejected
+
+  // A lone current keypoint: no second neighbour, accepted.
+  KeypointSet one;
+  one.descriptors = reference.descriptors.row(5).clone();
+  one.keypoints.push_back(current.keypoints[5]);
+  const MatchResult lone = matcher.match(reference, one);
+  ASSERT_EQ(lone.matches.size(), static_cast<std::size_t>(n));
+  EXPECT_EQ(lone.matches[5].distance, 0.0F);
 }
 
 TEST(Matcher, SearchOptionsAreValidated) {
