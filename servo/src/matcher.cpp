@@ -114,7 +114,8 @@ float squared_distance(const float* a, const float* b, int length) {
 // distances are then exact in float (at most 258 * 255^2 < 2^24, whatever the order of the sums),
 // so the same sums over bytes in integers give the same numbers, several times faster. False
 // (and `bytes` unusable) when some value is not such a whole number or the rows are longer.
-bool as_bytes(const cv::Mat& descriptors, std::vector<std::uint8_t>& bytes) {
+__attribute__((target_clones("avx2", "default"))) bool as_bytes(const cv::Mat& descriptors,
+                                                                std::vector<std::uint8_t>& bytes) {
   if (descriptors.type() != CV_32F || descriptors.cols > 258) return false;
   bytes.resize(descriptors.total());
   const int rows = descriptors.rows;
@@ -459,6 +460,13 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     for (std::size_t k = 0; k < current.size(); ++k)
       if (cell_index[k] >= 0) order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_index[k])]++)] = static_cast<int>(k);
   }
+  // The keypoints' positions in the same order, side by side: the radius test reads them in a row.
+  std::vector<double> cell_u(order.size());
+  std::vector<double> cell_v(order.size());
+  for (std::size_t t = 0; t < order.size(); ++t) {
+    cell_u[t] = current.keypoints[static_cast<std::size_t>(order[t])].u;
+    cell_v[t] = current.keypoints[static_cast<std::size_t>(order[t])].v;
+  }
 
   const int length = reference.descriptors.cols;
   std::vector<std::uint8_t> reference_bytes;
@@ -498,11 +506,10 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
       for (int cx = cx0; cx <= cx1; ++cx) {
         const std::size_t c = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns) + static_cast<std::size_t>(cx);
         for (int t = start[c]; t < start[c + 1]; ++t) {
-          const int k = order[static_cast<std::size_t>(t)];
-          const Keypoint& p = current.keypoints[static_cast<std::size_t>(k)];
-          const double du = p.u - pu;
-          const double dv = p.v - pv;
+          const double du = cell_u[static_cast<std::size_t>(t)] - pu;
+          const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
           if (du * du + dv * dv > r2) continue;
+          const int k = order[static_cast<std::size_t>(t)];
           ++seen;
           const float d = descriptor_distance(i, k);
           // Ties go to the lower current index, as in the brute force.
@@ -525,9 +532,8 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
           for (int t = start[c]; t < start[c + 1]; ++t) {
             const int k = order[static_cast<std::size_t>(t)];
             if (k == best_index) continue;
-            const Keypoint& p = current.keypoints[static_cast<std::size_t>(k)];
-            const double du = p.u - pu;
-            const double dv = p.v - pv;
+            const double du = cell_u[static_cast<std::size_t>(t)] - pu;
+            const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
             if (du * du + dv * dv <= r2) continue;
             ++seen;
             second = std::min(second, descriptor_distance(i, k));
