@@ -2,6 +2,7 @@
 #include "outputs.hpp"
 
 #include "siftservo/plot/plot.hpp"
+#include "siftservo/sim/mesh.hpp"
 
 #include "cli.hpp"
 #include "version.hpp"
@@ -308,9 +309,43 @@ FrameOutput::FrameOutput(const std::filesystem::path& dir, int every) {
   }
 }
 
+cv::Mat read_user_image(const std::filesystem::path& file, int imread_flags, const std::string& what) {
+  const auto fail = [&](const std::string& problem) {
+    throw cli::UsageError(cli::kBadInput, (what.empty() ? "" : what + ": ") + file.string() + ": " + problem);
+  };
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) fail("not found or not a regular file");
+  const std::uintmax_t bytes = std::filesystem::file_size(file, ec);
+  if (!ec && bytes > static_cast<std::uintmax_t>(sim::kMaxTextureFileBytes))
+    fail("file of more than " + std::to_string(sim::kMaxTextureFileBytes >> 20) + " MiB is over the limit");
+  if (const auto size = sim::image_file_size(file)) {
+    const auto [w, h] = *size;
+    if (w <= 0 || h <= 0 || w > sim::kMaxTextureSide || h > sim::kMaxTextureSide || w * h > sim::kMaxTexturePixels)
+      fail("image of " + std::to_string(w) + " x " + std::to_string(h) + " px is over the limits (" +
+           std::to_string(sim::kMaxTextureSide) + " px a side, " + std::to_string(sim::kMaxTexturePixels / 1000000) +
+           " Mpx in all)");
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(file.string(), imread_flags);
+  } catch (const cv::Exception& e) {
+    fail(std::string("cannot read the image: ") + e.what());
+  }
+  if (image.empty()) fail("cannot read the image");
+  return image;
+}
+
 std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir, const std::vector<TaughtTarget>& taught) {
   std::vector<cv::Mat> images;
-  for (const TaughtTarget& t : taught) images.push_back(cv::imread((model_dir / (t.name + "_reference.png")).string()));
+  for (const TaughtTarget& t : taught) {
+    cv::Mat image;
+    try {
+      image = read_user_image(model_dir / (t.name + "_reference.png"), cv::IMREAD_COLOR, "");
+    } catch (const cli::UsageError&) {
+      // No reference inset in the video for this target.
+    }
+    images.push_back(image);
+  }
   return images;
 }
 

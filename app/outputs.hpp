@@ -80,8 +80,15 @@ class FrameOutput {
 /// band under it: what DIR/annotated holds.
 [[nodiscard]] cv::Mat annotated_frame(const cv::Mat& frame, const FrameInfo& info);
 
+/// Reads an image a user gave (a photograph, a frame of a folder, a saved reference image) with
+/// cv::imread after the checks textures get: a regular file of at most sim::kMaxTextureFileBytes,
+/// and for PNG, JPEG and BMP the size the header declares within sim::kMaxTextureSide a side and
+/// sim::kMaxTexturePixels in all (a small file that declares a huge image is refused before any
+/// decoder allocates for it). Throws cli::UsageError (bad input) "WHAT: FILE: problem".
+[[nodiscard]] cv::Mat read_user_image(const std::filesystem::path& file, int imread_flags, const std::string& what);
+
 /// The reference image of every target that teaching saved (DIR/models/NAME_reference.png), in
-/// target order; an empty image where there is none.
+/// target order; an empty image where there is none (or where it cannot be read).
 [[nodiscard]] std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir,
                                                     const std::vector<TaughtTarget>& taught);
 

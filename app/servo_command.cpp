@@ -69,8 +69,7 @@ class Frames {
       if (index_ >= files_.size()) return false;
       const fs::path file = files_[index_++];
       name = file.filename().string();
-      frame = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-      if (frame.empty()) throw cli::UsageError(cli::kBadInput, file.string() + ": cannot read the image");
+      frame = read_user_image(file, cv::IMREAD_GRAYSCALE, "--images");
     } else {
       if (!capture_.read(frame) || frame.empty()) return false;
       name = "frame " + std::to_string(index_++);
@@ -335,8 +334,7 @@ std::vector<servo::VerificationImage> read_views(const std::string& dir, const s
                                                 ": expected 'FILE x y z rx ry rz' (m, rotation vector in rad)");
     servo::VerificationImage view;
     const fs::path file = fs::path(dir) / name;
-    view.image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-    if (view.image.empty()) throw cli::UsageError(cli::kBadInput, poses + ":" + std::to_string(number) + ": cannot read " + file.string());
+    view.image = read_user_image(file, cv::IMREAD_GRAYSCALE, poses + ":" + std::to_string(number));
     if (view.image.size() != size)
       throw cli::UsageError(cli::kBadInput, file.string() + ": the views must have the reference image's size");
     const Eigen::Vector3d r(p[3], p[4], p[5]);
@@ -374,8 +372,7 @@ int run_teach_image(int argc, char** argv) {
   if (views_dir.empty() != poses_file.empty()) throw cli::UsageError(cli::kBadInput, "--views and --poses go together");
   if (!poses_file.empty()) cli::check_input_file(poses_file, "--poses");
   cli::check_output_folder(out, "--out");
-  const cv::Mat reference = cv::imread(image_file, cv::IMREAD_GRAYSCALE);
-  if (reference.empty()) throw cli::UsageError(cli::kBadInput, "--image: " + image_file + ": cannot read the image");
+  const cv::Mat reference = read_user_image(image_file, cv::IMREAD_GRAYSCALE, "--image");
   const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
   const std::vector<servo::VerificationImage> views =
       poses_file.empty() ? std::vector<servo::VerificationImage>{} : read_views(views_dir, poses_file, reference.size());

@@ -69,6 +69,21 @@ execute_process(COMMAND ${EXE} teach --image ${WORK}/run/models/tea_reference.pn
 if(NOT status EQUAL 2 OR NOT errors MATCHES "poses.txt:1: expected 'FILE x y z rx ry rz'")
   message(FATAL_ERROR "a short poses line: ${status} ${errors}")
 endif()
+# An image that declares 30000 x 30000 px in 312 bytes (tests/data/hostile): refused before
+# OpenCV decodes it, as a reference image and as a frame of a folder.
+execute_process(COMMAND ${EXE} teach --image ${SOURCE}/tests/data/hostile/declares_30000x30000.png --camera ${WORK}/camera.yaml
+                        --z-ref 0.13 --out ${WORK}/photo3
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "--image: .*declares_30000x30000.png: image of 30000 x 30000 px is over the limits")
+  message(FATAL_ERROR "a declared 30000 x 30000 reference image: ${status} ${errors}")
+endif()
+file(MAKE_DIRECTORY ${WORK}/huge)
+file(COPY ${SOURCE}/tests/data/hostile/declares_30000x30000.png DESTINATION ${WORK}/huge)
+execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/huge --out ${WORK}/e3
+                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+if(NOT status EQUAL 2 OR NOT errors MATCHES "--images: .*declares_30000x30000.png: image of 30000 x 30000 px")
+  message(FATAL_ERROR "a declared 30000 x 30000 frame: ${status} ${errors}")
+endif()
 # Annotated frames and an mp4 of them, as `run` writes them.
 execute_process(COMMAND ${EXE} servo --model ${WORK}/photo/tea.model --images ${WORK}/run/frames --out ${WORK}/annotated
                         --max-frames 4 --every 2 --video
