@@ -3,6 +3,9 @@
 // version and `siftservo help CMD`, and suggests a command for a misspelled one.
 #include "siftservo/servo/sift_extractor.hpp"
 #include "cli.hpp"
+#if SIFTSERVO_HAVE_SIM
+#include "siftservo/sim/frame_io.hpp"
+#endif
 
 #include <algorithm>
 #include <iostream>
@@ -116,6 +119,11 @@ int main(int argc, char** argv) {
     return c->run(argc - 1, argv + 1);
   } catch (const siftservo::cli::UsageError& e) {
     return siftservo::cli::report(name, e);
+#if SIFTSERVO_HAVE_SIM
+  } catch (const siftservo::sim::WriteError& e) {  // an output that could not be written (a video)
+    std::cerr << name << ": " << e.what() << "\n";
+    return siftservo::cli::kOutputError;
+#endif
   } catch (const std::exception& e) {
     std::cerr << name << ": " << e.what() << "\n";
     return siftservo::cli::kBadInput;

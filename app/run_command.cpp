@@ -304,6 +304,9 @@ int run_run(int argc, char** argv) {
   } catch (const OutputError& e) {
     finish_early("error", e.what());
     return cli::kOutputError;
+  } catch (const sim::WriteError& e) {  // the video (ffmpeg failed, its pipe broke)
+    finish_early("error", e.what());
+    return cli::kOutputError;
   } catch (const servo::ModelFileError& e) {
     finish_early("error", e.what());
     return cli::kOutputError;

@@ -99,7 +99,7 @@ void Mp4Writer::write(const cv::Mat& image) {
         << " -pix_fmt yuv420p -movflags +faststart '" << file_.string()
         << "'";
     pipe_ = popen(cmd.str().c_str(), "w");
-    if (pipe_ == nullptr) throw SimError(file_.string() + ": cannot start ffmpeg");
+    if (pipe_ == nullptr) throw WriteError(file_.string() + ": cannot write the video: cannot start ffmpeg");
   }
   if (image.size() != size_) throw SimError(file_.string() + ": frame size changed within the video");
   const cv::Mat continuous = image.isContinuous() ? image : image.clone();
@@ -108,7 +108,7 @@ void Mp4Writer::write(const cv::Mat& image) {
   void (*previous)(int) = std::signal(SIGPIPE, SIG_IGN);
   const std::size_t written = std::fwrite(continuous.data, 1, bytes, pipe_);
   std::signal(SIGPIPE, previous);
-  if (written != bytes) throw SimError(file_.string() + ": ffmpeg pipe broken (see ffmpeg's message above)");
+  if (written != bytes) throw WriteError(file_.string() + ": cannot write the video: ffmpeg pipe broken (see ffmpeg's message above)");
   ++frames_;
 }
 
@@ -116,7 +116,7 @@ void Mp4Writer::close() {
   if (pipe_ == nullptr) return;
   const int status = pclose(pipe_);
   pipe_ = nullptr;
-  if (status != 0) throw SimError(file_.string() + ": ffmpeg failed (status " + std::to_string(status) + ")");
+  if (status != 0) throw WriteError(file_.string() + ": cannot write the video: ffmpeg failed (status " + std::to_string(status) + ")");
 }
 
 }  // namespace siftservo::sim

@@ -103,6 +103,12 @@ foreach(kind jacobian weighted)
   set_tests_properties(e2e_dim_light_${kind} PROPERTIES LABELS "e2e;render" TIMEOUT 600)
 endforeach()
 
+# A failing video encoder is an output error (exit 3).
+add_test(NAME e2e_video_encoder_failure
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo> -DSOURCE=${PROJECT_SOURCE_DIR}
+          -DWORK=${PROJECT_BINARY_DIR}/test_output/e2e/video_failure -P ${CMAKE_CURRENT_SOURCE_DIR}/video_failure.cmake)
+set_tests_properties(e2e_video_encoder_failure PROPERTIES LABELS "e2e;render;cli" TIMEOUT 300)
+
 # Textures too weak to servo are refused at teaching, with the reason and exit status 1.
 set(reason_tiled_print "the texture repeats itself")
 set(reason_one_word "cannot support a confident pose even all in view")
