@@ -55,7 +55,7 @@ double pose_distance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 
 // Levenberg-Marquardt on the reprojection error sum_i |lambda q_xy / q_z - uv_i|^2, q = X p_i,
 // over a left perturbation X <- exp(delta) X, delta = (omega, v): the 2 x 6 Jacobian of a point
-// is J_pi [-[q]x, I]; the normal equations are 6 x 6, so each iteration is O(n) (OpenCV's
+// is J_pi [-[q]x, I] (its closed form below); the normal equations are 6 x 6, so each iteration is O(n) (OpenCV's
 // solvePnPRefineLM forms the 2n x 15 Jacobian of projectPoints, intrinsics and distortion
 // included, every iteration: most of the pose's time at 900 points).
 Eigen::Isometry3d refine_pose(std::span<const Eigen::Vector3d> p, std::span<const Eigen::Vector2d> uv, double lambda,
@@ -73,23 +73,30 @@ Eigen::Isometry3d refine_pose(std::span<const Eigen::Vector3d> p, std::span<cons
   if (!std::isfinite(cost)) return X;
   double mu = 1e-3;
   for (int iteration = 0; iteration < 30; ++iteration) {
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    // The 2 x 6 rows of a point, closed form: lambda times the point's interaction matrix in
+    // normalised coordinates, rotation columns first (d(q)/d(omega) = -[q]x, d(q)/dv = I).
+    double h[6][6] = {};
+    double gr[6] = {};
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Eigen::Vector3d q = X * p[i];
       const double iz = 1.0 / q.z();
       const double x = q.x() * iz;
       const double y = q.y() * iz;
-      const Eigen::Vector2d r(lambda * x - uv[i].x(), lambda * y - uv[i].y());
-      Eigen::Matrix<double, 2, 3> Jp;
-      Jp << lambda * iz, 0.0, -lambda * x * iz, 0.0, lambda * iz, -lambda * y * iz;
-      Eigen::Matrix3d minus_skew;
-      minus_skew << 0.0, q.z(), -q.y(), -q.z(), 0.0, q.x(), q.y(), -q.x(), 0.0;
-      Eigen::Matrix<double, 2, 6> J;
-      J.leftCols<3>() = Jp * minus_skew;
-      J.rightCols<3>() = Jp;
-      H.noalias() += J.transpose() * J;  // fixed size: inlined (rankUpdate goes through the GEMM kernel)
-      g.noalias() += J.transpose() * r;
+      const double f = lambda * iz;
+      const double r0 = lambda * x - uv[i].x();
+      const double r1 = lambda * y - uv[i].y();
+      const double j0[6] = {-lambda * x * y, lambda * (1.0 + x * x), -lambda * y, f, 0.0, -f * x};
+      const double j1[6] = {-lambda * (1.0 + y * y), lambda * x * y, lambda * x, 0.0, f, -f * y};
+      for (int a = 0; a < 6; ++a) {
+        gr[a] += j0[a] * r0 + j1[a] * r1;
+        for (int b = a; b < 6; ++b) h[a][b] += j0[a] * j0[b] + j1[a] * j1[b];
+      }
+    }
+    Eigen::Matrix<double, 6, 6> H;
+    Eigen::Matrix<double, 6, 1> g;
+    for (int a = 0; a < 6; ++a) {
+      g(a) = gr[a];
+      for (int b = a; b < 6; ++b) H(a, b) = H(b, a) = h[a][b];
     }
     bool improved = false;
     while (mu < 1e12) {
