@@ -6,17 +6,36 @@
 
 #include <nlohmann/json.hpp>
 
-#include <regex>
+#include <cctype>
 #include <tuple>
 
 namespace siftservo::test {
 namespace {
 
+// "siftservo MAJOR.MINOR.PATCH (git REVISION)\n" (checked by hand: std::regex's std::function
+// members give GCC's sanitizer builds a false maybe-uninitialized warning).
+bool is_version_line(const std::string& s) {
+  const std::string head = "siftservo ";
+  if (s.rfind(head, 0) != 0) return false;
+  std::size_t i = head.size();
+  for (int part = 0; part < 3; ++part) {
+    const std::size_t digits = i;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i])) != 0) ++i;
+    if (i == digits) return false;
+    if (part < 2 && (i >= s.size() || s[i++] != '.')) return false;
+  }
+  const std::string git = " (git ";
+  if (s.compare(i, git.size(), git) != 0) return false;
+  i += git.size();
+  const std::size_t close = s.find(')', i);
+  return close != std::string::npos && close > i && s.substr(close) == ")\n";
+}
+
 TEST(Cli, VersionNamesTheToolAndTheRevision) {
   for (const char* args : {"--version", "run --version", "render --version", "synth --version"}) {
     const auto [status, output] = siftservo(args);
     EXPECT_EQ(status, 0) << args << ": " << output;
-    EXPECT_TRUE(std::regex_search(output, std::regex(R"(^siftservo \d+\.\d+\.\d+ \(git [^)]+\)\n$)"))) << output;
+    EXPECT_TRUE(is_version_line(output)) << output;
   }
 }
 

@@ -176,8 +176,7 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
                  return x.u == y.u && x.v == y.v && x.phi == y.phi && x.sigma == y.sigma;
                });
       };
-      if (!(out.diagnostics.phase == "fine" && out.diagnostics.used > 0 && same(used, out.moments.reference_points) &&
-            same(seen, out.moments.current_points)))
+      if (!(fine_assessed_ && same(used, out.moments.reference_points) && same(seen, out.moments.current_points)))
         out.diagnostics.confidence =
             assess_confidence(used, seen, plane_, lambda_, reference_hull_area_, options_.confidence);
     } else {
@@ -476,6 +475,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
                              int view, ControlOutput& out) {
   Diagnostics& d = out.diagnostics;
   d.view = view;
+  fine_assessed_ = false;
   // The features the matches refer to, and the face plane in that view's camera frame.
   const std::vector<Keypoint>& ref = view == 0 ? reference_ : views_[static_cast<std::size_t>(view - 1)].keypoints;
   const Eigen::Isometry3d X_RV =
@@ -575,6 +575,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   if (moments_fine) {
     // The paper's moment controller near the reference.
     out = fine_->step(matches, current, verified);
+    fine_assessed_ = true;
     out.diagnostics.phase = "fine";
     out.diagnostics.view = 0;
     out.diagnostics.pose_valid = true;

@@ -241,6 +241,7 @@ class Controller {
   bool acquired_ = false;                  ///< verified matches were seen since reset()
   bool fine_phase_ = false;
   bool reached_fine_ = false;              ///< the fine phase was reached since reset()
+  bool fine_assessed_ = false;             ///< this step's moment controller assessed the confidence
   int held_steps_ = 0;                     ///< consecutive steps holding after acquisition
   int search_steps_ = 0;
   double search_psi_ = 0.0;                ///< spiral azimuth [rad]
