@@ -13,20 +13,23 @@ namespace {
 struct HostileMesh {
   const char* file;     ///< under tests/data/hostile
   const char* problem;  ///< what the message says after "FILE: "
+  /// The importer's limits made short for the test (the defaults are 20 s and 2048 MiB): the
+  /// spinning reader stopped at 1 s, the runaway allocation at 128 MiB with time to reach it on
+  /// a loaded machine.
+  const char* limits = "SIFTSERVO_IMPORT_TIMEOUT_S=1 SIFTSERVO_IMPORT_MEMORY_MIB=128 ";
 };
 
 const std::vector<HostileMesh>& hostile_meshes() {
   static const std::vector<HostileMesh> list{
       {"mtl_without_newmtl.obj", "the mesh importer crashed (signal 11: SIGSEGV)"},
       {"negative_face_count.ply", "the mesh importer crashed (signal 6: SIGABRT)"},
+      {"accessor_without_component_type.glb", "the mesh importer crashed (signal 11: SIGSEGV)"},
       {"no_end_header.ply", "the mesh importer did not finish within 1 s"},
-      {"text_in_p.dae", "the mesh importer ran out of its memory limit (128 MiB)"},
+      {"text_in_p.dae", "the mesh importer ran out of its memory limit (128 MiB)",
+       "SIFTSERVO_IMPORT_TIMEOUT_S=60 SIFTSERVO_IMPORT_MEMORY_MIB=128 "},
   };
   return list;
 }
-
-/// The importer's limits made short for the test (the defaults are 20 s and 2048 MiB).
-const std::string kShortLimits = "SIFTSERVO_IMPORT_TIMEOUT_S=1 SIFTSERVO_IMPORT_MEMORY_MIB=128 ";
 
 TEST(Untrusted, HostileMeshesAreBadInputOfRender) {
   const auto dir = output_dir("untrusted_render");
@@ -36,7 +39,7 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRender) {
     const auto scene = dir / (std::string(h.file) + ".yaml");
     std::ofstream(scene) << "objects:\n  - name: thing\n    mesh: " << mesh.string() << "\n";
     const auto out = dir / (std::string(h.file) + ".png");
-    const auto [status, output] = shell(kShortLimits + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
+    const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
     EXPECT_TRUE(contains(output, scene.string() + ":3:11: objects[0]: " + mesh.string() + ": " + h.problem)) << output;
     EXPECT_FALSE(std::filesystem::exists(out)) << out;
@@ -51,7 +54,7 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRun) {
     const auto scenario = dir / (std::string(h.file) + ".yaml");
     std::ofstream(scenario) << "objects:\n  - {name: thing, mesh: " << mesh.string() << "}\nepisode:\n  targets: [thing]\n";
     const auto out = dir / (std::string(h.file) + "_out");
-    const auto [status, output] = shell(kShortLimits + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
+    const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
     EXPECT_TRUE(contains(output, mesh.string() + ": " + h.problem)) << output;
     EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << out;

@@ -49,6 +49,12 @@ TEST(ModelGuard, AnMtlWithoutNewmtlCrashesTheImporterNotTheProcess) {
   expect_error(kHostile / "mtl_without_newmtl.obj", "the mesh importer crashed (signal 11: SIGSEGV)");
 }
 
+// A GLB accessor whose "componentType" key is misspelt: assimp's glTF 2 reader compares a string
+// it never got (SIGSEGV in strcmp; found by fuzz_mesh_gltf).
+TEST(ModelGuard, AGlbAccessorWithoutItsComponentTypeCrashesTheImporterNotTheProcess) {
+  expect_error(kHostile / "accessor_without_component_type.glb", "the mesh importer crashed (signal 11: SIGSEGV)");
+}
+
 // A face with -1 indices: assimp's triangulation asserts (abort).
 TEST(ModelGuard, APlyFaceOfNegativeCountAbortsTheImporterNotTheProcess) {
   expect_error(kHostile / "negative_face_count.ply", "the mesh importer crashed (signal 6: SIGABRT)");
