@@ -2,6 +2,7 @@
 #include "outputs.hpp"
 
 #include "siftservo/plot/plot.hpp"
+#include "siftservo/sim/image_header.hpp"
 #include "siftservo/sim/mesh.hpp"
 
 #include "cli.hpp"
@@ -319,11 +320,7 @@ cv::Mat read_user_image(const std::filesystem::path& file, int imread_flags, con
   if (!ec && bytes > static_cast<std::uintmax_t>(sim::kMaxTextureFileBytes))
     fail("file of more than " + std::to_string(sim::kMaxTextureFileBytes >> 20) + " MiB is over the limit");
   if (const auto size = sim::image_file_size(file)) {
-    const auto [w, h] = *size;
-    if (w <= 0 || h <= 0 || w > sim::kMaxTextureSide || h > sim::kMaxTextureSide || w * h > sim::kMaxTexturePixels)
-      fail("image of " + std::to_string(w) + " x " + std::to_string(h) + " px is over the limits (" +
-           std::to_string(sim::kMaxTextureSide) + " px a side, " + std::to_string(sim::kMaxTexturePixels / 1000000) +
-           " Mpx in all)");
+    if (const std::string problem = sim::texture_size_problem(size->first, size->second); !problem.empty()) fail(problem);
   }
   cv::Mat image;
   try {

@@ -136,14 +136,19 @@ __attribute__((target_clones("avx2", "default"))) bool as_bytes(const cv::Mat& d
   return true;
 }
 
-__attribute__((target_clones("avx2", "default"))) float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
-  // Differences as 16-bit integers, products summed in 32 bits: the vectoriser's dot product.
+// Differences as 16-bit integers, products summed in 32 bits: the vectoriser's dot product.
+// Inlined into each clone below, so that each is vectorised for its instruction set.
+[[gnu::always_inline]] inline std::int32_t byte_distance(const std::uint8_t* a, const std::uint8_t* b, int length) {
   std::int32_t sum = 0;
   for (int k = 0; k < length; ++k) {
     const auto d = static_cast<std::int16_t>(static_cast<std::int16_t>(a[k]) - static_cast<std::int16_t>(b[k]));
     sum += static_cast<std::int32_t>(d) * static_cast<std::int32_t>(d);
   }
-  return static_cast<float>(sum);
+  return sum;
+}
+
+__attribute__((target_clones("avx2", "default"))) float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
+  return static_cast<float>(byte_distance(a, b, length));
 }
 
 }  // namespace
@@ -299,15 +304,8 @@ void check_pair(const KeypointSet& reference, const KeypointSet& current) {
 __attribute__((target_clones("avx2", "default"))) void squared_distances_bytes(const std::uint8_t* a,
                                                                                const std::uint8_t* b, int rows,
                                                                                int length, float* out) {
-  for (int r = 0; r < rows; ++r) {
-    const std::uint8_t* row = b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length);
-    std::int32_t sum = 0;
-    for (int k = 0; k < length; ++k) {
-      const auto d = static_cast<std::int16_t>(static_cast<std::int16_t>(a[k]) - static_cast<std::int16_t>(row[k]));
-      sum += static_cast<std::int32_t>(d) * static_cast<std::int32_t>(d);
-    }
-    out[r] = static_cast<float>(sum);
-  }
+  for (int r = 0; r < rows; ++r)
+    out[r] = static_cast<float>(byte_distance(a, b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length), length));
 }
 
 // The two nearest current descriptors of each reference descriptor, as cv::BFMatcher::knnMatch

@@ -74,7 +74,7 @@ endif()
 execute_process(COMMAND ${EXE} teach --image ${SOURCE}/tests/data/hostile/declares_30000x30000.png --camera ${WORK}/camera.yaml
                         --z-ref 0.13 --out ${WORK}/photo3
                 RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
-if(NOT status EQUAL 2 OR NOT errors MATCHES "--image: .*declares_30000x30000.png: image of 30000 x 30000 px is over the limits")
+if(NOT status EQUAL 2 OR NOT errors MATCHES "--image: .*declares_30000x30000.png: image of 30000 x 30000 px is over the limit \\(16384 px a side, 64 Mpx in all\\)")
   message(FATAL_ERROR "a declared 30000 x 30000 reference image: ${status} ${errors}")
 endif()
 file(MAKE_DIRECTORY ${WORK}/huge)
