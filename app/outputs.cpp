@@ -319,9 +319,14 @@ cv::Mat read_user_image(const std::filesystem::path& file, int imread_flags, con
   const std::uintmax_t bytes = std::filesystem::file_size(file, ec);
   if (!ec && bytes > static_cast<std::uintmax_t>(sim::kMaxTextureFileBytes))
     fail("file of more than " + std::to_string(sim::kMaxTextureFileBytes >> 20) + " MiB is over the limit");
-  if (const auto size = sim::image_file_size(file)) {
-    if (const std::string problem = sim::texture_size_problem(size->first, size->second); !problem.empty()) fail(problem);
-  }
+  // Only formats whose declared size is checked first reach the decoder (OpenCV's decoders
+  // allocate what a header declares, up to 2^30 pixels).
+  const auto size = sim::image_file_size(file);
+  if (!size)
+    fail("not a PNG, JPEG, BMP, TIFF or PBM/PGM/PPM image, or its header is broken (convert it to PNG)");
+  if (const std::string problem = sim::texture_size_problem(size->first, size->second); !problem.empty()) fail(problem);
+  if (size->first <= 0 || size->second <= 0)
+    fail("the image declares " + std::to_string(size->first) + " x " + std::to_string(size->second) + " px");
   cv::Mat image;
   try {
     image = cv::imread(file.string(), imread_flags);

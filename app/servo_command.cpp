@@ -40,7 +40,7 @@ bool is_image(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" ||
-         ext == ".pgm" || ext == ".ppm";
+         ext == ".pgm" || ext == ".ppm" || ext == ".pbm";
 }
 
 /// A frame source: the sorted images of a folder, or cv::VideoCapture (a video file or a device

@@ -147,9 +147,6 @@ __attribute__((target_clones("avx2", "default"))) bool as_bytes(const cv::Mat& d
   return sum;
 }
 
-__attribute__((target_clones("avx2", "default"))) float squared_distance_bytes(const std::uint8_t* a, const std::uint8_t* b, int length) {
-  return static_cast<float>(byte_distance(a, b, length));
-}
 
 }  // namespace
 
@@ -308,6 +305,22 @@ __attribute__((target_clones("avx2", "default"))) void squared_distances_bytes(c
     out[r] = static_cast<float>(byte_distance(a, b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length), length));
 }
 
+// Squared distances of one byte descriptor `a` to the rows `rows[0..count)` of `b` (the
+// predicted search's candidates, gathered first so that this loop runs without a call per pair).
+__attribute__((target_clones("avx2", "default"))) void squared_distances_bytes_at(const std::uint8_t* a,
+                                                                                  const std::uint8_t* b,
+                                                                                  const int* rows, int count,
+                                                                                  int length, float* out) {
+  if (length == 128) {  // SIFT's length: the loop unrolled for it
+    for (int j = 0; j < count; ++j)
+      out[j] = static_cast<float>(byte_distance(a, b + static_cast<std::size_t>(rows[j]) * 128U, 128));
+    return;
+  }
+  for (int j = 0; j < count; ++j)
+    out[j] = static_cast<float>(
+        byte_distance(a, b + static_cast<std::size_t>(rows[j]) * static_cast<std::size_t>(length), length));
+}
+
 // The two nearest current descriptors of each reference descriptor, as cv::BFMatcher::knnMatch
 // (NORM_L2, k = 2) gives them: the distances are the same numbers (exact sums, then the float
 // square root), ties keep the lower index.
@@ -339,18 +352,27 @@ std::vector<std::vector<cv::DMatch>> two_nearest_bytes(const std::vector<std::ui
 
 }  // namespace
 
-MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current) const {
-  MatchResult result;
-  if (reference.size() == 0 || current.size() == 0) return result;
-  check_pair(reference, current);
+struct Matcher::Bytes {
+  std::vector<std::uint8_t> reference;
+  std::vector<std::uint8_t> current;
+  bool usable = false;  // both sets are whole numbers 0..255 (as_bytes)
+  Bytes(const KeypointSet& r, const KeypointSet& c)
+      : usable(as_bytes(r.descriptors, reference) && as_bytes(c.descriptors, current)) {}
+};
 
+MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current) const {
+  if (reference.size() == 0 || current.size() == 0) return MatchResult{};
+  check_pair(reference, current);
+  return match_all(reference, current, Bytes(reference, current));
+}
+
+MatchResult Matcher::match_all(const KeypointSet& reference, const KeypointSet& current, const Bytes& bytes) const {
+  MatchResult result;
   // Two nearest current descriptors for each reference descriptor: over bytes where the
   // descriptors are whole numbers (as_bytes), else OpenCV's brute force.
   std::vector<std::vector<cv::DMatch>> knn;
-  std::vector<std::uint8_t> reference_bytes;
-  std::vector<std::uint8_t> current_bytes;
-  if (as_bytes(reference.descriptors, reference_bytes) && as_bytes(current.descriptors, current_bytes)) {
-    knn = two_nearest_bytes(reference_bytes, reference.descriptors.rows, current_bytes, current.descriptors.rows,
+  if (bytes.usable) {
+    knn = two_nearest_bytes(bytes.reference, reference.descriptors.rows, bytes.current, current.descriptors.rows,
                             reference.descriptors.cols);
   } else {
     cv::BFMatcher matcher(cv::NORM_L2, false);
@@ -379,8 +401,9 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
 MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& current, const MatchPrior& prior) const {
   if (reference.size() == 0 || current.size() == 0) return MatchResult{};
   check_pair(reference, current);
+  const Bytes bytes(reference, current);
   if (!prior.homography.allFinite() || !(std::abs(prior.homography.determinant()) > 1e-12)) {
-    MatchResult result = match(reference, current);
+    MatchResult result = match_all(reference, current, bytes);
     result.report.search = "brute force (the prior's homography is not usable)";
     return result;
   }
@@ -390,16 +413,17 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
            static_cast<double>(r.report.after_geometry) >= options_.search_accept_share * prior.expected_matches;
   };
   long comparisons = 0;
-  MatchResult result = match_near(reference, current, prior.homography, options_.search_radius);
+  MatchResult result = match_near(reference, current, prior.homography, options_.search_radius, bytes);
   comparisons += result.report.descriptor_comparisons;
   if (!enough(result) && options_.search_widening > 1.0) {
-    MatchResult wide = match_near(reference, current, prior.homography, options_.search_radius * options_.search_widening);
+    MatchResult wide =
+        match_near(reference, current, prior.homography, options_.search_radius * options_.search_widening, bytes);
     comparisons += wide.report.descriptor_comparisons;
     // A wider search can make the ratio test stricter: keep whichever verified more.
     if (wide.report.after_geometry >= result.report.after_geometry) result = std::move(wide);
   }
   if (!enough(result)) {
-    MatchResult exact = match(reference, current);
+    MatchResult exact = match_all(reference, current, bytes);
     comparisons += exact.report.descriptor_comparisons;
     // The brute force is the last word unless the predicted search kept more.
     if (exact.report.after_geometry >= result.report.after_geometry) {
@@ -412,7 +436,7 @@ MatchResult Matcher::match(const KeypointSet& reference, const KeypointSet& curr
 }
 
 MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet& current,
-                                const Eigen::Matrix3d& homography, double radius) const {
+                                const Eigen::Matrix3d& homography, double radius, const Bytes& bytes) const {
   MatchResult result;
   char text[48];
   std::snprintf(text, sizeof text, "predicted, %.0f px", radius);
@@ -467,19 +491,23 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
   }
 
   const int length = reference.descriptors.cols;
-  std::vector<std::uint8_t> reference_bytes;
-  std::vector<std::uint8_t> current_bytes;
-  const bool bytes = as_bytes(reference.descriptors, reference_bytes) && as_bytes(current.descriptors, current_bytes);
-  const auto descriptor_distance = [&](std::size_t i, int k) {
-    if (bytes)
-      return squared_distance_bytes(reference_bytes.data() + i * static_cast<std::size_t>(length),
-                                    current_bytes.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(length),
-                                    length);
-    return squared_distance(reference.descriptors.ptr<float>(static_cast<int>(i)), current.descriptors.ptr<float>(k),
-                            length);
+  // The distances of reference feature i to the current keypoints `rows[0..count)`.
+  const auto distances = [&](std::size_t i, const int* rows, int count, float* out) {
+    if (bytes.usable) {
+      squared_distances_bytes_at(bytes.reference.data() + i * static_cast<std::size_t>(length), bytes.current.data(),
+                                 rows, count, length, out);
+      return;
+    }
+    const float* a = reference.descriptors.ptr<float>(static_cast<int>(i));
+    for (int j = 0; j < count; ++j) out[j] = squared_distance(a, current.descriptors.ptr<float>(rows[j]), length);
   };
   const double r2 = radius * radius;
   const double ratio2 = options_.ratio * options_.ratio;
+  // Each reference feature's candidates are gathered first (the keypoints within the radius),
+  // then their distances computed in one call: the result does not depend on the order.
+  std::vector<int> inside(order.size());
+  std::vector<int> outside(order.size());
+  std::vector<float> distance(order.size());
   std::vector<Match> matches;
   for (std::size_t i = 0; i < reference.size(); ++i) {
     const Keypoint& r = reference.keypoints[i];
@@ -496,48 +524,53 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     int cy1 = 0;
     cell_of(pu - radius, pv - radius, cx0, cy0);
     cell_of(pu + radius, pv + radius, cx1, cy1);
+    int count = 0;
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      const std::size_t row = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns);
+      const int t0 = start[row + static_cast<std::size_t>(cx0)];
+      const int t1 = start[row + static_cast<std::size_t>(cx1) + 1];  // the cells cx0..cx1 lie side by side
+      for (int t = t0; t < t1; ++t) {
+        const double du = cell_u[static_cast<std::size_t>(t)] - pu;
+        const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
+        inside[static_cast<std::size_t>(count)] = order[static_cast<std::size_t>(t)];
+        count += static_cast<int>(du * du + dv * dv <= r2);
+      }
+    }
+    distances(i, inside.data(), count, distance.data());
     float best = INFINITY;
     float second = INFINITY;
     int best_index = -1;
-    int seen = 0;
-    for (int cy = cy0; cy <= cy1; ++cy) {
-      for (int cx = cx0; cx <= cx1; ++cx) {
-        const std::size_t c = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns) + static_cast<std::size_t>(cx);
-        for (int t = start[c]; t < start[c + 1]; ++t) {
-          const double du = cell_u[static_cast<std::size_t>(t)] - pu;
-          const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
-          if (du * du + dv * dv > r2) continue;
-          const int k = order[static_cast<std::size_t>(t)];
-          ++seen;
-          const float d = descriptor_distance(i, k);
-          // Ties go to the lower current index, as in the brute force.
-          if (d < best || (d == best && k < best_index)) {
-            second = best;
-            best = d;
-            best_index = k;
-          } else if (d < second) {
-            second = d;
-          }
-        }
+    for (int j = 0; j < count; ++j) {
+      const float d = distance[static_cast<std::size_t>(j)];
+      const int k = inside[static_cast<std::size_t>(j)];
+      // Ties go to the lower current index, as in the brute force.
+      if (d < best || (d == best && k < best_index)) {
+        second = best;
+        best = d;
+        best_index = k;
+      } else if (d < second) {
+        second = d;
       }
     }
-    if (seen == 1 && options_.ratio < 1.0) {
+    int seen = count;
+    if (count == 1 && options_.ratio < 1.0) {
       // A lone candidate: its second neighbour for the ratio test is the nearest descriptor among
       // the keypoints of the same cells outside the radius (a twin nearby still rejects it).
+      int others = 0;
       for (int cy = cy0; cy <= cy1; ++cy) {
-        for (int cx = cx0; cx <= cx1; ++cx) {
-          const std::size_t c = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns) + static_cast<std::size_t>(cx);
-          for (int t = start[c]; t < start[c + 1]; ++t) {
-            const int k = order[static_cast<std::size_t>(t)];
-            if (k == best_index) continue;
-            const double du = cell_u[static_cast<std::size_t>(t)] - pu;
-            const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
-            if (du * du + dv * dv <= r2) continue;
-            ++seen;
-            second = std::min(second, descriptor_distance(i, k));
-          }
+        const std::size_t row = static_cast<std::size_t>(cy) * static_cast<std::size_t>(columns);
+        const int t0 = start[row + static_cast<std::size_t>(cx0)];
+        const int t1 = start[row + static_cast<std::size_t>(cx1) + 1];
+        for (int t = t0; t < t1; ++t) {
+          const double du = cell_u[static_cast<std::size_t>(t)] - pu;
+          const double dv = cell_v[static_cast<std::size_t>(t)] - pv;
+          outside[static_cast<std::size_t>(others)] = order[static_cast<std::size_t>(t)];
+          others += static_cast<int>(du * du + dv * dv > r2);
         }
       }
+      distances(i, outside.data(), others, distance.data());
+      for (int j = 0; j < others; ++j) second = std::min(second, distance[static_cast<std::size_t>(j)]);
+      seen += others;
     }
     result.report.descriptor_comparisons += seen;
     if (best_index < 0) continue;

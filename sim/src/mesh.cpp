@@ -269,6 +269,64 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
     }
     return std::nullopt;
   }
+  if (b.size() >= 8 && ((b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0) ||
+                         (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42))) {
+    // TIFF (not BigTIFF): the first image file directory's ImageWidth (256) and ImageLength (257),
+    // SHORT or LONG; the first page is the one a decoder reads.
+    const bool little = b[0] == 'I';
+    const auto u16 = [&](std::size_t i) { return little ? le16(i) : be16(i); };
+    const auto u32 = [&](std::size_t i) { return little ? le32(i) : be32(i); };
+    const auto ifd = static_cast<std::size_t>(u32(4));
+    if (ifd < 8 || ifd > b.size() || b.size() - ifd < 2) return std::nullopt;
+    const auto entries = static_cast<std::size_t>(u16(ifd));
+    if ((b.size() - ifd - 2) / 12 < entries) return std::nullopt;
+    long long w = -1;
+    long long h = -1;
+    for (std::size_t e = 0; e < entries; ++e) {
+      const std::size_t at = ifd + 2 + 12 * e;
+      const long long tag = u16(at);
+      const long long type = u16(at + 2);
+      if ((tag != 256 && tag != 257) || u32(at + 4) != 1) continue;
+      long long value = -1;
+      if (type == 3) value = u16(at + 8);  // SHORT: in the first two bytes of the value field
+      else if (type == 4) value = u32(at + 8);
+      else return std::nullopt;
+      (tag == 256 ? w : h) = value;
+    }
+    if (w < 0 || h < 0) return std::nullopt;
+    return std::pair{w, h};
+  }
+  if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
+    // PBM, PGM, PPM: the magic number, then width and height in decimal, separated by white space
+    // and '#' comments to the end of the line.
+    std::size_t i = 2;
+    const auto number = [&]() -> std::optional<long long> {
+      while (i < b.size()) {
+        if (b[i] == '#') {
+          while (i < b.size() && b[i] != '\n' && b[i] != '\r') ++i;
+        } else if (b[i] == ' ' || b[i] == '\t' || b[i] == '\n' || b[i] == '\r' || b[i] == '\v' || b[i] == '\f') {
+          ++i;
+        } else {
+          break;
+        }
+      }
+      long long v = 0;
+      int digits = 0;
+      for (; i < b.size() && b[i] >= '0' && b[i] <= '9'; ++i, ++digits) {
+        if (digits >= 12) return std::nullopt;  // far beyond any limit: not a size
+        v = v * 10 + (b[i] - '0');
+      }
+      if (digits == 0) return std::nullopt;
+      return v;
+    };
+    const auto ch = b[2];
+    if (ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r' && ch != '#') return std::nullopt;
+    const auto w = number();
+    if (!w) return std::nullopt;
+    const auto h = number();
+    if (!h) return std::nullopt;
+    return std::pair{*w, *h};
+  }
   if (extension == ".tga" && b.size() >= 18) {
     // No signature: the header's colour map type, image type and depth must be ones TGA has.
     const unsigned char map = b[1], type = b[2], depth = b[16];

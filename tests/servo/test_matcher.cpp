@@ -530,6 +530,91 @@ TEST(Matcher, WholeNumberDescriptorsMatchAsTheFloatPathAndOpenCVsBruteForce) {
   EXPECT_EQ(lone.matches[5].distance, 0.0F);
 }
 
+// The predicted search against a direct scan: for each reference feature, the current keypoints
+// within the radius of its predicted position (all of them, no grid), the two nearest descriptors
+// among them (ties to the lower index) and Lowe's ratio. A feature with a lone candidate takes its
+// second neighbour from the grid's cells, so it is checked only where it has none or two and more.
+// Byte descriptors (with exact ties) and float ones, dense keypoints in a few clusters.
+TEST(Matcher, APredictedSearchIsTheRatioTestAmongTheKeypointsWithinTheRadius) {
+  for (const bool whole : {true, false}) {
+    cv::RNG rng(whole ? 5 : 6);
+    const int n = 400;
+    KeypointSet reference;
+    KeypointSet current;
+    reference.descriptors = cv::Mat(n, 128, CV_32F);
+    current.descriptors = cv::Mat(n, 128, CV_32F);
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < 128; ++k) {
+        const float x = static_cast<float>(rng.uniform(0, 8));
+        reference.descriptors.at<float>(i, k) = whole ? x : x + 0.25F;
+        current.descriptors.at<float>(i, k) = whole ? x + static_cast<float>(rng.uniform(0, 2)) : x + 0.5F;
+      }
+      if (i % 13 == 0 && i > 0) current.descriptors.row(i - 1).copyTo(current.descriptors.row(i));  // exact ties
+      Keypoint kp;
+      const double cluster = 60.0 * static_cast<double>(i % 4);
+      kp.u = cluster + rng.uniform(-40.0, 40.0);
+      kp.v = rng.uniform(-50.0, 50.0);
+      kp.sigma = 2.0;
+      reference.keypoints.push_back(kp);
+      kp.u = cluster + rng.uniform(-40.0, 40.0);
+      kp.v = rng.uniform(-50.0, 50.0);
+      current.keypoints.push_back(kp);
+    }
+    MatcherOptions o;
+    o.unique = false;
+    o.orientation_filter = false;
+    o.geometric_tolerance = 1e9;  // the homography check applied (the search needs it) but keeping every match
+    o.search_accept_share = 0.0;  // the first search is kept: no widening
+    const Matcher matcher(o);
+    Eigen::Matrix3d H;
+    const double a = 0.2;
+    H << 1.1 * std::cos(a), -1.1 * std::sin(a), 7.0, 1.1 * std::sin(a), 1.1 * std::cos(a), -5.0, 0.0, 0.0, 1.0;
+    MatchPrior prior;
+    prior.homography = H;
+    prior.expected_matches = 1;
+    const MatchResult near = matcher.match(reference, current, prior);
+    ASSERT_EQ(near.report.search, "predicted, 24 px");
+
+    std::vector<int> found(n, -1);
+    for (const Match& m : near.matches) found[static_cast<std::size_t>(m.reference)] = m.current;
+    const double radius = o.search_radius;
+    long direct_comparisons = 0;
+    int checked = 0;
+    int expected_matches = 0;
+    for (int i = 0; i < n; ++i) {
+      const Keypoint& r = reference.keypoints[static_cast<std::size_t>(i)];
+      const Eigen::Vector3d q = H * Eigen::Vector3d(r.u, r.v, 1.0);
+      std::vector<std::pair<double, int>> candidates;  // (squared distance in double, index)
+      for (int k = 0; k < n; ++k) {
+        const Keypoint& c = current.keypoints[static_cast<std::size_t>(k)];
+        const double du = c.u - q.x() / q.z();
+        const double dv = c.v - q.y() / q.z();
+        if (du * du + dv * dv > radius * radius) continue;
+        double d2 = 0.0;
+        for (int j = 0; j < 128; ++j) {
+          const double d = static_cast<double>(reference.descriptors.at<float>(i, j)) -
+                           static_cast<double>(current.descriptors.at<float>(k, j));
+          d2 += d * d;
+        }
+        candidates.emplace_back(d2, k);
+      }
+      direct_comparisons += static_cast<long>(candidates.size());
+      if (candidates.size() == 1) continue;
+      ++checked;
+      std::sort(candidates.begin(), candidates.end());
+      int expected = -1;
+      if (!candidates.empty() &&
+          (candidates.size() == 1 || candidates[0].first < o.ratio * o.ratio * candidates[1].first))
+        expected = candidates[0].second;
+      expected_matches += expected >= 0 ? 1 : 0;
+      EXPECT_EQ(found[static_cast<std::size_t>(i)], expected) << "reference " << i << (whole ? " bytes" : " floats");
+    }
+    EXPECT_GT(checked, n / 2);
+    EXPECT_GT(expected_matches, 20);
+    EXPECT_GE(near.report.descriptor_comparisons, direct_comparisons);
+  }
+}
+
 TEST(Matcher, SearchOptionsAreValidated) {
   MatcherOptions o;
   o.search_radius = 0.0;

@@ -8,7 +8,7 @@ endif()
 siftservo_add_test(NAME sim_unit_tests
   SOURCES test_world.cpp test_model_loading.cpp test_model_guard.cpp test_process_guard.cpp test_scene_file.cpp
           test_assets_generator.cpp test_data_dirs.cpp
-  LIBS sim siftservo_sim_private opencv_imgcodecs LABELS unit)
+  LIBS sim siftservo_sim_private opencv_imgcodecs opencv_imgproc LABELS unit)
 if(TARGET siftservo_assets)
   add_dependencies(sim_unit_tests siftservo_assets)
   target_compile_definitions(sim_unit_tests PRIVATE

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cstdint>
 #include <cstring>
@@ -331,6 +332,73 @@ TEST(TextureFiles, HeaderSizesMatchTheDecodedImages) {
     EXPECT_EQ(size->first, 53) << ext;
     EXPECT_EQ(size->second, 37) << ext;
     EXPECT_EQ(read_texture_file(file).size(), cv::Size(53, 37)) << ext;
+  }
+}
+
+// TIFF and PBM/PGM/PPM (a user's images, not textures): the header's size is the one OpenCV's
+// encoders wrote and its decoders read, for both byte orders and both integer types of TIFF.
+TEST(TextureFiles, TiffAndNetpbmHeaderSizesMatchTheDecodedImages) {
+  const cv::Mat colour(37, 53, CV_8UC3, cv::Scalar(10, 200, 30));
+  cv::Mat grey;
+  cv::cvtColor(colour, grey, cv::COLOR_BGR2GRAY);
+  for (const char* ext : {".tif", ".ppm", ".pgm", ".pbm"}) {
+    const auto file = texture_scratch(std::string("small") + ext);
+    ASSERT_TRUE(cv::imwrite(file.string(), std::string(ext) == ".ppm" ? colour : grey)) << ext;
+    EXPECT_EQ(image_file_size(file), (std::pair<long long, long long>{53, 37})) << ext;
+    EXPECT_EQ(cv::imread(file.string()).size(), cv::Size(53, 37)) << ext;
+    // Not a texture format.
+    std::string problem;
+    EXPECT_TRUE(read_texture_file(file, &problem).empty()) << ext;
+    EXPECT_NE(problem.find("not a PNG, JPEG, BMP or TGA image"), std::string::npos) << problem;
+  }
+  // Hand-made headers: comments and odd white space in a PGM; TIFF in both byte orders with
+  // SHORT and LONG sizes (ImageLength before ImageWidth, another tag first).
+  const auto file = texture_scratch("header");
+  const auto size_of = [&](const std::vector<unsigned char>& bytes) {
+    write_bytes(file, bytes);
+    return image_file_size(file);
+  };
+  const auto text = [](const std::string& t) { return std::vector<unsigned char>(t.begin(), t.end()); };
+  using Size = std::optional<std::pair<long long, long long>>;
+  EXPECT_EQ(size_of(text("P5\n# made by hand\n 640\t# width\r\n480\n255\n")), (Size{{640, 480}}));
+  EXPECT_EQ(size_of(text("P1 3 2 0 1 0 1 0 1")), (Size{{3, 2}}));
+  EXPECT_EQ(size_of(text("P6\n30000 30000\n255\n")), (Size{{30000, 30000}}));
+  EXPECT_EQ(size_of(text("P5\n640\n")), Size{});                   // no height
+  EXPECT_EQ(size_of(text("P5 999999999999999 1 255\n")), Size{});   // no size
+  EXPECT_EQ(size_of(text("P7\nWIDTH 4\nHEIGHT 4\n")), Size{});    // PAM: not read
+  EXPECT_EQ(size_of(text("P5x 4 4 255\n")), Size{});
+  const auto tiff = [](bool little, int type, std::uint32_t w, std::uint32_t h) {
+    std::vector<unsigned char> b = little ? std::vector<unsigned char>{'I', 'I', 42, 0, 8, 0, 0, 0}
+                                          : std::vector<unsigned char>{'M', 'M', 0, 42, 0, 0, 0, 8};
+    const auto put = [&](std::uint32_t v, int bytes) {
+      for (int k = 0; k < bytes; ++k)
+        b.push_back(static_cast<unsigned char>(v >> (8 * (little ? k : bytes - 1 - k))));
+    };
+    put(3, 2);  // three entries
+    const auto entry = [&](std::uint32_t tag, std::uint32_t value) {
+      put(tag, 2);
+      put(static_cast<std::uint32_t>(type), 2);
+      put(1, 4);
+      if (type == 3) {
+        put(value, 2);
+        put(0, 2);
+      } else {
+        put(value, 4);
+      }
+    };
+    entry(254, 0);  // NewSubfileType
+    entry(257, h);
+    entry(256, w);
+    put(0, 4);  // no next directory
+    return b;
+  };
+  for (const bool little : {true, false}) {
+    EXPECT_EQ(size_of(tiff(little, 3, 640, 480)), (Size{{640, 480}})) << little;
+    EXPECT_EQ(size_of(tiff(little, 4, 30000, 70000)), (Size{{30000, 70000}})) << little;
+    EXPECT_EQ(size_of(tiff(little, 5, 640, 480)), Size{}) << little;  // RATIONAL: no size
+    std::vector<unsigned char> cut = tiff(little, 3, 640, 480);
+    cut.resize(cut.size() - 10);
+    EXPECT_EQ(size_of(cut), Size{}) << little;  // the directory cut short
   }
 }
 

@@ -139,8 +139,13 @@ class Matcher {
   /// The stages after the candidates: uniqueness, orientation, geometry.
   void filter(const KeypointSet& reference, const KeypointSet& current, std::vector<Match>& matches,
               MatchResult& result) const;
+  /// Both sets' descriptors as bytes, converted once per match call (matcher.cpp).
+  struct Bytes;
+  /// match() above on the descriptors as given or as bytes.
+  [[nodiscard]] MatchResult match_all(const KeypointSet& reference, const KeypointSet& current,
+                                      const Bytes& bytes) const;
   [[nodiscard]] MatchResult match_near(const KeypointSet& reference, const KeypointSet& current,
-                                       const Eigen::Matrix3d& homography, double radius) const;
+                                       const Eigen::Matrix3d& homography, double radius, const Bytes& bytes) const;
 
   MatcherOptions options_;
 };

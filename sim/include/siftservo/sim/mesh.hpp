@@ -157,8 +157,10 @@ inline constexpr long long kMaxTexturePixels = 64LL * 1000 * 1000;
 /// Texture files larger than this are refused before they are read.
 inline constexpr long long kMaxTextureFileBytes = 256LL << 20;
 
-/// Width and height an image file declares in its header (PNG, JPEG, BMP; TGA by extension),
-/// read without decoding; nullopt when the format is not recognised.
+/// Width and height an image file declares in its header (PNG, JPEG, BMP, TIFF, PBM/PGM/PPM; TGA
+/// by extension), read without decoding; nullopt when the format is not recognised or the header
+/// is broken. Textures are only PNG, JPEG, BMP and TGA (read_texture_file); the images a user gives
+/// the commands may be any of these.
 [[nodiscard]] std::optional<std::pair<long long, long long>> image_file_size(const std::filesystem::path& path);
 
 /// Reads an image file to 8-bit BGR. The format comes from the file's signature (PNG, JPEG,

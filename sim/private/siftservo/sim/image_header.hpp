@@ -1,4 +1,5 @@
-// Image sizes read from the first bytes of an encoded image (PNG, JPEG, BMP; TGA by extension),
+// Image sizes read from the header of an encoded image (PNG, JPEG, BMP, TIFF, PBM/PGM/PPM; TGA
+// by extension),
 // and the guarded decode of untrusted image bytes, shared by texture files and textures embedded
 // in model files. Private to sim.
 #pragma once
@@ -16,7 +17,8 @@
 namespace siftservo::sim {
 
 /// Width and height the header of an encoded image declares; nullopt when not recognised (no
-/// PNG IHDR, no JPEG frame header, a TGA header of an unknown type or depth, ...).
+/// PNG IHDR, no JPEG frame header, no TIFF ImageWidth and ImageLength in the first directory, no
+/// PBM/PGM/PPM width and height, a TGA header of an unknown type or depth, ...).
 /// `extension` (lower case, with the dot) names formats without a magic number (".tga").
 [[nodiscard]] std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
                                                                                const std::string& extension);
