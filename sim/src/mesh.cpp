@@ -221,15 +221,31 @@ std::shared_ptr<const Model> make_quad_model(double side, const Material& materi
   return model;
 }
 
+namespace {
+
+struct HeaderBytes {
+  const unsigned char* data;
+  std::size_t n;
+  [[nodiscard]] std::size_t size() const { return n; }
+  unsigned char operator[](std::size_t i) const { return data[i]; }
+};
+
+// No signature: the header's colour map type, image type and depth must be ones TGA has.
+std::optional<std::pair<long long, long long>> tga_header_size(const HeaderBytes& b) {
+  if (b.size() < 18) return std::nullopt;
+  const unsigned char map = b[1], type = b[2], depth = b[16];
+  const bool known_type = type == 1 || type == 2 || type == 3 || type == 9 || type == 10 || type == 11;
+  const bool known_depth = depth == 8 || depth == 15 || depth == 16 || depth == 24 || depth == 32;
+  if (map > 1 || !known_type || !known_depth) return std::nullopt;
+  const auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
+  return std::pair{le16(12), le16(14)};
+}
+
+}  // namespace
+
 std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
                                                                 const std::string& extension) {
-  struct Bytes {
-    const unsigned char* data;
-    std::size_t n;
-    [[nodiscard]] std::size_t size() const { return n; }
-    unsigned char operator[](std::size_t i) const { return data[i]; }
-  };
-  const Bytes b{data, size};
+  const HeaderBytes b{data, size};
   auto be16 = [&b](std::size_t i) { return static_cast<long long>(b[i]) << 8 | b[i + 1]; };
   auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
   auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
@@ -269,6 +285,9 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
     }
     return std::nullopt;
   }
+  // TGA has no signature: a file named .tga that is none of the above is read as one (and only as
+  // one: decode_image reads the rest of its header next).
+  if (extension == ".tga") return tga_header_size(b);
   if (b.size() >= 8 && ((b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0) ||
                          (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42))) {
     // TIFF (not BigTIFF): the first image file directory's ImageWidth (256) and ImageLength (257),
@@ -326,14 +345,6 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
     const auto h = number();
     if (!h) return std::nullopt;
     return std::pair{*w, *h};
-  }
-  if (extension == ".tga" && b.size() >= 18) {
-    // No signature: the header's colour map type, image type and depth must be ones TGA has.
-    const unsigned char map = b[1], type = b[2], depth = b[16];
-    const bool known_type = type == 1 || type == 2 || type == 3 || type == 9 || type == 10 || type == 11;
-    const bool known_depth = depth == 8 || depth == 15 || depth == 16 || depth == 24 || depth == 32;
-    if (map > 1 || !known_type || !known_depth) return std::nullopt;
-    return std::pair{le16(12), le16(14)};
   }
   return std::nullopt;
 }
@@ -409,7 +420,9 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
     if (size == 0) return {{}, "the file is empty"};
     return {{}, "not a PNG, JPEG, BMP or TGA image (starts with " + quoted_start(data, size) + ")"};
   }
-  const auto declared = image_header_size(data, size, format == Format::Tga ? ".tga" : extension);
+  // The header of the format the signature (or, for TGA, the extension) names, and of that one
+  // only (the TGA path below reads the 18 bytes its header check requires).
+  const auto declared = format == Format::Tga ? tga_header_size(HeaderBytes{data, size}) : image_header_size(data, size, "");
   if (!declared) return {{}, std::string("not a readable ") + name + " image (its header is broken or cut short)"};
   const auto [w, h] = *declared;
   const std::string problem = texture_size_problem(w, h);

@@ -521,6 +521,20 @@ TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
   EXPECT_EQ(model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material)).texture_problem, "not a PNG, JPEG, BMP or TGA image (starts with \"GIF89a\\x01\\x00\\x01\\x00\")");
 }
 
+// A .tga of 13 bytes that starts like a PGM (fuzz_texture's finding): read as TGA only, its header
+// is cut short; the JPEG-like one of 9 bytes too (the TGA path reads 18 bytes of header).
+TEST(TextureFiles, AShortTgaIsCutShortWhateverItStartsWith) {
+  for (const std::vector<unsigned char>& bytes :
+       {std::vector<unsigned char>{'P', '5', '\n', '5', '5', '\n', '5', '\f', 0, 0, 0, '\n', 0},
+        std::vector<unsigned char>{0xFF, 0xD8, 0xFF - 1, 0xC0, 0, 17, 8, 0, 4}}) {
+    const auto file = texture_scratch("short.tga");
+    write_bytes(file, bytes);
+    std::string problem;
+    EXPECT_TRUE(read_texture_file(file, &problem).empty());
+    EXPECT_EQ(problem, "not a readable TGA image (its header is broken or cut short)");
+  }
+}
+
 TEST(TextureFiles, ACorruptJpegIsUnreadableAndATgaIsReadByStb) {
   std::vector<unsigned char> jpeg{0xFF, 0xD8, 0xFF, 0xC4, 0x00, 0x05, 0xFF, 0xFF, 0xFF};
   for (int i = 0; i < 300; ++i) jpeg.push_back(static_cast<unsigned char>(i * 37));
