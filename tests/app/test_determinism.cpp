@@ -5,7 +5,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -32,9 +31,21 @@ void expect_same_twice(const std::string& name, const std::string& scenario_file
     ASSERT_TRUE(WIFEXITED(status)) << command;
     ASSERT_NE(WEXITSTATUS(status), 2) << command;
   }
-  const std::regex wall("\"wall_time_s\": [^,]*,");
-  const std::string a = std::regex_replace(read(base / "a" / "summary.json"), wall, "");
-  const std::string b = std::regex_replace(read(base / "b" / "summary.json"), wall, "");
+  // The wall-clock time is the one value that differs: "wall_time_s": N, taken out by hand
+  // (std::regex gives GCC's sanitizer build a false maybe-uninitialized error).
+  const auto without_wall_time = [](std::string text) {
+    const std::string key = "\"wall_time_s\": ";
+    for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at)) {
+      const std::size_t comma = text.find(',', at);
+      if (comma == std::string::npos) break;
+      text.erase(at, comma + 1 - at);
+    }
+    return text;
+  };
+  const std::string a = without_wall_time(read(base / "a" / "summary.json"));
+  const std::string b = without_wall_time(read(base / "b" / "summary.json"));
+  EXPECT_NE(read(base / "a" / "summary.json").find("\"wall_time_s\": "), std::string::npos);
+  EXPECT_EQ(a.find("\"wall_time_s\": "), std::string::npos);
   ASSERT_FALSE(a.empty());
   EXPECT_EQ(a, b);
   const std::string log_a = read(base / "a" / "log.csv");
