@@ -397,7 +397,7 @@ TEST(TextureFiles, TiffAndNetpbmHeaderSizesMatchTheDecodedImages) {
     EXPECT_EQ(size_of(tiff(little, 4, 30000, 70000)), (Size{{30000, 70000}})) << little;
     EXPECT_EQ(size_of(tiff(little, 5, 640, 480)), Size{}) << little;  // RATIONAL: no size
     std::vector<unsigned char> cut = tiff(little, 3, 640, 480);
-    cut.resize(cut.size() - 10);
+    cut.erase(cut.end() - 10, cut.end());
     EXPECT_EQ(size_of(cut), Size{}) << little;  // the directory cut short
   }
 }
