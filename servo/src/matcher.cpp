@@ -147,7 +147,6 @@ __attribute__((target_clones("avx2", "default"))) bool as_bytes(const cv::Mat& d
   return sum;
 }
 
-
 }  // namespace
 
 const char* geometric_model_name(GeometricModel model) {

@@ -17,7 +17,22 @@ struct HostileMesh {
   /// spinning reader stopped at 1 s, the runaway allocation at 128 MiB with time to reach it on
   /// a loaded machine.
   const char* limits = "SIFTSERVO_IMPORT_TIMEOUT_S=1 SIFTSERVO_IMPORT_MEMORY_MIB=128 ";
+  const char* or_problem = nullptr;  ///< another message that is right too
 };
+
+#if defined(__SANITIZE_ADDRESS__)
+// Under AddressSanitizer (scripts/run-sanitizers) the runtime's allocator may end the child itself
+// when it reaches the memory limit, with status 1, before the guard sees an out-of-memory end.
+constexpr const char* kOutOfMemoryUnderAsan = "the mesh importer failed: it exited with status 1";
+#else
+constexpr const char* kOutOfMemoryUnderAsan = nullptr;
+#endif
+
+/// The output says `where` (ending in the mesh file's name), ": " and the mesh's problem.
+bool names_problem(const std::string& output, const std::string& where, const HostileMesh& h) {
+  return contains(output, where + ": " + h.problem) ||
+         (h.or_problem != nullptr && contains(output, where + ": " + h.or_problem));
+}
 
 const std::vector<HostileMesh>& hostile_meshes() {
   static const std::vector<HostileMesh> list{
@@ -26,7 +41,7 @@ const std::vector<HostileMesh>& hostile_meshes() {
       {"accessor_without_component_type.glb", "the mesh importer crashed (signal 11: SIGSEGV)"},
       {"no_end_header.ply", "the mesh importer did not finish within 1 s"},
       {"text_in_p.dae", "the mesh importer ran out of its memory limit (128 MiB)",
-       "SIFTSERVO_IMPORT_TIMEOUT_S=60 SIFTSERVO_IMPORT_MEMORY_MIB=128 "},
+       "SIFTSERVO_IMPORT_TIMEOUT_S=60 SIFTSERVO_IMPORT_MEMORY_MIB=128 ", kOutOfMemoryUnderAsan},
   };
   return list;
 }
@@ -41,7 +56,7 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRender) {
     const auto out = dir / (std::string(h.file) + ".png");
     const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
-    EXPECT_TRUE(contains(output, scene.string() + ":3:11: objects[0]: " + mesh.string() + ": " + h.problem)) << output;
+    EXPECT_TRUE(names_problem(output, scene.string() + ":3:11: objects[0]: " + mesh.string(), h)) << output;
     EXPECT_FALSE(std::filesystem::exists(out)) << out;
   }
 }
@@ -56,7 +71,7 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRun) {
     const auto out = dir / (std::string(h.file) + "_out");
     const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
-    EXPECT_TRUE(contains(output, mesh.string() + ": " + h.problem)) << output;
+    EXPECT_TRUE(names_problem(output, mesh.string(), h)) << output;
     EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << out;
   }
 }
