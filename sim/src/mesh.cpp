@@ -228,6 +228,10 @@ struct HeaderBytes {
   std::size_t n;
   [[nodiscard]] std::size_t size() const { return n; }
   unsigned char operator[](std::size_t i) const { return data[i]; }
+  [[nodiscard]] long long be16(std::size_t i) const { return static_cast<long long>(data[i]) << 8 | data[i + 1]; }
+  [[nodiscard]] long long be32(std::size_t i) const { return be16(i) << 16 | be16(i + 2); }
+  [[nodiscard]] long long le16(std::size_t i) const { return static_cast<long long>(data[i + 1]) << 8 | data[i]; }
+  [[nodiscard]] long long le32(std::size_t i) const { return le16(i + 2) << 16 | le16(i); }
 };
 
 // No signature: the header's colour map type, image type and depth must be ones TGA has.
@@ -237,8 +241,7 @@ std::optional<std::pair<long long, long long>> tga_header_size(const HeaderBytes
   const bool known_type = type == 1 || type == 2 || type == 3 || type == 9 || type == 10 || type == 11;
   const bool known_depth = depth == 8 || depth == 15 || depth == 16 || depth == 24 || depth == 32;
   if (map > 1 || !known_type || !known_depth) return std::nullopt;
-  const auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
-  return std::pair{le16(12), le16(14)};
+  return std::pair{b.le16(12), b.le16(14)};
 }
 
 }  // namespace
@@ -246,24 +249,20 @@ std::optional<std::pair<long long, long long>> tga_header_size(const HeaderBytes
 std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
                                                                 const std::string& extension) {
   const HeaderBytes b{data, size};
-  auto be16 = [&b](std::size_t i) { return static_cast<long long>(b[i]) << 8 | b[i + 1]; };
-  auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
-  auto le16 = [&b](std::size_t i) { return static_cast<long long>(b[i + 1]) << 8 | b[i]; };
-  auto le32 = [&](std::size_t i) { return le16(i + 2) << 16 | le16(i); };
   if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') {
     // The IHDR chunk comes first: length 13, then width and height.
-    if (b.size() < 24 || be32(8) != 13 || b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R')
+    if (b.size() < 24 || b.be32(8) != 13 || b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R')
       return std::nullopt;
-    return std::pair{be32(16), be32(20)};
+    return std::pair{b.be32(16), b.be32(20)};
   }
   if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') {
     if (b.size() < 26) return std::nullopt;
-    const long long header = le32(14);
-    if (header == 12) return std::pair{le16(18), le16(20)};  // BITMAPCOREHEADER: 16-bit sizes
+    const long long header = b.le32(14);
+    if (header == 12) return std::pair{b.le16(18), b.le16(20)};  // BITMAPCOREHEADER: 16-bit sizes
     if (header < 40) return std::nullopt;
     // 32-bit signed sizes; a negative height is a top-down bitmap.
-    const auto w = static_cast<std::int32_t>(static_cast<std::uint32_t>(le32(18)));
-    const auto h = static_cast<std::int32_t>(static_cast<std::uint32_t>(le32(22)));
+    const auto w = static_cast<std::int32_t>(static_cast<std::uint32_t>(b.le32(18)));
+    const auto h = static_cast<std::int32_t>(static_cast<std::uint32_t>(b.le32(22)));
     return std::pair{static_cast<long long>(w), std::llabs(static_cast<long long>(h))};
   }
   if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8) {
@@ -276,12 +275,12 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
         ++i;
         continue;
       }
-      if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) return std::pair{be16(i + 7), be16(i + 5)};
+      if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) return std::pair{b.be16(i + 7), b.be16(i + 5)};
       if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {
         i += 2;
         continue;
       }
-      i += 2 + static_cast<std::size_t>(be16(i + 2));
+      i += 2 + static_cast<std::size_t>(b.be16(i + 2));
     }
     return std::nullopt;
   }
@@ -293,8 +292,8 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
     // TIFF (not BigTIFF): the first image file directory's ImageWidth (256) and ImageLength (257),
     // SHORT or LONG; the first page is the one a decoder reads.
     const bool little = b[0] == 'I';
-    const auto u16 = [&](std::size_t i) { return little ? le16(i) : be16(i); };
-    const auto u32 = [&](std::size_t i) { return little ? le32(i) : be32(i); };
+    const auto u16 = [&](std::size_t i) { return little ? b.le16(i) : b.be16(i); };
+    const auto u32 = [&](std::size_t i) { return little ? b.le32(i) : b.be32(i); };
     const auto ifd = static_cast<std::size_t>(u32(4));
     if (ifd < 8 || ifd > b.size() || b.size() - ifd < 2) return std::nullopt;
     const auto entries = static_cast<std::size_t>(u16(ifd));
@@ -433,10 +432,9 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
     // TGA has no compression but run lengths (at most 128 px a packet): a file shorter than its
     // header, colour map and the least pixel data its size needs is cut short (else the decoder
     // would make up the missing millions of pixels, for seconds, from a few bytes).
-    const auto le16 = [&](std::size_t i) { return static_cast<long long>(data[i] | (data[i + 1] << 8)); };
     const long long type = data[2];
     const long long pixel_bytes = (data[16] + 7) / 8;
-    const long long map_bytes = data[1] == 1 ? le16(5) * ((data[7] + 7) / 8) : 0;
+    const long long map_bytes = data[1] == 1 ? HeaderBytes{data, size}.le16(5) * ((data[7] + 7) / 8) : 0;
     const long long pixels = w * h;
     const long long pixel_data = type >= 9 ? (pixels + 127) / 128 * (1 + pixel_bytes) : pixels * pixel_bytes;
     const long long needed = 18 + data[0] + map_bytes + pixel_data;

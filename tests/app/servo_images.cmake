@@ -77,28 +77,28 @@ execute_process(COMMAND ${EXE} teach --image ${SOURCE}/tests/data/hostile/declar
 if(NOT status EQUAL 2 OR NOT errors MATCHES "--image: .*declares_30000x30000.png: image of 30000 x 30000 px is over the limit \\(16384 px a side, 64 Mpx in all\\)")
   message(FATAL_ERROR "a declared 30000 x 30000 reference image: ${status} ${errors}")
 endif()
+# `servo --images DIR` on a folder whose one frame is refused: exit 2 and the message PATTERN.
+function(expect_refused_frame dir pattern what)
+  execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${dir} --out ${dir}_out
+                  RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
+  if(NOT status EQUAL 2 OR NOT errors MATCHES "${pattern}")
+    message(FATAL_ERROR "${what}: ${status} ${errors}")
+  endif()
+endfunction()
 file(MAKE_DIRECTORY ${WORK}/huge)
 file(COPY ${SOURCE}/tests/data/hostile/declares_30000x30000.png DESTINATION ${WORK}/huge)
-execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/huge --out ${WORK}/e3
-                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
-if(NOT status EQUAL 2 OR NOT errors MATCHES "--images: .*declares_30000x30000.png: image of 30000 x 30000 px")
-  message(FATAL_ERROR "a declared 30000 x 30000 frame: ${status} ${errors}")
-endif()
+expect_refused_frame(${WORK}/huge "--images: .*declares_30000x30000.png: image of 30000 x 30000 px"
+                     "a declared 30000 x 30000 frame")
 # The same in a PGM (OpenCV's PxM decoder would allocate 900 MB for its 22 bytes), and a .tif
 # whose header is not one: neither reaches a decoder.
 file(MAKE_DIRECTORY ${WORK}/huge_pgm ${WORK}/broken_tif)
 file(COPY ${SOURCE}/tests/data/hostile/declares_30000x30000.pgm DESTINATION ${WORK}/huge_pgm)
-execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/huge_pgm --out ${WORK}/e4
-                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
-if(NOT status EQUAL 2 OR NOT errors MATCHES "--images: .*declares_30000x30000.pgm: image of 30000 x 30000 px is over the limit")
-  message(FATAL_ERROR "a declared 30000 x 30000 PGM frame: ${status} ${errors}")
-endif()
+expect_refused_frame(${WORK}/huge_pgm "--images: .*declares_30000x30000.pgm: image of 30000 x 30000 px is over the limit"
+                     "a declared 30000 x 30000 PGM frame")
 file(WRITE ${WORK}/broken_tif/frame.tif "MM not a directory")
-execute_process(COMMAND ${EXE} servo --model ${WORK}/run/models/tea.model --images ${WORK}/broken_tif --out ${WORK}/e5
-                RESULT_VARIABLE status ERROR_VARIABLE errors OUTPUT_QUIET)
-if(NOT status EQUAL 2 OR NOT errors MATCHES "--images: .*frame.tif: not a PNG, JPEG, BMP, TIFF or PBM/PGM/PPM image, or its header is broken")
-  message(FATAL_ERROR "a broken TIFF frame: ${status} ${errors}")
-endif()
+expect_refused_frame(${WORK}/broken_tif
+                     "--images: .*frame.tif: not a PNG, JPEG, BMP, TIFF or PBM/PGM/PPM image, or its header is broken"
+                     "a broken TIFF frame")
 # Annotated frames and an mp4 of them, as `run` writes them.
 execute_process(COMMAND ${EXE} servo --model ${WORK}/photo/tea.model --images ${WORK}/run/frames --out ${WORK}/annotated
                         --max-frames 4 --every 2 --video
