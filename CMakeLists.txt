@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(siftservo VERSION 0.2.0 LANGUAGES C CXX)
+project(siftservo VERSION 0.3.0 LANGUAGES C CXX)
 
 # Release by default: the servo loop and the tests are numeric and slow in Debug. A parent
 # project that adds this tree keeps its own build type and standard (consumers get C++20 from the
@@ -72,6 +72,12 @@ if(SIFTSERVO_BUILD_SIM)
   add_subdirectory(robot)
   add_subdirectory(grasp)
   add_subdirectory(assets)
+endif()
+if(SIFTSERVO_BUILD_APPS OR SIFTSERVO_BUILD_EVAL)
+  add_subdirectory(cli)
+endif()
+if(SIFTSERVO_BUILD_SIM AND (SIFTSERVO_BUILD_APPS OR SIFTSERVO_BUILD_EVAL))
+  add_subdirectory(demo)
 endif()
 if(SIFTSERVO_BUILD_APPS)
   add_subdirectory(app)

@@ -2,7 +2,7 @@
 // with the shared CLI11 setup of cli.hpp; this file dispatches, prints the command list, the
 // version and `siftservo help CMD`, and suggests a command for a misspelled one.
 #include "siftservo/servo/sift_extractor.hpp"
-#include "cli.hpp"
+#include "siftservo/cli/cli.hpp"
 #if SIFTSERVO_HAVE_SIM
 #include "siftservo/sim/frame_io.hpp"
 #endif

@@ -1,13 +1,13 @@
 // siftservo render SCENE.yaml --out FRAME.png [--camera x,y,z,roll,pitch,yaw] [--frames N] [...]
 // Renders views of a scene file (see scenarios/README.md) with the headless EGL renderer.
-#include "cli.hpp"
+#include "siftservo/cli/cli.hpp"
 #ifdef SIFTSERVO_HAVE_GRASP
-#include "scenario.hpp"
-#include "teach.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
-#include "episode.hpp"
-#include "observer.hpp"
-#include "robot_setup.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/observer.hpp"
+#include "siftservo/demo/robot_setup.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 #endif
@@ -31,6 +31,7 @@
 #include <vector>
 
 namespace siftservo::app {
+using namespace siftservo::demo;  // the demonstrator library: scenario, teaching, episode, outputs
 
 namespace {
 

@@ -1,11 +1,11 @@
 // `siftservo run SCENARIO.yaml --out DIR`: teach (unless a saved model of the same scene is
 // found), then the episode; `siftservo teach SCENARIO.yaml --out DIR`: teaching alone.
-#include "cli.hpp"
-#include "episode.hpp"
-#include "outputs.hpp"
-#include "robot_setup.hpp"
-#include "scenario.hpp"
-#include "teach.hpp"
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/demo/robot_setup.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
 #include "siftservo/sim/renderer.hpp"
 
@@ -20,6 +20,7 @@
 #include <string>
 
 namespace siftservo::app {
+using namespace siftservo::demo;  // the demonstrator library: scenario, teaching, episode, outputs
 
 namespace {
 
@@ -80,7 +81,7 @@ void print_progress(const StepRecord& r, bool quiet, std::string& last_state) {
                 r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3,
                 r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm, r.task.z_mm,
                 r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg,
-                r.status.rfind("hold", 0) == 0 ? "  (holding: features lost)" : "");
+                r.holding() ? "  (holding: features lost)" : "");
   } else if (changed || (!quiet && r.state != "TRANSFER")) {
     std::printf("%-10s %-8s t = %7.2f s  %s\n", r.target.c_str(), r.state.c_str(), r.time, r.status.c_str());
   }

@@ -1,10 +1,10 @@
 // siftservo servo: the perception and the controller on your own frames (a folder of images, a
 // video file or a camera), without the simulator. For each frame it writes the commanded twist
 // and the diagnostics (servo.csv, and JSON lines on stdout with --json).
-#include "cli.hpp"
+#include "siftservo/cli/cli.hpp"
 #if SIFTSERVO_HAVE_GRASP
-#include "episode.hpp"
-#include "outputs.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/outputs.hpp"
 #include "siftservo/sim/frame_io.hpp"
 #endif
 
@@ -12,6 +12,7 @@
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 
 #include <opencv2/core/persistence.hpp>
@@ -32,6 +33,9 @@
 #include <vector>
 
 namespace siftservo::app {
+#if SIFTSERVO_HAVE_GRASP
+using namespace siftservo::demo;  // the demonstrator library: frame and video outputs
+#endif
 namespace {
 
 namespace fs = std::filesystem;
@@ -162,21 +166,14 @@ int run_servo(int argc, char** argv) {
                                               " features; at least 4 are needed to servo");
   Frames frames(images);
 
-  const servo::SiftExtractor extractor(model.sift ? servo::with_settings({}, *model.sift) : servo::SiftOptions{});
-  servo::MatcherOptions matcher_options;
-  if (!model.planar) matcher_options.geometric_model = servo::GeometricModel::kFundamental;
-  const servo::Matcher matcher(matcher_options);
-  servo::ControllerOptions options;
-  options.kind = *servo::parse_controller(controller_name);
-  options.staged.image_width = model.intrinsics.width;
-  options.staged.image_height = model.intrinsics.height;
-  servo::Controller controller(options, model.features.keypoints, model.z_ref, model.intrinsics.lambda());
-  controller.set_face_plane(model.face_plane());
-  if (!model.planar) controller.set_depths(model.depths);
+  servo::VisualServoOptions pipeline_options;
+  pipeline_options.controller.kind = *servo::parse_controller(controller_name);
+  servo::VisualServo pipeline(std::make_shared<const servo::ReferenceModel>(std::move(model)), pipeline_options);
+  const servo::ReferenceModel& taught = pipeline.model();
 
 #if SIFTSERVO_HAVE_GRASP
   if (video) cli::check_output_file(video_file, "--video");
-  std::optional<app::FrameOutput> frame_output;
+  std::optional<demo::FrameOutput> frame_output;
   std::optional<sim::Mp4Writer> video_writer;
   if (every > 0) frame_output.emplace(fs::path(out), every);
   if (video) video_writer.emplace(fs::path(video_file), fps);
@@ -191,35 +188,36 @@ int run_servo(int argc, char** argv) {
   std::string name;
   int index = 0, without_features = 0;
   while ((max_frames == 0 || index < max_frames) && frames.next(grey, name)) {
-    if (grey.cols != model.intrinsics.width || grey.rows != model.intrinsics.height)
+    if (grey.cols != taught.intrinsics.width || grey.rows != taught.intrinsics.height)
       throw cli::UsageError(cli::kBadInput, "--images: " + name + " is " + std::to_string(grey.cols) + "x" +
                                                 std::to_string(grey.rows) + ", the model was taught at " +
-                                                std::to_string(model.intrinsics.width) + "x" +
-                                                std::to_string(model.intrinsics.height) +
+                                                std::to_string(taught.intrinsics.width) + "x" +
+                                                std::to_string(taught.intrinsics.height) +
                                                 " (the same camera and size are needed)");
-    const servo::KeypointSet current = extractor.extract(grey, model.intrinsics);
-    const servo::MatchResult matched = matcher.match(model.features, current);
-    const servo::ControlOutput c =
-        controller.step(matched.matches, current.keypoints, matched.report.geometry_applied);
+    const servo::ServoOutput step = pipeline.step(grey);
+    const servo::KeypointSet& current = step.current;
+    const servo::MatchResult& matched = step.matched;
+    const servo::ControlOutput& c = step.control;
     const servo::Diagnostics& d = c.diagnostics;
-    std::string status = d.status;
+    const std::string phase = servo::to_string(d.phase);
+    std::string status = d.status_text();
     if (current.size() == 0) {
       status = "hold: no features in the frame";
       ++without_features;
     }
     const double r_mm = 1e3 * d.axis_error.head<3>().cwiseAbs().maxCoeff();
     const double r_deg = kDeg * d.axis_error.tail<3>().cwiseAbs().maxCoeff();
-    const bool searching = d.phase == "search";
+    const bool searching = d.phase == servo::Phase::kSearch;
     const auto& v = c.twist.value;
     csv << index << ",\"" << name << "\"," << current.size() << ',' << matched.matches.size() << ',' << d.used << ','
-        << d.phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
+        << phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
         << (searching ? "" : number(r_deg)) << ',' << (d.confidence.high ? 1 : 0) << ',' << number(1e3 * v(0)) << ','
         << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ','
         << number(kDeg * v(4)) << ',' << number(kDeg * v(5)) << '\n';
     if (json) {
       std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name) << ", \"detected\": " << current.size()
                 << ", \"matched\": " << matched.matches.size() << ", \"used\": " << d.used
-                << ", \"phase\": " << json_string(d.phase) << ", \"status\": " << json_string(status)
+                << ", \"phase\": " << json_string(phase) << ", \"status\": " << json_string(status)
                 << ", \"residual_mm\": " << (searching ? "null" : json_number(r_mm))
                 << ", \"residual_deg\": " << (searching ? "null" : json_number(r_deg))
                 << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": [" << json_number(v(0))
@@ -228,19 +226,19 @@ int run_servo(int argc, char** argv) {
     }
 #if SIFTSERVO_HAVE_GRASP
     if (frame_output || video_writer) {
-      app::FrameInfo info;
+      demo::FrameInfo info;
       info.index = index;
-      const auto& K = model.intrinsics;
+      const auto& K = taught.intrinsics;
       for (const servo::Match& m : matched.matches) {
         const servo::Keypoint& c = current.keypoints[static_cast<std::size_t>(m.current)];
-        const servo::Keypoint& r = model.features.keypoints[static_cast<std::size_t>(m.reference)];
+        const servo::Keypoint& r = taught.features.keypoints[static_cast<std::size_t>(m.reference)];
         info.matches.push_back({{c.u + K.cx, c.v + K.cy}, {r.u + K.cx, r.v + K.cy}});
       }
       std::ostringstream residual;
       residual.precision(3);
       residual << "residual " << r_mm << " mm " << r_deg << " deg" << (d.confidence.high ? "" : " (low confidence)");
       info.caption_lines = {"frame " + std::to_string(index) + "  " + name,
-                            (d.phase.empty() ? std::string() : d.phase + ": ") + status,
+                            (phase.empty() ? std::string() : phase + ": ") + status,
                             std::to_string(current.size()) + " detected, " + std::to_string(matched.matches.size()) +
                                 " matched, " + std::to_string(d.used) + " used; " +
                                 (searching ? std::string("searching") : residual.str())};
@@ -249,11 +247,11 @@ int run_servo(int argc, char** argv) {
       if (frame_output) {
         try {
           frame_output->offer(bgr, info);
-        } catch (const app::OutputError& e) {
+        } catch (const demo::OutputError& e) {
           throw cli::UsageError(cli::kOutputError, e.what());
         }
       }
-      if (video_writer) video_writer->write(app::annotated_frame(bgr, info));
+      if (video_writer) video_writer->write(demo::annotated_frame(bgr, info));
     }
 #endif
     ++index;

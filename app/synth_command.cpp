@@ -1,6 +1,6 @@
 // `siftservo synth`: the servo loop on the synthetic planar scene.
-#include "cli.hpp"
-#include "version.hpp"
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/cli/version.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -156,7 +156,7 @@ int run_synth_command(int argc, char** argv) {
     std::snprintf(line, sizeof line,
                   "iter %3d  features %3d  task [mm] %7.2f %7.2f %7.2f  [deg] %7.2f %7.2f %7.2f  %s\n",
                   it.iteration, it.diagnostics.used, it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg,
-                  it.task.beta_deg, it.task.gamma_deg, it.diagnostics.status.c_str());
+                  it.task.beta_deg, it.task.gamma_deg, it.diagnostics.status_text().c_str());
     progress_out << line;
   };
   const synth::SyntheticResult r = synth::run_synthetic_servo(options, progress);
@@ -183,7 +183,7 @@ int run_synth_command(int argc, char** argv) {
           << num(it.task.gamma_deg);
       for (int k = 0; k < 6; ++k) log << ',' << num(it.diagnostics.feature_error(k));
       for (int k = 0; k < 6; ++k) log << ',' << num(it.twist.value(k));
-      log << ',' << num(it.diagnostics.condition_number) << ',' << '"' << it.diagnostics.status << '"' << '\n';
+      log << ',' << num(it.diagnostics.condition_number) << ',' << '"' << it.diagnostics.status_text() << '"' << '\n';
     }
     // The stream's state after the last byte reached the file (a full disk shows only here).
     errno = 0;

@@ -8,9 +8,9 @@ if(TARGET sim)
   target_link_libraries(siftservo_import_bench PRIVATE sim siftservo_warnings)
 endif()
 # Servo loop rate (render, SIFT, match, moments + control). Run: <build>/bench/siftservo_loop_rate
-if(TARGET siftservo_app)
+if(TARGET demo)
   add_executable(siftservo_loop_rate loop_rate.cpp)
-  target_link_libraries(siftservo_loop_rate PRIVATE siftservo_app siftservo_warnings)
+  target_link_libraries(siftservo_loop_rate PRIVATE demo siftservo_warnings)
   target_compile_definitions(siftservo_loop_rate PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 # siftservo_servo_core_bench (servo_core_bench.cpp) is defined in eval/CMakeLists.txt: it uses the

@@ -1,15 +1,14 @@
 // Servo loop rate at 320x240: render, SIFT, match, moments + control, each timed, over a short
 // servo run of the paper experiment's first target (the gripper follows the commands).
 // Run: <build>/bench/siftservo_loop_rate [SCENARIO.yaml] [steps]
-#include "episode.hpp"
-#include "scenario.hpp"
-#include "teach.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/grasp/gripper.hpp"
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/renderer.hpp"
 
 #include <algorithm>
@@ -30,46 +29,46 @@ int main(int argc, char** argv) {
   siftservo::servo::keep_sift_memory();
   const std::string file = argc > 1 ? argv[1] : std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/paper_experiment.yaml";
   const int steps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 60;
-  app::Scenario scenario;
+  demo::Scenario scenario;
   try {
-    scenario = app::load_scenario(file);
+    scenario = demo::load_scenario(file);
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
     return 2;
   }
   sim::EglRenderer renderer;
   const auto models = std::filesystem::temp_directory_path() / "siftservo_loop_rate_models";
-  const auto taught = app::teach_scenario(scenario, renderer, models, false, nullptr);
-  const app::TaughtTarget& target = taught.front();
+  const auto taught = demo::teach_scenario(scenario, renderer, models, false, nullptr);
+  const demo::TaughtTarget& target = taught.front();
 
   auto world = sim::make_world(scenario.scene);
   const Eigen::Isometry3d X_WC0 = target.geometry.X_WR * scenario.targets.front().start.pose(scenario.teach.z_ref);
   grasp::Gripper gripper(*world, scenario.gripper, X_WC0 * scenario.gripper.X_PC.inverse());
   gripper.step(scenario.scene.settle_time);
-  const servo::Intrinsics intrinsics = grasp::servo_intrinsics(scenario.scene.camera);
-  const servo::SiftExtractor extractor(scenario.sift);
-  const servo::Matcher matcher(scenario.matcher);
-  servo::Controller controller(scenario.controller, target.model.features.keypoints, target.model.z_ref,
-                               intrinsics.lambda());
+  // The pipeline as the episode builds it (the model's SIFT settings, its geometric check, views, law).
+  servo::VisualServoOptions vo;
+  vo.sift = scenario.sift;
+  vo.matcher = scenario.matcher;
+  vo.controller = scenario.controller;
+  servo::VisualServo pipeline(std::make_shared<const servo::ReferenceModel>(target.model), vo);
 
   std::vector<double> render_ms, sift_ms, match_ms, control_ms, total_ms;
   std::vector<double> keypoints, matches;
   for (int k = 0; k < steps; ++k) {
     const auto t0 = Clock::now();
     const cv::Mat frame =
-        app::render_view(renderer, scenario, *world, gripper.camera_pose(), static_cast<std::uint64_t>(k),
+        demo::render_view(renderer, scenario, *world, gripper.camera_pose(), static_cast<std::uint64_t>(k),
                          gripper.draw_items());
     const auto t1 = Clock::now();
-    const servo::KeypointSet current = extractor.extract(frame, intrinsics);
-    const auto t2 = Clock::now();
-    const servo::MatchResult matched = matcher.match(target.model.features, current);
-    const auto t3 = Clock::now();
-    const servo::ControlOutput out = controller.step(matched.matches, current.keypoints);  // moments + control law
+    const servo::ServoOutput step = pipeline.step(frame);  // SIFT, match, moments + control law
     const auto t4 = Clock::now();
+    const servo::KeypointSet& current = step.current;
+    const servo::MatchResult& matched = step.matched;
+    const servo::ControlOutput& out = step.control;
     render_ms.push_back(ms(t0, t1));
-    sift_ms.push_back(ms(t1, t2));
-    match_ms.push_back(ms(t2, t3));
-    control_ms.push_back(ms(t3, t4));
+    sift_ms.push_back(step.times.sift.wall_ms);
+    match_ms.push_back(step.times.match.wall_ms);
+    control_ms.push_back(step.times.control.wall_ms);
     total_ms.push_back(ms(t0, t4));
     keypoints.push_back(static_cast<double>(current.size()));
     matches.push_back(static_cast<double>(matched.matches.size()));

@@ -27,7 +27,7 @@ void BM_Step(benchmark::State& state, servo::ControllerKind kind) {
   servo::ControllerOptions o;
   o.kind = kind;
   servo::Controller controller(o, s.reference, s.z_ref, s.lambda);
-  for (auto _ : state) benchmark::DoNotOptimize(controller.step(s.matches, s.current));
+  for (auto _ : state) benchmark::DoNotOptimize(controller.step(servo::verified(s.matches), s.current));
   state.counters["n"] = static_cast<double>(s.matches.size());
 }
 

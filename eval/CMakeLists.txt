@@ -9,9 +9,9 @@ add_library(siftservo_eval STATIC src/rig.cpp src/experiments.cpp src/stats.cpp)
 target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(siftservo_eval PUBLIC servo synth sim grasp siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
 # Part 13 (objects) runs the demonstrator's grasp episodes.
-if(TARGET siftservo_app)
+if(TARGET demo)
   target_sources(siftservo_eval PRIVATE src/objects.cpp)
-  target_link_libraries(siftservo_eval PRIVATE siftservo_app)
+  target_link_libraries(siftservo_eval PRIVATE demo)
   target_compile_definitions(siftservo_eval PUBLIC SIFTSERVO_HAVE_OBJECTS=1)
 endif()
 

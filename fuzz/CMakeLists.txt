@@ -9,7 +9,7 @@ function(siftservo_add_fuzzer name)
   set_property(GLOBAL APPEND PROPERTY SIFTSERVO_FUZZERS ${name})
 endfunction()
 
-siftservo_add_fuzzer(fuzz_scenario SOURCES fuzz_scenario.cpp LIBS siftservo_app)
+siftservo_add_fuzzer(fuzz_scenario SOURCES fuzz_scenario.cpp LIBS demo)
 siftservo_add_fuzzer(fuzz_scene SOURCES fuzz_scene.cpp LIBS sim)
 siftservo_add_fuzzer(fuzz_reference_model SOURCES fuzz_reference_model.cpp LIBS servo)
 siftservo_add_fuzzer(fuzz_texture SOURCES fuzz_texture.cpp LIBS sim siftservo_sim_private)

@@ -2,7 +2,7 @@
 // its text). Relative paths in the input resolve against the scratch folder.
 #include "fuzz_common.hpp"
 #include "fuzz_model_cache.hpp"
-#include "scenario.hpp"
+#include "siftservo/demo/scenario.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -11,9 +11,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    (void)siftservo::app::parse_scenario(text, siftservo::fuzz::scratch_dir() / "scenario.yaml",
+    (void)siftservo::demo::parse_scenario(text, siftservo::fuzz::scratch_dir() / "scenario.yaml",
                                          &siftservo::fuzz::model_cache());
-  } catch (const siftservo::app::ScenarioError& e) {
+  } catch (const siftservo::demo::ScenarioError& e) {
     siftservo::fuzz::report(e);
   } catch (const siftservo::sim::SimError& e) {
     siftservo::fuzz::report(e);

@@ -31,7 +31,7 @@ message(STATUS "siftservo: the Python module for ${Python3_EXECUTABLE} (${Python
 # No link-time optimisation of the module (pybind11 would add it in Release): minutes of a
 # 2-core build for nothing measurable, the servo libraries themselves are not LTO objects.
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-pybind11_add_module(siftservo_python MODULE src/module.cpp)
+pybind11_add_module(siftservo_python MODULE src/module.cpp src/bind_control.cpp)
 set(SIFTSERVO_PYTHON_DIR ${PROJECT_BINARY_DIR}/python PARENT_SCOPE)
 set_target_properties(siftservo_python PROPERTIES OUTPUT_NAME _siftservo
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/siftservo)

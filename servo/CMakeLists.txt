@@ -13,6 +13,7 @@ add_library(servo_core
   core/src/moments.cpp
   core/src/interaction.cpp
   core/src/controller.cpp
+  core/src/staged_law.cpp
   core/src/planar_pose.cpp
   core/src/confidence.cpp
   core/src/pair_sums.cpp
@@ -38,6 +39,7 @@ target_link_libraries(servo_core PUBLIC Eigen3::Eigen
 
 add_library(servo
   src/view_selection.cpp
+  src/visual_servo.cpp
   src/sift_extractor.cpp
   src/matcher.cpp
   src/identification.cpp

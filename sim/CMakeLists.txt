@@ -14,6 +14,8 @@ add_library(sim
   src/model_import.cpp
   src/process_guard.cpp
   src/egl_renderer.cpp
+  src/egl_context.cpp
+  src/gl_programs.cpp
   src/fake_renderer.cpp
   src/world.cpp
   src/scene_file.cpp

@@ -27,6 +27,13 @@ foreach(dir servo synth sim robot grasp app eval)
   endif()
 endforeach()
 
+# Checks of the tree itself (no build products), part of every run of the suite: includes only
+# along the layering table of docs/design.md, and every source formatted with .clang-format.
+find_program(SIFTSERVO_PYTHON_FOR_CHECKS NAMES python3 REQUIRED)
+add_test(NAME lint_layering COMMAND ${SIFTSERVO_PYTHON_FOR_CHECKS} ${PROJECT_SOURCE_DIR}/scripts/check-layering
+                                    ${PROJECT_SOURCE_DIR})
+set_tests_properties(lint_layering PROPERTIES LABELS "unit;lint")
+
 # The installed package from a consumer's side: cmake --install into a temporary prefix, then
 # examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run;
 # examples/consumer_core with COMPONENTS servo_core; the installed Python module imported.

@@ -1149,7 +1149,7 @@ std::string experiment_matching(const RunContext& ctx) {
         const servo::MatchResult m = rig.match(cur, mo);
         out.matches += static_cast<double>(m.matches.size()) / nf;
         out.removed += static_cast<double>(m.report.after_orientation - m.report.after_geometry) / nf;
-        const servo::ControlOutput c = controller.step(m.matches, cur.keypoints);
+        const servo::ControlOutput c = controller.step(servo::verified(m.matches), cur.keypoints);
         alpha.push_back(c.diagnostics.axis_error(3) / kDeg);
         beta.push_back(c.diagnostics.axis_error(4) / kDeg);
       }

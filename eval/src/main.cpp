@@ -5,7 +5,7 @@
 //   siftservo-eval merge [--out DIR] [--report FILE]   summarise the shards and write the report
 // Paths are relative to the current folder (default --out eval-report, --report DIR/report.md).
 #include "siftservo/servo/sift_extractor.hpp"
-#include "cli.hpp"
+#include "siftservo/cli/cli.hpp"
 #include "experiments.hpp"
 #include "siftservo/servo/controller.hpp"
 #include "visp_baseline.hpp"

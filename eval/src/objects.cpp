@@ -6,9 +6,9 @@
 // change during the run) and camera noise.
 #include "experiments.hpp"
 
-#include "episode.hpp"
-#include "scenario.hpp"
-#include "teach.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
 #include "siftservo/sim/renderer.hpp"
 
@@ -152,14 +152,14 @@ std::string experiment_objects(const RunContext& ctx) {
         const std::filesystem::path file = ctx.out / "objects-scenarios" / (slug(cases[c].name) + "-" + std::to_string(s + 1) + ".yaml");
         std::filesystem::create_directories(file.parent_path());
         std::ofstream(file) << "# siftservo-eval part 13 (objects): " << cases[c].name << ", start " << s + 1 << "\n" << yaml;
-        const app::Scenario scenario = app::parse_scenario(yaml, file);
+        const demo::Scenario scenario = demo::parse_scenario(yaml, file);
         std::ostringstream teach_log;
-        const auto taught = app::teach_scenario(scenario, renderer, models, true, &teach_log);
+        const auto taught = demo::teach_scenario(scenario, renderer, models, true, &teach_log);
         r.taught = true;
         r.features = static_cast<int>(taught.front().model.features.size());
         if (!taught.front().sift_report.empty()) r.sift = taught.front().sift_report;
-        const app::EpisodeResult e = app::run_episode(scenario, taught, renderer, app::EpisodeOptions{});
-        const app::TargetOutcome& t = e.targets.front();
+        const demo::EpisodeResult e = demo::run_episode(scenario, taught, renderer, demo::EpisodeOptions{});
+        const demo::TargetOutcome& t = e.targets.front();
         r.converged = t.converged;
         r.grasped = t.grasped;
         r.iterations = t.iterations;

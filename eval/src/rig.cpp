@@ -3,7 +3,7 @@
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/view_selection.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/scene_file.hpp"
 
@@ -114,25 +114,7 @@ servo::MatchResult Rig::match(const servo::KeypointSet& current, const servo::Ma
 }
 
 TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
-  servo::ControllerOptions o = options;
-  o.staged.image_width = intrinsics_.width;
-  o.staged.image_height = intrinsics_.height;
-  auto c = std::make_shared<servo::Controller>(o, model_.features.keypoints, model_.z_ref, intrinsics_.lambda());
-  c->set_face_plane(model_.face_plane());
-  if (o.kind != servo::ControllerKind::kStaged || model_.views.empty()) {
-    return [c](const servo::MatchResult& matched, const servo::KeypointSet& current) {
-      return c->step(matched.matches, current.keypoints, matched.report.geometry_applied);
-    };
-  }
-  // The staged controller with the additional reference views: a view selector per episode.
-  std::vector<servo::ControllerView> views;
-  for (const auto& v : model_.views) views.push_back({v.features.keypoints, v.X_RV});
-  c->set_views(std::move(views));
-  auto selector = std::make_shared<servo::ViewSelector>(model_, matcher_.options());
-  return [c, selector](const servo::MatchResult& matched, const servo::KeypointSet& current) {
-    const servo::ViewMatch vm = selector->select(current, matched);
-    return c->step(vm.result.matches, current.keypoints, vm.result.report.geometry_applied, vm.view);
-  };
+  return servo::make_controller(model_, options);
 }
 
 EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
@@ -144,44 +126,35 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   r.min_matched = static_cast<int>(model_.features.size());
   int lost = 0;
   int still = 0;
-  std::optional<servo::FeatureTracker> tracker;
-  if (o.tracker) tracker.emplace(extractor_.options(), o.matcher.value_or(matcher_.options()), *o.tracker);
+  // The pipeline: the rig's SIFT settings and matching (or this episode's), the fast pipeline
+  // when asked, the given law. The rig outlives it: it refers to the rig's model.
+  servo::VisualServoOptions vo;
+  vo.sift = extractor_.options();
+  vo.matcher = o.matcher.value_or(matcher_.options());
+  vo.tracking = o.tracker;
+  servo::VisualServo pipeline(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &model_), vo,
+                              control);
   for (int k = 0; k < o.max_iterations; ++k) {
     Occlusion occ;
     occ.hidden = o.hidden;
     occ.total = o.total_occlusion_from >= 0 && k >= o.total_occlusion_from &&
                 k < o.total_occlusion_from + o.total_occlusion_length;
-    // Look: render, SIFT, match (or the fast pipeline); then control.
+    // Look (render, then the pipeline: SIFT, match, or the fast pipeline), then control.
     cv::Mat image;
     {
       const servo::StageClock clock(r.times.render);
       image = render(X_RC, occ, static_cast<std::uint64_t>(k + 100));
     }
-    servo::KeypointSet current;
-    servo::MatchResult matched;
-    if (tracker) {
-      servo::TrackedFrame frame = tracker->process(image, intrinsics_, model_.features);
-      r.times.sift += frame.sift_time;
-      r.times.match += frame.match_time;
-      r.times.track += frame.track_time;
-      r.times.sift_frames += frame.sift ? 1 : 0;
-      current = std::move(frame.current);
-      matched = std::move(frame.matched);
-    } else {
-      {
-        const servo::StageClock clock(r.times.sift);
-        current = extract(image);
-      }
-      const servo::StageClock clock(r.times.match);
-      matched = o.matcher ? match(current, *o.matcher) : match(current);
-      ++r.times.sift_frames;
-    }
+    const servo::ServoOutput step = pipeline.step(image);
+    r.times.sift += step.times.sift;
+    r.times.match += step.times.match;
+    r.times.track += step.times.track;
+    r.times.control += step.times.control;
+    r.times.sift_frames += step.sift_frame ? 1 : 0;
     ++r.times.frames;
-    servo::ControlOutput out;
-    {
-      const servo::StageClock clock(r.times.control);
-      out = control(matched, current);
-    }
+    const servo::KeypointSet& current = step.current;
+    const servo::MatchResult& matched = step.matched;
+    const servo::ControlOutput& out = step.control;
     IterationLog it;
     it.iteration = k;
     it.task = synth::task_error(X_RC);
@@ -203,8 +176,8 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     // Lost features, or too few for the controller (it holds still and says so): wait with the
     // camera still, fail after the timeout. A hold is never taken for convergence.
     // A search (the staged controller turning the camera to find the object) is not a hold.
-    const bool searching = out.diagnostics.phase == "search";
-    const bool holding = (out.diagnostics.used == 0 && !searching) || out.diagnostics.status.rfind("hold", 0) == 0;
+    const bool searching = out.diagnostics.phase == servo::Phase::kSearch;
+    const bool holding = (out.diagnostics.used == 0 && !searching) || out.diagnostics.holds();
     lost = holding ? lost + 1 : 0;
     if (lost > o.lost_timeout) {
       r.failure = "features lost (or too few to control) for more than " + std::to_string(o.lost_timeout) + " iterations";

@@ -16,6 +16,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -48,10 +49,23 @@ struct Occlusion {
   bool total = false;
 };
 
-/// A twist source: a servo controller or an external baseline (ViSP).
-/// It sees the matcher's whole result (the matches and whether its geometric check verified them).
-using TwistFunction = std::function<servo::ControlOutput(const servo::MatchResult& matched,
-                                                         const servo::KeypointSet& current)>;
+/// A twist source: one of the library's control laws or an external baseline (ViSP), driven by
+/// the rig's servo::VisualServo (a fresh law for each episode).
+using TwistFunction = std::shared_ptr<servo::ControlLaw>;
+
+/// A stateless law from a function (the external baselines).
+class FunctionLaw final : public servo::ControlLaw {
+ public:
+  using Step = std::function<servo::ControlOutput(const servo::MatchSet& matches, std::span<const servo::Keypoint> current)>;
+  explicit FunctionLaw(Step step) : step_(std::move(step)) {}
+  servo::ControlOutput step(const servo::MatchSet& matches, std::span<const servo::Keypoint> current) override {
+    return step_(matches, current);
+  }
+  void reset() override {}
+
+ private:
+  Step step_;
+};
 
 struct EpisodeOptions {
   double start[6] = {-0.050, -0.060, 0.050, 0.40142572795869574, 0.0, -1.0471975511965976};  ///< m, rad

@@ -24,19 +24,19 @@ TwistFunction make_visp_controller(const servo::ReferenceModel& model, double ga
   auto reference = std::make_shared<std::vector<servo::Keypoint>>(model.features.keypoints);
   const double lambda = model.intrinsics.lambda();
   const double z_ref = model.z_ref;
-  return [reference, lambda, z_ref, gain, saturation](const servo::MatchResult& matched,
-                                                      const servo::KeypointSet& current) {
-    const std::vector<servo::Match>& matches = matched.matches;
+  return std::make_shared<FunctionLaw>([reference, lambda, z_ref, gain, saturation](
+                                           const servo::MatchSet& matched, std::span<const servo::Keypoint> current) {
+    const std::span<const servo::Match> matches = matched.matches;
     servo::ControlOutput out;
     out.diagnostics.matched = static_cast<int>(matches.size());
     if (matches.size() < 3) {
-      out.diagnostics.status = "hold: fewer than 3 points";
+      out.diagnostics.hold(servo::HoldReason::kTooFewPoints, "fewer than 3 points");
       return out;
     }
     std::vector<VispPoint> points;
     double sum_sq = 0.0;
     for (const servo::Match& m : matches) {
-      const servo::Keypoint& c = current.keypoints[static_cast<std::size_t>(m.current)];
+      const servo::Keypoint& c = current[static_cast<std::size_t>(m.current)];
       const servo::Keypoint& r = (*reference)[static_cast<std::size_t>(m.reference)];
       points.push_back({c.u / lambda, c.v / lambda, z_ref * r.sigma / c.sigma, r.u / lambda, r.v / lambda, z_ref});
       sum_sq += (c.u - r.u) * (c.u - r.u) + (c.v - r.v) * (c.v - r.v);
@@ -50,9 +50,8 @@ TwistFunction make_visp_controller(const servo::ReferenceModel& model, double ga
     }
     out.diagnostics.used = static_cast<int>(matches.size());
     out.diagnostics.point_error_rms = std::sqrt(sum_sq / static_cast<double>(matches.size()));
-    out.diagnostics.status = "ok";
     return out;
-  };
+  });
 }
 
 TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, double gain, const servo::Vector6d& saturation) {
@@ -60,25 +59,25 @@ TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, doub
   const double lambda = model.intrinsics.lambda();
   const double z_ref = model.z_ref;
   const servo::FacePlane plane = model.face_plane();
-  return [reference, lambda, z_ref, plane, gain, saturation](const servo::MatchResult& matched,
-                                                             const servo::KeypointSet& current) {
+  return std::make_shared<FunctionLaw>([reference, lambda, z_ref, plane, gain, saturation](
+                                           const servo::MatchSet& matched, std::span<const servo::Keypoint> current) {
     servo::ControlOutput out;
-    const std::vector<servo::Match>& matches = matched.matches;
+    const std::span<const servo::Match> matches = matched.matches;
     out.diagnostics.matched = static_cast<int>(matches.size());
-    if (!matched.report.geometry_applied || matches.size() < 8) {
-      out.diagnostics.status = "hold: fewer than 8 verified matches";
+    if (!matched.verified || matches.size() < 8) {
+      out.diagnostics.hold(servo::HoldReason::kTooFewVerified, "fewer than 8 verified matches");
       return out;
     }
     std::vector<VispPoint> points;
     for (const servo::Match& m : matches) {
-      const servo::Keypoint& c = current.keypoints[static_cast<std::size_t>(m.current)];
+      const servo::Keypoint& c = current[static_cast<std::size_t>(m.current)];
       const servo::Keypoint& r = (*reference)[static_cast<std::size_t>(m.reference)];
       points.push_back({c.u / lambda, c.v / lambda, z_ref, r.u / lambda, r.v / lambda, z_ref});
     }
     const double normal[3] = {plane.normal.x(), plane.normal.y(), plane.normal.z()};
     double v[6];
     if (!visp_pbvs_control_law(points, normal, plane.distance, gain, v)) {
-      out.diagnostics.status = "hold: homography decomposition failed";
+      out.diagnostics.hold(servo::HoldReason::kPoseFailed, "homography decomposition failed");
       return out;
     }
     for (int k = 0; k < 6; ++k) {
@@ -87,9 +86,8 @@ TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, doub
       out.twist.value(k) = value;
     }
     out.diagnostics.used = static_cast<int>(matches.size());
-    out.diagnostics.status = "ok";
     return out;
-  };
+  });
 }
 
 std::string visp_step_comparison() {
@@ -124,7 +122,7 @@ std::string visp_step_comparison() {
       return best;
     };
     double twist[6];
-    const double ours = best_of([&] { (void)controller.step(f.matches, f.current); });
+    const double ours = best_of([&] { (void)controller.step(servo::verified(f.matches), f.current); });
     const double visp = best_of([&] { visp_control_law(points, 0.25, twist); });
     char line[160];
     std::snprintf(line, sizeof line, "| %zu | %.1f | %.1f | %.2f |\n", f.matches.size(), ours, visp, ours / visp);

@@ -9,7 +9,7 @@ project(siftservo_consumer LANGUAGES CXX)
 if(SIFTSERVO_SOURCE)
   add_subdirectory(${SIFTSERVO_SOURCE} siftservo)
 else()
-  find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS servo)
+  find_package(siftservo 0.3 CONFIG REQUIRED COMPONENTS servo)
 endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 

@@ -3,8 +3,8 @@
 // the camera twist it commands. Only the installed siftservo::servo package is used.
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -33,16 +33,16 @@ int main() {
   cv::Mat current;
   cv::warpAffine(reference, current, cv::getRotationMatrix2D({camera.cx, camera.cy}, 10.0, 1.05), reference.size(),
                  cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
-  const sv::KeypointSet features = extractor.extract(current, camera);
-  const sv::MatchResult matched = sv::Matcher().match(model.features, features);
-
-  sv::ControllerOptions options;
-  options.kind = sv::ControllerKind::kDecoupled;
-  sv::Controller controller(options, model.features.keypoints, model.z_ref, camera.lambda());
-  const sv::ControlOutput out = controller.step(matched.matches, features.keypoints);
+  // The pipeline: the model's SIFT settings, matching with its geometric check, the decoupled law.
+  sv::VisualServoOptions options;
+  options.controller.kind = sv::ControllerKind::kDecoupled;
+  sv::VisualServo pipeline(std::make_shared<const sv::ReferenceModel>(model), options);
+  const sv::ServoOutput step = pipeline.step(current);
+  const sv::MatchResult& matched = step.matched;
+  const sv::ControlOutput& out = step.control;
   const auto& v = out.twist.value;
   std::printf("reference model: %zu features; matched %zu; status %s\n", model.features.size(),
-              matched.matches.size(), out.diagnostics.status.c_str());
+              matched.matches.size(), out.diagnostics.status_text().c_str());
   std::printf("twist: T = (%.5f, %.5f, %.5f) m, omega = (%.5f, %.5f, %.5f) rad per step\n", v(0), v(1), v(2), v(3),
               v(4), v(5));
   // The image is closer and turned: the camera should back away (T_z < 0) and turn about z.

@@ -5,7 +5,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(siftservo_consumer_core LANGUAGES CXX)
 
-find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS servo_core)
+find_package(siftservo 0.3 CONFIG REQUIRED COMPONENTS servo_core)
 
 add_executable(servo_own_tracker main.cpp)
 target_link_libraries(servo_own_tracker PRIVATE siftservo::servo_core)

@@ -48,11 +48,11 @@ int main() {
   sv::ControllerOptions options;
   options.kind = sv::ControllerKind::kDecoupled;
   sv::Controller controller(options, reference, z_ref, lambda);
-  const sv::ControlOutput out = controller.step(matches, current);
+  const sv::ControlOutput out = controller.step(sv::verified(matches), current);
   const auto& v = out.twist.value;
   const sv::TaskError e = sv::task_error(X_RC);
   std::printf("displacement x %.1f mm, gamma %.1f deg (task frame); status %s\n", e.x_mm, e.gamma_deg,
-              out.diagnostics.status.c_str());
+              out.diagnostics.status_text().c_str());
   std::printf("twist: T = (%.5f, %.5f, %.5f) m, omega = (%.5f, %.5f, %.5f) rad per step\n", v(0), v(1), v(2), v(3),
               v(4), v(5));
   // Back to the left (T_x < 0) and turn back (omega_z < 0).

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(siftservo_consumer_sim LANGUAGES CXX)
 
-find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS grasp)
+find_package(siftservo 0.3 CONFIG REQUIRED COMPONENTS grasp)
 
 add_executable(arm_reach main.cpp)
 target_link_libraries(arm_reach PRIVATE siftservo::grasp)

@@ -52,7 +52,7 @@ SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
       const int ref = reference_index[static_cast<std::size_t>(obs.ids[i])];
       if (!drop && ref >= 0) matches.push_back({ref, static_cast<int>(i), 0.0F});
     }
-    const servo::ControlOutput out = controller.step(matches, obs.keypoints);
+    const servo::ControlOutput out = controller.step(servo::verified(matches), obs.keypoints);  // ground-truth ids
 
     SyntheticIteration it;
     it.iteration = k;

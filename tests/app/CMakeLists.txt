@@ -1,12 +1,12 @@
 # Scenario validation (unit), determinism and end-to-end grasp runs (e2e) of the demonstrator.
 find_package(nlohmann_json 3 REQUIRED)
-if(NOT TARGET siftservo_app)
+if(NOT TARGET demo)
   return()
 endif()
 
 siftservo_add_test(NAME app_scenario_tests
   SOURCES test_scenario.cpp test_writes.cpp
-  LIBS siftservo_app LABELS unit)
+  LIBS demo LABELS unit)
 target_compile_definitions(app_scenario_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_scenario_tests siftservo)
 
@@ -27,7 +27,7 @@ add_dependencies(app_output_tests siftservo)
 # The demo video without rendering: the frame's layout, the observer's framing, observer: errors.
 siftservo_add_test(NAME app_video_tests
   SOURCES test_video.cpp
-  LIBS siftservo_app LABELS unit)
+  LIBS demo LABELS unit)
 
 # The demo video of a real run (ffprobe: H.264, yuv420p, the frame count) and render's observer preview.
 siftservo_add_test(NAME app_video_run_tests
@@ -38,7 +38,7 @@ add_dependencies(app_video_run_tests siftservo)
 
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
-  LIBS siftservo_app LABELS "e2e;render")
+  LIBS demo LABELS "e2e;render")
 target_compile_definitions(app_determinism_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_determinism_tests siftservo)
 

@@ -1,8 +1,8 @@
 // Scenario validation: bad files are rejected with the file, the line and the key; the command
 // exits with status 2 and names the problem.
-#include "scenario.hpp"
-#include "outputs.hpp"
-#include "teach.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/demo/teach.hpp"
 
 #include "command.hpp"
 
@@ -19,7 +19,7 @@
 #include <string>
 #include <tuple>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 const char* kGood = R"(seed: 3
@@ -245,9 +245,9 @@ TEST(Scenario, VerificationViewsAreDistinct) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
@@ -291,9 +291,9 @@ TEST(Scenario, ReferenceViewsAreReadAndValidated) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 TEST(Scenario, NamesThatWouldLeaveTheOutputFolderAreRejected) {
@@ -312,9 +312,9 @@ TEST(Scenario, DuplicateAndNonScalarKeysAreRejectedWithTheirLine) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
@@ -351,9 +351,9 @@ TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 TEST(RunCommand, AnOutputFolderThatCannotBeUsedIsExitThreeBeforeAnyWork) {
@@ -397,9 +397,9 @@ TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
@@ -446,4 +446,4 @@ TEST(Scenario, OneCacheAcrossTheLoadsOfACommandImportsEachFileOnce) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -1,11 +1,11 @@
 // The demo video without rendering: the composed frame's layout (panel sizes, every text inside
 // the frame and its room), the observer camera (the default frames every object, the orbit keeps
 // them framed, a fixed eye looks at its point) and bad `observer:` values refused at file:line.
-#include "episode.hpp"
-#include "observer.hpp"
-#include "scenario.hpp"
-#include "teach.hpp"
-#include "video.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/observer.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/demo/video.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 
@@ -18,7 +18,7 @@
 #include <sstream>
 #include <string>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 namespace {
 
 /// One model cache for the scenario files of these tests (every guarded import costs a process).
@@ -267,4 +267,4 @@ TEST(Observer, BadValuesAreRefusedAtTheirLine) {
 }
 
 }  // namespace
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

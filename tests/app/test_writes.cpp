@@ -1,5 +1,5 @@
 // Checked writes: a plot that cannot be written is an error naming the file and the reason.
-#include "outputs.hpp"
+#include "siftservo/demo/outputs.hpp"
 #include "siftservo/plot/plot.hpp"
 
 #include <gtest/gtest.h>
@@ -58,9 +58,9 @@ TEST(Writes, APlotThatCannotBeWrittenNamesTheFileAndTheReason) {
 TEST(Writes, AFrameThatCannotBeWrittenIsAnOutputError) {
   if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
   const auto dir = scratch("frames");
-  app::FrameOutput frames(dir, 1);
+  demo::FrameOutput frames(dir, 1);
   const cv::Mat frame(24, 32, CV_8UC3, cv::Scalar(10, 20, 30));
-  app::FrameInfo info;
+  demo::FrameInfo info;
   info.index = 0;
   EXPECT_NO_THROW(frames.offer(frame, info));
   EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "frame_000000.png"));
@@ -69,7 +69,7 @@ TEST(Writes, AFrameThatCannotBeWrittenIsAnOutputError) {
   try {
     frames.offer(frame, info);
     ADD_FAILURE() << "no error";
-  } catch (const app::OutputError& e) {
+  } catch (const demo::OutputError& e) {
     EXPECT_EQ(std::string(e.what()),
               (dir / "annotated" / "frame_000001.png").string() + ": cannot write the frame: No space left on device");
   }

@@ -9,13 +9,14 @@
 namespace siftservo::eval {
 namespace {
 
-TwistFunction still(int used, const std::string& status) {
-  return [used, status](const servo::MatchResult&, const servo::KeypointSet&) {
+TwistFunction still(int used, servo::StepStatus status) {
+  return std::make_shared<FunctionLaw>([used, status](const servo::MatchSet&, std::span<const servo::Keypoint>) {
     servo::ControlOutput out;
     out.diagnostics.used = used;
-    out.diagnostics.status = status;
+    if (status == servo::StepStatus::kHold)
+      out.diagnostics.hold(servo::HoldReason::kTooFewPoints, "point IBVS needs 3 or more points");
     return out;  // zero twist
-  };
+  });
 }
 
 TEST(Rig, HoldingIsWaitingNotConvergence) {
@@ -27,14 +28,14 @@ TEST(Rig, HoldingIsWaitingNotConvergence) {
   eo.keep_log = false;
 
   // Two features, the point controller's hold: waits 3 iterations, fails on the 4th.
-  const EpisodeResult held = rig.run(eo, still(2, "hold: point IBVS needs 3 or more points"));
+  const EpisodeResult held = rig.run(eo, still(2, servo::StepStatus::kHold));
   EXPECT_FALSE(held.success);
   EXPECT_EQ(held.iterations, 4);
   EXPECT_NE(held.failure.find("too few to control"), std::string::npos) << held.failure;
 
   // Features in view and no motion commanded: converged after 5 still steps (far from the
   // reference, so the final error fails the tolerance).
-  const EpisodeResult stopped = rig.run(eo, still(200, "ok"));
+  const EpisodeResult stopped = rig.run(eo, still(200, servo::StepStatus::kOk));
   EXPECT_EQ(stopped.iterations, 5);
   EXPECT_EQ(stopped.failure, "final task error above tolerance");
 }

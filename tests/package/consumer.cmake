@@ -37,7 +37,7 @@ if(sim_targets)
 endif()
 # An unknown component is refused with the installed ones named.
 file(WRITE ${WORK}/unknown/CMakeLists.txt "cmake_minimum_required(VERSION 3.25)\nproject(u LANGUAGES CXX)\n"
-     "find_package(siftservo 0.2 CONFIG REQUIRED COMPONENTS servo_gpu)\n")
+     "find_package(siftservo 0.3 CONFIG REQUIRED COMPONENTS servo_gpu)\n")
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${WORK}/unknown -B ${WORK}/unknown/build -DCMAKE_PREFIX_PATH=${WORK}/prefix
                 RESULT_VARIABLE status OUTPUT_VARIABLE log ERROR_VARIABLE log)
 if(status EQUAL 0 OR NOT log MATCHES "unknown or not installed component 'servo_gpu'")

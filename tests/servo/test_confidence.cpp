@@ -138,16 +138,16 @@ TEST(Confidence, ControllersHoldOnAnEstimateThatIsNoEstimate) {
     ControllerOptions options;
     options.kind = kind;
     Controller controller(options, ref, kZ, kLambda);
-    const ControlOutput out = controller.step(matches, cur);
+    const ControlOutput out = controller.step(verified(matches), cur);
     const Diagnostics& d = out.diagnostics;
     EXPECT_FALSE(d.confidence.high);
-    const bool holds = d.status.rfind("hold", 0) == 0;
+    const bool holds = d.holds();
     if (holds) {
       EXPECT_TRUE(out.twist.value.isZero());
     } else {
       EXPECT_LE(d.axis_error.head<3>().cwiseAbs().maxCoeff(), 2.0 * kZ) << controller_name(kind);
     }
-    std::printf("%s: %s\n", controller_name(kind), d.status.c_str());
+    std::printf("%s: %s\n", controller_name(kind), d.status_text().c_str());
   }
 }
 

@@ -26,7 +26,7 @@ struct Fixture {
     const synth::Observation cur = scene.observe(X);
     auto matches = test::match_by_id(ref, cur);
     if (matches.size() > keep) matches.resize(keep);
-    return c.step(matches, cur.keypoints);
+    return c.step(verified(matches), cur.keypoints);
   }
   /// One step of `kind` with the camera displaced along one axis by `translation` [m] (axes 0-2)
   /// or `rotation` [rad] (axes 3-5); `d` receives the displacement twist.
@@ -46,7 +46,7 @@ TEST(Controller, TwistOpposesTheDisplacementOnEveryAxis) {
     for (int axis = 0; axis < 6; ++axis) {
       Vector6d d;
       const ControlOutput out = f.step_displaced(kind, axis, 0.004, 2.0 * kDeg, d);
-      ASSERT_EQ(out.diagnostics.status, "ok") << controller_name(kind);
+      ASSERT_EQ(out.diagnostics.status, StepStatus::kOk) << controller_name(kind);
       EXPECT_LT(out.twist.value(axis) * d(axis), 0.0) << controller_name(kind) << " axis " << axis;
       // Mostly along that axis: the correction removes at least 10 % of the displacement.
       EXPECT_GT(-out.twist.value(axis) / d(axis), 0.1) << controller_name(kind) << " axis " << axis;
@@ -83,9 +83,10 @@ TEST(Controller, NoMatchesHoldsStill) {
     ControllerOptions o;
     o.kind = kind;
     Controller c(o, f.ref.keypoints, 0.13, 300.0);
-    const ControlOutput out = c.step({}, {});
+    const ControlOutput out = c.step(MatchSet{}, {});
     EXPECT_TRUE(out.twist.value.isZero()) << controller_name(kind);
-    EXPECT_EQ(out.diagnostics.status.rfind("hold", 0), 0U) << out.diagnostics.status;
+    EXPECT_TRUE(out.diagnostics.holds()) << out.diagnostics.status_text();
+    EXPECT_EQ(out.diagnostics.status_text(), "hold: " + out.diagnostics.message);
     EXPECT_EQ(out.diagnostics.used, 0);
     for (const auto& r : out.diagnostics.reason) EXPECT_FALSE(r.empty());
   }
@@ -114,7 +115,8 @@ TEST(Controller, OneAndTwoMatchesControlOnlyWhatTheyCan) {
   o.kind = ControllerKind::kPoint;
   const ControlOutput two = f.step(o, X, 2);
   EXPECT_TRUE(two.twist.value.isZero());
-  EXPECT_NE(two.diagnostics.status.find("3 or more"), std::string::npos);
+  EXPECT_EQ(two.diagnostics.hold_reason, HoldReason::kTooFewPoints);
+  EXPECT_NE(two.diagnostics.message.find("3 or more"), std::string::npos);
 }
 
 TEST(Controller, CollinearAndNonFiniteInput) {
@@ -132,7 +134,7 @@ TEST(Controller, CollinearAndNonFiniteInput) {
     ControllerOptions o;
     o.kind = kind;
     Controller c(o, line, 0.13, 300.0);
-    const ControlOutput out = c.step(matches, cur);
+    const ControlOutput out = c.step(verified(matches), cur);
     EXPECT_TRUE(out.twist.value.allFinite()) << controller_name(kind);
     if (kind != ControllerKind::kPoint) {
       EXPECT_EQ(out.twist.value(kAlpha), 0.0);
@@ -144,7 +146,7 @@ TEST(Controller, CollinearAndNonFiniteInput) {
     std::vector<Keypoint> bad = cur;
     bad[0].u = std::numeric_limits<double>::quiet_NaN();
     bad[1].sigma = std::numeric_limits<double>::infinity();
-    const ControlOutput b = c.step(matches, bad);
+    const ControlOutput b = c.step(verified(matches), bad);
     EXPECT_EQ(b.diagnostics.invalid, 2);
     EXPECT_TRUE(b.twist.value.allFinite());
   }
@@ -181,12 +183,12 @@ TEST(Controller, CoarseToFineBudget) {
   const synth::Observation cur = f.scene.observe(far);
   const auto matches = test::match_by_id(f.ref, cur);
   ASSERT_GT(matches.size(), 40U);
-  EXPECT_EQ(c.step(matches, cur.keypoints).diagnostics.used, 6);  // first step: coarse
-  EXPECT_EQ(c.step(matches, cur.keypoints).diagnostics.used, 6);  // still a large error
+  EXPECT_EQ(c.step(verified(matches), cur.keypoints).diagnostics.used, 6);  // first step: coarse
+  EXPECT_EQ(c.step(verified(matches), cur.keypoints).diagnostics.used, 6);  // still a large error
   const synth::Observation at = f.scene.observe(Eigen::Isometry3d::Identity());
   const auto all = test::match_by_id(f.ref, at);
-  c.step(all, at.keypoints);  // zero error recorded
-  EXPECT_EQ(c.step(all, at.keypoints).diagnostics.used, 40);
+  c.step(verified(all), at.keypoints);  // zero error recorded
+  EXPECT_EQ(c.step(verified(all), at.keypoints).diagnostics.used, 40);
 }
 
 TEST(Controller, RejectsBadConstruction) {
@@ -226,8 +228,8 @@ TEST(StagedController, ResidualIsThePlanarPoseDisplacementInBothPhases) {
       const Eigen::Isometry3d X_RC = integrate_twist(Eigen::Isometry3d::Identity(), d, 1.0);
       Controller c(staged(), f.ref.keypoints, 0.13, 300.0);
       const synth::Observation cur = f.scene.observe(X_RC);
-      const ControlOutput out = c.step(test::match_by_id(f.ref, cur), cur.keypoints);
-      EXPECT_EQ(out.diagnostics.phase, scale < 1.0 ? "fine" : "coarse") << axis;
+      const ControlOutput out = c.step(verified(test::match_by_id(f.ref, cur)), cur.keypoints);
+      EXPECT_EQ(out.diagnostics.phase, scale < 1.0 ? Phase::kFine : Phase::kCoarse) << axis;
       EXPECT_TRUE(out.diagnostics.pose_valid);
       Vector6d truth;
       truth.head<3>() = X_RC.linear().transpose() * X_RC.translation();
@@ -246,8 +248,8 @@ TEST(StagedController, CoarseTwistKeepsItsDirectionUnderSaturation) {
   ControllerOptions o = staged();
   Controller c(o, f.ref.keypoints, 0.13, 300.0);
   const synth::Observation cur = f.scene.observe(X);
-  const ControlOutput out = c.step(test::match_by_id(f.ref, cur), cur.keypoints);
-  ASSERT_EQ(out.diagnostics.phase, "coarse");
+  const ControlOutput out = c.step(verified(test::match_by_id(f.ref, cur)), cur.keypoints);
+  ASSERT_EQ(out.diagnostics.phase, Phase::kCoarse);
   for (int k = 0; k < 6; ++k) EXPECT_LE(std::abs(out.twist.value(k)), o.saturation(k) + 1e-15);
   // One axis is at its limit (the twist is scaled as a whole, not clipped per axis).
   double at_limit = 0.0;
@@ -264,10 +266,11 @@ TEST(StagedController, SearchesOnAnOutwardSpiralAndGivesUpWithAReason) {
   double last_tilt = 0.0;
   int steps = 0;
   for (; steps < 400; ++steps) {
-    const ControlOutput out = c.step({}, {});
-    if (out.diagnostics.phase != "search") {
-      EXPECT_EQ(out.diagnostics.phase, "hold");
-      EXPECT_NE(out.diagnostics.status.find("search gave up"), std::string::npos) << out.diagnostics.status;
+    const ControlOutput out = c.step(MatchSet{}, {});
+    if (out.diagnostics.phase != Phase::kSearch) {
+      EXPECT_EQ(out.diagnostics.phase, Phase::kHold);
+      EXPECT_EQ(out.diagnostics.hold_reason, HoldReason::kSearchGaveUp);
+      EXPECT_NE(out.diagnostics.status_text().find("hold: search gave up"), std::string::npos) << out.diagnostics.status_text();
       EXPECT_TRUE(out.twist.value.isZero());
       break;
     }
@@ -284,7 +287,7 @@ TEST(StagedController, SearchesOnAnOutwardSpiralAndGivesUpWithAReason) {
   EXPECT_NEAR(last_tilt, 60.0 * kDeg, 3.0 * kDeg);
   // The search is cheap to restart: reset() begins a new one.
   c.reset();
-  EXPECT_EQ(c.step({}, {}).diagnostics.phase, "search");
+  EXPECT_EQ(c.step(MatchSet{}, {}).diagnostics.phase, Phase::kSearch);
 }
 
 TEST(StagedController, RejectsBadOptions) {
@@ -369,15 +372,15 @@ TEST(StagedController, ServosOnAnAdditionalReferenceViewsPlanarPose) {
   }
   Controller c(staged(), f.ref.keypoints, 0.13, 300.0);
   c.set_views({{view.keypoints, X_RV}});
-  const ControlOutput out = c.step(test::match_by_id(view, cur), cur.keypoints, true, 1);
-  EXPECT_EQ(out.diagnostics.phase, "coarse");
+  const ControlOutput out = c.step(MatchSet{test::match_by_id(view, cur), true, 1}, cur.keypoints);
+  EXPECT_EQ(out.diagnostics.phase, Phase::kCoarse);
   EXPECT_EQ(out.diagnostics.view, 1);
   Vector6d truth;
   truth.head<3>() = X_RC.linear().transpose() * X_RC.translation();
   truth.tail<3>() = rotation_vector(X_RC.linear());
   EXPECT_LT((out.diagnostics.axis_error - truth).cwiseAbs().maxCoeff(), 1e-6) << out.diagnostics.axis_error.transpose();
   // An unknown view holds.
-  EXPECT_EQ(c.step(test::match_by_id(view, cur), cur.keypoints, true, 2).diagnostics.phase, "hold");
+  EXPECT_EQ(c.step(MatchSet{test::match_by_id(view, cur), true, 2}, cur.keypoints).diagnostics.phase, Phase::kHold);
 }
 
 }  // namespace

@@ -130,19 +130,20 @@ TEST(StagedController, ThePapersOffsetsAtEveryRollIncludingBlindStarts) {
     EXPECT_LT(r.final_error.max_translation_mm(), 0.1) << roll;
     EXPECT_LT(r.final_error.max_rotation_deg(), 0.1) << roll;
     ASSERT_FALSE(r.log.empty());
-    if (r.log.front().diagnostics.phase == "search") ++blind;
+    if (r.log.front().diagnostics.phase == servo::Phase::kSearch) ++blind;
     // Every phase the run went through is one of the three, in order.
-    std::string last = "search";
+    servo::Phase last = servo::Phase::kSearch;
     for (const auto& it : r.log) {
-      const std::string& p = it.diagnostics.phase;
-      EXPECT_TRUE(p == "search" || p == "coarse" || p == "fine") << roll << ": " << p << " " << it.diagnostics.status;
-      if (p == "search") {
-        EXPECT_EQ(last, "search") << roll;  // no return to the search once the face was seen
+      const servo::Phase p = it.diagnostics.phase;
+      EXPECT_TRUE(p == servo::Phase::kSearch || p == servo::Phase::kCoarse || p == servo::Phase::kFine)
+          << roll << ": " << servo::to_string(p) << " " << it.diagnostics.status_text();
+      if (p == servo::Phase::kSearch) {
+        EXPECT_EQ(last, servo::Phase::kSearch) << roll;  // no return to the search once the face was seen
         EXPECT_EQ(it.twist.value.head<3>().norm(), 0.0);  // the search only turns the camera
       }
       last = p;
     }
-    EXPECT_EQ(r.log.back().diagnostics.phase, "fine") << roll;
+    EXPECT_EQ(r.log.back().diagnostics.phase, servo::Phase::kFine) << roll;
   }
   EXPECT_GE(blind, 6);  // the sweep really includes blind starts
 }
@@ -160,18 +161,19 @@ TEST(StagedController, NeverMovesOnUnverifiedMatches) {
   std::vector<servo::Match> matches;
   for (int i = 0; i < 20; ++i) matches.push_back({i, i, 0.0F});
   // Seen once (verified), then the same matches unverified: the controller holds.
-  ASSERT_EQ(c.step(matches, reference, true).diagnostics.phase, "fine");
-  const servo::ControlOutput held = c.step(matches, reference, false);
-  EXPECT_EQ(held.diagnostics.phase, "hold");
+  ASSERT_EQ(c.step(servo::MatchSet{matches, true}, reference).diagnostics.phase, servo::Phase::kFine);
+  const servo::ControlOutput held = c.step(servo::MatchSet{matches, false}, reference);
+  EXPECT_EQ(held.diagnostics.phase, servo::Phase::kHold);
   EXPECT_EQ(held.twist.value, servo::Vector6d::Zero());
-  EXPECT_NE(held.diagnostics.status.find("not verified"), std::string::npos) << held.diagnostics.status;
+  EXPECT_EQ(held.diagnostics.hold_reason, servo::HoldReason::kTooFewVerified);
+  EXPECT_NE(held.diagnostics.message.find("not verified"), std::string::npos) << held.diagnostics.message;
   // Too few verified matches: hold too.
   const std::vector<servo::Match> few(matches.begin(), matches.begin() + 5);
-  EXPECT_EQ(c.step(few, reference, true).twist.value, servo::Vector6d::Zero());
+  EXPECT_EQ(c.step(servo::MatchSet{few, true}, reference).twist.value, servo::Vector6d::Zero());
   // Before anything was seen, unverified matches make it search (turn only), not servo.
   c.reset();
-  const servo::ControlOutput searching = c.step(matches, reference, false);
-  EXPECT_EQ(searching.diagnostics.phase, "search");
+  const servo::ControlOutput searching = c.step(servo::MatchSet{matches, false}, reference);
+  EXPECT_EQ(searching.diagnostics.phase, servo::Phase::kSearch);
   EXPECT_EQ(searching.twist.value.head<3>().norm(), 0.0);
   EXPECT_GT(searching.twist.value.tail<3>().norm(), 0.0);
 }

@@ -1,5 +1,7 @@
 #include "siftservo/servo/controller.hpp"
 
+#include "controller_internal.hpp"
+
 #include "siftservo/servo/geometry.hpp"
 
 #include <Eigen/QR>
@@ -22,6 +24,51 @@ const char* controller_name(ControllerKind kind) {
   return "unknown";
 }
 
+const char* to_string(StepStatus status) {
+  switch (status) {
+    case StepStatus::kOk: return "ok";
+    case StepStatus::kHold: return "hold";
+    case StepStatus::kSearch: return "search";
+  }
+  return "unknown";
+}
+
+const char* to_string(HoldReason reason) {
+  switch (reason) {
+    case HoldReason::kNone: return "none";
+    case HoldReason::kNoMatches: return "no matches";
+    case HoldReason::kTooFewPoints: return "too few points";
+    case HoldReason::kSingularMatrix: return "singular matrix";
+    case HoldReason::kNonFiniteTwist: return "non-finite twist";
+    case HoldReason::kImplausibleResidual: return "implausible residual";
+    case HoldReason::kNoReferenceView: return "no reference view";
+    case HoldReason::kSearchGaveUp: return "search gave up";
+    case HoldReason::kTooFewVerified: return "too few verified matches";
+    case HoldReason::kPoseFailed: return "pose failed";
+  }
+  return "unknown";
+}
+
+const char* to_string(Phase phase) {
+  switch (phase) {
+    case Phase::kNone: return "";
+    case Phase::kSearch: return "search";
+    case Phase::kCoarse: return "coarse";
+    case Phase::kFine: return "fine";
+    case Phase::kHold: return "hold";
+  }
+  return "unknown";
+}
+
+std::string Diagnostics::status_text() const {
+  switch (status) {
+    case StepStatus::kOk: return "ok";
+    case StepStatus::kHold: return "hold: " + message;
+    case StepStatus::kSearch: return "search: " + message;
+  }
+  return "unknown";
+}
+
 std::optional<ControllerKind> parse_controller(const std::string& name) {
   for (ControllerKind k : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
                            ControllerKind::kPoint, ControllerKind::kStaged})
@@ -29,27 +76,8 @@ std::optional<ControllerKind> parse_controller(const std::string& name) {
   return std::nullopt;
 }
 
-namespace {
-
-// The feature that drives each axis (x, y, z, alpha, beta, gamma) for a controller.
-std::array<Feature, 6> axis_features(ControllerKind kind) {
-  switch (kind) {
-    case ControllerKind::kJacobian:
-      return {Feature::kX, Feature::kY, Feature::kZDistance, Feature::kAlpha, Feature::kBeta, Feature::kGamma};
-    case ControllerKind::kWeighted:
-      return {Feature::kXWeighted, Feature::kYWeighted, Feature::kZSigma,
-              Feature::kAlpha,     Feature::kBeta,      Feature::kGamma};
-    case ControllerKind::kDecoupled:
-    case ControllerKind::kPoint:
-    case ControllerKind::kStaged:
-      break;
-  }
-  return {Feature::kX, Feature::kY, Feature::kZSigma, Feature::kAlpha, Feature::kBeta, Feature::kGamma};
-}
-
-bool finite(const Vector6d& v) { return v.allFinite(); }
-
-}  // namespace
+using detail::axis_features;
+using detail::finite;
 
 Controller::Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda)
     : options_(std::move(options)), reference_(std::move(reference)), z_ref_(z_ref), lambda_(lambda) {
@@ -148,13 +176,15 @@ Vector6d per_axis_median(const std::deque<Vector6d>& window) {
   return median;
 }
 
-ControlOutput Controller::step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
-                               int view) {
+ControlOutput Controller::step(const MatchSet& match_set, std::span<const Keypoint> current) {
+  const std::span<const Match> matches = match_set.matches;
+  const bool verified = match_set.verified;
+  const int view = match_set.view;
   ControlOutput out;
   if (options_.kind == ControllerKind::kStaged) {
     if (view < 0 || static_cast<std::size_t>(view) > views_.size()) {
-      out.diagnostics.status = "hold: no reference view " + std::to_string(view);
-      out.diagnostics.phase = "hold";
+      out.diagnostics.hold(HoldReason::kNoReferenceView, "no reference view " + std::to_string(view));
+      out.diagnostics.phase = Phase::kHold;
       return out;
     }
     step_staged(matches, current, verified, view, out);
@@ -203,7 +233,7 @@ ControlOutput Controller::step(std::span<const Match> matches, std::span<const K
 void Controller::assess(ControlOutput& out, std::span<const Keypoint> used, std::span<const Keypoint> current) const {
   Diagnostics& d = out.diagnostics;
   d.confidence = assess_confidence(used, current, plane_, lambda_, reference_hull_area_, options_.confidence);
-  if (d.used == 0 || d.status.rfind("hold", 0) == 0) return;
+  if (d.used == 0 || d.holds()) return;
   // A residual estimate a handful of features cannot support (a few features in a cluster, an
   // ill-conditioned inverse): hold still with the reason rather than move on it or report it.
   // With more features a large estimate is the linearisation far from the goal: it moves (the
@@ -214,11 +244,11 @@ void Controller::assess(ControlOutput& out, std::span<const Keypoint> used, std:
   if ((d.used >= 3 && !(d.confidence.sigma_translation <= limit)) || !(translation <= 2.0 * limit)) {
     char text[120];
     if (!(translation <= 2.0 * limit))
-      std::snprintf(text, sizeof text, "hold: residual estimate not credible (%.0f mm from %d features; ", 1e3 * translation,
+      std::snprintf(text, sizeof text, "residual estimate not credible (%.0f mm from %d features; ", 1e3 * translation,
                     d.used);
     else
-      std::snprintf(text, sizeof text, "hold: residual estimate not credible (%d features; ", d.used);
-    d.status = std::string(text) + d.confidence.reason + ")";
+      std::snprintf(text, sizeof text, "residual estimate not credible (%d features; ", d.used);
+    d.hold(HoldReason::kImplausibleResidual, std::string(text) + d.confidence.reason + ")");
     out.twist.value.setZero();
     d.axis_controlled.fill(false);
     d.axis_error.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -230,7 +260,7 @@ void Controller::step_moments(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
   const Moments& m = out.moments;
   if (m.n == 0) {
-    d.status = "hold: no matched features";
+    d.hold(HoldReason::kNoMatches, "no matched features");
     for (auto& r : d.reason) r = "no matched features";
     return;
   }
@@ -316,7 +346,7 @@ void Controller::step_moments(ControlOutput& out) const {
           d.axis_error(used_cols[c]) = displacement(static_cast<Eigen::Index>(c));
         d.normalised_error = d.axis_error.cwiseAbs().maxCoeff();
       } else {
-        d.status = "hold: interaction matrix singular";
+        d.hold(HoldReason::kSingularMatrix, "interaction matrix singular");
         for (auto& r : d.reason) r = "interaction matrix singular";
         return;
       }
@@ -352,8 +382,9 @@ void Controller::step_points(ControlOutput& out) const {
   // The moments' errors for the log; point IBVS forms no pair moments (their errors stay 0).
   for (int k = 0; k < 6; ++k) d.feature_error(k) = m.error[static_cast<std::size_t>(axis_features(ControllerKind::kDecoupled)[static_cast<std::size_t>(k)])];
   if (m.n < 3) {
-    d.status = m.n == 0 ? "hold: no matched features" : "hold: point IBVS needs 3 or more points";
-    for (auto& r : d.reason) r = d.status.substr(6);
+    if (m.n == 0) d.hold(HoldReason::kNoMatches, "no matched features");
+    else d.hold(HoldReason::kTooFewPoints, "point IBVS needs 3 or more points");
+    for (auto& r : d.reason) r = d.message;
     return;
   }
   // Stacked point errors and interaction matrices; each point's depth from its scale (eq 9). The
@@ -393,7 +424,7 @@ void Controller::step_points(ControlOutput& out) const {
   const auto& sv = svd.singularValues();
   d.condition_number = sv(sv.size() - 1) > 0.0 ? sv(0) / sv(sv.size() - 1) : INFINITY;
   if (!std::isfinite(d.condition_number) || d.condition_number > 1e8) {
-    d.status = "hold: point interaction matrix singular (collinear points?)";
+    d.hold(HoldReason::kSingularMatrix, "point interaction matrix singular (collinear points?)");
     for (auto& r : d.reason) r = "point interaction matrix singular";
     return;
   }
@@ -414,7 +445,7 @@ void Controller::finish(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
   if (!finite(v)) {  // never hand a NaN to the arm
     v.setZero();
-    d.status = "hold: non-finite twist";
+    d.hold(HoldReason::kNonFiniteTwist, "non-finite twist");
     d.axis_controlled.fill(false);
     return;
   }
@@ -430,217 +461,6 @@ void Controller::finish(ControlOutput& out) const {
     if (limit > 0.0) v(k) = std::clamp(v(k), -limit, limit);
     if (!options_.dof_mask[static_cast<std::size_t>(k)]) v(k) = 0.0;
   }
-  if (d.status.empty()) d.status = "ok";
-}
-
-// ---------------------------------------------------------------------------------------------
-// The staged controller.
-
-void Controller::search_step(ControlOutput& out) {
-  Diagnostics& d = out.diagnostics;
-  const SearchOptions& so = options_.staged.search;
-  d.phase = "search";
-  // Next point of the spiral: tilt grows by `pitch` per turn; the azimuth advances so that the
-  // optical axis moves by about `step` of arc (sin(tilt) dpsi on the sphere).
-  if (search_steps_ == 0) {
-    search_tilt_ = so.step;
-    search_psi_ = 0.0;
-  } else {
-    const double dpsi = so.step / std::max(std::sin(search_tilt_), std::sin(so.step));
-    search_psi_ += dpsi;
-    search_tilt_ += so.pitch * dpsi / (2.0 * std::numbers::pi);
-  }
-  if (search_tilt_ > so.max_tilt) {
-    d.phase = "hold";
-    d.status = "hold: search gave up: no verified matches within " +
-               std::to_string(static_cast<int>(std::lround(so.max_tilt * 180.0 / std::numbers::pi))) +
-               " deg of the start view";
-    for (auto& r : d.reason) r = "object not found";
-    return;
-  }
-  ++search_steps_;
-  const Eigen::Vector3d axis(std::cos(search_psi_), std::sin(search_psi_), 0.0);
-  // The optical axis tilted by search_tilt_ towards `axis` (a rotation about z x axis).
-  const Eigen::Matrix3d target(Eigen::AngleAxisd(search_tilt_, Eigen::Vector3d::UnitZ().cross(axis)));
-  const Eigen::Vector3d omega = rotation_vector(search_R_.transpose() * target);
-  search_R_ = target;  // the arm is assumed to execute the command
-  out.twist.value.head<3>().setZero();
-  out.twist.value.tail<3>() = omega;
-  d.status = "search: step " + std::to_string(search_steps_) + ", axis " +
-             std::to_string(static_cast<int>(std::lround(search_tilt_ * 180.0 / std::numbers::pi))) +
-             " deg from the start view";
-}
-
-void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
-                             int view, ControlOutput& out) {
-  Diagnostics& d = out.diagnostics;
-  d.view = view;
-  fine_assessed_ = false;
-  // The features the matches refer to, and the face plane in that view's camera frame.
-  const std::vector<Keypoint>& ref = view == 0 ? reference_ : views_[static_cast<std::size_t>(view - 1)].keypoints;
-  const Eigen::Isometry3d X_RV =
-      view == 0 ? Eigen::Isometry3d::Identity() : views_[static_cast<std::size_t>(view - 1)].X_RV;
-  const FacePlane plane_V = plane_.in_frame(X_RV);
-  const StagedOptions& so = options_.staged;
-  d.matched = static_cast<int>(matches.size());
-  const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
-  if (!enough) {
-    // Never move on unverified matches: search while the object has not been seen, hold after.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
-    d.used = 0;
-    d.invalid = out.moments.invalid;
-    if (acquired_ && !reached_fine_ && ++held_steps_ > so.research_after) {
-      // Glimpsed, never servoed close, lost again: a new search from the current view.
-      acquired_ = false;
-      search_steps_ = 0;
-      search_R_.setIdentity();
-      last_pose_.reset();
-    }
-    if (!acquired_) {
-      search_step(out);
-      if (d.phase == "search") {
-        // The search is not a servo command: no per-axis saturation (the arm limits its speed).
-        if (!out.twist.value.allFinite()) out.twist.value.setZero();
-        return;
-      }
-    } else {
-      d.phase = "hold";
-      d.status = matches.empty() ? "hold: no matched features"
-                                 : "hold: " + std::to_string(matches.size()) + " matches, " +
-                                       (verified ? "" : "not verified by the geometric check, ") + "need " +
-                                       std::to_string(so.min_matches) + " verified";
-      for (auto& r : d.reason) r = "too few verified matches";
-    }
-    out.twist.value.setZero();
-    return;
-  }
-  acquired_ = true;
-  held_steps_ = 0;
-
-  // Planar pose of the verified matches: reference features back-projected on the taught face.
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector2d> image;
-  points.reserve(matches.size());
-  image.reserve(matches.size());
-  for (const Match& m : matches) {
-    if (m.reference < 0 || m.current < 0 || static_cast<std::size_t>(m.reference) >= ref.size() ||
-        static_cast<std::size_t>(m.current) >= current.size())
-      continue;
-    const Keypoint& r = ref[static_cast<std::size_t>(m.reference)];
-    const Keypoint& c = current[static_cast<std::size_t>(m.current)];
-    if (!std::isfinite(c.u) || !std::isfinite(c.v) || !std::isfinite(r.u) || !std::isfinite(r.v)) continue;
-    const auto ri = static_cast<std::size_t>(m.reference);
-    if (view == 0 && ri < depths_.size() && std::isfinite(depths_[ri]))
-      points.push_back(depths_[ri] * Eigen::Vector3d(r.u / lambda_, r.v / lambda_, 1.0));
-    else
-      points.push_back(plane_V.back_project(r.u, r.v, lambda_));
-    image.emplace_back(c.u, c.v);
-  }
-  std::optional<Eigen::Isometry3d> prior;
-  if (last_pose_) prior = *last_pose_ * X_RV;  // X_CV from the last X_CR
-  PlanarPose pose = estimate_planar_pose(points, image, lambda_, prior);
-  if (pose.valid && view != 0) {
-    // The pose of the reference camera: X_CR = X_CV X_VR; the points into the reference frame.
-    pose.X_CR = pose.X_CR * X_RV.inverse();
-    for (auto& p : points) p = X_RV * p;
-  }
-  d.pose_valid = pose.valid;
-  d.pose_rms_px = pose.rms_px;
-  if (!pose.valid) {
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
-    d.used = 0;
-    d.phase = "hold";
-    d.status = "hold: planar pose failed: " + pose.reason;
-    for (auto& r : d.reason) r = "no pose";
-    out.twist.value.setZero();
-    return;
-  }
-  last_pose_ = pose.X_CR;
-  // The current camera in the reference frame, and the displacement in the current frame.
-  const Eigen::Isometry3d X_RC = pose.X_CR.inverse();
-  const Eigen::Vector3d theta_u = rotation_vector(X_RC.linear());  // c*R_c
-  Vector6d displacement;
-  displacement.head<3>() = -pose.X_CR.translation();  // R_CR t_RC
-  displacement.tail<3>() = theta_u;
-  const double t_err = displacement.head<3>().norm();
-  const double r_err = theta_u.norm();
-  if (view != 0) fine_phase_ = false;  // only the reference view's features give the paper's moments
-  else if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation)) fine_phase_ = false;
-  else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation) fine_phase_ = true;
-
-  reached_fine_ = reached_fine_ || fine_phase_;
-  // A model that is not one flat face (per-feature depths): the moments' one-plane model does
-  // not hold, so the pose law drives to the end; the pose of the 3D points is exact there.
-  const bool moments_fine = fine_phase_ && depths_.empty();
-  if (moments_fine) {
-    // The paper's moment controller near the reference.
-    out = fine_->step(matches, current, verified);
-    fine_assessed_ = true;
-    out.diagnostics.phase = "fine";
-    out.diagnostics.view = 0;
-    out.diagnostics.pose_valid = true;
-    out.diagnostics.pose_rms_px = pose.rms_px;
-  } else {
-    // Position-based servoing from the planar pose (Chaumette and Hutchinson 2006), two laws:
-    //  - camera-centred, s = (c*_t_c, theta u): v = -g R^T c*_t_c, omega = -g theta u; the camera
-    //    centre moves on a straight line to the reference (the shortest path);
-    //  - object-centred, s = (c_t_o, theta u): v = -g ((c*_t_o - c_t_o) + [c_t_o]x theta u),
-    //    omega = -g theta u, o the centroid of the matched features on the face; the object's
-    //    centre moves on a straight line in the image (it stays in view).
-    // The first drives while the object's centre is well inside the image; towards the border
-    // the second takes over, fully from `visibility_full` of the half image.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
-    d.used = static_cast<int>(points.size());
-    d.invalid = static_cast<int>(matches.size()) - d.used;
-    d.depth_estimate = out.moments.depth_estimate;
-    for (int k = 0; k < 6; ++k)
-      d.feature_error(k) = out.moments.error[static_cast<std::size_t>(axis_features(so.fine)[static_cast<std::size_t>(k)])];
-    Eigen::Vector3d o_R = Eigen::Vector3d::Zero();
-    for (const auto& p : points) o_R += p;
-    o_R /= static_cast<double>(points.size());
-    const Eigen::Vector3d o_C = pose.X_CR * o_R;
-    Vector6d object_centred;
-    object_centred.head<3>() = -so.gain * ((o_R - o_C) + skew(o_C) * theta_u);
-    object_centred.tail<3>() = -so.gain * theta_u;
-    const Vector6d camera_centred = -so.gain * displacement;
-    // Where the object's centre is in the image, as a share of the half image (1: on the border).
-    const double half_w = so.image_width > 0 ? 0.5 * so.image_width : 160.0;
-    const double half_h = so.image_height > 0 ? 0.5 * so.image_height : 120.0;
-    double border = 1.0;
-    if (o_C.z() > 0.0)
-      border = std::max(std::abs(lambda_ * o_C.x() / o_C.z()) / half_w, std::abs(lambda_ * o_C.y() / o_C.z()) / half_h);
-    const double w = std::clamp((border - so.visibility_start) / (so.visibility_full - so.visibility_start), 0.0, 1.0);
-    const Vector6d twist = (1.0 - w) * camera_centred + w * object_centred;
-    // One scale for the whole twist so that every axis stays within its saturation: the
-    // direction (and so the straight image path of the object's centre) is kept.
-    double scale = 1.0;
-    for (int k = 0; k < 6; ++k) {
-      const double limit = options_.saturation(k);
-      if (limit > 0.0 && std::abs(twist(k)) > limit) scale = std::max(scale, std::abs(twist(k)) / limit);
-    }
-    out.twist.value = twist / scale;
-    d.axis_controlled.fill(true);
-    d.phase = fine_phase_ ? "fine" : "coarse";
-    d.status = "ok";
-  }
-  // Residual estimate: the pose, robust (per-axis median) over the last few fine-phase frames.
-  Diagnostics& dd = out.diagnostics;
-  if (fine_phase_) {
-    residuals_.push_back(displacement);
-    while (static_cast<int>(residuals_.size()) > so.residual_window) residuals_.pop_front();
-    dd.axis_error = per_axis_median(residuals_);
-    // Until the window is full, the estimate is not trusted for convergence: report the worst.
-    if (static_cast<int>(residuals_.size()) < so.residual_window)
-      for (const Vector6d& r : residuals_)
-        for (int k = 0; k < 6; ++k)
-          if (std::abs(r(k)) > std::abs(dd.axis_error(k))) dd.axis_error(k) = r(k);
-  } else {
-    residuals_.clear();
-    dd.axis_error = displacement;
-  }
-  dd.normalised_error = dd.axis_error.cwiseAbs().maxCoeff();
-  finish(out);
-  if (!out.twist.value.allFinite()) out.twist.value.setZero();
 }
 
 }  // namespace siftservo::servo

@@ -47,6 +47,37 @@ enum class JacobianModel { kExact, kPaper };
 
 const char* controller_name(ControllerKind kind);
 
+/// What one control step did (Diagnostics::status).
+enum class StepStatus {
+  kOk,      ///< a twist computed from valid features
+  kHold,    ///< zero twist, for Diagnostics::hold_reason
+  kSearch,  ///< the staged controller's search turns the camera (no residual yet)
+};
+
+/// Why a step holds still (Diagnostics::hold_reason).
+enum class HoldReason {
+  kNone,                 ///< the step does not hold
+  kNoMatches,            ///< no matched features (or none valid)
+  kTooFewPoints,         ///< point IBVS needs 3 or more points
+  kSingularMatrix,       ///< the interaction matrix to invert is singular
+  kNonFiniteTwist,       ///< the law produced NaN or inf (never handed to the arm)
+  kImplausibleResidual,  ///< a handful of features gave a residual estimate that is not credible
+  kNoReferenceView,      ///< kStaged: the matches name a reference view the law does not have
+  kSearchGaveUp,         ///< kStaged: the search tilted beyond SearchOptions::max_tilt
+  kTooFewVerified,       ///< kStaged: fewer verified matches than StagedOptions::min_matches
+  kPoseFailed,           ///< kStaged: the planar pose of the matches could not be estimated
+};
+
+/// The staged controller's phase (Diagnostics::phase); kNone for the other controllers.
+enum class Phase { kNone, kSearch, kCoarse, kFine, kHold };
+
+/// "ok", "hold", "search".
+[[nodiscard]] const char* to_string(StepStatus status);
+/// "none", "no matches", "too few points", ... (one short phrase per reason).
+[[nodiscard]] const char* to_string(HoldReason reason);
+/// "search", "coarse", "fine", "hold"; "" for Phase::kNone (the logs' empty phase column).
+[[nodiscard]] const char* to_string(Phase phase);
+
 /// Per-axis median of a window of residual estimates (the upper of the two middle values for an
 /// even count); zero for an empty window. The staged controller's and the episode's convergence
 /// residual.
@@ -146,9 +177,13 @@ struct Diagnostics {
   Vector6d axis_error = Vector6d::Zero();
   double normalised_error = 0.0;  ///< max over axes of |axis_error| (m and rad mixed: a scalar proxy)
   double point_error_rms = 0.0;   ///< [px] rms of (u - u^, v - v^) over the subset
-  std::string status;             ///< "ok", "hold: ..." when the twist is zero, "search: ..."
-  /// kStaged: "search", "coarse", "fine" or "hold"; empty for the other controllers.
-  std::string phase;
+  /// What the step did: kOk (a twist from valid features), kHold (zero twist: hold_reason and
+  /// message say why) or kSearch (the staged law turns the camera; message: where the spiral is).
+  StepStatus status = StepStatus::kOk;
+  HoldReason hold_reason = HoldReason::kNone;  ///< kNone unless status is kHold
+  std::string message;  ///< why it holds, or the search's step; empty when ok
+  /// kStaged: kSearch, kCoarse, kFine or kHold; kNone for the other controllers.
+  Phase phase = Phase::kNone;
   /// kStaged: the planar pose of the verified matches was estimated this step.
   bool pose_valid = false;
   double pose_rms_px = 0.0;  ///< its reprojection error
@@ -156,6 +191,16 @@ struct Diagnostics {
   /// How far axis_error can be trusted, from the used features' number and spread (reference
   /// side; for kStaged the verified matches of the reference view, low on another view).
   Confidence confidence;
+
+  /// Zero twist for this reason (status kHold); `text` is the message.
+  void hold(HoldReason why, std::string text) {
+    status = StepStatus::kHold;
+    hold_reason = why;
+    message = std::move(text);
+  }
+  [[nodiscard]] bool holds() const { return status == StepStatus::kHold; }
+  /// The status as one line of text: "ok", "hold: <message>" or "search: <message>" (logs, CSV).
+  [[nodiscard]] std::string status_text() const;
 };
 
 /// An additional reference view for the staged controller: its features and its camera pose in
@@ -171,7 +216,39 @@ struct ControlOutput {
   Moments moments;
 };
 
-class Controller {
+/// The matches one control step uses, and whether the matcher's geometric check verified them
+/// (MatchReport::geometry_applied). Unverified unless said: the staged law never moves on
+/// unverified matches, so a caller has to state that its matches were checked.
+struct MatchSet {
+  std::span<const Match> matches;
+  bool verified = false;
+  /// The reference view the matches are of: 0 the reference (grasp) view, k >= 1 the law's
+  /// additional view k (ControlLaw::views()).
+  int view = 0;
+};
+
+/// Matches the caller vouches for (synthetic correspondences, a tracker's own checked set).
+[[nodiscard]] inline MatchSet verified(std::span<const Match> matches, int view = 0) { return {matches, true, view}; }
+
+/// One control law behind one interface: the paper's laws and the staged law (Controller), an
+/// external baseline, or a user's own. servo::VisualServo drives whichever it is given.
+class ControlLaw {
+ public:
+  virtual ~ControlLaw() = default;
+  /// One control step for the matched subset of the current frame. Never throws for degenerate
+  /// input: no or too few matches give zero twist (Diagnostics says why).
+  virtual ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) = 0;
+  /// Forgets the state of earlier steps.
+  virtual void reset() = 0;
+  /// Additional reference views the law can servo on (MatchSet::view up to this); 0: none, and
+  /// the pipeline matches the reference view only.
+  [[nodiscard]] virtual int views() const { return 0; }
+  /// A 5-DOF arm's aggregated alpha/beta axis (ControllerOptions::aggregate_axis) where the law
+  /// has one; others ignore it.
+  virtual void set_aggregate_axis(const Eigen::Vector2d& /*axis*/) {}
+};
+
+class Controller final : public ControlLaw {
  public:
   /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
   Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
@@ -188,8 +265,15 @@ class Controller {
   /// the staged controller never moves on unverified matches, the others ignore it.
   /// `view`: kStaged only: the matches are of additional reference view `view` (1-based, see
   /// set_views), not of the reference view; it servos on their planar pose (coarse phase).
-  ControlOutput step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified = true,
-                     int view = 0);
+  ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) override;
+  /// The same with the parts of a MatchSet (`verified` has no default: say whether they were).
+  [[deprecated("use step(MatchSet{matches, verified, view}, current)")]] ControlOutput
+  step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view = 0) {
+    return step(MatchSet{matches, verified, view}, current);
+  }
+  [[nodiscard]] int views() const override {
+    return options_.kind == ControllerKind::kStaged ? static_cast<int>(views_.size()) : 0;
+  }
 
   /// kStaged: the additional reference views (view k of step() is views[k - 1]).
   void set_views(std::vector<ControllerView> views) { views_ = std::move(views); }
@@ -209,11 +293,11 @@ class Controller {
   /// The axis of a 5-DOF arm's aggregated alpha/beta rotation (ControllerOptions::aggregate_axis),
   /// for an arm whose available axis turns with its configuration; ignored unless finite and
   /// non-zero.
-  void set_aggregate_axis(const Eigen::Vector2d& axis) {
+  void set_aggregate_axis(const Eigen::Vector2d& axis) override {
     if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
   }
   [[nodiscard]] const ControllerOptions& options() const { return options_; }
-  void reset();
+  void reset() override;
 
  private:
   [[nodiscard]] MomentOptions moment_options() const;

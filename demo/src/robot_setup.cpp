@@ -1,4 +1,4 @@
-#include "robot_setup.hpp"
+#include "siftservo/demo/robot_setup.hpp"
 
 #include "siftservo/robot/kinematics.hpp"
 #include "siftservo/servo/geometry.hpp"
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <numbers>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -155,4 +155,4 @@ std::string robot_description(const Scenario& s, const grasp::Gripper& gripper) 
   return out;
 }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -1,12 +1,12 @@
 // Episode outputs, see outputs.hpp.
-#include "outputs.hpp"
+#include "siftservo/demo/outputs.hpp"
 
 #include "siftservo/plot/plot.hpp"
 #include "siftservo/sim/image_header.hpp"
 #include "siftservo/sim/mesh.hpp"
 
-#include "cli.hpp"
-#include "version.hpp"
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/cli/version.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -24,7 +24,7 @@
 #include <numbers>
 #include <sstream>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -134,7 +134,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
       for (const StepRecord& r : result->log) {
         if (r.target != name || r.state != "SERVO") continue;
         ++servo_frames;
-        if (r.status.rfind("hold", 0) == 0) ++held;
+        if (r.holding()) ++held;
         if (r.matched == 0) ++lost;
       }
     t["done"] = o != nullptr;
@@ -223,18 +223,6 @@ std::vector<std::string> prepare_output_folder(const std::filesystem::path& dir,
   return removed;
 }
 
-namespace {
-
-/// The staged controller's phase from a log row's status ("ok: coarse (reference view 2)" ->
-/// "coarse"); empty for the other controllers and for holds.
-std::string phase_of(const std::string& status) {
-  if (status.rfind("ok: ", 0) != 0) return {};
-  const std::string rest = status.substr(4);
-  return rest.substr(0, rest.find(' '));
-}
-
-}  // namespace
-
 std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir, const EpisodeResult& result,
                                                const Scenario& scenario) {
   constexpr double kDeg = 180.0 / std::numbers::pi;
@@ -253,7 +241,7 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
       if (r.target != t.name || r.state != "SERVO") continue;
       const double x = r.step;
       // Frames in which the features were lost (the gripper held still) are gaps in every curve.
-      const bool lost = r.status.rfind("hold", 0) == 0 || r.used == 0;
+      const bool lost = r.holding() || r.used == 0;
       if (lost) {
         image.push_back({kNaN, kNaN, kNaN, kNaN, kNaN, kNaN});
       } else {
@@ -266,7 +254,7 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
       residual_deg.y.push_back(lost ? kNaN : r.residual_rotation * kDeg);
       true_mm.y.push_back(r.task.max_translation_mm());
       true_deg.y.push_back(r.task.max_rotation_deg());
-      const std::string phase = phase_of(r.status);
+      const std::string phase = servo::to_string(r.phase);
       if (!phase.empty() && phase != last_phase) {
         stages.push_back({x, phase});
         last_phase = phase;
@@ -399,4 +387,4 @@ void FrameOutput::offer(const cv::Mat& frame, const FrameInfo& info) {
   }
 }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -7,7 +7,7 @@
 // reference pose (the paper's teach-in). Only the servo phase of an episode must not teleport.
 #pragma once
 
-#include "scenario.hpp"
+#include "siftservo/demo/scenario.hpp"
 
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// Where a target is grasped from, from its ground-truth pose at teaching time.
 struct TargetGeometry {
@@ -104,4 +104,4 @@ struct StartView {
                                                        const std::filesystem::path& model_dir, bool reuse,
                                                        std::ostream* log);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

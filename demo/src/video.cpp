@@ -1,5 +1,5 @@
 // The demo video, see video.hpp.
-#include "video.hpp"
+#include "siftservo/demo/video.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -212,4 +212,4 @@ void VideoOutput::offer(const VideoFrame& frame) {
 
 void VideoOutput::close() { writer_->close(); }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

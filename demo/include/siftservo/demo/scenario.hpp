@@ -7,7 +7,7 @@
 // episode lines blanked out, so that both report errors at the file's own line numbers.
 #pragma once
 
-#include "observer.hpp"
+#include "siftservo/demo/observer.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/grasp/sequencer.hpp"
@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// Bad scenario input. The message reads "FILE:LINE:COLUMN: KEY: problem" (or "FILE: problem").
 class ScenarioError : public std::runtime_error {
@@ -173,4 +173,4 @@ void use_robot(Scenario& scenario, const std::string& model);
 [[nodiscard]] Scenario parse_scenario(const std::string& text, const std::filesystem::path& file,
                                       sim::ModelCache* cache = nullptr);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

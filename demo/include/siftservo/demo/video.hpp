@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// One matched feature on the wrist panel: where it is now and where it is in the reference
 /// image (wrist panel pixels).
@@ -101,4 +101,4 @@ class VideoOutput {
   std::vector<cv::Mat> references_;
 };
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

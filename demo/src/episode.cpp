@@ -1,16 +1,14 @@
 // The episode loop, see episode.hpp.
-#include "episode.hpp"
+#include "siftservo/demo/episode.hpp"
 
 #include "siftservo/grasp/camera.hpp"
-#include "robot_setup.hpp"
+#include "siftservo/demo/robot_setup.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/robot/kinematics.hpp"
 #include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/view_selection.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/servo/geometry.hpp"
 
 #include <algorithm>
@@ -22,7 +20,7 @@
 #include <optional>
 #include <sstream>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -41,8 +39,6 @@ class EpisodeRunner {
         taught_(taught),
         renderer_(renderer),
         options_(options),
-        extractor_(scenario.sift),
-        matcher_(scenario.matcher),
         intrinsics_(grasp::servo_intrinsics(scenario.scene.camera)) {
     controller_options_ = s_.controller;
     if (options_.controller) controller_options_.kind = *options_.controller;
@@ -216,15 +212,34 @@ class EpisodeRunner {
     }
   }
 
+  /// One target: refused when its model can never servo, else servo until the sequencer starts
+  /// the approach, then approach, close, lift, verify and place.
   TargetOutcome run_target(std::size_t i) {
     const TaughtTarget& taught = taught_[i];
     TargetOutcome out;
     out.name = taught.name;
     out.reference_features = static_cast<int>(taught.model.features.size());
     out.min_features_used = std::numeric_limits<int>::max();
+    if (refused_at_teaching(i, taught, out)) return out;
+    video_.target = i;
+    video_.object_z0 = world_->pose(taught.name).translation().z();
+    set_video_state("SERVO");
+    grasp::SequencerOptions so = s_.sequencer.options;
+    so.approach_offset = taught.geometry.approach_offset;
+    so.X_W_drop = drop_pose(s_, i);
+    grasp::Sequencer sequencer(so);
+    sequencer.reset(world_->time());
+    servo_target(i, taught, so, sequencer, out);
+    grasp_target(i, taught, sequencer, out);
+    finish_target(i, taught, sequencer, out);
+    return out;
+  }
 
-    // A model with fewer verified features than the controller needs to move can never servo:
-    // the target ends here, with the reason, instead of holding until the lost-feature timeout.
+  /// A model that can never servo: too few verified features for the law to move, or features
+  /// that, all of them in view, could not support a confident residual. The target ends here
+  /// with the reason (true) instead of holding until the lost-feature timeout.
+  bool refused_at_teaching(std::size_t i, const TaughtTarget& taught, TargetOutcome& out) {
+    // Fewer verified features than the law needs to move.
     const int needed = std::max(s_.control.min_features, controller_options_.kind == servo::ControllerKind::kStaged
                                                              ? controller_options_.staged.min_matches
                                                              : 0);
@@ -240,7 +255,7 @@ class EpisodeRunner {
                        " of " + std::to_string(report.candidates) + " candidates have a twin)";
       else
         out.failure += "the texture has too few stable features";
-      return out;
+      return true;
     }
     // Nor can a model whose features, all of them in view, could not support a confident
     // residual: the convergence decision would never accept it. The check asks for a margin:
@@ -259,49 +274,29 @@ class EpisodeRunner {
         out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
                       " verified features cannot support a confident pose even all in view (" + why +
                       "); the texture has too few stable features spread over the face";
-        return out;
+        return true;
       }
     }
+    return false;
+  }
 
-    video_.target = i;
-    video_.object_z0 = world_->pose(taught.name).translation().z();
-    set_video_state("SERVO");
-    grasp::SequencerOptions so = s_.sequencer.options;
-    so.approach_offset = taught.geometry.approach_offset;
-    so.X_W_drop = drop_pose(s_, i);
-    grasp::Sequencer sequencer(so);
-    sequencer.reset(world_->time());
-    servo::ControllerOptions co = controller_options_;
-    co.staged.image_width = intrinsics_.width;
-    co.staged.image_height = intrinsics_.height;
-    servo::Controller controller(co, taught.model.features.keypoints, taught.model.z_ref, intrinsics_.lambda());
-    controller.set_face_plane(taught.model.face_plane());
-    // An object whose features do not fit one plane: the geometric check of the matches is the
-    // fundamental matrix (a homography would reject the features off its plane), and the
-    // controllers that need depth use each feature's triangulated depth.
-    servo::MatcherOptions matcher_options = matcher_.options();
-    if (!taught.model.planar) {
-      if (matcher_options.geometric_model == servo::GeometricModel::kHomography)
-        matcher_options.geometric_model = servo::GeometricModel::kFundamental;
-      controller.set_depths(taught.model.depths);
-    }
-    const servo::Matcher matcher(matcher_options);
-    // The staged controller with additional reference views: the view the frame matches best.
-    std::optional<servo::ViewSelector> selector;
-    if (co.kind == servo::ControllerKind::kStaged && !taught.model.views.empty()) {
-      std::vector<servo::ControllerView> views;
-      for (const auto& v : taught.model.views) views.push_back({v.features.keypoints, v.X_RV});
-      controller.set_views(std::move(views));
-      selector.emplace(taught.model, matcher.options());
-    }
-
-    // Online extraction with the settings the model was taught with (teaching adapts them).
-    const servo::SiftExtractor extractor =
-        taught.model.sift ? servo::SiftExtractor(servo::with_settings(s_.sift, *taught.model.sift)) : extractor_;
-    // The fast pipeline (episode.tracking): SIFT in the predicted region every few frames, the
-    // matched features tracked between; a new tracker for each target.
-    std::optional<servo::FeatureTracker> tracker;
-    if (s_.tracking) tracker.emplace(extractor.options(), matcher_options, *s_.tracking);
+  /// The servo stage: one frame per control period through the target's pipeline, the twist to
+  /// the gripper after the latency, until the sequencer starts the approach (or the step limit,
+  /// or an arm fault).
+  void servo_target(std::size_t i, const TaughtTarget& taught, const grasp::SequencerOptions& so,
+                    grasp::Sequencer& sequencer, TargetOutcome& out) {
+    // The perception-to-twist pipeline for this target: the model's SIFT settings, its
+    // geometric check, its views, the law with its face plane and depths; the fast pipeline when
+    // the scenario asks (episode.tracking), a new one for each target.
+    servo::VisualServoOptions vo;
+    vo.sift = s_.sift;
+    vo.matcher = s_.matcher;
+    vo.controller = controller_options_;
+    vo.tracking = s_.tracking;
+    // The taught targets outlive the episode's loop: the pipeline refers to the model, no copy.
+    servo::VisualServo pipeline(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &taught.model),
+                                vo);
+    const servo::ControllerOptions& co = controller_options_;
     // Servo: one frame per control period until the sequencer starts the approach.
     std::deque<servo::Vector6d> recent;  // the last residual estimates (control.residual_window)
     grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
@@ -325,33 +320,16 @@ class EpisodeRunner {
         break;
       }
       const cv::Mat frame = render(servo_frames_++);
-      servo::KeypointSet current;
-      servo::MatchResult matched;
-      bool described = true;  // `current` carries descriptors (a SIFT frame)
-      if (tracker) {
-        servo::TrackedFrame tracked = tracker->process(frame, intrinsics_, taught.model.features);
-        described = tracked.sift;
-        current = std::move(tracked.current);
-        matched = std::move(tracked.matched);
-      } else {
-        current = extractor.extract(frame, intrinsics_);
-        matched = matcher.match(taught.model.features, current);
-      }
-      servo::ViewMatch driving;
-      // The other reference views are matched on SIFT frames; tracked frames follow the reference
-      // view's features.
-      if (selector && described) driving = selector->select(current, matched);
-      else driving.result = matched;
-      // Another reference view drives: the tracker follows the reference view's features only,
-      // so the next frame is a whole-frame SIFT frame again.
-      if (tracker && driving.view != 0) tracker->reset();
-      if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) controller.set_aggregate_axis(aggregate_axis());
-      const servo::ControlOutput control = controller.step(driving.result.matches, current.keypoints,
-                                                           driving.result.report.geometry_applied, driving.view);
+      if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) pipeline.set_aggregate_axis(aggregate_axis());
+      const servo::ServoOutput servo_out = pipeline.step(frame);
+      const servo::KeypointSet& current = servo_out.current;
+      const servo::MatchResult& matched = servo_out.matched;
+      const bool described = servo_out.sift_frame;  // `current` carries descriptors (a SIFT frame)
+      const servo::ControlOutput& control = servo_out.control;
       const servo::Diagnostics& d = control.diagnostics;
       // The staged controller's search turns the camera with nothing matched yet: a motion, but
       // no residual to converge on.
-      const bool searching = d.phase == "search";
+      const bool searching = d.phase == servo::Phase::kSearch;
       const bool ok = (d.used >= s_.control.min_features || searching) && std::isfinite(d.normalised_error) &&
                       control.twist.value.allFinite();
 
@@ -387,12 +365,18 @@ class EpisodeRunner {
       row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
       row.task = task_error(i);
       const std::string view_note = d.view > 0 ? " (reference view " + std::to_string(d.view) + ")" : "";
-      row.status = ok ? (d.status == "ok" && !d.phase.empty() ? "ok: " + d.phase + view_note : d.status)
-                      : d.status.rfind("hold", 0) == 0 ? d.status
-                                                       : "hold: features lost (" + std::to_string(d.used) + " used)";
-      if (tracker) row.status += described ? " [sift]" : " [tracked]";
+      const std::string perception = s_.tracking ? (described ? " [sift]" : " [tracked]") : "";
+      if (ok && d.status == servo::StepStatus::kOk && d.phase != servo::Phase::kNone) {
+        row.phase = d.phase;
+        row.phase_detail = servo::to_string(d.phase) + view_note + perception;
+        row.status = "ok: " + row.phase_detail;
+      } else {
+        row.servo_status = ok || d.holds() ? d.status : servo::StepStatus::kHold;
+        row.status = (ok || d.holds() ? d.status_text() : "hold: features lost (" + std::to_string(d.used) + " used)") +
+                     perception;
+      }
       push(row);
-      if (options_.video_sink) anchor_video_marks(row, d.phase, matched.matches, current, taught);
+      if (options_.video_sink) anchor_video_marks(row, servo::to_string(d.phase), matched.matches, current, taught);
       out.min_features_used = std::min(out.min_features_used, d.used);
       if (options_.frame_sink) emit_frame(frame, row, matched.matches, current, taught);
       ++frame_index_;
@@ -418,6 +402,11 @@ class EpisodeRunner {
       if (!arm_fault_.empty()) break;
     }
 
+  }
+
+  /// The grasp stage: from a converged servo, stop and measure, then approach, close, lift,
+  /// verify and place through the sequencer.
+  void grasp_target(std::size_t i, const TaughtTarget& taught, grasp::Sequencer& sequencer, TargetOutcome& out) {
     // The approach starts from where the servo converged: stop (no queued motion), measure.
     pending_.clear();
     active_until_ = -1;
@@ -433,6 +422,11 @@ class EpisodeRunner {
       advance(std::llround(120.0 / dt_), "", taught.name, &sequencer, i);
       if (!sequencer.finished() && arm_fault_.empty()) out.failure = "grasp sequence did not finish within 120 s";
     }
+  }
+
+  /// The target's outcome and its last log row.
+  void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer,
+                     TargetOutcome& out) {
     if (!arm_fault_.empty() && out.failure.empty()) out.failure = "arm: " + arm_fault_;
     if (sequencer.state() == grasp::State::FAILED && out.failure.empty()) out.failure = sequencer.failure();
     out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::DONE;
@@ -447,7 +441,6 @@ class EpisodeRunner {
     push_with_frame(row);
     set_video_state(row.state);
     video_.failure = out.failure;
-    return out;
   }
 
   /// One physics step of the gripper and the world, and a video frame when one is due.
@@ -624,7 +617,7 @@ class EpisodeRunner {
     os << row.target << " step " << row.step << "  matched " << row.matched << " used " << row.used << "  |dx| "
        << row.task.max_translation_mm() << " mm";
     info.caption = os.str();
-    const std::string phase = row.status.rfind("ok: ", 0) == 0 ? " (" + row.status.substr(4) + ")" : "";
+    const std::string phase = row.phase != servo::Phase::kNone ? " (" + row.phase_detail + ")" : "";
     char line1[200], line2[200];
     std::snprintf(line1, sizeof line1, "%s  SERVO step %d%s  t = %.2f s  frame %lld", row.target.c_str(), row.step,
                   phase.c_str(), row.time, frame_index_);
@@ -654,8 +647,6 @@ class EpisodeRunner {
   std::string arm_fault_;  ///< the arm's fault once it stopped
   sim::Renderer& renderer_;
   const EpisodeOptions& options_;
-  servo::SiftExtractor extractor_;
-  servo::Matcher matcher_;
   servo::Intrinsics intrinsics_;
   servo::ControllerOptions controller_options_;
 
@@ -683,45 +674,6 @@ class EpisodeRunner {
 
 }  // namespace
 
-std::vector<Eigen::Vector3d> observer_framed_points(const Scenario& s, const sim::World& world,
-                                                    const std::vector<sim::DrawItem>& robot_items,
-                                                    const std::vector<Eigen::Isometry3d>& cameras) {
-  // The table is seen around them; framing all of it would make the objects small.
-  std::vector<Eigen::Vector3d> points;
-  std::vector<sim::DrawItem> objects;
-  for (const sim::ObjectDescription& o : s.scene.world.objects) objects.push_back({o.model, world.pose(o.name)});
-  append_item_corners(objects, points);
-  append_item_corners(robot_items, points);
-  for (const Eigen::Isometry3d& X : cameras) points.push_back(X.translation());
-  // The drop zone: the gripper above it and the object put down, down to the table.
-  const double table_z = s.scene.world.table.top_height;
-  for (std::size_t i = 0; i < s.targets.size(); ++i) {
-    const Eigen::Vector3d drop = drop_pose(s, i).translation();
-    for (const double dx : {-0.08, 0.08})
-      for (const double dy : {-0.08, 0.08})
-        for (const double z : {drop.z() + 0.03, table_z}) points.emplace_back(drop.x() + dx, drop.y() + dy, z);
-  }
-  return points;
-}
-
-Observer make_observer(const Scenario& scenario, const sim::World& world, const std::vector<sim::DrawItem>& robot_items,
-                       const std::vector<Eigen::Isometry3d>& cameras, cv::Size size) {
-  return Observer(scenario.observer, observer_framed_points(scenario, world, robot_items, cameras), size.width,
-                  size.height);
-}
-
-sim::SceneView observer_view(const Scenario& scenario, const sim::World& world, const Observer& observer,
-                             const std::vector<sim::DrawItem>& robot_items, bool shadows) {
-  sim::SceneView view = sim::make_scene_view(scenario.scene, world, 0);
-  view.camera = observer.camera();
-  view.X_WC = observer.pose(world.time());
-  view.items.insert(view.items.end(), robot_items.begin(), robot_items.end());
-  view.noise_sigma = 0.0;
-  view.background_texture = cv::Mat();  // a backdrop meant for the wrist camera's view
-  view.shadows = shadows && (observer.spec().shadows || scenario.scene.shadows);
-  return view;
-}
-
 EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught, sim::Renderer& renderer,
                           const EpisodeOptions& options) {
   if (taught.size() != scenario.targets.size())
@@ -730,4 +682,4 @@ EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarg
   return runner.run();
 }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

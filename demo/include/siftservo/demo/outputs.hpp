@@ -3,7 +3,7 @@
 // task-space error over the servo iterations (like the paper's figures 7 to 10), drawn with OpenCV.
 #pragma once
 
-#include "episode.hpp"
+#include "siftservo/demo/episode.hpp"
 
 #include "siftservo/sim/frame_io.hpp"
 
@@ -14,7 +14,7 @@
 #include <optional>
 #include <string>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// An output file could not be written (full disk, a folder in the way, no permission): the
 /// message names the path and the system's reason. The commands exit with status 3 on it.
@@ -92,4 +92,4 @@ class FrameOutput {
 [[nodiscard]] std::vector<cv::Mat> reference_images(const std::filesystem::path& model_dir,
                                                     const std::vector<TaughtTarget>& taught);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -3,8 +3,8 @@
 // episode will ask of it can be reached.
 #pragma once
 
-#include "scenario.hpp"
-#include "teach.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
 #include "siftservo/grasp/gripper.hpp"
 
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// Base pose X_WB of the scenario's arm: episode.robot.base, or the model's default place: on the
 /// table beside the targets' centre toward the table's -x edge (arm6 0.45 m, katana5 0.2 m: the
@@ -47,4 +47,4 @@ namespace siftservo::app {
 /// the camera motion it cannot make at the first target's pre-grasp pose.
 [[nodiscard]] std::string robot_description(const Scenario& scenario, const grasp::Gripper& gripper);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -24,7 +24,7 @@ namespace siftservo::sim {
 class YamlReader;
 }  // namespace siftservo::sim
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// What the scenario says about the observer (empty fields: the defaults).
 struct ObserverSpec {
@@ -69,4 +69,4 @@ class Observer {
 /// The 8 corners of every item's model bounding box, in the world.
 void append_item_corners(const std::vector<sim::DrawItem>& items, std::vector<Eigen::Vector3d>& points);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

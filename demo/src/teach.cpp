@@ -1,6 +1,6 @@
 // Teaching: pre-grasp poses, reference images, verification views and reference models.
-#include "teach.hpp"
-#include "outputs.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/demo/outputs.hpp"
 
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/plot/plot.hpp"
@@ -11,7 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "version.hpp"
+#include "siftservo/cli/version.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -24,7 +24,7 @@
 #include <limits>
 #include <numbers>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -489,4 +489,4 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
   return taught;
 }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

@@ -1,5 +1,5 @@
 // The observer camera, see observer.hpp.
-#include "observer.hpp"
+#include "siftservo/demo/observer.hpp"
 
 #include "siftservo/sim/yaml_reader.hpp"
 
@@ -9,7 +9,7 @@
 #include <cmath>
 #include <numbers>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 namespace {
 
@@ -139,4 +139,4 @@ Eigen::Isometry3d Observer::pose(double t) const {
   return look_at_pose(eye_at(azimuth, distance_), look_at_);
 }
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

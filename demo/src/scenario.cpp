@@ -1,5 +1,5 @@
 // Scenario reading: the `episode:` section with yaml-cpp, the rest through sim::parse_scene.
-#include "scenario.hpp"
+#include "siftservo/demo/scenario.hpp"
 
 #include "siftservo/sim/yaml_reader.hpp"
 
@@ -12,7 +12,7 @@
 #include <set>
 #include <sstream>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 grasp::SequencerOptions episode_sequencer_defaults() {
   grasp::SequencerOptions o;
@@ -460,4 +460,4 @@ Scenario parse_scenario_with(const Reader& r, const std::string& text, const std
 }
 }  // namespace
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

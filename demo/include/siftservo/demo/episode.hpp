@@ -8,9 +8,9 @@
 // check.
 #pragma once
 
-#include "scenario.hpp"
-#include "teach.hpp"
-#include "video.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/demo/video.hpp"
 
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace siftservo::app {
+namespace siftservo::demo {
 
 /// One row of log.csv: one control step (servo steps, and one row per control period in the
 /// other sequencer states).
@@ -38,7 +38,16 @@ struct StepRecord {
   double residual_rotation = 0.0;     ///< [rad]
   servo::Vector6d twist = servo::Vector6d::Zero();  ///< commanded, per step (m and rad)
   synth::TaskError task;  ///< ground truth, camera to the (object-attached) reference pose
-  std::string status;     ///< controller status or event
+  std::string status;     ///< controller status or event, as text (the log's status column)
+  /// SERVO rows: what the servo did this step (kHold also where the episode held on too few
+  /// features); kOk on the other rows.
+  servo::StepStatus servo_status = servo::StepStatus::kOk;
+  /// SERVO rows where the staged controller moved: its phase, and the phase with the reference
+  /// view and the perception frame as the status shows them ("coarse (reference view 2) [sift]").
+  servo::Phase phase = servo::Phase::kNone;
+  std::string phase_detail;
+
+  [[nodiscard]] bool holding() const { return servo_status == servo::StepStatus::kHold; }
 };
 
 struct TargetOutcome {
@@ -117,4 +126,4 @@ struct EpisodeOptions {
 [[nodiscard]] EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught,
                                         sim::Renderer& renderer, const EpisodeOptions& options);
 
-}  // namespace siftservo::app
+}  // namespace siftservo::demo

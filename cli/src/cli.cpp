@@ -1,7 +1,7 @@
 // The shared command line, see cli.hpp.
-#include "cli.hpp"
+#include "siftservo/cli/cli.hpp"
 
-#include "version.hpp"
+#include "siftservo/cli/version.hpp"
 
 #include <unistd.h>
 

@@ -1,0 +1,20 @@
+# demo: the grasp demonstrator as a library: scenario loading and validation, teaching, the
+# episode loop, the observer and the demo video, the run's outputs (summary, log, frames, plots)
+# and the arm set-up. The command line (app/), the evaluation, the benchmarks, the fuzz targets
+# and the tests use it; it never includes app/.
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS imgcodecs imgproc)
+add_library(demo STATIC
+  src/scenario.cpp
+  src/observer.cpp
+  src/teach.cpp
+  src/episode.cpp
+  src/episode_observer.cpp
+  src/video.cpp
+  src/outputs.cpp
+  src/robot_setup.cpp
+)
+target_include_directories(demo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(demo PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_imgproc opencv_imgcodecs
+  PRIVATE siftservo_sim_private yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)

@@ -1,0 +1,118 @@
+// The perception-to-twist pipeline: one object, built once from a reference model, stepped with
+// one image per control period (OpenCV's Tracker shape: construct, then update per frame; ViSP's
+// vpServo task: the features and the law in one object).
+//
+//   image -> SIFT (the model's taught settings) or the fast pipeline (FeatureTracker)
+//         -> matching against the model (the geometric check the model needs: homography for one
+//            flat face, fundamental matrix otherwise)
+//         -> the reference view or, for a law that has them, the additional view that matches best
+//            (ViewSelector)
+//         -> the control law (Controller with the model's face plane, depths and views, or any
+//            ControlLaw) -> twist and typed diagnostics.
+//
+// This is the only place that wires these parts together: the command line's `servo`, the
+// demonstrator's episode, the evaluation rig, the benchmarks and the Python module all hold one.
+#pragma once
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/tracker.hpp"
+#include "siftservo/servo/view_selection.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <optional>
+
+namespace siftservo::servo {
+
+/// The online SIFT settings for a model: `base` with the detector settings teaching chose
+/// (ReferenceModel::sift; files before format 3 have none, and `base` is used as it is).
+[[nodiscard]] SiftOptions sift_options_for(const ReferenceModel& model, SiftOptions base = {});
+
+/// The matcher settings for a model: `base`, with the homography check replaced by the
+/// fundamental matrix for a model whose features do not fit one plane (a homography would reject
+/// the features off its plane).
+[[nodiscard]] MatcherOptions matcher_options_for(const ReferenceModel& model, MatcherOptions base = {});
+
+/// The library's control law for a model: `options` with the image size of the model's camera,
+/// the taught face plane, the per-feature depths of a model that is not one flat face, and (for
+/// the staged law) the model's additional reference views.
+[[nodiscard]] std::unique_ptr<Controller> make_controller(const ReferenceModel& model, ControllerOptions options);
+
+struct VisualServoOptions {
+  /// Online SIFT; the model's taught detector settings replace these (sift_options_for).
+  SiftOptions sift{};
+  /// Matching; the geometric check follows the model (matcher_options_for).
+  MatcherOptions matcher{};
+  /// The built-in law (make_controller); unused when a law is given to the constructor.
+  ControllerOptions controller{};
+  /// The fast pipeline (SIFT in the predicted region every few frames, tracked features between);
+  /// unset: SIFT on the whole frame and matching every frame.
+  std::optional<TrackerOptions> tracking;
+};
+
+/// CPU and wall time of one step's stages [ms].
+struct ServoTimes {
+  StageTime sift;     ///< SIFT extraction
+  StageTime match;    ///< matching, the geometric check and the view selection
+  StageTime track;    ///< Lucas-Kanade tracking (the fast pipeline's tracked frames)
+  StageTime control;  ///< moments and the control law
+};
+
+/// What one step saw and commanded.
+struct ServoOutput {
+  ControlOutput control;  ///< the twist (camera frame, m and rad per control period), diagnostics, moments
+  /// The frame's features: SIFT keypoints with descriptors, or the tracked features (no
+  /// descriptors) on a tracked frame of the fast pipeline.
+  KeypointSet current;
+  MatchResult matched;     ///< the frame against the reference view's features
+  ViewMatch driving;       ///< the matches that drove the law, and of which view (0: the reference view)
+  bool sift_frame = true;  ///< `current` came from SIFT on this frame (false: tracked)
+  ServoTimes times;
+};
+
+class VisualServo {
+ public:
+  /// The pipeline for `model` with the library's law (make_controller(model, options.controller)).
+  /// Throws std::invalid_argument for a model without features or invalid options.
+  explicit VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options = {});
+  /// The same with another control law (an external baseline, a user's own).
+  VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options, std::shared_ptr<ControlLaw> law);
+
+  VisualServo(const VisualServo&) = delete;
+  VisualServo& operator=(const VisualServo&) = delete;
+  VisualServo(VisualServo&&) noexcept = default;
+  VisualServo& operator=(VisualServo&&) noexcept = delete;
+  ~VisualServo() = default;
+
+  /// One control step on one frame (8-bit gray, BGR or BGRA, the size of the model's camera).
+  /// Deterministic. Never throws for a frame without features: the law holds and says why.
+  /// Throws std::invalid_argument for an image of the wrong size or type.
+  ServoOutput step(const cv::Mat& image);
+
+  /// Forgets everything earlier frames left: the law's state, the tracked features, the active view.
+  void reset();
+  /// A 5-DOF arm's aggregated alpha/beta axis, for an arm whose available axis turns (forwarded
+  /// to the law).
+  void set_aggregate_axis(const Eigen::Vector2d& axis) { law_->set_aggregate_axis(axis); }
+
+  [[nodiscard]] const ReferenceModel& model() const { return *model_; }
+  /// The settings in use (after the model's adjustments).
+  [[nodiscard]] const SiftOptions& sift_options() const { return extractor_.options(); }
+  [[nodiscard]] const MatcherOptions& matcher_options() const { return matcher_.options(); }
+  [[nodiscard]] ControlLaw& law() { return *law_; }
+  [[nodiscard]] const ControlLaw& law() const { return *law_; }
+
+ private:
+  std::shared_ptr<const ReferenceModel> model_;
+  SiftExtractor extractor_;
+  Matcher matcher_;
+  std::optional<FeatureTracker> tracker_;
+  std::optional<ViewSelector> selector_;
+  std::shared_ptr<ControlLaw> law_;
+};
+
+}  // namespace siftservo::servo

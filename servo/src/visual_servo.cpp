@@ -1,0 +1,114 @@
+#include "siftservo/servo/visual_servo.hpp"
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace siftservo::servo {
+
+SiftOptions sift_options_for(const ReferenceModel& model, SiftOptions base) {
+  return model.sift ? with_settings(std::move(base), *model.sift) : base;
+}
+
+MatcherOptions matcher_options_for(const ReferenceModel& model, MatcherOptions base) {
+  if (!model.planar && base.geometric_model == GeometricModel::kHomography)
+    base.geometric_model = GeometricModel::kFundamental;
+  return base;
+}
+
+std::unique_ptr<Controller> make_controller(const ReferenceModel& model, ControllerOptions options) {
+  options.staged.image_width = model.intrinsics.width;
+  options.staged.image_height = model.intrinsics.height;
+  auto law = std::make_unique<Controller>(std::move(options), model.features.keypoints, model.z_ref,
+                                          model.intrinsics.lambda());
+  law->set_face_plane(model.face_plane());
+  // An object whose features do not fit one plane: the staged law's pose uses each feature's
+  // triangulated depth.
+  if (!model.planar) law->set_depths(model.depths);
+  // The staged law servos on the additional reference views when the reference view is out of sight.
+  if (law->options().kind == ControllerKind::kStaged && !model.views.empty()) {
+    std::vector<ControllerView> views;
+    views.reserve(model.views.size());
+    for (const ReferenceView& v : model.views) views.push_back({v.features.keypoints, v.X_RV});
+    law->set_views(std::move(views));
+  }
+  return law;
+}
+
+namespace {
+
+std::shared_ptr<const ReferenceModel> checked(std::shared_ptr<const ReferenceModel> model) {
+  if (!model) throw std::invalid_argument("VisualServo: no reference model");
+  if (model->features.size() == 0) throw std::invalid_argument("VisualServo: the reference model has no features");
+  return model;
+}
+
+}  // namespace
+
+VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options)
+    : VisualServo(model, options, [&] {
+        if (!model) throw std::invalid_argument("VisualServo: no reference model");
+        return std::shared_ptr<ControlLaw>(make_controller(*model, options.controller));
+      }()) {}
+
+VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options,
+                         std::shared_ptr<ControlLaw> law)
+    : model_(checked(std::move(model))),
+      extractor_(sift_options_for(*model_, options.sift)),
+      matcher_(matcher_options_for(*model_, options.matcher)),
+      law_(std::move(law)) {
+  if (!law_) throw std::invalid_argument("VisualServo: no control law");
+  if (options.tracking) tracker_.emplace(extractor_.options(), matcher_.options(), *options.tracking);
+  // The view that matches best drives a law with additional reference views.
+  if (law_->views() > 0 && !model_->views.empty()) selector_.emplace(*model_, matcher_.options());
+}
+
+ServoOutput VisualServo::step(const cv::Mat& image) {
+  ServoOutput out;
+  const Intrinsics& intrinsics = model_->intrinsics;
+  if (!image.empty() && (image.cols != intrinsics.width || image.rows != intrinsics.height))
+    throw std::invalid_argument("VisualServo: the image is " + std::to_string(image.cols) + "x" +
+                                std::to_string(image.rows) + ", the model's camera " + std::to_string(intrinsics.width) +
+                                "x" + std::to_string(intrinsics.height));
+  // Look: SIFT and matching, or the fast pipeline.
+  if (tracker_) {
+    TrackedFrame tracked = tracker_->process(image, intrinsics, model_->features);
+    out.times.sift = tracked.sift_time;
+    out.times.match = tracked.match_time;
+    out.times.track = tracked.track_time;
+    out.sift_frame = tracked.sift;
+    out.current = std::move(tracked.current);
+    out.matched = std::move(tracked.matched);
+  } else {
+    {
+      const StageClock clock(out.times.sift);
+      out.current = extractor_.extract(image, intrinsics);
+    }
+    const StageClock clock(out.times.match);
+    out.matched = matcher_.match(model_->features, out.current);
+  }
+  // Which view drives: the other reference views are matched on SIFT frames; tracked frames
+  // follow the reference view's features.
+  {
+    const StageClock clock(out.times.match);
+    if (selector_ && out.sift_frame) out.driving = selector_->select(out.current, out.matched);
+    else out.driving.result = out.matched;
+  }
+  // Another reference view drives: the tracker follows the reference view's features only, so
+  // the next frame is a whole-frame SIFT frame again.
+  if (tracker_ && out.driving.view != 0) tracker_->reset();
+  // Move: the law on the driving matches, verified as the matcher's report says.
+  const StageClock clock(out.times.control);
+  out.control = law_->step(MatchSet{out.driving.result.matches, out.driving.result.report.geometry_applied,
+                                    out.driving.view},
+                           out.current.keypoints);
+  return out;
+}
+
+void VisualServo::reset() {
+  law_->reset();
+  if (tracker_) tracker_->reset();
+  if (selector_) selector_->reset();
+}
+
+}  // namespace siftservo::servo
