@@ -1,122 +1,32 @@
-#include "experiments.hpp"
+// The evaluation experiments of docs/report.md (experiments.hpp), over the harness (harness.hpp).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <ios>
+#include <map>
+#include <numbers>
+#include <opencv2/core/utility.hpp>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
 
+#include "harness.hpp"
 #include "siftservo/plot/plot.hpp"
-#include "stats.hpp"
-#include "visp_baseline.hpp"
-
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/synth/planar_scene.hpp"
-
-#include <yaml-cpp/yaml.h>
-
-#include <opencv2/core/utility.hpp>
-
-#include <atomic>
-#include <functional>
-#include <set>
-#include <tuple>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <fstream>
-#include <iostream>
-#include <map>
-#include <mutex>
-#include <numbers>
-#include <random>
-#include <sstream>
-#include <thread>
+#include "siftservo/synth/synthetic_servo.hpp"
+#include "stats.hpp"
+#include "visp_baseline.hpp"
 
 namespace siftservo::eval {
 
+// ---- gamma -----------------------------------------------------------------------------------
 using plot::plot;
-using plot::PlotOptions;
-using plot::Series;
 
 namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
-servo::ControllerOptions controller_options(const Params& p, const std::string& name) {
-  servo::ControllerOptions o;
-  o.kind = servo::parse_controller(name).value_or(servo::ControllerKind::kPoint);
-  o.gains.setConstant(p.gain);
-  return o;
-}
-
-TwistFunction make_controller(const Rig& rig, const Params& p, const std::string& name) {
-  if (name == "visp") return make_visp_controller(rig.model(), p.gain, servo::ControllerOptions{}.saturation);
-  if (name == "visp_pbvs") return make_visp_pbvs_controller(rig.model(), p.gain, servo::ControllerOptions{}.saturation);
-  return rig.controller(controller_options(p, name));
-}
-
-// Runs fn(index, rig) for index in [0, n) over `jobs` threads; each thread owns a renderer and a rig
-// (renderers are not thread-safe). Results must be stored by index: the order of work is free.
-void parallel_for(int n, const RunContext& ctx, const RigOptions& rig_options,
-                  const std::function<void(int, Rig&)>& fn) {
-  std::atomic<int> next{0};
-  std::atomic<int> done{0};
-  std::mutex print;
-  const auto start = std::chrono::steady_clock::now();
-  auto worker = [&]() {
-    cv::setNumThreads(1);
-    sim::EglRenderer renderer;
-    Rig rig(rig_options, renderer);
-    for (int i = next++; i < n; i = next++) {
-      fn(i, rig);
-      const int d = ++done;
-      if (ctx.progress && (d % 10 == 0 || d == n)) {
-        std::lock_guard<std::mutex> lock(print);
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::fprintf(stderr, "  %s: %d of %d done (%d %%), %.0f s so far, about %.0f s left\n", ctx.progress_label.c_str(), d,
-                     n, 100 * d / n, s, s / d * (n - d));
-      }
-    }
-  };
-  const int jobs = std::max(1, std::min(ctx.jobs, n));
-  if (jobs == 1) {
-    worker();
-    return;
-  }
-  std::vector<std::thread> threads;
-  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-}
-
-// Markdown table pieces: " a | b |" for the column names, "---|" for each of n columns.
-std::string header_cells(const std::vector<std::string>& names) {
-  std::string cells;
-  for (const auto& n : names) cells += " " + n + " |";
-  return cells;
-}
-std::string separators(std::size_t n) {
-  std::string cells;
-  for (std::size_t k = 0; k < n; ++k) cells += "---|";
-  return cells;
-}
-
-// A servo run's table entry: final max error "mm / deg", or "fail".
-std::string error_cell(const EpisodeResult& r) {
-  return r.success ? fmt("%.2f", r.final_error.max_translation_mm()) + " / " + fmt("%.2f", r.final_error.max_rotation_deg())
-                   : std::string("fail");
-}
-
-std::ofstream open_csv(const std::filesystem::path& file, const std::string& header) {
-  std::filesystem::create_directories(file.parent_path());
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
-  out << header << "\n";
-  out.precision(9);
-  return out;
-}
 
 // The rotation estimate Delta f_gamma (eq 4) of a rendered view against the reference model.
 struct GammaEstimate {
@@ -130,84 +40,15 @@ GammaEstimate estimate_gamma(Rig& rig, const Eigen::Isometry3d& X_RC, std::uint6
   GammaEstimate g;
   g.matched = static_cast<int>(m.matches.size());
   if (m.matches.empty()) return g;
-  const servo::Moments mo = servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches,
-                                                   rig.model().z_ref);
+  const servo::Moments mo =
+      servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches, rig.model().z_ref);
   g.ok = mo.valid[static_cast<int>(servo::Feature::kGamma)];
   g.delta = mo.delta_gamma;
   return g;
 }
 
-// Camera on the reference view sphere: orbit about the face centre by `tilt` about the reference
-// camera x axis (the face tilts by `tilt` to the image plane), at distance d, rolled by `roll`.
-Eigen::Isometry3d orbit(double z_ref, double d, double tilt, double roll) {
-  Eigen::Isometry3d X_RF = Eigen::Isometry3d::Identity();  // face centre in the reference camera
-  X_RF.translation() = Eigen::Vector3d(0, 0, z_ref);
-  Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
-  X_FC.linear() = servo::rotation_x(tilt) * servo::rotation_z(roll);
-  X_FC.translation() = servo::rotation_x(tilt) * Eigen::Vector3d(0, 0, -d);
-  return X_RF * X_FC;
-}
-
 }  // namespace
 
-Params load_params(const std::filesystem::path& file, bool quick) {
-  Params p;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file.string() + ": " + e.what());
-  }
-  auto apply = [&](const YAML::Node& n) {
-    auto get = [&](const char* key, auto& value) {
-      if (n[key]) value = n[key].as<std::remove_reference_t<decltype(value)>>();
-    };
-    if (n["rig"]) {
-      const YAML::Node r = n["rig"];
-      if (r["asset"]) p.rig.asset = r["asset"].as<std::string>();
-      if (r["width"]) p.rig.width = r["width"].as<int>();
-      if (r["height"]) p.rig.height = r["height"].as<int>();
-      if (r["focal"]) p.rig.focal = r["focal"].as<double>();
-      if (r["z_ref_mm"]) p.rig.z_ref = r["z_ref_mm"].as<double>() / 1000.0;
-      if (r["noise_sigma"]) p.rig.noise_sigma = r["noise_sigma"].as<double>();
-      if (r["verification_views"]) p.rig.verification_views = r["verification_views"].as<int>();
-    }
-    get("gain", p.gain);
-    get("iterations", p.iterations);
-    get("gamma_steps", p.gamma_steps);
-    get("table1_tilts_deg", p.table1_tilts_deg);
-    get("table1_rolls", p.table1_rolls);
-    get("distances_mm", p.distances_mm);
-    get("depth_tilts_deg", p.depth_tilts_deg);
-    get("tilt_sweep_deg", p.tilt_sweep_deg);
-    get("domain_starts", p.domain_starts);
-    get("domain_translation_mm", p.domain_translation_mm);
-    get("domain_tilt_deg", p.domain_tilt_deg);
-    get("domain_roll_deg", p.domain_roll_deg);
-    get("hemisphere_starts", p.hemisphere_starts);
-    get("hemisphere_max_tilt_deg", p.hemisphere_max_tilt_deg);
-    get("hemisphere_min_distance", p.hemisphere_min_distance);
-    get("hemisphere_max_distance", p.hemisphere_max_distance);
-    get("hidden_shares", p.hidden_shares);
-    get("total_occlusion_lengths", p.total_occlusion_lengths);
-    get("compute_frames", p.compute_frames);
-    get("pipeline_domain_starts", p.pipeline_domain_starts);
-    get("matching_frames", p.matching_frames);
-    get("matching_hidden_shares", p.matching_hidden_shares);
-    get("object_starts", p.object_starts);
-    get("seed", p.seed);
-  };
-  try {
-    apply(root);
-    if (quick && root["quick"]) apply(root["quick"]);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file.string() + ": " + e.what());
-  }
-  p.rig.seed = p.seed;
-  return p;
-}
-
-// ---------------------------------------------------------------------------------------------
 std::string experiment_gamma(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -231,20 +72,23 @@ std::string experiment_gamma(const RunContext& ctx) {
     csv << gamma[static_cast<std::size_t>(i)] / kDeg << ',' << error[static_cast<std::size_t>(i)] << ','
         << matched[static_cast<std::size_t>(i)] << '\n';
     gdeg.push_back(gamma[static_cast<std::size_t>(i)] / kDeg);
-    if (std::isfinite(error[static_cast<std::size_t>(i)])) abs_error.push_back(std::abs(error[static_cast<std::size_t>(i)]));
-    else ++failed;
+    if (std::isfinite(error[static_cast<std::size_t>(i)]))
+      abs_error.push_back(std::abs(error[static_cast<std::size_t>(i)]));
+    else
+      ++failed;
   }
   const Summary s = summarize(error);
   const Summary a = summarize(abs_error);
-  plot({{"error", gdeg, error, false}}, {"Fig. 3: error of the gamma estimate", "camera rotation gamma [deg]", "error [deg]"},
+  plot({{"error", gdeg, error, false}},
+       {"Fig. 3: error of the gamma estimate", "camera rotation gamma [deg]", "error [deg]"},
        ctx.out / "fig3_gamma_error.png");
   md << "## 1. Rotation estimate over a full turn (Fig. 3)\n\n"
      << "Camera at the reference pose rolled about its optical axis from -180 deg to 180 deg in steps of "
      << fmt("%.2f", 360.0 / n) << " deg (" << n << " views); Delta f_gamma (eq 4) of the matched features "
      << "against the roll.\n\n"
      << "| | mean abs error | std | max abs | views without estimate |\n|---|---|---|---|---|\n"
-     << "| siftservo | " << fmt("%.2f", a.mean) << " deg | " << fmt("%.2f", s.stddev) << " deg | "
-     << fmt("%.2f", a.max) << " deg | " << failed << " |\n"
+     << "| siftservo | " << fmt("%.2f", a.mean) << " deg | " << fmt("%.2f", s.stddev) << " deg | " << fmt("%.2f", a.max)
+     << " deg | " << failed << " |\n"
      << "| paper | 0.52 deg | 0.4 deg | 1.3 deg | |\n\n![Fig. 3](report/fig3_gamma_error.png)\n\n";
 
   // Table I: the same error against a tilt of the view.
@@ -254,7 +98,8 @@ std::string experiment_gamma(const RunContext& ctx) {
   parallel_for(tilts * rolls, ctx, p.rig, [&](int i, Rig& rig) {
     const double tilt = p.table1_tilts_deg[static_cast<std::size_t>(i / rolls)] * kDeg;
     const double g = -kPi + 2.0 * kPi * (i % rolls) / rolls;
-    const GammaEstimate e = estimate_gamma(rig, orbit(p.rig.z_ref, p.rig.z_ref, tilt, g), static_cast<std::uint64_t>(i + 7));
+    const GammaEstimate e =
+        estimate_gamma(rig, orbit(p.rig.z_ref, p.rig.z_ref, tilt, g), static_cast<std::uint64_t>(i + 7));
     if (e.ok) terr[static_cast<std::size_t>(i)] = servo::wrap_angle(e.delta - g) / kDeg;
   });
   auto csv1 = open_csv(ctx.out / "table1_gamma_tilt.csv", "tilt_deg,mean_abs_error_deg,std_deg,max_abs_deg,views");
@@ -268,21 +113,24 @@ std::string experiment_gamma(const RunContext& ctx) {
   for (int t = 0; t < tilts; ++t) {
     std::vector<double> e(terr.begin() + t * rolls, terr.begin() + (t + 1) * rolls);
     std::vector<double> ab;
-    for (double x : e) if (std::isfinite(x)) ab.push_back(std::abs(x));
+    for (double x : e)
+      if (std::isfinite(x)) ab.push_back(std::abs(x));
     const Summary se = summarize(e);
     const Summary sa = summarize(ab);
-    csv1 << p.table1_tilts_deg[static_cast<std::size_t>(t)] << ',' << sa.mean << ',' << se.stddev << ',' << sa.max << ','
-         << sa.n << '\n';
+    csv1 << p.table1_tilts_deg[static_cast<std::size_t>(t)] << ',' << sa.mean << ',' << se.stddev << ',' << sa.max
+         << ',' << sa.n << '\n';
     row_abs.append(" ").append(fmt("%.2f", sa.mean)).append(" |");
     row_std.append(" ").append(fmt("%.2f", se.stddev)).append(" |");
   }
-  md << row_abs << row_std
-     << "\n| paper mean abs [deg] (0..30) | 0.52 | 0.26 | 0.36 | 1.05 | 0.88 | 0.92 | 1.13 |"
+  md << row_abs << row_std << "\n| paper mean abs [deg] (0..30) | 0.52 | 0.26 | 0.36 | 1.05 | 0.88 | 0.92 | 1.13 |"
      << "\n| paper sigma [deg] (0..30) | 1.13 | 1.50 | 1.10 | 2.60 | 3.11 | 3.44 | 4.59 |\n\n";
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- scale_depth -----------------------------------------------------------------------------
+using plot::plot;
+using plot::Series;
+
 std::string experiment_scale_depth(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -293,15 +141,18 @@ std::string experiment_scale_depth(const RunContext& ctx) {
   parallel_for(nd * nt, ctx, p.rig, [&](int i, Rig& rig) {
     const double d = p.distances_mm[static_cast<std::size_t>(i % nd)] / 1000.0;
     const double tilt = p.depth_tilts_deg[static_cast<std::size_t>(i / nd)] * kDeg;
-    const servo::KeypointSet cur = rig.extract(rig.render(orbit(p.rig.z_ref, d, tilt, 0.0), {}, static_cast<std::uint64_t>(i + 3)));
+    const servo::KeypointSet cur =
+        rig.extract(rig.render(orbit(p.rig.z_ref, d, tilt, 0.0), {}, static_cast<std::uint64_t>(i + 3)));
     const servo::MatchResult m = rig.match(cur);
     matched[static_cast<std::size_t>(i)] = static_cast<int>(m.matches.size());
     if (m.matches.empty()) return;
-    const servo::Moments mo = servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches, p.rig.z_ref);
+    const servo::Moments mo =
+        servo::compute_moments(rig.model().features.keypoints, cur.keypoints, m.matches, p.rig.z_ref);
     ratio[static_cast<std::size_t>(i)] = mo.current.f_z_sigma / mo.reference.f_z_sigma;
     zest[static_cast<std::size_t>(i)] = mo.depth_estimate;
   });
-  auto csv = open_csv(ctx.out / "scale_depth.csv", "tilt_deg,distance_mm,matched,sigma_ratio,k_over_z,depth_estimate_mm,depth_error_mm");
+  auto csv = open_csv(ctx.out / "scale_depth.csv",
+                      "tilt_deg,distance_mm,matched,sigma_ratio,k_over_z,depth_estimate_mm,depth_error_mm");
   std::vector<Series> fig4, fig5;
   Series law{"K/z law", {}, {}, false};
   for (int t = 0; t < nt; ++t) {
@@ -326,8 +177,10 @@ std::string experiment_scale_depth(const RunContext& ctx) {
     fig5.push_back(s5);
   }
   fig4.insert(fig4.begin(), law);
-  plot(fig4, {"Fig. 4: mean SIFT scale against distance", "distance [mm]", "sigma / sigma_ref"}, ctx.out / "fig4_scale.png");
-  plot(fig5, {"Fig. 5: error of the depth estimate (eq 9)", "distance [mm]", "error [mm]"}, ctx.out / "fig5_depth_error.png");
+  plot(fig4, {"Fig. 4: mean SIFT scale against distance", "distance [mm]", "sigma / sigma_ref"},
+       ctx.out / "fig4_scale.png");
+  plot(fig5, {"Fig. 5: error of the depth estimate (eq 9)", "distance [mm]", "error [mm]"},
+       ctx.out / "fig5_depth_error.png");
   md << "## 3. Scale against distance (Fig. 4) and the depth estimate (Fig. 5)\n\n"
      << "Reference at " << 1000.0 * p.rig.z_ref << " mm. The mean scale ratio of the matched features follows "
      << "K/z; eq 9 recovers the distance. Depth error [mm] by distance and tilt:\n\n| distance [mm] |";
@@ -338,7 +191,9 @@ std::string experiment_scale_depth(const RunContext& ctx) {
     md << "\n| tilt " << p.depth_tilts_deg[static_cast<std::size_t>(t)] << " deg |";
     for (int k = 0; k < nd; ++k) {
       const auto i = static_cast<std::size_t>(t * nd + k);
-      md << ' ' << (std::isfinite(zest[i]) ? fmt("%.1f", 1000.0 * zest[i] - p.distances_mm[static_cast<std::size_t>(k)]) : std::string("-"))
+      md << ' '
+         << (std::isfinite(zest[i]) ? fmt("%.1f", 1000.0 * zest[i] - p.distances_mm[static_cast<std::size_t>(k)])
+                                    : std::string("-"))
          << " |";
     }
   }
@@ -346,7 +201,7 @@ std::string experiment_scale_depth(const RunContext& ctx) {
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- trajectories ----------------------------------------------------------------------------
 std::string experiment_trajectories(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -359,28 +214,33 @@ std::string experiment_trajectories(const RunContext& ctx) {
   });
   md << "## 4. Servoing from the paper's start (Figs. 7 to 10)\n\n"
      << "Start dx = -50 mm, dy = -60 mm, dz = +50 mm (farther), dalpha = 23 deg, dgamma = -60 deg; reference "
-     << "130 mm; gain " << p.gain << " per step; rendered 320x240 frames with " << p.rig.noise_sigma
-     << " grey levels of noise.\n\n| controller | iterations | to 1 mm / 0.5 deg | x [mm] | y [mm] | z [mm] | alpha [deg] | "
-        "beta [deg] | gamma [deg] | min matched |\n|---|---|---|---|---|---|---|---|---|---|\n";
+     << "130 mm; gain " << p.gain << " per step; rendered 320x240 "
+     << "frames with " << p.rig.noise_sigma
+     << " grey levels of noise.\n\n| controller | iterations | to 1 mm / 0.5 deg | x [mm] | y [mm] | z [mm] | alpha "
+        "[deg] | beta [deg] | gamma [deg] | min matched |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t c = 0; c < names.size(); ++c) {
     const EpisodeResult& r = results[c];
     const auto& e = r.final_error;
-    md << "| " << names[c] << " | " << r.iterations << " | " << r.iterations_to_tolerance << " | " << fmt("%.2f", e.x_mm) << " | "
-       << fmt("%.2f", e.y_mm) << " | " << fmt("%.2f", e.z_mm) << " | " << fmt("%.2f", e.alpha_deg) << " | "
-       << fmt("%.2f", e.beta_deg) << " | " << fmt("%.2f", e.gamma_deg) << " | " << r.min_matched << " |\n";
-    auto csv = open_csv(ctx.out / ("trajectory_" + names[c] + ".csv"),
-                        "iteration,matched,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma");
+    md << "| " << names[c] << " | " << r.iterations << " | " << r.iterations_to_tolerance << " | "
+       << fmt("%.2f", e.x_mm) << " | " << fmt("%.2f", e.y_mm) << " | " << fmt("%.2f", e.z_mm) << " | "
+       << fmt("%.2f", e.alpha_deg) << " | " << fmt("%.2f", e.beta_deg) << " | " << fmt("%.2f", e.gamma_deg) << " | "
+       << r.min_matched << " |\n";
+    auto csv =
+        open_csv(ctx.out / ("trajectory_" + names[c] + ".csv"),
+                 "iteration,matched,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,e_x,e_y,e_z,e_alpha,e_beta,e_gamma");
     std::vector<std::array<double, 6>> image, task;
     for (const IterationLog& it : r.log) {
-      csv << it.iteration << ',' << it.matched << ',' << it.task.x_mm << ',' << it.task.y_mm << ',' << it.task.z_mm << ','
-          << it.task.alpha_deg << ',' << it.task.beta_deg << ',' << it.task.gamma_deg;
+      csv << it.iteration << ',' << it.matched << ',' << it.task.x_mm << ',' << it.task.y_mm << ',' << it.task.z_mm
+          << ',' << it.task.alpha_deg << ',' << it.task.beta_deg << ',' << it.task.gamma_deg;
       for (int k = 0; k < 6; ++k) csv << ',' << it.feature_error(k);
       csv << '\n';
       image.push_back({it.feature_error(0), it.feature_error(1), it.feature_error(2), it.feature_error(3),
                        it.feature_error(4), it.feature_error(5)});
-      task.push_back({it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg, it.task.beta_deg, it.task.gamma_deg});
+      task.push_back(
+          {it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg, it.task.beta_deg, it.task.gamma_deg});
     }
-    plot::plot_image_error(image, names[c] == "jacobian" || names[c] == "staged", "Image-space error, " + names[c] + " controller",
+    plot::plot_image_error(image, names[c] == "jacobian" || names[c] == "staged",
+                           "Image-space error, " + names[c] + " controller",
                            ctx.out / ("image_error_" + names[c] + ".png"));
     plot::plot_task_error(task, "Task-space error, " + names[c] + " controller",
                           ctx.out / ("task_error_" + names[c] + ".png"));
@@ -397,7 +257,7 @@ std::string experiment_trajectories(const RunContext& ctx) {
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- tilt ------------------------------------------------------------------------------------
 std::string experiment_tilt(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -414,234 +274,36 @@ std::string experiment_tilt(const RunContext& ctx) {
       EpisodeOptions eo;
       eo.max_iterations = p.iterations;
       eo.keep_log = false;
-      results[static_cast<std::size_t>(t * nc + c)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(c)]));
+      results[static_cast<std::size_t>(t * nc + c)] =
+          rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(c)]));
       model_size[static_cast<std::size_t>(t)] = static_cast<int>(rig.model().features.size());
     });
   }
-  auto csv = open_csv(ctx.out / "tilt.csv", "tilt_deg,controller,model_features,success,iterations,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,failure");
+  auto csv = open_csv(ctx.out / "tilt.csv",
+                      "tilt_deg,controller,model_features,success,iterations,x_mm,y_mm,z_mm,alpha_deg,beta_deg,"
+                      "gamma_deg,failure");
   md << "## 5. Tilted reference plane\n\nThe object face tilted to the reference image plane; start as in part 4. "
         "Entries: iterations to 1 mm / 0.5 deg, or 'no' (final error above it).\n\n| tilt [deg] | model features |"
      << header_cells(names) << "\n|---|---|" << separators(names.size());
   for (int t = 0; t < nt; ++t) {
-    md << "\n| " << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << " | " << model_size[static_cast<std::size_t>(t)] << " |";
+    md << "\n| " << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << " | " << model_size[static_cast<std::size_t>(t)]
+       << " |";
     for (int c = 0; c < nc; ++c) {
       const EpisodeResult& r = results[static_cast<std::size_t>(t * nc + c)];
       const auto& e = r.final_error;
       csv << p.tilt_sweep_deg[static_cast<std::size_t>(t)] << ',' << names[static_cast<std::size_t>(c)] << ','
           << model_size[static_cast<std::size_t>(t)] << ',' << r.success << ',' << r.iterations << ',' << e.x_mm << ','
-          << e.y_mm << ',' << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ",\"" << r.failure << "\"\n";
+          << e.y_mm << ',' << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ",\""
+          << r.failure << "\"\n";
       md << ' ' << (r.success ? std::to_string(r.iterations_to_tolerance) : std::string("no")) << " |";
     }
   }
-  md << "\n\nThe paper reports the exact-Jacobian controller failing beyond 30 deg and the decoupled one "
-        "converging for tilted planes.\n\n";
+  md << "\n\nThe paper reports the exact-Jacobian controller failing beyond 30 deg and "
+     << " the decoupled one converging for tilted planes.\n\n";
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
-namespace {
-
-struct DomainRow {
-  int start = 0;
-  std::string controller;
-  double start_pose[6] = {};
-  EpisodeResult result;
-};
-
-// Seeded random start `i`: translation within +-T per axis (dz >= -60 mm so the camera stays in
-// front of the object), tilt within +-A about x and y, roll within +-R.
-void domain_start(const Params& p, int i, double out[6]) {
-  std::mt19937_64 rng(p.seed * 7919ULL + static_cast<std::uint64_t>(i));
-  auto u = [&rng](double lo, double hi) {
-    return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0));
-  };
-  const double t = p.domain_translation_mm / 1000.0;
-  out[0] = u(-t, t);
-  out[1] = u(-t, t);
-  out[2] = u(std::max(-t, -0.06), t);
-  out[3] = u(-p.domain_tilt_deg, p.domain_tilt_deg) * kDeg;
-  out[4] = u(-p.domain_tilt_deg, p.domain_tilt_deg) * kDeg;
-  out[5] = u(-p.domain_roll_deg, p.domain_roll_deg) * kDeg;
-}
-
-std::string domain_csv_header() {
-  return "start,controller,dx_mm,dy_mm,dz_mm,da_deg,db_deg,dg_deg,success,iterations,iterations_to_tolerance,"
-         "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure,failure_class,"
-         "start_matched";
-}
-
-// The controllers of the domain and hemisphere parts, in table order, restricted to ctx.controllers.
-std::vector<std::string> sweep_controllers(const RunContext& ctx) {
-  std::vector<std::string> all{"staged", "jacobian", "decoupled", "weighted", "point"};
-  if (visp_available()) {
-    all.push_back("visp");
-    all.push_back("visp_pbvs");
-  }
-  if (ctx.controllers.empty()) return all;
-  std::vector<std::string> chosen;
-  for (const auto& n : all)
-    if (std::find(ctx.controllers.begin(), ctx.controllers.end(), n) != ctx.controllers.end()) chosen.push_back(n);
-  return chosen;
-}
-
-// One CSV row of a sweep run (the domain's columns).
-void write_sweep_row(std::ostream& csv, int start, const std::string& controller, const double pose[6],
-                     const EpisodeResult& r) {
-  const auto& e = r.final_error;
-  csv << start << ',' << controller;
-  for (int k = 0; k < 3; ++k) csv << ',' << 1000.0 * pose[k];
-  for (int k = 3; k < 6; ++k) csv << ',' << pose[k] / kDeg;
-  csv << ',' << r.success << ',' << r.iterations << ',' << r.iterations_to_tolerance << ',' << e.x_mm << ',' << e.y_mm << ','
-      << e.z_mm << ',' << e.alpha_deg << ',' << e.beta_deg << ',' << e.gamma_deg << ',' << r.path_length_mm << ','
-      << r.straight_line_mm << ',' << r.min_matched << ",\"" << r.failure << "\"," << r.failure_class << ','
-      << r.start_matched << "\n";
-}
-
-struct SweepRow {
-  std::string controller;
-  bool success = false;
-  int iterations = 0;  // to tolerance
-  double max_mm = 0, max_deg = 0, path = 0, straight = 0;
-  int start = 0;
-  std::string failure_class;
-  int start_matched = -1;  // -1: not recorded (files of an older run)
-  std::vector<std::string> extra;  // the cells after the domain's columns (the hemisphere's start)
-};
-
-SweepRow parse_sweep_row(const std::string& line, bool& ok) {
-  std::vector<std::string> cells;
-  std::stringstream ss(line);
-  std::string c;
-  while (std::getline(ss, c, ',')) cells.push_back(c);
-  SweepRow r;
-  ok = cells.size() >= 21;
-  if (!ok) return r;
-  r.start = std::stoi(cells[0]);
-  r.controller = cells[1];
-  r.success = cells[8] == "1";
-  r.iterations = std::stoi(cells[10]);
-  r.max_mm = std::max({std::abs(std::stod(cells[11])), std::abs(std::stod(cells[12])), std::abs(std::stod(cells[13]))});
-  r.max_deg = std::max({std::abs(std::stod(cells[14])), std::abs(std::stod(cells[15])), std::abs(std::stod(cells[16]))});
-  r.path = std::stod(cells[17]);
-  r.straight = std::stod(cells[18]);
-  if (cells.size() >= 23) {
-    r.failure_class = cells[21];
-    r.start_matched = std::stoi(cells[22]);
-    r.extra.assign(cells.begin() + 23, cells.end());
-  }
-  return r;
-}
-
-// The summary table of a sweep: success, iterations, final error, path, the share of blind starts
-// and the failures by class, per controller.
-std::string sweep_table(const std::vector<SweepRow>& rows) {
-  std::ostringstream md;
-  md << "| controller | runs | success rate | in view at the start | blind starts | iterations median | iterations p90 | "
-        "final error median [mm / deg] | path / straight median | failures: lost from view / too few features / "
-        "not found / stall / timeout / diverged |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  const std::vector<std::string> order{"staged", "jacobian", "decoupled", "weighted", "point", "visp", "visp_pbvs"};
-  const std::vector<std::string> classes{"lost from view", "too few features", "not found", "stall", "timeout", "diverged"};
-  for (const auto& name : order) {
-    std::vector<double> it, mm, deg, ratio;
-    int n = 0, ok = 0, blind = 0, blind_ok = 0, seen = 0, seen_ok = 0;
-    std::map<std::string, int> failures;
-    for (const SweepRow& r : rows) {
-      if (r.controller != name) continue;
-      ++n;
-      if (r.start_matched == 0) {
-        ++blind;
-        blind_ok += r.success ? 1 : 0;
-      } else if (r.start_matched > 0) {
-        ++seen;
-        seen_ok += r.success ? 1 : 0;
-      }
-      if (!r.success) {
-        ++failures[r.failure_class];
-        continue;
-      }
-      ++ok;
-      it.push_back(r.iterations);
-      mm.push_back(r.max_mm);
-      deg.push_back(r.max_deg);
-      if (r.straight > 0) ratio.push_back(r.path / r.straight);
-    }
-    if (n == 0) continue;
-    auto share = [](int a, int b) { return b > 0 ? std::to_string(a) + " / " + std::to_string(b) : std::string("-"); };
-    const std::string label = name == "visp"        ? " (ViSP " + visp_version() + " vpServo + vpFeaturePoint)"
-                              : name == "visp_pbvs" ? " (ViSP " + visp_version() + " vpServo + vpFeatureTranslation, vpFeatureThetaU from vpHomography)"
-                                                    : std::string();
-    md << "| " << name << label << " | " << n << " | " << fmt("%.1f", 100.0 * ok / n) << " % | " << share(seen_ok, seen) << " | " << share(blind_ok, blind) << " | "
-       << fmt("%.0f", percentile(it, 50)) << " | " << fmt("%.0f", percentile(it, 90)) << " | " << fmt("%.2f", percentile(mm, 50))
-       << " / " << fmt("%.2f", percentile(deg, 50)) << " | " << fmt("%.2f", percentile(ratio, 50)) << " | ";
-    for (std::size_t k = 0; k < classes.size(); ++k) md << (k ? " / " : "") << failures[classes[k]];
-    md << " |\n";
-  }
-  return md.str();
-}
-
-}  // namespace
-
-namespace {
-
-// The shard files `prefix`-shard-I-of-N.csv of one split in ctx.out: `split` when given, otherwise
-// the only split present. Throws naming the files when splits are mixed or a shard is missing.
-std::set<std::string> shard_files(const RunContext& ctx, const std::string& prefix, std::optional<int> split) {
-  std::map<int, std::map<int, std::string>> splits;  // N -> I -> file
-  const std::string pattern = prefix + "-shard-%d-of-%d.%4s";
-  for (const auto& entry : std::filesystem::directory_iterator(ctx.out)) {
-    const std::string name = entry.path().filename().string();
-    int shard = -1;
-    int count = -1;
-    char tail[8] = {};
-    if (name.rfind(prefix + "-shard-", 0) == 0 && std::sscanf(name.c_str(), pattern.c_str(), &shard, &count, tail) == 3 &&
-        std::string(tail) == "csv" && count >= 1 && shard >= 0 && shard < count)
-      splits[count][shard] = entry.path().string();
-  }
-  auto list = [&splits]() {
-    std::string text;
-    for (const auto& [count, shards] : splits)
-      for (const auto& [shard, file] : shards) text += (text.empty() ? "" : ", ") + file;
-    return text;
-  };
-  if (!split) {
-    if (splits.empty()) throw std::runtime_error("merge: no " + prefix + "-shard-I-of-N.csv files in " + ctx.out.string());
-    if (splits.size() > 1)
-      throw std::runtime_error("merge: shard files of different splits in " + ctx.out.string() + " (" + list() +
-                               "): remove the stale ones");
-    split = splits.begin()->first;
-  }
-  const auto chosen = splits.find(*split);
-  for (int i = 0; i < *split; ++i)
-    if (chosen == splits.end() || !chosen->second.contains(i))
-      throw std::runtime_error("merge: " + ctx.out.string() + " lacks " + prefix + "-shard-" + std::to_string(i) + "-of-" +
-                               std::to_string(*split) + ".csv");
-  std::set<std::string> files;
-  for (const auto& [shard, file] : chosen->second) files.insert(file);
-  return files;
-}
-
-std::string shard_file_name(const RunContext& ctx, const std::string& prefix) {
-  return prefix + "-shard-" + std::to_string(ctx.shard) + "-of-" + std::to_string(ctx.shards) + ".csv";
-}
-
-// Every row of one split's `prefix`-shard-I-of-N.csv files (see shard_files).
-std::vector<SweepRow> read_sweep_rows(const RunContext& ctx, const std::string& prefix, std::optional<int> split) {
-  std::vector<SweepRow> rows;
-  for (const auto& f : shard_files(ctx, prefix, split)) {
-    std::ifstream in(f);
-    std::string line;
-    std::getline(in, line);  // the header
-    while (std::getline(in, line)) {
-      bool ok = false;
-      const SweepRow r = parse_sweep_row(line, ok);
-      if (ok) rows.push_back(r);
-    }
-  }
-  return rows;
-}
-
-}  // namespace
-
+// ---- domain ----------------------------------------------------------------------------------
 std::string experiment_domain(const RunContext& ctx) {
   const Params& p = ctx.params;
   const std::vector<std::string> names = sweep_controllers(ctx);
@@ -650,20 +312,19 @@ std::string experiment_domain(const RunContext& ctx) {
   for (int i = 0; i < p.domain_starts; ++i)
     if (i % ctx.shards == ctx.shard) starts.push_back(i);
   const int nc = static_cast<int>(names.size());
-  std::vector<DomainRow> rows(starts.size() * static_cast<std::size_t>(nc));
+  std::vector<SweepRow> rows(starts.size() * static_cast<std::size_t>(nc));
   parallel_for(static_cast<int>(rows.size()), ctx, p.rig, [&](int k, Rig& rig) {
-    DomainRow& row = rows[static_cast<std::size_t>(k)];
-    row.start = starts[static_cast<std::size_t>(k / nc)];
-    row.controller = names[static_cast<std::size_t>(k % nc)];
+    const int start = starts[static_cast<std::size_t>(k / nc)];
+    const std::string& controller = names[static_cast<std::size_t>(k % nc)];
     EpisodeOptions eo;
-    domain_start(p, row.start, eo.start);
-    std::copy(eo.start, eo.start + 6, row.start_pose);
+    domain_start(p, start, eo.start);
     eo.max_iterations = p.iterations;
     eo.keep_log = false;
-    row.result = rig.run(eo, make_controller(rig, p, row.controller));
+    rows[static_cast<std::size_t>(k)] =
+        sweep_row(start, controller, eo.start, rig.run(eo, make_controller(rig, p, controller)));
   });
-  auto csv = open_csv(ctx.out / shard_file_name(ctx, "domain"), domain_csv_header());
-  for (const DomainRow& row : rows) write_sweep_row(csv, row.start, row.controller, row.start_pose, row.result);
+  auto csv = open_csv(ctx.out / shard_file_name(ctx, "domain"), sweep_csv_header());
+  for (const SweepRow& row : rows) write_sweep_row(csv, row);
   csv.close();
   return ctx.shards > 1 ? std::string() : merge_domain(ctx, 1);
 }
@@ -673,10 +334,11 @@ std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
   std::set<int> start_ids;
   for (const SweepRow& r : rows) start_ids.insert(r.start);
   std::ostringstream md;
-  md << "## 6. Convergence domain, and 8. the ViSP baseline\n\n" << start_ids.size()
-     << " seeded random starts (translation up to +-" << ctx.params.domain_translation_mm
-     << " mm per axis, dz >= -60 mm; tilts up to +-" << ctx.params.domain_tilt_deg << " deg about x and y; roll up to +-"
-     << ctx.params.domain_roll_deg << " deg), the same starts for every controller; success: final task error within "
+  md << "## 6. Convergence domain, and 8. the ViSP baseline\n\n"
+     << start_ids.size() << " seeded random starts (translation up to +-" << ctx.params.domain_translation_mm
+     << " mm per axis, dz >= -60 mm; tilts up to +-" << ctx.params.domain_tilt_deg
+     << " deg about x and y; roll up to +-" << ctx.params.domain_roll_deg
+     << " deg), the same starts for every controller; success: final task error within "
      << "1 mm and 0.5 deg. Iterations: to 1 mm / 0.5 deg, over the successful runs. Path: camera path length over the "
         "straight line, successful runs. In view / blind: successes over the starts with verified matches in the first "
         "frame, and over those without (the face out of view: acquiring it is part of the task). `staged` is the "
@@ -686,7 +348,7 @@ std::string merge_domain(const RunContext& ctx, std::optional<int> split) {
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- hemisphere ------------------------------------------------------------------------------
 namespace {
 
 struct HemisphereStart {
@@ -745,25 +407,30 @@ std::string experiment_hemisphere(const RunContext& ctx) {
   const int n = static_cast<int>(ids.size());
   std::vector<EpisodeResult> results(static_cast<std::size_t>(n * nc));
   std::vector<HemisphereStart> starts(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) starts[static_cast<std::size_t>(i)] = hemisphere_start(p, ids[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < n; ++i)
+    starts[static_cast<std::size_t>(i)] = hemisphere_start(p, ids[static_cast<std::size_t>(i)]);
   parallel_for(n * nc, ctx, p.rig, [&](int k, Rig& rig) {
     EpisodeOptions eo;
     eo.start_pose = hemisphere_pose(rig, starts[static_cast<std::size_t>(k / nc)]);
     eo.max_iterations = p.iterations;
     eo.keep_log = false;
-    results[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
+    results[static_cast<std::size_t>(k)] =
+        rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
   });
   auto csv = open_csv(ctx.out / shard_file_name(ctx, "hemisphere"),
-                      domain_csv_header() + ",tilt_deg,azimuth_deg,roll_deg,distance");
+                      sweep_csv_header() + ",tilt_deg,azimuth_deg,roll_deg,distance");
+  const double no_displacement[6] = {0, 0, 0, 0, 0, 0};  // the start is in the extra cells
   for (int k = 0; k < n * nc; ++k) {
     const HemisphereStart& h = starts[static_cast<std::size_t>(k / nc)];
-    const double pose[6] = {0, 0, 0, 0, 0, 0};
+    SweepRow row = sweep_row(ids[static_cast<std::size_t>(k / nc)], names[static_cast<std::size_t>(k % nc)],
+                             no_displacement, results[static_cast<std::size_t>(k)]);
+    row.extra = {csv_number(h.tilt / kDeg), csv_number(h.azimuth / kDeg), csv_number(h.roll / kDeg),
+                 csv_number(h.distance)};
+    // The sweep's columns at the stream's default precision (6 digits, as these files have always
+    // had them), the start's cells at the file's (kCsvPrecision).
     std::ostringstream line;
-    write_sweep_row(line, ids[static_cast<std::size_t>(k / nc)], names[static_cast<std::size_t>(k % nc)], pose,
-                    results[static_cast<std::size_t>(k)]);
-    std::string text = line.str();
-    text.pop_back();  // the newline
-    csv << text << ',' << h.tilt / kDeg << ',' << h.azimuth / kDeg << ',' << h.roll / kDeg << ',' << h.distance << '\n';
+    write_sweep_row(line, row);
+    csv << line.str();
   }
   csv.close();
   return ctx.shards > 1 ? std::string() : merge_hemisphere(ctx, 1);
@@ -772,7 +439,7 @@ std::string experiment_hemisphere(const RunContext& ctx) {
 std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split) {
   const Params& p = ctx.params;
   const std::vector<SweepRow> rows = read_sweep_rows(ctx, "hemisphere", split);
-  std::map<int, double> tilt;  // start -> tilt [deg], the first cell after the domain's columns
+  std::map<int, double> tilt;  // start -> tilt [deg], the first cell after the sweep's columns
   for (const SweepRow& r : rows)
     if (!r.extra.empty()) tilt[r.start] = std::stod(r.extra.front());
   std::vector<std::string> names;
@@ -783,15 +450,19 @@ std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split) {
         break;
       }
   std::ostringstream md;
-  md << "## 11. The view hemisphere\n\n" << tilt.size() << " seeded starts spread over the view hemisphere of the face: the "
-     << "camera at " << p.hemisphere_min_distance << " to " << p.hemisphere_max_distance << " times the reference distance "
-     << "from the face centre, its position up to " << p.hemisphere_max_tilt_deg << " deg off the face normal (uniform over "
+  md << "## 11. The view hemisphere\n\n"
+     << tilt.size() << " seeded starts spread over the view hemisphere of the face: the "
+     << "camera at " << p.hemisphere_min_distance << " to " << p.hemisphere_max_distance
+     << " times the reference distance "
+     << "from the face centre, its position up to " << p.hemisphere_max_tilt_deg
+     << " deg off the face normal (uniform over "
      << "the cap's area) at any azimuth, looking at a point of the face's central half, any roll. Success: final task "
      << "error within 1 mm and 0.5 deg. Columns as in part 6 (blind: no verified match of the taught view in the first "
      << "frame; the staged controller also has 18 additional reference views, rings at 30, 50 and 65 deg).\n\n"
      << sweep_table(rows) << "\nSuccess by the start's tilt off the face normal:\n\n| controller |";
   const std::vector<double> bands{0.0, 20.0, 40.0, 55.0, 70.0001};
-  for (std::size_t b = 0; b + 1 < bands.size(); ++b) md << " " << fmt("%.0f", bands[b]) << "-" << fmt("%.0f", bands[b + 1]) << " deg |";
+  for (std::size_t b = 0; b + 1 < bands.size(); ++b)
+    md << " " << fmt("%.0f", bands[b]) << "-" << fmt("%.0f", bands[b + 1]) << " deg |";
   md << "\n|---|" << separators(bands.size() - 1);
   for (const std::string& name : names) {
     md << "\n| " << name << " |";
@@ -811,7 +482,7 @@ std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split) {
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- roll ------------------------------------------------------------------------------------
 std::string experiment_roll(const RunContext& ctx) {
   // The roll sweep on rendered frames: rolls -180 ... 180 deg in 15 deg steps with offsets that
   // keep the face in view (30 mm, 30 mm, 30 mm farther, 10 deg and -5 deg of tilt).
@@ -829,13 +500,15 @@ std::string experiment_roll(const RunContext& ctx) {
     eo.start[5] = std::clamp(rolls[static_cast<std::size_t>(k / nc)] * kDeg, -179.9 * kDeg, 179.9 * kDeg);
     eo.max_iterations = p.iterations;
     eo.keep_log = false;
-    results[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
+    results[static_cast<std::size_t>(k)] =
+        rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
   });
-  auto csv = open_csv(ctx.out / "roll.csv", "roll_deg,controller,success,iterations_to_tolerance,max_mm,max_deg,path_mm,straight_mm,failure");
+  auto csv = open_csv(ctx.out / "roll.csv",
+                      "roll_deg,controller,success,iterations_to_tolerance,max_mm,max_deg,path_mm,straight_mm,failure");
   std::ostringstream md;
-  md << "## 12. The roll sweep\n\nStarts 30 mm off in x and y, 30 mm farther, tilted by 10 and -5 deg (the face stays in "
-        "view), rolled by -180 ... 180 deg in 15 deg steps (+-179.9 at the ends). Entries: iterations to 1 mm / 0.5 deg, "
-        "or 'fail'; last row: the median path over the straight line.\n\n| roll [deg] |"
+  md << "## 12. The roll sweep\n\nStarts 30 mm off in x and y, 30 mm farther, tilted by 10 and -5 deg (the face stays "
+        "in view), rolled by -180 ... 180 deg in 15 deg steps (+-179.9 at the ends). Entries: iterations to 1 mm / 0.5 "
+        "deg, or 'fail'; last row: the median path over the straight line.\n\n| roll [deg] |"
      << header_cells(names) << "\n|---|" << separators(names.size());
   std::vector<std::vector<double>> ratio(static_cast<std::size_t>(nc));
   std::vector<int> ok(static_cast<std::size_t>(nc), 0);
@@ -849,8 +522,9 @@ std::string experiment_roll(const RunContext& ctx) {
         if (e.straight_line_mm > 0) ratio[static_cast<std::size_t>(c)].push_back(e.path_length_mm / e.straight_line_mm);
       }
       csv << rolls[static_cast<std::size_t>(r)] << ',' << names[static_cast<std::size_t>(c)] << ',' << e.success << ','
-          << e.iterations_to_tolerance << ',' << e.final_error.max_translation_mm() << ',' << e.final_error.max_rotation_deg()
-          << ',' << e.path_length_mm << ',' << e.straight_line_mm << ",\"" << e.failure << "\"\n";
+          << e.iterations_to_tolerance << ',' << e.final_error.max_translation_mm() << ','
+          << e.final_error.max_rotation_deg() << ',' << e.path_length_mm << ',' << e.straight_line_mm << ",\""
+          << e.failure << "\"\n";
     }
   }
   md << "\n| converged |";
@@ -861,7 +535,7 @@ std::string experiment_roll(const RunContext& ctx) {
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- occlusion -------------------------------------------------------------------------------
 std::string experiment_occlusion(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -878,23 +552,27 @@ std::string experiment_occlusion(const RunContext& ctx) {
     if (k < nh * nc) {
       const int h = k / nc;
       eo.hidden = p.hidden_shares[static_cast<std::size_t>(h)];
-      partial[static_cast<std::size_t>(k)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
+      partial[static_cast<std::size_t>(k)] =
+          rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(k % nc)]));
       if (k % nc == 0) {
         // Measured share of the reference model hidden at the reference pose.
         Occlusion occ;
         occ.hidden = eo.hidden;
         const auto seen = rig.match(rig.extract(rig.render(Eigen::Isometry3d::Identity(), occ, 99))).matches.size();
         const auto all = rig.match(rig.extract(rig.render(Eigen::Isometry3d::Identity(), {}, 99))).matches.size();
-        measured[static_cast<std::size_t>(h)] = all > 0 ? 1.0 - static_cast<double>(seen) / static_cast<double>(all) : 0.0;
+        measured[static_cast<std::size_t>(h)] =
+            all > 0 ? 1.0 - static_cast<double>(seen) / static_cast<double>(all) : 0.0;
       }
     } else {
       const int j = k - nh * nc;
       eo.total_occlusion_from = 10;
       eo.total_occlusion_length = p.total_occlusion_lengths[static_cast<std::size_t>(j / nc)];
-      total[static_cast<std::size_t>(j)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(j % nc)]));
+      total[static_cast<std::size_t>(j)] =
+          rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(j % nc)]));
     }
   });
-  auto csv = open_csv(ctx.out / "occlusion.csv", "kind,value,measured_hidden,controller,success,iterations,max_mm,max_deg,failure");
+  auto csv = open_csv(ctx.out / "occlusion.csv",
+                      "kind,value,measured_hidden,controller,success,iterations,max_mm,max_deg,failure");
   md << "## 7. Occlusion\n\nFrom the paper's start. (a) A static plate hides a share of the object's face "
         "(measured: the share of the reference model's matches lost at the reference pose). Entries: final "
         "max error mm / deg, or 'fail'.\n\n| hidden (measured) |"
@@ -905,9 +583,10 @@ std::string experiment_occlusion(const RunContext& ctx) {
     for (int c = 0; c < nc; ++c) {
       const EpisodeResult& r = partial[static_cast<std::size_t>(h * nc + c)];
       md << ' ' << error_cell(r) << " |";
-      csv << "hidden," << p.hidden_shares[static_cast<std::size_t>(h)] << ',' << measured[static_cast<std::size_t>(h)] << ','
-          << names[static_cast<std::size_t>(c)] << ',' << r.success << ',' << r.iterations << ','
-          << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
+      csv << "hidden," << p.hidden_shares[static_cast<std::size_t>(h)] << ',' << measured[static_cast<std::size_t>(h)]
+          << ',' << names[static_cast<std::size_t>(c)] << ',' << r.success << ',' << r.iterations << ','
+          << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure
+          << "\"\n";
     }
   }
   md << "\n\n(b) A total occlusion (a plate in front of the camera) from iteration 10 for the given number of "
@@ -919,16 +598,17 @@ std::string experiment_occlusion(const RunContext& ctx) {
     for (int c = 0; c < nc; ++c) {
       const EpisodeResult& r = total[static_cast<std::size_t>(l * nc + c)];
       md << ' ' << error_cell(r) << " |";
-      csv << "total," << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << ",1," << names[static_cast<std::size_t>(c)]
-          << ',' << r.success << ',' << r.iterations << ',' << r.final_error.max_translation_mm() << ','
-          << r.final_error.max_rotation_deg() << ",\"" << r.failure << "\"\n";
+      csv << "total," << p.total_occlusion_lengths[static_cast<std::size_t>(l)] << ",1,"
+          << names[static_cast<std::size_t>(c)] << ',' << r.success << ',' << r.iterations << ','
+          << r.final_error.max_translation_mm() << ',' << r.final_error.max_rotation_deg() << ",\"" << r.failure
+          << "\"\n";
     }
   }
   md << "\n\n";
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- compute ---------------------------------------------------------------------------------
 namespace {
 
 servo::TrackerOptions full_frame_pipeline() {
@@ -971,9 +651,10 @@ StepFixture step_fixture(int n) {
   const synth::PlanarScene scene(o);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(0.01, -0.008, -0.02);
-  X.linear() = (Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitX()) *
-                Eigen::AngleAxisd(-3 * kDeg, Eigen::Vector3d::UnitY()))
-                   .toRotationMatrix();
+  X.linear() =
+      (Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitX()) *
+       Eigen::AngleAxisd(-3 * kDeg, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   const synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
   const synth::Observation cur = scene.observe(X);
   StepFixture f;
@@ -1017,8 +698,8 @@ std::vector<PipelineComparison> compare_pipelines(const Params& p) {
 std::string pipeline_json(const std::vector<PipelineComparison>& comparisons) {
   std::ostringstream j;
   const auto stage = [&j](const char* name, const StageMs& s, bool comma) {
-    j << "\"" << name << "\": {\"cpu_ms\": " << fmt("%.3f", s.cpu_ms) << ", \"wall_ms\": " << fmt("%.3f", s.wall_ms) << "}"
-      << (comma ? ", " : "");
+    j << "\"" << name << "\": {\"cpu_ms\": " << fmt("%.3f", s.cpu_ms) << ", \"wall_ms\": " << fmt("%.3f", s.wall_ms)
+      << "}" << (comma ? ", " : "");
   };
   const auto pipeline = [&](const char* name, const PipelineStages& s, bool comma) {
     j << "    \"" << name << "\": {\"frames\": " << s.frames << ", \"sift_frames\": " << s.sift_frames << ", ";
@@ -1028,19 +709,21 @@ std::string pipeline_json(const std::vector<PipelineComparison>& comparisons) {
     stage("track", s.track, true);
     stage("moments_and_control", s.control, true);
     stage("loop", s.loop, true);
-    j << "\"loop_rate_hz\": " << fmt("%.2f", 1000.0 / s.loop.cpu_ms) << ", \"success\": " << (s.success ? "true" : "false")
-      << ", \"iterations\": " << s.iterations << ", \"final_error_mm\": " << fmt("%.4f", s.final_mm)
-      << ", \"final_error_deg\": " << fmt("%.4f", s.final_deg) << "}" << (comma ? "," : "") << "\n";
+    j << "\"loop_rate_hz\": " << fmt("%.2f", 1000.0 / s.loop.cpu_ms)
+      << ", \"success\": " << (s.success ? "true" : "false") << ", \"iterations\": " << s.iterations
+      << ", \"final_error_mm\": " << fmt("%.4f", s.final_mm) << ", \"final_error_deg\": " << fmt("%.4f", s.final_deg)
+      << "}" << (comma ? "," : "") << "\n";
   };
   j << "[\n";
   for (std::size_t k = 0; k < comparisons.size(); ++k) {
     const PipelineComparison& c = comparisons[k];
-    j << "  {\n    \"resolution\": \"" << c.width << "x" << c.height << "\",\n    \"model_features\": " << c.model_features
-      << ",\n";
+    j << "  {\n    \"resolution\": \"" << c.width << "x" << c.height
+      << "\",\n    \"model_features\": " << c.model_features << ",\n";
     pipeline("full_frame", c.full, true);
     pipeline("fast", c.fast, true);
-    j << "    \"overhead_over_sift\": " << fmt("%.4f", c.overhead_over_sift) << ",\n    \"loop_speedup\": "
-      << fmt("%.3f", c.loop_speedup) << "\n  }" << (k + 1 < comparisons.size() ? "," : "") << "\n";
+    j << "    \"overhead_over_sift\": " << fmt("%.4f", c.overhead_over_sift)
+      << ",\n    \"loop_speedup\": " << fmt("%.3f", c.loop_speedup) << "\n  }"
+      << (k + 1 < comparisons.size() ? "," : "") << "\n";
   }
   j << "]\n";
   return j.str();
@@ -1057,19 +740,22 @@ std::string experiment_compute(const RunContext& ctx) {
      << servo::TrackerOptions{}.sift_period << "th frame, at most " << servo::TrackerOptions{}.max_features
      << " of the matched features tracked by Lucas-Kanade between). Printed as JSON by "
         "`build/bench/siftservo_pipeline_bench --json`.\n\n"
-     << "| resolution | pipeline | SIFT frames | render [ms] | SIFT [ms] | match [ms] | track [ms] | moments + control [ms] "
+     << "| resolution | pipeline | SIFT frames | render [ms] | SIFT [ms] | match [ms] | track [ms] | moments + control "
+        "[ms] "
         "| loop [ms] | loop rate [Hz] | final error mm / deg |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const PipelineComparison& c : comparisons) {
     for (const bool fast : {false, true}) {
       const PipelineStages& s = fast ? c.fast : c.full;
-      md << "| " << c.width << "x" << c.height << " | " << (fast ? "fast" : "full frame") << " | " << s.sift_frames << " of "
-         << s.frames << " | " << fmt("%.2f", s.render.cpu_ms) << " | " << fmt("%.2f", s.sift.cpu_ms) << " | "
-         << fmt("%.3f", s.match.cpu_ms) << " | " << fmt("%.3f", s.track.cpu_ms) << " | " << fmt("%.3f", s.control.cpu_ms)
-         << " | " << fmt("%.2f", s.loop.cpu_ms) << " | " << fmt("%.1f", 1000.0 / s.loop.cpu_ms) << " | "
+      md << "| " << c.width << "x" << c.height << " | " << (fast ? "fast" : "full frame") << " | " << s.sift_frames
+         << " of " << s.frames << " | " << fmt("%.2f", s.render.cpu_ms) << " | " << fmt("%.2f", s.sift.cpu_ms) << " | "
+         << fmt("%.3f", s.match.cpu_ms) << " | " << fmt("%.3f", s.track.cpu_ms) << " | "
+         << fmt("%.3f", s.control.cpu_ms) << " | " << fmt("%.2f", s.loop.cpu_ms) << " | "
+         << fmt("%.1f", 1000.0 / s.loop.cpu_ms) << " | "
          << (s.success ? fmt("%.3f", s.final_mm) + " / " + fmt("%.3f", s.final_deg) : std::string("fail")) << " |\n";
     }
   }
-  md << "\n| resolution | servo overhead / SIFT (full frame: match + moments + control over SIFT) | loop speedup (fast over full "
+  md << "\n| resolution | servo overhead / SIFT (full frame: match + moments + control over SIFT) | loop speedup (fast "
+        "over full "
         "frame) |\n|---|---|---|\n";
   for (const PipelineComparison& c : comparisons)
     md << "| " << c.width << "x" << c.height << " | " << fmt("%.3f", c.overhead_over_sift) << " | "
@@ -1102,16 +788,17 @@ std::string experiment_compute(const RunContext& ctx) {
       fast_frames += b.iterations;
     }
     md << "\nThe first " << n << " starts of the convergence domain (part 6), " << p.rig.width << "x" << p.rig.height
-       << ", the staged controller, the same starts through both pipelines:\n\n| pipeline | successes | mean iterations |\n"
+       << ", the staged controller, the same starts through both pipelines:\n\n| pipeline | successes | mean "
+          "iterations |\n"
           "|---|---|---|\n| full frame | "
-       << full_ok << " of " << n << " | " << fmt("%.1f", full_frames / n) << " |\n| fast | " << fast_ok << " of " << n << " | "
-       << fmt("%.1f", fast_frames / n) << " |\n\n(" << both << " starts succeed with both.)\n";
+       << full_ok << " of " << n << " | " << fmt("%.1f", full_frames / n) << " |\n| fast | " << fast_ok << " of " << n
+       << " | " << fmt("%.1f", fast_frames / n) << " |\n\n(" << both << " starts succeed with both.)\n";
   }
   md << "\n" << visp_step_comparison() << "\n";
   return md.str();
 }
 
-// ---------------------------------------------------------------------------------------------
+// ---- matching --------------------------------------------------------------------------------
 std::string experiment_matching(const RunContext& ctx) {
   const Params& p = ctx.params;
   servo::MatcherOptions with;
@@ -1176,8 +863,9 @@ std::string experiment_matching(const RunContext& ctx) {
   });
 
   std::ostringstream md;
-  auto csv = open_csv(ctx.out / "matching.csv", "kind,value,geometric_check,controller,matches,removed,alpha_std_deg,"
-                                                "beta_std_deg,success,iterations,max_mm,max_deg,failure");
+  auto csv = open_csv(ctx.out / "matching.csv",
+                      "kind,value,geometric_check,controller,matches,removed,alpha_std_deg,"
+                      "beta_std_deg,success,iterations,max_mm,max_deg,failure");
   md << "## 10. The geometric check of the matches (ablation)\n\n"
      << "The matcher's last stage keeps only matches whose positions agree with one homography (RANSAC, 2 px). "
      << "(a) A still camera at three poses on the paper's start-to-reference path, " << nf
