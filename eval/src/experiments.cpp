@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "harness.hpp"
+#include "paper_values.hpp"
 #include "siftservo/plot/plot.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/moments.hpp"
@@ -89,7 +90,8 @@ std::string experiment_gamma(const RunContext& ctx) {
      << "| | mean abs error | std | max abs | views without estimate |\n|---|---|---|---|---|\n"
      << "| siftservo | " << fmt("%.2f", a.mean) << " deg | " << fmt("%.2f", s.stddev) << " deg | " << fmt("%.2f", a.max)
      << " deg | " << failed << " |\n"
-     << "| paper | 0.52 deg | 0.4 deg | 1.3 deg | |\n\n![Fig. 3](report/fig3_gamma_error.png)\n\n";
+     << "| paper | " << paper::kGammaMeanAbsErrorDeg << " deg | " << paper::kGammaStdDeg << " deg | "
+     << paper::kGammaMaxAbsErrorDeg << " deg | |\n\n![Fig. 3](report/fig3_gamma_error.png)\n\n";
 
   // Table I: the same error against a tilt of the view.
   const int rolls = p.table1_rolls;
@@ -122,8 +124,14 @@ std::string experiment_gamma(const RunContext& ctx) {
     row_abs.append(" ").append(fmt("%.2f", sa.mean)).append(" |");
     row_std.append(" ").append(fmt("%.2f", se.stddev)).append(" |");
   }
-  md << row_abs << row_std << "\n| paper mean abs [deg] (0..30) | 0.52 | 0.26 | 0.36 | 1.05 | 0.88 | 0.92 | 1.13 |"
-     << "\n| paper sigma [deg] (0..30) | 1.13 | 1.50 | 1.10 | 2.60 | 3.11 | 3.44 | 4.59 |\n\n";
+  // The paper's rows, over its tilts.
+  const std::string paper_tilts =
+      fmt("%g", paper::kTable1TiltsDeg.front()) + ".." + fmt("%g", paper::kTable1TiltsDeg.back());
+  md << row_abs << row_std << "\n| paper mean abs [deg] (" << paper_tilts << ") |";
+  for (double v : paper::kTable1MeanAbsErrorDeg) md << ' ' << fmt("%.2f", v) << " |";
+  md << "\n| paper sigma [deg] (" << paper_tilts << ") |";
+  for (double v : paper::kTable1SigmaDeg) md << ' ' << fmt("%.2f", v) << " |";
+  md << "\n\n";
   return md.str();
 }
 
@@ -202,6 +210,20 @@ std::string experiment_scale_depth(const RunContext& ctx) {
 }
 
 // ---- trajectories ----------------------------------------------------------------------------
+namespace {
+
+// A row of the paper's final errors in the table of part 4 (its columns; no beta, no min matched).
+std::string paper_row(const std::string& label, const paper::FinalError& e) {
+  std::ostringstream row;
+  row << "| " << label << " |";
+  if (e.iterations > 0) row << ' ' << e.iterations;
+  row << " | | " << e.x_mm << " | " << e.y_mm << " | " << e.z_mm << " | " << e.alpha_deg << " | - | " << e.gamma_deg
+      << " | |\n";
+  return row.str();
+}
+
+}  // namespace
+
 std::string experiment_trajectories(const RunContext& ctx) {
   const Params& p = ctx.params;
   std::ostringstream md;
@@ -212,9 +234,11 @@ std::string experiment_trajectories(const RunContext& ctx) {
     eo.max_iterations = p.iterations;
     results[static_cast<std::size_t>(i)] = rig.run(eo, make_controller(rig, p, names[static_cast<std::size_t>(i)]));
   });
+  const paper::StartPose& start = paper::kStart;
   md << "## 4. Servoing from the paper's start (Figs. 7 to 10)\n\n"
-     << "Start dx = -50 mm, dy = -60 mm, dz = +50 mm (farther), dalpha = 23 deg, dgamma = -60 deg; reference "
-     << "130 mm; gain " << p.gain << " per step; rendered 320x240 "
+     << "Start dx = " << start.dx_mm << " mm, dy = " << start.dy_mm << " mm, dz = " << std::showpos << start.dz_mm
+     << std::noshowpos << " mm (farther), dalpha = " << start.dalpha_deg << " deg, dgamma = " << start.dgamma_deg
+     << " deg; reference " << paper::kReferenceDistanceMm << " mm; gain " << p.gain << " per step; rendered 320x240 "
      << "frames with " << p.rig.noise_sigma
      << " grey levels of noise.\n\n| controller | iterations | to 1 mm / 0.5 deg | x [mm] | y [mm] | z [mm] | alpha "
         "[deg] | beta [deg] | gamma [deg] | min matched |\n|---|---|---|---|---|---|---|---|---|---|\n";
@@ -245,8 +269,9 @@ std::string experiment_trajectories(const RunContext& ctx) {
     plot::plot_task_error(task, "Task-space error, " + names[c] + " controller",
                           ctx.out / ("task_error_" + names[c] + ".png"));
   }
-  md << "| paper, exact Jacobian (KATANA, 150 it.) | 150 | | 0.75 | 1.2 | 0.5 | 0.65 | - | 1.5 | |\n"
-     << "| paper, decoupled (KATANA) | | | 0.15 | 1 | 1 | 0.2 | - | 1.5 | |\n\n"
+  md << paper_row("paper, exact Jacobian (KATANA, " + std::to_string(paper::kJacobianFinalError.iterations) + " it.)",
+                  paper::kJacobianFinalError)
+     << paper_row("paper, decoupled (KATANA)", paper::kDecoupledFinalError) << "\n"
      << "Image-space error: the feature errors e = f - f^ that drive each axis (f_z is f_z_d for the exact "
         "Jacobian controller, f_z_sigma for the others; e_gamma = -Delta f_gamma).\n\n"
      << "![Fig. 7](report/image_error_jacobian.png)\n![Fig. 8](report/task_error_jacobian.png)\n"
@@ -298,8 +323,8 @@ std::string experiment_tilt(const RunContext& ctx) {
       md << ' ' << (r.success ? std::to_string(r.iterations_to_tolerance) : std::string("no")) << " |";
     }
   }
-  md << "\n\nThe paper reports the exact-Jacobian controller failing beyond 30 deg and "
-     << " the decoupled one converging for tilted planes.\n\n";
+  md << "\n\nThe paper reports the exact-Jacobian controller failing beyond " << paper::kJacobianMaxTiltDeg
+     << " deg and the decoupled one converging for tilted planes.\n\n";
   return md.str();
 }
 
