@@ -5,7 +5,10 @@ if(NOT TARGET sim)
   return()
 endif()
 find_package(yaml-cpp REQUIRED)
-add_library(siftservo_eval STATIC src/rig.cpp src/experiments.cpp src/harness.cpp src/controllers.cpp src/stats.cpp)
+add_library(siftservo_eval STATIC src/rig.cpp src/harness.cpp src/controllers.cpp src/part_gamma.cpp
+  src/part_scale_depth.cpp src/part_trajectories.cpp src/part_tilt.cpp src/part_domain.cpp src/part_hemisphere.cpp
+  src/part_roll.cpp src/part_occlusion.cpp src/part_compute.cpp src/part_matching.cpp src/objects_missing.cpp
+  src/stats.cpp)
 target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(siftservo_eval PUBLIC servo synth sim grasp siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
 # Part 13 (objects) runs the demonstrator's grasp episodes.
