@@ -117,6 +117,16 @@ TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
   return servo::make_controller(model_, options);
 }
 
+servo::VisualServo Rig::pipeline(const TwistFunction& law, const std::optional<servo::MatcherOptions>& matcher,
+                                 const std::optional<servo::TrackerOptions>& tracker) const {
+  servo::VisualServoOptions vo;
+  vo.sift = extractor_.options();
+  vo.matcher = matcher.value_or(matcher_.options());
+  vo.tracking = tracker;
+  // The rig outlives its pipelines: they refer to the rig's model, no copy.
+  return servo::VisualServo(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &model_), vo, law);
+}
+
 EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   EpisodeResult r;
   Eigen::Isometry3d X_RC = o.start_pose ? *o.start_pose
@@ -126,14 +136,7 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   r.min_matched = static_cast<int>(model_.features.size());
   int lost = 0;
   int still = 0;
-  // The pipeline: the rig's SIFT settings and matching (or this episode's), the fast pipeline
-  // when asked, the given law. The rig outlives it: it refers to the rig's model.
-  servo::VisualServoOptions vo;
-  vo.sift = extractor_.options();
-  vo.matcher = o.matcher.value_or(matcher_.options());
-  vo.tracking = o.tracker;
-  servo::VisualServo pipeline(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &model_), vo,
-                              control);
+  servo::VisualServo pipeline = this->pipeline(control, o.matcher, o.tracker);
   for (int k = 0; k < o.max_iterations; ++k) {
     Occlusion occ;
     occ.hidden = o.hidden;

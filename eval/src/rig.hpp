@@ -10,6 +10,7 @@
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/servo/tracker.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 
@@ -154,6 +155,10 @@ class Rig {
   EpisodeResult run(const EpisodeOptions& options, const TwistFunction& controller);
   /// A twist source from one of the library's controllers.
   [[nodiscard]] TwistFunction controller(const servo::ControllerOptions& options) const;
+  /// The rig's pipeline (its SIFT settings; its matching, or `matcher`; the fast pipeline when
+  /// `tracker` is set) around `law`. The rig must outlive it.
+  [[nodiscard]] servo::VisualServo pipeline(const TwistFunction& law, const std::optional<servo::MatcherOptions>& matcher = {},
+                                            const std::optional<servo::TrackerOptions>& tracker = {}) const;
 
  private:
   RigOptions options_;
