@@ -1,16 +1,16 @@
 // siftservo: the command line. Each subcommand lives in its own file and parses its own flags
 // with the shared CLI11 setup of cli.hpp; this file dispatches, prints the command list, the
 // version and `siftservo help CMD`, and suggests a command for a misspelled one.
-#include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/cli/cli.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
 #if SIFTSERVO_HAVE_SIM
 #include "siftservo/sim/frame_io.hpp"
 #endif
 
 #include <algorithm>
 #include <iostream>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace siftservo::app {
@@ -107,9 +107,8 @@ int main(int argc, char** argv) {
   const Command* c = find(command);
   // `teach --image REF.png ...` teaches from photographs (no scenario, no simulator).
   static const Command teach_image{"teach", "teach a model from photographs", siftservo::app::run_teach_image_command};
-  if (command == "teach" && std::any_of(argv + 2, argv + argc, [](const char* a) {
-        return std::string_view(a).rfind("--image", 0) == 0;
-      }))
+  if (command == "teach" &&
+      std::any_of(argv + 2, argv + argc, [](const char* a) { return std::string_view(a).rfind("--image", 0) == 0; }))
     c = &teach_image;
   if (c == nullptr) return unknown_command(command);
   // The command sees "siftservo CMD" as its name (for its messages and its help).

@@ -2,33 +2,30 @@
 // Renders views of a scene file (see scenarios/README.md) with the headless EGL renderer.
 #include "siftservo/cli/cli.hpp"
 #ifdef SIFTSERVO_HAVE_GRASP
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-
 #include "siftservo/demo/episode.hpp"
 #include "siftservo/demo/observer.hpp"
 #include "siftservo/demo/robot_setup.hpp"
-
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 #include "siftservo/grasp/gripper.hpp"
 #endif
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "siftservo/plot/plot.hpp"
 #include "siftservo/sim/frame_io.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/scene_file.hpp"
 #include "siftservo/sim/yaml_reader.hpp"
-
-#include <opencv2/imgcodecs.hpp>
-
-#include <algorithm>
-#include <cmath>
-#include <functional>
-#include <memory>
-#include <iostream>
-#include <optional>
-#include <sstream>
-#include <string>
-#include <vector>
 
 namespace siftservo::app {
 using namespace siftservo::demo;  // the demonstrator library: scenario, teaching, episode, outputs
@@ -51,7 +48,9 @@ Eigen::Isometry3d parse_camera(const std::string& text) {
   std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) v.push_back(parse_number(item, "--camera"));
-  if (v.size() != 6) throw cli::UsageError(cli::kBadInput, "--camera: expected 6 comma-separated numbers x,y,z,roll,pitch,yaw, got '" + text + "'");
+  if (v.size() != 6)
+    throw cli::UsageError(cli::kBadInput,
+                          "--camera: expected 6 comma-separated numbers x,y,z,roll,pitch,yaw, got '" + text + "'");
   constexpr double kDegree = 3.14159265358979323846 / 180.0;
   return sim::pose_from_xyz_rpy(v[0], v[1], v[2], v[3] * kDegree, v[4] * kDegree, v[5] * kDegree);
 }
@@ -68,9 +67,10 @@ int run_render_command(int argc, char** argv) {
   std::string dump;
   int every = 1;
   std::string video;
-  CLI::App app("Render views of a scene file (scenarios/README.md) with the headless EGL renderer; episode "
-               "scenarios render too (their episode section is not used).",
-               argv[0]);
+  CLI::App app(
+      "Render views of a scene file (scenarios/README.md) with the headless EGL renderer; episode "
+      "scenarios render too (their episode section is not used).",
+      argv[0]);
   cli::configure(app, "siftservo", cli::exit_status_text(false, false));
   app.add_option("scene", scene_file, "the scene or scenario file")->required()->type_name("SCENE.yaml");
   app.add_option("--out", out, "the image written (the last frame); PNG, JPEG, ... by its extension")
@@ -91,7 +91,9 @@ int run_render_command(int argc, char** argv) {
       ->type_name("N");
   app.add_option("--fps", fps, "frame rate of the sequence and the video")->check(CLI::PositiveNumber);
   app.add_option("--dump", dump, "write every K-th frame (--every) as DIR/frame_NNNNNN.png")->type_name("DIR");
-  app.add_option("--every", every, "with --dump: write every K-th frame")->check(CLI::Range(1, 1000000))->type_name("K");
+  app.add_option("--every", every, "with --dump: write every K-th frame")
+      ->check(CLI::Range(1, 1000000))
+      ->type_name("K");
   app.add_option("--video", video, "make a video of the frames with ffmpeg (default FILE: --out with .mp4)")
       ->expected(0, 1)
       ->type_name("[=FILE.mp4]");
@@ -106,8 +108,8 @@ int run_render_command(int argc, char** argv) {
   if (const auto status = cli::parse(app, argc, argv)) return *status;
   // The range check lets a NaN through (no comparison holds for it).
   if (time && !std::isfinite(*time))
-    throw cli::UsageError(cli::kBadInput, "--time: must be a finite number of seconds in [0, 3600] (got " +
-                                              std::to_string(*time) + ")");
+    throw cli::UsageError(
+        cli::kBadInput, "--time: must be a finite number of seconds in [0, 3600] (got " + std::to_string(*time) + ")");
   std::optional<Eigen::Isometry3d> camera;
   // --camera start: the eye-in-hand camera of the gripper at its start pose.
   const bool camera_at_start = camera_text == "start";
@@ -131,7 +133,8 @@ int run_render_command(int argc, char** argv) {
   if (!dump.empty()) cli::check_output_folder(dump, "--dump");
   if (want_video) {
     if (std::filesystem::path(video).extension() != ".mp4")
-      throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + video + "' (write --video=FILE.mp4)");
+      throw cli::UsageError(cli::kBadInput,
+                            "--video: expected a .mp4 file name, got '" + video + "' (write --video=FILE.mp4)");
     cli::check_output_file(video, "--video");
   }
 
@@ -195,7 +198,8 @@ int run_render_command(int argc, char** argv) {
       // The arm as `run` builds it: in front of the targets, its joints solved for the start.
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
       for (const auto& t : scenario.targets)
-        centre += target_geometry(scenario, *teach_world, t).X_WO.translation() / static_cast<double>(scenario.targets.size());
+        centre += target_geometry(scenario, *teach_world, t).X_WO.translation() /
+                  static_cast<double>(scenario.targets.size());
       try {
         gripper = std::make_unique<grasp::Gripper>(*world, description, arm_mount(scenario, centre, X_WP));
       } catch (const ScenarioError& e) {

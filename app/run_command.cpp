@@ -1,14 +1,5 @@
 // `siftservo run SCENARIO.yaml --out DIR`: teach (unless a saved model of the same scene is
 // found), then the episode; `siftservo teach SCENARIO.yaml --out DIR`: teaching alone.
-#include "siftservo/cli/cli.hpp"
-#include "siftservo/demo/episode.hpp"
-#include "siftservo/demo/outputs.hpp"
-#include "siftservo/demo/robot_setup.hpp"
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -18,6 +9,14 @@
 #include <numbers>
 #include <optional>
 #include <string>
+
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/demo/robot_setup.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::app {
 using namespace siftservo::demo;  // the demonstrator library: scenario, teaching, episode, outputs
@@ -64,7 +63,9 @@ const char* signal_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? 
 // --- the command lines ----------------------------------------------------------------------------
 
 void add_common(CLI::App& app, Arguments& a) {
-  app.add_option("scenario", a.scenario, "the scenario file (scenarios/README.md)")->required()->type_name("SCENARIO.yaml");
+  app.add_option("scenario", a.scenario, "the scenario file (scenarios/README.md)")
+      ->required()
+      ->type_name("SCENARIO.yaml");
   app.add_option("--out", a.out, "output folder (created; see docs/outputs.md)")->required()->type_name("DIR");
   app.add_flag("--force", a.force,
                "replace the outputs of an earlier run in DIR (summary.json, log.csv, plots/, frames/, annotated/, "
@@ -72,18 +73,19 @@ void add_common(CLI::App& app, Arguments& a) {
   app.add_flag("--quiet", a.quiet, "progress every 10th servo step only");
 }
 
-void print_progress(const StepRecord& r, bool quiet, std::string& last_state) {
+void print_progress(const StepRecord& r, bool quiet, std::optional<grasp::State>& last_state) {
   const bool changed = r.state != last_state;
   last_state = r.state;
-  if (r.state == "SERVO") {
+  if (r.state == grasp::State::kServo) {
     if (quiet && r.step % 10 != 0) return;
-    std::printf("%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  residual %6.2f mm %5.2f deg  true task error %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
-                r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3,
-                r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm, r.task.z_mm,
-                r.task.alpha_deg, r.task.beta_deg, r.task.gamma_deg,
-                r.holding() ? "  (holding: features lost)" : "");
-  } else if (changed || (!quiet && r.state != "TRANSFER")) {
-    std::printf("%-10s %-8s t = %7.2f s  %s\n", r.target.c_str(), r.state.c_str(), r.time, r.status.c_str());
+    std::printf(
+        "%-10s SERVO  step %3d  features %4d detected %3d matched %3d used  residual %6.2f mm %5.2f deg  true task "
+        "error %+7.2f %+7.2f %+7.2f mm %+6.2f %+6.2f %+7.2f deg%s\n",
+        r.target.c_str(), r.step, r.detected, r.matched, r.used, r.residual_translation * 1e3,
+        r.residual_rotation * 180.0 / std::numbers::pi, r.task.x_mm, r.task.y_mm, r.task.z_mm, r.task.alpha_deg,
+        r.task.beta_deg, r.task.gamma_deg, r.holding() ? "  (holding: features lost)" : "");
+  } else if (changed || (!quiet && r.state != grasp::State::kTransfer)) {
+    std::printf("%-10s %-8s t = %7.2f s  %s\n", r.target.c_str(), grasp::to_string(r.state), r.time, r.status.c_str());
   }
   std::fflush(stdout);
 }
@@ -151,16 +153,18 @@ Scenario prepare(const Arguments& args) {
 
 int run_run(int argc, char** argv) {
   Arguments args;
-  CLI::App app("Run a grasp scenario: teach every target (or reuse a model taught from the same scene), servo "
-               "from rendered frames, approach, close, lift, verify, place.",
-               argv[0]);
+  CLI::App app(
+      "Run a grasp scenario: teach every target (or reuse a model taught from the same scene), servo "
+      "from rendered frames, approach, close, lift, verify, place.",
+      argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs in DIR: summary.json (written last, also when the run fails or is interrupted), log.csv, "
                  "plots/*.png, models/NAME.model (+ .provenance, _reference.png); frames/ and annotated/ with --every, "
                  "episode.mp4 with --video. Formats: docs/outputs.md.\n" +
                      cli::exit_status_text(true, true));
   add_common(app, args);
-  app.add_option("--controller", args.controller, "staged, jacobian, decoupled, weighted or point (default: the scenario's)")
+  app.add_option("--controller", args.controller,
+                 "staged, jacobian, decoupled, weighted or point (default: the scenario's)")
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}))
       ->type_name("NAME");
   app.add_option("--robot", args.robot,
@@ -171,8 +175,9 @@ int run_run(int argc, char** argv) {
   app.add_flag("--tracking", args.tracking,
                "the fast perception pipeline: SIFT in the predicted region every 8th frame, the matched features "
                "tracked between (the scenario's episode.tracking settings when it has them)");
-  app.add_option("--every", args.every,
-                 "write every K-th frame to DIR/frames and DIR/annotated, named by the `frame` column of log.csv (0: none)")
+  app.add_option(
+         "--every", args.every,
+         "write every K-th frame to DIR/frames and DIR/annotated, named by the `frame` column of log.csv (0: none)")
       ->check(CLI::Range(0, 1000000))
       ->type_name("K");
   app.add_option("--video", args.video_file,
@@ -261,12 +266,13 @@ int run_run(int argc, char** argv) {
         options.observer_shadows = false;
       }
     }
-    std::string last_state, last_target;
+    std::optional<grasp::State> last_state;
+    std::string last_target;
     std::size_t target_number = 0;
     const auto episode_start = Clock::now();
     options.progress = [&](const StepRecord& r) {
       partial.log.push_back(r);
-      if (r.target != last_target && r.state != "TRANSFER" && r.state != "SETTLE") {
+      if (r.target != last_target && r.state != grasp::State::kTransfer && r.state != grasp::State::kSettle) {
         last_target = r.target;
         ++target_number;
         const double so_far = std::chrono::duration<double>(Clock::now() - episode_start).count();
@@ -322,9 +328,10 @@ int run_run(int argc, char** argv) {
 
 int run_teach(int argc, char** argv) {
   Arguments args;
-  CLI::App app("Teach every target of a scenario: reference image at the pre-grasp pose, verification views, "
-               "automatic feature identification. From photographs instead: 'siftservo teach --image REF.png --help'.",
-               argv[0]);
+  CLI::App app(
+      "Teach every target of a scenario: reference image at the pre-grasp pose, verification views, "
+      "automatic feature identification. From photographs instead: 'siftservo teach --image REF.png --help'.",
+      argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs: DIR/models/NAME.model, NAME.provenance (what it was taught from) and NAME_reference.png; "
                  "'siftservo run' with the same --out reuses them while the scene is the same.\n" +
@@ -334,7 +341,8 @@ int run_teach(int argc, char** argv) {
   const Scenario scenario = prepare(args);
   try {
     sim::EglRenderer renderer;
-    const auto taught = teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);
+    const auto taught =
+        teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);
     bool ok = true;
     for (const auto& t : taught)
       if (static_cast<int>(t.model.features.size()) < scenario.control.min_features) {

@@ -8,18 +8,6 @@
 #include "siftservo/sim/frame_io.hpp"
 #endif
 
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/reference_model.hpp"
-#include "siftservo/servo/visual_servo.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-
-#include <opencv2/core/persistence.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -27,10 +15,21 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 
 namespace siftservo::app {
 #if SIFTSERVO_HAVE_GRASP
@@ -42,7 +41,8 @@ namespace fs = std::filesystem;
 
 bool is_image(const fs::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" ||
          ext == ".pgm" || ext == ".ppm" || ext == ".pbm";
 }
@@ -59,11 +59,16 @@ class Frames {
       if (files_.empty()) throw cli::UsageError(cli::kBadInput, "--images: " + source + " holds no image files");
       return;
     }
-    const bool device = !source.empty() && std::all_of(source.begin(), source.end(), [](char c) { return c >= '0' && c <= '9'; });
-    if (device) capture_.open(std::stoi(source));
-    else if (fs::is_regular_file(source)) capture_.open(source);
+    const bool device =
+        !source.empty() && std::all_of(source.begin(), source.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (device)
+      capture_.open(std::stoi(source));
+    else if (fs::is_regular_file(source))
+      capture_.open(source);
     if (!capture_.isOpened())
-      throw cli::UsageError(cli::kBadInput, "--images: cannot open '" + source + "' (not a folder of images, a video file OpenCV can read, or a camera number)");
+      throw cli::UsageError(cli::kBadInput,
+                            "--images: cannot open '" + source +
+                                "' (not a folder of images, a video file OpenCV can read, or a camera number)");
   }
 
   /// The next frame as 8-bit grey, and its name; false at the end.
@@ -78,9 +83,12 @@ class Frames {
       if (!capture_.read(frame) || frame.empty()) return false;
       name = "frame " + std::to_string(index_++);
     }
-    if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
-    else if (frame.channels() == 4) cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
-    else grey = frame;
+    if (frame.channels() == 3)
+      cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    else if (frame.channels() == 4)
+      cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
+    else
+      grey = frame;
     if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
     return true;
   }
@@ -115,17 +123,20 @@ int run_servo(int argc, char** argv) {
   bool json = false;
   [[maybe_unused]] double fps = 3.0;
   int max_frames = 0;
-  CLI::App app("Servo on your own frames: SIFT, matching against a taught reference model and the controller, frame "
-               "by frame; writes the camera twist each frame commands (the camera is not moved: recorded frames).",
-               argv[0]);
+  CLI::App app(
+      "Servo on your own frames: SIFT, matching against a taught reference model and the controller, frame "
+      "by frame; writes the camera twist each frame commands (the camera is not moved: recorded frames).",
+      argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs: DIR/servo.csv, one row per frame (twist in m and rad per control step, camera frame; "
                  "docs/outputs.md). --json: one JSON object per frame on stdout. --every K: DIR/frames, "
                  "DIR/annotated; --video: DIR/servo.mp4.\n" +
                      cli::exit_status_text(false, false));
-  app.add_option("--model", model_file, "reference model (siftservo teach, or your own: docs/reference-model-format.md)")
+  app.add_option("--model", model_file,
+                 "reference model (siftservo teach, or your own: docs/reference-model-format.md)")
       ->required();
-  app.add_option("--images", images, "a folder of images (sorted by name), a video file or a camera number")->required();
+  app.add_option("--images", images, "a folder of images (sorted by name), a video file or a camera number")
+      ->required();
   app.add_option("--out", out, "output folder")->required();
   app.add_option("--controller", controller_name, "staged, jacobian, decoupled, weighted or point")
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
@@ -149,8 +160,8 @@ int run_servo(int argc, char** argv) {
   const bool video = app.count("--video") > 0;
   if (video && video_file.empty()) video_file = (fs::path(out) / "servo.mp4").string();
   if (video && fs::path(video_file).extension() != ".mp4")
-    throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + video_file +
-                                              "' (write --video=FILE.mp4)");
+    throw cli::UsageError(cli::kBadInput,
+                          "--video: expected a .mp4 file name, got '" + video_file + "' (write --video=FILE.mp4)");
 #endif
   // A cli::UsageError goes to main(), which reports it with the command's name and status.
   cli::check_input_file(model_file, "--model");
@@ -189,11 +200,10 @@ int run_servo(int argc, char** argv) {
   int index = 0, without_features = 0;
   while ((max_frames == 0 || index < max_frames) && frames.next(grey, name)) {
     if (grey.cols != taught.intrinsics.width || grey.rows != taught.intrinsics.height)
-      throw cli::UsageError(cli::kBadInput, "--images: " + name + " is " + std::to_string(grey.cols) + "x" +
-                                                std::to_string(grey.rows) + ", the model was taught at " +
-                                                std::to_string(taught.intrinsics.width) + "x" +
-                                                std::to_string(taught.intrinsics.height) +
-                                                " (the same camera and size are needed)");
+      throw cli::UsageError(cli::kBadInput,
+                            "--images: " + name + " is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                                ", the model was taught at " + std::to_string(taught.intrinsics.width) + "x" +
+                                std::to_string(taught.intrinsics.height) + " (the same camera and size are needed)");
     const servo::ServoOutput step = pipeline.step(grey);
     const servo::KeypointSet& current = step.current;
     const servo::MatchResult& matched = step.matched;
@@ -212,17 +222,18 @@ int run_servo(int argc, char** argv) {
     csv << index << ",\"" << name << "\"," << current.size() << ',' << matched.matches.size() << ',' << d.used << ','
         << phase << ",\"" << status << "\"," << (searching ? "" : number(r_mm)) << ','
         << (searching ? "" : number(r_deg)) << ',' << (d.confidence.high ? 1 : 0) << ',' << number(1e3 * v(0)) << ','
-        << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ','
-        << number(kDeg * v(4)) << ',' << number(kDeg * v(5)) << '\n';
+        << number(1e3 * v(1)) << ',' << number(1e3 * v(2)) << ',' << number(kDeg * v(3)) << ',' << number(kDeg * v(4))
+        << ',' << number(kDeg * v(5)) << '\n';
     if (json) {
-      std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name) << ", \"detected\": " << current.size()
-                << ", \"matched\": " << matched.matches.size() << ", \"used\": " << d.used
-                << ", \"phase\": " << json_string(phase) << ", \"status\": " << json_string(status)
+      std::cout << "{\"frame\": " << index << ", \"source\": " << json_string(name)
+                << ", \"detected\": " << current.size() << ", \"matched\": " << matched.matches.size()
+                << ", \"used\": " << d.used << ", \"phase\": " << json_string(phase)
+                << ", \"status\": " << json_string(status)
                 << ", \"residual_mm\": " << (searching ? "null" : json_number(r_mm))
                 << ", \"residual_deg\": " << (searching ? "null" : json_number(r_deg))
-                << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": [" << json_number(v(0))
-                << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", " << json_number(v(3)) << ", "
-                << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
+                << ", \"confident\": " << (d.confidence.high ? "true" : "false") << ", \"twist\": ["
+                << json_number(v(0)) << ", " << json_number(v(1)) << ", " << json_number(v(2)) << ", "
+                << json_number(v(3)) << ", " << json_number(v(4)) << ", " << json_number(v(5)) << "]}\n";
     }
 #if SIFTSERVO_HAVE_GRASP
     if (frame_output || video_writer) {
@@ -237,11 +248,10 @@ int run_servo(int argc, char** argv) {
       std::ostringstream residual;
       residual.precision(3);
       residual << "residual " << r_mm << " mm " << r_deg << " deg" << (d.confidence.high ? "" : " (low confidence)");
-      info.caption_lines = {"frame " + std::to_string(index) + "  " + name,
-                            (phase.empty() ? std::string() : phase + ": ") + status,
-                            std::to_string(current.size()) + " detected, " + std::to_string(matched.matches.size()) +
-                                " matched, " + std::to_string(d.used) + " used; " +
-                                (searching ? std::string("searching") : residual.str())};
+      info.caption_lines = {
+          "frame " + std::to_string(index) + "  " + name, (phase.empty() ? std::string() : phase + ": ") + status,
+          std::to_string(current.size()) + " detected, " + std::to_string(matched.matches.size()) + " matched, " +
+              std::to_string(d.used) + " used; " + (searching ? std::string("searching") : residual.str())};
       cv::Mat bgr;
       cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
       if (frame_output) {
@@ -296,27 +306,31 @@ servo::Intrinsics read_camera(const std::string& file, int width, int height) {
   cv::Mat M;
   if (!fs["camera_matrix"].empty()) fs["camera_matrix"] >> M;  // OpenCV's calibration output
   if (!M.empty()) {
-    if (M.rows != 3 || M.cols != 3) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": camera_matrix is not 3x3");
+    if (M.rows != 3 || M.cols != 3)
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": camera_matrix is not 3x3");
     M.convertTo(M, CV_64F);
     K.fx = M.at<double>(0, 0);
     K.fy = M.at<double>(1, 1);
     K.cx = M.at<double>(0, 2);
     K.cy = M.at<double>(1, 2);
   } else {
-    if (fs["fx"].empty()) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": needs fx (and fy, cx, cy) or camera_matrix");
+    if (fs["fx"].empty())
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": needs fx (and fy, cx, cy) or camera_matrix");
     K.fx = static_cast<double>(fs["fx"]);
     K.fy = fs["fy"].empty() ? K.fx : static_cast<double>(fs["fy"]);
     K.cx = fs["cx"].empty() ? 0.5 * (width - 1) : static_cast<double>(fs["cx"]);
     K.cy = fs["cy"].empty() ? 0.5 * (height - 1) : static_cast<double>(fs["cy"]);
   }
   if (!(K.fx > 0 && K.fy > 0 && std::isfinite(K.cx) && std::isfinite(K.cy)))
-    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": focal lengths must be > 0 and the principal point finite");
+    throw cli::UsageError(cli::kBadInput,
+                          "--camera: " + file + ": focal lengths must be > 0 and the principal point finite");
   return K;
 }
 
 /// Lines "FILE x y z rx ry rz": the view camera's pose in the reference camera frame (metres, a
 /// rotation vector in radians); '#' comments.
-std::vector<servo::VerificationImage> read_views(const std::string& dir, const std::string& poses, const cv::Size& size) {
+std::vector<servo::VerificationImage> read_views(const std::string& dir, const std::string& poses,
+                                                 const cv::Size& size) {
   std::ifstream in(poses);
   if (!in) throw cli::UsageError(cli::kBadInput, "--poses: cannot read " + poses);
   std::vector<servo::VerificationImage> views;
@@ -336,7 +350,8 @@ std::vector<servo::VerificationImage> read_views(const std::string& dir, const s
     if (view.image.size() != size)
       throw cli::UsageError(cli::kBadInput, file.string() + ": the views must have the reference image's size");
     const Eigen::Vector3d r(p[3], p[4], p[5]);
-    view.X_RV.linear() = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    view.X_RV.linear() =
+        r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
     view.X_RV.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
     views.push_back(std::move(view));
   }
@@ -347,20 +362,23 @@ std::vector<servo::VerificationImage> read_views(const std::string& dir, const s
 int run_teach_image(int argc, char** argv) {
   std::string image_file, camera_file, views_dir, poses_file, out, name;
   double z_ref = 0.0;
-  CLI::App app("Teach a reference model from photographs: the reference image (the camera at the pose the servo "
-               "should reach) and, optionally, verification views with their poses; SIFT adapted to the image.",
-               argv[0]);
+  CLI::App app(
+      "Teach a reference model from photographs: the reference image (the camera at the pose the servo "
+      "should reach) and, optionally, verification views with their poses; SIFT adapted to the image.",
+      argv[0]);
   cli::configure(app, "siftservo",
                  "Outputs: DIR/NAME.model (docs/reference-model-format.md), for 'siftservo servo --model'.\n" +
                      cli::exit_status_text(true, false) + " 1: too few verified features.");
   app.add_option("--image", image_file, "the reference image")->required();
-  app.add_option("--camera", camera_file, "intrinsics: a YAML/JSON/XML file with fx, fy, cx, cy, or OpenCV's camera_matrix")
+  app.add_option("--camera", camera_file,
+                 "intrinsics: a YAML/JSON/XML file with fx, fy, cx, cy, or OpenCV's camera_matrix")
       ->required();
   app.add_option("--z-ref", z_ref, "distance from the camera to the object's face at the reference pose [m]")
       ->required()
       ->check(CLI::Range(0.01, 100.0));
   app.add_option("--views", views_dir, "folder of verification views (with --poses)");
-  app.add_option("--poses", poses_file, "one line per view: FILE x y z rx ry rz, the view camera in the reference camera frame (m, rad)");
+  app.add_option("--poses", poses_file,
+                 "one line per view: FILE x y z rx ry rz, the view camera in the reference camera frame (m, rad)");
   app.add_option("--out", out, "output folder")->required();
   app.add_option("--name", name, "model name (default: the image's file name without extension)");
   if (const auto status = cli::parse(app, argc, argv)) return *status;
@@ -372,12 +390,13 @@ int run_teach_image(int argc, char** argv) {
   cli::check_output_folder(out, "--out");
   const cv::Mat reference = read_user_image(image_file, cv::IMREAD_GRAYSCALE, "--image");
   const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
-  const std::vector<servo::VerificationImage> views =
-      poses_file.empty() ? std::vector<servo::VerificationImage>{} : read_views(views_dir, poses_file, reference.size());
+  const std::vector<servo::VerificationImage> views = poses_file.empty()
+                                                          ? std::vector<servo::VerificationImage>{}
+                                                          : read_views(views_dir, poses_file, reference.size());
   std::vector<servo::SiftTrial> trials;
   const servo::SiftAdaptation adaptation;
-  servo::ReferenceModel model = servo::identify_features_adaptive(reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{},
-                                                                  servo::IdentificationOptions{}, adaptation, &trials);
+  servo::ReferenceModel model = servo::identify_features_adaptive(
+      reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{}, servo::IdentificationOptions{}, adaptation, &trials);
   if (name.empty()) name = fs::path(image_file).stem().string();
   const fs::path model_file = fs::path(out) / (name + ".model");
   try {
@@ -390,7 +409,8 @@ int run_teach_image(int argc, char** argv) {
             << r.after_verification << " verified in " << views.size() << " views; "
             << servo::describe_trials(trials, *model.sift, adaptation.target_features) << "; "
             << (views.empty() ? std::string("no views: structure unknown")
-                              : std::string(model.planar ? "planar" : "not planar")) << " -> " << model_file.string() << "\n";
+                              : std::string(model.planar ? "planar" : "not planar"))
+            << " -> " << model_file.string() << "\n";
   if (model.features.size() < 8) {
     std::cout << "teach " << name << " failed: " << model.features.size()
               << " verified features, 8 needed; the image has too few stable features\n";

@@ -1,11 +1,4 @@
 // `siftservo synth`: the servo loop on the synthetic planar scene.
-#include "siftservo/cli/cli.hpp"
-#include "siftservo/cli/version.hpp"
-
-#include <nlohmann/json.hpp>
-
-#include "siftservo/synth/synthetic_servo.hpp"
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -14,11 +7,16 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/cli/version.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::app {
 
@@ -45,8 +43,8 @@ std::vector<double> parse_list(const std::string& flag, const std::string& text,
   std::string item;
   while (std::getline(ss, item, ',')) values.push_back(parse_number(flag, item));
   if (count > 0 && values.size() != count)
-    throw cli::UsageError(cli::kBadInput, flag + ": expected " + std::to_string(count) +
-                                              " comma-separated numbers, got '" + text + "'");
+    throw cli::UsageError(
+        cli::kBadInput, flag + ": expected " + std::to_string(count) + " comma-separated numbers, got '" + text + "'");
   if (values.empty()) throw cli::UsageError(cli::kBadInput, flag + ": expected comma-separated numbers");
   return values;
 }
@@ -70,16 +68,17 @@ int run_synth_command(int argc, char** argv) {
   double gain = 0.25;
   std::uint64_t seed = options.seed, scene_seed = options.scene.seed;
 
-  CLI::App app("Servo on the synthetic planar scene (keypoints projected by a pinhole camera; no rendering).",
-               argv[0]);
+  CLI::App app("Servo on the synthetic planar scene (keypoints projected by a pinhole camera; no rendering).", argv[0]);
   cli::configure(app, "siftservo", cli::exit_status_text(false, false) + " 1: the servo did not converge.");
-  app.add_option("--controller", controller_text, "staged, jacobian, decoupled, weighted or point (required unless --tilt-sweep)")
+  app.add_option("--controller", controller_text,
+                 "staged, jacobian, decoupled, weighted or point (required unless --tilt-sweep)")
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
   app.add_option("--noise", options.noise.pixel, "Gaussian pixel noise on u, v [px] (orientation noise PX/sigma rad)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--dropout", options.noise.dropout, "probability that a matched feature is lost in a step, [0, 1)")
       ->check(CLI::Range(0.0, 0.999999));
-  app.add_option("--start", start_text, "start displacement dx,dy,dz,da,db,dg in mm and deg (task frame, dz > 0 = farther)")
+  app.add_option("--start", start_text,
+                 "start displacement dx,dy,dz,da,db,dg in mm and deg (task frame, dz > 0 = farther)")
       ->default_str("-50,-60,50,23,0,-60");
   app.add_option("--tilt", tilt_deg, "tilt of the object plane to the reference image plane [deg]");
   app.add_option("--gain", gain, "gain of every axis, (0, 1]")->check(CLI::Range(1e-9, 1.0));
@@ -110,22 +109,24 @@ int run_synth_command(int argc, char** argv) {
   options.controller.point_jacobian = point_jacobian == "current"   ? servo::PointJacobian::kCurrent
                                       : point_jacobian == "desired" ? servo::PointJacobian::kDesired
                                                                     : servo::PointJacobian::kMean;
-  options.controller.jacobian_model = jacobian_model == "paper" ? servo::JacobianModel::kPaper : servo::JacobianModel::kExact;
+  options.controller.jacobian_model =
+      jacobian_model == "paper" ? servo::JacobianModel::kPaper : servo::JacobianModel::kExact;
   options.seed = seed;
   options.scene.seed = scene_seed;
   if (!log_path.empty()) cli::check_output_file(log_path, "--log");
   if (!tilt_sweep.empty()) {
     // The tilted-plane experiment of section V: which controllers converge against the tilt.
-    std::printf("tilted plane, start %.0f,%.0f,%.0f mm %.0f,%.0f,%.0f deg, noise %.2f px, dropout %.2f, %d iterations\n",
-                1000 * options.start[0], 1000 * options.start[1], 1000 * options.start[2], options.start[3] / kDeg,
-                options.start[4] / kDeg, options.start[5] / kDeg, options.noise.pixel, options.noise.dropout,
-                options.max_iterations);
+    std::printf(
+        "tilted plane, start %.0f,%.0f,%.0f mm %.0f,%.0f,%.0f deg, noise %.2f px, dropout %.2f, %d iterations\n",
+        1000 * options.start[0], 1000 * options.start[1], 1000 * options.start[2], options.start[3] / kDeg,
+        options.start[4] / kDeg, options.start[5] / kDeg, options.noise.pixel, options.noise.dropout,
+        options.max_iterations);
     std::printf("%-10s", "tilt_deg");
     for (double t : tilt_sweep) std::printf(" %8.1f", t);
     std::printf("\n");
     for (int variant = 0; variant < 5; ++variant) {
-      const servo::ControllerKind kind = variant == 0 ? servo::ControllerKind::kJacobian
-                                         : static_cast<servo::ControllerKind>(variant - 1);
+      const servo::ControllerKind kind =
+          variant == 0 ? servo::ControllerKind::kJacobian : static_cast<servo::ControllerKind>(variant - 1);
       const bool paper = variant == 0;
       std::printf("%-10s", paper ? "jac-paper" : servo::controller_name(kind));
       for (double t : tilt_sweep) {
@@ -134,13 +135,16 @@ int run_synth_command(int argc, char** argv) {
         o.controller.jacobian_model = paper ? servo::JacobianModel::kPaper : servo::JacobianModel::kExact;
         o.scene.tilt = t * kDeg;
         const synth::SyntheticResult r = synth::run_synthetic_servo(o);
-        if (r.converged) std::printf(" %8d", r.iterations_to_tolerance);
-        else std::printf(" %8s", "no");
+        if (r.converged)
+          std::printf(" %8d", r.iterations_to_tolerance);
+        else
+          std::printf(" %8s", "no");
       }
       std::printf("\n");
     }
-    std::printf("(entries: iterations to 1 mm / 0.5 deg; 'no': not within 1 mm / 0.5 deg at the end;\n"
-                " jac-paper: the jacobian controller inverting the matrix as printed in section IV)\n");
+    std::printf(
+        "(entries: iterations to 1 mm / 0.5 deg; 'no': not within 1 mm / 0.5 deg at the end;\n"
+        " jac-paper: the jacobian controller inverting the matrix as printed in section IV)\n");
     return 0;
   }
   if (controller_text.empty())
@@ -154,9 +158,9 @@ int run_synth_command(int argc, char** argv) {
     if (quiet) return;
     char line[256];
     std::snprintf(line, sizeof line,
-                  "iter %3d  features %3d  task [mm] %7.2f %7.2f %7.2f  [deg] %7.2f %7.2f %7.2f  %s\n",
-                  it.iteration, it.diagnostics.used, it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg,
-                  it.task.beta_deg, it.task.gamma_deg, it.diagnostics.status_text().c_str());
+                  "iter %3d  features %3d  task [mm] %7.2f %7.2f %7.2f  [deg] %7.2f %7.2f %7.2f  %s\n", it.iteration,
+                  it.diagnostics.used, it.task.x_mm, it.task.y_mm, it.task.z_mm, it.task.alpha_deg, it.task.beta_deg,
+                  it.task.gamma_deg, it.diagnostics.status_text().c_str());
     progress_out << line;
   };
   const synth::SyntheticResult r = synth::run_synthetic_servo(options, progress);
@@ -165,8 +169,9 @@ int run_synth_command(int argc, char** argv) {
     errno = 0;
     std::ofstream log(log_path);
     if (!log)
-      throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file" +
-                                                   (errno != 0 ? std::string(": ") + std::strerror(errno) : std::string()));
+      throw cli::UsageError(cli::kOutputError,
+                            log_path + ": cannot write the log file" +
+                                (errno != 0 ? std::string(": ") + std::strerror(errno) : std::string()));
     // Units in the column names (docs/outputs.md, "synth --log"); numbers at full precision.
     auto num = [](double v) {
       if (!std::isfinite(v)) return std::string();
@@ -192,8 +197,9 @@ int run_synth_command(int argc, char** argv) {
     log.close();
     if (log.fail()) {
       const int error = flush_error != 0 ? flush_error : errno;
-      throw cli::UsageError(cli::kOutputError, log_path + ": cannot write the log file" +
-                                                   (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+      throw cli::UsageError(cli::kOutputError,
+                            log_path + ": cannot write the log file" +
+                                (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
     }
   }
 
@@ -221,11 +227,11 @@ int run_synth_command(int argc, char** argv) {
                    "alpha_deg beta_deg gamma_deg  min_feat  path/straight\n";
     }
     char row[320];
-    std::snprintf(row, sizeof row, "%-10s  %5.2f  %7.2f  %-9s  %5d  %16d  %7.4f  %7.4f  %7.4f  %8.4f %8.4f %9.4f  %8d  %13.2f\n",
-                  servo::controller_name(*kind), options.noise.pixel, options.noise.dropout,
-                  r.converged ? "yes" : "no", r.iterations, r.iterations_to_tolerance, e.x_mm, e.y_mm, e.z_mm,
-                  e.alpha_deg, e.beta_deg, e.gamma_deg, r.min_features_used,
-                  r.straight_line_mm > 0.0 ? r.path_length_mm / r.straight_line_mm : 0.0);
+    std::snprintf(row, sizeof row,
+                  "%-10s  %5.2f  %7.2f  %-9s  %5d  %16d  %7.4f  %7.4f  %7.4f  %8.4f %8.4f %9.4f  %8d  %13.2f\n",
+                  servo::controller_name(*kind), options.noise.pixel, options.noise.dropout, r.converged ? "yes" : "no",
+                  r.iterations, r.iterations_to_tolerance, e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg,
+                  r.min_features_used, r.straight_line_mm > 0.0 ? r.path_length_mm / r.straight_line_mm : 0.0);
     std::cout << row;
     if (!r.failure.empty() && !table_only) std::cout << "failure: " << r.failure << "\n";
   }

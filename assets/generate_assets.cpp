@@ -7,16 +7,15 @@
 // at for a textured view (+z: from above, -y: from the front), role target|distractor|table.
 // Textures imitate packaging: brand names and text, logos, shapes, barcodes, photo-like
 // gradients; all drawing is seeded from the object's name, so the output is the same every run.
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
@@ -54,18 +53,16 @@ void gradient(cv::Mat& face, const cv::Scalar& top, const cv::Scalar& bottom, cv
       const double d = std::hypot(c - hx, r - hy) / radius;
       const double glow = 60.0 * std::exp(-3.0 * d * d);
       cv::Vec3b& p = face.at<cv::Vec3b>(r, c);
-      for (int k = 0; k < 3; ++k)
-        p[k] = cv::saturate_cast<unsigned char>((1 - s) * top[k] + s * bottom[k] + glow);
+      for (int k = 0; k < 3; ++k) p[k] = cv::saturate_cast<unsigned char>((1 - s) * top[k] + s * bottom[k] + glow);
     }
   }
 }
 
 const std::array<const char*, 40> kWords = {
-    "whole", "grain", "natural", "organic", "fresh", "crispy", "golden", "honey", "vitamin",
-    "fibre", "energy", "protein", "calcium", "iron", "sugar", "salt", "serving", "daily",
-    "value", "recipe", "original", "classic", "family", "size", "net", "weight", "store",
-    "cool", "dry", "place", "best", "before", "ingredients", "wheat", "oats", "corn", "rice",
-    "milk", "cocoa", "fruit"};
+    "whole",    "grain",   "natural",     "organic", "fresh", "crispy", "golden",  "honey", "vitamin", "fibre",
+    "energy",   "protein", "calcium",     "iron",    "sugar", "salt",   "serving", "daily", "value",   "recipe",
+    "original", "classic", "family",      "size",    "net",   "weight", "store",   "cool",  "dry",     "place",
+    "best",     "before",  "ingredients", "wheat",   "oats",  "corn",   "rice",    "milk",  "cocoa",   "fruit"};
 
 /// Paragraphs of small text, like ingredients and nutrition panels.
 void small_text(cv::Mat& face, cv::Rect area, cv::RNG& rng, const cv::Scalar& ink, double scale) {
@@ -86,31 +83,29 @@ void small_text(cv::Mat& face, cv::Rect area, cv::RNG& rng, const cv::Scalar& in
       if (!candidate.empty()) candidate.append(" ");
       candidate.append(word);
       int base = 0;
-      const cv::Size size = cv::getTextSize(candidate, cv::FONT_HERSHEY_SIMPLEX, scale,
-                                            std::max(1, static_cast<int>(2 * scale)), &base);
+      const cv::Size size =
+          cv::getTextSize(candidate, cv::FONT_HERSHEY_SIMPLEX, scale, std::max(1, static_cast<int>(2 * scale)), &base);
       if (size.width > area.width) break;
       line = std::move(candidate);
       width = size.width;
     }
     (void)width;
-    cv::putText(face, line, {area.x, y}, cv::FONT_HERSHEY_SIMPLEX, scale, ink,
-                std::max(1, static_cast<int>(2 * scale)), cv::LINE_AA);
+    cv::putText(face, line, {area.x, y}, cv::FONT_HERSHEY_SIMPLEX, scale, ink, std::max(1, static_cast<int>(2 * scale)),
+                cv::LINE_AA);
   }
 }
 
 /// Big brand text fitted into a box.
-void title(cv::Mat& face, const std::string& text, cv::Rect area, const cv::Scalar& ink,
-           const cv::Scalar& outline, int font) {
+void title(cv::Mat& face, const std::string& text, cv::Rect area, const cv::Scalar& ink, const cv::Scalar& outline,
+           int font) {
   int base = 0;
   const cv::Size unit = cv::getTextSize(text, font, 1.0, 2, &base);
-  const double scale = std::min(area.width / static_cast<double>(unit.width),
-                                area.height / static_cast<double>(unit.height + base));
+  const double scale =
+      std::min(area.width / static_cast<double>(unit.width), area.height / static_cast<double>(unit.height + base));
   const int thickness = std::max(2, static_cast<int>(scale * 2.2));
   const cv::Size size = cv::getTextSize(text, font, scale, thickness, &base);
-  const cv::Point origin(area.x + (area.width - size.width) / 2,
-                         area.y + (area.height + size.height) / 2);
-  cv::putText(face, text, origin, font, scale, outline, thickness + std::max(3, thickness / 2),
-              cv::LINE_AA);
+  const cv::Point origin(area.x + (area.width - size.width) / 2, area.y + (area.height + size.height) / 2);
+  cv::putText(face, text, origin, font, scale, outline, thickness + std::max(3, thickness / 2), cv::LINE_AA);
   cv::putText(face, text, origin, font, scale, ink, thickness, cv::LINE_AA);
 }
 
@@ -127,8 +122,7 @@ void logo(cv::Mat& face, cv::Point centre, int radius, const Palette& p, const s
                       centre.y - radius / 3 + static_cast<int>(rr * std::sin(a)));
   }
   cv::fillPoly(face, std::vector<std::vector<cv::Point>>{star}, p.second, cv::LINE_AA);
-  title(face, initials, {centre.x - radius / 2, centre.y, radius, radius / 2}, p.ink, p.base,
-        cv::FONT_HERSHEY_TRIPLEX);
+  title(face, initials, {centre.x - radius / 2, centre.y, radius, radius / 2}, p.ink, p.base, cv::FONT_HERSHEY_TRIPLEX);
 }
 
 void barcode(cv::Mat& face, cv::Rect area, cv::RNG& rng) {
@@ -139,13 +133,12 @@ void barcode(cv::Mat& face, cv::Rect area, cv::RNG& rng) {
   while (x < area.x + area.width * 11 / 12) {
     const int w = unit * rng.uniform(1, 4);
     if (rng.uniform(0, 2) == 0)
-      cv::rectangle(face, cv::Rect(x, area.y + area.height / 10, w, area.height * 7 / 10),
-                    cv::Scalar(0, 0, 0), -1);
+      cv::rectangle(face, cv::Rect(x, area.y + area.height / 10, w, area.height * 7 / 10), cv::Scalar(0, 0, 0), -1);
     x += w;
   }
   cv::putText(face, std::to_string(rng.uniform(100000, 999999)) + std::to_string(rng.uniform(100000, 999999)),
-              {area.x + area.width / 8, area.y + area.height * 97 / 100}, cv::FONT_HERSHEY_SIMPLEX,
-              area.width / 420.0, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+              {area.x + area.width / 8, area.y + area.height * 97 / 100}, cv::FONT_HERSHEY_SIMPLEX, area.width / 420.0,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
 }
 
 /// A "photo" of the product: soft coloured blobs, then many small flakes and highlights.
@@ -165,10 +158,9 @@ void product_photo(cv::Mat& face, cv::Rect area, cv::RNG& rng, const Palette& p)
     const cv::Point c(rng.uniform(0, roi.cols), rng.uniform(0, roi.rows));
     const int a = rng.uniform(3, std::max(4, roi.cols / 22));
     const cv::Scalar colour = jitter(rng, rng.uniform(0, 3) == 0 ? p.base : cv::Scalar(70, 160, 220), 60);
-    cv::ellipse(layer, c, cv::Size(a, std::max(2, a * rng.uniform(3, 10) / 10)), rng.uniform(0, 180), 0, 360,
-                colour, -1, cv::LINE_AA);
-    cv::ellipse(layer, c, cv::Size(a, std::max(2, a / 2)), rng.uniform(0, 180), 0, 360,
-                colour * 0.6, 1, cv::LINE_AA);
+    cv::ellipse(layer, c, cv::Size(a, std::max(2, a * rng.uniform(3, 10) / 10)), rng.uniform(0, 180), 0, 360, colour,
+                -1, cv::LINE_AA);
+    cv::ellipse(layer, c, cv::Size(a, std::max(2, a / 2)), rng.uniform(0, 180), 0, 360, colour * 0.6, 1, cv::LINE_AA);
   }
   cv::GaussianBlur(layer, layer, cv::Size(3, 3), 0);
   layer.copyTo(roi);
@@ -181,14 +173,20 @@ void scatter_shapes(cv::Mat& face, cv::RNG& rng, const Palette& p, int count) {
     const int size = rng.uniform(std::max(4, face.cols / 60), std::max(6, face.cols / 14));
     const cv::Scalar colour = jitter(rng, i % 3 == 0 ? p.accent : (i % 3 == 1 ? p.second : p.ink), 40);
     switch (rng.uniform(0, 4)) {
-      case 0: cv::circle(face, c, size, colour, -1, cv::LINE_AA); break;
-      case 1: cv::rectangle(face, cv::Rect(c.x, c.y, size, size * 2 / 3), colour, -1); break;
+      case 0:
+        cv::circle(face, c, size, colour, -1, cv::LINE_AA);
+        break;
+      case 1:
+        cv::rectangle(face, cv::Rect(c.x, c.y, size, size * 2 / 3), colour, -1);
+        break;
       case 2: {
         std::vector<cv::Point> tri{c, {c.x + size, c.y}, {c.x + size / 2, c.y - size}};
         cv::fillPoly(face, std::vector<std::vector<cv::Point>>{tri}, colour, cv::LINE_AA);
         break;
       }
-      default: cv::circle(face, c, size, colour, std::max(2, size / 5), cv::LINE_AA); break;
+      default:
+        cv::circle(face, c, size, colour, std::max(2, size / 5), cv::LINE_AA);
+        break;
     }
   }
 }
@@ -208,21 +206,21 @@ void draw_front(cv::Mat& face, const Design& d, cv::RNG& rng) {
   const int W = face.cols;
   const int H = face.rows;
   const bool tall = H > W;
-  const cv::Rect brand_area = tall ? cv::Rect(W / 10, H / 30, W * 8 / 10, H / 7)
-                                   : cv::Rect(W / 4, H / 20, W * 7 / 10, H / 4);
+  const cv::Rect brand_area =
+      tall ? cv::Rect(W / 10, H / 30, W * 8 / 10, H / 7) : cv::Rect(W / 4, H / 20, W * 7 / 10, H / 4);
   cv::rectangle(face, brand_area + cv::Size(W / 40, H / 60) - cv::Point(W / 80, H / 120), p.accent, -1);
   title(face, d.brand, brand_area, p.ink, p.base, d.font);
   const int logo_r = std::min(W, H) / 8;
   logo(face, tall ? cv::Point(W - logo_r * 5 / 4, H * 2 / 9 + logo_r) : cv::Point(logo_r * 5 / 4, logo_r * 5 / 4),
        logo_r, p, d.brand.substr(0, 2));
-  const cv::Rect photo = tall ? cv::Rect(W / 12, H * 2 / 5, W * 10 / 12, H * 2 / 5)
-                              : cv::Rect(W / 4, H * 2 / 5, W * 7 / 10, H * 2 / 5);
+  const cv::Rect photo =
+      tall ? cv::Rect(W / 12, H * 2 / 5, W * 10 / 12, H * 2 / 5) : cv::Rect(W / 4, H * 2 / 5, W * 7 / 10, H * 2 / 5);
   product_photo(face, photo, rng, p);
-  title(face, d.product, tall ? cv::Rect(W / 8, H * 5 / 17, W * 3 / 4, H / 12)
-                              : cv::Rect(W / 4, H * 17 / 50, W / 2, H / 14),
-        p.second, p.ink, cv::FONT_HERSHEY_COMPLEX);
-  small_text(face, tall ? cv::Rect(W / 12, H * 83 / 100, W * 10 / 12, H / 7)
-                        : cv::Rect(W / 40, H * 2 / 5, W / 5, H * 3 / 5),
+  title(face, d.product,
+        tall ? cv::Rect(W / 8, H * 5 / 17, W * 3 / 4, H / 12) : cv::Rect(W / 4, H * 17 / 50, W / 2, H / 14), p.second,
+        p.ink, cv::FONT_HERSHEY_COMPLEX);
+  small_text(face,
+             tall ? cv::Rect(W / 12, H * 83 / 100, W * 10 / 12, H / 7) : cv::Rect(W / 40, H * 2 / 5, W / 5, H * 3 / 5),
              rng, p.ink, std::max(0.35, W / 1500.0));
   // Claim burst.
   const cv::Point burst(tall ? W / 5 : W * 9 / 10, tall ? H * 3 / 10 : H / 5);
@@ -234,8 +232,8 @@ void draw_front(cv::Mat& face, const Design& d, cv::RNG& rng) {
     rays.emplace_back(burst.x + static_cast<int>(rr * std::cos(a)), burst.y + static_cast<int>(rr * std::sin(a)));
   }
   cv::fillPoly(face, std::vector<std::vector<cv::Point>>{rays}, p.accent, cv::LINE_AA);
-  title(face, std::to_string(rng.uniform(10, 60)) + "%", {burst.x - rb / 2, burst.y - rb / 3, rb, rb * 2 / 3},
-        p.ink, p.accent, cv::FONT_HERSHEY_SIMPLEX);
+  title(face, std::to_string(rng.uniform(10, 60)) + "%", {burst.x - rb / 2, burst.y - rb / 3, rb, rb * 2 / 3}, p.ink,
+        p.accent, cv::FONT_HERSHEY_SIMPLEX);
 }
 
 /// Back or side of a package: text panels, a nutrition table, a barcode, a small logo.
@@ -313,11 +311,13 @@ Mesh box_mesh(double sx, double sy, double sz, const std::array<cv::Rect2d, 6>& 
   const std::array<cv::Vec3d, 6> normals = {{{0, -1, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, 0, 1}, {0, 0, -1}}};
   for (int i = 0; i < 6; ++i) {
     const cv::Rect2d& r = face_rect[static_cast<std::size_t>(i)];
-    const std::array<cv::Vec2d, 4> st = {{{r.x, r.y}, {r.x + r.width, r.y}, {r.x + r.width, r.y + r.height}, {r.x, r.y + r.height}}};
+    const std::array<cv::Vec2d, 4> st = {
+        {{r.x, r.y}, {r.x + r.width, r.y}, {r.x + r.width, r.y + r.height}, {r.x, r.y + r.height}}};
     int idx[4];
     for (int k = 0; k < 4; ++k)
-      idx[k] = m.add(corners[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)], normals[static_cast<std::size_t>(i)],
-                     {st[static_cast<std::size_t>(k)][0] / tex.width, st[static_cast<std::size_t>(k)][1] / tex.height});
+      idx[k] =
+          m.add(corners[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)], normals[static_cast<std::size_t>(i)],
+                {st[static_cast<std::size_t>(k)][0] / tex.width, st[static_cast<std::size_t>(k)][1] / tex.height});
     // Counter-clockwise seen from outside: tl, bl, br and tl, br, tr.
     m.f.push_back({idx[0], idx[3], idx[2]});
     m.f.push_back({idx[0], idx[2], idx[1]});
@@ -327,8 +327,8 @@ Mesh box_mesh(double sx, double sy, double sz, const std::array<cv::Rect2d, 6>& 
 
 /// Surface of revolution about z: profile (r, z) from bottom to top; texture s around (front,
 /// -y, at s = 0.5), t from `t_top` (top) to `t_bottom` along z. Closed with flat caps.
-Mesh lathe_mesh(const std::vector<cv::Vec2d>& profile, int segments, double t_top, double t_bottom,
-                cv::Rect2d top_cap, cv::Rect2d bottom_cap, cv::Size tex) {
+Mesh lathe_mesh(const std::vector<cv::Vec2d>& profile, int segments, double t_top, double t_bottom, cv::Rect2d top_cap,
+                cv::Rect2d bottom_cap, cv::Size tex) {
   Mesh m;
   const double z0 = profile.front()[1];
   const double z1 = profile.back()[1];
@@ -375,20 +375,21 @@ Mesh lathe_mesh(const std::vector<cv::Vec2d>& profile, int segments, double t_to
       m.add({x, y, z}, normal, st(x, y));
     }
     for (int j = 0; j < segments; ++j) {
-      if (top) m.f.push_back({centre, first + j, first + j + 1});
-      else m.f.push_back({centre, first + j + 1, first + j});
+      if (top)
+        m.f.push_back({centre, first + j, first + j + 1});
+      else
+        m.f.push_back({centre, first + j + 1, first + j});
     }
   }
   return m;
 }
 
-void write_obj(const std::filesystem::path& dir, const std::string& name, const Mesh& m,
-               const cv::Mat& texture, double shininess, double specular) {
+void write_obj(const std::filesystem::path& dir, const std::string& name, const Mesh& m, const cv::Mat& texture,
+               double shininess, double specular) {
   {
     std::ofstream mtl(dir / (name + ".mtl"));
-    mtl << "# generated by siftservo_make_assets\nnewmtl " << name << "\nKa 1 1 1\nKd 1 1 1\nKs "
-        << specular << ' ' << specular << ' ' << specular << "\nNs " << shininess << "\nd 1\nillum 2\nmap_Kd "
-        << name << ".png\n";
+    mtl << "# generated by siftservo_make_assets\nnewmtl " << name << "\nKa 1 1 1\nKd 1 1 1\nKs " << specular << ' '
+        << specular << ' ' << specular << "\nNs " << shininess << "\nd 1\nillum 2\nmap_Kd " << name << ".png\n";
   }
   std::ofstream obj(dir / (name + ".obj"));
   obj.setf(std::ios::fixed);
@@ -417,14 +418,14 @@ struct CatalogEntry {
   std::string view, role;
 };
 
-CatalogEntry make_box(const std::filesystem::path& dir, const std::string& name, double sx, double sy,
-                      double sz, double mass, const Design& design, const std::string& role) {
+CatalogEntry make_box(const std::filesystem::path& dir, const std::string& name, double sx, double sy, double sz,
+                      double mass, const Design& design, const std::string& role) {
   cv::RNG rng(seed_of(name));
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
   const int X = px(sx), Y = px(sy), Z = px(sz);
   cv::Mat tex(2 * Y + Z, 2 * (X + Y), CV_8UC3, design.palette.base);
-  const std::array<cv::Rect, 6> rects = {{{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z},
-                                          {0, 0, X, Y}, {0, Y + Z, X, Y}}};
+  const std::array<cv::Rect, 6> rects = {
+      {{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z}, {0, 0, X, Y}, {0, Y + Z, X, Y}}};
   cv::Mat front = tex(rects[0]);
   draw_front(front, design, rng);
   for (int i = 1; i < 6; ++i) {
@@ -438,14 +439,14 @@ CatalogEntry make_box(const std::filesystem::path& dir, const std::string& name,
 }
 
 /// A book lying flat: the cover on top (+z), page edges on three sides, the spine at -x.
-CatalogEntry make_book(const std::filesystem::path& dir, const std::string& name, double sx, double sy,
-                       double sz, double mass, const Design& design) {
+CatalogEntry make_book(const std::filesystem::path& dir, const std::string& name, double sx, double sy, double sz,
+                       double mass, const Design& design) {
   cv::RNG rng(seed_of(name));
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
   const int X = px(sx), Y = px(sy), Z = px(sz);
   cv::Mat tex(2 * Y + Z, 2 * (X + Y), CV_8UC3, cv::Scalar(235, 240, 245));
-  const std::array<cv::Rect, 6> rects = {{{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z},
-                                          {0, 0, X, Y}, {0, Y + Z, X, Y}}};
+  const std::array<cv::Rect, 6> rects = {
+      {{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z}, {0, 0, X, Y}, {0, Y + Z, X, Y}}};
   // Cover: gradient, a framed illustration, the title and the author.
   cv::Mat cover = tex(rects[4]);
   const Palette& p = design.palette;
@@ -469,8 +470,8 @@ CatalogEntry make_book(const std::filesystem::path& dir, const std::string& name
   }
   cv::Mat spine = tex(rects[3]);
   spine.setTo(p.base);
-  title(spine, design.brand + " - " + design.product, {spine.cols / 20, 0, spine.cols * 9 / 10, spine.rows},
-        p.ink, p.accent, design.font);
+  title(spine, design.brand + " - " + design.product, {spine.cols / 20, 0, spine.cols * 9 / 10, spine.rows}, p.ink,
+        p.accent, design.font);
   std::array<cv::Rect2d, 6> rd;
   for (int i = 0; i < 6; ++i) rd[static_cast<std::size_t>(i)] = rects[static_cast<std::size_t>(i)];
   write_obj(dir, name, box_mesh(sx, sy, sz, rd, tex.size()), tex, 20, 0.15);
@@ -478,8 +479,8 @@ CatalogEntry make_book(const std::filesystem::path& dir, const std::string& name
 }
 
 /// Cylinder can: the label wraps around, front at -y; lids in the lower part of the texture.
-CatalogEntry make_can(const std::filesystem::path& dir, const std::string& name, double diameter,
-                      double height, double mass, const Design& design, const std::string& role) {
+CatalogEntry make_can(const std::filesystem::path& dir, const std::string& name, double diameter, double height,
+                      double mass, const Design& design, const std::string& role) {
   cv::RNG rng(seed_of(name));
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
   const int C = px(kPi * diameter), H = px(height), D = px(diameter);
@@ -503,18 +504,18 @@ CatalogEntry make_can(const std::filesystem::path& dir, const std::string& name,
     }
   }
   const double r = diameter / 2;
-  const std::vector<cv::Vec2d> profile = {{r * 0.92, -height / 2}, {r, -height / 2 + 0.004},
-                                          {r, height / 2 - 0.004}, {r * 0.92, height / 2}};
+  const std::vector<cv::Vec2d> profile = {
+      {r * 0.92, -height / 2}, {r, -height / 2 + 0.004}, {r, height / 2 - 0.004}, {r * 0.92, height / 2}};
   const double t_top = 0.0, t_bottom = static_cast<double>(H) / tex.rows;
   write_obj(dir, name,
-            lathe_mesh(profile, 64, t_top, t_bottom, cv::Rect2d(0, H, D, D), cv::Rect2d(D, H, D, D), tex.size()),
-            tex, 60, 0.5);
+            lathe_mesh(profile, 64, t_top, t_bottom, cv::Rect2d(0, H, D, D), cv::Rect2d(D, H, D, D), tex.size()), tex,
+            60, 0.5);
   return {name, "cylinder", diameter, diameter, height, mass, "-y", role};
 }
 
 /// Bottle: body, shoulder, neck, cap; the label is on the body.
-CatalogEntry make_bottle(const std::filesystem::path& dir, const std::string& name, double diameter,
-                         double height, double mass, const Design& design) {
+CatalogEntry make_bottle(const std::filesystem::path& dir, const std::string& name, double diameter, double height,
+                         double mass, const Design& design) {
   cv::RNG rng(seed_of(name));
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
   const int C = px(kPi * diameter), H = px(height), D = px(diameter);
@@ -590,8 +591,10 @@ cv::Mat sparse_print(int W, int H, cv::RNG& rng, const Palette& p) {
   for (int k = 0; k < 4; ++k) {
     const cv::Point c(rng.uniform(W / 6, W * 5 / 6), rng.uniform(H / 6, H * 5 / 6));
     const int r = rng.uniform(std::min(W, H) / 12, std::min(W, H) / 6);
-    if (k % 2 == 0) cv::circle(face, c, r, jitter(rng, p.accent, 30), -1, cv::LINE_AA);
-    else cv::rectangle(face, cv::Rect(c.x - r, c.y - r / 2, 2 * r, r), jitter(rng, p.second, 30), -1, cv::LINE_AA);
+    if (k % 2 == 0)
+      cv::circle(face, c, r, jitter(rng, p.accent, 30), -1, cv::LINE_AA);
+    else
+      cv::rectangle(face, cv::Rect(c.x - r, c.y - r / 2, 2 * r, r), jitter(rng, p.second, 30), -1, cv::LINE_AA);
   }
   logo(face, {W * 4 / 5, H * 4 / 5}, std::min(W, H) / 12, p, "SP");
   return face;
@@ -625,8 +628,8 @@ CatalogEntry make_print_box(const std::filesystem::path& dir, const std::string&
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
   const int X = px(sx), Y = px(sy), Z = px(sz);
   cv::Mat tex(2 * Y + Z, 2 * (X + Y), CV_8UC3, p.second);
-  const std::array<cv::Rect, 6> rects = {{{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z},
-                                          {0, 0, X, Y}, {0, Y + Z, X, Y}}};
+  const std::array<cv::Rect, 6> rects = {
+      {{0, Y, X, Z}, {X, Y, Y, Z}, {X + Y, Y, X, Z}, {2 * X + Y, Y, Y, Z}, {0, 0, X, Y}, {0, Y + Z, X, Y}}};
   cv::Mat front = tex(rects[0]);
   cv::resize(print, front, front.size(), 0, 0, cv::INTER_AREA);
   std::array<cv::Rect2d, 6> rd;
@@ -656,13 +659,19 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(dir);
   cv::setNumThreads(1);  // identical output whatever the machine
   const Design cereal{"CORNY", "Golden Flakes", {{40, 170, 240}, {20, 90, 200}, {240, 240, 250}, {40, 30, 120}}};
-  const Design tea{"LEAFTEA", "Earl Grey 20 bags", {{90, 140, 40}, {40, 80, 20}, {200, 230, 240}, {20, 30, 20}},
+  const Design tea{"LEAFTEA",
+                   "Earl Grey 20 bags",
+                   {{90, 140, 40}, {40, 80, 20}, {200, 230, 240}, {20, 30, 20}},
                    cv::FONT_HERSHEY_TRIPLEX};
   const Design soup{"SOUPCO", "Tomato Soup", {{40, 40, 200}, {230, 230, 240}, {40, 200, 240}, {20, 20, 60}}};
-  const Design book{"THE ROBOT", "A Novel of Hands", {{120, 60, 30}, {200, 150, 60}, {60, 200, 240}, {250, 250, 250}},
+  const Design book{"THE ROBOT",
+                    "A Novel of Hands",
+                    {{120, 60, 30}, {200, 150, 60}, {60, 200, 240}, {250, 250, 250}},
                     cv::FONT_HERSHEY_COMPLEX};
   const Design water{"AQUALIA", "Mineral Water", {{230, 180, 90}, {250, 240, 220}, {40, 40, 220}, {90, 40, 10}}};
-  const Design crackers{"CRACKLE", "Sea Salt Crackers", {{60, 200, 220}, {30, 120, 200}, {250, 250, 250}, {20, 40, 90}},
+  const Design crackers{"CRACKLE",
+                        "Sea Salt Crackers",
+                        {{60, 200, 220}, {30, 120, 200}, {250, 250, 250}, {20, 40, 90}},
                         cv::FONT_HERSHEY_TRIPLEX};
   // Distractors: the look of their targets (palette, layout, font), other names.
   const Design cereal_like{"CORNO", "Honey Flakes", {{50, 160, 235}, {30, 100, 205}, {235, 240, 250}, {50, 30, 110}}};
@@ -684,20 +693,21 @@ int main(int argc, char** argv) {
     const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
     const int W = px(0.15), H = px(0.075);
     cv::RNG rng(seed_of("prints"));
-    catalog.push_back(make_print_box(dir, "photo_box", 0.15, 0.065, 0.075, 0.12, photo_print(W, H, rng), print_palette));
-    catalog.push_back(make_print_box(dir, "sparse_box", 0.15, 0.065, 0.075, 0.12, sparse_print(W, H, rng, print_palette),
-                                     print_palette));
+    catalog.push_back(
+        make_print_box(dir, "photo_box", 0.15, 0.065, 0.075, 0.12, photo_print(W, H, rng), print_palette));
+    catalog.push_back(make_print_box(dir, "sparse_box", 0.15, 0.065, 0.075, 0.12,
+                                     sparse_print(W, H, rng, print_palette), print_palette));
     catalog.push_back(make_print_box(dir, "tiled_box", 0.15, 0.065, 0.075, 0.12, tiled_print(W, H, rng, print_palette),
                                      print_palette));
-    catalog.push_back(make_print_box(dir, "word_box", 0.15, 0.065, 0.075, 0.12,
-                                     word_print(W, H, {{220, 225, 230}, {180, 190, 200}, {40, 40, 200}, {20, 20, 150}}, "ZEN"),
-                                     print_palette));
+    catalog.push_back(make_print_box(
+        dir, "word_box", 0.15, 0.065, 0.075, 0.12,
+        word_print(W, H, {{220, 225, 230}, {180, 190, 200}, {40, 40, 200}, {20, 20, 150}}, "ZEN"), print_palette));
   }
 
   std::ofstream out(dir / "catalog.txt");
   out << "# name kind size_x size_y size_z mass_kg view role (metres, model origin at the box centre)\n";
   for (const CatalogEntry& e : catalog)
-    out << e.name << ' ' << e.kind << ' ' << e.sx << ' ' << e.sy << ' ' << e.sz << ' ' << e.mass << ' '
-        << e.view << ' ' << e.role << '\n';
+    out << e.name << ' ' << e.kind << ' ' << e.sx << ' ' << e.sy << ' ' << e.sz << ' ' << e.mass << ' ' << e.view << ' '
+        << e.role << '\n';
   return 0;
 }

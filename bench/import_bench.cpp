@@ -5,10 +5,6 @@
 //
 // Usage: siftservo_import_bench [FILE ...] [--loads N] [--ballast MiB] [--egl]
 //        (default files: the generated assets)
-#include "siftservo/sim/data_dirs.hpp"
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/renderer.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +14,10 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/data_dirs.hpp"
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace {
 
@@ -47,10 +47,14 @@ int main(int argc, char** argv) {
   bool egl = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--loads" && i + 1 < argc) loads = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--ballast" && i + 1 < argc) ballast_mib = static_cast<std::size_t>(std::atoll(argv[++i]));
-    else if (a == "--egl") egl = true;
-    else files.emplace_back(a);
+    if (a == "--loads" && i + 1 < argc)
+      loads = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--ballast" && i + 1 < argc)
+      ballast_mib = static_cast<std::size_t>(std::atoll(argv[++i]));
+    else if (a == "--egl")
+      egl = true;
+    else
+      files.emplace_back(a);
   }
   if (files.empty()) {
     for (const auto& e : std::filesystem::directory_iterator(siftservo::sim::default_asset_dir()))
@@ -69,8 +73,8 @@ int main(int argc, char** argv) {
     const auto model = siftservo::sim::load_model(file);
     std::size_t vertices = 0;
     for (const auto& m : model->meshes) vertices += m.vertex_count();
-    const double in = median_ms(file, ImportMode::InProcess, loads);
-    const double guarded = median_ms(file, ImportMode::Guarded, loads);
+    const double in = median_ms(file, ImportMode::kInProcess, loads);
+    const double guarded = median_ms(file, ImportMode::kGuarded, loads);
     sum_in += in;
     sum_guarded += guarded;
     std::printf("%-28s %9zu %9.2f ms %7.2f ms %9.2f ms\n", file.filename().string().c_str(), vertices, in, guarded,

@@ -1,22 +1,21 @@
 // Servo loop rate at 320x240: render, SIFT, match, moments + control, each timed, over a short
 // servo run of the paper experiment's first target (the gripper follows the commands).
 // Run: <build>/bench/siftservo_loop_rate [SCENARIO.yaml] [steps]
-#include "siftservo/demo/episode.hpp"
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-
-#include "siftservo/grasp/camera.hpp"
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/visual_servo.hpp"
-#include "siftservo/sim/renderer.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <numeric>
 #include <vector>
+
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/grasp/camera.hpp"
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/visual_servo.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 using namespace siftservo;
 using Clock = std::chrono::steady_clock;
@@ -56,9 +55,8 @@ int main(int argc, char** argv) {
   std::vector<double> keypoints, matches;
   for (int k = 0; k < steps; ++k) {
     const auto t0 = Clock::now();
-    const cv::Mat frame =
-        demo::render_view(renderer, scenario, *world, gripper.camera_pose(), static_cast<std::uint64_t>(k),
-                         gripper.draw_items());
+    const cv::Mat frame = demo::render_view(renderer, scenario, *world, gripper.camera_pose(),
+                                            static_cast<std::uint64_t>(k), gripper.draw_items());
     const auto t1 = Clock::now();
     const servo::ServoOutput step = pipeline.step(frame);  // SIFT, match, moments + control law
     const auto t4 = Clock::now();
@@ -76,7 +74,9 @@ int main(int argc, char** argv) {
     gripper.command_camera_twist(out.twist.value / scenario.control.period);
     gripper.step(scenario.control.period);
   }
-  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size()); };
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
   std::printf("servo loop at %dx%d over %d steps of %s (%s)\n", scenario.scene.camera.width,
               scenario.scene.camera.height, steps, file.c_str(), renderer.description().c_str());
   std::printf("  keypoints per frame %.0f, matches %.0f of %zu reference features\n", mean(keypoints), mean(matches),

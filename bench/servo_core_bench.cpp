@@ -2,15 +2,14 @@
 // controller's step (moments included, as the loop calls it). The compute part's synthetic fixture
 // (eval::step_fixture: a planar scene at 640x480, the camera off the reference pose).
 // Run: <build>/bench/siftservo_servo_core_bench [--benchmark_filter=...]
-#include "experiments.hpp"
-
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/moments.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+
+#include "experiments.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
 
 using namespace siftservo;
 
@@ -34,11 +33,26 @@ void BM_Step(benchmark::State& state, servo::ControllerKind kind) {
 }  // namespace
 
 BENCHMARK(BM_Moments)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Step, jacobian, servo::ControllerKind::kJacobian)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Step, decoupled, servo::ControllerKind::kDecoupled)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Step, weighted, servo::ControllerKind::kWeighted)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Step, point, servo::ControllerKind::kPoint)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Step, staged, servo::ControllerKind::kStaged)->RangeMultiplier(2)->Range(125, 2000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, jacobian, servo::ControllerKind::kJacobian)
+    ->RangeMultiplier(2)
+    ->Range(125, 2000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, decoupled, servo::ControllerKind::kDecoupled)
+    ->RangeMultiplier(2)
+    ->Range(125, 2000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, weighted, servo::ControllerKind::kWeighted)
+    ->RangeMultiplier(2)
+    ->Range(125, 2000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, point, servo::ControllerKind::kPoint)
+    ->RangeMultiplier(2)
+    ->Range(125, 2000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Step, staged, servo::ControllerKind::kStaged)
+    ->RangeMultiplier(2)
+    ->Range(125, 2000)
+    ->Unit(benchmark::kMillisecond);
 // As the project's executables do: the large buffers stay in the heap between steps.
 int main(int argc, char** argv) {
   servo::keep_sift_memory();

@@ -3,20 +3,19 @@
 // keypoint counts per asset seen from 130 mm.
 //
 // Usage: siftservo_sim_bench [SCENE.yaml] [--frames N]
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/sim/scene_file.hpp"
-
-#include <opencv2/core/utility.hpp>
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/scene_file.hpp"
 
 namespace {
 
@@ -25,9 +24,7 @@ using siftservo::sim::EglRenderer;
 using siftservo::sim::Light;
 using siftservo::sim::SceneView;
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 struct Stats {
   double mean = 0, min = 0, max = 0;
@@ -50,8 +47,10 @@ int main(int argc, char** argv) {
   int frames = 40;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--frames" && i + 1 < argc) frames = std::max(1, std::atoi(argv[++i]));
-    else scene_file = a;
+    if (a == "--frames" && i + 1 < argc)
+      frames = std::max(1, std::atoi(argv[++i]));
+    else
+      scene_file = a;
   }
   const auto scene = siftservo::sim::load_scene_file(scene_file);
   auto world = siftservo::sim::make_world(scene);
@@ -64,44 +63,44 @@ int main(int argc, char** argv) {
   std::printf("%-9s %-8s %-33s %-22s %s\n", "size", "shadows", "render+readback ms (mean/min/max)",
               "SIFT detect+compute ms", "keypoints (mean)");
   for (const bool shadows : {false, true})
-  for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 480)}) {
-    SceneView view = siftservo::sim::make_scene_view(scene, *world);
-    view.shadows = shadows;
-    const double k = size.width / static_cast<double>(scene.camera.width);
-    view.camera.width = size.width;
-    view.camera.height = size.height;
-    view.camera.fx = scene.camera.fx * k;
-    view.camera.fy = scene.camera.fy * k;
-    view.camera.cx = (scene.camera.cx + 0.5) * k - 0.5;
-    view.camera.cy = (scene.camera.cy + 0.5) * k - 0.5;
-    for (int w = 0; w < 3; ++w) (void)renderer.render(view);  // upload textures, warm caches
-    std::vector<double> render_ms;
-    std::vector<double> sift_ms;
-    double keypoints = 0;
-    for (int f = 0; f < frames; ++f) {
-      // Move the camera a little each frame, as in a servo loop.
-      view.X_WC.translation().x() = 0.002 * f;
-      auto t0 = Clock::now();
-      const cv::Mat image = renderer.render(view);
-      render_ms.push_back(ms_since(t0));
-      cv::Mat grey;
-      std::vector<cv::KeyPoint> kps;
-      cv::Mat desc;
-      t0 = Clock::now();
-      cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-      sift->detectAndCompute(grey, cv::noArray(), kps, desc);
-      sift_ms.push_back(ms_since(t0));
-      keypoints += static_cast<double>(kps.size());
+    for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 480)}) {
+      SceneView view = siftservo::sim::make_scene_view(scene, *world);
+      view.shadows = shadows;
+      const double k = size.width / static_cast<double>(scene.camera.width);
+      view.camera.width = size.width;
+      view.camera.height = size.height;
+      view.camera.fx = scene.camera.fx * k;
+      view.camera.fy = scene.camera.fy * k;
+      view.camera.cx = (scene.camera.cx + 0.5) * k - 0.5;
+      view.camera.cy = (scene.camera.cy + 0.5) * k - 0.5;
+      for (int w = 0; w < 3; ++w) (void)renderer.render(view);  // upload textures, warm caches
+      std::vector<double> render_ms;
+      std::vector<double> sift_ms;
+      double keypoints = 0;
+      for (int f = 0; f < frames; ++f) {
+        // Move the camera a little each frame, as in a servo loop.
+        view.X_WC.translation().x() = 0.002 * f;
+        auto t0 = Clock::now();
+        const cv::Mat image = renderer.render(view);
+        render_ms.push_back(ms_since(t0));
+        cv::Mat grey;
+        std::vector<cv::KeyPoint> kps;
+        cv::Mat desc;
+        t0 = Clock::now();
+        cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+        sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+        sift_ms.push_back(ms_since(t0));
+        keypoints += static_cast<double>(kps.size());
+      }
+      const Stats r = stats(render_ms);
+      const Stats s = stats(sift_ms);
+      char rtext[64];
+      char stext[64];
+      std::snprintf(rtext, sizeof(rtext), "%.2f / %.2f / %.2f", r.mean, r.min, r.max);
+      std::snprintf(stext, sizeof(stext), "%.1f / %.1f / %.1f", s.mean, s.min, s.max);
+      std::printf("%4dx%-4d %-8s %-33s %-22s %.0f\n", size.width, size.height, shadows ? "on" : "off", rtext, stext,
+                  keypoints / frames);
     }
-    const Stats r = stats(render_ms);
-    const Stats s = stats(sift_ms);
-    char rtext[64];
-    char stext[64];
-    std::snprintf(rtext, sizeof(rtext), "%.2f / %.2f / %.2f", r.mean, r.min, r.max);
-    std::snprintf(stext, sizeof(stext), "%.1f / %.1f / %.1f", s.mean, s.min, s.max);
-    std::printf("%4dx%-4d %-8s %-33s %-22s %.0f\n", size.width, size.height, shadows ? "on" : "off", rtext, stext,
-                keypoints / frames);
-  }
 
   // Each generated object alone, its printed face filling a 320x240 view from 130 mm.
   std::printf("\nper asset, 320x240, fx = 300 px, 130 mm in front of the printed face:\n");

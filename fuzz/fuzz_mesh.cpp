@@ -4,14 +4,10 @@
 // at the first NUL into an OBJ file and the MTL file it may name (`mtllib in.mtl`). The glTF
 // target loads bytes starting with "glTF" as .glb, others as .gltf.
 //
-// The import runs in this process (ImportMode::InProcess, so that the sanitizers see the parser
+// The import runs in this process (ImportMode::kInProcess, so that the sanitizers see the parser
 // and the conversion), or guarded in a child process when SIFTSERVO_FUZZ_IMPORT=guarded (then the
 // sanitizers see the parent's part: the checks of the importer's result, the texture decoding and
 // the model's final checks; fuzz/README.md says why scripts/run-fuzz uses it for some formats).
-#include "fuzz_common.hpp"
-
-#include "siftservo/sim/mesh.hpp"
-
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -19,6 +15,9 @@
 #include <cstring>
 #include <string>
 #include <system_error>
+
+#include "fuzz_common.hpp"
+#include "siftservo/sim/mesh.hpp"
 
 #ifndef FUZZ_MESH_EXT
 #error "FUZZ_MESH_EXT must name the format's extension"
@@ -29,8 +28,8 @@ namespace {
 siftservo::sim::LoadOptions options() {
   siftservo::sim::LoadOptions o;
   const char* mode = std::getenv("SIFTSERVO_FUZZ_IMPORT");
-  o.import_mode = mode != nullptr && std::strcmp(mode, "guarded") == 0 ? siftservo::sim::ImportMode::Guarded
-                                                                      : siftservo::sim::ImportMode::InProcess;
+  o.import_mode = mode != nullptr && std::strcmp(mode, "guarded") == 0 ? siftservo::sim::ImportMode::kGuarded
+                                                                       : siftservo::sim::ImportMode::kInProcess;
   o.import_timeout_s = 5.0;    // below libFuzzer's -timeout=10
   o.import_memory_mib = 1024;  // below -rss_limit_mb=2048
   o.max_vertices = 200'000;

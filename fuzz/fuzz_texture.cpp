@@ -2,12 +2,12 @@
 // header's size checked against the limits before the decoder of the format the signature names
 // sees the bytes). PNG, JPEG and BMP are told by their signature; everything else is tried as
 // TGA, the format without one.
-#include "siftservo/sim/image_header.hpp"
-#include "siftservo/sim/mesh.hpp"
-
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+
+#include "siftservo/sim/image_header.hpp"
+#include "siftservo/sim/mesh.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   // The header reader alone (TIFF and PBM/PGM/PPM reach no texture decoder but are a user's

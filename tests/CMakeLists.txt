@@ -32,7 +32,8 @@ endforeach()
 find_program(SIFTSERVO_PYTHON_FOR_CHECKS NAMES python3 REQUIRED)
 add_test(NAME lint_layering COMMAND ${SIFTSERVO_PYTHON_FOR_CHECKS} ${PROJECT_SOURCE_DIR}/scripts/check-layering
                                     ${PROJECT_SOURCE_DIR})
-set_tests_properties(lint_layering PROPERTIES LABELS "unit;lint")
+add_test(NAME lint_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
+set_tests_properties(lint_layering lint_format PROPERTIES LABELS "unit;lint")
 
 # The installed package from a consumer's side: cmake --install into a temporary prefix, then
 # examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run;

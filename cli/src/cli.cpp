@@ -1,8 +1,6 @@
 // The shared command line, see cli.hpp.
 #include "siftservo/cli/cli.hpp"
 
-#include "siftservo/cli/version.hpp"
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +9,8 @@
 #include <fstream>
 #include <iostream>
 #include <system_error>
+
+#include "siftservo/cli/version.hpp"
 
 namespace siftservo::cli {
 
@@ -43,7 +43,8 @@ std::optional<std::string> closest(const std::string& word, const std::vector<st
     for (std::size_t i = 1; i <= a.size(); ++i)
       for (std::size_t j = 1; j <= b.size(); ++j) {
         d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0U : 1U)});
-        if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+        if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+          d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
       }
     return d[a.size()][b.size()];
   };

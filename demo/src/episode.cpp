@@ -1,16 +1,6 @@
 // The episode loop, see episode.hpp.
 #include "siftservo/demo/episode.hpp"
 
-#include "siftservo/grasp/camera.hpp"
-#include "siftservo/demo/robot_setup.hpp"
-
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/robot/kinematics.hpp"
-#include "siftservo/grasp/sequencer.hpp"
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/visual_servo.hpp"
-#include "siftservo/servo/geometry.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +9,15 @@
 #include <numbers>
 #include <optional>
 #include <sstream>
+
+#include "siftservo/demo/robot_setup.hpp"
+#include "siftservo/grasp/camera.hpp"
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/robot/kinematics.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 
 namespace siftservo::demo {
 
@@ -29,7 +28,6 @@ struct Command {
   long long at = 0;
   servo::Vector6d velocity = servo::Vector6d::Zero();
 };
-
 
 class EpisodeRunner {
  public:
@@ -58,7 +56,8 @@ class EpisodeRunner {
     if (s_.robot.is_arm()) {
       // The arm stands in front of the targets; its joints start where the palm's start pose is.
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (const TaughtTarget& t : taught_) centre += t.geometry.X_WO.translation() / static_cast<double>(taught_.size());
+      for (const TaughtTarget& t : taught_)
+        centre += t.geometry.X_WO.translation() / static_cast<double>(taught_.size());
       gripper_ = std::make_unique<grasp::Gripper>(*world_, gripper_description_, arm_mount(s_, centre, X_WP0));
       // A 5-DOF arm: alpha and beta become one rotation about the axis the arm can turn (the
       // paper's KATANA), updated every step from its Jacobian.
@@ -68,7 +67,7 @@ class EpisodeRunner {
     }
     result_.robot = robot_description(s_, *gripper_);
     if (options_.video_sink) start_video(X_WC0);
-    if (s_.scene.settle_time > 0.0) advance(std::llround(s_.scene.settle_time / dt_), "SETTLE", "", nullptr);
+    if (s_.scene.settle_time > 0.0) advance(std::llround(s_.scene.settle_time / dt_), "", nullptr);
     for (const auto& name : s_.distractors) distractor_z0_.push_back(world_->pose(name).translation().z());
 
     result_.success = true;
@@ -108,8 +107,7 @@ class EpisodeRunner {
   /// Advances n physics steps; applies queued commands at their step and stops a command one
   /// period after it started. When `sequencer` is given it is updated before every step, and a
   /// log row (and a frame) is written every control period.
-  void advance(long long n, const std::string& state_name, const std::string& target, grasp::Sequencer* sequencer,
-               std::size_t target_index = 0) {
+  void advance(long long n, const std::string& target, grasp::Sequencer* sequencer, std::size_t target_index = 0) {
     for (long long k = 0; k < n; ++k) {
       if (!arm_fault_.empty()) return;
       if (!pending_.empty() && pending_.front().at <= step_count_) {
@@ -129,11 +127,10 @@ class EpisodeRunner {
       if (sequencer) {
         sequencer->update(*gripper_, *world_, target, world_->time());
         if (sequencer->finished()) return;
-        set_video_state(grasp::to_string(sequencer->state()));
-        if (step_count_ % period_steps_ == 0) log_state(grasp::to_string(sequencer->state()), target_index);
+        set_video_state(sequencer->state());
+        if (step_count_ % period_steps_ == 0) log_state(sequencer->state(), target_index);
       }
       step_once();
-      (void)state_name;
     }
   }
 
@@ -146,7 +143,7 @@ class EpisodeRunner {
     }
   }
 
-  void log_state(const std::string& state, std::size_t target_index) {
+  void log_state(grasp::State state, std::size_t target_index) {
     StepRecord row;
     row.time = world_->time();
     row.target = s_.targets[target_index].name;
@@ -172,10 +169,10 @@ class EpisodeRunner {
       info.index = frame_index_;
       info.target = row.target;
       info.state = row.state;
-      info.caption = row.target + " " + row.state;
+      info.caption = row.target + " " + grasp::to_string(row.state);
       char line[160];
-      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(), row.state.c_str(), row.time,
-                    frame_index_);
+      std::snprintf(line, sizeof line, "%s  %s  t = %.2f s  frame %lld", row.target.c_str(),
+                    grasp::to_string(row.state), row.time, frame_index_);
       info.caption_lines = {line, row.status};
       // Frames of the other states draw their noise apart from the servo's, so that rendering
       // them (for --video or --every) never changes what the servo sees.
@@ -204,10 +201,10 @@ class EpisodeRunner {
     const long long limit = std::llround(60.0 / dt_);
     video_.target = i;
     video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();
-    set_video_state("TRANSFER");
+    set_video_state(grasp::State::kTransfer);
     for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
          ++k) {
-      if (step_count_ % period_steps_ == 0) log_state("TRANSFER", i);
+      if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
       step_once();
     }
   }
@@ -223,7 +220,7 @@ class EpisodeRunner {
     if (refused_at_teaching(i, taught, out)) return out;
     video_.target = i;
     video_.object_z0 = world_->pose(taught.name).translation().z();
-    set_video_state("SERVO");
+    set_video_state(grasp::State::kServo);
     grasp::SequencerOptions so = s_.sequencer.options;
     so.approach_offset = taught.geometry.approach_offset;
     so.X_W_drop = drop_pose(s_, i);
@@ -247,8 +244,9 @@ class EpisodeRunner {
       out.min_features_used = 0;
       out.final_task_error = task_error(i);
       const servo::IdentificationReport& report = taught.model.report;
-      out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) + " verified feature" +
-                    (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) + " needed; ";
+      out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
+                    " verified feature" + (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) +
+                    " needed; ";
       // Most candidates rejected as ambiguous: the print repeats itself.
       if (report.candidates >= 20 && 2 * report.after_ambiguity < report.candidates)
         out.failure += "the texture repeats itself (" + std::to_string(report.candidates - report.after_ambiguity) +
@@ -299,20 +297,23 @@ class EpisodeRunner {
     const servo::ControllerOptions& co = controller_options_;
     // Servo: one frame per control period until the sequencer starts the approach.
     std::deque<servo::Vector6d> recent;  // the last residual estimates (control.residual_window)
-    grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
-                                       false, ""};
+    grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(),
+                                       std::numeric_limits<double>::quiet_NaN(), false, ""};
     servo::Confidence last_confidence;
     int step = 0;
-    while (sequencer.state() == grasp::State::SERVO) {
+    while (sequencer.state() == grasp::State::kServo) {
       if (step >= s_.control.max_steps) {
         // Why not: the last residual against the tolerance, and what the features could resolve.
         char text[320];
-        std::snprintf(text, sizeof text, "servo did not converge within %d steps (residual %.2f mm / %.2f deg, tolerance %.2f mm / %.2f deg",
-                      s_.control.max_steps, 1e3 * last_residual.translation, last_residual.rotation * 180.0 / std::numbers::pi,
-                      1e3 * so.translation_tolerance, so.rotation_tolerance * 180.0 / std::numbers::pi);
+        std::snprintf(
+            text, sizeof text,
+            "servo did not converge within %d steps (residual %.2f mm / %.2f deg, tolerance %.2f mm / %.2f deg",
+            s_.control.max_steps, 1e3 * last_residual.translation, last_residual.rotation * 180.0 / std::numbers::pi,
+            1e3 * so.translation_tolerance, so.rotation_tolerance * 180.0 / std::numbers::pi);
         out.failure = text;
         if (std::isfinite(last_confidence.sigma_translation)) {
-          std::snprintf(text, sizeof text, "; the features resolve %.2f mm / %.2f deg", 1e3 * last_confidence.sigma_translation,
+          std::snprintf(text, sizeof text, "; the features resolve %.2f mm / %.2f deg",
+                        1e3 * last_confidence.sigma_translation,
                         last_confidence.sigma_rotation * 180.0 / std::numbers::pi);
           out.failure += text;
         }
@@ -336,7 +337,7 @@ class EpisodeRunner {
       StepRecord row;
       row.time = world_->time();
       row.target = taught.name;
-      row.state = "SERVO";
+      row.state = grasp::State::kServo;
       row.step = step;
       row.frame = frame_index_;
       row.detected = static_cast<int>(current.size());
@@ -355,10 +356,10 @@ class EpisodeRunner {
         recent.clear();
       }
       const grasp::ServoResidual residual =
-          searching ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // far: never within tolerance
-                    : grasp::ServoResidual{estimate.head<3>().cwiseAbs().maxCoeff(),
-                                           estimate.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
-                                           d.confidence.reason};
+          searching
+              ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // far: never within tolerance
+              : grasp::ServoResidual{estimate.head<3>().cwiseAbs().maxCoeff(), estimate.tail<3>().cwiseAbs().maxCoeff(),
+                                     d.confidence.high, d.confidence.reason};
       // No residual exists while the staged controller searches: NaN in the log (not its sentinel).
       row.residual_translation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.translation;
       row.residual_rotation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.rotation;
@@ -397,11 +398,10 @@ class EpisodeRunner {
       sequencer.on_servo_step(residual, ok, world_->time());
       ++step;
       out.iterations = step;
-      if (sequencer.state() != grasp::State::SERVO) break;
-      advance(period_steps_, "SERVO", taught.name, nullptr);
+      if (sequencer.state() != grasp::State::kServo) break;
+      advance(period_steps_, taught.name, nullptr);
       if (!arm_fault_.empty()) break;
     }
-
   }
 
   /// The grasp stage: from a converged servo, stop and measure, then approach, close, lift,
@@ -413,7 +413,7 @@ class EpisodeRunner {
     gripper_->stop();
     for (int k = 0; k < 200 && !gripper_->motion_done() && arm_fault_.empty(); ++k) step_once();
     out.final_task_error = task_error(i);
-    out.converged = sequencer.state() == grasp::State::APPROACH;
+    out.converged = sequencer.state() == grasp::State::kApproach;
     if (out.min_features_used == std::numeric_limits<int>::max()) out.min_features_used = 0;
 
     if (out.converged) {
@@ -425,17 +425,16 @@ class EpisodeRunner {
   }
 
   /// The target's outcome and its last log row.
-  void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer,
-                     TargetOutcome& out) {
+  void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer, TargetOutcome& out) {
     if (!arm_fault_.empty() && out.failure.empty()) out.failure = "arm: " + arm_fault_;
-    if (sequencer.state() == grasp::State::FAILED && out.failure.empty()) out.failure = sequencer.failure();
-    out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::DONE;
+    if (sequencer.state() == grasp::State::kFailed && out.failure.empty()) out.failure = sequencer.failure();
+    out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::kDone;
     out.lift_height_m = sequencer.lift_height_m();
     if (!out.grasped && out.failure.empty()) out.failure = "not grasped";
     StepRecord row;
     row.time = world_->time();
     row.target = taught.name;
-    row.state = out.grasped ? "DONE" : "FAILED";
+    row.state = out.grasped ? grasp::State::kDone : grasp::State::kFailed;
     row.task = task_error(i);
     row.status = out.grasped ? "grasped" : out.failure;
     push_with_frame(row);
@@ -456,13 +455,13 @@ class EpisodeRunner {
   /// A matched feature of the last servo frame, carried with the object so that its mark stays on
   /// the feature while the camera moves between servo frames (display only).
   struct AnchoredMark {
-    Eigen::Vector3d p_O;      ///< on the object's top face, object frame
-    cv::Point2d reference;    ///< in the reference image, servo image pixels
+    Eigen::Vector3d p_O;    ///< on the object's top face, object frame
+    cv::Point2d reference;  ///< in the reference image, servo image pixels
   };
 
   struct VideoState {
     std::size_t target = 0;
-    std::string state = "SETTLE";
+    grasp::State state = grasp::State::kSettle;
     VideoOverlay servo;  ///< the counts and residual of the last servo step
     bool counts = false;
     std::vector<AnchoredMark> marks;
@@ -489,13 +488,13 @@ class EpisodeRunner {
     video_frame();  // at t = 0
   }
 
-  void set_video_state(const std::string& state) {
+  void set_video_state(grasp::State state) {
     if (!options_.video_sink) return;
-    if (state != video_.state && state != "SERVO") {
+    if (state != video_.state && state != grasp::State::kServo) {
       video_.marks.clear();
       video_.counts = false;
     }
-    if (state == "SERVO" && video_.state != "SERVO") video_.counts = false;
+    if (state == grasp::State::kServo && video_.state != grasp::State::kServo) video_.counts = false;
     video_.state = state;
   }
 
@@ -521,7 +520,8 @@ class EpisodeRunner {
     for (const servo::Match& m : matches) {
       const auto& c = current.keypoints[static_cast<std::size_t>(m.current)];
       const auto& r = reference[static_cast<std::size_t>(m.reference)];
-      const Eigen::Vector3d ray = X_RC.linear() * Eigen::Vector3d(c.u / intrinsics_.lambda(), c.v / intrinsics_.lambda(), 1.0);
+      const Eigen::Vector3d ray =
+          X_RC.linear() * Eigen::Vector3d(c.u / intrinsics_.lambda(), c.v / intrinsics_.lambda(), 1.0);
       if (std::abs(ray.z()) < 1e-9) continue;
       const double depth = (taught.model.z_ref - X_RC.translation().z()) / ray.z();
       if (!(depth > 0.0)) continue;
@@ -543,34 +543,35 @@ class EpisodeRunner {
     wrist.items.insert(wrist.items.end(), robot.begin(), robot.end());
     wrist.noise_sigma = 0.0;
     f.wrist = renderer_.render(wrist);
-    if (video_.state == "SERVO" && !video_.marks.empty()) {
+    if (video_.state == grasp::State::kServo && !video_.marks.empty()) {
       const Eigen::Isometry3d X_WO = world_->pose(target);
       const Eigen::Isometry3d X_CW = gripper_->camera_pose().inverse();
       for (const AnchoredMark& m : video_.marks) {
         const auto px = wrist_camera_.project(X_CW * (X_WO * m.p_O));
         if (!px) continue;
-        f.marks.push_back({cv::Point2d(px->x(), px->y()),
-                           cv::Point2d((m.reference.x + 0.5) * wrist_scale_ - 0.5, (m.reference.y + 0.5) * wrist_scale_ - 0.5)});
+        f.marks.push_back({cv::Point2d(px->x(), px->y()), cv::Point2d((m.reference.x + 0.5) * wrist_scale_ - 0.5,
+                                                                      (m.reference.y + 0.5) * wrist_scale_ - 0.5)});
       }
     }
     // Labels on the observer view: the target, and the occluders.
     const Eigen::Isometry3d X_CW_observer = observer_->pose(world_->time()).inverse();
     auto label = [&](const Eigen::Vector3d& p_W, const std::string& text, bool is_target) {
-      if (const auto px = observer_->camera().project(X_CW_observer * p_W)) f.labels.push_back({{px->x(), px->y()}, text, is_target});
+      if (const auto px = observer_->camera().project(X_CW_observer * p_W))
+        f.labels.push_back({{px->x(), px->y()}, text, is_target});
     };
     label(world_->pose(target).translation(), "target: " + target, true);
     for (const std::string& name : world_->occluder_names()) label(world_->pose(name).translation(), "occluder", false);
 
     VideoOverlay& o = f.overlay;
     if (video_.counts) o = video_.servo;
-    o.counts = video_.counts && video_.state == "SERVO";
+    o.counts = video_.counts && video_.state == grasp::State::kServo;
     o.target_number = static_cast<int>(video_.target) + 1;
     o.target_count = static_cast<int>(s_.targets.size());
     o.target = target;
     o.state = video_.state;
     o.time = world_->time();
     o.failure = video_.failure;
-    if (video_.state != "SERVO") {
+    if (video_.state != grasp::State::kServo) {
       o.step = -1;
       std::ostringstream os;
       os.setf(std::ios::fixed);
@@ -578,8 +579,10 @@ class EpisodeRunner {
       const double rise = world_->pose(target).translation().z() - video_.object_z0;
       os << "Gripper opening " << 1e3 * gripper_->opening() << " mm"
          << (gripper_->in_contact_with(target) ? ", both fingers on the object" : "") << "; " << target;
-      if (rise < 0.003) os << " on the table";
-      else os << " lifted " << 1e3 * rise << " mm";
+      if (rise < 0.003)
+        os << " on the table";
+      else
+        os << " lifted " << 1e3 * rise << " mm";
       o.status = os.str();
     } else if (!video_.counts) {
       o.status = "waiting for the first servo frame";

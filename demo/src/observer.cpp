@@ -1,13 +1,13 @@
 // The observer camera, see observer.hpp.
 #include "siftservo/demo/observer.hpp"
 
-#include "siftservo/sim/yaml_reader.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "siftservo/sim/yaml_reader.hpp"
 
 namespace siftservo::demo {
 
@@ -18,7 +18,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 /// Share of the image width and height left free on each side around the framed points.
 constexpr double kMargin = 0.05;
 
-bool all_inside(const sim::PinholeCamera& camera, const Eigen::Isometry3d& X_WC, const std::vector<Eigen::Vector3d>& points) {
+bool all_inside(const sim::PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
+                const std::vector<Eigen::Vector3d>& points) {
   const Eigen::Isometry3d X_CW = X_WC.inverse();
   const double mx = kMargin * camera.width, my = kMargin * camera.height;
   for (const Eigen::Vector3d& p : points) {
@@ -35,15 +36,17 @@ bool all_inside(const sim::PinholeCamera& camera, const Eigen::Isometry3d& X_WC,
 
 ObserverSpec read_observer(const sim::YamlReader& r, const YAML::Node& node) {
   const std::string k = "observer";
-  r.only_keys(node, k, {"fov_deg", "eye", "look_at", "azimuth_deg", "elevation_deg", "distance", "orbit_period", "shadows"});
+  r.only_keys(node, k,
+              {"fov_deg", "eye", "look_at", "azimuth_deg", "elevation_deg", "distance", "orbit_period", "shadows"});
   ObserverSpec s;
   s.fov = r.number_in(node, k, "fov_deg", s.fov / kDeg, 5.0, 150.0) * kDeg;
   if (node["eye"]) {
     for (const char* other : {"azimuth_deg", "elevation_deg", "distance", "orbit_period"})
       if (node[other])
-        r.fail(node[other], k + "." + other,
-               "not with observer.eye (a fixed eye position; give azimuth_deg, elevation_deg, distance and orbit_period "
-               "without eye instead)");
+        r.fail(
+            node[other], k + "." + other,
+            "not with observer.eye (a fixed eye position; give azimuth_deg, elevation_deg, distance and orbit_period "
+            "without eye instead)");
     s.eye = r.vector(node["eye"], k + ".eye", 3);
   }
   if (node["look_at"]) s.look_at = r.vector(node["look_at"], k + ".look_at", 3);
@@ -54,8 +57,8 @@ ObserverSpec read_observer(const sim::YamlReader& r, const YAML::Node& node) {
   if (node["distance"]) s.distance = r.number_in(node, k, "distance", 1.0, 0.05, 100.0);
   s.orbit_period = r.number_in(node, k, "orbit_period", s.orbit_period, 0.0, 36000.0);
   if (s.orbit_period > 0.0 && s.orbit_period < 5.0)
-    r.fail(node["orbit_period"], k + ".orbit_period", "must be 0 (fixed) or at least 5 s (a slow orbit), got " +
-                                                        node["orbit_period"].Scalar());
+    r.fail(node["orbit_period"], k + ".orbit_period",
+           "must be 0 (fixed) or at least 5 s (a slow orbit), got " + node["orbit_period"].Scalar());
   s.shadows = r.boolean(node, k, "shadows", s.shadows);
   return s;
 }
@@ -79,8 +82,7 @@ void append_item_corners(const std::vector<sim::DrawItem>& items, std::vector<Ei
   for (const sim::DrawItem& item : items) {
     if (!item.model || item.model->bounds.isEmpty()) continue;
     const Eigen::AlignedBox3d& b = item.model->bounds;
-    for (int c = 0; c < 8; ++c)
-      points.push_back(item.X_WO * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+    for (int c = 0; c < 8; ++c) points.push_back(item.X_WO * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
   }
 }
 

@@ -1,28 +1,25 @@
 // Episode outputs, see outputs.hpp.
 #include "siftservo/demo/outputs.hpp"
 
-#include "siftservo/plot/plot.hpp"
-#include "siftservo/sim/image_header.hpp"
-#include "siftservo/sim/mesh.hpp"
-
-#include "siftservo/cli/cli.hpp"
-#include "siftservo/cli/version.hpp"
-
-#include <nlohmann/json.hpp>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/cli/version.hpp"
+#include "siftservo/plot/plot.hpp"
+#include "siftservo/sim/image_header.hpp"
+#include "siftservo/sim/mesh.hpp"
 
 namespace siftservo::demo {
 
@@ -39,12 +36,14 @@ std::string number(double v) {
 nlohmann::ordered_json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
 
 nlohmann::ordered_json task_json(const synth::TaskError& e) {
-  return {{"x_mm", finite_or_null(e.x_mm)},           {"y_mm", finite_or_null(e.y_mm)},
-          {"z_mm", finite_or_null(e.z_mm)},           {"alpha_deg", finite_or_null(e.alpha_deg)},
-          {"beta_deg", finite_or_null(e.beta_deg)},   {"gamma_deg", finite_or_null(e.gamma_deg)}};
+  return {{"x_mm", finite_or_null(e.x_mm)},         {"y_mm", finite_or_null(e.y_mm)},
+          {"z_mm", finite_or_null(e.z_mm)},         {"alpha_deg", finite_or_null(e.alpha_deg)},
+          {"beta_deg", finite_or_null(e.beta_deg)}, {"gamma_deg", finite_or_null(e.gamma_deg)}};
 }
 
-nlohmann::ordered_json text_or_null(const std::string& s) { return s.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s); }
+nlohmann::ordered_json text_or_null(const std::string& s) {
+  return s.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(s);
+}
 
 nlohmann::ordered_json teaching_json(const TaughtTarget& t) {
   const auto& r = t.model.report;
@@ -74,7 +73,8 @@ void write_text_atomically(const std::filesystem::path& file, const std::functio
   auto failed = [&](const std::string& what, int error) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
-    throw OutputError(file.string() + ": " + what + (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+    throw OutputError(file.string() + ": " + what +
+                      (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
   };
   errno = 0;
   std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
@@ -105,8 +105,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
   j["scenario"] = scenario.name;
   j["scenario_file"] = c.scenario_path;
   j["seed"] = scenario.scene.seed;
-  j["controller"] = result ? result->controller
-                           : std::string(servo::controller_name(scenario.controller.kind));
+  j["controller"] = result ? result->controller : std::string(servo::controller_name(scenario.controller.kind));
   j["robot"] = {{"model", scenario.robot.model},
                 {"description", result ? text_or_null(result->robot) : nullptr},
                 {"control_mode", scenario.control.mode == ControlMode::kContinuous ? "continuous" : "look_then_move"}};
@@ -132,7 +131,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
     int servo_frames = 0, held = 0, lost = 0;
     if (result)
       for (const StepRecord& r : result->log) {
-        if (r.target != name || r.state != "SERVO") continue;
+        if (r.target != name || r.state != grasp::State::kServo) continue;
         ++servo_frames;
         if (r.holding()) ++held;
         if (r.matched == 0) ++lost;
@@ -149,8 +148,10 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
     t["grasped"] = o ? o->grasped : false;
     t["lift_height_m"] = o ? finite_or_null(o->lift_height_m) : nullptr;
     t["failure"] = o ? text_or_null(o->failure) : nlohmann::ordered_json(nullptr);
-    if (c.taught && i < c.taught->size()) t["teaching"] = teaching_json((*c.taught)[i]);
-    else t["teaching"] = nullptr;
+    if (c.taught && i < c.taught->size())
+      t["teaching"] = teaching_json((*c.taught)[i]);
+    else
+      t["teaching"] = nullptr;
     targets.push_back(std::move(t));
   }
   j["targets"] = std::move(targets);
@@ -166,11 +167,14 @@ void write_log(const std::filesystem::path& file, const std::vector<StepRecord>&
            "true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,true_task_beta_deg,true_task_gamma_deg,"
            "status\n";
     for (const StepRecord& r : log) {
-      const bool servo = r.state == "SERVO";
-      out << number(r.time) << ',' << r.target << ',' << r.state << ',';
-      out << (servo ? std::to_string(r.step) : std::string()) << ',' << (r.frame >= 0 ? std::to_string(r.frame) : std::string());
-      if (servo) out << ',' << r.detected << ',' << r.matched << ',' << r.used;
-      else out << ",,,";
+      const bool servo = r.state == grasp::State::kServo;
+      out << number(r.time) << ',' << r.target << ',' << grasp::to_string(r.state) << ',';
+      out << (servo ? std::to_string(r.step) : std::string()) << ','
+          << (r.frame >= 0 ? std::to_string(r.frame) : std::string());
+      if (servo)
+        out << ',' << r.detected << ',' << r.matched << ',' << r.used;
+      else
+        out << ",,,";
       // The moments exist when features were used; e_gamma is an angle (rad inside, deg here).
       const bool moments = servo && r.used > 0 && r.feature_error.allFinite();
       for (int k = 0; k < 6; ++k)
@@ -188,7 +192,7 @@ void write_log(const std::filesystem::path& file, const std::vector<StepRecord>&
 }
 
 const std::vector<std::string>& known_output_names() {
-  static const std::vector<std::string> names{"summary.json", "log.csv",  "plots",       "frames",
+  static const std::vector<std::string> names{"summary.json", "log.csv",     "plots", "frames",
                                               "annotated",    "episode.mp4", "models"};
   return names;
 }
@@ -212,8 +216,9 @@ std::vector<std::string> prepare_output_folder(const std::filesystem::path& dir,
   std::string list;
   for (const auto& p : earlier) list += (list.empty() ? "" : ", ") + p.filename().string();
   if (!force)
-    throw cli::UsageError(cli::kOutputError, "--out: " + dir.string() + " already holds the outputs of an earlier run (" +
-                                                 list + "): pass --force to replace them, or give another folder");
+    throw cli::UsageError(cli::kOutputError, "--out: " + dir.string() +
+                                                 " already holds the outputs of an earlier run (" + list +
+                                                 "): pass --force to replace them, or give another folder");
   for (const auto& p : earlier) {
     std::error_code ec;
     std::filesystem::remove_all(p, ec);
@@ -238,7 +243,7 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
     plot::Series true_deg{"true error [deg] (simulator, largest axis)", {}, {}, false};
     std::string last_phase;
     for (const StepRecord& r : result.log) {
-      if (r.target != t.name || r.state != "SERVO") continue;
+      if (r.target != t.name || r.state != grasp::State::kServo) continue;
       const double x = r.step;
       // Frames in which the features were lost (the gripper held still) are gaps in every curve.
       const bool lost = r.holding() || r.used == 0;
@@ -268,12 +273,18 @@ std::vector<std::filesystem::path> write_plots(const std::filesystem::path& dir,
     const bool pair_distance = result.controller == servo::controller_name(servo::ControllerKind::kJacobian) ||
                                result.controller == servo::controller_name(servo::ControllerKind::kStaged);
     const auto& so = scenario.sequencer.options;
-    plot::PlotOptions residual_options{"Residual and true error (log scale), " + t.name + " (" + result.controller + ")",
-                                       "servo step", "mm, deg", 800, 420, true};
+    plot::PlotOptions residual_options{
+        "Residual and true error (log scale), " + t.name + " (" + result.controller + ")",
+        "servo step",
+        "mm, deg",
+        800,
+        420,
+        true};
     char tolerance_mm[64], tolerance_deg[64];
     std::snprintf(tolerance_mm, sizeof tolerance_mm, "tolerance %.3g mm", so.translation_tolerance * 1e3);
     std::snprintf(tolerance_deg, sizeof tolerance_deg, "tolerance %.3g deg", so.rotation_tolerance * kDeg);
-    residual_options.y_marks = {{so.translation_tolerance * 1e3, tolerance_mm}, {so.rotation_tolerance * kDeg, tolerance_deg}};
+    residual_options.y_marks = {{so.translation_tolerance * 1e3, tolerance_mm},
+                                {so.rotation_tolerance * kDeg, tolerance_deg}};
     residual_options.x_marks = stages;
     try {
       plot::plot_image_error(image, pair_distance, "Image-space error, " + t.name + " (" + result.controller + ")", fa,
@@ -310,8 +321,7 @@ cv::Mat read_user_image(const std::filesystem::path& file, int imread_flags, con
   // Only formats whose declared size is checked first reach the decoder (OpenCV's decoders
   // allocate what a header declares, up to 2^30 pixels).
   const auto size = sim::image_file_size(file);
-  if (!size)
-    fail("not a PNG, JPEG, BMP, TIFF or PBM/PGM/PPM image, or its header is broken (convert it to PNG)");
+  if (!size) fail("not a PNG, JPEG, BMP, TIFF or PBM/PGM/PPM image, or its header is broken (convert it to PNG)");
   if (const std::string problem = sim::texture_size_problem(size->first, size->second); !problem.empty()) fail(problem);
   if (size->first <= 0 || size->second <= 0)
     fail("the image declares " + std::to_string(size->first) + " x " + std::to_string(size->second) + " px");
@@ -345,7 +355,9 @@ cv::Mat annotated_frame(const cv::Mat& frame, const FrameInfo& info) {
   const double zoom = frame.cols < 640 ? 2.0 : 1.0;
   cv::Mat big;
   cv::resize(frame, big, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
-  auto scaled = [zoom](const cv::Point2d& p) { return cv::Point2d((p.x + 0.5) * zoom - 0.5, (p.y + 0.5) * zoom - 0.5); };
+  auto scaled = [zoom](const cv::Point2d& p) {
+    return cv::Point2d((p.x + 0.5) * zoom - 0.5, (p.y + 0.5) * zoom - 0.5);
+  };
   std::vector<sim::Annotation> marks;
   for (const auto& [current, reference] : info.matches) {
     sim::Annotation a;
@@ -357,14 +369,17 @@ cv::Mat annotated_frame(const cv::Mat& frame, const FrameInfo& info) {
   }
   cv::Mat annotated = sim::annotate(big, marks);
   const std::vector<std::string> lines =
-      info.caption_lines.empty() ? std::vector<std::string>{info.caption.empty() ? info.target + " " + info.state : info.caption}
-                                 : info.caption_lines;
+      info.caption_lines.empty()
+          ? std::vector<std::string>{info.caption.empty() ? info.target + " " + grasp::to_string(info.state)
+                                                          : info.caption}
+          : info.caption_lines;
   cv::Mat banner(8 + 20 * static_cast<int>(lines.size()), annotated.cols, annotated.type(), cv::Scalar(32, 32, 32));
   for (std::size_t i = 0; i < lines.size(); ++i) {
     // A line too long for the frame is drawn smaller rather than cut off at the right edge.
     double scale = 0.5;
     int baseline = 0;
-    while (scale > 0.3 && cv::getTextSize(lines[i], cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width > banner.cols - 12)
+    while (scale > 0.3 &&
+           cv::getTextSize(lines[i], cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width > banner.cols - 12)
       scale *= 0.95;
     cv::putText(banner, lines[i], {6, 20 + 20 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, scale,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);

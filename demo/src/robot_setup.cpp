@@ -1,11 +1,11 @@
 #include "siftservo/demo/robot_setup.hpp"
 
-#include "siftservo/robot/kinematics.hpp"
-#include "siftservo/servo/geometry.hpp"
-
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+
+#include "siftservo/robot/kinematics.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::demo {
 
@@ -117,8 +117,8 @@ std::vector<std::string> reach_problems(const Scenario& s) {
       // The first start is where given start joints put the palm: nothing to solve.
       if (s.robot.start_joints && i == 0 && std::string(what) == "start") continue;
       const bool start = std::string(what) == "start";
-      const std::string why =
-          robot::reach_problem(seeded, X_BW * X_WP, d.X_FP, seeds(s), nullptr, start ? start_rotation_slack(model) : 0.0);
+      const std::string why = robot::reach_problem(seeded, X_BW * X_WP, d.X_FP, seeds(s), nullptr,
+                                                   start ? start_rotation_slack(model) : 0.0);
       if (!why.empty()) out.push_back("target " + spec.name + ": " + what + " " + why);
     }
   }
@@ -141,10 +141,11 @@ std::string robot_description(const Scenario& s, const grasp::Gripper& gripper) 
     if (w.norm() > 1e-6) {
       const Eigen::Vector3d a = w.normalized();
       // The translation that goes with that rotation in the missing twist, per degree of it.
-      std::snprintf(buf, sizeof buf,
-                    "; the motion it lacks turns the camera about its axis (%.2f, %.2f, %.2f) with a sideways shift, so "
-                    "alpha and beta are aggregated into the tilt it can make",
-                    a.x(), a.y(), a.z());
+      std::snprintf(
+          buf, sizeof buf,
+          "; the motion it lacks turns the camera about its axis (%.2f, %.2f, %.2f) with a sideways shift, so "
+          "alpha and beta are aggregated into the tilt it can make",
+          a.x(), a.y(), a.z());
     } else {
       const Eigen::Vector3d a = v.normalized();
       std::snprintf(buf, sizeof buf, "; cannot move the camera along (%.2f, %.2f, %.2f)", a.x(), a.y(), a.z());

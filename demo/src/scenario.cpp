@@ -1,16 +1,15 @@
 // Scenario reading: the `episode:` section with yaml-cpp, the rest through sim::parse_scene.
 #include "siftservo/demo/scenario.hpp"
 
-#include "siftservo/sim/yaml_reader.hpp"
-
-#include "siftservo/synth/synthetic_servo.hpp"
-
-#include <numbers>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <numbers>
 #include <set>
 #include <sstream>
+
+#include "siftservo/sim/yaml_reader.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::demo {
 
@@ -81,11 +80,14 @@ class Reader : public sim::YamlReader {
 };
 
 void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOptions& o) {
-  r.only_keys(c, "episode.controller", {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged", "confidence"});
+  r.only_keys(c, "episode.controller",
+              {"kind", "gains", "saturation", "aggregate_alpha_beta", "budget", "staged", "confidence"});
   if (c["kind"]) {
     const std::string kind = r.text(c["kind"], "episode.controller.kind");
     const auto parsed = servo::parse_controller(kind);
-    if (!parsed) r.fail(c["kind"], "episode.controller.kind", "expected staged, jacobian, decoupled, weighted or point, got '" + kind + "'");
+    if (!parsed)
+      r.fail(c["kind"], "episode.controller.kind",
+             "expected staged, jacobian, decoupled, weighted or point, got '" + kind + "'");
     o.kind = *parsed;
   }
   if (c["gains"]) o.gains = r.six(c["gains"], "episode.controller.gains", 0.0, 1.0);
@@ -93,9 +95,12 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
   o.aggregate_alpha_beta = r.boolean(c, "episode.controller", "aggregate_alpha_beta", false);
   if (const YAML::Node b = c["budget"]) {
     r.only_keys(b, "episode.controller.budget", {"min_features", "max_features", "coarse_error"});
-    o.budget.min_features = r.integer_in(b, "episode.controller.budget", "min_features", o.budget.min_features, 1, 100000);
-    o.budget.max_features = r.integer_in(b, "episode.controller.budget", "max_features", o.budget.max_features, 0, 100000);
-    o.budget.coarse_error = r.number_in(b, "episode.controller.budget", "coarse_error", o.budget.coarse_error, 0.0, 100.0, true);
+    o.budget.min_features =
+        r.integer_in(b, "episode.controller.budget", "min_features", o.budget.min_features, 1, 100000);
+    o.budget.max_features =
+        r.integer_in(b, "episode.controller.budget", "max_features", o.budget.max_features, 0, 100000);
+    o.budget.coarse_error =
+        r.number_in(b, "episode.controller.budget", "coarse_error", o.budget.coarse_error, 0.0, 100.0, true);
   }
   if (const YAML::Node st = c["staged"]) {
     const std::string k = "episode.controller.staged";
@@ -121,7 +126,8 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
     constexpr double kDeg = std::numbers::pi / 180.0;
     servo::ConfidenceOptions& co = o.confidence;
     co.pixel_sigma = r.number_in(cf, k, "pixel_sigma", co.pixel_sigma, 0.0, 10.0, true);
-    co.max_sigma_translation = 1e-3 * r.number_in(cf, k, "max_sigma_mm", 1e3 * co.max_sigma_translation, 0.0, 1000.0, true);
+    co.max_sigma_translation =
+        1e-3 * r.number_in(cf, k, "max_sigma_mm", 1e3 * co.max_sigma_translation, 0.0, 1000.0, true);
     co.max_sigma_rotation = kDeg * r.number_in(cf, k, "max_sigma_deg", co.max_sigma_rotation / kDeg, 0.0, 90.0, true);
     co.min_features = r.integer_in(cf, k, "min_features", co.min_features, 3, 100000);
   }
@@ -129,17 +135,17 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
 
 void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   const std::string k = "episode.teach";
-  r.only_keys(t, k, {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share",
-                     "epipolar_threshold", "ambiguity_median_ratio", "ambiguity_norm_ratio",
-                     "reference_views", "sift_adaptation"});
+  r.only_keys(
+      t, k,
+      {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share", "epipolar_threshold",
+       "ambiguity_median_ratio", "ambiguity_norm_ratio", "reference_views", "sift_adaptation"});
   o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
   o.views = r.integer_in(t, k, "views", o.views, 0, 64);
   o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
   o.view_shift = r.number_in(t, k, "shift_mm", o.view_shift * 1e3, 0.0, 200.0) * 1e-3;
   o.view_roll = r.number_in(t, k, "roll_deg", o.view_roll / kDegree, 0.0, 90.0) * kDegree;
   o.hide_occluders = r.boolean(t, k, "hide_occluders", o.hide_occluders);
-  o.identification.min_view_share =
-      r.number_in(t, k, "min_view_share", o.identification.min_view_share, 0.0, 1.0);
+  o.identification.min_view_share = r.number_in(t, k, "min_view_share", o.identification.min_view_share, 0.0, 1.0);
   o.identification.epipolar_threshold =
       r.number_in(t, k, "epipolar_threshold", o.identification.epipolar_threshold, 0.0, 100.0, true);
   o.identification.ambiguity_median_ratio =
@@ -178,8 +184,9 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
 
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& settings) {
   const std::string k = "episode.sequencer";
-  r.only_keys(s, k, {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time", "lost_timeout", "stage_timeout",
-                     "drop", "transfer_speed", "max_slip", "low_confidence_steps"});
+  r.only_keys(s, k,
+              {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time",
+               "lost_timeout", "stage_timeout", "drop", "transfer_speed", "max_slip", "low_confidence_steps"});
   grasp::SequencerOptions& o = settings.options;
   o.translation_tolerance =
       r.number_in(s, k, "translation_tolerance_mm", o.translation_tolerance * 1e3, 0.0, 1000.0, true) * 1e-3;
@@ -202,8 +209,9 @@ void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& set
 
 void read_gripper(const Reader& r, const YAML::Node& g, grasp::GripperDescription& o) {
   const std::string k = "episode.gripper";
-  r.only_keys(g, k, {"finger_length", "max_opening", "finger_force", "finger_speed", "finger_friction",
-                     "max_linear_speed", "max_angular_speed", "max_linear_accel", "max_angular_accel"});
+  r.only_keys(g, k,
+              {"finger_length", "max_opening", "finger_force", "finger_speed", "finger_friction", "max_linear_speed",
+               "max_angular_speed", "max_linear_accel", "max_angular_accel"});
   o.finger_length = r.number_in(g, k, "finger_length", o.finger_length, 0.0, 0.5, true);
   o.max_opening = r.number_in(g, k, "max_opening", o.max_opening, 0.0, 0.5, true);
   o.finger_force = r.number_in(g, k, "finger_force", o.finger_force, 0.0, 1000.0, true);
@@ -257,8 +265,8 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
         std::ostringstream os;
         os.setf(std::ios::fixed);
         os.precision(1);
-        os << "joint " << names[static_cast<std::size_t>(j)] << " = " << v(j) / kDegree << " deg is outside its limits ["
-           << lo(j) / kDegree << ", " << hi(j) / kDegree << "] deg";
+        os << "joint " << names[static_cast<std::size_t>(j)] << " = " << v(j) / kDegree
+           << " deg is outside its limits [" << lo(j) / kDegree << ", " << hi(j) / kDegree << "] deg";
         r.fail(n[key], k + "." + key, os.str());
       }
     return v;
@@ -268,8 +276,9 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
 }
 
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
-  r.only_keys(e, "episode", {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift",
-                             "matcher", "tracking", "teach", "sequencer", "gripper", "robot"});
+  r.only_keys(e, "episode",
+              {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift", "matcher",
+               "tracking", "teach", "sequencer", "gripper", "robot"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
   s.blind_start = r.boolean(e, "episode", "blind_start", false);
 

@@ -1,28 +1,26 @@
 // Teaching: pre-grasp poses, reference images, verification views and reference models.
 #include "siftservo/demo/teach.hpp"
-#include "siftservo/demo/outputs.hpp"
-
-#include "siftservo/grasp/camera.hpp"
-#include "siftservo/plot/plot.hpp"
-#include "siftservo/grasp/sequencer.hpp"
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/servo/identification.hpp"
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include "siftservo/cli/version.hpp"
 
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <map>
-#include <sstream>
-#include <stdexcept>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "siftservo/cli/version.hpp"
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/grasp/camera.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/plot/plot.hpp"
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/identification.hpp"
 
 namespace siftservo::demo {
 
@@ -112,8 +110,9 @@ std::vector<StartView> start_views(const Scenario& scenario) {
   for (std::size_t i = 0; i < scenario.targets.size(); ++i) {
     const TargetSpec& spec = scenario.targets[i];
     const TargetGeometry g = target_geometry(scenario, *world, spec);
-    const Eigen::Isometry3d X_WC = i == 0 && scenario.start_camera_pose ? *scenario.start_camera_pose
-                                                                        : g.X_WR * spec.start.pose(scenario.teach.z_ref);
+    const Eigen::Isometry3d X_WC = i == 0 && scenario.start_camera_pose
+                                       ? *scenario.start_camera_pose
+                                       : g.X_WR * spec.start.pose(scenario.teach.z_ref);
     const Eigen::Isometry3d X_CW = X_WC.inverse();
     StartView v;
     v.target = spec.name;
@@ -167,10 +166,11 @@ std::string provenance_text(const Scenario& scenario, const sim::World& world, c
   const auto& table = scenario.scene.world.table;
   const auto [table_mesh, table_look] = model_hashes(table.model.get());
   os << "table " << exact(table.top_height) << ' ' << exact(table.size.x()) << ' ' << exact(table.size.y()) << ' '
-     << exact(table.centre_xy.x()) << ' ' << exact(table.centre_xy.y()) << ' ' << table_mesh << ' ' << table_look << "\n";
+     << exact(table.centre_xy.x()) << ' ' << exact(table.centre_xy.y()) << ' ' << table_mesh << ' ' << table_look
+     << "\n";
   const auto& c = scenario.scene.camera;
-  os << "camera " << exact(c.fx) << ' ' << exact(c.fy) << ' ' << exact(c.cx) << ' ' << exact(c.cy) << ' ' << c.width << ' '
-     << c.height << ' ' << exact(c.near) << ' ' << exact(c.far) << "\n";
+  os << "camera " << exact(c.fx) << ' ' << exact(c.fy) << ' ' << exact(c.cx) << ' ' << exact(c.cy) << ' ' << c.width
+     << ' ' << c.height << ' ' << exact(c.near) << ' ' << exact(c.far) << "\n";
   Fnv look;
   for (const auto& l : scenario.scene.lights) {
     look.bytes(l.light.direction_W.data(), 3 * sizeof(double));
@@ -336,11 +336,11 @@ std::vector<Eigen::Isometry3d> verification_poses(const TeachOptions& o) {
   for (int round = 0; static_cast<int>(out.size()) < o.views; ++round) {
     const double s = round == 0 ? 1.0 : (round % 2 == 1 ? 0.5 : 1.5);
     const double t = o.view_tilt * s, d = o.view_shift * s, r = o.view_roll * s;
-    const std::vector<Eigen::Isometry3d> kinds = {
-        orbit(p, servo::rotation_x(t)),  orbit(p, servo::rotation_x(-t)), orbit(p, servo::rotation_y(t)),
-        orbit(p, servo::rotation_y(-t)), shifted(d, 0.0, 0.0),            shifted(0.0, -d, 0.0),
-        orbit(p, servo::rotation_z(r)),  orbit(p, servo::rotation_z(-r)), shifted(-0.7 * d, 0.7 * d, -d),
-        shifted(0.7 * d, 0.7 * d, d)};
+    const std::vector<Eigen::Isometry3d> kinds = {orbit(p, servo::rotation_x(t)), orbit(p, servo::rotation_x(-t)),
+                                                  orbit(p, servo::rotation_y(t)), orbit(p, servo::rotation_y(-t)),
+                                                  shifted(d, 0.0, 0.0),           shifted(0.0, -d, 0.0),
+                                                  orbit(p, servo::rotation_z(r)), orbit(p, servo::rotation_z(-r)),
+                                                  shifted(-0.7 * d, 0.7 * d, -d), shifted(0.7 * d, 0.7 * d, d)};
     for (const auto& X : kinds) {
       if (static_cast<int>(out.size()) >= o.views) break;
       out.push_back(X);
@@ -396,13 +396,15 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       if (target.reteach_reason.empty()) {
         target.model = servo::ReferenceModel::load(model_file);
         target.loaded = true;
-        if (log) *log << "teach " << spec.name << ": loaded " << model_file.string() << " ("
-                      << target.model.features.size() << " features, provenance " << target.provenance << ")\n";
+        if (log)
+          *log << "teach " << spec.name << ": loaded " << model_file.string() << " (" << target.model.features.size()
+               << " features, provenance " << target.provenance << ")\n";
         taught.push_back(std::move(target));
         continue;
       }
-      if (log) *log << "teach " << spec.name << ": not reusing " << model_file.string() << ": " << target.reteach_reason
-                    << "; teaching it again\n";
+      if (log)
+        *log << "teach " << spec.name << ": not reusing " << model_file.string() << ": " << target.reteach_reason
+             << "; teaching it again\n";
     }
 
     // Reference image at the pre-grasp pose; verification views around it (frame seeds apart
@@ -422,40 +424,40 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     // SIFT adapted to the object and light (servo::SiftAdaptation): the scenario's settings
     // first, a lower contrast threshold while too few features are verified.
     std::vector<servo::SiftTrial> trials;
-    target.model = servo::identify_features_adaptive(reference, object_mask(scenario, spec.name, target.geometry),
-                                                     intrinsics, scenario.teach.z_ref, views, scenario.sift,
-                                                     scenario.teach.identification, scenario.teach.sift_adaptation,
-                                                     &trials);
-    target.sift_report = servo::describe_trials(trials, *target.model.sift, scenario.teach.sift_adaptation.target_features);
+    target.model = servo::identify_features_adaptive(
+        reference, object_mask(scenario, spec.name, target.geometry), intrinsics, scenario.teach.z_ref, views,
+        scenario.sift, scenario.teach.identification, scenario.teach.sift_adaptation, &trials);
+    target.sift_report =
+        servo::describe_trials(trials, *target.model.sift, scenario.teach.sift_adaptation.target_features);
     const servo::SiftExtractor taught_extractor(servo::with_settings(scenario.sift, *target.model.sift));
     // The pre-grasp camera looks straight down at the top face.
     target.model.plane = servo::FacePlane::fronto_parallel(scenario.teach.z_ref);
     // Additional reference views around the face (large-view servoing), each with its own
     // verification views around it.
     const TeachOptions& to = scenario.teach;
-    if (!to.reference_view_tilts.empty() && !target.model.features.keypoints.empty()) {
-      const auto poses = servo::reference_view_poses(target.model.face_plane(), to.reference_view_tilts,
-                                                     to.reference_view_azimuths, to.reference_view_distance);
-      std::uint64_t frame = seed_base + 1000;
-      for (const Eigen::Isometry3d& X_RV : poses) {
-        std::vector<servo::VerificationImage> around;
-        for (int k = 0; k < to.reference_view_verification; ++k) {
-          const double a = 2.0 * std::numbers::pi * k / to.reference_view_verification;
-          const Eigen::Vector3d axis(std::cos(a), std::sin(a), 0.0);
-          Eigen::Isometry3d X_VW = Eigen::Isometry3d::Identity();  // a small orbit and roll about the view
-          X_VW.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(0.5 * to.view_tilt, axis)) *
-                          servo::rotation_z(0.5 * to.view_roll * std::sin(2 * a));
-          around.push_back({render_view(renderer, scenario, *world, target.geometry.X_WR * X_RV * X_VW, ++frame), X_VW});
-        }
-        servo::ReferenceView view = servo::identify_reference_view(
-            render_view(renderer, scenario, *world, target.geometry.X_WR * X_RV, ++frame), X_RV, around, target.model,
-            taught_extractor, to.identification);
-        if (view.features.size() >= 8) target.model.views.push_back(std::move(view));
-      }
+    servo::ReferenceViewTeaching rings;
+    rings.tilts = to.reference_view_tilts;
+    rings.azimuths = to.reference_view_azimuths;
+    rings.distance = to.reference_view_distance;
+    for (int k = 0; k < to.reference_view_verification; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / to.reference_view_verification;
+      const Eigen::Vector3d axis(std::cos(a), std::sin(a), 0.0);
+      Eigen::Isometry3d X_VW = Eigen::Isometry3d::Identity();  // a small orbit and roll about the view
+      X_VW.linear() = Eigen::Matrix3d(Eigen::AngleAxisd(0.5 * to.view_tilt, axis)) *
+                      servo::rotation_z(0.5 * to.view_roll * std::sin(2 * a));
+      rings.verification.push_back(X_VW);
     }
+    const auto render_at = [&](const Eigen::Isometry3d& X_RV, const std::optional<Eigen::Isometry3d>& X_VW,
+                               std::uint64_t frame) {
+      return render_view(renderer, scenario, *world,
+                         X_VW ? target.geometry.X_WR * X_RV * *X_VW : target.geometry.X_WR * X_RV, frame);
+    };
+    (void)servo::teach_reference_views(target.model, render_at, rings, taught_extractor, to.identification,
+                                       seed_base + 1000);
     target.model.save(model_file);
-    write_text_atomically(provenance_file,
-                          [&](std::ostream& out) { out << "siftservo-model-provenance 1\n" << provenance; });
+    write_text_atomically(provenance_file, [&](std::ostream& out) {
+      out << "siftservo-model-provenance 1\n" << provenance;
+    });
     const auto reference_file = model_dir / (spec.name + "_reference.png");
     try {
       plot::write_image(reference, reference_file, "reference image");
@@ -479,8 +481,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
            << 1e3 * target.model.plane_rms << " mm from one plane)";
       log->unsetf(std::ios::floatfield);
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
-           << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> "
-           << model_file.string() << "\n";
+           << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> " << model_file.string()
+           << "\n";
       log->unsetf(std::ios::floatfield);
       *log << std::setprecision(6);
     }

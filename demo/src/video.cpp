@@ -1,11 +1,10 @@
 // The demo video, see video.hpp.
 #include "siftservo/demo/video.hpp"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 
 namespace siftservo::demo {
 
@@ -71,19 +70,30 @@ std::string fixed(double v, int digits) {
 
 }  // namespace
 
-std::string stage_explanation(const std::string& state) {
-  if (state == "SETTLE") return "The objects settle on the table; the gripper waits at its start pose.";
-  if (state == "SERVO")
-    return "Visual servoing: the gripper moves until the wrist view matches the target's reference image.";
-  if (state == "APPROACH") return "Approach: the gripper moves straight down onto the object, fingers open.";
-  if (state == "CLOSE") return "Close: the fingers close on the object with a limited force.";
-  if (state == "LIFT") return "Lift: the gripper raises the object off the table.";
-  if (state == "VERIFY") return "Verify: the gripper holds still; the object must stay up and not slip.";
-  if (state == "PLACE") return "Place: the gripper carries the object to the drop zone and lets it go.";
-  if (state == "DONE") return "Done: this object was grasped, lifted and placed.";
-  if (state == "FAILED") return "Failed: this target was not grasped.";
-  if (state == "TRANSFER") return "Transfer: the gripper moves to its start pose above the next target.";
-  return state;
+std::string stage_explanation(grasp::State state) {
+  switch (state) {
+    case grasp::State::kSettle:
+      return "The objects settle on the table; the gripper waits at its start pose.";
+    case grasp::State::kServo:
+      return "Visual servoing: the gripper moves until the wrist view matches the target's reference image.";
+    case grasp::State::kApproach:
+      return "Approach: the gripper moves straight down onto the object, fingers open.";
+    case grasp::State::kClose:
+      return "Close: the fingers close on the object with a limited force.";
+    case grasp::State::kLift:
+      return "Lift: the gripper raises the object off the table.";
+    case grasp::State::kVerify:
+      return "Verify: the gripper holds still; the object must stay up and not slip.";
+    case grasp::State::kPlace:
+      return "Place: the gripper carries the object to the drop zone and lets it go.";
+    case grasp::State::kDone:
+      return "Done: this object was grasped, lifted and placed.";
+    case grasp::State::kFailed:
+      return "Failed: this target was not grasped.";
+    case grasp::State::kTransfer:
+      return "Transfer: the gripper moves to its start pose above the next target.";
+  }
+  return grasp::to_string(state);
 }
 
 cv::Mat compose_video_frame(const VideoFrame& f, const cv::Mat& reference, VideoLayout* out_layout) {
@@ -175,19 +185,20 @@ cv::Mat compose_video_frame(const VideoFrame& f, const cv::Mat& reference, Video
   const int width = L.reference.x - 2 * x0;
   const int top = L.band.y;
   std::string line1 = "Target " + std::to_string(o.target_number) + " of " + std::to_string(o.target_count) + ": " +
-                      o.target + "   |   " + o.state;
-  if (o.state == "SERVO" && o.step >= 0)
+                      o.target + "   |   " + grasp::to_string(o.state);
+  if (o.state == grasp::State::kServo && o.step >= 0)
     line1 += " step " + std::to_string(o.step) + (o.phase.empty() ? "" : " (" + o.phase + ")");
   line1 += "   |   t = " + fixed(o.time, 2) + " s";
   put_text(image, L, line1, {x0, top + 30}, width, 0.75, 2, kWhite);
   std::string explanation = stage_explanation(o.state);
-  if (o.state == "FAILED" && !o.failure.empty()) explanation = "Failed: " + o.failure;
+  if (o.state == grasp::State::kFailed && !o.failure.empty()) explanation = "Failed: " + o.failure;
   put_text(image, L, explanation, {x0, top + 60}, width, 0.58, 1, kYellow);
   if (o.counts) {
     std::string counts = "Features: " + std::to_string(o.detected) + " detected, " + std::to_string(o.matched) +
                          " matched, " + std::to_string(o.used) + " used";
     if (std::isfinite(o.residual_mm) && std::isfinite(o.residual_deg))
-      counts += "      Residual (servo's estimate): " + fixed(o.residual_mm, 2) + " mm, " + fixed(o.residual_deg, 2) + " deg";
+      counts +=
+          "      Residual (servo's estimate): " + fixed(o.residual_mm, 2) + " mm, " + fixed(o.residual_deg, 2) + " deg";
     else
       counts += "      Residual: none yet";
     put_text(image, L, counts, {x0, top + 88}, width, 0.58, 1, kWhite);

@@ -2,12 +2,12 @@
 // folder and returns the report section (markdown) that quotes its figures.
 #pragma once
 
-#include "rig.hpp"
-
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "rig.hpp"
 
 namespace siftservo::eval {
 
@@ -15,7 +15,7 @@ struct Params {
   RigOptions rig;
   double gain = 0.25;
   int iterations = 150;
-  int gamma_steps = 128;                      // Fig. 3: rotations -pi..pi in 2 pi / steps
+  int gamma_steps = 128;  // Fig. 3: rotations -pi..pi in 2 pi / steps
   std::vector<double> table1_tilts_deg{0, 5, 10, 15, 20, 25, 30};
   int table1_rolls = 32;
   std::vector<double> distances_mm{80, 100, 130, 160, 200, 250, 300};
@@ -27,15 +27,15 @@ struct Params {
   double domain_roll_deg = 180.0;
   /// Hemisphere part: starts over the view hemisphere of the face.
   int hemisphere_starts = 100;
-  double hemisphere_max_tilt_deg = 70.0;      ///< optical axis from the face normal
-  double hemisphere_min_distance = 0.7;       ///< times the reference distance
+  double hemisphere_max_tilt_deg = 70.0;  ///< optical axis from the face normal
+  double hemisphere_min_distance = 0.7;   ///< times the reference distance
   double hemisphere_max_distance = 2.5;
   std::vector<double> hidden_shares{0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
   std::vector<int> total_occlusion_lengths{0, 5, 10, 20, 30, 40};
   int compute_frames = 30;
   /// Part 9: starts of the convergence domain run through both pipelines.
   int pipeline_domain_starts = 50;
-  int matching_frames = 20;                             // 10: noisy frames per pose
+  int matching_frames = 20;  // 10: noisy frames per pose
   std::vector<double> matching_hidden_shares{0.0, 0.5, 0.6, 0.7};
   /// Objects part: seeded starts per object.
   int object_starts = 4;
@@ -58,10 +58,10 @@ struct RunContext {
   std::vector<std::string> controllers;
 };
 
-std::string experiment_gamma(const RunContext& ctx);        // 1 + 2: Fig. 3 and Table I
-std::string experiment_scale_depth(const RunContext& ctx);  // 3: Figs. 4 and 5
-std::string experiment_trajectories(const RunContext& ctx); // 4: Figs. 7-10 and final errors
-std::string experiment_tilt(const RunContext& ctx);         // 5: tilted reference plane
+std::string experiment_gamma(const RunContext& ctx);         // 1 + 2: Fig. 3 and Table I
+std::string experiment_scale_depth(const RunContext& ctx);   // 3: Figs. 4 and 5
+std::string experiment_trajectories(const RunContext& ctx);  // 4: Figs. 7-10 and final errors
+std::string experiment_tilt(const RunContext& ctx);          // 5: tilted reference plane
 /// 6 + 8: convergence domain of every controller and the ViSP baseline. With shards, runs only the
 /// starts of this shard and writes domain-shard-I-of-N.csv; merge_domain() summarises all shards.
 std::string experiment_domain(const RunContext& ctx);
@@ -77,8 +77,8 @@ std::string merge_hemisphere(const RunContext& ctx, std::optional<int> split = s
 /// std::runtime_error naming the files when splits are mixed (stale files of an earlier run) or a
 /// shard of the split is missing.
 std::string merge_domain(const RunContext& ctx, std::optional<int> split = std::nullopt);
-std::string experiment_occlusion(const RunContext& ctx);    // 7
-std::string experiment_compute(const RunContext& ctx);      // 9
+std::string experiment_occlusion(const RunContext& ctx);  // 7
+std::string experiment_compute(const RunContext& ctx);    // 9
 
 /// Mean time of one stage per frame [ms].
 struct StageMs {
@@ -121,7 +121,7 @@ struct StepFixture {
 StepFixture step_fixture(int n);
 /// Markdown: the point controller's step against ViSP's vpServo for the same points.
 std::string visp_step_comparison();
-std::string experiment_matching(const RunContext& ctx);     // 10: the geometric check, with and without
+std::string experiment_matching(const RunContext& ctx);  // 10: the geometric check, with and without
 /// 13: grasp episodes on objects that differ in texture, shape, light and noise (eval/src/objects.cpp).
 std::string experiment_objects(const RunContext& ctx);
 

@@ -4,14 +4,6 @@
 //   siftservo-eval --shard I/N [--jobs N] ...     one shard of the convergence-domain sweep
 //   siftservo-eval merge [--out DIR] [--report FILE]   summarise the shards and write the report
 // Paths are relative to the current folder (default --out eval-report, --report DIR/report.md).
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/cli/cli.hpp"
-#include "experiments.hpp"
-#include "siftservo/servo/controller.hpp"
-#include "visp_baseline.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -20,12 +12,19 @@
 #include <sstream>
 #include <thread>
 
+#include "experiments.hpp"
+#include "siftservo/cli/cli.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "visp_baseline.hpp"
+
 using namespace siftservo::eval;
 
 namespace {
 
-const std::vector<std::string> kOrder{"gamma",  "scale_depth", "trajectories", "tilt",
-                                      "domain", "occlusion",   "compute",      "matching", "hemisphere", "roll", "objects"};
+const std::vector<std::string> kOrder{"gamma",   "scale_depth", "trajectories", "tilt", "domain", "occlusion",
+                                      "compute", "matching",    "hemisphere",   "roll", "objects"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -81,26 +80,40 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
   std::ostringstream md;
   md << "# siftservo evaluation report\n\n"
      << "Measurements of the method of Hoffmann et al. (2006) as implemented here, on frames rendered by the "
-        "simulator (EGL, textured `" << ctx.params.rig.asset << "` asset on the table, " << ctx.params.rig.width << "x"
-     << ctx.params.rig.height << ", lambda = " << ctx.params.rig.focal << " px, " << ctx.params.rig.noise_sigma
+        "simulator (EGL, textured `"
+     << ctx.params.rig.asset << "` asset on the table, " << ctx.params.rig.width << "x" << ctx.params.rig.height
+     << ", lambda = " << ctx.params.rig.focal << " px, " << ctx.params.rig.noise_sigma
      << " grey levels of pixel noise), with real SIFT, the automatic feature identification of section II "
-        "(" << ctx.params.rig.verification_views << " verification views) and a free-flying camera that integrates "
+        "("
+     << ctx.params.rig.verification_views
+     << " verification views) and a free-flying camera that integrates "
         "the commanded twist (the paper's 6-DOF virtual-reality setting; no arm dynamics).\n\n"
      << "- Machine: " << machine_description() << "\n"
      << "- Seed: " << ctx.params.seed << " (noise of frame k and the random starts derive from it)\n"
-     << "- Parameters: `eval/params.yaml`" << "\n"
-     << "- Regenerate everything: `" << command << "` (or the domain and hemisphere sweeps in shards, then `merge`: see README.md); one part: `build/eval/siftservo-eval --only NAME" << where << "` "
-        "(names: " << names << "); each section below names its "
-        "part. CSV files of every figure are beside the PNGs in `" << link << "/`.\n\n";
+     << "- Parameters: `eval/params.yaml`"
+     << "\n"
+     << "- Regenerate everything: `" << command
+     << "` (or the domain and hemisphere sweeps in shards, then `merge`: see README.md); one part: "
+        "`build/eval/siftservo-eval --only NAME"
+     << where
+     << "` "
+        "(names: "
+     << names
+     << "); each section below names its "
+        "part. CSV files of every figure are beside the PNGs in `"
+     << link << "/`.\n\n";
   // Findings: written by hand from the figures (docs/report/findings.md), kept with the data.
   if (std::filesystem::exists(ctx.out / "findings.md")) md << read_file(ctx.out / "findings.md") << "\n";
   for (const std::string& name : kOrder) {
     const auto f = ctx.out / ("section-" + name + ".md");
-    if (std::filesystem::exists(f)) md << "<!-- part: " << name << " -->\n" << relinked(read_file(f), link);
-    else md << "<!-- part: " << name << " -->\n_Part `" << name << "` has not been run for this report._\n\n";
+    if (std::filesystem::exists(f))
+      md << "<!-- part: " << name << " -->\n" << relinked(read_file(f), link);
+    else
+      md << "<!-- part: " << name << " -->\n_Part `" << name << "` has not been run for this report._\n\n";
   }
   std::ofstream out(report);
-  if (!out) throw siftservo::cli::UsageError(siftservo::cli::kOutputError, report.string() + ": cannot write the report");
+  if (!out)
+    throw siftservo::cli::UsageError(siftservo::cli::kOutputError, report.string() + ": cannot write the report");
   out << md.str();
   std::fprintf(stderr, "report written to %s\n", report.string().c_str());
 }
@@ -118,13 +131,16 @@ int main(int argc, char** argv) {
     std::vector<std::string> only;
     std::string names;
     for (const std::string& name : kOrder) names += (names.empty() ? "" : ", ") + name;
-    CLI::App app("siftservo-eval: the measurements of the report (docs/report.md) on rendered frames. Paths are "
-                 "relative to the current folder; regenerate the committed report from the source tree with "
-                 "'build/eval/siftservo-eval --out docs/report --report docs/report.md'.",
-                 "siftservo-eval");
+    CLI::App app(
+        "siftservo-eval: the measurements of the report (docs/report.md) on rendered frames. Paths are "
+        "relative to the current folder; regenerate the committed report from the source tree with "
+        "'build/eval/siftservo-eval --out docs/report --report docs/report.md'.",
+        "siftservo-eval");
     cli::configure(app, "siftservo-eval", cli::exit_status_text(false, false));
     app.add_flag("--quick", quick, "every part at small sizes (a few minutes)");
-    app.add_option("--jobs", ctx.jobs, "worker threads (one renderer each)")->check(CLI::Range(1, 1024))->type_name("N");
+    app.add_option("--jobs", ctx.jobs, "worker threads (one renderer each)")
+        ->check(CLI::Range(1, 1024))
+        ->type_name("N");
     app.add_option("--only", only_text, "some parts, comma-separated: " + names + " (the report keeps the others)")
         ->type_name("LIST");
     app.add_option("--controllers", controllers_text,
@@ -163,7 +179,8 @@ int main(int argc, char** argv) {
         if (std::find(kOrder.begin(), kOrder.end(), item) == kOrder.end()) {
           const auto guess = cli::closest(item, kOrder);
           throw cli::UsageError(cli::kBadInput, "--only: unknown part '" + item + "'" +
-                                                    (guess ? "; did you mean '" + *guess + "'?" : "") + " (parts: " + names + ")");
+                                                    (guess ? "; did you mean '" + *guess + "'?" : "") +
+                                                    " (parts: " + names + ")");
         }
         only.push_back(item);
       }
@@ -172,8 +189,9 @@ int main(int argc, char** argv) {
       std::stringstream ss(controllers_text);
       for (std::string item; std::getline(ss, item, ',');) {
         if (item != "visp" && item != "visp_pbvs" && !siftservo::servo::parse_controller(item))
-          throw cli::UsageError(cli::kBadInput, "--controllers: unknown controller '" + item +
-                                                    "' (staged, jacobian, decoupled, weighted, point, visp, visp_pbvs)");
+          throw cli::UsageError(cli::kBadInput,
+                                "--controllers: unknown controller '" + item +
+                                    "' (staged, jacobian, decoupled, weighted, point, visp, visp_pbvs)");
         ctx.controllers.push_back(item);
       }
     }
@@ -194,11 +212,13 @@ int main(int argc, char** argv) {
         any_hemisphere = any_hemisphere || entry.path().filename().string().rfind("hemisphere-shard-", 0) == 0;
       if (wanted("domain"))
         std::ofstream(ctx.out / "section-domain.md")
-            << "<!-- regenerate: build/eval/siftservo-eval --only domain" << where << ", or --shard I/N per shard and merge (README.md) -->\n"
+            << "<!-- regenerate: build/eval/siftservo-eval --only domain" << where
+            << ", or --shard I/N per shard and merge (README.md) -->\n"
             << merge_domain(ctx);
       if (wanted("hemisphere") && any_hemisphere)
         std::ofstream(ctx.out / "section-hemisphere.md")
-            << "<!-- regenerate: build/eval/siftservo-eval --only hemisphere" << where << ", or --shard I/N per shard and merge (README.md) -->\n"
+            << "<!-- regenerate: build/eval/siftservo-eval --only hemisphere" << where
+            << ", or --shard I/N per shard and merge (README.md) -->\n"
             << merge_hemisphere(ctx);
       write_report(ctx, report, "build/eval/siftservo-eval --jobs 2" + where);
       return 0;
@@ -217,22 +237,30 @@ int main(int argc, char** argv) {
       return 0;
     }
     const std::map<std::string, std::string (*)(const RunContext&)> experiments{
-        {"gamma", experiment_gamma},   {"scale_depth", experiment_scale_depth}, {"trajectories", experiment_trajectories},
-        {"tilt", experiment_tilt},     {"domain", experiment_domain},           {"hemisphere", experiment_hemisphere}, {"roll", experiment_roll},
-        {"objects", experiment_objects},           {"occlusion", experiment_occlusion},
-        {"compute", experiment_compute},   {"matching", experiment_matching}};
+        {"gamma", experiment_gamma},
+        {"scale_depth", experiment_scale_depth},
+        {"trajectories", experiment_trajectories},
+        {"tilt", experiment_tilt},
+        {"domain", experiment_domain},
+        {"hemisphere", experiment_hemisphere},
+        {"roll", experiment_roll},
+        {"objects", experiment_objects},
+        {"occlusion", experiment_occlusion},
+        {"compute", experiment_compute},
+        {"matching", experiment_matching}};
     for (const std::string& name : kOrder) {
       if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
       const auto t0 = std::chrono::steady_clock::now();
       std::fprintf(stderr, "== part %s\n", name.c_str());
-      ctx.progress_label = name + ": " + (name == "gamma" || name == "scale_depth" ? "rendered views"
-                                         : name == "objects"                       ? "grasp episodes"
-                                                                                   : "servo runs");
+      ctx.progress_label = name + ": " +
+                           (name == "gamma" || name == "scale_depth" ? "rendered views"
+                            : name == "objects"                      ? "grasp episodes"
+                                                                     : "servo runs");
       const std::string section = experiments.at(name)(ctx);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::ofstream(ctx.out / ("section-" + name + ".md"))
-          << "<!-- regenerate: build/eval/siftservo-eval --only " << name << (quick ? " --quick" : "") << where << " (" << s
-          << " s here) -->\n"
+          << "<!-- regenerate: build/eval/siftservo-eval --only " << name << (quick ? " --quick" : "") << where << " ("
+          << s << " s here) -->\n"
           << section;
       std::fprintf(stderr, "   %s done in %.1f s\n", name.c_str(), s);
     }

@@ -4,15 +4,7 @@
 // starts. Objects differ in texture (rich, sparse, repetitive, one word, photo-like 1/f prints),
 // shape (boxes, a can, the third-party Collada duck and glTF BoxTextured), light (normal, dim, a
 // change during the run) and camera noise.
-#include "experiments.hpp"
-
-#include "siftservo/demo/episode.hpp"
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
-#include <opencv2/core/utility.hpp>
+#include <unistd.h>
 
 #include <cctype>
 #include <chrono>
@@ -21,10 +13,15 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <opencv2/core/utility.hpp>
 #include <random>
 #include <sstream>
 
-#include <unistd.h>
+#include "experiments.hpp"
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::eval {
 namespace {
@@ -33,9 +30,9 @@ struct ObjectCase {
   std::string name;     ///< row name
   std::string texture;  ///< what kind of print
   std::string shape;
-  std::string light;    ///< normal | dim | change
-  double noise = 0.0;   ///< grey levels
-  std::string object;   ///< the YAML of the object's mapping (without name and pose)
+  std::string light;   ///< normal | dim | change
+  double noise = 0.0;  ///< grey levels
+  std::string object;  ///< the YAML of the object's mapping (without name and pose)
   std::string rpy = "[-90, 0, 0]";
 };
 
@@ -68,19 +65,23 @@ std::string scenario_yaml(const ObjectCase& c, std::uint64_t seed, const double 
 
 std::vector<ObjectCase> object_cases() {
   const std::string box = "mass: 0.12, shape: box";
-  const std::string duck = "mesh: /usr/share/assimp/models/Collada/duck.dae, scale: 0.05, up_axis: y, recentre: true, "
-                           "mass: 0.1, shape: hull";
-  const std::string cube = "mesh: /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf, scale: 0.06, "
-                           "up_axis: y, recentre: true, mass: 0.1, shape: box";
+  const std::string duck =
+      "mesh: /usr/share/assimp/models/Collada/duck.dae, scale: 0.05, up_axis: y, recentre: true, "
+      "mass: 0.1, shape: hull";
+  const std::string cube =
+      "mesh: /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf, scale: 0.06, "
+      "up_axis: y, recentre: true, mass: 0.1, shape: box";
   return {
       {"tea box", "rich", "box", "normal", 0.0, "asset: tea_box, scale: 0.8, " + box},
       {"cereal box", "rich", "box", "normal", 1.0, "asset: cereal_box, scale: 0.5, mass: 0.2, shape: box"},
       {"book", "rich", "flat box", "normal", 3.0, "asset: book, scale: 0.7, mass: 0.3, shape: box", "[0, 0, 0]"},
-      {"soup can", "label and lid", "cylinder", "normal", 1.0, "asset: soup_can, mass: 0.3, shape: cylinder", "[0, 0, 0]"},
+      {"soup can", "label and lid", "cylinder", "normal", 1.0, "asset: soup_can, mass: 0.3, shape: cylinder",
+       "[0, 0, 0]"},
       {"photo print", "photo-like (1/f)", "box", "normal", 1.0, "asset: photo_box, " + box},
       {"photo print, dim", "photo-like (1/f)", "box", "dim", 2.0, "asset: photo_box, " + box},
       {"tea box, dim", "rich", "box", "dim", 2.0, "asset: tea_box, scale: 0.8, " + box},
-      {"cereal box, light change", "rich", "box", "change", 1.0, "asset: cereal_box, scale: 0.5, mass: 0.2, shape: box"},
+      {"cereal box, light change", "rich", "box", "change", 1.0,
+       "asset: cereal_box, scale: 0.5, mass: 0.2, shape: box"},
       {"sparse print", "sparse", "box", "normal", 1.0, "asset: sparse_box, " + box},
       {"tiled print", "repetitive", "box", "normal", 1.0, "asset: tiled_box, " + box},
       {"one word", "one word", "box", "normal", 1.0, "asset: word_box, " + box},
@@ -107,8 +108,10 @@ std::string join(const std::vector<std::string>& items) {
 std::string slug(const std::string& name) {
   std::string out;
   for (const char ch : name) {
-    if (std::isalnum(static_cast<unsigned char>(ch))) out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    else if (!out.empty() && out.back() != '_') out += '_';
+    if (std::isalnum(static_cast<unsigned char>(ch)))
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    else if (!out.empty() && out.back() != '_')
+      out += '_';
   }
   while (!out.empty() && out.back() == '_') out.pop_back();
   return out;
@@ -117,7 +120,7 @@ std::string slug(const std::string& name) {
 struct Run {
   bool taught = false;
   int features = 0;
-  std::string sift;       ///< teaching's SIFT choice
+  std::string sift;  ///< teaching's SIFT choice
   bool converged = false;
   bool grasped = false;
   bool false_convergence = false;  ///< converged with true error above 2 mm or 1 deg
@@ -149,9 +152,11 @@ std::string experiment_objects(const RunContext& ctx) {
       try {
         // Each episode's scenario is kept: `siftservo run FILE` reproduces the row.
         const std::string yaml = scenario_yaml(cases[c], p.seed + static_cast<std::uint64_t>(s), start);
-        const std::filesystem::path file = ctx.out / "objects-scenarios" / (slug(cases[c].name) + "-" + std::to_string(s + 1) + ".yaml");
+        const std::filesystem::path file =
+            ctx.out / "objects-scenarios" / (slug(cases[c].name) + "-" + std::to_string(s + 1) + ".yaml");
         std::filesystem::create_directories(file.parent_path());
-        std::ofstream(file) << "# siftservo-eval part 13 (objects): " << cases[c].name << ", start " << s + 1 << "\n" << yaml;
+        std::ofstream(file) << "# siftservo-eval part 13 (objects): " << cases[c].name << ", start " << s + 1 << "\n"
+                            << yaml;
         const demo::Scenario scenario = demo::parse_scenario(yaml, file);
         std::ostringstream teach_log;
         const auto taught = demo::teach_scenario(scenario, renderer, models, true, &teach_log);
@@ -184,7 +189,8 @@ std::string experiment_objects(const RunContext& ctx) {
       if (r.sift.empty()) r.sift = runs[c].front().sift;
   }
 
-  std::filesystem::remove_all(std::filesystem::temp_directory_path() / ("siftservo-objects-" + std::to_string(::getpid())));
+  std::filesystem::remove_all(std::filesystem::temp_directory_path() /
+                              ("siftservo-objects-" + std::to_string(::getpid())));
   std::filesystem::create_directories(ctx.out);
   std::ofstream csv(ctx.out / "objects.csv");
   if (!csv) throw std::runtime_error("cannot write " + (ctx.out / "objects.csv").string());
@@ -221,9 +227,9 @@ std::string experiment_objects(const RunContext& ctx) {
       std::string failure = r.failure;
       for (char& ch : failure)
         if (ch == '"' || ch == '\n') ch = '\'';
-      csv << '"' << oc.name << "\",\"" << oc.texture << "\",\"" << oc.shape << "\"," << oc.light << ',' << oc.noise << ','
-          << s << ',' << r.features << ',' << r.converged << ',' << r.grasped << ',' << r.false_convergence << ','
-          << r.iterations << ',' << r.error_mm << ',' << r.error_deg << ",\"" << failure << "\"\n";
+      csv << '"' << oc.name << "\",\"" << oc.texture << "\",\"" << oc.shape << "\"," << oc.light << ',' << oc.noise
+          << ',' << s << ',' << r.features << ',' << r.converged << ',' << r.grasped << ',' << r.false_convergence
+          << ',' << r.iterations << ',' << r.error_mm << ',' << r.error_deg << ",\"" << failure << "\"\n";
     }
     const Run& first = runs[c].front();
     const bool refused_at_teaching = first.taught && !first.failure.empty() && first.failure.rfind("teaching ", 0) == 0;
@@ -235,8 +241,10 @@ std::string experiment_objects(const RunContext& ctx) {
       refused.push_back(oc.name);
     }
     std::string sift = first.sift;
-    if (const auto at = sift.find("chose "); at != std::string::npos) sift = sift.substr(at);
-    else if (const auto kept = sift.find("kept "); kept != std::string::npos) sift = sift.substr(kept);
+    if (const auto at = sift.find("chose "); at != std::string::npos)
+      sift = sift.substr(at);
+    else if (const auto kept = sift.find("kept "); kept != std::string::npos)
+      sift = sift.substr(kept);
     std::ostringstream failures;
     for (const auto& [reason, n] : reasons) failures << (failures.tellp() > 0 ? "; " : "") << n << "x " << reason;
     std::sort(mm.begin(), mm.end());
@@ -244,14 +252,15 @@ std::string experiment_objects(const RunContext& ctx) {
     char error[64] = "-";
     if (!mm.empty()) std::snprintf(error, sizeof error, "%.2f / %.2f", mm[mm.size() / 2], deg[deg.size() / 2]);
     md << "| " << oc.name << " | " << oc.texture << " | " << oc.shape << " | " << oc.light << " | " << oc.noise << " | "
-       << first.features << " (" << sift << ") | " << g << " / " << runs[c].size() << " | " << f << " | " << error << " | "
-       << (failures.str().empty() ? "-" : failures.str()) << " |\n";
+       << first.features << " (" << sift << ") | " << g << " / " << runs[c].size() << " | " << f << " | " << error
+       << " | " << (failures.str().empty() ? "-" : failures.str()) << " |\n";
   }
   const int attempted = total - refused_runs;
-  md << "\nOver all " << total << " episodes: " << grasped << " grasped ("
-     << fmt_share(grasped, total) << "), " << false_conv << " false convergences. Objects refused at teaching: "
-     << (refused.empty() ? std::string("none") : join(refused)) << "; over the " << attempted
-     << " episodes of the objects taught: " << grasped << " grasped (" << fmt_share(grasped, attempted) << ").\n\n";
+  md << "\nOver all " << total << " episodes: " << grasped << " grasped (" << fmt_share(grasped, total) << "), "
+     << false_conv
+     << " false convergences. Objects refused at teaching: " << (refused.empty() ? std::string("none") : join(refused))
+     << "; over the " << attempted << " episodes of the objects taught: " << grasped << " grasped ("
+     << fmt_share(grasped, attempted) << ").\n\n";
   return md.str();
 }
 

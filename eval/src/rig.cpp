@@ -1,14 +1,14 @@
 #include "rig.hpp"
 
+#include <cmath>
+#include <numbers>
+
 #include "siftservo/grasp/camera.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/scene_file.hpp"
-
-#include <cmath>
-#include <numbers>
 
 namespace siftservo::eval {
 
@@ -24,8 +24,8 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
   face_size_ = Eigen::Vector2d(size.x(), size.y());
   const Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
   X_W_face_ = Eigen::Isometry3d::Identity();
-  X_W_face_.translation() = Eigen::Vector3d(object->bounds.center().x(), object->bounds.center().y(),
-                                            object->bounds.max().z());
+  X_W_face_.translation() =
+      Eigen::Vector3d(object->bounds.center().x(), object->bounds.center().y(), object->bounds.max().z());
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
   X_WT.translation().z() = object->bounds.min().z() - 0.5 * table->bounds.sizes().z() - 1e-4;
   base_.camera = sim::PinholeCamera::centred(options_.width, options_.height, options_.focal);
@@ -52,9 +52,9 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
   std::vector<servo::VerificationImage> views;
   for (int k = 0; k < options_.verification_views; ++k) {
     const double a = 2.0 * std::numbers::pi * k / options_.verification_views;
-    const Eigen::Isometry3d X_RV = synth::pose_from_task(0.03 * std::cos(a), 0.03 * std::sin(a),
-                                                         0.02 * std::sin(2 * a), -12.0 * kDeg * std::sin(a),
-                                                         12.0 * kDeg * std::cos(a), 20.0 * kDeg * std::sin(3 * a));
+    const Eigen::Isometry3d X_RV =
+        synth::pose_from_task(0.03 * std::cos(a), 0.03 * std::sin(a), 0.02 * std::sin(2 * a),
+                              -12.0 * kDeg * std::sin(a), 12.0 * kDeg * std::cos(a), 20.0 * kDeg * std::sin(3 * a));
     views.push_back({render(X_RV, {}, static_cast<std::uint64_t>(k + 1)), X_RV});
   }
   model_ = servo::identify_features(reference, intrinsics_, options_.z_ref, views, extractor_);
@@ -63,26 +63,22 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
   model_.plane = servo::FacePlane{n_R, n_R.dot(X_FR.inverse().translation())};
 
   // Additional reference views around the face, each identified with verification views around it.
-  if (!options_.reference_view_tilts_deg.empty() && !model_.features.keypoints.empty()) {
-    std::vector<double> tilts;
-    for (double t : options_.reference_view_tilts_deg) tilts.push_back(t * kDeg);
-    const auto poses = servo::reference_view_poses(model_.face_plane(), tilts, options_.reference_view_azimuths,
-                                                   options_.reference_view_distance);
-    std::uint64_t frame = 500;
-    for (const Eigen::Isometry3d& X_RV : poses) {
-      std::vector<servo::VerificationImage> around;
-      for (int k = 0; k < options_.reference_view_verification; ++k) {
-        const double a = 2.0 * std::numbers::pi * k / options_.reference_view_verification;
-        const Eigen::Isometry3d X_VW = synth::pose_from_task(0.02 * std::cos(a), 0.02 * std::sin(a), 0.015 * std::sin(2 * a),
-                                                             -8.0 * kDeg * std::sin(a), 8.0 * kDeg * std::cos(a),
-                                                             15.0 * kDeg * std::sin(3 * a));
-        around.push_back({render(X_RV * X_VW, {}, ++frame), X_VW});
-      }
-      servo::ReferenceView view =
-          servo::identify_reference_view(render(X_RV, {}, ++frame), X_RV, around, model_, extractor_);
-      if (view.features.size() >= 8) model_.views.push_back(std::move(view));
-    }
+  servo::ReferenceViewTeaching rings;
+  for (double t : options_.reference_view_tilts_deg) rings.tilts.push_back(t * kDeg);
+  rings.azimuths = options_.reference_view_azimuths;
+  rings.distance = options_.reference_view_distance;
+  for (int k = 0; k < options_.reference_view_verification; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / options_.reference_view_verification;
+    rings.verification.push_back(synth::pose_from_task(0.02 * std::cos(a), 0.02 * std::sin(a), 0.015 * std::sin(2 * a),
+                                                       -8.0 * kDeg * std::sin(a), 8.0 * kDeg * std::cos(a),
+                                                       15.0 * kDeg * std::sin(3 * a)));
   }
+  (void)servo::teach_reference_views(
+      model_,
+      [&](const Eigen::Isometry3d& X_RV, const std::optional<Eigen::Isometry3d>& X_VW, std::uint64_t frame) {
+        return render(X_VW ? X_RV * *X_VW : X_RV, {}, frame);
+      },
+      rings, extractor_, {}, 500);
 }
 
 cv::Mat Rig::render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, std::uint64_t frame) {
@@ -107,7 +103,9 @@ cv::Mat Rig::render(const Eigen::Isometry3d& X_RC, const Occlusion& occlusion, s
 
 servo::KeypointSet Rig::extract(const cv::Mat& image) const { return extractor_.extract(image, intrinsics_); }
 
-servo::MatchResult Rig::match(const servo::KeypointSet& current) const { return matcher_.match(model_.features, current); }
+servo::MatchResult Rig::match(const servo::KeypointSet& current) const {
+  return matcher_.match(model_.features, current);
+}
 
 servo::MatchResult Rig::match(const servo::KeypointSet& current, const servo::MatcherOptions& options) const {
   return servo::Matcher(options).match(model_.features, current);
@@ -129,8 +127,9 @@ servo::VisualServo Rig::pipeline(const TwistFunction& law, const std::optional<s
 
 EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   EpisodeResult r;
-  Eigen::Isometry3d X_RC = o.start_pose ? *o.start_pose
-                                        : synth::pose_from_task(o.start[0], o.start[1], o.start[2], o.start[3], o.start[4], o.start[5]);
+  Eigen::Isometry3d X_RC =
+      o.start_pose ? *o.start_pose
+                   : synth::pose_from_task(o.start[0], o.start[1], o.start[2], o.start[3], o.start[4], o.start[5]);
   bool seen = false;  // verified matches at some point
   r.straight_line_mm = 1000.0 * X_RC.translation().norm();
   r.min_matched = static_cast<int>(model_.features.size());
@@ -183,7 +182,8 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     const bool holding = (out.diagnostics.used == 0 && !searching) || out.diagnostics.holds();
     lost = holding ? lost + 1 : 0;
     if (lost > o.lost_timeout) {
-      r.failure = "features lost (or too few to control) for more than " + std::to_string(o.lost_timeout) + " iterations";
+      r.failure =
+          "features lost (or too few to control) for more than " + std::to_string(o.lost_timeout) + " iterations";
       r.failure_class = !seen ? "not found" : it.matched == 0 ? "lost from view" : "too few features";
       break;
     }
@@ -192,8 +192,8 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
     X_RC = servo::integrate_twist(X_RC, out.twist.value, 1.0);
     r.path_length_mm += 1000.0 * (X_RC.translation() - before).norm();
     // Converged when the commanded motion stays below 0.02 mm and 0.02 deg per step for 5 steps.
-    const bool small = !holding && out.twist.value.head<3>().norm() < 2e-5 &&
-                       out.twist.value.tail<3>().norm() < 0.02 * kDeg;
+    const bool small =
+        !holding && out.twist.value.head<3>().norm() < 2e-5 && out.twist.value.tail<3>().norm() < 0.02 * kDeg;
     still = small ? still + 1 : 0;
     if (still >= 5) break;
     if (X_RC.translation().norm() > 1.0) {

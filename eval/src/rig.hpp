@@ -5,6 +5,13 @@
 // for teaching and for the task-space error in the logs.
 #pragma once
 
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
@@ -14,23 +21,16 @@
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 
-#include <functional>
-#include <memory>
-#include <optional>
-#include <span>
-#include <string>
-#include <vector>
-
 namespace siftservo::eval {
 
 struct RigOptions {
   std::string asset = "book";  ///< generated asset whose top face (+z) is the planar target
   int width = 320;
   int height = 240;
-  double focal = 300.0;        ///< [px]
-  double z_ref = 0.13;         ///< [m] reference distance to the textured face
-  double tilt = 0.0;           ///< [rad] tilt of the face to the reference image plane
-  double noise_sigma = 1.0;    ///< grey levels of Gaussian pixel noise per frame
+  double focal = 300.0;      ///< [px]
+  double z_ref = 0.13;       ///< [m] reference distance to the textured face
+  double tilt = 0.0;         ///< [rad] tilt of the face to the reference image plane
+  double noise_sigma = 1.0;  ///< grey levels of Gaussian pixel noise per frame
   int verification_views = 8;
   /// Additional reference views (large-view servoing): rings at these tilts off the face normal
   /// [deg], `reference_view_azimuths` views each, at `reference_view_distance` times z_ref from
@@ -57,7 +57,8 @@ using TwistFunction = std::shared_ptr<servo::ControlLaw>;
 /// A stateless law from a function (the external baselines).
 class FunctionLaw final : public servo::ControlLaw {
  public:
-  using Step = std::function<servo::ControlOutput(const servo::MatchSet& matches, std::span<const servo::Keypoint> current)>;
+  using Step =
+      std::function<servo::ControlOutput(const servo::MatchSet& matches, std::span<const servo::Keypoint> current)>;
   explicit FunctionLaw(Step step) : step_(std::move(step)) {}
   servo::ControlOutput step(const servo::MatchSet& matches, std::span<const servo::Keypoint> current) override {
     return step_(matches, current);
@@ -73,9 +74,9 @@ struct EpisodeOptions {
   int max_iterations = 150;
   int total_occlusion_from = -1;  ///< first iteration of a total occlusion (-1: none)
   int total_occlusion_length = 0;
-  double hidden = 0.0;            ///< static partial occlusion share
-  int lost_timeout = 30;          ///< iterations holding (no or too few features) before the episode fails
-  double tolerance_mm = 1.0;      ///< success: final task error within these
+  double hidden = 0.0;        ///< static partial occlusion share
+  int lost_timeout = 30;      ///< iterations holding (no or too few features) before the episode fails
+  double tolerance_mm = 1.0;  ///< success: final task error within these
   double tolerance_deg = 0.5;
   bool keep_log = true;
   /// Start pose of the camera relative to the reference camera; unset: `start` (task frame).
@@ -157,7 +158,8 @@ class Rig {
   [[nodiscard]] TwistFunction controller(const servo::ControllerOptions& options) const;
   /// The rig's pipeline (its SIFT settings; its matching, or `matcher`; the fast pipeline when
   /// `tracker` is set) around `law`. The rig must outlive it.
-  [[nodiscard]] servo::VisualServo pipeline(const TwistFunction& law, const std::optional<servo::MatcherOptions>& matcher = {},
+  [[nodiscard]] servo::VisualServo pipeline(const TwistFunction& law,
+                                            const std::optional<servo::MatcherOptions>& matcher = {},
                                             const std::optional<servo::TrackerOptions>& tracker = {}) const;
 
  private:

@@ -1,19 +1,15 @@
 #include "visp_baseline.hpp"
 
-#include "experiments.hpp"
-
-#include "siftservo/servo/tracker.hpp"
-
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <memory>
 #include <sstream>
 
+#include "experiments.hpp"
+#include "siftservo/servo/tracker.hpp"
 #include "visp_law.hpp"
-
-#include <algorithm>
-#include <cmath>
-#include <memory>
 
 namespace siftservo::eval {
 
@@ -54,7 +50,8 @@ TwistFunction make_visp_controller(const servo::ReferenceModel& model, double ga
   });
 }
 
-TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, double gain, const servo::Vector6d& saturation) {
+TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, double gain,
+                                        const servo::Vector6d& saturation) {
   auto reference = std::make_shared<std::vector<servo::Keypoint>>(model.features.keypoints);
   const double lambda = model.intrinsics.lambda();
   const double z_ref = model.z_ref;
@@ -93,8 +90,10 @@ TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, doub
 std::string visp_step_comparison() {
   std::ostringstream md;
   md << "The point controller's step (classical IBVS over n matched points: stacked interaction matrix at the mean "
-        "of current and desired, least squares) against ViSP " SIFTSERVO_VISP_VERSION "'s vpServo for the same points "
-        "(vpFeaturePoint each, MEAN interaction matrix, pseudo-inverse; the task built each step, as a changing matched "
+        "of current and desired, least squares) against ViSP " SIFTSERVO_VISP_VERSION
+        "'s vpServo for the same points "
+        "(vpFeaturePoint each, MEAN interaction matrix, pseudo-inverse; the task built each step, as a changing "
+        "matched "
         "subset needs). Synthetic planar scene at 640x480, CPU time per step, minimum of 5 repeats.\n\n"
         "| n | ours [us] | vpServo [us] | ours / vpServo |\n|---|---|---|---|\n";
   for (const int n : {100, 250, 500, 1000, 2000}) {
@@ -106,7 +105,8 @@ std::string visp_step_comparison() {
     for (const servo::Match& m : f.matches) {
       const servo::Keypoint& r = f.reference[static_cast<std::size_t>(m.reference)];
       const servo::Keypoint& c = f.current[static_cast<std::size_t>(m.current)];
-      points.push_back({c.u / f.lambda, c.v / f.lambda, f.z_ref * r.sigma / c.sigma, r.u / f.lambda, r.v / f.lambda, f.z_ref});
+      points.push_back(
+          {c.u / f.lambda, c.v / f.lambda, f.z_ref * r.sigma / c.sigma, r.u / f.lambda, r.v / f.lambda, f.z_ref});
     }
     const int reps = n >= 1000 ? 20 : 100;
     const auto best_of = [&](const std::function<void()>& step) {

@@ -3,9 +3,9 @@
 // Built only when ViSP is found; otherwise visp_available() is false.
 #pragma once
 
-#include "rig.hpp"
-
 #include <string>
+
+#include "rig.hpp"
 
 namespace siftservo::eval {
 
@@ -17,6 +17,7 @@ TwistFunction make_visp_controller(const servo::ReferenceModel& model, double ga
 /// ViSP's position-based law (vpFeatureTranslation + vpFeatureThetaU from the homography of the
 /// matched points, decomposed with the taught plane), the second peer baseline. It holds unless
 /// the matcher's geometric check verified at least 8 matches. Saturated like the above.
-TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, double gain, const servo::Vector6d& saturation);
+TwistFunction make_visp_pbvs_controller(const servo::ReferenceModel& model, double gain,
+                                        const servo::Vector6d& saturation);
 
 }  // namespace siftservo::eval

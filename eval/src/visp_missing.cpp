@@ -1,7 +1,7 @@
 // Stand-in used when ViSP is not installed: the baseline reports itself unavailable.
-#include "visp_baseline.hpp"
-
 #include <stdexcept>
+
+#include "visp_baseline.hpp"
 
 namespace siftservo::eval {
 

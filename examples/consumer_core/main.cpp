@@ -32,8 +32,8 @@ int main() {
     std::vector<sv::Keypoint> out;
     for (std::size_t k = 0; k < points.size(); ++k) {
       const Eigen::Vector3d p = X_CR * points[k];
-      out.push_back({lambda * p.x() / p.z(), lambda * p.y() / p.z(), sv::wrap_angle(0.3 * static_cast<double>(k) + roll),
-                     lambda * 0.003 / p.z(), 0.0F, 0});
+      out.push_back({lambda * p.x() / p.z(), lambda * p.y() / p.z(),
+                     sv::wrap_angle(0.3 * static_cast<double>(k) + roll), lambda * 0.003 / p.z(), 0.0F, 0});
     }
     return out;
   };

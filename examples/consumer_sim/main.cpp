@@ -1,13 +1,13 @@
 // The installed simulator from a project of its own: a table world, the 6-DOF arm carrying the
 // gripper, a straight-line palm motion through the arm's joints, and where the palm ended.
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/robot/kinematics.hpp"
-#include "siftservo/sim/world.hpp"
-
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <numbers>
+
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/robot/kinematics.hpp"
+#include "siftservo/sim/world.hpp"
 
 int main() {
   using namespace siftservo;

@@ -3,16 +3,16 @@
 // by a std::unique_ptr and removed from the dynamics world before it is deleted.
 #include "siftservo/grasp/gripper.hpp"
 
-#include "siftservo/sim/bullet_access.hpp"
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <sstream>
+
+#include "siftservo/sim/bullet_access.hpp"
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::grasp {
 
@@ -22,15 +22,14 @@ using sim::to_bullet;
 
 namespace {
 
-constexpr btScalar kMargin = 0.001F;         // [m] collision margin (Bullet's 0.04 is too large)
-constexpr double kSettledSpeed = 0.002;      // [m/s] opening rate below which fingers are at rest
-constexpr int kSettledSteps = 12;            // consecutive steps at rest -> settled
-constexpr double kContactDistance = 0.002;   // [m] contact points closer than this count
-constexpr double kGoalTolerance = 1e-6;      // [m] / [rad] palm motion snaps to the goal within
-constexpr double kBrakeMargin = 0.9;         // palm motion brakes at 90 % of the accel limit
-constexpr double kArmGoalDistance = 2e-4;    // [m] an arm's palm motion ends within this
-constexpr double kArmGoalAngle = 2e-3;       // [rad]
-
+constexpr btScalar kMargin = 0.001F;        // [m] collision margin (Bullet's 0.04 is too large)
+constexpr double kSettledSpeed = 0.002;     // [m/s] opening rate below which fingers are at rest
+constexpr int kSettledSteps = 12;           // consecutive steps at rest -> settled
+constexpr double kContactDistance = 0.002;  // [m] contact points closer than this count
+constexpr double kGoalTolerance = 1e-6;     // [m] / [rad] palm motion snaps to the goal within
+constexpr double kBrakeMargin = 0.9;        // palm motion brakes at 90 % of the accel limit
+constexpr double kArmGoalDistance = 2e-4;   // [m] an arm's palm motion ends within this
+constexpr double kArmGoalAngle = 2e-3;      // [rad]
 
 void check_positive(double value, const char* name) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -90,8 +89,8 @@ void GripperDescription::validate() const {
   check_positive(max_linear_accel, "max_linear_accel");
   check_positive(max_angular_accel, "max_angular_accel");
   if (solver_iterations < 1 || solver_iterations > 1000)
-    throw sim::SimError("gripper: solver_iterations must be in [1, 1000] (got " +
-                        std::to_string(solver_iterations) + ")");
+    throw sim::SimError("gripper: solver_iterations must be in [1, 1000] (got " + std::to_string(solver_iterations) +
+                        ")");
   check_pose(X_PC, "gripper: X_PC");
   check_pose(X_FP, "gripper: X_FP");
 }
@@ -102,7 +101,7 @@ struct Gripper::Impl {
     std::unique_ptr<btDefaultMotionState> motion;
     std::unique_ptr<btRigidBody> body;
   };
-  enum class Mode { Twist, Motion, Stop };
+  enum class Mode { kTwist, kMotion, kStop };
 
   sim::World* world = nullptr;
   btDiscreteDynamicsWorld* bullet = nullptr;
@@ -115,7 +114,7 @@ struct Gripper::Impl {
   // Palm state (double precision, authoritative): pose and current camera twist in C.
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
   Eigen::Vector3d v_C = Eigen::Vector3d::Zero(), w_C = Eigen::Vector3d::Zero();
-  Mode mode = Mode::Stop;
+  Mode mode = Mode::kStop;
   Eigen::Vector3d v_C_command = Eigen::Vector3d::Zero(), w_C_command = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_WP_goal = Eigen::Isometry3d::Identity();
   double motion_speed = 0.0;
@@ -170,14 +169,13 @@ struct Gripper::Impl {
     const double distance = dp.norm(), angle = dr.norm();
     Eigen::Vector3d v_W = Eigen::Vector3d::Zero(), w_W = Eigen::Vector3d::Zero();
     if (distance > 0.0) {
-      double speed = std::min({motion_speed, d.max_linear_speed,
-                               braking_speed(distance, kBrakeMargin * d.max_linear_accel, h)});
+      double speed =
+          std::min({motion_speed, d.max_linear_speed, braking_speed(distance, kBrakeMargin * d.max_linear_accel, h)});
       speed = std::min(speed, distance / h);  // land on the goal, never past it
       v_W = dp * (speed / distance);
     }
     if (angle > 0.0) {
-      double rate = std::min(d.max_angular_speed,
-                             braking_speed(angle, kBrakeMargin * d.max_angular_accel, h));
+      double rate = std::min(d.max_angular_speed, braking_speed(angle, kBrakeMargin * d.max_angular_accel, h));
       rate = std::min(rate, angle / h);
       w_W = dr * (rate / angle);
     }
@@ -192,10 +190,10 @@ struct Gripper::Impl {
   void advance_palm() {
     const double h = dt();
     Eigen::Vector3d v_des = Eigen::Vector3d::Zero(), w_des = Eigen::Vector3d::Zero();
-    if (mode == Mode::Twist) {
+    if (mode == Mode::kTwist) {
       v_des = v_C_command;
       w_des = w_C_command;
-    } else if (mode == Mode::Motion && !at_goal) {
+    } else if (mode == Mode::kMotion && !at_goal) {
       motion_twist(v_des, w_des);
     }
     // Speed limits, then acceleration limits (each part scaled as a vector).
@@ -208,7 +206,7 @@ struct Gripper::Impl {
       // The arm realises the limited twist: palm-origin velocity and angular velocity in the
       // world, resolved into joint velocities on the measured joints; the kinematic palm goes
       // where the flange will be after this step.
-      if (mode == Mode::Twist && held_joints) {
+      if (mode == Mode::kTwist && held_joints) {
         (void)arm->command_joint_velocity(held_qdot, h);
       } else {
         const Eigen::Isometry3d X_WC = X_WP * d.X_PC;
@@ -224,8 +222,7 @@ struct Gripper::Impl {
     // Integrate: camera twist -> world angular velocity and palm-origin velocity.
     const Eigen::Isometry3d X_WC = X_WP * d.X_PC;
     const Eigen::Vector3d w_W = X_WC.linear() * w_C;
-    const Eigen::Vector3d v_P_W =
-        X_WC.linear() * v_C + w_W.cross(X_WP.translation() - X_WC.translation());
+    const Eigen::Vector3d v_P_W = X_WC.linear() * v_C + w_W.cross(X_WP.translation() - X_WC.translation());
     X_WP.translation() += v_P_W * h;
     const double angle = w_W.norm() * h;
     if (angle > 0.0) {
@@ -234,11 +231,11 @@ struct Gripper::Impl {
     }
 
     // A palm motion ends at the goal, at rest.
-    if (mode == Mode::Motion && !at_goal) {
+    if (mode == Mode::kMotion && !at_goal) {
       const double distance = (X_WP_goal.translation() - X_WP.translation()).norm();
       const double angle_left = Eigen::AngleAxisd(X_WP_goal.linear() * X_WP.linear().transpose()).angle();
-      if (distance < kGoalTolerance && angle_left < kGoalTolerance &&
-          v_C.norm() <= d.max_linear_accel * h && w_C.norm() <= d.max_angular_accel * h) {
+      if (distance < kGoalTolerance && angle_left < kGoalTolerance && v_C.norm() <= d.max_linear_accel * h &&
+          w_C.norm() <= d.max_angular_accel * h) {
         X_WP = X_WP_goal;
         v_C.setZero();
         w_C.setZero();
@@ -264,9 +261,9 @@ struct Gripper::Impl {
     constexpr double kDamping = 90.0;      // [N s/m]
     const double force = std::clamp(-kStiffness * (x0 + x1) - kDamping * rate, -d.finger_force, d.finger_force);
     const Eigen::Vector3d f_W = 0.5 * force * axis_W;
-    for (auto& f : fingers) f.body->applyCentralForce(btVector3(static_cast<btScalar>(f_W.x()),
-                                                                static_cast<btScalar>(f_W.y()),
-                                                                static_cast<btScalar>(f_W.z())));
+    for (auto& f : fingers)
+      f.body->applyCentralForce(
+          btVector3(static_cast<btScalar>(f_W.x()), static_cast<btScalar>(f_W.y()), static_cast<btScalar>(f_W.z())));
   }
 
   void after_step() {
@@ -275,7 +272,7 @@ struct Gripper::Impl {
       (void)h;
       X_WP = arm->commanded_tool_pose();
       // A palm motion ends at the goal, at rest, within what the joint motors track.
-      if (mode == Mode::Motion && !at_goal) {
+      if (mode == Mode::kMotion && !at_goal) {
         const double distance = (X_WP_goal.translation() - X_WP.translation()).norm();
         const double angle_left = Eigen::AngleAxisd(X_WP_goal.linear() * X_WP.linear().transpose()).angle();
         if (distance < kArmGoalDistance && angle_left < kArmGoalAngle && v_C.norm() <= 2.0 * d.max_linear_accel * h &&
@@ -357,8 +354,8 @@ void Gripper::build(sim::World& world, const GripperDescription& description, co
     btVector3 inertia(0, 0, 0);
     f.shape->calculateLocalInertia(static_cast<btScalar>(d.finger_mass), inertia);
     f.motion = std::make_unique<btDefaultMotionState>(to_bullet(X_WP * X_PF));
-    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(d.finger_mass), f.motion.get(),
-                                                  f.shape.get(), inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(d.finger_mass), f.motion.get(), f.shape.get(),
+                                                  inertia);
     info.m_friction = static_cast<btScalar>(d.finger_friction);
     info.m_rollingFriction = 0.01F;
     info.m_spinningFriction = 0.01F;
@@ -431,7 +428,7 @@ void Gripper::command_camera_twist(const servo::Vector6d& twist_C) {
     throw sim::SimError(os.str());
   }
   impl_->held_joints = false;
-  impl_->mode = Impl::Mode::Twist;
+  impl_->mode = Impl::Mode::kTwist;
   impl_->v_C_command = twist_C.head<3>();
   impl_->w_C_command = twist_C.tail<3>();
   impl_->at_goal = false;
@@ -441,9 +438,9 @@ void Gripper::command_palm_motion(const Eigen::Isometry3d& X_WP_goal, double spe
   impl_->held_joints = false;
   check_pose(X_WP_goal, "Gripper::command_palm_motion: goal");
   if (!std::isfinite(speed) || speed <= 0.0)
-    throw sim::SimError("Gripper::command_palm_motion: speed must be finite and > 0 (got " +
-                        std::to_string(speed) + ")");
-  impl_->mode = Impl::Mode::Motion;
+    throw sim::SimError("Gripper::command_palm_motion: speed must be finite and > 0 (got " + std::to_string(speed) +
+                        ")");
+  impl_->mode = Impl::Mode::kMotion;
   impl_->X_WP_goal = X_WP_goal;
   impl_->X_WP_goal.linear() = Eigen::Quaterniond(X_WP_goal.linear()).normalized().toRotationMatrix();
   impl_->motion_speed = speed;
@@ -452,16 +449,19 @@ void Gripper::command_palm_motion(const Eigen::Isometry3d& X_WP_goal, double spe
 
 void Gripper::stop() {
   impl_->held_joints = false;
-  impl_->mode = Impl::Mode::Stop;
+  impl_->mode = Impl::Mode::kStop;
   impl_->at_goal = false;
 }
 
 bool Gripper::motion_done() const {
   const Impl& g = *impl_;
   switch (g.mode) {
-    case Impl::Mode::Twist: return false;
-    case Impl::Mode::Motion: return g.at_goal;
-    case Impl::Mode::Stop: return g.v_C.isZero(0.0) && g.w_C.isZero(0.0);
+    case Impl::Mode::kTwist:
+      return false;
+    case Impl::Mode::kMotion:
+      return g.at_goal;
+    case Impl::Mode::kStop:
+      return g.v_C.isZero(0.0) && g.w_C.isZero(0.0);
   }
   return false;
 }

@@ -1,12 +1,12 @@
 // Sequencer: the grasp state machine and its success check.
 #include "siftservo/grasp/sequencer.hpp"
 
-#include "siftservo/sim/types.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::grasp {
 
@@ -31,14 +31,26 @@ void check_value(bool ok, const char* name, double value) {
 
 const char* to_string(State state) {
   switch (state) {
-    case State::SERVO: return "SERVO";
-    case State::APPROACH: return "APPROACH";
-    case State::CLOSE: return "CLOSE";
-    case State::LIFT: return "LIFT";
-    case State::VERIFY: return "VERIFY";
-    case State::PLACE: return "PLACE";
-    case State::DONE: return "DONE";
-    case State::FAILED: return "FAILED";
+    case State::kServo:
+      return "SERVO";
+    case State::kApproach:
+      return "APPROACH";
+    case State::kClose:
+      return "CLOSE";
+    case State::kLift:
+      return "LIFT";
+    case State::kVerify:
+      return "VERIFY";
+    case State::kPlace:
+      return "PLACE";
+    case State::kDone:
+      return "DONE";
+    case State::kFailed:
+      return "FAILED";
+    case State::kSettle:
+      return "SETTLE";
+    case State::kTransfer:
+      return "TRANSFER";
   }
   return "?";
 }
@@ -67,11 +79,10 @@ void SequencerOptions::validate() const {
     throw sim::SimError("sequencer: X_W_drop is not a finite proper rigid transform");
 }
 
-double taught_approach_offset(const GripperDescription& gripper, double reference_distance,
-                              double object_height, double tip_clearance, double palm_clearance) {
+double taught_approach_offset(const GripperDescription& gripper, double reference_distance, double object_height,
+                              double tip_clearance, double palm_clearance) {
   gripper.validate();
-  check_value(std::isfinite(reference_distance) && reference_distance > 0.0, "reference_distance",
-              reference_distance);
+  check_value(std::isfinite(reference_distance) && reference_distance > 0.0, "reference_distance", reference_distance);
   check_value(std::isfinite(object_height) && object_height > 0.0, "object_height", object_height);
   check_value(std::isfinite(tip_clearance) && tip_clearance >= 0.0, "tip_clearance", tip_clearance);
   check_value(std::isfinite(palm_clearance) && palm_clearance >= 0.0, "palm_clearance", palm_clearance);
@@ -88,7 +99,7 @@ double taught_approach_offset(const GripperDescription& gripper, double referenc
 Sequencer::Sequencer(const SequencerOptions& options) : options_(options) { options_.validate(); }
 
 void Sequencer::reset(double time) {
-  state_ = State::SERVO;
+  state_ = State::kServo;
   state_since_ = time;
   settled_ = 0;
   doubtful_ = 0;
@@ -110,11 +121,11 @@ void Sequencer::enter(State state, double time) {
 
 void Sequencer::fail(const std::string& reason, double time) {
   failure_ = std::string(to_string(state_)) + ": " + reason;
-  enter(State::FAILED, time);
+  enter(State::kFailed, time);
 }
 
 void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, double time) {
-  if (state_ != State::SERVO) return;
+  if (state_ != State::kServo) return;
   // Lost features (or a numeric fault): hold still and wait, up to lost_timeout.
   if (!features_ok || !std::isfinite(residual.translation) || !std::isfinite(residual.rotation)) {
     settled_ = 0;
@@ -130,25 +141,25 @@ void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, d
   if (within && !residual.confident) {
     settled_ = 0;
     if (++doubtful_ >= options_.low_confidence_steps)
-      fail("low confidence: " + (residual.doubt.empty() ? std::string("the features cannot support the estimate")
-                                                        : residual.doubt),
+      fail("low confidence: " +
+               (residual.doubt.empty() ? std::string("the features cannot support the estimate") : residual.doubt),
            time);
     return;
   }
   doubtful_ = 0;
   settled_ = within ? settled_ + 1 : 0;
-  if (settled_ >= options_.settle_steps) enter(State::APPROACH, time);
+  if (settled_ >= options_.settle_steps) enter(State::kApproach, time);
 }
 
 void Sequencer::update(Gripper& gripper, const sim::World& world, const std::string& target, double time) {
-  if (state_ == State::SERVO || finished()) return;
+  if (state_ == State::kServo || finished()) return;
   if (time - state_since_ > options_.stage_timeout) {
     fail(format("stage did not finish within %.1f s", options_.stage_timeout), time);
     return;
   }
   const Eigen::Isometry3d X_WP = gripper.palm_pose();
   switch (state_) {
-    case State::APPROACH:
+    case State::kApproach:
       // Stop the servo motion, then move down the optical axis by the taught offset.
       if (phase_ == 0) {
         gripper.stop();
@@ -161,30 +172,30 @@ void Sequencer::update(Gripper& gripper, const sim::World& world, const std::str
         phase_ = 2;
       } else if (phase_ == 2 && gripper.motion_done()) {
         gripper.close();
-        enter(State::CLOSE, time);
+        enter(State::kClose, time);
       }
       break;
 
-    case State::CLOSE:
+    case State::kClose:
       // Fingers blocked by the object (or closed on nothing: the check below catches that).
       if (time - state_since_ >= kMinCloseTime && gripper.fingers_settled()) {
         object_z0_ = world.pose(target).translation().z();
         Eigen::Isometry3d goal = X_WP;
         goal.translation().z() += options_.lift_height;
         gripper.command_palm_motion(goal, options_.lift_speed);
-        enter(State::LIFT, time);
+        enter(State::kLift, time);
       }
       break;
 
-    case State::LIFT:
+    case State::kLift:
       if (gripper.motion_done()) {
         X_PO_held_ = X_WP.inverse() * world.pose(target);
         verify_since_ = time;
-        enter(State::VERIFY, time);
+        enter(State::kVerify, time);
       }
       break;
 
-    case State::VERIFY: {
+    case State::kVerify: {
       // Hold: the object must keep its pose relative to the palm and its height.
       const Eigen::Isometry3d X_WO = world.pose(target);
       lift_height_m_ = X_WO.translation().z() - object_z0_;
@@ -206,12 +217,12 @@ void Sequencer::update(Gripper& gripper, const sim::World& world, const std::str
         }
         grasped_ = true;
         gripper.command_palm_motion(options_.X_W_drop, options_.place_speed);
-        enter(State::PLACE, time);
+        enter(State::kPlace, time);
       }
       break;
     }
 
-    case State::PLACE:
+    case State::kPlace:
       // Move to the drop pose, open, move up by lift_height.
       if (phase_ == 0 && gripper.motion_done()) {
         gripper.open();
@@ -223,7 +234,7 @@ void Sequencer::update(Gripper& gripper, const sim::World& world, const std::str
         gripper.command_palm_motion(goal, options_.place_speed);
         phase_ = 2;
       } else if (phase_ == 2 && gripper.motion_done()) {
-        enter(State::DONE, time);
+        enter(State::kDone, time);
       }
       break;
 

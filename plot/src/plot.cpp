@@ -1,8 +1,5 @@
 #include "siftservo/plot/plot.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -10,6 +7,8 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace siftservo::plot {
 
@@ -29,8 +28,10 @@ double tick_step(double range, int target) {
 
 std::string format(double v) {
   char buf[32];
-  if (std::abs(v) >= 1e4 || (std::abs(v) < 1e-3 && v != 0.0)) std::snprintf(buf, sizeof buf, "%.0e", v);
-  else std::snprintf(buf, sizeof buf, "%g", v);
+  if (std::abs(v) >= 1e4 || (std::abs(v) < 1e-3 && v != 0.0))
+    std::snprintf(buf, sizeof buf, "%.0e", v);
+  else
+    std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
 }
 
@@ -79,9 +80,20 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
       y0 = std::min(y0, ty(s.y[i]));
       y1 = std::max(y1, ty(s.y[i]));
     }
-  if (!std::isfinite(x0)) { x0 = 0; x1 = 1; y0 = 0; y1 = 1; }
-  if (x1 - x0 < 1e-12) { x0 -= 0.5; x1 += 0.5; }
-  if (y1 - y0 < 1e-12) { y0 -= 0.5; y1 += 0.5; }
+  if (!std::isfinite(x0)) {
+    x0 = 0;
+    x1 = 1;
+    y0 = 0;
+    y1 = 1;
+  }
+  if (x1 - x0 < 1e-12) {
+    x0 -= 0.5;
+    x1 += 0.5;
+  }
+  if (y1 - y0 < 1e-12) {
+    y0 -= 0.5;
+    y1 += 0.5;
+  }
   const double pad = 0.05 * (y1 - y0);
   y0 -= pad;
   y1 += pad;
@@ -122,8 +134,10 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
         continue;
       }
       const cv::Point p(static_cast<int>(std::lround(px(s.x[i]))), static_cast<int>(std::lround(py(s.y[i]))));
-      if (s.points) cv::circle(img, p, 2, c, cv::FILLED, cv::LINE_AA);
-      else if (have_prev) cv::line(img, prev, p, c, 2, cv::LINE_AA);
+      if (s.points)
+        cv::circle(img, p, 2, c, cv::FILLED, cv::LINE_AA);
+      else if (have_prev)
+        cv::line(img, prev, p, c, 2, cv::LINE_AA);
       prev = p;
       have_prev = true;
     }
@@ -133,9 +147,10 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
     const double length = std::hypot(b.x - a.x, b.y - a.y);
     for (double t = 0.0; t < length; t += on + off) {
       const double t1 = std::min(length, t + on);
-      cv::line(img, {static_cast<int>(a.x + (b.x - a.x) * t / length), static_cast<int>(a.y + (b.y - a.y) * t / length)},
-               {static_cast<int>(a.x + (b.x - a.x) * t1 / length), static_cast<int>(a.y + (b.y - a.y) * t1 / length)}, c, 1,
-               cv::LINE_AA);
+      cv::line(img,
+               {static_cast<int>(a.x + (b.x - a.x) * t / length), static_cast<int>(a.y + (b.y - a.y) * t / length)},
+               {static_cast<int>(a.x + (b.x - a.x) * t1 / length), static_cast<int>(a.y + (b.y - a.y) * t1 / length)},
+               c, 1, cv::LINE_AA);
     }
   };
   for (const Mark& m : o.y_marks) {
@@ -173,8 +188,8 @@ cv::Mat plot(const std::vector<Series>& series, const PlotOptions& o, const std:
     }
   }
   cv::putText(img, o.title, {left, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
-  cv::putText(img, o.x_label, {area.x + area.width / 2 - 40, o.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, o.x_label, {area.x + area.width / 2 - 40, o.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0},
+              1, cv::LINE_AA);
   // Rotated y label.
   cv::Mat label(20, area.height, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::putText(label, o.y_label, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {0, 0, 0}, 1, cv::LINE_AA);
@@ -209,7 +224,8 @@ cv::Mat plot_six(const std::vector<std::array<double, 6>>& rows, const std::arra
 }  // namespace
 
 cv::Mat plot_image_error(const std::vector<std::array<double, 6>>& feature_errors, bool z_is_pair_distance,
-                         const std::string& title, const std::filesystem::path& file, const std::vector<Mark>& x_marks) {
+                         const std::string& title, const std::filesystem::path& file,
+                         const std::vector<Mark>& x_marks) {
   return plot_six(feature_errors,
                   {"e_x [px]", "e_y [px]", z_is_pair_distance ? "e_z (f_z_d) [px]" : "10 e_z (f_z_sigma) [px]",
                    "e_alpha/10 [px^2]", "e_beta/10 [px^2]", "e_gamma [deg]"},

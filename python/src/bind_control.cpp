@@ -9,12 +9,15 @@ void bind_control(py::module_& m) {
       .def_readonly("matched", &sv::Diagnostics::matched, "matches handed in")
       .def_readonly("used", &sv::Diagnostics::used, "features used after the budget and validity checks")
       .def_readonly("invalid", &sv::Diagnostics::invalid, "matches dropped for NaN/inf values or bad indices")
-      .def_property_readonly("feature_error", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.feature_error); },
-                             "error of the feature driving each axis")
-      .def_property_readonly("axis_error", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.axis_error); },
-                             "linearised estimate of the camera's displacement from the reference pose per axis (m and\n"
-                             "rad, camera frame); zero on axes without a valid feature")
-      .def_readonly("axis_controlled", &sv::Diagnostics::axis_controlled, "axis had a valid feature (and is not masked)")
+      .def_property_readonly(
+          "feature_error", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.feature_error); },
+          "error of the feature driving each axis")
+      .def_property_readonly(
+          "axis_error", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.axis_error); },
+          "linearised estimate of the camera's displacement from the reference pose per axis (m and\n"
+          "rad, camera frame); zero on axes without a valid feature")
+      .def_readonly("axis_controlled", &sv::Diagnostics::axis_controlled,
+                    "axis had a valid feature (and is not masked)")
       .def_readonly("reason", &sv::Diagnostics::reason, "why an axis is not controlled")
       .def_readonly("condition_number", &sv::Diagnostics::condition_number)
       .def_readonly("depth_estimate", &sv::Diagnostics::depth_estimate, "[m] eq 9")
@@ -23,18 +26,22 @@ void bind_control(py::module_& m) {
       .def_property_readonly("status", &sv::Diagnostics::status_text,
                              "'ok', 'hold: ...' when the twist is zero, 'search: ...'")
       .def_property_readonly("holds", &sv::Diagnostics::holds, "the twist is zero: hold_reason and message say why")
-      .def_property_readonly("hold_reason", [](const sv::Diagnostics& d) { return std::string(sv::to_string(d.hold_reason)); },
-                             "why it holds ('no matches', 'too few verified matches', ...); 'none' when it does not")
+      .def_property_readonly(
+          "hold_reason", [](const sv::Diagnostics& d) { return std::string(sv::to_string(d.hold_reason)); },
+          "why it holds ('no matches', 'too few verified matches', ...); 'none' when it does not")
       .def_readonly("message", &sv::Diagnostics::message, "the hold's or the search's message (empty when ok)")
-      .def_property_readonly("phase", [](const sv::Diagnostics& d) { return std::string(sv::to_string(d.phase)); },
-                             "staged: 'search', 'coarse', 'fine' or 'hold'; else empty")
+      .def_property_readonly(
+          "phase", [](const sv::Diagnostics& d) { return std::string(sv::to_string(d.phase)); },
+          "staged: 'search', 'coarse', 'fine' or 'hold'; else empty")
       .def_readonly("pose_valid", &sv::Diagnostics::pose_valid)
       .def_readonly("pose_rms_px", &sv::Diagnostics::pose_rms_px)
-      .def_property_readonly("confident", [](const sv::Diagnostics& d) { return d.confidence.high; },
-                             "the used features can support the residual estimate (do not stop on a low one)")
+      .def_property_readonly(
+          "confident", [](const sv::Diagnostics& d) { return d.confidence.high; },
+          "the used features can support the residual estimate (do not stop on a low one)")
       .def_property_readonly("confidence_reason", [](const sv::Diagnostics& d) { return d.confidence.reason; })
-      .def_property_readonly("confidence_sigma", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.confidence.sigma); },
-                             "standard deviation of the displacement estimate per axis (m, rad)")
+      .def_property_readonly(
+          "confidence_sigma", [](const sv::Diagnostics& d) { return Eigen::VectorXd(d.confidence.sigma); },
+          "standard deviation of the displacement estimate per axis (m, rad)")
       .def("__repr__", [](const sv::Diagnostics& d) {
         return "Diagnostics(status='" + d.status_text() + "', phase='" + sv::to_string(d.phase) +
                "', used=" + std::to_string(d.used) + ")";
@@ -74,8 +81,8 @@ void bind_control(py::module_& m) {
       .def(
           "step",
           [](sv::Controller& c, const sv::MatchResult& matched, const py::object& current) {
-            return step_result(
-                c.step(sv::MatchSet{matched.matches, matched.report.geometry_applied}, keypoints_of(current, "current")));
+            return step_result(c.step(sv::MatchSet{matched.matches, matched.report.geometry_applied},
+                                      keypoints_of(current, "current")));
           },
           py::arg("matched"), py::arg("current"),
           "One control step for a Matcher's result and the current frame's features (KeypointSet or (N, 4)\n"
@@ -92,7 +99,8 @@ void bind_control(py::module_& m) {
           "The same with matches as an (M, 2) integer array (reference index, current index per row);\n"
           "verified: the matches passed a geometric check (the staged controller never moves otherwise).")
       .def("reset", &sv::Controller::reset, "Forgets the state of earlier steps (staged phases, windows).")
-      .def_property_readonly("kind", [](const sv::Controller& c) { return std::string(sv::controller_name(c.options().kind)); });
+      .def_property_readonly(
+          "kind", [](const sv::Controller& c) { return std::string(sv::controller_name(c.options().kind)); });
 
   py::class_<sv::VisualServo>(
       m, "VisualServo",
@@ -103,7 +111,8 @@ void bind_control(py::module_& m) {
       .def(py::init([](const sv::ReferenceModel& model, const std::string& kind, const py::object& gains,
                        const py::object& saturation, bool tracking) {
              sv::VisualServoOptions o;
-             o.controller = controller_options(kind, gains, saturation, model.intrinsics.width, model.intrinsics.height);
+             o.controller =
+                 controller_options(kind, gains, saturation, model.intrinsics.width, model.intrinsics.height);
              if (tracking) o.tracking = sv::TrackerOptions{};
              return std::make_unique<sv::VisualServo>(std::make_shared<const sv::ReferenceModel>(model), o);
            }),
@@ -133,26 +142,41 @@ void bind_control(py::module_& m) {
       .def_readonly("n", &sv::Moments::n, "features in the subset (after dropping invalid ones)")
       .def_readonly("invalid", &sv::Moments::invalid, "pairs dropped for NaN/inf/non-positive scale")
       .def_readonly("delta_gamma", &sv::Moments::delta_gamma, "[rad] eq 4: circular mean of phi^_i - phi_i")
-      .def_readonly("depth_estimate", &sv::Moments::depth_estimate, "[m] eq 9: z = z^ mean(sigma^_i / sigma_i); 0 if unknown")
-      .def_property_readonly("current", [](const sv::Moments& mo) { return side_dict(mo.current); },
-                             "current side (derotated): f_x, f_y, f_z_sigma, f_z_d, f_alpha, f_beta, f_gamma")
-      .def_property_readonly("reference", [](const sv::Moments& mo) { return side_dict(mo.reference); }, "reference side")
-      .def_property_readonly("error", [](const sv::Moments& mo) {
-        py::dict d;
-        for (int i = 0; i < sv::kFeatureCount; ++i) d[sv::feature_name(static_cast<sv::Feature>(i))] = mo.error[static_cast<std::size_t>(i)];
-        return d;
-      }, "e = f - f^ for each feature (e_gamma = -delta_gamma), by name")
-      .def_property_readonly("valid", [](const sv::Moments& mo) {
-        py::dict d;
-        for (int i = 0; i < sv::kFeatureCount; ++i) d[sv::feature_name(static_cast<sv::Feature>(i))] = bool(mo.valid[static_cast<std::size_t>(i)]);
-        return d;
-      }, "whether each feature could be formed, by name")
-      .def_property_readonly("reason", [](const sv::Moments& mo) {
-        py::dict d;
-        for (int i = 0; i < sv::kFeatureCount; ++i)
-          if (!mo.valid[static_cast<std::size_t>(i)]) d[sv::feature_name(static_cast<sv::Feature>(i))] = mo.reason[static_cast<std::size_t>(i)];
-        return d;
-      }, "why a feature could not be formed, by name");
+      .def_readonly("depth_estimate", &sv::Moments::depth_estimate,
+                    "[m] eq 9: z = z^ mean(sigma^_i / sigma_i); 0 if unknown")
+      .def_property_readonly(
+          "current", [](const sv::Moments& mo) { return side_dict(mo.current); },
+          "current side (derotated): f_x, f_y, f_z_sigma, f_z_d, f_alpha, f_beta, f_gamma")
+      .def_property_readonly(
+          "reference", [](const sv::Moments& mo) { return side_dict(mo.reference); }, "reference side")
+      .def_property_readonly(
+          "error",
+          [](const sv::Moments& mo) {
+            py::dict d;
+            for (int i = 0; i < sv::kFeatureCount; ++i)
+              d[sv::feature_name(static_cast<sv::Feature>(i))] = mo.error[static_cast<std::size_t>(i)];
+            return d;
+          },
+          "e = f - f^ for each feature (e_gamma = -delta_gamma), by name")
+      .def_property_readonly(
+          "valid",
+          [](const sv::Moments& mo) {
+            py::dict d;
+            for (int i = 0; i < sv::kFeatureCount; ++i)
+              d[sv::feature_name(static_cast<sv::Feature>(i))] = bool(mo.valid[static_cast<std::size_t>(i)]);
+            return d;
+          },
+          "whether each feature could be formed, by name")
+      .def_property_readonly(
+          "reason",
+          [](const sv::Moments& mo) {
+            py::dict d;
+            for (int i = 0; i < sv::kFeatureCount; ++i)
+              if (!mo.valid[static_cast<std::size_t>(i)])
+                d[sv::feature_name(static_cast<sv::Feature>(i))] = mo.reason[static_cast<std::size_t>(i)];
+            return d;
+          },
+          "why a feature could not be formed, by name");
 
   m.def(
       "moments",
@@ -176,7 +200,8 @@ void bind_control(py::module_& m) {
   m.def(
       "interaction_rows",
       [](const sv::Moments& mo, double depth, double focal) {
-        const auto rows = sv::interaction_rows(mo, sv::DepthModel::uniform(static_cast<std::size_t>(mo.n), depth), focal);
+        const auto rows =
+            sv::interaction_rows(mo, sv::DepthModel::uniform(static_cast<std::size_t>(mo.n), depth), focal);
         Eigen::Matrix<double, sv::kFeatureCount, 6, Eigen::RowMajor> L;
         for (int i = 0; i < sv::kFeatureCount; ++i) L.row(i) = rows[static_cast<std::size_t>(i)];
         return L;
@@ -201,10 +226,10 @@ void bind_control(py::module_& m) {
       "task_error",
       [](const py::object& X_RC) {
         const sv::TaskError e = sv::task_error(pose_from(X_RC, "X_RC"));
-        return py::array_t<double>(6, std::array<double, 6>{e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg}.data());
+        return py::array_t<double>(
+            6, std::array<double, 6>{e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg}.data());
       },
-      py::arg("X_RC"),
-      "The task-space displacement of X_RC (4x4): (x, y, z) [mm], (alpha, beta, gamma) [deg].");
+      py::arg("X_RC"), "The task-space displacement of X_RC (4x4): (x, y, z) [mm], (alpha, beta, gamma) [deg].");
   m.def(
       "integrate_twist",
       [](const py::object& X_WC, const py::object& twist, double dt) {
@@ -212,7 +237,6 @@ void bind_control(py::module_& m) {
       },
       py::arg("X_WC"), py::arg("twist"), py::arg("dt") = 1.0,
       "Applies a camera twist (6, camera frame) for one step of length dt: X_WC exp(twist dt) (4x4).");
-
 }
 
 }  // namespace siftservo::python

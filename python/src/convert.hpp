@@ -3,32 +3,31 @@
 // ValueError naming the argument.
 #pragma once
 
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/tracker.hpp"
-#include "siftservo/servo/visual_servo.hpp"
-#include "siftservo/servo/moments.hpp"
-#include "siftservo/servo/reference_model.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/task_space.hpp"
-
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
-#include <opencv2/core.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/task_space.hpp"
+#include "siftservo/servo/tracker.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 
 namespace siftservo::python {
 
@@ -68,8 +67,8 @@ inline ImageView image_from(const py::handle& obj, const std::string& what) {
   if (a.size() == 0) throw py::value_error(what + " is empty (shape " + shape_of(a) + ")");
   ImageView view{py::array_t<std::uint8_t, py::array::c_style>::ensure(a), {}};
   const int channels = gray ? 1 : static_cast<int>(a.shape(2));
-  view.mat = cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_8UC(channels),
-                     view.data.mutable_data());
+  view.mat =
+      cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_8UC(channels), view.data.mutable_data());
   return view;
 }
 
@@ -111,8 +110,7 @@ inline std::vector<sv::Match> matches_from(const py::handle& obj, const std::str
   if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u')
     throw py::type_error(what + " must be an integer array (reference, current index per row), got " + dtype_of(a));
   if (a.ndim() != 2 || a.shape(1) != 2)
-    throw py::value_error(what + " must have shape (M, 2): reference index, current index per row, got " +
-                          shape_of(a));
+    throw py::value_error(what + " must have shape (M, 2): reference index, current index per row, got " + shape_of(a));
   const auto d = py::array_t<long long, py::array::c_style | py::array::forcecast>::ensure(a);
   std::vector<sv::Match> out(static_cast<std::size_t>(a.shape(0)));
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -180,7 +178,8 @@ inline sv::Vector6d vector6_from(const py::handle& obj, const std::string& what)
   if (!a) throw py::type_error(what + " must hold 6 numbers (x, y, z, alpha, beta, gamma)");
   if (a.dtype().kind() != 'f' && a.dtype().kind() != 'i')
     throw py::type_error(what + " must hold 6 numbers, got dtype " + dtype_of(a));
-  if (a.size() != 6) throw py::value_error(what + " must hold 6 numbers (x, y, z, alpha, beta, gamma), got shape " + shape_of(a));
+  if (a.size() != 6)
+    throw py::value_error(what + " must hold 6 numbers (x, y, z, alpha, beta, gamma), got shape " + shape_of(a));
   const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   sv::Vector6d v;
   for (int i = 0; i < 6; ++i) v(i) = d.data()[i];
@@ -189,8 +188,7 @@ inline sv::Vector6d vector6_from(const py::handle& obj, const std::string& what)
 
 inline sv::ControllerKind kind_from(const std::string& name) {
   const auto kind = sv::parse_controller(name);
-  if (!kind)
-    throw py::value_error("unknown controller '" + name + "' (jacobian, decoupled, weighted, point, staged)");
+  if (!kind) throw py::value_error("unknown controller '" + name + "' (jacobian, decoupled, weighted, point, staged)");
   return *kind;
 }
 
@@ -213,8 +211,8 @@ inline py::dict side_dict(const sv::SideFeatures& s) {
 }
 
 // A controller with the reference it was made from (the controller keeps its own copy).
-inline sv::ControllerOptions controller_options(const std::string& kind, const py::object& gains, const py::object& saturation,
-                                         int image_width, int image_height) {
+inline sv::ControllerOptions controller_options(const std::string& kind, const py::object& gains,
+                                                const py::object& saturation, int image_width, int image_height) {
   sv::ControllerOptions options;
   options.kind = kind_from(kind);
   if (!gains.is_none()) options.gains = vector6_from(gains, "gains");
@@ -227,6 +225,5 @@ inline sv::ControllerOptions controller_options(const std::string& kind, const p
 inline py::tuple step_result(const sv::ControlOutput& out) {
   return py::make_tuple(py::array_t<double>(6, out.twist.value.data()), out.diagnostics);
 }
-
 
 }  // namespace siftservo::python

@@ -58,23 +58,31 @@ PYBIND11_MODULE(_siftservo, m) {
       .def(py::init([](const py::object& keypoints, const py::object& descriptors) {
              sv::KeypointSet set;
              set.keypoints = keypoints_from(keypoints, "keypoints");
-             set.descriptors = descriptors.is_none() ? cv::Mat(static_cast<int>(set.keypoints.size()), 128, CV_32F, 0.0F)
-                                                     : descriptors_from(descriptors, set.keypoints.size(), "descriptors");
+             set.descriptors = descriptors.is_none()
+                                   ? cv::Mat(static_cast<int>(set.keypoints.size()), 128, CV_32F, 0.0F)
+                                   : descriptors_from(descriptors, set.keypoints.size(), "descriptors");
              return set;
            }),
            py::arg("keypoints"), py::arg("descriptors") = py::none(),
            "keypoints: (N, 4) float array (u, v, phi, sigma); descriptors: (N, D) float32 (default zeros, D = 128).")
-      .def_property_readonly("keypoints", [](const sv::KeypointSet& s) { return keypoints_to(s.keypoints); },
-                             "(N, 4) float64 array: u, v [px, relative to the principal point], phi [rad], sigma [px].")
-      .def_property_readonly("descriptors", [](const sv::KeypointSet& s) { return descriptors_to(s.descriptors); },
-                             "(N, 128) float32 array of SIFT descriptors.")
-      .def_property_readonly("responses", [](const sv::KeypointSet& s) {
-        py::array_t<float> out(static_cast<py::ssize_t>(s.size()));
-        for (std::size_t i = 0; i < s.size(); ++i) out.mutable_at(static_cast<py::ssize_t>(i)) = s.keypoints[i].response;
-        return out;
-      }, "(N,) float32 detector responses.")
+      .def_property_readonly(
+          "keypoints", [](const sv::KeypointSet& s) { return keypoints_to(s.keypoints); },
+          "(N, 4) float64 array: u, v [px, relative to the principal point], phi [rad], sigma [px].")
+      .def_property_readonly(
+          "descriptors", [](const sv::KeypointSet& s) { return descriptors_to(s.descriptors); },
+          "(N, 128) float32 array of SIFT descriptors.")
+      .def_property_readonly(
+          "responses",
+          [](const sv::KeypointSet& s) {
+            py::array_t<float> out(static_cast<py::ssize_t>(s.size()));
+            for (std::size_t i = 0; i < s.size(); ++i)
+              out.mutable_at(static_cast<py::ssize_t>(i)) = s.keypoints[i].response;
+            return out;
+          },
+          "(N,) float32 detector responses.")
       .def("__len__", &sv::KeypointSet::size)
-      .def("__repr__", [](const sv::KeypointSet& s) { return "KeypointSet(" + std::to_string(s.size()) + " keypoints)"; });
+      .def("__repr__",
+           [](const sv::KeypointSet& s) { return "KeypointSet(" + std::to_string(s.size()) + " keypoints)"; });
 
   py::class_<sv::SiftExtractor>(
       m, "SiftExtractor",
@@ -112,7 +120,8 @@ PYBIND11_MODULE(_siftservo, m) {
           "Extracts features from an 8-bit gray (H, W), BGR (H, W, 3) or BGRA (H, W, 4) uint8 image;\n"
           "mask: optional uint8 (H, W), keypoints kept where it is non-zero. Raises TypeError for another\n"
           "dtype and ValueError for another shape or an empty image (the C++ API returns an empty set there).")
-      .def_property_readonly("contrast_threshold", [](const sv::SiftExtractor& s) { return s.options().contrast_threshold; })
+      .def_property_readonly("contrast_threshold",
+                             [](const sv::SiftExtractor& s) { return s.options().contrast_threshold; })
       .def_property_readonly("n_octave_layers", [](const sv::SiftExtractor& s) { return s.options().n_octave_layers; })
       .def_property_readonly("max_features", [](const sv::SiftExtractor& s) { return s.options().max_features; });
 
@@ -120,11 +129,11 @@ PYBIND11_MODULE(_siftservo, m) {
       .def_readonly("candidates", &sv::MatchReport::candidates, "reference features with a nearest neighbour")
       .def_readonly("after_ratio", &sv::MatchReport::after_ratio, "... that passed the ratio test")
       .def_readonly("after_uniqueness", &sv::MatchReport::after_uniqueness, "... that kept their current keypoint")
-      .def_readonly("after_orientation", &sv::MatchReport::after_orientation, "... consistent with the overall rotation")
+      .def_readonly("after_orientation", &sv::MatchReport::after_orientation,
+                    "... consistent with the overall rotation")
       .def_readonly("after_geometry", &sv::MatchReport::after_geometry,
                     "... consistent with the geometric model (the final count)")
-      .def_readonly("geometry_applied", &sv::MatchReport::geometry_applied,
-                    "the geometric check ran and found a model")
+      .def_readonly("geometry_applied", &sv::MatchReport::geometry_applied, "the geometric check ran and found a model")
       .def_readonly("rotation", &sv::MatchReport::rotation,
                     "overall image rotation, the robust circular mean of phi_cur - phi_ref [rad]")
       .def_readonly("rotation_valid", &sv::MatchReport::rotation_valid)
@@ -133,16 +142,22 @@ PYBIND11_MODULE(_siftservo, m) {
       .def_readonly("descriptor_comparisons", &sv::MatchReport::descriptor_comparisons);
 
   py::class_<sv::MatchResult>(m, "MatchResult", "The matches of one match() call and its report.")
-      .def_property_readonly("matches", [](const sv::MatchResult& r) { return matches_to(r.matches); },
-                             "(M, 2) int32 array: reference index, current index; sorted by reference index.")
-      .def_property_readonly("distances", [](const sv::MatchResult& r) {
-        py::array_t<float> out(static_cast<py::ssize_t>(r.matches.size()));
-        for (std::size_t i = 0; i < r.matches.size(); ++i) out.mutable_at(static_cast<py::ssize_t>(i)) = r.matches[i].distance;
-        return out;
-      }, "(M,) float32 descriptor L2 distances.")
+      .def_property_readonly(
+          "matches", [](const sv::MatchResult& r) { return matches_to(r.matches); },
+          "(M, 2) int32 array: reference index, current index; sorted by reference index.")
+      .def_property_readonly(
+          "distances",
+          [](const sv::MatchResult& r) {
+            py::array_t<float> out(static_cast<py::ssize_t>(r.matches.size()));
+            for (std::size_t i = 0; i < r.matches.size(); ++i)
+              out.mutable_at(static_cast<py::ssize_t>(i)) = r.matches[i].distance;
+            return out;
+          },
+          "(M,) float32 descriptor L2 distances.")
       .def_readonly("report", &sv::MatchResult::report)
-      .def_property_readonly("verified", [](const sv::MatchResult& r) { return r.report.geometry_applied; },
-                             "The matches passed the geometric check (the staged controller moves only then).")
+      .def_property_readonly(
+          "verified", [](const sv::MatchResult& r) { return r.report.geometry_applied; },
+          "The matches passed the geometric check (the staged controller moves only then).")
       .def("__len__", [](const sv::MatchResult& r) { return r.matches.size(); });
 
   py::class_<sv::Matcher>(
@@ -181,13 +196,16 @@ PYBIND11_MODULE(_siftservo, m) {
       .def_readonly("matched", &sv::TrackedFrame::matched, "MatchResult of the reference features to `current`")
       .def_readonly("source", &sv::TrackedFrame::source, "'sift (full frame)', 'sift (crop WxH)' or 'tracked'")
       .def_readonly("sift", &sv::TrackedFrame::sift, "a SIFT frame")
-      .def_property_readonly("times_ms", [](const sv::TrackedFrame& f) {
-        py::dict d;
-        d["sift"] = f.sift_time.cpu_ms;
-        d["match"] = f.match_time.cpu_ms;
-        d["track"] = f.track_time.cpu_ms;
-        return d;
-      }, "CPU time of this frame's stages [ms]: sift, match, track");
+      .def_property_readonly(
+          "times_ms",
+          [](const sv::TrackedFrame& f) {
+            py::dict d;
+            d["sift"] = f.sift_time.cpu_ms;
+            d["match"] = f.match_time.cpu_ms;
+            d["track"] = f.track_time.cpu_ms;
+            return d;
+          },
+          "CPU time of this frame's stages [ms]: sift, match, track");
 
   py::class_<sv::FeatureTracker>(
       m, "FeatureTracker",
@@ -220,7 +238,8 @@ PYBIND11_MODULE(_siftservo, m) {
           py::arg("image"), py::arg("intrinsics"), py::arg("reference"),
           "One frame (uint8 gray, BGR or BGRA, the intrinsics' size) against the reference features\n"
           "(a ReferenceModel's `features`). ValueError for an image of another size.")
-      .def("reset", &sv::FeatureTracker::reset, "Forget the tracked features: the next frame is a full-frame SIFT frame.");
+      .def("reset", &sv::FeatureTracker::reset,
+           "Forget the tracked features: the next frame is a full-frame SIFT frame.");
 
   py::class_<sv::ReferenceModel>(
       m, "ReferenceModel",
@@ -229,8 +248,8 @@ PYBIND11_MODULE(_siftservo, m) {
       "versioned text file (docs/reference-model-format.md).")
       .def_static(
           "teach",
-          [](const py::object& image, const sv::Intrinsics& intrinsics, double z_ref, const py::list& views,
-             bool adapt, int target_features) {
+          [](const py::object& image, const sv::Intrinsics& intrinsics, double z_ref, const py::list& views, bool adapt,
+             int target_features) {
             const ImageView reference = image_from(image, "image");
             std::vector<ImageView> keep;
             std::vector<sv::VerificationImage> verification;
@@ -269,36 +288,48 @@ PYBIND11_MODULE(_siftservo, m) {
       .def_readonly("features", &sv::ReferenceModel::features, "the verified features (KeypointSet)")
       .def_readonly("planar", &sv::ReferenceModel::planar, "the features fit one plane")
       .def_readonly("plane_rms", &sv::ReferenceModel::plane_rms, "rms distance from the best-fitting plane [m]")
-      .def_property_readonly("depths", [](const sv::ReferenceModel& r) {
-        return py::array_t<double>(static_cast<py::ssize_t>(r.depths.size()), r.depths.data());
-      }, "depth of each verified feature in the reference camera [m] (NaN where unknown; empty without views)")
-      .def_property_readonly("face_plane", [](const sv::ReferenceModel& r) {
-        const sv::FacePlane p = r.face_plane();
-        return py::make_tuple(Eigen::Vector3d(p.normal), p.distance);
-      }, "(normal, distance): the taught face n . p = d in the reference camera frame")
-      .def_property_readonly("report", [](const sv::ReferenceModel& r) {
-        py::dict d;
-        d["candidates"] = r.report.candidates;
-        d["after_ambiguity"] = r.report.after_ambiguity;
-        d["after_verification"] = r.report.after_verification;
-        d["views"] = r.report.views.size();
-        return d;
-      }, "counts per identification stage: candidates, after_ambiguity, after_verification, views")
-      .def_property_readonly("sift", [](const sv::ReferenceModel& r) -> py::object {
-        if (!r.sift) return py::none();
-        py::dict d;
-        d["contrast_threshold"] = r.sift->contrast_threshold;
-        d["edge_threshold"] = r.sift->edge_threshold;
-        d["sigma"] = r.sift->sigma;
-        d["n_octave_layers"] = r.sift->n_octave_layers;
-        return d;
-      }, "the SIFT settings of teaching (None in files before format 3)")
-      .def("extractor", [](const sv::ReferenceModel& r) {
-        return sv::SiftExtractor(sv::sift_options_for(r));
-      }, "A SiftExtractor with the settings the model was taught with (use it on the current frames).")
-      .def("matcher", [](const sv::ReferenceModel& r) {
-        return sv::Matcher(sv::matcher_options_for(r));
-      }, "A Matcher for this model: the homography check for a planar face, the fundamental matrix otherwise.")
+      .def_property_readonly(
+          "depths",
+          [](const sv::ReferenceModel& r) {
+            return py::array_t<double>(static_cast<py::ssize_t>(r.depths.size()), r.depths.data());
+          },
+          "depth of each verified feature in the reference camera [m] (NaN where unknown; empty without views)")
+      .def_property_readonly(
+          "face_plane",
+          [](const sv::ReferenceModel& r) {
+            const sv::FacePlane p = r.face_plane();
+            return py::make_tuple(Eigen::Vector3d(p.normal), p.distance);
+          },
+          "(normal, distance): the taught face n . p = d in the reference camera frame")
+      .def_property_readonly(
+          "report",
+          [](const sv::ReferenceModel& r) {
+            py::dict d;
+            d["candidates"] = r.report.candidates;
+            d["after_ambiguity"] = r.report.after_ambiguity;
+            d["after_verification"] = r.report.after_verification;
+            d["views"] = r.report.views.size();
+            return d;
+          },
+          "counts per identification stage: candidates, after_ambiguity, after_verification, views")
+      .def_property_readonly(
+          "sift",
+          [](const sv::ReferenceModel& r) -> py::object {
+            if (!r.sift) return py::none();
+            py::dict d;
+            d["contrast_threshold"] = r.sift->contrast_threshold;
+            d["edge_threshold"] = r.sift->edge_threshold;
+            d["sigma"] = r.sift->sigma;
+            d["n_octave_layers"] = r.sift->n_octave_layers;
+            return d;
+          },
+          "the SIFT settings of teaching (None in files before format 3)")
+      .def(
+          "extractor", [](const sv::ReferenceModel& r) { return sv::SiftExtractor(sv::sift_options_for(r)); },
+          "A SiftExtractor with the settings the model was taught with (use it on the current frames).")
+      .def(
+          "matcher", [](const sv::ReferenceModel& r) { return sv::Matcher(sv::matcher_options_for(r)); },
+          "A Matcher for this model: the homography check for a planar face, the fundamental matrix otherwise.")
       .def("__len__", [](const sv::ReferenceModel& r) { return r.features.size(); })
       .def("__repr__", [](const sv::ReferenceModel& r) {
         std::ostringstream s;

@@ -11,9 +11,6 @@
 //   rotParentToThis = R_PJ^-1, parentComToThisPivotOffset = p_PJ - c_P, thisPivotToThisCom = c_C.
 #include "siftservo/robot/arm.hpp"
 
-#include "siftservo/sim/bullet_access.hpp"
-#include "siftservo/sim/mesh.hpp"
-
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
@@ -22,11 +19,13 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <Eigen/SVD>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+
+#include "siftservo/sim/bullet_access.hpp"
+#include "siftservo/sim/mesh.hpp"
 
 namespace siftservo::robot {
 
@@ -67,7 +66,8 @@ void ArmOptions::validate() const {
   positive(resolve.singular_threshold, "singular_threshold");
   positive(resolve.max_damping, "max_damping");
   positive(resolve.limit_margin, "limit_margin");
-  if (!std::isfinite(resolve.limit_gain) || resolve.limit_gain < 0.0) throw RobotError("arm options: limit_gain must be >= 0");
+  if (!std::isfinite(resolve.limit_gain) || resolve.limit_gain < 0.0)
+    throw RobotError("arm options: limit_gain must be >= 0");
 }
 
 struct Arm::Impl {
@@ -119,7 +119,8 @@ struct Arm::Impl {
 
   /// Link proxies in the sim::World at the colliders' poses (Bullet derives their velocity).
   void place_proxies() {
-    for (std::size_t i = 0; i < proxies.size(); ++i) proxy_motion[i]->setWorldTransform(colliders[i]->getWorldTransform());
+    for (std::size_t i = 0; i < proxies.size(); ++i)
+      proxy_motion[i]->setWorldTransform(colliders[i]->getWorldTransform());
   }
 
   [[nodiscard]] Eigen::VectorXd measured_q() const {
@@ -234,7 +235,8 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
   a.body->setLinearDamping(0.0F);
   a.body->setAngularDamping(0.0F);
   a.body->setCanSleep(false);
-  for (std::size_t i = 0; i < a.moving.size(); ++i) a.body->setJointPos(a.moving[i], static_cast<btScalar>(q0(static_cast<Eigen::Index>(i))));
+  for (std::size_t i = 0; i < a.moving.size(); ++i)
+    a.body->setJointPos(a.moving[i], static_cast<btScalar>(q0(static_cast<Eigen::Index>(i))));
   mbw->addMultiBody(a.body.get());
 
   // Colliders: one compound per link with collision shapes, in the link's COM frame.
@@ -250,11 +252,15 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
     for (const Shape& s : link.collisions) {
       std::unique_ptr<btCollisionShape> child;
       switch (s.kind) {
-        case Shape::Kind::Box: child = std::make_unique<btBoxShape>(bt(0.5 * s.size)); break;
-        case Shape::Kind::Cylinder:
+        case Shape::Kind::kBox:
+          child = std::make_unique<btBoxShape>(bt(0.5 * s.size));
+          break;
+        case Shape::Kind::kCylinder:
           child = std::make_unique<btCylinderShapeZ>(bt(Eigen::Vector3d(s.size.x(), s.size.x(), s.size.z() / 2)));
           break;
-        case Shape::Kind::Sphere: child = std::make_unique<btSphereShape>(static_cast<btScalar>(s.size.x())); break;
+        case Shape::Kind::kSphere:
+          child = std::make_unique<btSphereShape>(static_cast<btScalar>(s.size.x()));
+          break;
       }
       child->setMargin(0.001F);
       compound->addChildShape(to_bullet(X_comL * s.X_LS), child.get());
@@ -287,13 +293,12 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
   const Eigen::VectorXd effort = m.effort_limits();
   for (std::size_t i = 0; i < a.moving.size(); ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    auto motor = std::make_unique<btMultiBodyJointMotor>(a.body.get(), a.moving[i], 0.0F,
-                                                         static_cast<btScalar>(effort(k) * h));
+    auto motor =
+        std::make_unique<btMultiBodyJointMotor>(a.body.get(), a.moving[i], 0.0F, static_cast<btScalar>(effort(k) * h));
     mbw->addMultiBodyConstraint(motor.get());
     a.motors.push_back(std::move(motor));
-    auto limit = std::make_unique<btMultiBodyJointLimitConstraint>(a.body.get(), a.moving[i],
-                                                                   static_cast<btScalar>(lo(k)),
-                                                                   static_cast<btScalar>(hi(k)));
+    auto limit = std::make_unique<btMultiBodyJointLimitConstraint>(
+        a.body.get(), a.moving[i], static_cast<btScalar>(lo(k)), static_cast<btScalar>(hi(k)));
     mbw->addMultiBodyConstraint(limit.get());
     a.limits.push_back(std::move(limit));
   }
@@ -312,9 +317,15 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
       v.link = static_cast<int>(l);
       v.X_LS = s.X_LS;
       switch (s.kind) {
-        case Shape::Kind::Box: v.model = sim::make_box_model(s.size, mat); break;
-        case Shape::Kind::Cylinder: v.model = sim::make_cylinder_model(s.size.x(), s.size.z(), mat); break;
-        case Shape::Kind::Sphere: v.model = sim::make_sphere_model(s.size.x(), mat); break;
+        case Shape::Kind::kBox:
+          v.model = sim::make_box_model(s.size, mat);
+          break;
+        case Shape::Kind::kCylinder:
+          v.model = sim::make_cylinder_model(s.size.x(), s.size.z(), mat);
+          break;
+        case Shape::Kind::kSphere:
+          v.model = sim::make_sphere_model(s.size.x(), mat);
+          break;
       }
       a.visuals.push_back(std::move(v));
     }
@@ -364,7 +375,8 @@ std::vector<Eigen::Isometry3d> Arm::bullet_link_poses() const {
   };
   out.push_back(link_from_com(a.body->getBaseWorldTransform(), a.model.links[0]));
   for (int k = 0; k < a.body->getNumLinks(); ++k)
-    out.push_back(link_from_com(a.body->getLink(k).m_cachedWorldTransform, a.model.links[static_cast<std::size_t>(k + 1)]));
+    out.push_back(
+        link_from_com(a.body->getLink(k).m_cachedWorldTransform, a.model.links[static_cast<std::size_t>(k + 1)]));
   return out;
 }
 

@@ -1,7 +1,6 @@
 #include "siftservo/robot/kinematics.hpp"
 
 #include <Eigen/SVD>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -84,7 +83,8 @@ Eigen::MatrixXd tool_jacobian(const RobotModel& model, const Eigen::VectorXd& q,
 }
 
 double manipulability(const Eigen::MatrixXd& J) {
-  const Eigen::MatrixXd G = J.cols() >= J.rows() ? Eigen::MatrixXd(J * J.transpose()) : Eigen::MatrixXd(J.transpose() * J);
+  const Eigen::MatrixXd G =
+      J.cols() >= J.rows() ? Eigen::MatrixXd(J * J.transpose()) : Eigen::MatrixXd(J.transpose() * J);
   return std::sqrt(std::max(0.0, G.determinant()));
 }
 
@@ -95,8 +95,9 @@ Vector6d pose_error(const Eigen::Isometry3d& X, const Eigen::Isometry3d& X_goal)
   return e;
 }
 
-JointLimitResult limit_joint_velocity(const RobotModel& model, const Eigen::VectorXd& q, const Eigen::VectorXd& qdot_des,
-                                      const Eigen::VectorXd& qdot_prev, double h, const Eigen::VectorXd& max_acceleration) {
+JointLimitResult limit_joint_velocity(const RobotModel& model, const Eigen::VectorXd& q,
+                                      const Eigen::VectorXd& qdot_des, const Eigen::VectorXd& qdot_prev, double h,
+                                      const Eigen::VectorXd& max_acceleration) {
   const Eigen::Index n = q.size();
   const Eigen::VectorXd lo = model.lower_limits(), hi = model.upper_limits();
   const Eigen::VectorXd vmax = model.velocity_limits();
@@ -143,7 +144,8 @@ Resolution resolve_twist(const RobotModel& model, const Eigen::VectorXd& q, cons
   check_q(model, q);
   const Eigen::Index n = q.size();
   if (J.rows() != 6 || J.cols() != n) throw RobotError(model.name + ": Jacobian has the wrong size");
-  if (qdot_prev.size() != n || !qdot_prev.allFinite()) throw RobotError(model.name + ": previous joint velocity is not usable");
+  if (qdot_prev.size() != n || !qdot_prev.allFinite())
+    throw RobotError(model.name + ": previous joint velocity is not usable");
   if (!twist.allFinite()) throw RobotError(model.name + ": twist is not finite");
   if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(model.name + ": time step must be > 0");
   Resolution r;
@@ -251,7 +253,8 @@ IkResult solve_ik(const RobotModel& model, const Eigen::Isometry3d& X_BT_goal, c
     const bool converged = pe < options.position_tolerance &&
                            (options.position_only || re < options.rotation_tolerance) && clear_of_table(q);
     const double distance = (q - preferred).norm();
-    const bool better = converged ? (!best_converged || distance < best_distance) : (!best_converged && cost < best_cost);
+    const bool better =
+        converged ? (!best_converged || distance < best_distance) : (!best_converged && cost < best_cost);
     if (better) {
       best.q = q;
       best.position_error = pe;

@@ -67,19 +67,19 @@ Shape to_shape(const urdf::GeometrySharedPtr& g, const urdf::Pose& origin, const
   switch (g->type) {
     case urdf::Geometry::BOX: {
       const auto& b = static_cast<const urdf::Box&>(*g);
-      s.kind = Shape::Kind::Box;
+      s.kind = Shape::Kind::kBox;
       s.size = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
       break;
     }
     case urdf::Geometry::CYLINDER: {
       const auto& c = static_cast<const urdf::Cylinder&>(*g);
-      s.kind = Shape::Kind::Cylinder;
+      s.kind = Shape::Kind::kCylinder;
       s.size = Eigen::Vector3d(c.radius, c.radius, c.length);
       break;
     }
     case urdf::Geometry::SPHERE: {
       const auto& c = static_cast<const urdf::Sphere&>(*g);
-      s.kind = Shape::Kind::Sphere;
+      s.kind = Shape::Kind::kSphere;
       s.size = Eigen::Vector3d(c.radius, c.radius, c.radius);
       break;
     }
@@ -113,17 +113,24 @@ template <typename F>
 Eigen::VectorXd per_joint(const RobotModel& m, F f) {
   const auto moving = m.moving_joints();
   Eigen::VectorXd v(static_cast<Eigen::Index>(moving.size()));
-  for (std::size_t i = 0; i < moving.size(); ++i) v(static_cast<Eigen::Index>(i)) = f(m.joints[static_cast<std::size_t>(moving[i])]);
+  for (std::size_t i = 0; i < moving.size(); ++i)
+    v(static_cast<Eigen::Index>(i)) = f(m.joints[static_cast<std::size_t>(moving[i])]);
   return v;
 }
 }  // namespace
 
-Eigen::VectorXd RobotModel::lower_limits() const { return per_joint(*this, [](const Joint& j) { return j.lower; }); }
-Eigen::VectorXd RobotModel::upper_limits() const { return per_joint(*this, [](const Joint& j) { return j.upper; }); }
+Eigen::VectorXd RobotModel::lower_limits() const {
+  return per_joint(*this, [](const Joint& j) { return j.lower; });
+}
+Eigen::VectorXd RobotModel::upper_limits() const {
+  return per_joint(*this, [](const Joint& j) { return j.upper; });
+}
 Eigen::VectorXd RobotModel::velocity_limits() const {
   return per_joint(*this, [](const Joint& j) { return j.max_velocity; });
 }
-Eigen::VectorXd RobotModel::effort_limits() const { return per_joint(*this, [](const Joint& j) { return j.max_effort; }); }
+Eigen::VectorXd RobotModel::effort_limits() const {
+  return per_joint(*this, [](const Joint& j) { return j.max_effort; });
+}
 
 RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file) {
   urdf::ModelInterfaceSharedPtr urdf;
@@ -174,7 +181,8 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
       if (vis->material) {
         const urdf::Color& c = vis->material->color;
         if (std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b))
-          s.colour = Eigen::Vector3f(std::clamp(c.r, 0.0F, 1.0F), std::clamp(c.g, 0.0F, 1.0F), std::clamp(c.b, 0.0F, 1.0F));
+          s.colour =
+              Eigen::Vector3f(std::clamp(c.r, 0.0F, 1.0F), std::clamp(c.g, 0.0F, 1.0F), std::clamp(c.b, 0.0F, 1.0F));
       }
       l.visuals.push_back(s);
     }
@@ -197,7 +205,9 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
     if (!finite_pose(uj->parent_to_joint_origin_transform)) fail(file, jw + ": origin is not finite");
     j.X_PJ = to_eigen(uj->parent_to_joint_origin_transform);
     switch (uj->type) {
-      case urdf::Joint::FIXED: j.fixed = true; break;
+      case urdf::Joint::FIXED:
+        j.fixed = true;
+        break;
       case urdf::Joint::REVOLUTE:
       case urdf::Joint::CONTINUOUS: {
         j.axis = Eigen::Vector3d(uj->axis.x, uj->axis.y, uj->axis.z);
@@ -236,7 +246,8 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
     model.home.resize(5);
     model.home << 0.0, 0.8, 1.3, 1.04, 0.0;  // flange down in front of the base (+x)
   } else {
-    model.home = (0.5 * (lo + hi)).cwiseMax(Eigen::VectorXd::Constant(lo.size(), -kPi))
+    model.home = (0.5 * (lo + hi))
+                     .cwiseMax(Eigen::VectorXd::Constant(lo.size(), -kPi))
                      .cwiseMin(Eigen::VectorXd::Constant(lo.size(), kPi));
   }
   model.home = model.home.cwiseMax(lo).cwiseMin(hi);

@@ -1,17 +1,15 @@
 #include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/geometry.hpp"
-
-#include "siftservo/servo/matcher.hpp"
-
-#include <opencv2/core.hpp>
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/core.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/matcher.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -39,8 +37,7 @@ EpipolarGeometry make_geometry(const Eigen::Isometry3d& X_RV, const Intrinsics& 
   return geometry;
 }
 
-double distance_to(const EpipolarGeometry& geometry, const Eigen::Vector2d& x_R,
-                   const Eigen::Vector2d& x_V) {
+double distance_to(const EpipolarGeometry& geometry, const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V) {
   const Eigen::Vector3d reference(x_R.x(), x_R.y(), 1.0);
   if (geometry.pure_rotation) {
     const Eigen::Vector3d predicted = geometry.matrix * reference;
@@ -54,12 +51,10 @@ double distance_to(const EpipolarGeometry& geometry, const Eigen::Vector2d& x_R,
 }
 
 void check_input(const KeypointSet& set, const char* what) {
-  if (set.descriptors.rows != static_cast<int>(set.size()) ||
-      (set.size() > 0 && set.descriptors.type() != CV_32F)) {
+  if (set.descriptors.rows != static_cast<int>(set.size()) || (set.size() > 0 && set.descriptors.type() != CV_32F)) {
     std::ostringstream message;
-    message << "identify_features: " << what << " has " << set.size() << " keypoints but "
-            << set.descriptors.rows << " descriptor rows of type "
-            << cv::typeToString(set.descriptors.type());
+    message << "identify_features: " << what << " has " << set.size() << " keypoints but " << set.descriptors.rows
+            << " descriptor rows of type " << cv::typeToString(set.descriptors.type());
     throw std::invalid_argument(message.str());
   }
 }
@@ -91,10 +86,8 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
   std::vector<double> sorted = nearest;
   std::sort(sorted.begin(), sorted.end());
   const std::size_t half = sorted.size() / 2;
-  const double median =
-      sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
-  const double threshold =
-      std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
+  const double median = sorted.size() % 2 == 1 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
+  const double threshold = std::max(options.ambiguity_distance, options.ambiguity_median_ratio * median);
   std::vector<double> norms(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) norms[static_cast<std::size_t>(i)] = cv::norm(descriptors.row(i), cv::NORM_L2);
   // Both members of every too-close pair go.
@@ -114,8 +107,8 @@ std::vector<bool> find_ambiguous(const cv::Mat& descriptors, const Identificatio
 
 KeypointSet subset(const KeypointSet& set, const std::vector<int>& rows) {
   KeypointSet result;
-  result.descriptors = cv::Mat(static_cast<int>(rows.size()),
-                               set.descriptors.cols > 0 ? set.descriptors.cols : 128, CV_32F);
+  result.descriptors =
+      cv::Mat(static_cast<int>(rows.size()), set.descriptors.cols > 0 ? set.descriptors.cols : 128, CV_32F);
   for (std::size_t k = 0; k < rows.size(); ++k) {
     result.keypoints.push_back(set.keypoints[static_cast<std::size_t>(rows[k])]);
     set.descriptors.row(rows[k]).copyTo(result.descriptors.row(static_cast<int>(k)));
@@ -125,29 +118,25 @@ KeypointSet subset(const KeypointSet& set, const std::vector<int>& rows) {
 
 }  // namespace
 
-double epipolar_distance(const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V,
-                         const Eigen::Isometry3d& X_RV, const Intrinsics& intrinsics) {
+double epipolar_distance(const Eigen::Vector2d& x_R, const Eigen::Vector2d& x_V, const Eigen::Isometry3d& X_RV,
+                         const Intrinsics& intrinsics) {
   return distance_to(make_geometry(X_RV, intrinsics), x_R, x_V);
 }
 
-ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics& intrinsics,
-                                 double z_ref, const std::vector<VerificationView>& views,
-                                 const IdentificationOptions& options) {
+ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics& intrinsics, double z_ref,
+                                 const std::vector<VerificationView>& views, const IdentificationOptions& options) {
   // Input checks, printing the offending values.
   if (!(z_ref > 0.0) || !std::isfinite(z_ref) || options.ambiguity_distance < 0.0 ||
-      options.ambiguity_median_ratio < 0.0 || !(options.ambiguity_norm_ratio >= 0.0) ||
-      !(options.match_ratio > 0.0) ||
+      options.ambiguity_median_ratio < 0.0 || !(options.ambiguity_norm_ratio >= 0.0) || !(options.match_ratio > 0.0) ||
       !(options.orientation_tolerance >= 0.0) || !(options.epipolar_threshold >= 0.0) ||
       !(options.min_view_share >= 0.0 && options.min_view_share <= 1.0)) {
     std::ostringstream message;
     message << "identify_features: invalid input: z_ref=" << z_ref
             << " ambiguity_distance=" << options.ambiguity_distance
             << " ambiguity_median_ratio=" << options.ambiguity_median_ratio
-            << " ambiguity_norm_ratio=" << options.ambiguity_norm_ratio
-            << " match_ratio=" << options.match_ratio
+            << " ambiguity_norm_ratio=" << options.ambiguity_norm_ratio << " match_ratio=" << options.match_ratio
             << " orientation_tolerance=" << options.orientation_tolerance
-            << " epipolar_threshold=" << options.epipolar_threshold
-            << " min_view_share=" << options.min_view_share;
+            << " epipolar_threshold=" << options.epipolar_threshold << " min_view_share=" << options.min_view_share;
     throw std::invalid_argument(message.str());
   }
   check_input(reference, "the reference set");
@@ -175,7 +164,7 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
   for (std::size_t k = 0; k < kept.size(); ++k) stats[k].candidate_index = kept[k];
   MatcherOptions matcher_options;
   matcher_options.ratio = options.match_ratio;
-  matcher_options.orientation_filter = false;  // applied below, so that it can be counted
+  matcher_options.orientation_filter = false;               // applied below, so that it can be counted
   matcher_options.geometric_model = GeometricModel::kNone;  // the epipolar check below does this
   matcher_options.orientation_tolerance = options.orientation_tolerance;
   const Matcher matcher(matcher_options);
@@ -190,8 +179,7 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
       const Keypoint& q = view.keypoints.keypoints[static_cast<std::size_t>(m.current)];
       FeatureStats& feature = stats[static_cast<std::size_t>(m.reference)];
       ++feature.views_matched;
-      if (std::abs(wrap_angle(q.phi - r.phi - view_report.rotation)) >
-          options.orientation_tolerance) {
+      if (std::abs(wrap_angle(q.phi - r.phi - view_report.rotation)) > options.orientation_tolerance) {
         ++view_report.rejected_orientation;
         continue;
       }
@@ -277,17 +265,15 @@ ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics&
   return model;
 }
 
-ReferenceModel identify_features(const cv::Mat& reference_image, const Intrinsics& intrinsics,
-                                 double z_ref, const std::vector<VerificationImage>& views,
-                                 const SiftExtractor& extractor,
+ReferenceModel identify_features(const cv::Mat& reference_image, const Intrinsics& intrinsics, double z_ref,
+                                 const std::vector<VerificationImage>& views, const SiftExtractor& extractor,
                                  const IdentificationOptions& options) {
   std::vector<VerificationView> extracted;
   extracted.reserve(views.size());
   for (const VerificationImage& view : views) {
     extracted.push_back(VerificationView{extractor.extract(view.image, intrinsics), view.X_RV});
   }
-  return identify_features(extractor.extract(reference_image, intrinsics), intrinsics, z_ref,
-                           extracted, options);
+  return identify_features(extractor.extract(reference_image, intrinsics), intrinsics, z_ref, extracted, options);
 }
 
 }  // namespace siftservo::servo
@@ -329,6 +315,22 @@ std::vector<Eigen::Isometry3d> reference_view_poses(const FacePlane& plane, cons
   return poses;
 }
 
+std::uint64_t teach_reference_views(ReferenceModel& model, const ViewRenderer& render,
+                                    const ReferenceViewTeaching& teaching, const SiftExtractor& extractor,
+                                    const IdentificationOptions& options, std::uint64_t first_frame) {
+  std::uint64_t frame = first_frame;
+  if (teaching.tilts.empty() || model.features.keypoints.empty()) return frame;
+  const auto poses = reference_view_poses(model.face_plane(), teaching.tilts, teaching.azimuths, teaching.distance);
+  for (const Eigen::Isometry3d& X_RV : poses) {
+    std::vector<VerificationImage> around;
+    for (const Eigen::Isometry3d& X_VW : teaching.verification) around.push_back({render(X_RV, X_VW, ++frame), X_VW});
+    ReferenceView view =
+        identify_reference_view(render(X_RV, std::nullopt, ++frame), X_RV, around, model, extractor, options);
+    if (static_cast<int>(view.features.size()) >= teaching.min_features) model.views.push_back(std::move(view));
+  }
+  return frame;
+}
+
 ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometry3d& X_RV,
                                       const std::vector<VerificationImage>& views, const ReferenceModel& model,
                                       const SiftExtractor& extractor, const IdentificationOptions& options,
@@ -365,7 +367,9 @@ ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometr
     if (u < u0 - mu || u > u1 + mu || v < v0 - mv || v > v1 + mv) continue;
     keep.push_back(static_cast<int>(i));
   }
-  out.features.descriptors = cv::Mat(static_cast<int>(keep.size()), identified.features.descriptors.cols > 0 ? identified.features.descriptors.cols : 128, CV_32F);
+  out.features.descriptors =
+      cv::Mat(static_cast<int>(keep.size()),
+              identified.features.descriptors.cols > 0 ? identified.features.descriptors.cols : 128, CV_32F);
   for (std::size_t j = 0; j < keep.size(); ++j) {
     out.features.keypoints.push_back(identified.features.keypoints[static_cast<std::size_t>(keep[j])]);
     identified.features.descriptors.row(keep[j]).copyTo(out.features.descriptors.row(static_cast<int>(j)));
@@ -380,8 +384,9 @@ ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const 
                                           std::vector<SiftTrial>* trials) {
   if (adaptation.enabled && (!(adaptation.step > 0.0 && adaptation.step < 1.0) ||
                              !(adaptation.min_contrast_threshold > 0.0) || adaptation.target_features < 1))
-    throw std::invalid_argument("identify_features_adaptive: step must be in (0, 1), min_contrast_threshold > 0, "
-                                "target_features >= 1");
+    throw std::invalid_argument(
+        "identify_features_adaptive: step must be in (0, 1), min_contrast_threshold > 0, "
+        "target_features >= 1");
   const auto run = [&](const SiftSettings& settings, SiftTrial& trial) {
     SiftOptions masked = with_settings(sift, settings);
     masked.mask = reference_mask;
@@ -428,8 +433,10 @@ std::string describe_trials(const std::vector<SiftTrial>& trials, const SiftSett
     os << ": " << trials[k].verified << " verified";
   }
   os << " (target " << target_features << "): ";
-  if (trials.size() <= 1) os << "kept";
-  else os << "chose";
+  if (trials.size() <= 1)
+    os << "kept";
+  else
+    os << "chose";
   os << " contrast " << chosen.contrast_threshold << ", " << chosen.n_octave_layers << " layers";
   return os.str();
 }

@@ -1,16 +1,16 @@
 #include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/geometry.hpp"
-
-#include <opencv2/calib3d.hpp>
-#include <opencv2/features2d.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <numbers>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -19,9 +19,9 @@ void check_set(const KeypointSet& set, const char* name) {
   if (set.descriptors.rows != static_cast<int>(set.size()) ||
       (set.descriptors.rows > 0 && set.descriptors.type() != CV_32F)) {
     std::ostringstream message;
-    message << "Matcher::match: " << name << " set has " << set.size() << " keypoints but "
-            << set.descriptors.rows << " descriptor rows of type "
-            << cv::typeToString(set.descriptors.type()) << " (expected CV_32F, one per keypoint)";
+    message << "Matcher::match: " << name << " set has " << set.size() << " keypoints but " << set.descriptors.rows
+            << " descriptor rows of type " << cv::typeToString(set.descriptors.type())
+            << " (expected CV_32F, one per keypoint)";
     throw std::invalid_argument(message.str());
   }
 }
@@ -76,8 +76,8 @@ std::optional<Inliers> geometric_inliers(const std::vector<Match>& matches, cons
       const cv::Vec3d m = M * p;
       if (std::abs(m[2]) > 1e-12) error = std::hypot(m[0] / m[2] - q[0], m[1] / m[2] - q[1]);
     } else {
-      const cv::Vec3d line_current = M * p;          // epipolar line of p in the current image
-      const cv::Vec3d line_reference = M.t() * q;    // ... of q in the reference image
+      const cv::Vec3d line_current = M * p;        // epipolar line of p in the current image
+      const cv::Vec3d line_reference = M.t() * q;  // ... of q in the reference image
       const double n1 = std::hypot(line_current[0], line_current[1]);
       const double n2 = std::hypot(line_reference[0], line_reference[1]);
       if (n1 > 0.0 && n2 > 0.0)
@@ -151,9 +151,12 @@ __attribute__((target_clones("avx2", "default"))) bool as_bytes(const cv::Mat& d
 
 const char* geometric_model_name(GeometricModel model) {
   switch (model) {
-    case GeometricModel::kNone: return "none";
-    case GeometricModel::kHomography: return "homography";
-    case GeometricModel::kFundamental: return "fundamental";
+    case GeometricModel::kNone:
+      return "none";
+    case GeometricModel::kHomography:
+      return "homography";
+    case GeometricModel::kFundamental:
+      return "fundamental";
   }
   return "unknown";
 }
@@ -262,8 +265,8 @@ double estimate_rotation(std::span<const double> angle_differences, double toler
 }
 
 Matcher::Matcher(MatcherOptions options) : options_(options) {
-  if (!(options_.ratio > 0.0) || !(options_.orientation_tolerance >= 0.0) ||
-      !(options_.geometric_tolerance > 0.0) || !std::isfinite(options_.geometric_tolerance)) {
+  if (!(options_.ratio > 0.0) || !(options_.orientation_tolerance >= 0.0) || !(options_.geometric_tolerance > 0.0) ||
+      !std::isfinite(options_.geometric_tolerance)) {
     std::ostringstream message;
     message << "Matcher: invalid options: ratio=" << options_.ratio
             << " orientation_tolerance=" << options_.orientation_tolerance
@@ -288,8 +291,8 @@ void check_pair(const KeypointSet& reference, const KeypointSet& current) {
   check_set(current, "current");
   if (reference.descriptors.cols != current.descriptors.cols) {
     std::ostringstream message;
-    message << "Matcher::match: descriptor lengths differ: reference " << reference.descriptors.cols
-            << ", current " << current.descriptors.cols;
+    message << "Matcher::match: descriptor lengths differ: reference " << reference.descriptors.cols << ", current "
+            << current.descriptors.cols;
     throw std::invalid_argument(message.str());
   }
 }
@@ -301,7 +304,8 @@ __attribute__((target_clones("avx2", "default"))) void squared_distances_bytes(c
                                                                                const std::uint8_t* b, int rows,
                                                                                int length, float* out) {
   for (int r = 0; r < rows; ++r)
-    out[r] = static_cast<float>(byte_distance(a, b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length), length));
+    out[r] = static_cast<float>(
+        byte_distance(a, b + static_cast<std::size_t>(r) * static_cast<std::size_t>(length), length));
 }
 
 // Squared distances of one byte descriptor `a` to the rows `rows[0..count)` of `b` (the
@@ -386,8 +390,7 @@ MatchResult Matcher::match_all(const KeypointSet& reference, const KeypointSet& 
     ++result.report.candidates;
     const cv::DMatch& first = neighbours[0];
     if (options_.ratio < 1.0 && neighbours.size() > 1 &&
-        !(static_cast<double>(first.distance) <
-          options_.ratio * static_cast<double>(neighbours[1].distance))) {
+        !(static_cast<double>(first.distance) < options_.ratio * static_cast<double>(neighbours[1].distance))) {
       continue;
     }
     matches.push_back(Match{first.queryIdx, first.trainIdx, first.distance});
@@ -479,7 +482,8 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
   {
     std::vector<int> fill(start.begin(), start.end() - 1);
     for (std::size_t k = 0; k < current.size(); ++k)
-      if (cell_index[k] >= 0) order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_index[k])]++)] = static_cast<int>(k);
+      if (cell_index[k] >= 0)
+        order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_index[k])]++)] = static_cast<int>(k);
   }
   // The keypoints' positions in the same order, side by side: the radius test reads them in a row.
   std::vector<double> cell_u(order.size());
@@ -514,8 +518,8 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     if (!(q.z() > 1e-9) && !(q.z() < -1e-9)) continue;
     const double pu = q.x() / q.z();
     const double pv = q.y() / q.z();
-    if (!std::isfinite(pu) || !std::isfinite(pv) || pu < min_u - radius || pu > max_u + radius ||
-        pv < min_v - radius || pv > max_v + radius)
+    if (!std::isfinite(pu) || !std::isfinite(pv) || pu < min_u - radius || pu > max_u + radius || pv < min_v - radius ||
+        pv > max_v + radius)
       continue;
     int cx0 = 0;
     int cy0 = 0;
@@ -574,7 +578,8 @@ MatchResult Matcher::match_near(const KeypointSet& reference, const KeypointSet&
     result.report.descriptor_comparisons += seen;
     if (best_index < 0) continue;
     ++result.report.candidates;
-    if (options_.ratio < 1.0 && seen > 1 && !(static_cast<double>(best) < ratio2 * static_cast<double>(second))) continue;
+    if (options_.ratio < 1.0 && seen > 1 && !(static_cast<double>(best) < ratio2 * static_cast<double>(second)))
+      continue;
     matches.push_back(Match{static_cast<int>(i), best_index, std::sqrt(best)});
   }
   result.report.after_ratio = static_cast<int>(matches.size());
@@ -622,17 +627,15 @@ void Matcher::filter(const KeypointSet& reference, const KeypointSet& current, s
     std::vector<double> differences;
     differences.reserve(matches.size());
     for (const Match& m : matches) {
-      differences.push_back(
-          wrap_angle(current.keypoints[static_cast<std::size_t>(m.current)].phi -
-                     reference.keypoints[static_cast<std::size_t>(m.reference)].phi));
+      differences.push_back(wrap_angle(current.keypoints[static_cast<std::size_t>(m.current)].phi -
+                                       reference.keypoints[static_cast<std::size_t>(m.reference)].phi));
     }
     result.report.rotation = estimate_rotation(differences, options_.orientation_tolerance);
     result.report.rotation_valid = true;
     if (options_.orientation_filter) {
       std::vector<Match> consistent;
       for (std::size_t k = 0; k < matches.size(); ++k) {
-        if (std::abs(wrap_angle(differences[k] - result.report.rotation)) <=
-            options_.orientation_tolerance) {
+        if (std::abs(wrap_angle(differences[k] - result.report.rotation)) <= options_.orientation_tolerance) {
           consistent.push_back(matches[k]);
         }
       }
@@ -655,8 +658,7 @@ void Matcher::filter(const KeypointSet& reference, const KeypointSet& current, s
   result.report.after_geometry = static_cast<int>(matches.size());
 
   // Both searches answer in reference order already; sort anyway to make the contract explicit.
-  std::sort(matches.begin(), matches.end(),
-            [](const Match& a, const Match& b) { return a.reference < b.reference; });
+  std::sort(matches.begin(), matches.end(), [](const Match& a, const Match& b) { return a.reference < b.reference; });
   result.matches = std::move(matches);
 }
 

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -21,15 +21,13 @@ constexpr int kDescriptorLength = 128;
 
 std::string format_double(double value) {
   char buffer[64];
-  const auto [end, error] =
-      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 17);
+  const auto [end, error] = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 17);
   return error == std::errc() ? std::string(buffer, end) : std::string("nan");
 }
 
 std::string format_float(float value) {
   char buffer[64];
-  const auto [end, error] =
-      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 9);
+  const auto [end, error] = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 9);
   return error == std::errc() ? std::string(buffer, end) : std::string("nan");
 }
 
@@ -73,8 +71,8 @@ class RecordReader {
   void expect_size(std::size_t count) const {
     if (tokens_.size() != count) {
       if (incomplete_line_) {
-        fail("truncated file: the last line stops after " + std::to_string(tokens_.size() - 1) +
-             " of the " + std::to_string(count - 1) + " values of '" + tokens_.front() + "'");
+        fail("truncated file: the last line stops after " + std::to_string(tokens_.size() - 1) + " of the " +
+             std::to_string(count - 1) + " values of '" + tokens_.front() + "'");
       }
       fail("'" + tokens_.front() + "' needs " + std::to_string(count - 1) + " values, found " +
            std::to_string(tokens_.size() - 1) + " (truncated or malformed line)");
@@ -95,8 +93,7 @@ class RecordReader {
     int value = 0;
     parse(index, field, value);
     if (value < minimum) {
-      fail(std::string(field) + " must be at least " + std::to_string(minimum) + ", found " +
-           std::to_string(value));
+      fail(std::string(field) + " must be at least " + std::to_string(minimum) + ", found " + std::to_string(value));
     }
     return value;
   }
@@ -123,8 +120,7 @@ class RecordReader {
       fail("cannot read " + std::string(field) + " from '" + token + "'");
     }
     if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(value))
-        fail("NaN or infinite " + std::string(field) + ": '" + token + "'");
+      if (!std::isfinite(value)) fail("NaN or infinite " + std::string(field) + ": '" + token + "'");
     }
   }
 
@@ -140,13 +136,11 @@ class RecordReader {
 void ReferenceModel::save(const std::filesystem::path& path) const {
   const std::size_t count = features.size();
   if (features.descriptors.rows != static_cast<int>(count) || stats.size() != count ||
-      (count > 0 &&
-       (features.descriptors.cols != kDescriptorLength || features.descriptors.type() != CV_32F))) {
-    throw ModelFileError(path.string() + ": cannot save an inconsistent model (" +
-                         std::to_string(count) + " features, " +
-                         std::to_string(features.descriptors.rows) + "x" +
-                         std::to_string(features.descriptors.cols) + " descriptors, " +
-                         std::to_string(stats.size()) + " stats)");
+      (count > 0 && (features.descriptors.cols != kDescriptorLength || features.descriptors.type() != CV_32F))) {
+    throw ModelFileError(path.string() + ": cannot save an inconsistent model (" + std::to_string(count) +
+                         " features, " + std::to_string(features.descriptors.rows) + "x" +
+                         std::to_string(features.descriptors.cols) + " descriptors, " + std::to_string(stats.size()) +
+                         " stats)");
   }
   for (const ReferenceView& view : views)
     if (view.features.descriptors.rows != static_cast<int>(view.features.size()) ||
@@ -164,8 +158,8 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   out << "# docs/reference-model-format.md; lengths in px (u, v relative to the principal point), "
          "angles in rad, z_ref in m\n";
   out << "intrinsics " << format_double(intrinsics.fx) << ' ' << format_double(intrinsics.fy) << ' '
-      << format_double(intrinsics.cx) << ' ' << format_double(intrinsics.cy) << ' '
-      << intrinsics.width << ' ' << intrinsics.height << '\n';
+      << format_double(intrinsics.cx) << ' ' << format_double(intrinsics.cy) << ' ' << intrinsics.width << ' '
+      << intrinsics.height << '\n';
   out << "z_ref " << format_double(z_ref) << '\n';
   const FacePlane face = face_plane();
   out << "plane " << format_double(face.normal.x()) << ' ' << format_double(face.normal.y()) << ' '
@@ -179,12 +173,11 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
       << '\n';
 
   // The identification report.
-  out << "report " << report.candidates << ' ' << report.after_ambiguity << ' '
-      << report.after_verification << ' ' << report.views.size() << '\n';
+  out << "report " << report.candidates << ' ' << report.after_ambiguity << ' ' << report.after_verification << ' '
+      << report.views.size() << '\n';
   for (const ViewReport& view : report.views) {
-    out << "view " << view.matched << ' ' << view.rejected_orientation << ' '
-        << view.rejected_epipolar << ' ' << view.passed << ' ' << format_double(view.rotation)
-        << '\n';
+    out << "view " << view.matched << ' ' << view.rejected_orientation << ' ' << view.rejected_epipolar << ' '
+        << view.passed << ' ' << format_double(view.rotation) << '\n';
   }
 
   // One line per feature: keypoint, stats, descriptor.
@@ -192,10 +185,9 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   for (std::size_t i = 0; i < count; ++i) {
     const Keypoint& kp = features.keypoints[i];
     const FeatureStats& s = stats[i];
-    out << "feature " << format_double(kp.u) << ' ' << format_double(kp.v) << ' '
-        << format_double(kp.phi) << ' ' << format_double(kp.sigma) << ' '
-        << format_float(kp.response) << ' ' << kp.octave << ' ' << s.candidate_index << ' '
-        << s.views_matched << ' ' << s.views_passed;
+    out << "feature " << format_double(kp.u) << ' ' << format_double(kp.v) << ' ' << format_double(kp.phi) << ' '
+        << format_double(kp.sigma) << ' ' << format_float(kp.response) << ' ' << kp.octave << ' ' << s.candidate_index
+        << ' ' << s.views_matched << ' ' << s.views_passed;
     const float* row = features.descriptors.ptr<float>(static_cast<int>(i));
     for (int j = 0; j < kDescriptorLength; ++j) out << ' ' << format_float(row[j]);
     out << '\n';
@@ -372,8 +364,8 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
   const auto file_bytes = std::filesystem::file_size(path, size_error);
   auto check_count = [&](int n, std::size_t fields, const char* what) {
     if (!size_error && static_cast<std::uintmax_t>(n) * 2U * fields > file_bytes)
-      reader.fail("declares " + std::to_string(n) + " " + what + " but the file has only " + std::to_string(file_bytes) +
-                  " bytes (truncated or corrupt)");
+      reader.fail("declares " + std::to_string(n) + " " + what + " but the file has only " +
+                  std::to_string(file_bytes) + " bytes (truncated or corrupt)");
   };
   check_count(count, 10U + kDescriptorLength, "features");
   model.features.descriptors = cv::Mat(count, kDescriptorLength, CV_32F);
@@ -381,9 +373,8 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     const auto& tokens = reader.next("feature");
     if (tokens.size() != 10U + kDescriptorLength) {
       if (tokens.size() > 10U && !reader.incomplete_line()) {
-        reader.fail("wrong descriptor length " + std::to_string(tokens.size() - 10U) +
-                    " in feature " + std::to_string(i) + " (expected " +
-                    std::to_string(kDescriptorLength) + ")");
+        reader.fail("wrong descriptor length " + std::to_string(tokens.size() - 10U) + " in feature " +
+                    std::to_string(i) + " (expected " + std::to_string(kDescriptorLength) + ")");
       }
       reader.expect_size(10U + kDescriptorLength);
     }
@@ -418,7 +409,8 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0.0)
         reader.fail("the view rotation is not a rotation matrix");
       view.X_RV.linear() = R;
-      for (int r = 0; r < 3; ++r) view.X_RV.translation()(r) = reader.to_double(static_cast<std::size_t>(10 + r), "translation");
+      for (int r = 0; r < 3; ++r)
+        view.X_RV.translation()(r) = reader.to_double(static_cast<std::size_t>(10 + r), "translation");
       const int n = reader.to_int(13, "view feature count", 0);
       check_count(n, 7U + kDescriptorLength, "view features");
       std::vector<float> values;

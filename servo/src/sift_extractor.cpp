@@ -1,16 +1,16 @@
 #include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/geometry.hpp"
-
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
+
+#include "siftservo/servo/geometry.hpp"
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -42,8 +42,7 @@ SiftExtractor::SiftExtractor(SiftOptions options) : options_(std::move(options))
     std::ostringstream message;
     message << "SiftExtractor: invalid options: max_features=" << options_.max_features
             << " n_octave_layers=" << options_.n_octave_layers << " sigma=" << options_.sigma
-            << " contrast_threshold=" << options_.contrast_threshold
-            << " edge_threshold=" << options_.edge_threshold;
+            << " contrast_threshold=" << options_.contrast_threshold << " edge_threshold=" << options_.edge_threshold;
     throw std::invalid_argument(message.str());
   }
 }
@@ -66,8 +65,7 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
       cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
       break;
     default:
-      throw std::invalid_argument("SiftExtractor::extract: unsupported image type " +
-                                  cv::typeToString(image.type()) +
+      throw std::invalid_argument("SiftExtractor::extract: unsupported image type " + cv::typeToString(image.type()) +
                                   " (expected CV_8UC1, CV_8UC3 or CV_8UC4)");
   }
 
@@ -76,8 +74,8 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
   if (!options_.mask.empty()) {
     if (options_.mask.size() != gray.size() || options_.mask.type() != CV_8UC1) {
       std::ostringstream message;
-      message << "SiftExtractor::extract: mask must be CV_8UC1 of the image size " << gray.size()
-              << ", got " << cv::typeToString(options_.mask.type()) << " " << options_.mask.size();
+      message << "SiftExtractor::extract: mask must be CV_8UC1 of the image size " << gray.size() << ", got "
+              << cv::typeToString(options_.mask.type()) << " " << options_.mask.size();
       throw std::invalid_argument(message.str());
     }
     mask = options_.mask.clone();
@@ -95,9 +93,8 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
   }
 
   // Detect and describe. A fresh detector per call keeps extract() const and reentrant.
-  cv::Ptr<cv::SIFT> sift =
-      cv::SIFT::create(options_.max_features, options_.n_octave_layers, options_.contrast_threshold,
-                       options_.edge_threshold, options_.sigma);
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(options_.max_features, options_.n_octave_layers,
+                                            options_.contrast_threshold, options_.edge_threshold, options_.sigma);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   sift->detectAndCompute(gray, mask, keypoints, descriptors);
@@ -107,8 +104,7 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
   // Sort into a detection-order independent order; ties on the response cap are cut here too.
   std::vector<int> order(keypoints.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return keypoint_before(keypoints[a], keypoints[b]); });
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return keypoint_before(keypoints[a], keypoints[b]); });
   if (options_.max_features > 0 && order.size() > static_cast<std::size_t>(options_.max_features)) {
     order.resize(static_cast<std::size_t>(options_.max_features));
   }

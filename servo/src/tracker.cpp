@@ -1,17 +1,16 @@
 #include "siftservo/servo/tracker.hpp"
 
-#include "siftservo/servo/geometry.hpp"
-
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -26,10 +25,13 @@ double thread_cpu_ms() {
 cv::Mat to_gray(const cv::Mat& image) {
   if (image.type() == CV_8UC1) return image.clone();
   cv::Mat gray;
-  if (image.type() == CV_8UC3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else if (image.type() == CV_8UC4) cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
-  else throw std::invalid_argument("FeatureTracker: image type " + cv::typeToString(image.type()) +
-                                   " (expected CV_8UC1, CV_8UC3 or CV_8UC4)");
+  if (image.type() == CV_8UC3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.type() == CV_8UC4)
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else
+    throw std::invalid_argument("FeatureTracker: image type " + cv::typeToString(image.type()) +
+                                " (expected CV_8UC1, CV_8UC3 or CV_8UC4)");
   return gray;
 }
 
@@ -54,15 +56,16 @@ FeatureTracker::FeatureTracker(SiftOptions sift, MatcherOptions matcher, Tracker
     : sift_options_(std::move(sift)), options_(options), matcher_(matcher) {
   const TrackerOptions& o = options_;
   if (o.sift_period < 1 || o.full_frame_period < 0 || !(o.crop_margin >= 0.0) || !std::isfinite(o.crop_margin) ||
-      !(o.max_crop_share > 0.0 && o.max_crop_share <= 1.0) || !(o.min_tracked_share >= 0.0 && o.min_tracked_share <= 1.0) ||
-      o.window < 3 || o.levels < 0 || o.max_features < 0 || !(o.max_forward_backward_px > 0.0) || !(o.step_tolerance_px > 0.0)) {
+      !(o.max_crop_share > 0.0 && o.max_crop_share <= 1.0) ||
+      !(o.min_tracked_share >= 0.0 && o.min_tracked_share <= 1.0) || o.window < 3 || o.levels < 0 ||
+      o.max_features < 0 || !(o.max_forward_backward_px > 0.0) || !(o.step_tolerance_px > 0.0)) {
     std::ostringstream m;
     m << "FeatureTracker: invalid options: sift_period " << o.sift_period << " (>= 1), full_frame_period "
       << o.full_frame_period << " (>= 0), crop_margin " << o.crop_margin << " (>= 0), max_crop_share "
       << o.max_crop_share << " (in (0, 1]), min_tracked_share " << o.min_tracked_share << " (in [0, 1]), window "
       << o.window << " (>= 3), levels " << o.levels << " (>= 0), max_features " << o.max_features
-      << " (>= 0), max_forward_backward_px "
-      << o.max_forward_backward_px << " (> 0), step_tolerance_px " << o.step_tolerance_px << " (> 0)";
+      << " (>= 0), max_forward_backward_px " << o.max_forward_backward_px << " (> 0), step_tolerance_px "
+      << o.step_tolerance_px << " (> 0)";
     throw std::invalid_argument(m.str());
   }
 }
@@ -178,8 +181,10 @@ TrackedFrame FeatureTracker::sift_frame(const cv::Mat& gray, const Intrinsics& i
   }
   out.crop = crop;
   std::ostringstream source;
-  if (crop == frame) source << "sift (full frame)";
-  else source << "sift (crop " << crop.width << "x" << crop.height << ")";
+  if (crop == frame)
+    source << "sift (full frame)";
+  else
+    source << "sift (crop " << crop.width << "x" << crop.height << ")";
   out.source = source.str();
 
   // The matched features (the model's first max_features of them) become the tracked set; the
@@ -201,8 +206,10 @@ TrackedFrame FeatureTracker::sift_frame(const cv::Mat& gray, const Intrinsics& i
     tracked_.push_back(out.current.keypoints[static_cast<std::size_t>(m.current)]);
   }
   last_sift_matches_ = static_cast<int>(matches_.size());
-  if (out.matched.homography) homography_ = out.matched.homography;
-  else homography_.reset();
+  if (out.matched.homography)
+    homography_ = out.matched.homography;
+  else
+    homography_.reset();
   return out;
 }
 

@@ -68,8 +68,8 @@ ServoOutput VisualServo::step(const cv::Mat& image) {
   const Intrinsics& intrinsics = model_->intrinsics;
   if (!image.empty() && (image.cols != intrinsics.width || image.rows != intrinsics.height))
     throw std::invalid_argument("VisualServo: the image is " + std::to_string(image.cols) + "x" +
-                                std::to_string(image.rows) + ", the model's camera " + std::to_string(intrinsics.width) +
-                                "x" + std::to_string(intrinsics.height));
+                                std::to_string(image.rows) + ", the model's camera " +
+                                std::to_string(intrinsics.width) + "x" + std::to_string(intrinsics.height));
   // Look: SIFT and matching, or the fast pipeline.
   if (tracker_) {
     TrackedFrame tracked = tracker_->process(image, intrinsics, model_->features);
@@ -91,17 +91,19 @@ ServoOutput VisualServo::step(const cv::Mat& image) {
   // follow the reference view's features.
   {
     const StageClock clock(out.times.match);
-    if (selector_ && out.sift_frame) out.driving = selector_->select(out.current, out.matched);
-    else out.driving.result = out.matched;
+    if (selector_ && out.sift_frame)
+      out.driving = selector_->select(out.current, out.matched);
+    else
+      out.driving.result = out.matched;
   }
   // Another reference view drives: the tracker follows the reference view's features only, so
   // the next frame is a whole-frame SIFT frame again.
   if (tracker_ && out.driving.view != 0) tracker_->reset();
   // Move: the law on the driving matches, verified as the matcher's report says.
   const StageClock clock(out.times.control);
-  out.control = law_->step(MatchSet{out.driving.result.matches, out.driving.result.report.geometry_applied,
-                                    out.driving.view},
-                           out.current.keypoints);
+  out.control =
+      law_->step(MatchSet{out.driving.result.matches, out.driving.result.report.geometry_applied, out.driving.view},
+                 out.current.keypoints);
   return out;
 }
 

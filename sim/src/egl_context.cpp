@@ -1,12 +1,11 @@
 // The headless EGL context of the offscreen renderer: the device platform, then Mesa surfaceless.
-#include "egl_gl.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
 #include <array>
 #include <map>
 #include <mutex>
 #include <sstream>
+
+#include "egl_gl.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim::gl {
 
@@ -86,8 +85,7 @@ EglContext make_context(EGLDisplay display, std::string& why) {
     return {};
   }
   // Offscreen only: no window or pbuffer surface is needed, the renderer draws into an FBO.
-  const EGLint config_attribs[] = {EGL_SURFACE_TYPE, 0, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                                   EGL_NONE};
+  const EGLint config_attribs[] = {EGL_SURFACE_TYPE, 0, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
   EGLConfig config = nullptr;
   EGLint count = 0;
   if (eglChooseConfig(display, config_attribs, &config, 1, &count) != EGL_TRUE || count < 1) {
@@ -95,9 +93,9 @@ EglContext make_context(EGLDisplay display, std::string& why) {
     release_display(display);
     return {};
   }
-  const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                    EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+  const EGLint context_attribs[] = {
+      EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
   EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attribs);
   if (context == EGL_NO_CONTEXT) {
     why = "eglCreateContext (OpenGL 3.3 core) failed (" + egl_error_text() + ")";
@@ -116,10 +114,9 @@ EglContext make_context(EGLDisplay display, std::string& why) {
 
 EglContext create_headless_context(std::string& platform) {
   std::string report;
-  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-      eglGetProcAddress("eglGetPlatformDisplayEXT"));
-  auto query_devices =
-      reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+  auto get_platform_display =
+      reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
   if (get_platform_display == nullptr) {
     throw RenderContextError(
         "EGL: eglGetPlatformDisplayEXT is not available (EGL_EXT_platform_base missing); "
@@ -129,8 +126,7 @@ EglContext create_headless_context(std::string& platform) {
   if (query_devices != nullptr) {
     std::array<EGLDeviceEXT, 16> devices{};
     EGLint count = 0;
-    if (query_devices(static_cast<EGLint>(devices.size()), devices.data(), &count) == EGL_TRUE &&
-        count > 0) {
+    if (query_devices(static_cast<EGLint>(devices.size()), devices.data(), &count) == EGL_TRUE && count > 0) {
       for (EGLint i = 0; i < count; ++i) {
         std::string why;
         EGLDisplay display = get_platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
@@ -150,8 +146,7 @@ EglContext create_headless_context(std::string& platform) {
   // 2. Mesa surfaceless platform.
   {
     std::string why;
-    EGLDisplay display =
-        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLDisplay display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     EglContext context = make_context(display, why);
     if (context.valid()) {
       platform = "EGL surfaceless";

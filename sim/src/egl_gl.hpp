@@ -9,7 +9,6 @@
 #include <GL/glcorearb.h>
 
 #include <opencv2/core.hpp>
-
 #include <string>
 #include <utility>
 

@@ -1,16 +1,14 @@
 // EglRenderer: headless OpenGL through EGL (the context: egl_context.cpp; the shader programs:
 // gl_programs.cpp).
-#include "siftservo/sim/renderer.hpp"
-
-#include "egl_gl.hpp"
-
-#include <opencv2/core.hpp>
-
 #include <array>
 #include <map>
+#include <opencv2/core.hpp>
 #include <sstream>
 #include <unordered_map>
 #include <utility>
+
+#include "egl_gl.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim {
 
@@ -40,9 +38,8 @@ struct EglRenderer::Impl {
     std::vector<GlTexture> textures;  ///< one per material, 0 for none
   };
   struct MeshUniforms {
-    GLint clip_from_model, world_from_model, normal_to_world, texture, has_texture, unlit,
-        diffuse, specular, shininess, ambient, camera_W, light_count, light_direction_W,
-        light_colour, shadows, light_clip_from_world, shadow_map;
+    GLint clip_from_model, world_from_model, normal_to_world, texture, has_texture, unlit, diffuse, specular, shininess,
+        ambient, camera_W, light_count, light_direction_W, light_colour, shadows, light_clip_from_world, shadow_map;
   };
   static constexpr int kShadowMapSize = 1024;
 
@@ -74,22 +71,14 @@ struct EglRenderer::Impl {
     mesh_program = link_program(kMeshVertexShader, kMeshFragmentShader);
     background_program = link_program(kBackgroundVertexShader, kBackgroundFragmentShader);
     const GLuint p = mesh_program.get();
-    u = MeshUniforms{glGetUniformLocation(p, "u_clip_from_model"),
-                     glGetUniformLocation(p, "u_world_from_model"),
-                     glGetUniformLocation(p, "u_normal_to_world"),
-                     glGetUniformLocation(p, "u_texture"),
-                     glGetUniformLocation(p, "u_has_texture"),
-                     glGetUniformLocation(p, "u_unlit"),
-                     glGetUniformLocation(p, "u_diffuse"),
-                     glGetUniformLocation(p, "u_specular"),
-                     glGetUniformLocation(p, "u_shininess"),
-                     glGetUniformLocation(p, "u_ambient"),
-                     glGetUniformLocation(p, "u_camera_W"),
-                     glGetUniformLocation(p, "u_light_count"),
-                     glGetUniformLocation(p, "u_light_direction_W"),
-                     glGetUniformLocation(p, "u_light_colour"),
-                     glGetUniformLocation(p, "u_shadows"),
-                     glGetUniformLocation(p, "u_light_clip_from_world"),
+    u = MeshUniforms{glGetUniformLocation(p, "u_clip_from_model"),   glGetUniformLocation(p, "u_world_from_model"),
+                     glGetUniformLocation(p, "u_normal_to_world"),   glGetUniformLocation(p, "u_texture"),
+                     glGetUniformLocation(p, "u_has_texture"),       glGetUniformLocation(p, "u_unlit"),
+                     glGetUniformLocation(p, "u_diffuse"),           glGetUniformLocation(p, "u_specular"),
+                     glGetUniformLocation(p, "u_shininess"),         glGetUniformLocation(p, "u_ambient"),
+                     glGetUniformLocation(p, "u_camera_W"),          glGetUniformLocation(p, "u_light_count"),
+                     glGetUniformLocation(p, "u_light_direction_W"), glGetUniformLocation(p, "u_light_colour"),
+                     glGetUniformLocation(p, "u_shadows"),           glGetUniformLocation(p, "u_light_clip_from_world"),
                      glGetUniformLocation(p, "u_shadow_map")};
     shadow_program = link_program(kShadowVertexShader, kShadowFragmentShader);
     shadow_clip_uniform = glGetUniformLocation(shadow_program.get(), "u_clip_from_model");
@@ -119,10 +108,8 @@ struct EglRenderer::Impl {
     glBindRenderbuffer(GL_RENDERBUFFER, depth_buffer.get());
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
     glBindFramebuffer(GL_FRAMEBUFFER, framebuffer.get());
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
-                              colour_buffer.get());
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
-                              depth_buffer.get());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_buffer.get());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_buffer.get());
     const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE)
       throw RenderContextError("GL: framebuffer incomplete (status " + std::to_string(status) + ")");
@@ -136,8 +123,7 @@ struct EglRenderer::Impl {
     GpuModel gpu;
     gpu.model = model;
     for (const Material& material : model->materials)
-      gpu.textures.push_back(material.texture.empty() ? GlTexture()
-                                                      : upload_texture(material.texture, GL_REPEAT));
+      gpu.textures.push_back(material.texture.empty() ? GlTexture() : upload_texture(material.texture, GL_REPEAT));
     for (const SubMesh& mesh : model->meshes) {
       GpuMesh g;
       const std::size_t n = mesh.vertex_count();
@@ -157,21 +143,18 @@ struct EglRenderer::Impl {
       g.indices = GlBuffer(gen_buffer());
       glBindVertexArray(g.vao.get());
       glBindBuffer(GL_ARRAY_BUFFER, g.vertices.get());
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)),
-                   interleaved.data(), GL_STATIC_DRAW);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)), interleaved.data(),
+                   GL_STATIC_DRAW);
       glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.get());
-      glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                   static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
+      glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
                    mesh.indices.data(), GL_STATIC_DRAW);
       const auto stride = static_cast<GLsizei>(8 * sizeof(float));
       glEnableVertexAttribArray(0);
       glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
       glEnableVertexAttribArray(1);
-      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
-                            reinterpret_cast<const void*>(3 * sizeof(float)));
+      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
       glEnableVertexAttribArray(2);
-      glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
-                            reinterpret_cast<const void*>(6 * sizeof(float)));
+      glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(6 * sizeof(float)));
       glBindVertexArray(0);
       g.index_count = static_cast<GLsizei>(mesh.indices.size());
       g.material = mesh.material;
@@ -321,8 +304,7 @@ struct EglRenderer::Impl {
       const Light& light = view.lights[static_cast<std::size_t>(i)];
       for (int k = 0; k < 3; ++k) {
         directions[static_cast<std::size_t>(3 * i + k)] = static_cast<float>(light.direction_W[k]);
-        colours[static_cast<std::size_t>(3 * i + k)] =
-            static_cast<float>(light.colour[k] * light.intensity);
+        colours[static_cast<std::size_t>(3 * i + k)] = static_cast<float>(light.colour[k] * light.intensity);
       }
     }
     glUniform1i(u.light_count, light_count);
@@ -341,8 +323,7 @@ struct EglRenderer::Impl {
       const GpuModel& gpu = upload(item.model);
       const Eigen::Matrix4f clip_from_model = to_float(P * X_CW * item.X_WO.matrix());
       const Eigen::Matrix4f world_from_model = to_float(item.X_WO.matrix());
-      const Eigen::Matrix3f normal_to_world =
-          item.X_WO.linear().inverse().transpose().cast<float>();
+      const Eigen::Matrix3f normal_to_world = item.X_WO.linear().inverse().transpose().cast<float>();
       glUniformMatrix4fv(u.clip_from_model, 1, GL_FALSE, clip_from_model.data());
       glUniformMatrix4fv(u.world_from_model, 1, GL_FALSE, world_from_model.data());
       glUniformMatrix3fv(u.normal_to_world, 1, GL_FALSE, normal_to_world.data());
@@ -369,8 +350,7 @@ struct EglRenderer::Impl {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, W, H, GL_BGR, GL_UNSIGNED_BYTE, bottom_up.data);
     const GLenum error = glGetError();
-    if (error != GL_NO_ERROR)
-      throw SimError("GL: error " + std::to_string(error) + " while rendering a frame");
+    if (error != GL_NO_ERROR) throw SimError("GL: error " + std::to_string(error) + " while rendering a frame");
     cv::Mat image;
     cv::flip(bottom_up, image, 0);
     add_gaussian_noise(image, view.noise_sigma, view.noise_seed);

@@ -1,6 +1,6 @@
-#include "siftservo/sim/renderer.hpp"
-
 #include <opencv2/core.hpp>
+
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim {
 
@@ -8,8 +8,7 @@ cv::Mat FakeRenderer::render(const SceneView& view) {
   ++frames_;
   if (function_) return function_(view);
   return cv::Mat(view.camera.height, view.camera.width, CV_8UC3,
-                 cv::Scalar(view.background_colour[0], view.background_colour[1],
-                            view.background_colour[2]));
+                 cv::Scalar(view.background_colour[0], view.background_colour[1], view.background_colour[2]));
 }
 
 void add_gaussian_noise(cv::Mat& image, double sigma, std::uint64_t seed) {

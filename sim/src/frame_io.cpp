@@ -1,14 +1,14 @@
 #include "siftservo/sim/frame_io.hpp"
-#include "siftservo/plot/plot.hpp"
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <array>
 #include <csignal>
 #include <cstdio>
 #include <iomanip>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#include "siftservo/plot/plot.hpp"
 
 namespace siftservo::sim {
 
@@ -43,7 +43,8 @@ cv::Mat annotate(const cv::Mat& image, const std::vector<Annotation>& annotation
   // Sub-pixel drawing: 4 fractional bits.
   constexpr int kShift = 4;
   const auto fixed = [](const cv::Point2d& p) {
-    return cv::Point(static_cast<int>(std::lround(p.x * (1 << kShift))), static_cast<int>(std::lround(p.y * (1 << kShift))));
+    return cv::Point(static_cast<int>(std::lround(p.x * (1 << kShift))),
+                     static_cast<int>(std::lround(p.y * (1 << kShift))));
   };
   for (const Annotation& a : annotations) {
     if (a.line_to) cv::line(out, fixed(a.point), fixed(*a.line_to), a.colour, 1, cv::LINE_AA, kShift);
@@ -73,7 +74,8 @@ std::string ffmpeg_codec() {
   return {};
 }
 
-Mp4Writer::Mp4Writer(std::filesystem::path file, double fps, bool fast) : file_(std::move(file)), fps_(fps), fast_(fast) {
+Mp4Writer::Mp4Writer(std::filesystem::path file, double fps, bool fast)
+    : file_(std::move(file)), fps_(fps), fast_(fast) {
   if (!(fps_ > 0.0 && fps_ <= 1000.0)) throw SimError("Mp4Writer: fps must be in (0, 1000]");
   codec_ = ffmpeg_codec();
   if (file_.string().find('\'') != std::string::npos)
@@ -96,8 +98,7 @@ void Mp4Writer::write(const cv::Mat& image) {
     cmd << "ffmpeg -y -hide_banner -loglevel error -f rawvideo -pix_fmt bgr24 -s " << size_.width << 'x' << size_.height
         << " -r " << fps_ << " -i - -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v " << codec_
         << (codec_ == "libx264" ? (fast_ ? " -preset superfast -crf 23" : " -preset veryfast -crf 20") : " -q:v 3")
-        << " -pix_fmt yuv420p -movflags +faststart '" << file_.string()
-        << "'";
+        << " -pix_fmt yuv420p -movflags +faststart '" << file_.string() << "'";
     pipe_ = popen(cmd.str().c_str(), "w");
     if (pipe_ == nullptr) throw WriteError(file_.string() + ": cannot write the video: cannot start ffmpeg");
   }
@@ -108,7 +109,8 @@ void Mp4Writer::write(const cv::Mat& image) {
   void (*previous)(int) = std::signal(SIGPIPE, SIG_IGN);
   const std::size_t written = std::fwrite(continuous.data, 1, bytes, pipe_);
   std::signal(SIGPIPE, previous);
-  if (written != bytes) throw WriteError(file_.string() + ": cannot write the video: ffmpeg pipe broken (see ffmpeg's message above)");
+  if (written != bytes)
+    throw WriteError(file_.string() + ": cannot write the video: ffmpeg pipe broken (see ffmpeg's message above)");
   ++frames_;
 }
 
@@ -116,7 +118,9 @@ void Mp4Writer::close() {
   if (pipe_ == nullptr) return;
   const int status = pclose(pipe_);
   pipe_ = nullptr;
-  if (status != 0) throw WriteError(file_.string() + ": cannot write the video: ffmpeg failed (status " + std::to_string(status) + ")");
+  if (status != 0)
+    throw WriteError(file_.string() + ": cannot write the video: ffmpeg failed (status " + std::to_string(status) +
+                     ")");
 }
 
 }  // namespace siftservo::sim

@@ -1,10 +1,9 @@
 // The offscreen renderer's shader programs and texture upload.
-#include "egl_gl.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
 #include <array>
 #include <string>
+
+#include "egl_gl.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim::gl {
 
@@ -151,8 +150,7 @@ GlTexture upload_texture(const cv::Mat& image, GLint wrap) {
   GlTexture texture(gen_texture());
   glBindTexture(GL_TEXTURE_2D, texture.get());
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, bgr.cols, bgr.rows, 0, GL_BGR, GL_UNSIGNED_BYTE,
-               bgr.data);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, bgr.cols, bgr.rows, 0, GL_BGR, GL_UNSIGNED_BYTE, bgr.data);
   glGenerateMipmap(GL_TEXTURE_2D);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);

@@ -1,8 +1,4 @@
 #include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/image_header.hpp"
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -13,8 +9,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <vector>
+
+#include "siftservo/sim/image_header.hpp"
 
 #define STB_IMAGE_IMPLEMENTATION
 #define STBI_NO_STDIO_WARNINGS
@@ -47,8 +47,7 @@ void Model::finalize() {
     const std::size_t n = mesh.vertex_count();
     if (mesh.positions.size() % 3 != 0 || mesh.normals.size() != mesh.positions.size())
       fail(where + ": positions and normals arrays differ in size");
-    if (!mesh.uvs.empty() && mesh.uvs.size() != 2 * n)
-      fail(where + ": uv array size does not match the vertex count");
+    if (!mesh.uvs.empty() && mesh.uvs.size() != 2 * n) fail(where + ": uv array size does not match the vertex count");
     if (mesh.indices.size() % 3 != 0) fail(where + ": index count is not a multiple of 3");
     if (mesh.material < 0 || mesh.material >= static_cast<int>(materials.size()))
       fail(where + ": material index " + std::to_string(mesh.material) + " out of range");
@@ -56,17 +55,15 @@ void Model::finalize() {
       const float* p = &mesh.positions[3 * v];
       if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
         std::ostringstream os;
-        os << where << ": vertex " << v << " is not finite (" << p[0] << ", " << p[1] << ", "
-           << p[2] << ")";
+        os << where << ": vertex " << v << " is not finite (" << p[0] << ", " << p[1] << ", " << p[2] << ")";
         fail(os.str());
       }
       bounds.extend(Eigen::Vector3d(p[0], p[1], p[2]));
     }
     for (std::size_t i = 0; i < mesh.indices.size(); ++i) {
       if (mesh.indices[i] >= n) {
-        fail(where + ": face " + std::to_string(i / 3) + " uses vertex index " +
-             std::to_string(mesh.indices[i]) + " but the mesh has " + std::to_string(n) +
-             " vertices");
+        fail(where + ": face " + std::to_string(i / 3) + " uses vertex index " + std::to_string(mesh.indices[i]) +
+             " but the mesh has " + std::to_string(n) + " vertices");
       }
     }
     triangles += mesh.indices.size() / 3;
@@ -79,8 +76,7 @@ std::vector<Eigen::Vector3d> Model::all_positions() const {
   std::vector<Eigen::Vector3d> out;
   for (const SubMesh& mesh : meshes)
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
-      out.emplace_back(mesh.positions[3 * v], mesh.positions[3 * v + 1],
-                       mesh.positions[3 * v + 2]);
+      out.emplace_back(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]);
   return out;
 }
 
@@ -117,8 +113,7 @@ std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size, const M
   return model;
 }
 
-std::shared_ptr<const Model> make_cylinder_model(double radius, double length, const Material& material,
-                                                int segments) {
+std::shared_ptr<const Model> make_cylinder_model(double radius, double length, const Material& material, int segments) {
   if (!(radius > 0.0) || !(length > 0.0) || !std::isfinite(radius) || !std::isfinite(length))
     throw ModelError("cylinder: radius and length must be finite and > 0");
   if (segments < 3 || segments > 256) throw ModelError("cylinder: segments must be in [3, 256]");
@@ -247,7 +242,7 @@ std::optional<std::pair<long long, long long>> tga_header_size(const HeaderBytes
 }  // namespace
 
 std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
-                                                                const std::string& extension) {
+                                                                 const std::string& extension) {
   const HeaderBytes b{data, size};
   if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') {
     // The IHDR chunk comes first: length 13, then width and height.
@@ -288,7 +283,7 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
   // one: decode_image reads the rest of its header next).
   if (extension == ".tga") return tga_header_size(b);
   if (b.size() >= 8 && ((b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0) ||
-                         (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42))) {
+                        (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42))) {
     // TIFF (not BigTIFF): the first image file directory's ImageWidth (256) and ImageLength (257),
     // SHORT or LONG; the first page is the one a decoder reads.
     const bool little = b[0] == 'I';
@@ -306,9 +301,12 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
       const long long type = u16(at + 2);
       if ((tag != 256 && tag != 257) || u32(at + 4) != 1) continue;
       long long value = -1;
-      if (type == 3) value = u16(at + 8);  // SHORT: in the first two bytes of the value field
-      else if (type == 4) value = u32(at + 8);
-      else return std::nullopt;
+      if (type == 3)
+        value = u16(at + 8);  // SHORT: in the first two bytes of the value field
+      else if (type == 4)
+        value = u32(at + 8);
+      else
+        return std::nullopt;
       (tag == 256 ? w : h) = value;
     }
     if (w < 0 || h < 0) return std::nullopt;
@@ -351,7 +349,8 @@ std::optional<std::pair<long long, long long>> image_header_size(const unsigned 
 std::string texture_size_problem(long long w, long long h) {
   if (w <= kMaxTextureSide && h <= kMaxTextureSide && w * h <= kMaxTexturePixels) return {};
   return "image of " + std::to_string(w) + " x " + std::to_string(h) + " px is over the limit (" +
-         std::to_string(kMaxTextureSide) + " px a side, " + std::to_string(kMaxTexturePixels / 1000000) + " Mpx in all)";
+         std::to_string(kMaxTextureSide) + " px a side, " + std::to_string(kMaxTexturePixels / 1000000) +
+         " Mpx in all)";
 }
 
 std::string quoted_start(const unsigned char* data, std::size_t size, std::size_t count) {
@@ -381,7 +380,8 @@ namespace {
 
 std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 
@@ -391,7 +391,9 @@ std::vector<unsigned char> read_bytes(const std::filesystem::path& path, long lo
   std::vector<unsigned char> bytes;
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
-  if (!ec) bytes.reserve(static_cast<std::size_t>(std::min<unsigned long long>(size, static_cast<unsigned long long>(limit) + 1)));
+  if (!ec)
+    bytes.reserve(
+        static_cast<std::size_t>(std::min<unsigned long long>(size, static_cast<unsigned long long>(limit) + 1)));
   char buffer[1 << 16];
   while (in && static_cast<long long>(bytes.size()) <= limit) {
     in.read(buffer, sizeof buffer);
@@ -403,17 +405,17 @@ std::vector<unsigned char> read_bytes(const std::filesystem::path& path, long lo
 }  // namespace
 
 DecodedImage decode_image(const unsigned char* data, std::size_t size, const std::string& extension) {
-  enum class Format { Png, Jpeg, Bmp, Tga };
-  Format format = Format::Tga;
+  enum class Format { kPng, kJpeg, kBmp, kTga };
+  Format format = Format::kTga;
   const char* name = "TGA";
   if (size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1A\n", 8) == 0) {
-    format = Format::Png;
+    format = Format::kPng;
     name = "PNG";
   } else if (size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) {
-    format = Format::Jpeg;
+    format = Format::kJpeg;
     name = "JPEG";
   } else if (size >= 2 && data[0] == 'B' && data[1] == 'M') {
-    format = Format::Bmp;
+    format = Format::kBmp;
     name = "BMP";
   } else if (extension != ".tga") {
     if (size == 0) return {{}, "the file is empty"};
@@ -421,14 +423,15 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
   }
   // The header of the format the signature (or, for TGA, the extension) names, and of that one
   // only (the TGA path below reads the 18 bytes its header check requires).
-  const auto declared = format == Format::Tga ? tga_header_size(HeaderBytes{data, size}) : image_header_size(data, size, "");
+  const auto declared =
+      format == Format::kTga ? tga_header_size(HeaderBytes{data, size}) : image_header_size(data, size, "");
   if (!declared) return {{}, std::string("not a readable ") + name + " image (its header is broken or cut short)"};
   const auto [w, h] = *declared;
   const std::string problem = texture_size_problem(w, h);
   if (!problem.empty()) throw TextureLimitError(problem);
   if (w <= 0 || h <= 0)
     return {{}, std::string(name) + " image of " + std::to_string(w) + " x " + std::to_string(h) + " px"};
-  if (format == Format::Tga) {
+  if (format == Format::kTga) {
     // TGA has no compression but run lengths (at most 128 px a packet): a file shorter than its
     // header, colour map and the least pixel data its size needs is cut short (else the decoder
     // would make up the missing millions of pixels, for seconds, from a few bytes).
@@ -439,11 +442,12 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
     const long long pixel_data = type >= 9 ? (pixels + 127) / 128 * (1 + pixel_bytes) : pixels * pixel_bytes;
     const long long needed = 18 + data[0] + map_bytes + pixel_data;
     if (static_cast<long long>(size) < needed)
-      return {{}, "TGA image of " + std::to_string(w) + " x " + std::to_string(h) + " px cut short (" +
-                      std::to_string(size) + " bytes, at least " + std::to_string(needed) + " needed)"};
+      return {{},
+              "TGA image of " + std::to_string(w) + " x " + std::to_string(h) + " px cut short (" +
+                  std::to_string(size) + " bytes, at least " + std::to_string(needed) + " needed)"};
   }
   DecodedImage out;
-  if (format == Format::Tga) {
+  if (format == Format::kTga) {
     // stb_image reads TGA, which OpenCV does not (assimp's Collada duck uses one); nothing else goes
     // to it (a corrupt JPEG made it read out of bounds).
     int sw = 0;
@@ -470,9 +474,11 @@ DecodedImage read_image_file(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path, ec)) return {{}, "file not found"};
   if (!std::filesystem::is_regular_file(path, ec)) return {{}, "not a regular file"};
   const auto too_big = [] {
-    return TextureLimitError("file of more than " + std::to_string(kMaxTextureFileBytes >> 20) + " MiB is over the limit");
+    return TextureLimitError("file of more than " + std::to_string(kMaxTextureFileBytes >> 20) +
+                             " MiB is over the limit");
   };
-  if (const auto size = std::filesystem::file_size(path, ec); !ec && size > static_cast<std::uintmax_t>(kMaxTextureFileBytes))
+  if (const auto size = std::filesystem::file_size(path, ec);
+      !ec && size > static_cast<std::uintmax_t>(kMaxTextureFileBytes))
     throw too_big();
   const std::vector<unsigned char> bytes = read_bytes(path, kMaxTextureFileBytes);
   if (static_cast<long long>(bytes.size()) > kMaxTextureFileBytes) throw too_big();

@@ -1,14 +1,13 @@
 // The assimp half of load_model, the format that carries its result out of the child process,
 // and the signature checks of mesh files (model_import.hpp).
-#include "siftservo/sim/image_header.hpp"
 #include "siftservo/sim/model_import.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -17,6 +16,8 @@
 #include <new>
 #include <sstream>
 #include <type_traits>
+
+#include "siftservo/sim/image_header.hpp"
 
 namespace siftservo::sim {
 
@@ -42,14 +43,14 @@ TextureSource texture_source(const aiScene* scene, const aiMaterial* am, const s
   source.ref = strip_prefix(texture_path.C_Str());
   if (const aiTexture* embedded = scene->GetEmbeddedTexture(texture_path.C_Str())) {
     if (embedded->mHeight == 0) {
-      source.kind = TextureSource::Kind::Compressed;
+      source.kind = TextureSource::Kind::kCompressed;
       source.hint = std::string(".") + embedded->achFormatHint;
       for (char& c : source.hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
       source.data.assign(reinterpret_cast<const char*>(embedded->pcData), embedded->mWidth);
     } else {
       const std::string problem = texture_size_problem(embedded->mWidth, embedded->mHeight);
       if (!problem.empty()) throw ModelError(file + ": embedded texture '" + source.ref + "': " + problem);
-      source.kind = TextureSource::Kind::Raw;
+      source.kind = TextureSource::Kind::kRaw;
       source.width = embedded->mWidth;
       source.height = embedded->mHeight;
       source.data.assign(reinterpret_cast<const char*>(embedded->pcData),
@@ -58,7 +59,7 @@ TextureSource texture_source(const aiScene* scene, const aiMaterial* am, const s
   } else {
     std::filesystem::path tex_path(source.ref);
     if (tex_path.is_relative()) tex_path = dir / tex_path;
-    source.kind = TextureSource::Kind::File;
+    source.kind = TextureSource::Kind::kFile;
     source.path = tex_path.string();
   }
   return source;
@@ -120,7 +121,8 @@ class Reader {
   /// A count of elements of `size` bytes each: at most `limit` and within the bytes left.
   std::size_t count(std::size_t size, std::size_t limit, const char* what) {
     const auto n = value<std::uint64_t>(what);
-    if (n > limit) malformed(std::string(what) + ": " + std::to_string(n) + " is over the limit of " + std::to_string(limit));
+    if (n > limit)
+      malformed(std::string(what) + ": " + std::to_string(n) + " is over the limit of " + std::to_string(limit));
     if (size > 0 && n > (bytes_.size() - pos_) / size)
       malformed(std::string(what) + ": " + std::to_string(n) + " do not fit in the bytes left");
     return static_cast<std::size_t>(n);
@@ -156,9 +158,8 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
   // Import: triangulate, per-vertex normals where missing, uv origin at the top-left.
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
-                         aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs |
-                         aiProcess_SortByPType | aiProcess_PreTransformVertices |
+  const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices |
+                         aiProcess_FlipUVs | aiProcess_SortByPType | aiProcess_PreTransformVertices |
                          aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(file, flags);
   if (scene == nullptr) {
@@ -203,8 +204,7 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
     if (aiGetMaterialColor(am, AI_MATKEY_COLOR_SPECULAR, &colour) == AI_SUCCESS)
       material.specular = Eigen::Vector3f(colour.r, colour.g, colour.b).cwiseMin(1.0F);
     float shininess = 0.0F;
-    if (am->Get(AI_MATKEY_SHININESS, shininess) == AI_SUCCESS && shininess > 0.0F)
-      material.shininess = shininess;
+    if (am->Get(AI_MATKEY_SHININESS, shininess) == AI_SUCCESS && shininess > 0.0F) material.shininess = shininess;
     out.textures.push_back(texture_source(scene, am, dir, file));
     embedded_bytes += out.textures.back().data.size();
     if (embedded_bytes > kMaxEmbeddedTextureBytes)
@@ -215,7 +215,7 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
 
   // Meshes: positions to metres and Z up.
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  if (options.up_axis == UpAxis::Y) R << 1, 0, 0, 0, 0, -1, 0, 1, 0;  // file +y -> world +z
+  if (options.up_axis == UpAxis::kY) R << 1, 0, 0, 0, 0, -1, 0, 1, 0;  // file +y -> world +z
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
     const aiMesh* am = scene->mMeshes[i];
     if ((am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) == 0U) continue;
@@ -232,8 +232,7 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
       }
       const Eigen::Vector3d q = options.scale * (R * Eigen::Vector3d(p.x, p.y, p.z));
       Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-      if (am->HasNormals())
-        n = R * Eigen::Vector3d(am->mNormals[v].x, am->mNormals[v].y, am->mNormals[v].z);
+      if (am->HasNormals()) n = R * Eigen::Vector3d(am->mNormals[v].x, am->mNormals[v].y, am->mNormals[v].z);
       if (!n.allFinite() || n.norm() < 1e-12) n = Eigen::Vector3d::UnitZ();
       n.normalize();
       for (int k = 0; k < 3; ++k) {
@@ -247,7 +246,7 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
         mesh.uvs.push_back(am->mTextureCoords[0][v].y);
       }
     } else if (mesh.material < static_cast<int>(out.textures.size()) &&
-               out.textures[static_cast<std::size_t>(mesh.material)].kind != TextureSource::Kind::None) {
+               out.textures[static_cast<std::size_t>(mesh.material)].kind != TextureSource::Kind::kNone) {
       out.meshes_without_uvs.emplace_back(where, mesh.material);
     }
     for (unsigned f = 0; f < am->mNumFaces; ++f) {
@@ -273,8 +272,7 @@ ImportedModel import_with_assimp(const std::filesystem::path& path, const LoadOp
     const Eigen::Vector3d c = box.center();
     for (SubMesh& mesh : model.meshes)
       for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
-        for (int k = 0; k < 3; ++k)
-          mesh.positions[3 * v + static_cast<std::size_t>(k)] -= static_cast<float>(c[k]);
+        for (int k = 0; k < 3; ++k) mesh.positions[3 * v + static_cast<std::size_t>(k)] -= static_cast<float>(c[k]);
   }
   return out;
 }
@@ -341,7 +339,8 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
   Model& model = out.model;
   model.source = file;
   // Every count is held to the limits of the load and to the bytes that are left.
-  const std::size_t materials = r.count(2 * sizeof(std::uint64_t), std::numeric_limits<std::uint32_t>::max(), "materials");
+  const std::size_t materials =
+      r.count(2 * sizeof(std::uint64_t), std::numeric_limits<std::uint32_t>::max(), "materials");
   std::size_t embedded_bytes = 0;
   for (std::size_t m = 0; m < materials; ++m) {
     Material material;
@@ -351,7 +350,7 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
     material.shininess = r.value<float>("shininess");
     TextureSource t;
     const auto texture_kind = r.value<std::uint8_t>("texture kind");
-    if (texture_kind > static_cast<std::uint8_t>(TextureSource::Kind::Raw))
+    if (texture_kind > static_cast<std::uint8_t>(TextureSource::Kind::kRaw))
       r.malformed("unknown texture kind " + std::to_string(texture_kind));
     t.kind = static_cast<TextureSource::Kind>(texture_kind);
     t.ref = r.text("texture reference");
@@ -361,7 +360,7 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
     embedded_bytes += t.data.size();
     t.width = r.value<std::uint32_t>("texture width");
     t.height = r.value<std::uint32_t>("texture height");
-    if (t.kind == TextureSource::Kind::Raw) {
+    if (t.kind == TextureSource::Kind::kRaw) {
       if (!texture_size_problem(t.width, t.height).empty() || t.width == 0 || t.height == 0)
         r.malformed("raw texture of " + std::to_string(t.width) + " x " + std::to_string(t.height) + " px");
       if (t.data.size() != std::size_t{4} * t.width * t.height) r.malformed("raw texture of the wrong byte count");
@@ -382,7 +381,8 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
     mesh.normals = r.array<float>(mesh.positions.size(), "normals");
     if (mesh.normals.size() != mesh.positions.size()) r.malformed("normals and positions differ in count");
     mesh.uvs = r.array<float>(2 * mesh.vertex_count(), "uvs");
-    if (!mesh.uvs.empty() && mesh.uvs.size() != 2 * mesh.vertex_count()) r.malformed("uvs and positions differ in count");
+    if (!mesh.uvs.empty() && mesh.uvs.size() != 2 * mesh.vertex_count())
+      r.malformed("uvs and positions differ in count");
     mesh.indices = r.array<std::uint32_t>(3 * options.max_triangles - indices, "indices");
     indices += mesh.indices.size();
     model.meshes.push_back(std::move(mesh));
@@ -400,7 +400,8 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
 
 std::string mesh_format_problem(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   std::ifstream in(path, std::ios::binary);
   std::string head(512, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));

@@ -1,12 +1,5 @@
 // load_model: the format check, the assimp import (in a guarded child process by default), the
 // textures decoded here behind their header checks, and the model's final checks.
-#include "siftservo/sim/image_header.hpp"
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/model_import.hpp"
-#include "siftservo/sim/process_guard.hpp"
-
-#include <opencv2/imgproc.hpp>
-
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -14,7 +7,13 @@
 #include <functional>
 #include <iostream>
 #include <new>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#include "siftservo/sim/image_header.hpp"
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/model_import.hpp"
+#include "siftservo/sim/process_guard.hpp"
 
 namespace siftservo::sim {
 
@@ -25,7 +24,7 @@ namespace {
 DecodedImage decode_embedded(const TextureSource& texture, const std::string& file) {
   const auto* data = reinterpret_cast<const unsigned char*>(texture.data.data());
   try {
-    if (texture.kind == TextureSource::Kind::Compressed) return decode_image(data, texture.data.size(), texture.hint);
+    if (texture.kind == TextureSource::Kind::kCompressed) return decode_image(data, texture.data.size(), texture.hint);
     const std::string problem = texture_size_problem(texture.width, texture.height);
     if (!problem.empty()) throw TextureLimitError(problem);
   } catch (const TextureLimitError& e) {
@@ -54,9 +53,9 @@ std::shared_ptr<const Model> build_model(ImportedModel imported, const LoadOptio
   for (std::size_t m = 0; m < model->materials.size() && m < imported.textures.size(); ++m) {
     Material& material = model->materials[m];
     const TextureSource& source = imported.textures[m];
-    if (source.kind == TextureSource::Kind::None) continue;
+    if (source.kind == TextureSource::Kind::kNone) continue;
     DecodedImage decoded;
-    if (source.kind == TextureSource::Kind::File) {
+    if (source.kind == TextureSource::Kind::kFile) {
       try {
         decoded = read_texture(source.path);
       } catch (const TextureLimitError& e) {
@@ -93,7 +92,8 @@ double import_timeout(const LoadOptions& options, const std::string& file) {
     char* end = nullptr;
     const double v = std::strtod(env, &end);
     if (*end != '\0' || !std::isfinite(v) || v <= 0.0 || v > 3600.0)
-      throw ModelError(file + ": SIFTSERVO_IMPORT_TIMEOUT_S must be a number of seconds in (0, 3600], not '" + env + "'");
+      throw ModelError(file + ": SIFTSERVO_IMPORT_TIMEOUT_S must be a number of seconds in (0, 3600], not '" + env +
+                       "'");
     return v;
   }
   return kDefaultImportTimeout;
@@ -139,17 +139,17 @@ ImportedModel import_guarded(const std::filesystem::path& path, const LoadOption
       },
       limits);
   switch (result.outcome) {
-    case GuardOutcome::Finished:
+    case GuardOutcome::kFinished:
       return deserialise_import(result.bytes, file, options);
-    case GuardOutcome::Signalled:
+    case GuardOutcome::kSignalled:
       throw ModelError(file + ": the mesh importer crashed (signal " + std::to_string(result.signal) + ": " +
                        result.detail + ")");
-    case GuardOutcome::TimedOut:
+    case GuardOutcome::kTimedOut:
       throw ModelError(file + ": the mesh importer did not finish within " + seconds_text(limits.timeout_s) + " s");
-    case GuardOutcome::OutOfMemory:
+    case GuardOutcome::kOutOfMemory:
       throw ModelError(file + ": the mesh importer ran out of its memory limit (" + std::to_string(limits.memory_mib) +
                        " MiB)");
-    case GuardOutcome::Failed:
+    case GuardOutcome::kFailed:
       break;
   }
   throw ModelError(file + ": the mesh importer failed: " + result.detail);
@@ -165,8 +165,8 @@ std::shared_ptr<const Model> import_model(const std::filesystem::path& path, con
   if (!std::filesystem::exists(path, ec)) fail("file not found");
   if (!std::filesystem::is_regular_file(path, ec)) fail("not a regular file");
   if (const std::string problem = mesh_format_problem(path); !problem.empty()) fail(problem);
-  ImportedModel imported = options.import_mode == ImportMode::InProcess ? import_with_assimp(path, options)
-                                                                         : import_guarded(path, options);
+  ImportedModel imported =
+      options.import_mode == ImportMode::kInProcess ? import_with_assimp(path, options) : import_guarded(path, options);
   return build_model(std::move(imported), options, read_texture);
 }
 
@@ -187,7 +187,7 @@ std::shared_ptr<const Model> load_model(const std::filesystem::path& path, const
 std::shared_ptr<const Model> ModelCache::load(const std::filesystem::path& path, const LoadOptions& options) {
   char key_options[160];
   std::snprintf(key_options, sizeof key_options, "|%.17g|%d|%d|%.9g,%.9g,%.9g|%zu|%zu", options.scale,
-                options.up_axis == UpAxis::Y ? 1 : 0, options.recentre ? 1 : 0,
+                options.up_axis == UpAxis::kY ? 1 : 0, options.recentre ? 1 : 0,
                 static_cast<double>(options.fallback_colour.x()), static_cast<double>(options.fallback_colour.y()),
                 static_cast<double>(options.fallback_colour.z()), options.max_vertices, options.max_triangles);
   const std::string key = canonical_key(path) + key_options;

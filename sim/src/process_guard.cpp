@@ -207,13 +207,16 @@ GuardResult run_guarded(const std::function<std::string()>& work, const GuardLim
     if (ready < 0 && errno != EINTR) break;
     if (ready <= 0) continue;
     std::size_t want = sizeof buffer;
-    if (header_read < sizeof length) want = sizeof length - header_read;
-    else want = static_cast<std::size_t>(std::min<std::uint64_t>(want, length - result.bytes.size()));
+    if (header_read < sizeof length)
+      want = sizeof length - header_read;
+    else
+      want = static_cast<std::size_t>(std::min<std::uint64_t>(want, length - result.bytes.size()));
     if (want == 0) {
       complete = true;
       break;
     }
-    const ssize_t n = ::read(fd, header_read < sizeof length ? reinterpret_cast<char*>(&length) + header_read : buffer, want);
+    const ssize_t n =
+        ::read(fd, header_read < sizeof length ? reinterpret_cast<char*>(&length) + header_read : buffer, want);
     if (n < 0) {
       if (errno == EINTR || errno == EAGAIN) continue;
       break;
@@ -253,23 +256,23 @@ GuardResult run_guarded(const std::function<std::string()>& work, const GuardLim
   } else if (WIFSIGNALED(status)) {
     const int s = WTERMSIG(status);
     if (s == SIGXCPU || (s == SIGKILL && killed_by_us)) {
-      result.outcome = GuardOutcome::TimedOut;
+      result.outcome = GuardOutcome::kTimedOut;
     } else {
-      result.outcome = GuardOutcome::Signalled;
+      result.outcome = GuardOutcome::kSignalled;
       result.signal = s;
       result.detail = signal_name(s);
     }
   } else if (WIFEXITED(status)) {
     const int code = WEXITSTATUS(status);
     if (code == kExitOutOfMemory) {
-      result.outcome = GuardOutcome::OutOfMemory;
+      result.outcome = GuardOutcome::kOutOfMemory;
     } else if (code != 0) {
       result.detail = "it exited with status " + std::to_string(code);
     } else if (!complete) {
       result.detail = "its result was cut short (" + std::to_string(result.bytes.size()) + " of " +
                       std::to_string(length) + " bytes)";
     } else {
-      result.outcome = GuardOutcome::Finished;
+      result.outcome = GuardOutcome::kFinished;
       return result;
     }
   } else {

@@ -1,6 +1,5 @@
 // Scene file reading with yaml-cpp; every error names file:line:column and the key path.
 #include "siftservo/sim/scene_file.hpp"
-#include "siftservo/sim/yaml_reader.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -8,6 +7,8 @@
 #include <cstdlib>
 #include <limits>
 #include <set>
+
+#include "siftservo/sim/yaml_reader.hpp"
 
 namespace siftservo::sim {
 
@@ -46,21 +47,25 @@ class Reader : public YamlReader {
     options.scale = number_in(map, key, "scale", 1.0, 0.0, 1e6, true);
     if (map["up_axis"]) {
       const std::string up = text(map["up_axis"], join(key, "up_axis"));
-      if (up == "y") options.up_axis = UpAxis::Y;
-      else if (up != "z") fail(map["up_axis"], join(key, "up_axis"), "expected y or z, got '" + up + "'");
+      if (up == "y")
+        options.up_axis = UpAxis::kY;
+      else if (up != "z")
+        fail(map["up_axis"], join(key, "up_axis"), "expected y or z, got '" + up + "'");
     }
     options.recentre = boolean(map, key, "recentre", false);
     // A texture that is missing or cannot be read is an error unless the scene names the colour
     // to draw instead.
     const bool fallback = static_cast<bool>(map["texture_fallback"]);
-    if (fallback) options.fallback_colour = colour(map["texture_fallback"], join(key, "texture_fallback")).cast<float>();
+    if (fallback)
+      options.fallback_colour = colour(map["texture_fallback"], join(key, "texture_fallback")).cast<float>();
     std::filesystem::path path;
     YAML::Node where;
     if (map["asset"]) {
       where = map["asset"];
       path = default_asset_dir() / (text(where, join(key, "asset")) + ".obj");
       if (!std::filesystem::exists(path))
-        fail(where, join(key, "asset"), "no generated asset " + path.string() + " (build the assets, or set SIFTSERVO_ASSET_DIR)");
+        fail(where, join(key, "asset"),
+             "no generated asset " + path.string() + " (build the assets, or set SIFTSERVO_ASSET_DIR)");
     } else if (map["mesh"]) {
       where = map["mesh"];
       path = relative_file(where, join(key, "mesh"));
@@ -76,9 +81,10 @@ class Reader : public YamlReader {
     if (!fallback)
       for (const Material& m : model->materials)
         if (m.texture.empty() && !m.texture_source.empty())
-          fail(where, key, path.string() + ": material '" + m.name + "': texture " + m.texture_source +
-                               " is missing or unreadable: " + m.texture_problem +
-                               " (add texture_fallback: [r, g, b] to draw that colour instead)");
+          fail(where, key,
+               path.string() + ": material '" + m.name + "': texture " + m.texture_source +
+                   " is missing or unreadable: " + m.texture_problem +
+                   " (add texture_fallback: [r, g, b] to draw that colour instead)");
     return model;
   }
 
@@ -87,11 +93,16 @@ class Reader : public YamlReader {
     s.kind = fallback;
     if (map["shape"]) {
       const std::string kind = text(map["shape"], join(key, "shape"));
-      if (kind == "hull") s.kind = CollisionShape::Kind::ConvexHull;
-      else if (kind == "fine_hull") s.kind = CollisionShape::Kind::FineHull;
-      else if (kind == "box") s.kind = CollisionShape::Kind::Box;
-      else if (kind == "cylinder") s.kind = CollisionShape::Kind::Cylinder;
-      else fail(map["shape"], join(key, "shape"), "expected hull, fine_hull, box or cylinder, got '" + kind + "'");
+      if (kind == "hull")
+        s.kind = CollisionShape::Kind::kConvexHull;
+      else if (kind == "fine_hull")
+        s.kind = CollisionShape::Kind::kFineHull;
+      else if (kind == "box")
+        s.kind = CollisionShape::Kind::kBox;
+      else if (kind == "cylinder")
+        s.kind = CollisionShape::Kind::kCylinder;
+      else
+        fail(map["shape"], join(key, "shape"), "expected hull, fine_hull, box or cylinder, got '" + kind + "'");
     }
     if (map["shape_size"]) {
       const Eigen::Vector3d size = vector(map["shape_size"], join(key, "shape_size"), 3);
@@ -156,8 +167,8 @@ namespace {
 SceneDescription parse_scene_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
                                   const std::set<std::string>& ignored) {
   const YAML::Node root = r.parse_mapping(text, "scene");
-  std::set<std::string> allowed{"seed",  "physics",    "table", "objects", "occluders", "camera",
-                                "lights", "ambient", "background", "noise", "shadows"};
+  std::set<std::string> allowed{"seed",   "physics", "table",      "objects", "occluders", "camera",
+                                "lights", "ambient", "background", "noise",   "shadows"};
   allowed.insert(ignored.begin(), ignored.end());
   r.only_keys(root, "", allowed);
   SceneDescription s;
@@ -174,8 +185,9 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
 
   // table
   if (const YAML::Node t = root["table"]) {
-    r.only_keys(t, "table", {"size", "top_height", "centre", "friction", "asset", "mesh", "scale", "up_axis", "recentre",
-                             "texture_fallback"});
+    r.only_keys(t, "table",
+                {"size", "top_height", "centre", "friction", "asset", "mesh", "scale", "up_axis", "recentre",
+                 "texture_fallback"});
     if (t["size"]) {
       s.world.table.size = r.vector(t["size"], "table.size", 3);
       if (s.world.table.size.minCoeff() <= 0.0) r.fail(t["size"], "table.size", "sizes must be > 0");
@@ -193,14 +205,15 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const YAML::Node o = objects[i];
       const std::string key = "objects[" + std::to_string(i) + "]";
-      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape",
-                           "shape_size", "mass", "friction", "restitution", "pose", "on_table"});
+      r.only_keys(o, key,
+                  {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape", "shape_size",
+                   "mass", "friction", "restitution", "pose", "on_table"});
       ObjectDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.name(o["name"], key + ".name");
       d.model = r.model(o, key);
       if (!d.model) r.fail(o, key, "needs 'asset: NAME' or 'mesh: FILE'");
-      d.shape = r.shape(o, key, CollisionShape::Kind::ConvexHull);
+      d.shape = r.shape(o, key, CollisionShape::Kind::kConvexHull);
       d.mass = r.number_in(o, key, "mass", 0.3, 0.0, 1000.0, true);
       d.friction = r.number_in(o, key, "friction", 0.6, 0.0, 10.0);
       d.restitution = r.number_in(o, key, "restitution", 0.0, 0.0, 1.0);
@@ -220,8 +233,9 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     for (std::size_t i = 0; i < occluders.size(); ++i) {
       const YAML::Node o = occluders[i];
       const std::string key = "occluders[" + std::to_string(i) + "]";
-      r.only_keys(o, key, {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "box", "colour",
-                           "colliding", "shape", "shape_size", "keyframes", "trigger"});
+      r.only_keys(o, key,
+                  {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "box", "colour",
+                   "colliding", "shape", "shape_size", "keyframes", "trigger"});
       OccluderDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.name(o["name"], key + ".name");
@@ -234,7 +248,7 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
         d.model = make_box_model(size, m);
       }
       if (!d.model) r.fail(o, key, "needs 'box: [x, y, z]', 'asset: NAME' or 'mesh: FILE'");
-      d.shape = r.shape(o, key, CollisionShape::Kind::Box);
+      d.shape = r.shape(o, key, CollisionShape::Kind::kBox);
       d.colliding = r.boolean(o, key, "colliding", false);
       if (o["trigger"]) {
         d.trigger = r.text(o["trigger"], key + ".trigger");
@@ -332,14 +346,15 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     r.only_keys(b, "background", {"colour", "texture"});
     if (b["colour"]) {
       const Eigen::Vector3d c = r.colour(b["colour"], "background.colour") * 255.0;
-      s.background_colour = cv::Vec3b(static_cast<unsigned char>(std::lround(c.z())),
-                                      static_cast<unsigned char>(std::lround(c.y())),
-                                      static_cast<unsigned char>(std::lround(c.x())));
+      s.background_colour =
+          cv::Vec3b(static_cast<unsigned char>(std::lround(c.z())), static_cast<unsigned char>(std::lround(c.y())),
+                    static_cast<unsigned char>(std::lround(c.x())));
     }
     if (b["texture"]) {
       const auto path = r.relative_file(b["texture"], "background.texture");
       s.background_texture = r.texture(path);
-      if (s.background_texture.empty()) r.fail(b["texture"], "background.texture", "cannot read image " + path.string());
+      if (s.background_texture.empty())
+        r.fail(b["texture"], "background.texture", "cannot read image " + path.string());
     }
   }
   if (const YAML::Node n = root["noise"]) {

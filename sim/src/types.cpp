@@ -6,11 +6,9 @@
 
 namespace siftservo::sim {
 
-Eigen::Isometry3d pose_from_xyz_rpy(double x, double y, double z, double roll, double pitch,
-                                    double yaw) {
+Eigen::Isometry3d pose_from_xyz_rpy(double x, double y, double z, double roll, double pitch, double yaw) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+  X.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
                 Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   X.translation() = Eigen::Vector3d(x, y, z);
@@ -31,8 +29,7 @@ Eigen::Vector3d rpy_from_rotation(const Eigen::Matrix3d& R) {
   return {roll, pitch, yaw};
 }
 
-Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& X_a, const Eigen::Isometry3d& X_b,
-                                   double s) {
+Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& X_a, const Eigen::Isometry3d& X_b, double s) {
   const Eigen::Quaterniond q_a(X_a.linear());
   const Eigen::Quaterniond q_b(X_b.linear());
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -44,18 +41,14 @@ Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& X_a, const Eigen::Is
 void PinholeCamera::validate() const {
   auto fail = [&](const std::string& what) {
     std::ostringstream os;
-    os << "camera: " << what << " (fx=" << fx << " fy=" << fy << " cx=" << cx << " cy=" << cy
-       << " width=" << width << " height=" << height << " near=" << near << " far=" << far
-       << ")";
+    os << "camera: " << what << " (fx=" << fx << " fy=" << fy << " cx=" << cx << " cy=" << cy << " width=" << width
+       << " height=" << height << " near=" << near << " far=" << far << ")";
     throw SimError(os.str());
   };
-  if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0.0 || fy <= 0.0)
-    fail("fx and fy must be finite and > 0");
+  if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0.0 || fy <= 0.0) fail("fx and fy must be finite and > 0");
   if (!std::isfinite(cx) || !std::isfinite(cy)) fail("cx and cy must be finite");
-  if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
-    fail("width and height must be in [1, 16384]");
-  if (!std::isfinite(near) || !std::isfinite(far) || near <= 0.0 || far <= near)
-    fail("need 0 < near < far");
+  if (width <= 0 || height <= 0 || width > 16384 || height > 16384) fail("width and height must be in [1, 16384]");
+  if (!std::isfinite(near) || !std::isfinite(far) || near <= 0.0 || far <= near) fail("need 0 < near < far");
 }
 
 std::optional<Eigen::Vector2d> PinholeCamera::project(const Eigen::Vector3d& p_C) const {

@@ -1,7 +1,6 @@
 // World: Bullet behind a pimpl. Every Bullet object is owned by a std::unique_ptr and removed
 // from the dynamics world before it is deleted.
 #include "siftservo/sim/world.hpp"
-#include "siftservo/sim/bullet_access.hpp"
 
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
 #include <LinearMath/btConvexHullComputer.h>
@@ -13,6 +12,8 @@
 #include <set>
 #include <sstream>
 
+#include "siftservo/sim/bullet_access.hpp"
+
 namespace siftservo::sim {
 
 // Conversions and checks shared with libraries that add Bullet bodies (bullet_access.hpp).
@@ -22,8 +23,8 @@ btTransform to_bullet(const Eigen::Isometry3d& X) {
                     static_cast<btScalar>(R(1, 0)), static_cast<btScalar>(R(1, 1)), static_cast<btScalar>(R(1, 2)),
                     static_cast<btScalar>(R(2, 0)), static_cast<btScalar>(R(2, 1)), static_cast<btScalar>(R(2, 2)));
   const Eigen::Vector3d& p = X.translation();
-  return btTransform(basis, btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()),
-                                      static_cast<btScalar>(p.z())));
+  return btTransform(
+      basis, btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()), static_cast<btScalar>(p.z())));
 }
 
 Eigen::Isometry3d from_bullet(const btTransform& T) {
@@ -39,8 +40,7 @@ Eigen::Isometry3d from_bullet(const btTransform& T) {
 
 void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
   const Eigen::Matrix3d R = X.linear();
-  if (!X.matrix().allFinite())
-    throw SimError(where + ": pose is not finite");
+  if (!X.matrix().allFinite()) throw SimError(where + ": pose is not finite");
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
     throw SimError(where + ": pose rotation is not a proper rotation matrix");
 }
@@ -48,8 +48,7 @@ void check_pose(const Eigen::Isometry3d& X, const std::string& where) {
 namespace {
 
 constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
-constexpr int kMaxFineHullVertices = 4096;  // exact hulls beyond this are refused (use the simplified one)
-
+constexpr int kMaxFineHullVertices = 4096;     // exact hulls beyond this are refused (use the simplified one)
 
 /// Collision shape for a model and a request.
 std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, const Model* model,
@@ -57,8 +56,7 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
   Eigen::Vector3d size;
   if (request.size) {
     size = *request.size;
-    if (!size.allFinite() || size.minCoeff() <= 0.0)
-      throw SimError(where + ": shape size must be finite and > 0");
+    if (!size.allFinite() || size.minCoeff() <= 0.0) throw SimError(where + ": shape size must be finite and > 0");
   } else if (model != nullptr) {
     size = model->bounds.sizes();
   } else {
@@ -66,14 +64,15 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
   }
   std::unique_ptr<btCollisionShape> shape;
   switch (request.kind) {
-    case CollisionShape::Kind::Box: {
-      auto box = std::make_unique<btBoxShape>(btVector3(static_cast<btScalar>(size.x() / 2), static_cast<btScalar>(size.y() / 2),
+    case CollisionShape::Kind::kBox: {
+      auto box = std::make_unique<btBoxShape>(btVector3(static_cast<btScalar>(size.x() / 2),
+                                                        static_cast<btScalar>(size.y() / 2),
                                                         static_cast<btScalar>(size.z() / 2)));
       box->setMargin(kCollisionMargin);
       shape = std::move(box);
       break;
     }
-    case CollisionShape::Kind::Cylinder: {
+    case CollisionShape::Kind::kCylinder: {
       auto cylinder = std::make_unique<btCylinderShapeZ>(btVector3(static_cast<btScalar>(size.x() / 2),
                                                                    static_cast<btScalar>(size.x() / 2),
                                                                    static_cast<btScalar>(size.z() / 2)));
@@ -81,7 +80,7 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       shape = std::move(cylinder);
       break;
     }
-    case CollisionShape::Kind::FineHull: {
+    case CollisionShape::Kind::kFineHull: {
       if (model == nullptr) throw SimError(where + ": a convex hull shape needs a model");
       // The exact hull (Bullet's btConvexHullComputer): every extreme vertex is kept, so small
       // supports (a vehicle's wheels, a chair's feet) are not cut off as the 42-point hull may.
@@ -102,12 +101,12 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       shape = std::move(fine);
       break;
     }
-    case CollisionShape::Kind::ConvexHull: {
+    case CollisionShape::Kind::kConvexHull: {
       if (model == nullptr) throw SimError(where + ": a convex hull shape needs a model");
       btConvexHullShape full;
       for (const Eigen::Vector3d& p : model->all_positions())
-        full.addPoint(btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()), static_cast<btScalar>(p.z())),
-                      false);
+        full.addPoint(
+            btVector3(static_cast<btScalar>(p.x()), static_cast<btScalar>(p.y()), static_cast<btScalar>(p.z())), false);
       full.recalcLocalAabb();
       full.setMargin(0.0F);
       // Simplify: btShapeHull keeps at most 42 support points.
@@ -115,8 +114,8 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       hull.buildHull(0.0F);
       // Checked before the vertex pointer is touched: an empty hull has no vertex array.
       if (hull.numVertices() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
-      auto simplified = std::make_unique<btConvexHullShape>(
-          reinterpret_cast<const btScalar*>(hull.getVertexPointer()), hull.numVertices(), sizeof(btVector3));
+      auto simplified = std::make_unique<btConvexHullShape>(reinterpret_cast<const btScalar*>(hull.getVertexPointer()),
+                                                            hull.numVertices(), sizeof(btVector3));
       simplified->setMargin(kCollisionMargin);
       shape = std::move(simplified);
       break;
@@ -146,7 +145,7 @@ struct World::Impl {
     std::unique_ptr<btDefaultMotionState> motion;
     std::unique_ptr<btRigidBody> body;
     const OccluderDescription* occluder = nullptr;  // scripted bodies
-    std::optional<double> started;                   // triggered scripts: when the trigger fired
+    std::optional<double> started;                  // triggered scripts: when the trigger fired
   };
 
   WorldDescription description;
@@ -209,8 +208,7 @@ void validate(const WorldDescription& d) {
   if (!std::isfinite(d.time_step) || d.time_step <= 0.0 || d.time_step > 0.1)
     throw SimError("world: time_step must be in (0, 0.1] s (got " + std::to_string(d.time_step) + ")");
   if (!d.gravity.allFinite()) throw SimError("world: gravity is not finite");
-  if (!d.table.size.allFinite() || d.table.size.minCoeff() <= 0.0)
-    throw SimError("table: size must be finite and > 0");
+  if (!d.table.size.allFinite() || d.table.size.minCoeff() <= 0.0) throw SimError("table: size must be finite and > 0");
   if (!std::isfinite(d.table.top_height) || !d.table.centre_xy.allFinite())
     throw SimError("table: top_height and centre must be finite");
   if (!std::isfinite(d.table.friction) || d.table.friction < 0.0) throw SimError("table: friction must be >= 0");
@@ -240,8 +238,7 @@ void validate(const WorldDescription& d) {
     for (std::size_t k = 0; k < o.keyframes.size(); ++k) {
       const std::string kw = where + " keyframe " + std::to_string(k);
       if (!std::isfinite(o.keyframes[k].t)) throw SimError(kw + ": time is not finite");
-      if (k > 0 && !(o.keyframes[k].t > o.keyframes[k - 1].t))
-        throw SimError(kw + ": times must increase strictly");
+      if (k > 0 && !(o.keyframes[k].t > o.keyframes[k - 1].t)) throw SimError(kw + ": times must increase strictly");
       check_pose(o.keyframes[k].X_WO, kw);
     }
     if (o.colliding && !o.model && !o.shape.size) throw SimError(where + ": colliding needs a model or shape size");
@@ -261,7 +258,8 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
   w.world = std::make_unique<btDiscreteDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), w.solver.get(),
                                                       w.configuration.get());
   const Eigen::Vector3d& g = description.gravity;
-  w.world->setGravity(btVector3(static_cast<btScalar>(g.x()), static_cast<btScalar>(g.y()), static_cast<btScalar>(g.z())));
+  w.world->setGravity(
+      btVector3(static_cast<btScalar>(g.x()), static_cast<btScalar>(g.y()), static_cast<btScalar>(g.z())));
 
   // Static table.
   {
@@ -269,7 +267,7 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = Eigen::Vector3d(t.centre_xy.x(), t.centre_xy.y(), t.top_height - t.size.z() / 2);
     w.table.name = "table";
-    w.table.shape = make_shape({CollisionShape::Kind::Box, t.size}, nullptr, "table");
+    w.table.shape = make_shape({CollisionShape::Kind::kBox, t.size}, nullptr, "table");
     w.table.motion = std::make_unique<btDefaultMotionState>(to_bullet(X));
     btRigidBody::btRigidBodyConstructionInfo info(0.0F, w.table.motion.get(), w.table.shape.get());
     info.m_friction = static_cast<btScalar>(t.friction);
@@ -294,7 +292,8 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
     btVector3 inertia(0, 0, 0);
     b.shape->calculateLocalInertia(static_cast<btScalar>(o.mass), inertia);
     b.motion = std::make_unique<btDefaultMotionState>(to_bullet(o.X_WO));
-    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(o.mass), b.motion.get(), b.shape.get(), inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(static_cast<btScalar>(o.mass), b.motion.get(), b.shape.get(),
+                                                  inertia);
     info.m_friction = static_cast<btScalar>(o.friction);
     info.m_restitution = static_cast<btScalar>(o.restitution);
     info.m_rollingFriction = 0.001F;
@@ -410,8 +409,7 @@ void World::set_pose(const std::string& name, const Eigen::Isometry3d& X_WO) {
 
 void World::set_camera_mount(const std::string& body, const Eigen::Isometry3d& X_BC) {
   check_pose(X_BC, "camera mount");
-  if (body != "world" && impl_->find(body) == nullptr)
-    throw SimError("camera mount: no body named '" + body + "'");
+  if (body != "world" && impl_->find(body) == nullptr) throw SimError("camera mount: no body named '" + body + "'");
   impl_->mount_body = body;
   impl_->X_BC = X_BC;
 }

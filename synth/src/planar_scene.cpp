@@ -1,11 +1,11 @@
 #include "siftservo/synth/planar_scene.hpp"
 
-#include "siftservo/servo/geometry.hpp"
-
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <stdexcept>
+
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::synth {
 
@@ -20,8 +20,8 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 PlanarScene::PlanarScene(const PlanarSceneOptions& options) : options_(options) {
   options_.intrinsics.validate();
-  if (!(options_.z_ref > 0.0) || !(options_.width > 0.0) || !(options_.height > 0.0) ||
-      options_.n_points < 0 || !(options_.min_size > 0.0) || options_.max_size < options_.min_size)
+  if (!(options_.z_ref > 0.0) || !(options_.width > 0.0) || !(options_.height > 0.0) || options_.n_points < 0 ||
+      !(options_.min_size > 0.0) || options_.max_size < options_.min_size)
     throw std::invalid_argument("PlanarSceneOptions: z_ref, width, height, sizes must be positive");
   const Eigen::Matrix3d R_plane = servo::rotation_x(options_.tilt);
   const Eigen::Vector3d e1 = R_plane.col(0);
@@ -46,7 +46,7 @@ Observation PlanarScene::observe(const Eigen::Isometry3d& X_RC) const {
   const Eigen::Isometry3d X_CR = X_RC.inverse();
   const Eigen::Vector3d n_C = X_CR.linear() * normal_R_;
   const double offset = n_C.dot(X_CR * points_.front().position_R);  // plane: n_C . P = offset
-  if (points_.empty() || !(offset > 0.0)) return obs;  // camera behind the plane: nothing visible
+  if (points_.empty() || !(offset > 0.0)) return obs;                // camera behind the plane: nothing visible
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const Eigen::Vector3d P = X_CR * points_[i].position_R;
     if (P.z() <= 1e-6) continue;

@@ -1,17 +1,19 @@
 #include "siftservo/synth/synthetic_servo.hpp"
 
-#include "siftservo/servo/geometry.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 
+#include "siftservo/servo/geometry.hpp"
+
 namespace siftservo::synth {
 
 namespace {
 // Bit-reproducible standard normal (Box-Muller over the raw engine output).
-double unit_uniform(std::mt19937_64& rng) { return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+double unit_uniform(std::mt19937_64& rng) {
+  return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
 double normal(std::mt19937_64& rng) {
   const double a = unit_uniform(rng);
   const double b = unit_uniform(rng);
@@ -28,12 +30,13 @@ SyntheticResult run_synthetic_servo(const SyntheticRunOptions& options,
   // Teach: the reference view's keypoints are the reference model (ids map points to features).
   const Observation reference = scene.observe(Eigen::Isometry3d::Identity());
   std::vector<int> reference_index(scene.points().size(), -1);
-  for (std::size_t i = 0; i < reference.ids.size(); ++i) reference_index[static_cast<std::size_t>(reference.ids[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < reference.ids.size(); ++i)
+    reference_index[static_cast<std::size_t>(reference.ids[i])] = static_cast<int>(i);
   servo::Controller controller(options.controller, reference.keypoints, options.scene.z_ref, lambda);
 
   std::mt19937_64 rng(options.seed);
-  Eigen::Isometry3d X_RC = pose_from_task(options.start[0], options.start[1], options.start[2],
-                                          options.start[3], options.start[4], options.start[5]);
+  Eigen::Isometry3d X_RC = pose_from_task(options.start[0], options.start[1], options.start[2], options.start[3],
+                                          options.start[4], options.start[5]);
   result.min_features_used = static_cast<int>(reference.keypoints.size());
   result.straight_line_mm = 1000.0 * X_RC.translation().norm();
   for (int k = 0; k < options.max_iterations; ++k) {

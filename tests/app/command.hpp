@@ -2,7 +2,6 @@
 #pragma once
 
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <array>
@@ -59,7 +58,9 @@ inline std::string read_text(const std::filesystem::path& file) {
   return s.str();
 }
 
-inline bool contains(const std::string& text, const std::string& needle) { return text.find(needle) != std::string::npos; }
+inline bool contains(const std::string& text, const std::string& needle) {
+  return text.find(needle) != std::string::npos;
+}
 
 /// A one-target scenario (the tea box from the paper's start) that servos in a few seconds.
 inline const char* kTeaScenario = R"(seed: 3

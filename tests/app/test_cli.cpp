@@ -2,12 +2,11 @@
 // --version, `help CMD`, "did you mean" for misspelled commands and flags, renamed flags,
 // --opt=value, and the paths checked before any work. Only the real binary is run; none of
 // these tests renders a frame.
-#include "command.hpp"
-
-#include <nlohmann/json.hpp>
-
 #include <cctype>
+#include <nlohmann/json.hpp>
 #include <tuple>
+
+#include "command.hpp"
 
 namespace siftservo::test {
 namespace {
@@ -42,7 +41,8 @@ TEST(Cli, VersionNamesTheToolAndTheRevision) {
 TEST(Cli, HelpListsTheCommandsAndEveryCommandHasHelpWithDefaultsAndExitStatuses) {
   auto [status, output] = siftservo("--help");
   EXPECT_EQ(status, 0) << output;
-  for (const char* command : {"synth", "render", "teach", "run", "help"}) EXPECT_TRUE(contains(output, command)) << output;
+  for (const char* command : {"synth", "render", "teach", "run", "help"})
+    EXPECT_TRUE(contains(output, command)) << output;
   std::tie(status, output) = siftservo("help run");
   EXPECT_EQ(status, 0) << output;
   EXPECT_TRUE(contains(output, "--every K:INT in [0 - 1000000]=0")) << output;  // the default
@@ -90,7 +90,8 @@ TEST(Cli, BadValuesAreExitTwoWithTheFlag) {
                                     " --out=" + output_dir("bad_values").string() + " --controller=fast");
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "--controller: fast not in {staged,jacobian,decoupled,weighted,point}")) << output;
-  std::tie(status, output) = siftservo("run " + source("scenarios/paper_experiment.yaml").string() + " --out x --every=-1");
+  std::tie(status, output) =
+      siftservo("run " + source("scenarios/paper_experiment.yaml").string() + " --out x --every=-1");
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "--every: Value -1 not in range")) << output;
   // An optional-value flag before the scenario does not swallow it.
@@ -107,13 +108,14 @@ TEST(Cli, InputPathsAreCheckedBeforeAnyWork) {
   const auto out = output_dir("missing_input");
   auto [status, output] = siftservo("run " + (out.parent_path() / "nowhere.yaml").string() + " --out " + out.string());
   EXPECT_EQ(status, 2) << output;
-  EXPECT_TRUE(contains(output, "scenario: " + (out.parent_path() / "nowhere.yaml").string() + ": no such file")) << output;
+  EXPECT_TRUE(contains(output, "scenario: " + (out.parent_path() / "nowhere.yaml").string() + ": no such file"))
+      << output;
   EXPECT_FALSE(std::filesystem::exists(out));  // nothing created
   std::tie(status, output) = siftservo("teach " + out.parent_path().string() + " --out " + out.string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "is a folder, not a file")) << output;
-  std::tie(status, output) = siftservo("render " + source("scenarios/kitchen_table.yaml").string() + " --out " +
-                                       (out / "frame.xyz").string());
+  std::tie(status, output) =
+      siftservo("render " + source("scenarios/kitchen_table.yaml").string() + " --out " + (out / "frame.xyz").string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "no image format for this extension")) << output;
   std::tie(status, output) = siftservo("render " + source("scenarios/kitchen_table.yaml").string() + " --out " +
@@ -138,7 +140,8 @@ TEST(Cli, OutputFoldersAreCheckedBeforeAnyWork) {
 }
 
 TEST(Cli, SynthJsonIsIndentedWithTheToolVersion) {
-  const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " synth --controller decoupled --quiet --json 2>/dev/null");
+  const auto [status, output] =
+      shell(std::string(SIFTSERVO_EXE) + " synth --controller decoupled --quiet --json 2>/dev/null");
   EXPECT_EQ(status, 0) << output;
   const auto j = nlohmann::json::parse(output);
   EXPECT_TRUE(j.at("converged").get<bool>());

@@ -54,9 +54,7 @@ void expect_same_twice(const std::string& name, const std::string& scenario_file
   EXPECT_EQ(read(base / "a" / "models" / "tea.model"), read(base / "b" / "models" / "tea.model"));
 }
 
-TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) {
-  expect_same_twice("floating", "paper_experiment.yaml", "");
-}
+TEST(Determinism, SameScenarioTwiceGivesTheSameOutputs) { expect_same_twice("floating", "paper_experiment.yaml", ""); }
 
 // The arm's own multibody world steps in lockstep: still bit for bit.
 TEST(Determinism, SameScenarioOnTheArmsTwiceGivesTheSameOutputs) {

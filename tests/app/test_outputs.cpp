@@ -2,14 +2,13 @@
 // version, tolerances, teaching report, frame counts), log.csv (units in the header, empty cells
 // where a value does not exist, frames named by the `frame` column), output folders that never
 // mix two runs, interrupted runs, and models reused only when taught from the same scene.
-#include "command.hpp"
-
+#include <csignal>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-
-#include <csignal>
 #include <set>
 #include <vector>
+
+#include "command.hpp"
 
 namespace siftservo::test {
 namespace {
@@ -75,7 +74,8 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
       servo_truth.push_back(cells[22] + "," + cells[27]);
     } else {
       ++other_rows;
-      for (int k : {3, 5, 8, 13, 14, 16}) EXPECT_TRUE(cells[static_cast<std::size_t>(k)].empty()) << names[static_cast<std::size_t>(k)] << ": " << line;
+      for (int k : {3, 5, 8, 13, 14, 16})
+        EXPECT_TRUE(cells[static_cast<std::size_t>(k)].empty()) << names[static_cast<std::size_t>(k)] << ": " << line;
       EXPECT_FALSE(cells[22].empty()) << line;  // the ground truth exists in every row
     }
   }
@@ -96,7 +96,8 @@ TEST(Outputs, SummaryAndLogFollowTheDocumentedSchema) {
   // The same folder again: refused before any work, unless --force, which clears the old outputs.
   std::tie(status, output) = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
   EXPECT_EQ(status, 3) << output;
-  EXPECT_TRUE(contains(output, "already holds the outputs of an earlier run (annotated, frames, log.csv, plots, summary.json)"))
+  EXPECT_TRUE(
+      contains(output, "already holds the outputs of an earlier run (annotated, frames, log.csv, plots, summary.json)"))
       << output;
   std::tie(status, output) = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet --force");
   EXPECT_EQ(status, 0) << output;
@@ -124,8 +125,9 @@ TEST(Outputs, AnInterruptedRunWritesASummarySayingSo) {
   const auto out = output_dir("interrupted");
   const auto progress = out.parent_path() / "interrupted.txt";
   const std::string line = "( " + std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " + out.string() +
-                           " > " + progress.string() + " 2>&1 & pid=$!; for i in $(seq 600); do grep -q 'SERVO  step   5' " +
-                           progress.string() + " && break; sleep 0.1; done; kill -INT $pid; wait $pid; echo status=$? )";
+                           " > " + progress.string() +
+                           " 2>&1 & pid=$!; for i in $(seq 600); do grep -q 'SERVO  step   5' " + progress.string() +
+                           " && break; sleep 0.1; done; kill -INT $pid; wait $pid; echo status=$? )";
   const auto [status, output] = shell(line);
   EXPECT_EQ(status, 0) << output;
   EXPECT_TRUE(contains(output, "status=130")) << output << read_text(progress);
@@ -172,12 +174,14 @@ TEST(Outputs, AModelOfAnotherSceneIsNeverReusedSilently) {
 TEST(Textures, AMissingTextureIsAnErrorUnlessTheSceneNamesAFallbackColour) {
   const auto dir = output_dir("texture");
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "plate.obj") << "mtllib plate.mtl\nv -0.05 -0.05 0\nv 0.05 -0.05 0\nv 0.05 0.05 0\nv -0.05 0.05 0\n"
-                                      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl painted\n"
-                                      "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+  std::ofstream(dir / "plate.obj")
+      << "mtllib plate.mtl\nv -0.05 -0.05 0\nv 0.05 -0.05 0\nv 0.05 0.05 0\nv -0.05 0.05 0\n"
+         "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl painted\n"
+         "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
   std::ofstream(dir / "plate.mtl") << "newmtl painted\nKd 1 1 1\nmap_Kd gone.png\n";
-  const std::string scene = "table: {top_height: 0.75}\nobjects:\n  - {name: plate, mesh: plate.obj, on_table: true}\n"
-                            "camera: {fx: 300, width: 320, height: 240}\n";
+  const std::string scene =
+      "table: {top_height: 0.75}\nobjects:\n  - {name: plate, mesh: plate.obj, on_table: true}\n"
+      "camera: {fx: 300, width: 320, height: 240}\n";
   std::ofstream(dir / "scene.yaml") << scene;
   auto [status, output] = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "a.png").string());
   EXPECT_EQ(status, 2) << output;
@@ -188,7 +192,8 @@ TEST(Textures, AMissingTextureIsAnErrorUnlessTheSceneNamesAFallbackColour) {
   std::string fallback = scene;
   fallback.replace(fallback.find("on_table: true}"), 15, "on_table: true, texture_fallback: [0.8, 0.2, 0.2]}");
   std::ofstream(dir / "fallback.yaml") << fallback;
-  std::tie(status, output) = siftservo("render " + (dir / "fallback.yaml").string() + " --out " + (dir / "b.png").string());
+  std::tie(status, output) =
+      siftservo("render " + (dir / "fallback.yaml").string() + " --out " + (dir / "b.png").string());
   EXPECT_EQ(status, 0) << output;
   EXPECT_TRUE(std::filesystem::exists(dir / "b.png"));
 }
@@ -202,15 +207,17 @@ TEST(Outputs, RenderOnAFullDiskIsAnOutputError) {
   std::filesystem::create_directories(dir / "frames");
   std::ofstream(dir / "scene.yaml") << "seed: 1\ncamera: {fx: 100, width: 64, height: 48}\n";
   std::filesystem::create_symlink("/dev/full", dir / "full.png");
-  auto [status, output] = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "full.png").string());
+  auto [status, output] =
+      siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "full.png").string());
   EXPECT_EQ(status, 3) << output;
-  EXPECT_TRUE(contains(output, (dir / "full.png").string() + ": cannot write the image: No space left on device")) << output;
+  EXPECT_TRUE(contains(output, (dir / "full.png").string() + ": cannot write the image: No space left on device"))
+      << output;
   std::filesystem::create_symlink("/dev/full", dir / "frames" / "frame_000000.png");
-  std::tie(status, output) = siftservo("render " + (dir / "scene.yaml").string() + " --out " + (dir / "ok.png").string() +
-                                       " --dump " + (dir / "frames").string());
+  std::tie(status, output) = siftservo("render " + (dir / "scene.yaml").string() + " --out " +
+                                       (dir / "ok.png").string() + " --dump " + (dir / "frames").string());
   EXPECT_EQ(status, 3) << output;
-  EXPECT_TRUE(contains(output, (dir / "frames" / "frame_000000.png").string() +
-                                   ": cannot write the frame: No space left on device"))
+  EXPECT_TRUE(contains(
+      output, (dir / "frames" / "frame_000000.png").string() + ": cannot write the frame: No space left on device"))
       << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "ok.png"));
 }
@@ -226,23 +233,27 @@ TEST(RenderAtStart, TheGripperCameraAtTheStartSeesTheRunsFirstFrame) {
   EXPECT_TRUE(contains(output, "gripper at the start pose of tea")) << output;
   EXPECT_EQ(read_text(frame), read_text(out / "frames" / "frame_000000.png"));  // the very same image
   // The gripper drawn at the start, seen from the scene's camera; a misspelled target.
-  std::tie(status, output) = siftservo("render " + scenario.string() + " --gripper-at-start=tea --out " + frame.string());
+  std::tie(status, output) =
+      siftservo("render " + scenario.string() + " --gripper-at-start=tea --out " + frame.string());
   EXPECT_EQ(status, 0) << output;
-  std::tie(status, output) = siftservo("render " + scenario.string() + " --gripper-at-start=tee --out " + frame.string());
+  std::tie(status, output) =
+      siftservo("render " + scenario.string() + " --gripper-at-start=tee --out " + frame.string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "no target 'tee' in " + scenario.string() + "; did you mean 'tea'?")) << output;
 }
 
 TEST(StartView, ATargetOutOfViewIsReportedWhenTheScenarioIsLoaded) {
   std::string text = kTeaScenario;
-  text.replace(text.find("{xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 46, "{xyz_mm: [250, 0, 0], rpy_deg: [0, 0, 0]}");
+  text.replace(text.find("{xyz_mm: [-20, -15, 30], rpy_deg: [5, 0, -10]}"), 46,
+               "{xyz_mm: [250, 0, 0], rpy_deg: [0, 0, 0]}");
   text.replace(text.find("period: 0.25"), 12, "period: 0.25, max_steps: 2");
   const auto scenario = scratch_file("out_of_view.yaml", text);
   const auto out = output_dir("out_of_view");
   auto [status, output] = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
   EXPECT_EQ(status, 2) << output;
-  EXPECT_TRUE(contains(output, scenario.string() + ": target tea is outside the start view: 417 px left of the image "
-                               "(set 'episode.blind_start: true' if the start is meant to be blind)"))
+  EXPECT_TRUE(contains(output, scenario.string() +
+                                   ": target tea is outside the start view: 417 px left of the image "
+                                   "(set 'episode.blind_start: true' if the start is meant to be blind)"))
       << output;
   EXPECT_FALSE(std::filesystem::exists(out));  // before any work
   // Meant to be blind: a note, and the run goes on (two steps, not converged: status 1).

@@ -1,23 +1,22 @@
 // Scenario validation: bad files are rejected with the file, the line and the key; the command
 // exits with status 2 and names the problem.
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/outputs.hpp"
-#include "siftservo/demo/teach.hpp"
-
-#include "command.hpp"
-
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 #include <memory>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
 #include <tuple>
+
+#include "command.hpp"
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
 
 namespace siftservo::demo {
 namespace {
@@ -67,7 +66,8 @@ void expect_rejected(const std::string& name, const std::string& text, const std
     EXPECT_NE(message.find(file.string()), std::string::npos) << message;
     EXPECT_NE(message.find(needle), std::string::npos) << message;
   }
-  const auto [status, output] = test::siftservo("run " + file.string() + " --out " + (file.parent_path() / "bad").string());
+  const auto [status, output] =
+      test::siftservo("run " + file.string() + " --out " + (file.parent_path() / "bad").string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find(file.string()), std::string::npos) << output;
   EXPECT_NE(output.find(needle), std::string::npos) << output;
@@ -85,8 +85,9 @@ TEST(Scenario, ReadsTheEpisodeSection) {
 }
 
 TEST(Scenario, AnOrbitStartCirclesTheFaceCentre) {
-  const auto file = scratch("orbit_start.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
-                                                         "orbit: {tilt_deg: 30, azimuth_deg: 0, roll_deg: 10, distance: 1.5}"));
+  const auto file =
+      scratch("orbit_start.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
+                                           "orbit: {tilt_deg: 30, azimuth_deg: 0, roll_deg: 10, distance: 1.5}"));
   const Scenario s = load_scenario(file, &models());
   const TaskDisplacement& d = s.targets[0].start;
   ASSERT_TRUE(d.about_object);
@@ -96,11 +97,13 @@ TEST(Scenario, AnOrbitStartCirclesTheFaceCentre) {
   // Looking at the face centre from 1.5 z_ref, 30 deg off the reference axis, towards +x.
   EXPECT_NEAR((X_RC * Eigen::Vector3d(0.0, 0.0, 1.5 * z_ref) - centre).norm(), 0.0, 1e-12);
   EXPECT_NEAR((X_RC.translation() - centre).norm(), 1.5 * z_ref, 1e-12);
-  EXPECT_NEAR(std::acos(X_RC.linear().col(2).dot(Eigen::Vector3d::UnitZ())), 30.0 * 3.14159265358979323846 / 180.0, 1e-12);
+  EXPECT_NEAR(std::acos(X_RC.linear().col(2).dot(Eigen::Vector3d::UnitZ())), 30.0 * 3.14159265358979323846 / 180.0,
+              1e-12);
   EXPECT_GT(X_RC.translation().x(), 0.0);
-  expect_rejected("orbit_bad.yaml", replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}",
-                                             "orbit: {tilt_deg: 95}"),
-                  "episode.start.orbit.tilt_deg: must be in [0, 89]");
+  expect_rejected(
+      "orbit_bad.yaml",
+      replaced(kGood, "displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}", "orbit: {tilt_deg: 95}"),
+      "episode.start.orbit.tilt_deg: must be in [0, 89]");
 }
 
 TEST(Scenario, SyntaxErrorNamesFileAndLine) {
@@ -144,7 +147,8 @@ TEST(Scenario, TrackingIsReadAndValidated) {
   EXPECT_FALSE(load_scenario(scratch("tracking_default.yaml", kGood)).tracking.has_value());
   const std::string at = "  control: {period: 0.25, latency: 0.1}";
   const Scenario s = load_scenario(
-      scratch("tracking.yaml", replaced(kGood, at, at + "\n  tracking: {sift_period: 4, max_features: 0, crop_margin_px: 20}")));
+      scratch("tracking.yaml",
+              replaced(kGood, at, at + "\n  tracking: {sift_period: 4, max_features: 0, crop_margin_px: 20}")));
   ASSERT_TRUE(s.tracking.has_value());
   EXPECT_EQ(s.tracking->sift_period, 4);
   EXPECT_EQ(s.tracking->max_features, 0);
@@ -162,11 +166,12 @@ TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood), &models());
   EXPECT_FALSE(plain.robot.is_arm());
   EXPECT_EQ(plain.control.mode, ControlMode::kLookThenMove);
-  const Scenario s = load_scenario(scratch(
-      "robot.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
-                             "  control: {mode: continuous, period: 0.25, latency: 0.1}\n"
-                             "  robot: {model: arm6, base: {xyz: [0, -0.3, 0.75], rpy_deg: [0, 0, -90]},\n"
-                             "          start_joints_deg: [0, -109, 109, -90, -90, 0], palm_yaw_deg: 90}")), &models());
+  const Scenario s = load_scenario(
+      scratch("robot.yaml", replaced(kGood, "  control: {period: 0.25, latency: 0.1}",
+                                     "  control: {mode: continuous, period: 0.25, latency: 0.1}\n"
+                                     "  robot: {model: arm6, base: {xyz: [0, -0.3, 0.75], rpy_deg: [0, 0, -90]},\n"
+                                     "          start_joints_deg: [0, -109, 109, -90, -90, 0], palm_yaw_deg: 90}")),
+      &models());
   ASSERT_TRUE(s.robot.is_arm());
   ASSERT_TRUE(s.robot.description);
   EXPECT_EQ(s.robot.description->dofs(), 6);
@@ -183,7 +188,8 @@ TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
                   ":12:10: episode.robot.model: unknown robot model 'puma' (known: katana5, arm6, floating)");
   expect_rejected("robot_nan.yaml", replaced(kGood, at, at + "\n  robot: {model: arm6, base: {xyz: [0, .nan, 0.75]}}"),
                   "must be finite");
-  expect_rejected("robot_joints.yaml", replaced(kGood, at, at + "\n  robot: {model: katana5, start_joints_deg: [0, 0, 0]}"),
+  expect_rejected("robot_joints.yaml",
+                  replaced(kGood, at, at + "\n  robot: {model: katana5, start_joints_deg: [0, 0, 0]}"),
                   "episode.robot.start_joints_deg: expected a list of 5 numbers");
   expect_rejected("robot_limit.yaml",
                   replaced(kGood, at, at + "\n  robot: {model: katana5, start_joints_deg: [0, 150, 0, 0, 0]}"),
@@ -191,9 +197,10 @@ TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   expect_rejected("robot_mode.yaml", replaced(kGood, "control: {period", "control: {mode: jerky, period"),
                   "episode.control.mode: expected look_then_move or continuous, got 'jerky'");
   // Out of reach: refused by `run` before any work, at the robot's line.
-  const auto far = scratch("robot_far.yaml",
-                           replaced(kGood, at, at + "\n  robot: {model: katana5, base: {xyz: [-0.9, 0, 0.75]}}"));
-  const auto [status, output] = test::siftservo("run " + far.string() + " --out " + (far.parent_path() / "far").string());
+  const auto far =
+      scratch("robot_far.yaml", replaced(kGood, at, at + "\n  robot: {model: katana5, base: {xyz: [-0.9, 0, 0.75]}}"));
+  const auto [status, output] =
+      test::siftservo("run " + far.string() + " --out " + (far.parent_path() / "far").string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_NE(output.find(far.string() + ":12: episode.robot: katana5 cannot reach target tea: start out of reach by "),
             std::string::npos)
@@ -201,8 +208,10 @@ TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
 }
 
 TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
-  const Scenario s = load_scenario(scratch(
-      "matcher.yaml", replaced(kGood, "  control:", "  matcher: {geometric_model: fundamental, geometric_tolerance_px: 1.5}\n  control:")),
+  const Scenario s = load_scenario(
+      scratch("matcher.yaml",
+              replaced(kGood, "  control:",
+                       "  matcher: {geometric_model: fundamental, geometric_tolerance_px: 1.5}\n  control:")),
       &models());
   EXPECT_EQ(s.matcher.geometric_model, servo::GeometricModel::kFundamental);
   EXPECT_DOUBLE_EQ(s.matcher.geometric_tolerance, 1.5);
@@ -216,9 +225,10 @@ TEST(Scenario, MatcherGeometricCheckIsReadAndValidated) {
 }
 
 TEST(Scenario, SequencerTolerancesAreReadInTheirUnits) {
-  const Scenario s = load_scenario(scratch(
-      "tolerances.yaml",
-      replaced(kGood, "  control:", "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")),
+  const Scenario s = load_scenario(
+      scratch("tolerances.yaml",
+              replaced(kGood, "  control:",
+                       "  sequencer: {translation_tolerance_mm: 0.4, rotation_tolerance_deg: 0.2}\n  control:")),
       &models());
   EXPECT_DOUBLE_EQ(s.sequencer.options.translation_tolerance, 0.4e-3);
   EXPECT_NEAR(s.sequencer.options.rotation_tolerance, 0.2 * 3.14159265358979323846 / 180.0, 1e-15);
@@ -226,7 +236,8 @@ TEST(Scenario, SequencerTolerancesAreReadInTheirUnits) {
                   replaced(kGood, "  control:", "  sequencer: {rotation_tolerance_deg: -1}\n  control:"),
                   "episode.sequencer.rotation_tolerance_deg: must be in (0, 90]");
   // The single mixed-unit tolerance of earlier versions is gone.
-  expect_rejected("old_tolerance.yaml", replaced(kGood, "  control:", "  sequencer: {error_tolerance: 0.02}\n  control:"),
+  expect_rejected("old_tolerance.yaml",
+                  replaced(kGood, "  control:", "  sequencer: {error_tolerance: 0.02}\n  control:"),
                   "episode.sequencer.error_tolerance: unknown key");
 }
 
@@ -252,10 +263,12 @@ namespace {
 
 TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
   // No kind: the staged controller; its options read in their units.
-  const Scenario s = load_scenario(scratch(
-      "staged.yaml", replaced(kGood, "  controller: {kind: decoupled}",
-                              "  controller: {staged: {fine: decoupled, gain: 0.4, min_matches: 10, search_step_deg: 10, "
-                              "search_pitch_deg: 20, search_max_tilt_deg: 60}}")), &models());
+  const Scenario s = load_scenario(
+      scratch("staged.yaml",
+              replaced(kGood, "  controller: {kind: decoupled}",
+                       "  controller: {staged: {fine: decoupled, gain: 0.4, min_matches: 10, search_step_deg: 10, "
+                       "search_pitch_deg: 20, search_max_tilt_deg: 60}}")),
+      &models());
   EXPECT_EQ(s.controller.kind, servo::ControllerKind::kStaged);
   EXPECT_EQ(s.controller.staged.fine, servo::ControllerKind::kDecoupled);
   EXPECT_DOUBLE_EQ(s.controller.staged.gain, 0.4);
@@ -264,7 +277,8 @@ TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
   EXPECT_NEAR(s.controller.staged.search.max_tilt, 60.0 * 3.14159265358979323846 / 180.0, 1e-15);
   // A file that names its kind keeps it.
   EXPECT_EQ(load_scenario(scratch("named.yaml", kGood), &models()).controller.kind, servo::ControllerKind::kDecoupled);
-  expect_rejected("bad_fine.yaml", replaced(kGood, "  controller: {kind: decoupled}", "  controller: {staged: {fine: point}}"),
+  expect_rejected("bad_fine.yaml",
+                  replaced(kGood, "  controller: {kind: decoupled}", "  controller: {staged: {fine: point}}"),
                   "episode.controller.staged.fine: expected jacobian, decoupled or weighted, got 'point'");
   expect_rejected("bad_kind.yaml", replaced(kGood, "{kind: decoupled}", "{kind: stagged}"),
                   "episode.controller.kind: expected staged, jacobian, decoupled, weighted or point, got 'stagged'");
@@ -275,10 +289,11 @@ TEST(Scenario, StagedControllerIsTheDefaultAndItsKeysAreRead) {
 TEST(Scenario, ReferenceViewsAreReadAndValidated) {
   // Today's behaviour: none.
   EXPECT_TRUE(load_scenario(scratch("no_views.yaml", kGood), &models()).teach.reference_view_tilts.empty());
-  const Scenario s = load_scenario(scratch(
-      "views.yaml", replaced(kGood, "  control:",
-                             "  teach: {reference_views: {tilts_deg: [30, 55], azimuths: 4, distance: 1.5}}\n  control:")),
-                             &models());
+  const Scenario s = load_scenario(
+      scratch("views.yaml",
+              replaced(kGood, "  control:",
+                       "  teach: {reference_views: {tilts_deg: [30, 55], azimuths: 4, distance: 1.5}}\n  control:")),
+      &models());
   ASSERT_EQ(s.teach.reference_view_tilts.size(), 2U);
   EXPECT_NEAR(s.teach.reference_view_tilts[1], 55.0 * 3.14159265358979323846 / 180.0, 1e-15);
   EXPECT_EQ(s.teach.reference_view_azimuths, 4);
@@ -286,7 +301,8 @@ TEST(Scenario, ReferenceViewsAreReadAndValidated) {
   expect_rejected("bad_tilt.yaml",
                   replaced(kGood, "  control:", "  teach: {reference_views: {tilts_deg: [30, 95]}}\n  control:"),
                   "episode.teach.reference_views.tilts_deg: each tilt must be in (0, 80) deg");
-  expect_rejected("no_tilts.yaml", replaced(kGood, "  control:", "  teach: {reference_views: {azimuths: 4}}\n  control:"),
+  expect_rejected("no_tilts.yaml",
+                  replaced(kGood, "  control:", "  teach: {reference_views: {azimuths: 4}}\n  control:"),
                   "episode.teach.reference_views: needs tilts_deg");
 }
 
@@ -297,9 +313,12 @@ namespace siftservo::demo {
 namespace {
 
 TEST(Scenario, NamesThatWouldLeaveTheOutputFolderAreRejected) {
-  expect_rejected("traversal.yaml", replaced(replaced(kGood, "{name: tea,", "{name: ../../evil,"), "targets: [tea]", "targets: [../../evil]"),
-                  "objects[0].name: '../../evil' is not a valid name");
-  expect_rejected("slash.yaml", replaced(replaced(kGood, "{name: tea,", "{name: a/b,"), "targets: [tea]", "targets: [a/b]"),
+  expect_rejected(
+      "traversal.yaml",
+      replaced(replaced(kGood, "{name: tea,", "{name: ../../evil,"), "targets: [tea]", "targets: [../../evil]"),
+      "objects[0].name: '../../evil' is not a valid name");
+  expect_rejected("slash.yaml",
+                  replaced(replaced(kGood, "{name: tea,", "{name: a/b,"), "targets: [tea]", "targets: [a/b]"),
                   "is not a valid name");
 }
 
@@ -338,7 +357,8 @@ TEST(RenderCommand, NumericFlagsAreCheckedBeforeAnyWork) {
 TEST(RenderCommand, RendersAnEpisodeScenarioIgnoringItsEpisodeSection) {
   // A scenario can be previewed: `episode:` used to be an unknown key for render.
   const std::string file = std::string(SIFTSERVO_SOURCE_DIR) + "/scenarios/paper_experiment.yaml";
-  const std::string out = (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "preview.png").string();
+  const std::string out =
+      (std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "preview.png").string();
   std::filesystem::remove(out);
   const auto [status, output] = test::siftservo("render " + file + " --out " + out);
   EXPECT_EQ(status, 0) << output;
@@ -384,10 +404,11 @@ TEST(OutputFiles, AtomicWriteLeavesTheOldFileOnFailure) {
   std::filesystem::create_directories(dir);
   const auto file = dir / "summary.json";
   write_text_atomically(file, [](std::ostream& out) { out << "old\n"; });
-  EXPECT_THROW(write_text_atomically(file, [](std::ostream& out) {
-                 out << "new, half";
-                 out.setstate(std::ios::badbit);  // a failing device
-               }),
+  EXPECT_THROW(write_text_atomically(file,
+                                     [](std::ostream& out) {
+                                       out << "new, half";
+                                       out.setstate(std::ios::badbit);  // a failing device
+                                     }),
                OutputError);
   std::ifstream in(file);
   std::string line;
@@ -405,9 +426,9 @@ namespace {
 TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
   // An epipolar tolerance of a millionth of a pixel rejects every candidate: the target ends at
   // once (it used to servo on an empty model until the lost-feature timeout).
-  const auto file = scratch("failed_teach.yaml",
-                            replaced(replaced(kGood, "  controller: {kind: decoupled}\n", ""), "  control:",
-                                     "  teach: {epipolar_threshold: 0.000001}\n  control:"));
+  const auto file =
+      scratch("failed_teach.yaml", replaced(replaced(kGood, "  controller: {kind: decoupled}\n", ""),
+                                            "  control:", "  teach: {epipolar_threshold: 0.000001}\n  control:"));
   const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "failed_teach";
   std::filesystem::remove_all(dir);
   const auto [status, output] = test::siftservo("run " + file.string() + " --out " + dir.string() + " --quiet");

@@ -2,10 +2,10 @@
 // spins or allocates without end, and a texture whose header declares a huge image, are bad input
 // (exit status 2) with a message naming the file and the problem; nothing is written. No
 // rendering: the scenes fail while they load.
-#include "command.hpp"
-
 #include <fstream>
 #include <vector>
+
+#include "command.hpp"
 
 namespace siftservo::test {
 namespace {
@@ -54,7 +54,8 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRender) {
     const auto scene = dir / (std::string(h.file) + ".yaml");
     std::ofstream(scene) << "objects:\n  - name: thing\n    mesh: " << mesh.string() << "\n";
     const auto out = dir / (std::string(h.file) + ".png");
-    const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
+    const auto [status, output] =
+        shell(std::string(h.limits) + SIFTSERVO_EXE + " render " + scene.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
     EXPECT_TRUE(names_problem(output, scene.string() + ":3:11: objects[0]: " + mesh.string(), h)) << output;
     EXPECT_FALSE(std::filesystem::exists(out)) << out;
@@ -67,9 +68,11 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRun) {
   for (const HostileMesh& h : hostile_meshes()) {
     const std::filesystem::path mesh = source("tests/data/hostile") / h.file;
     const auto scenario = dir / (std::string(h.file) + ".yaml");
-    std::ofstream(scenario) << "objects:\n  - {name: thing, mesh: " << mesh.string() << "}\nepisode:\n  targets: [thing]\n";
+    std::ofstream(scenario) << "objects:\n  - {name: thing, mesh: " << mesh.string()
+                            << "}\nepisode:\n  targets: [thing]\n";
     const auto out = dir / (std::string(h.file) + "_out");
-    const auto [status, output] = shell(std::string(h.limits) + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
+    const auto [status, output] =
+        shell(std::string(h.limits) + SIFTSERVO_EXE + " run " + scenario.string() + " --out " + out.string());
     EXPECT_EQ(status, 2) << output;
     EXPECT_TRUE(names_problem(output, mesh.string(), h)) << output;
     EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << out;
@@ -81,12 +84,12 @@ TEST(Untrusted, HostileMeshesAreBadInputOfRun) {
 TEST(Untrusted, AHugeTextureOfAMeshIsBadInput) {
   const auto dir = output_dir("untrusted_texture");
   std::filesystem::create_directories(dir);
-  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
-                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0,
-                                 0, 0x0D, 0x59, 0xD8, 'I', 'D', 'A', 'T'};
+  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0,    0,    0,   13,  'I', 'H',
+                                 'D',  'R', 0,   0,   0x75, 0x30, 0,    0,    0x75, 0x30, 8,   2,   0,   0,
+                                 0,    0,   0,   0,   0,    0,    0x0D, 0x59, 0xD8, 'I',  'D', 'A', 'T'};
   png.resize(png.size() + 875 * 1000, 0x5A);
-  std::ofstream(dir / "huge.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()),
-                                                          static_cast<std::streamsize>(png.size()));
+  std::ofstream(dir / "huge.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
   std::ofstream(dir / "plate.mtl") << "newmtl painted\nKd 1 1 1\nmap_Kd huge.png\n";
   std::ofstream(dir / "plate.obj") << "mtllib plate.mtl\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
                                       "usemtl painted\nf 1/1 2/2 3/3\n";

@@ -1,22 +1,20 @@
 // The demo video without rendering: the composed frame's layout (panel sizes, every text inside
 // the frame and its room), the observer camera (the default frames every object, the orbit keeps
 // them framed, a fixed eye looks at its point) and bad `observer:` values refused at file:line.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <string>
+
 #include "siftservo/demo/episode.hpp"
 #include "siftservo/demo/observer.hpp"
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
 #include "siftservo/demo/video.hpp"
-
 #include "siftservo/grasp/gripper.hpp"
-
-#include <gtest/gtest.h>
-
-#include <opencv2/core.hpp>
-
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <string>
 
 namespace siftservo::demo {
 namespace {
@@ -45,14 +43,15 @@ VideoFrame sample_frame(cv::Size view) {
   cv::randu(f.observer, 0, 255);
   cv::randu(f.wrist, 0, 255);
   for (int k = 0; k < 300; ++k)
-    f.marks.push_back({cv::Point2d(k % view.width, (7 * k) % view.height), cv::Point2d(view.width / 2.0, view.height / 2.0)});
+    f.marks.push_back(
+        {cv::Point2d(k % view.width, (7 * k) % view.height), cv::Point2d(view.width / 2.0, view.height / 2.0)});
   f.labels.push_back({{10.0, 10.0}, "target: a_target_with_a_rather_long_name_for_a_label", true});
   f.labels.push_back({{view.width - 2.0, view.height - 2.0}, "occluder", false});
   VideoOverlay& o = f.overlay;
   o.target_number = 4;
   o.target_count = 4;
   o.target = "small_crackers_with_a_long_name";
-  o.state = "SERVO";
+  o.state = grasp::State::kServo;
   o.step = 149;
   o.phase = "coarse (reference view 12)";
   o.time = 1234.56;
@@ -108,17 +107,20 @@ TEST(VideoLayout, TwoPanelsOf640x480AndABandAndNoTextLeavesTheFrame) {
 }
 
 TEST(VideoLayout, EveryStageSaysWhatItDoesInOneLineThatFits) {
-  for (const char* state : {"SETTLE", "SERVO", "APPROACH", "CLOSE", "LIFT", "VERIFY", "PLACE", "DONE", "FAILED", "TRANSFER"}) {
+  using grasp::State;
+  for (const State state : {State::kSettle, State::kServo, State::kApproach, State::kClose, State::kLift,
+                            State::kVerify, State::kPlace, State::kDone, State::kFailed, State::kTransfer}) {
     VideoFrame f = sample_frame({640, 480});
     f.overlay.state = state;
-    f.overlay.counts = std::string(state) == "SERVO";
+    f.overlay.counts = state == State::kServo;
     f.overlay.target = "crackers";
     f.overlay.status = "Gripper opening 80.0 mm, both fingers on the object; crackers lifted 69.2 mm";
     VideoLayout layout;
     (void)compose_video_frame(f, cv::Mat(), &layout);
-    EXPECT_NE(stage_explanation(state), state);
+    EXPECT_NE(stage_explanation(state), grasp::to_string(state));
+    EXPECT_FALSE(stage_explanation(state).empty()) << grasp::to_string(state);
     expect_inside(layout);
-    EXPECT_EQ(layout.truncated, 0) << state;  // ordinary texts fit without being cut
+    EXPECT_EQ(layout.truncated, 0) << grasp::to_string(state);  // ordinary texts fit without being cut
   }
   // A text that cannot fit even at the smallest font is cut with "...", inside the frame.
   VideoFrame f = sample_frame({640, 480});
@@ -179,8 +181,8 @@ void expect_objects_framed(const StartState& s, const Observer& observer, double
 }
 
 TEST(Observer, TheDefaultFramesEveryObjectAndTheGripper) {
-  for (const char* file : {"scenarios/multi_object_demo.yaml", "scenarios/paper_experiment.yaml",
-                           "scenarios/sweeping_bar.yaml"}) {
+  for (const char* file :
+       {"scenarios/multi_object_demo.yaml", "scenarios/paper_experiment.yaml", "scenarios/sweeping_bar.yaml"}) {
     SCOPED_TRACE(file);
     const StartState s = start_state(source(file));
     const Observer observer = make_observer(s.scenario, *s.world, s.gripper->draw_items(), s.cameras, {640, 480});
@@ -201,7 +203,7 @@ TEST(Observer, AnOrbitKeepsEveryObjectFramedAndAFixedEyeLooksAtItsPoint) {
   s.scenario.observer.orbit_period = 40.0;
   const Observer orbit = make_observer(s.scenario, *s.world, s.gripper->draw_items(), s.cameras, {640, 480});
   for (double t = 0.0; t < 40.0; t += 2.5) expect_objects_framed(s, orbit, t);
-  EXPECT_GT((orbit.pose(10.0).translation() - orbit.pose(0.0).translation()).norm(), 0.5);  // it moves
+  EXPECT_GT((orbit.pose(10.0).translation() - orbit.pose(0.0).translation()).norm(), 0.5);   // it moves
   EXPECT_LT((orbit.pose(40.0).translation() - orbit.pose(0.0).translation()).norm(), 1e-9);  // one turn per period
 
   ObserverSpec fixed;
@@ -254,9 +256,11 @@ TEST(Observer, BadValuesAreRefusedAtTheirLine) {
     }
   }
   // Valid values are read.
-  const Scenario s = parse_scenario(base + "observer: {fov_deg: 60, azimuth_deg: -60, elevation_deg: 50, orbit_period: 30, "
-                                           "shadows: false}\n",
-                                    "scenarios/observer_test.yaml", &models());
+  const Scenario s =
+      parse_scenario(base +
+                         "observer: {fov_deg: 60, azimuth_deg: -60, elevation_deg: 50, orbit_period: 30, "
+                         "shadows: false}\n",
+                     "scenarios/observer_test.yaml", &models());
   EXPECT_NEAR(s.observer.fov, 60.0 * 3.14159265358979323846 / 180.0, 1e-12);
   EXPECT_DOUBLE_EQ(s.observer.orbit_period, 30.0);
   EXPECT_FALSE(s.observer.shadows);

@@ -2,14 +2,13 @@
 // yuv420p 1280x630 with a frame every 1/15 simulated second over the whole episode, the servo
 // sees the same frames with or without it, and `render --camera observer` draws an episode
 // scenario's start state.
-#include "command.hpp"
-
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <cmath>
 #include <vector>
+
+#include "command.hpp"
 
 namespace siftservo::test {
 namespace {
@@ -79,8 +78,8 @@ TEST(Video, RenderDrawsAnEpisodeScenariosStartStateFromTheObserver) {
   const auto dir = output_dir("render_observer");
   std::filesystem::create_directories(dir);
   const auto file = dir / "observer.png";
-  auto [status, output] =
-      siftservo("render " + source("scenarios/multi_object_demo.yaml").string() + " --camera observer --out " + file.string());
+  auto [status, output] = siftservo("render " + source("scenarios/multi_object_demo.yaml").string() +
+                                    " --camera observer --out " + file.string());
   ASSERT_EQ(status, 0) << output;
   EXPECT_TRUE(contains(output, "gripper at the start pose of crackers")) << output;
   const cv::Mat image = cv::imread(file.string());
@@ -108,7 +107,8 @@ TEST(Video, RenderDrawsAnEpisodeScenariosStartStateFromTheObserver) {
   EXPECT_EQ(cv::imread((dir / "kitchen.png").string()).cols, 640);
   // A bad observer key: refused with its line.
   const auto bad = scratch_file("bad_observer.yaml", std::string(kTeaScenario) + "observer: {fov_deg: 0}\n");
-  std::tie(status, output) = siftservo("render " + bad.string() + " --camera observer --out " + (dir / "bad.png").string());
+  std::tie(status, output) =
+      siftservo("render " + bad.string() + " --camera observer --out " + (dir / "bad.png").string());
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, "bad_observer.yaml:12:")) << output;
   EXPECT_TRUE(contains(output, "observer.fov_deg: must be in [5, 150]")) << output;

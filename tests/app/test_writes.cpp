@@ -1,13 +1,13 @@
 // Checked writes: a plot that cannot be written is an error naming the file and the reason.
-#include "siftservo/demo/outputs.hpp"
-#include "siftservo/plot/plot.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <string>
+
+#include "siftservo/demo/outputs.hpp"
+#include "siftservo/plot/plot.hpp"
 
 namespace siftservo {
 namespace {

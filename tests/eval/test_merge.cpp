@@ -1,12 +1,12 @@
 // merge_domain: one split of shard files is summarised; mixed splits and missing shards are
 // refused with the files named.
-#include "experiments.hpp"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "experiments.hpp"
 
 namespace siftservo::eval {
 namespace {
@@ -19,7 +19,8 @@ std::filesystem::path fresh_dir(const std::string& name) {
 }
 
 // One shard file with one row per (start, success) for the jacobian controller.
-void write_shard(const std::filesystem::path& dir, int shard, int count, const std::vector<std::pair<int, bool>>& rows) {
+void write_shard(const std::filesystem::path& dir, int shard, int count,
+                 const std::vector<std::pair<int, bool>>& rows) {
   std::ofstream out(dir / ("domain-shard-" + std::to_string(shard) + "-of-" + std::to_string(count) + ".csv"));
   out << "start,controller,dx_mm,dy_mm,dz_mm,da_deg,db_deg,dg_deg,success,iterations,iterations_to_tolerance,x_mm,"
          "y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,path_mm,straight_mm,min_matched,failure\n";
@@ -82,10 +83,12 @@ TEST(MergeHemisphere, SummarisesShardsByControllerTiltBandAndFailureClass) {
            "tilt_deg,azimuth_deg,roll_deg,distance\n"
         << rows;
   };
-  shard(0, "0,staged,0,0,0,0,0,0,1,30,20,0.1,0,0,0,0,0,110,100,40,\"\",,40,10,0,0,1.2\n"
-           "0,point,0,0,0,0,0,0,0,150,-1,9,0,0,0,0,0,500,100,0,\"x\",lost from view,40,10,0,0,1.2\n");
-  shard(1, "1,staged,0,0,0,0,0,0,1,40,30,0.1,0,0,0,0,0,120,100,40,\"\",,0,60,0,0,2.0\n"
-           "1,point,0,0,0,0,0,0,0,30,-1,9,0,0,0,0,0,0,100,0,\"x\",not found,0,60,0,0,2.0\n");
+  shard(0,
+        "0,staged,0,0,0,0,0,0,1,30,20,0.1,0,0,0,0,0,110,100,40,\"\",,40,10,0,0,1.2\n"
+        "0,point,0,0,0,0,0,0,0,150,-1,9,0,0,0,0,0,500,100,0,\"x\",lost from view,40,10,0,0,1.2\n");
+  shard(1,
+        "1,staged,0,0,0,0,0,0,1,40,30,0.1,0,0,0,0,0,120,100,40,\"\",,0,60,0,0,2.0\n"
+        "1,point,0,0,0,0,0,0,0,30,-1,9,0,0,0,0,0,0,100,0,\"x\",not found,0,60,0,0,2.0\n");
   const std::string md = merge_hemisphere(context(dir));
   EXPECT_NE(md.find("2 seeded starts"), std::string::npos) << md;
   EXPECT_NE(md.find("| staged | 2 | 100.0 % | 1 / 1 | 1 / 1 | 25 |"), std::string::npos) << md;

@@ -1,10 +1,9 @@
 // The evaluation rig's episode loop: a controller that holds for too few features is waiting (and
 // fails after the timeout), while one that commands no motion with features in view has converged.
-#include "rig.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-
 #include <gtest/gtest.h>
+
+#include "rig.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::eval {
 namespace {

@@ -1,24 +1,23 @@
 // Shared helpers of the grasp tests: a table world with one object and a downward gripper.
 #pragma once
 
+#include <optional>
+
 #include "siftservo/grasp/gripper.hpp"
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/world.hpp"
-
-#include <optional>
 
 namespace siftservo::grasp::test {
 
 inline constexpr double kTableTop = 0.75;
 
 /// Object on the table, centred at (x, y): a box (or a z cylinder of diameter size.x).
-inline sim::ObjectDescription table_object(const std::string& name, const Eigen::Vector3d& size,
-                                           double mass, double x = 0.0, double y = 0.0,
-                                           bool cylinder = false) {
+inline sim::ObjectDescription table_object(const std::string& name, const Eigen::Vector3d& size, double mass,
+                                           double x = 0.0, double y = 0.0, bool cylinder = false) {
   sim::ObjectDescription o;
   o.name = name;
   o.model = sim::make_box_model(size, sim::Material{});
-  o.shape.kind = cylinder ? sim::CollisionShape::Kind::Cylinder : sim::CollisionShape::Kind::Box;
+  o.shape.kind = cylinder ? sim::CollisionShape::Kind::kCylinder : sim::CollisionShape::Kind::kBox;
   o.shape.size = size;
   o.mass = mass;
   o.X_WO.translation() = Eigen::Vector3d(x, y, kTableTop + size.z() / 2);

@@ -1,13 +1,12 @@
 // Gripper: twist and motion limits measured on the palm, finger opening, grasps on the table.
-#include "grasp_test_support.hpp"
-
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+
+#include "grasp_test_support.hpp"
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::grasp {
 namespace {
@@ -188,8 +187,8 @@ double grasp_and_hold(const GraspCase& c, bool* held_in_contact, double* final_o
   world.step(0.5);  // settle on the table
   GripperDescription d;
   // Finger tips 1 cm above the table, or the palm face 1 cm above the top of a tall object.
-  const double z_palm = std::max(test::palm_height_for_tips(d, 0.01),
-                                 test::kTableTop + c.size.z() + 0.01 + d.palm_size.z() / 2);
+  const double z_palm =
+      std::max(test::palm_height_for_tips(d, 0.01), test::kTableTop + c.size.z() + 0.01 + d.palm_size.z() / 2);
   Gripper g(world, d, palm_down(0, 0, z_palm + 0.08));
   g.command_palm_motion(palm_down(0, 0, z_palm), 0.05);
   while (!g.motion_done()) g.step_n(1);

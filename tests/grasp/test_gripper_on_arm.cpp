@@ -1,12 +1,11 @@
 // The gripper mounted on the arms: palm motions and camera twists go through the joints, the
 // palm follows the flange, the grasp of the floating palm works the same, the arm is drawn.
-#include "grasp_test_support.hpp"
-
-#include "siftservo/robot/kinematics.hpp"
-
 #include <gtest/gtest.h>
 
 #include <numbers>
+
+#include "grasp_test_support.hpp"
+#include "siftservo/robot/kinematics.hpp"
 
 namespace siftservo::grasp {
 namespace {
@@ -33,8 +32,8 @@ void run_until_done(Gripper& g) {
     if (g.motion_done()) return;
     g.step_n(1);
   }
-  ADD_FAILURE() << "palm motion not done after 20 s; palm at " << g.palm_pose().translation().transpose()
-                << ", fault '" << g.fault() << "'";
+  ADD_FAILURE() << "palm motion not done after 20 s; palm at " << g.palm_pose().translation().transpose() << ", fault '"
+                << g.fault() << "'";
 }
 
 /// From 8 cm above: down to the palm height z_palm around "target", close, lift 6 cm, hold 2 s.

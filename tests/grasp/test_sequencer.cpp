@@ -1,12 +1,11 @@
 // Sequencer: servo-step counting, lost-feature timeout, and whole grasps on the table.
-#include "grasp_test_support.hpp"
-
-#include "siftservo/grasp/sequencer.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
+
+#include "grasp_test_support.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::grasp {
 namespace {
@@ -33,15 +32,15 @@ TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   double t = 0.0;
   for (double e : errors) {
     s.on_servo_step(near(e), true, t += 0.1);
-    EXPECT_EQ(s.state(), State::SERVO) << e;
+    EXPECT_EQ(s.state(), State::kServo) << e;
   }
   EXPECT_EQ(s.settled_steps(), 2);
   s.on_servo_step(near(0.01, 0.02), true, t += 0.1);  // at both tolerances counts
-  EXPECT_EQ(s.state(), State::APPROACH);
+  EXPECT_EQ(s.state(), State::kApproach);
   EXPECT_EQ(std::string(to_string(s.state())), "APPROACH");
   // Further servo steps are ignored.
   s.on_servo_step(near(1.0), false, t += 0.1);
-  EXPECT_EQ(s.state(), State::APPROACH);
+  EXPECT_EQ(s.state(), State::kApproach);
 }
 
 // Within tolerance on an estimate the features cannot support is not convergence: it does not
@@ -54,21 +53,21 @@ TEST(Sequencer, LowConfidenceNeverConverges) {
   double t = 0.0;
   const ServoResidual doubtful{0.0001, 0.0, false, "features cover 4 % of the reference face"};
   for (int k = 0; k < 3; ++k) s.on_servo_step(doubtful, true, t += 0.1);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   EXPECT_EQ(s.settled_steps(), 0);
   // A confident step in between restarts the doubt count.
   s.on_servo_step(near(0.0001), true, t += 0.1);
   EXPECT_EQ(s.settled_steps(), 1);
   for (int k = 0; k < 3; ++k) s.on_servo_step(doubtful, true, t += 0.1);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   // Out of tolerance and doubtful: still servoing, the count is not advanced.
   s.on_servo_step({0.5, 0.0, false, "x"}, true, t += 0.1);
   s.on_servo_step(doubtful, true, t += 0.1);
   s.on_servo_step(doubtful, true, t += 0.1);
   s.on_servo_step(doubtful, true, t += 0.1);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   s.on_servo_step(doubtful, true, t += 0.1);
-  EXPECT_EQ(s.state(), State::FAILED);
+  EXPECT_EQ(s.state(), State::kFailed);
   EXPECT_EQ(s.failure(), "SERVO: low confidence: features cover 4 % of the reference face");
 }
 
@@ -89,7 +88,7 @@ TEST(Sequencer, TranslationAndRotationHaveTheirOwnTolerances) {
   EXPECT_EQ(s.settled_steps(), 1);
   s.on_servo_step(near(0.0, std::nan("")), true, t += 0.1);  // a NaN part counts as lost
   EXPECT_EQ(s.settled_steps(), 0);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
 }
 
 TEST(Sequencer, LostFeaturesWaitThenResumeOrTimeOut) {
@@ -99,20 +98,20 @@ TEST(Sequencer, LostFeaturesWaitThenResumeOrTimeOut) {
   s.on_servo_step(near(0.001), true, 0.2);
   // Lost for 0.9 s: waits, the count starts again.
   for (double t = 0.3; t < 1.15; t += 0.1) s.on_servo_step(near(0.0), false, t);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   EXPECT_EQ(s.settled_steps(), 0);
   s.on_servo_step(near(0.001), true, 1.3);
   s.on_servo_step(near(0.001), true, 1.4);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   // Lost for 1 s: FAILED with the reason.
   for (double t = 1.5; t <= 2.55; t += 0.1) s.on_servo_step(near(0.0), false, t);
-  EXPECT_EQ(s.state(), State::FAILED);
+  EXPECT_EQ(s.state(), State::kFailed);
   EXPECT_TRUE(s.finished());
   EXPECT_NE(s.failure().find("features lost"), std::string::npos) << s.failure();
   EXPECT_NE(s.failure().find("SERVO"), std::string::npos) << s.failure();
   // A NaN error counts as lost; reset starts over.
   s.reset(3.0);
-  EXPECT_EQ(s.state(), State::SERVO);
+  EXPECT_EQ(s.state(), State::kServo);
   EXPECT_TRUE(s.failure().empty());
   s.on_servo_step(near(std::nan("")), true, 3.1);
   EXPECT_EQ(s.settled_steps(), 0);
@@ -176,20 +175,19 @@ Episode run_grasp(double object_x, const Eigen::Vector3d& size = {0.065, 0.15, 0
     g.step(0.1);
     s.on_servo_step(near(0.001), true, world.time());
   }
-  EXPECT_EQ(s.state(), State::APPROACH);
+  EXPECT_EQ(s.state(), State::kApproach);
   int guard = 0;
   while (!s.finished() && ++guard < 240 * 30) {
     s.update(g, world, "target", world.time());
     g.step(world.time_step());
   }
   g.step(0.5);  // let a released object settle
-  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("target").translation(),
-          world.time()};
+  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("target").translation(), world.time()};
 }
 
 TEST(Sequencer, GraspsLiftsHoldsAndPlaces) {
   const Episode e = run_grasp(0.0);
-  EXPECT_EQ(e.state, State::DONE) << e.failure;
+  EXPECT_EQ(e.state, State::kDone) << e.failure;
   EXPECT_TRUE(e.grasped);
   EXPECT_GE(e.lift, 0.05);
   EXPECT_NEAR(e.lift, 0.06, 0.005);
@@ -211,7 +209,7 @@ TEST(Sequencer, GraspsTheCanAndTheTallBox) {
                         {"water_bottle", {0.07, 0.07, 0.2}, 0.55, true}};
   for (const Case& c : cases) {
     const Episode e = run_grasp(0.0, c.size, c.mass, c.cylinder);
-    EXPECT_EQ(e.state, State::DONE) << c.name << ": " << e.failure;
+    EXPECT_EQ(e.state, State::kDone) << c.name << ": " << e.failure;
     EXPECT_TRUE(e.grasped) << c.name;
     EXPECT_NEAR(e.lift, 0.06, 0.005) << c.name;
     EXPECT_NEAR(e.object_end.y(), 0.25, 0.01) << c.name;
@@ -222,7 +220,7 @@ TEST(Sequencer, GraspsTheCanAndTheTallBox) {
 
 TEST(Sequencer, ClosingOnNothingFailsTheCheck) {
   const Episode e = run_grasp(0.3);  // the object is elsewhere
-  EXPECT_EQ(e.state, State::FAILED);
+  EXPECT_EQ(e.state, State::kFailed);
   EXPECT_FALSE(e.grasped);
   EXPECT_NEAR(e.lift, 0.0, 1e-3);
   EXPECT_NE(e.failure.find("VERIFY"), std::string::npos) << e.failure;

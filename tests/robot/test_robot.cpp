@@ -1,17 +1,17 @@
 // The arms: URDF reading and its errors, forward kinematics against independent products of the
 // published geometry, the Jacobian against finite differences, Bullet's multibody against our
 // kinematics, twist tracking, joint limits, 5-DOF behaviour, reach and fault reasons.
-#include "siftservo/robot/arm.hpp"
-#include "siftservo/robot/kinematics.hpp"
-#include "siftservo/robot/model.hpp"
-#include "siftservo/sim/world.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
 #include <numbers>
 #include <random>
+
+#include "siftservo/robot/arm.hpp"
+#include "siftservo/robot/kinematics.hpp"
+#include "siftservo/robot/model.hpp"
+#include "siftservo/sim/world.hpp"
 
 namespace siftservo::robot {
 namespace {
@@ -132,7 +132,8 @@ TEST(Kinematics, Katana5MatchesItsPlanarGeometry) {
     const Eigen::Isometry3d X2 = tool_pose(m, q2);
     EXPECT_LT((X2.translation() - X.translation()).norm(), 1e-12);
     EXPECT_NEAR(Eigen::AngleAxisd(X.linear().transpose() * X2.linear()).angle(), 0.3, 1e-9);
-    EXPECT_LT((X.linear().transpose() * X2.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ()).norm(), 1e-9);
+    EXPECT_LT((X.linear().transpose() * X2.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ()).norm(),
+              1e-9);
   }
 }
 
@@ -264,7 +265,8 @@ TEST(Arm, BulletLinkFramesMatchOurKinematics) {
     for (std::size_t l = 0; l < ours.size(); ++l) {
       const Eigen::Isometry3d X = base_on_table() * ours[l];
       EXPECT_LT((bullet[l].translation() - X.translation()).norm(), 2e-5) << m.name << " link " << l;
-      EXPECT_LT(Eigen::AngleAxisd(bullet[l].linear().transpose() * X.linear()).angle(), 2e-5) << m.name << " link " << l;
+      EXPECT_LT(Eigen::AngleAxisd(bullet[l].linear().transpose() * X.linear()).angle(), 2e-5)
+          << m.name << " link " << l;
     }
     EXPECT_LT((arm.q() - q0).norm(), 1e-6);
   }
@@ -345,7 +347,7 @@ TEST(Arm, JointLimitsAreNeverExceededAndABlockedMotionIsReported) {
 TEST(Arm, SingularityAndTableCollisionAreReported) {
   {
     auto world_ptr = make_world();
-  sim::World& world = *world_ptr;
+    sim::World& world = *world_ptr;
     Eigen::VectorXd q = Eigen::VectorXd::Zero(5);  // standing straight up: singular
     q(1) = 0.01;
     Arm arm(world, katana5(), base_on_table(), q, Eigen::Isometry3d::Identity());
@@ -361,7 +363,7 @@ TEST(Arm, SingularityAndTableCollisionAreReported) {
   }
   {
     auto world_ptr = make_world();
-  sim::World& world = *world_ptr;
+    sim::World& world = *world_ptr;
     Arm arm(world, arm6(), base_on_table(), arm6_ready(), Eigen::Isometry3d::Identity());
     const double h = world.time_step();
     Vector6d down = Vector6d::Zero();

@@ -1,14 +1,14 @@
 // Confidence of a residual estimate: the predicted standard deviations against a Monte Carlo run
 // of an independent estimator (the planar pose from noisy synthetic projections), the homography
 // residual against the noise put in, and the low-confidence cases (a small cluster, few features).
-#include "siftservo/servo/confidence.hpp"
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/planar_pose.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
+
+#include "siftservo/servo/confidence.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -31,11 +31,16 @@ std::vector<Keypoint> spread(int n, double half_u, double half_v, double cu, dou
 
 TEST(Confidence, HullAreaOfASquareWithInteriorPoints) {
   std::vector<Keypoint> k(5);
-  k[0].u = 0; k[0].v = 0;
-  k[1].u = 10; k[1].v = 0;
-  k[2].u = 10; k[2].v = 10;
-  k[3].u = 0; k[3].v = 10;
-  k[4].u = 5; k[4].v = 5;
+  k[0].u = 0;
+  k[0].v = 0;
+  k[1].u = 10;
+  k[1].v = 0;
+  k[2].u = 10;
+  k[2].v = 10;
+  k[3].u = 0;
+  k[3].v = 10;
+  k[4].u = 5;
+  k[4].v = 5;
   EXPECT_DOUBLE_EQ(hull_area(k), 100.0);
   EXPECT_EQ(hull_area(std::span<const Keypoint>(k.data(), 2)), 0.0);
 }

@@ -1,14 +1,14 @@
 // Controllers: signs, options (mask, aggregation, saturation, budget) and degenerate input.
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <numbers>
+
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/synth/planar_scene.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 #include "test_support.hpp"
-
-#include <gtest/gtest.h>
-
-#include <limits>
-#include <numbers>
 
 namespace siftservo::servo {
 namespace {
@@ -70,7 +70,8 @@ TEST(Controller, AxisErrorEstimatesTheDisplacement) {
       if (kind == ControllerKind::kJacobian || kind == ControllerKind::kPoint) {
         for (int k = 0; k < 6; ++k) {
           if (k == axis) continue;
-          EXPECT_LT(std::abs(a(k)), k < 3 ? 5e-5 : 0.03 * kDeg) << controller_name(kind) << " axis " << axis << " k " << k;
+          EXPECT_LT(std::abs(a(k)), k < 3 ? 5e-5 : 0.03 * kDeg)
+              << controller_name(kind) << " axis " << axis << " k " << k;
         }
       }
     }
@@ -270,14 +271,16 @@ TEST(StagedController, SearchesOnAnOutwardSpiralAndGivesUpWithAReason) {
     if (out.diagnostics.phase != Phase::kSearch) {
       EXPECT_EQ(out.diagnostics.phase, Phase::kHold);
       EXPECT_EQ(out.diagnostics.hold_reason, HoldReason::kSearchGaveUp);
-      EXPECT_NE(out.diagnostics.status_text().find("hold: search gave up"), std::string::npos) << out.diagnostics.status_text();
+      EXPECT_NE(out.diagnostics.status_text().find("hold: search gave up"), std::string::npos)
+          << out.diagnostics.status_text();
       EXPECT_TRUE(out.twist.value.isZero());
       break;
     }
     EXPECT_TRUE(out.twist.value.head<3>().isZero());
     // Each step turns the optical axis by about the search step (15 deg), never more than twice that.
     EXPECT_LT(out.twist.value.tail<3>().norm(), 2.0 * o.staged.search.step + 1e-9);
-    R = R * Eigen::AngleAxisd(out.twist.value.tail<3>().norm(), out.twist.value.tail<3>().normalized()).toRotationMatrix();
+    R = R *
+        Eigen::AngleAxisd(out.twist.value.tail<3>().norm(), out.twist.value.tail<3>().normalized()).toRotationMatrix();
     const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0));
     EXPECT_GE(tilt, last_tilt - 1e-9);  // outward
     last_tilt = tilt;
@@ -337,8 +340,10 @@ TEST(ReferenceViewPoses, LookAtTheFaceCentreFromTheirTiltAndDistance) {
       EXPECT_LT(plane.normal.dot(X.translation()), plane.distance);
     }
   }
-  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {95 * kDeg}, 4, 1.0), std::invalid_argument);
-  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {30 * kDeg}, 0, 1.0), std::invalid_argument);
+  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {95 * kDeg}, 4, 1.0),
+               std::invalid_argument);
+  EXPECT_THROW((void)reference_view_poses(FacePlane::fronto_parallel(0.13), {30 * kDeg}, 0, 1.0),
+               std::invalid_argument);
 }
 
 TEST(StagedController, ServosOnAnAdditionalReferenceViewsPlanarPose) {
@@ -367,8 +372,9 @@ TEST(StagedController, ServosOnAnAdditionalReferenceViewsPlanarPose) {
     const PlanarPose p = estimate_planar_pose(pts, img, 300.0);
     ASSERT_TRUE(p.valid);
     EXPECT_LT((p.X_CR.matrix() - (X_RC.inverse() * X_RV).matrix()).cwiseAbs().maxCoeff(), 1e-6)
-        << p.X_CR.matrix() << "\n truth\n" << (X_RC.inverse() * X_RV).matrix() << "\n rms " << p.rms_px << " n " << pts.size()
-        << "\n first " << pts.front().transpose() << " -> " << img.front().transpose();
+        << p.X_CR.matrix() << "\n truth\n"
+        << (X_RC.inverse() * X_RV).matrix() << "\n rms " << p.rms_px << " n " << pts.size() << "\n first "
+        << pts.front().transpose() << " -> " << img.front().transpose();
   }
   Controller c(staged(), f.ref.keypoints, 0.13, 300.0);
   c.set_views({{view.keypoints, X_RV}});

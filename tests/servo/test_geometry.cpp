@@ -1,11 +1,11 @@
-#include "siftservo/servo/geometry.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <vector>
+
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -28,10 +28,22 @@ TEST(Geometry, WrapAngleIsTheRemainderBitForBit) {
     if (a <= -kPi) a += 2.0 * kPi;
     return a;
   };
-  std::vector<double> angles{0.0, -0.0, kPi, -kPi, 2.0 * kPi, -2.0 * kPi, std::nextafter(kPi, 10.0),
-                             std::nextafter(-kPi, -10.0), std::nextafter(2.0 * kPi, 10.0),
-                             std::nextafter(-2.0 * kPi, -10.0), std::nextafter(2.0 * kPi, 0.0), 3.0 * kPi, -3.0 * kPi,
-                             1e300, -1e300, 5e-324};
+  std::vector<double> angles{0.0,
+                             -0.0,
+                             kPi,
+                             -kPi,
+                             2.0 * kPi,
+                             -2.0 * kPi,
+                             std::nextafter(kPi, 10.0),
+                             std::nextafter(-kPi, -10.0),
+                             std::nextafter(2.0 * kPi, 10.0),
+                             std::nextafter(-2.0 * kPi, -10.0),
+                             std::nextafter(2.0 * kPi, 0.0),
+                             3.0 * kPi,
+                             -3.0 * kPi,
+                             1e300,
+                             -1e300,
+                             5e-324};
   std::mt19937_64 rng(5U);
   std::uniform_real_distribution<double> wide(-8.0 * kPi, 8.0 * kPi);
   std::uniform_real_distribution<double> wrapped(-kPi, kPi);

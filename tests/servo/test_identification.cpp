@@ -2,15 +2,15 @@
 // seen from a reference camera and eight verification cameras at known poses, with planted
 // ambiguous pairs, wrong matches off the epipolar line and wrong orientations; and once with real
 // SIFT on a textured plane rendered by warpPerspective.
-#include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/matcher.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/matcher.hpp"
 
 namespace siftservo::servo::test {
 
@@ -38,8 +38,7 @@ std::vector<Eigen::Isometry3d> verification_poses() {
   std::vector<Eigen::Isometry3d> poses;
   for (int k = 0; k < 8; ++k) {
     const Eigen::Vector3d axis(std::cos(azimuth[k] * kDegree), std::sin(azimuth[k] * kDegree), 0.0);
-    const Eigen::Matrix3d R_RV =
-        rot(axis, tilt[k] * kDegree) * rot(Eigen::Vector3d::UnitZ(), roll[k] * kDegree);
+    const Eigen::Matrix3d R_RV = rot(axis, tilt[k] * kDegree) * rot(Eigen::Vector3d::UnitZ(), roll[k] * kDegree);
     Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();
     X_RV.linear() = R_RV;
     X_RV.translation() = centre - (kZRef + 0.01 * (k % 3)) * (R_RV * Eigen::Vector3d::UnitZ());
@@ -48,8 +47,7 @@ std::vector<Eigen::Isometry3d> verification_poses() {
   return poses;
 }
 
-Eigen::Vector2d project(const Eigen::Isometry3d& X_RV, const Eigen::Vector3d& P_R,
-                        const Intrinsics& K) {
+Eigen::Vector2d project(const Eigen::Isometry3d& X_RV, const Eigen::Vector3d& P_R, const Intrinsics& K) {
   const Eigen::Vector3d P_V = X_RV.inverse() * P_R;
   return {K.fx * P_V.x() / P_V.z() + K.cx, K.fy * P_V.y() / P_V.z() + K.cy};
 }
@@ -97,8 +95,8 @@ Scene make_scene(int n, std::uint64_t seed, double relief = 0.0) {
     rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.02);
     cv::Mat descriptors = scene.reference.descriptors + noise;
     for (int i = 0; i < n; ++i) {
-      Keypoint kp = observe(X_RV, scene.points[static_cast<std::size_t>(i)],
-                            scene.directions[static_cast<std::size_t>(i)], K);
+      Keypoint kp =
+          observe(X_RV, scene.points[static_cast<std::size_t>(i)], scene.directions[static_cast<std::size_t>(i)], K);
       kp.u += rng.uniform(-0.2, 0.2);
       kp.v += rng.uniform(-0.2, 0.2);
       view.keypoints.keypoints.push_back(kp);
@@ -155,8 +153,7 @@ TEST(Identification, EpipolarDistanceAgreesWithProjectedRay) {
   for (std::size_t k = 0; k < scene.views.size(); ++k) {
     const Eigen::Isometry3d& X_RV = scene.views[k].X_RV;
     for (std::size_t i = 0; i < 10; ++i) {
-      const Eigen::Vector2d x_R(scene.reference.keypoints[i].u + K.cx,
-                                scene.reference.keypoints[i].v + K.cy);
+      const Eigen::Vector2d x_R(scene.reference.keypoints[i].u + K.cx, scene.reference.keypoints[i].v + K.cy);
       // Any point of the reference ray projects onto the epipolar line.
       for (const double depth : {0.5, 1.0, 3.0}) {
         const Eigen::Vector2d x_V = project(X_RV, depth * scene.points[i], K);
@@ -165,9 +162,8 @@ TEST(Identification, EpipolarDistanceAgreesWithProjectedRay) {
     }
     move_off_epipolar_line(scene, 3, static_cast<int>(k), 7.5);
     const Keypoint& kp = scene.views[k].keypoints.keypoints[3];
-    EXPECT_NEAR(epipolar_distance(
-                    {scene.reference.keypoints[3].u + K.cx, scene.reference.keypoints[3].v + K.cy},
-                    {kp.u + K.cx, kp.v + K.cy}, X_RV, K),
+    EXPECT_NEAR(epipolar_distance({scene.reference.keypoints[3].u + K.cx, scene.reference.keypoints[3].v + K.cy},
+                                  {kp.u + K.cx, kp.v + K.cy}, X_RV, K),
                 7.5, 1e-6);
   }
   // Pure rotation: distance to the point predicted by K R K^-1.
@@ -192,8 +188,7 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   for (const int k : {1, 2, 3}) move_off_epipolar_line(scene, 10, k, 15.0);
   move_off_epipolar_line(scene, 20, 5, -9.0);
   // (iii) wrong orientations: feature 40 in views 0-2 (dropped), feature 45 in view 7 (kept).
-  for (const int k : {0, 1, 2})
-    scene.views[static_cast<std::size_t>(k)].keypoints.keypoints[40].phi += 1.6;
+  for (const int k : {0, 1, 2}) scene.views[static_cast<std::size_t>(k)].keypoints.keypoints[40].phi += 1.6;
   scene.views[7].keypoints.keypoints[45].phi -= 1.2;
 
   const ReferenceModel model = identify_features(scene.reference, camera(), kZRef, scene.views);
@@ -223,11 +218,10 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
       EXPECT_LT(model.stats[k - 1].candidate_index, c);
     }
     for (const int rejected : {4, 5, 30, 31, 10, 40}) EXPECT_NE(c, rejected);
-    EXPECT_EQ(model.features.keypoints[k].u,
-              scene.reference.keypoints[static_cast<std::size_t>(c)].u);
-    EXPECT_EQ(cv::norm(model.features.descriptors.row(static_cast<int>(k)),
-                       scene.reference.descriptors.row(c), cv::NORM_INF),
-              0.0);
+    EXPECT_EQ(model.features.keypoints[k].u, scene.reference.keypoints[static_cast<std::size_t>(c)].u);
+    EXPECT_EQ(
+        cv::norm(model.features.descriptors.row(static_cast<int>(k)), scene.reference.descriptors.row(c), cv::NORM_INF),
+        0.0);
     EXPECT_EQ(model.stats[k].views_matched, 8);
     EXPECT_EQ(model.stats[k].views_passed, (c == 20 || c == 45) ? 7 : 8);
   }
@@ -235,22 +229,17 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   // Stage (c) share: all views required drops 20 and 45 too; a quarter keeps 10 and 40.
   IdentificationOptions strict;
   strict.min_view_share = 1.0;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, strict)
-                .report.after_verification,
-            52);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, strict).report.after_verification, 52);
   IdentificationOptions lenient;
   lenient.min_view_share = 0.25;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, lenient)
-                .report.after_verification,
-            56);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, lenient).report.after_verification, 56);
   // Without the ambiguity test the twins survive stage (a) and then compete for the same view
   // keypoints: uniqueness keeps one of each pair per view, possibly on its twin's keypoint (the
   // confusion that stage (a) avoids).
   IdentificationOptions no_ambiguity;
   no_ambiguity.ambiguity_median_ratio = 0.0;
   no_ambiguity.ambiguity_norm_ratio = 0.0;
-  const ReferenceModel loose =
-      identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
+  const ReferenceModel loose = identify_features(scene.reference, camera(), kZRef, scene.views, no_ambiguity);
   EXPECT_EQ(loose.report.after_ambiguity, 60);
   for (const ViewReport& view : loose.report.views) {
     EXPECT_GE(view.matched, 56);
@@ -260,9 +249,7 @@ TEST(Identification, PlantedFaultsAreRejectedAtTheirStage) {
   IdentificationOptions absolute;
   absolute.ambiguity_median_ratio = 0.0;
   absolute.ambiguity_distance = 10.0;
-  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, absolute)
-                .report.after_ambiguity,
-            0);
+  EXPECT_EQ(identify_features(scene.reference, camera(), kZRef, scene.views, absolute).report.after_ambiguity, 0);
 }
 
 // Structure: the depths triangulated from the verification views match the points', and the
@@ -336,8 +323,7 @@ TEST(Identification, RealSiftOnTiledTextureRejectsTheCopies) {
   const KeypointSet candidates = extractor.extract(tiled, camera());
   ASSERT_GT(candidates.size(), 50U);
   const ReferenceModel model = identify_features(candidates, camera(), kZRef, {});
-  std::printf("tiled print: %d candidates -> %d unambiguous\n", model.report.candidates,
-              model.report.after_ambiguity);
+  std::printf("tiled print: %d candidates -> %d unambiguous\n", model.report.candidates, model.report.after_ambiguity);
   // Interior tiles repeat exactly; only features straddling the image border or seams may differ.
   EXPECT_LT(model.report.after_ambiguity, model.report.candidates / 5);
   // The same texture untiled keeps most of its features.
@@ -397,8 +383,7 @@ TEST(Identification, DeterministicAndWithoutViews) {
   const ReferenceModel empty = identify_features(KeypointSet{}, camera(), kZRef, scene.views);
   EXPECT_EQ(empty.report.candidates, 0);
   EXPECT_EQ(empty.report.after_verification, 0);
-  EXPECT_THROW((void)identify_features(scene.reference, camera(), 0.0, scene.views),
-               std::invalid_argument);
+  EXPECT_THROW((void)identify_features(scene.reference, camera(), 0.0, scene.views), std::invalid_argument);
 }
 
 // Real SIFT: a textured plane at z_ref facing the reference camera, rendered into each view by
@@ -413,26 +398,24 @@ TEST(Identification, RealSiftOnRenderedPlane) {
   for (const Eigen::Isometry3d& X_RV : verification_poses()) {
     const Eigen::Matrix3d R = X_RV.linear().transpose();
     const Eigen::Vector3d t = -R * X_RV.translation();
-    const Eigen::Matrix3d H =
-        K_matrix * (R + t * Eigen::Vector3d::UnitZ().transpose() / kZRef) * K_matrix.inverse();
+    const Eigen::Matrix3d H = K_matrix * (R + t * Eigen::Vector3d::UnitZ().transpose() / kZRef) * K_matrix.inverse();
     cv::Mat H_cv(3, 3, CV_64F);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) H_cv.at<double>(r, c) = H(r, c);
     cv::Mat image;
-    cv::warpPerspective(reference_image, image, H_cv, reference_image.size(), cv::INTER_LINEAR,
-                        cv::BORDER_CONSTANT, cv::Scalar(90, 90, 90));
+    cv::warpPerspective(reference_image, image, H_cv, reference_image.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                        cv::Scalar(90, 90, 90));
     views.push_back({image, X_RV});
     homographies.push_back(H);
   }
   const SiftExtractor extractor;
   const ReferenceModel model = identify_features(reference_image, K, kZRef, views, extractor);
   const IdentificationReport& report = model.report;
-  std::printf("real SIFT identification: %d candidates -> %d unambiguous -> %d verified\n",
-              report.candidates, report.after_ambiguity, report.after_verification);
+  std::printf("real SIFT identification: %d candidates -> %d unambiguous -> %d verified\n", report.candidates,
+              report.after_ambiguity, report.after_verification);
   for (const ViewReport& v : report.views) {
-    std::printf("  view: matched %d, orientation %d, epipolar %d, passed %d, rotation %.1f deg\n",
-                v.matched, v.rejected_orientation, v.rejected_epipolar, v.passed,
-                v.rotation / kDegree);
+    std::printf("  view: matched %d, orientation %d, epipolar %d, passed %d, rotation %.1f deg\n", v.matched,
+                v.rejected_orientation, v.rejected_epipolar, v.passed, v.rotation / kDegree);
   }
   EXPECT_GT(report.candidates, 80);
   EXPECT_LT(report.after_ambiguity, report.candidates);
@@ -451,8 +434,7 @@ TEST(Identification, RealSiftOnRenderedPlane) {
     for (const Match& m : Matcher().match(model.features, current).matches) {
       const Keypoint& r = model.features.keypoints[static_cast<std::size_t>(m.reference)];
       const Keypoint& q = current.keypoints[static_cast<std::size_t>(m.current)];
-      const Eigen::Vector2d predicted =
-          (homographies[k] * Eigen::Vector3d(r.u + K.cx, r.v + K.cy, 1.0)).hnormalized();
+      const Eigen::Vector2d predicted = (homographies[k] * Eigen::Vector3d(r.u + K.cx, r.v + K.cy, 1.0)).hnormalized();
       ++matches;
       if ((predicted - Eigen::Vector2d(q.u + K.cx, q.v + K.cy)).norm() < 3.0) ++inliers;
     }

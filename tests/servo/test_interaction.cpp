@@ -1,16 +1,16 @@
 // Every analytic interaction-matrix row against central finite differences of its feature function,
 // at random camera poses near and away from the reference, for a fronto-parallel and a tilted plane.
 // Tolerance: |L_analytic - L_fd| <= 2e-5 * (1 + max |L_fd| of the row), h = 1e-6 m / rad.
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/synth/planar_scene.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 #include "test_support.hpp"
-
-#include <gtest/gtest.h>
-
-#include <numbers>
-#include <random>
 
 namespace siftservo::servo {
 namespace {
@@ -79,8 +79,8 @@ TEST_P(InteractionFiniteDifference, RowsMatchFiniteDifferences) {
       ASSERT_TRUE(m.valid[fi]) << feature_name(static_cast<Feature>(f));
       const double scale = 1.0 + numeric[fi].cwiseAbs().maxCoeff();
       EXPECT_LE((rows[fi] - numeric[fi]).cwiseAbs().maxCoeff(), 2e-5 * scale)
-          << feature_name(static_cast<Feature>(f)) << " pose " << pose << "\nanalytic " << rows[fi]
-          << "\nnumeric  " << numeric[fi];
+          << feature_name(static_cast<Feature>(f)) << " pose " << pose << "\nanalytic " << rows[fi] << "\nnumeric  "
+          << numeric[fi];
     }
   }
 }
@@ -110,7 +110,8 @@ TEST(Interaction, PointJacobianMatchesFiniteDifferences) {
     for (int k = 0; k < 6; ++k) {
       Vector6d dv = Vector6d::Zero();
       dv(k) = h;
-      const Eigen::Vector2d fd = (project(integrate_twist(X, dv, 1.0)) - project(integrate_twist(X, -dv, 1.0))) / (2 * h);
+      const Eigen::Vector2d fd =
+          (project(integrate_twist(X, dv, 1.0)) - project(integrate_twist(X, -dv, 1.0))) / (2 * h);
       EXPECT_NEAR(L(0, k), fd.x(), 1e-4 * (1.0 + std::abs(fd.x())));
       EXPECT_NEAR(L(1, k), fd.y(), 1e-4 * (1.0 + std::abs(fd.y())));
     }
@@ -119,7 +120,8 @@ TEST(Interaction, PointJacobianMatchesFiniteDifferences) {
 
 TEST(Interaction, DecouplingAtTheReferencePose) {
   // Eq 14's structure at the reference pose of a fronto-parallel plane: f_gamma sees omega_z and no
-  // translation (the perspective terms in omega_x, omega_y that eq 14 neglects are small), the mean scale does not see T_x, T_y, omega_z, and the weighted centroid has no T_z term (eq 16).
+  // translation (the perspective terms in omega_x, omega_y that eq 14 neglects are small), the mean scale does not see
+  // T_x, T_y, omega_z, and the weighted centroid has no T_z term (eq 16).
   const synth::PlanarScene scene({});
   const synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
   const Moments m = compute_moments_aligned(ref.keypoints, ref.keypoints, 0.13);
@@ -158,11 +160,11 @@ TEST(Interaction, PrintedApproximationAgreesWhereItIsExact) {
   const auto exact = interaction_rows(m, DepthModel::uniform(ref.keypoints.size(), 0.13), 300.0);
   const auto paper = paper_interaction_rows(m, 0.13, 300.0);
   for (Feature f : {Feature::kX, Feature::kY, Feature::kZSigma, Feature::kGamma})
-    EXPECT_LT((exact[static_cast<int>(f)].head<3>() - paper[static_cast<int>(f)].head<3>()).cwiseAbs().maxCoeff(),
-              1e-9)
+    EXPECT_LT((exact[static_cast<int>(f)].head<3>() - paper[static_cast<int>(f)].head<3>()).cwiseAbs().maxCoeff(), 1e-9)
         << feature_name(f);
   for (Feature f : {Feature::kZDistance, Feature::kAlpha, Feature::kBeta})
-    EXPECT_NEAR(exact[static_cast<int>(f)](2), paper[static_cast<int>(f)](2), 1e-9 * (1.0 + std::abs(exact[static_cast<int>(f)](2))))
+    EXPECT_NEAR(exact[static_cast<int>(f)](2), paper[static_cast<int>(f)](2),
+                1e-9 * (1.0 + std::abs(exact[static_cast<int>(f)](2))))
         << feature_name(f);
   const double a_exact = exact[static_cast<int>(Feature::kAlpha)](3);
   const double a_paper = paper[static_cast<int>(Feature::kAlpha)](3);

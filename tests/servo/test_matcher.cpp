@@ -1,17 +1,17 @@
 // Tests of Matcher: a real image against a rotated and shifted copy, planted orientation outliers,
 // planted position outliers (homography and fundamental-matrix checks), the ratio test,
 // uniqueness, empty input, and the robust rotation estimate.
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
 
 namespace siftservo::servo::test {
 
@@ -71,9 +71,8 @@ TEST(Matcher, ImageMatchesItsRotatedAndShiftedCopyConsistently) {
   const double s = std::sin(theta);
   const cv::Point2d centre(159.5, 119.5);
   const cv::Point2d shift(12.0, -7.0);
-  const cv::Mat map =
-      (cv::Mat_<double>(2, 3) << c, -s, centre.x + shift.x - c * centre.x + s * centre.y, s, c,
-       centre.y + shift.y - s * centre.x - c * centre.y);
+  const cv::Mat map = (cv::Mat_<double>(2, 3) << c, -s, centre.x + shift.x - c * centre.x + s * centre.y, s, c,
+                       centre.y + shift.y - s * centre.x - c * centre.y);
   cv::Mat moved;
   cv::warpAffine(image, moved, map, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
 
@@ -302,8 +301,7 @@ TEST(Matcher, EmptyInputGivesEmptyResult) {
   const SyntheticPair pair = make_pair(10, 0.0, 1);
   const KeypointSet empty;
   for (const MatchResult& r :
-       {Matcher().match(empty, pair.current), Matcher().match(pair.reference, empty),
-        Matcher().match(empty, empty)}) {
+       {Matcher().match(empty, pair.current), Matcher().match(pair.reference, empty), Matcher().match(empty, empty)}) {
     EXPECT_TRUE(r.matches.empty());
     EXPECT_EQ(r.report.candidates, 0);
     EXPECT_FALSE(r.report.rotation_valid);
@@ -325,7 +323,6 @@ TEST(Matcher, EstimateRotationSurvivesManyOutliers) {
   EXPECT_NEAR(wrap(estimate - 3.0), 0.0, 2.0 * kDegree);
   EXPECT_EQ(estimate_rotation({}, 0.3), 0.0);
 }
-
 
 namespace {
 

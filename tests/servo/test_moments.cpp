@@ -1,10 +1,4 @@
 // The visual moments of section III against independent computations on synthetic projections.
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/servo/moments.hpp"
-#include "siftservo/synth/planar_scene.hpp"
-#include "siftservo/synth/synthetic_servo.hpp"
-#include "test_support.hpp"
-
 #include <gtest/gtest.h>
 
 #include <array>
@@ -12,6 +6,12 @@
 #include <limits>
 #include <numbers>
 #include <random>
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/synth/planar_scene.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
+#include "test_support.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -121,7 +121,8 @@ TEST(Moments, PairFeaturesMatchHandComputation) {
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j)
       fzd += std::hypot(cur[static_cast<std::size_t>(j)].u - cur[static_cast<std::size_t>(i)].u,
-                        cur[static_cast<std::size_t>(j)].v - cur[static_cast<std::size_t>(i)].v) / 6.0;
+                        cur[static_cast<std::size_t>(j)].v - cur[static_cast<std::size_t>(i)].v) /
+             6.0;
   double fa = 0.0;
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) {
@@ -204,7 +205,6 @@ TEST(Moments, DegenerateSubsetsAreReportedNotFatal) {
   EXPECT_EQ(m.n, 1);
   EXPECT_EQ(m.invalid, 2);
 }
-
 
 // The pair features as eq 7, 10 and 11 print them: one term per pair, summed directly.
 struct DirectPairs {
@@ -380,7 +380,8 @@ TEST(Moments, InteractionRowsAreTheSameWithOrWithoutTheStoredPairSums) {
     EXPECT_EQ(cheap.reason[static_cast<std::size_t>(f)], "not computed");
   }
   EXPECT_EQ(cheap.error[static_cast<std::size_t>(Feature::kX)], kept.error[static_cast<std::size_t>(Feature::kX)]);
-  EXPECT_EQ(cheap.error[static_cast<std::size_t>(Feature::kGamma)], kept.error[static_cast<std::size_t>(Feature::kGamma)]);
+  EXPECT_EQ(cheap.error[static_cast<std::size_t>(Feature::kGamma)],
+            kept.error[static_cast<std::size_t>(Feature::kGamma)]);
 }
 
 }  // namespace

@@ -1,12 +1,12 @@
 // Planar pose from matched features: against synthetic projections of points on a known plane.
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/servo/planar_pose.hpp"
-
 #include <gtest/gtest.h>
 
 #include <limits>
 #include <numbers>
 #include <random>
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -62,7 +62,8 @@ TEST(PlanarPose, RecoversTheTruePoseFromNoiseFreeProjections) {
   // Fronto-parallel and tilted faces, small and large displacements (up to 45 deg and 180 deg of roll).
   const FacePlane planes[] = {FacePlane::fronto_parallel(0.13),
                               FacePlane{Eigen::Vector3d(0.0, std::sin(25 * kDeg), std::cos(25 * kDeg)), 0.13}};
-  const Eigen::Isometry3d poses[] = {pose(0, 0, 0, 0, 0, 0), pose(0.001, -0.002, 0.0005, 0.5 * kDeg, -0.3 * kDeg, 1 * kDeg),
+  const Eigen::Isometry3d poses[] = {pose(0, 0, 0, 0, 0, 0),
+                                     pose(0.001, -0.002, 0.0005, 0.5 * kDeg, -0.3 * kDeg, 1 * kDeg),
                                      pose(0.04, -0.03, 0.06, 20 * kDeg, -15 * kDeg, 60 * kDeg),
                                      pose(-0.02, 0.01, 0.1, -10 * kDeg, 30 * kDeg, 179 * kDeg)};
   for (const FacePlane& plane : planes) {
@@ -167,8 +168,10 @@ TEST(PlanarPose, TheRefinedPoseIsALocalMinimumOfTheReprojectionError) {
       for (const double sign : {-1.0, 1.0}) {
         Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
         const double eps = sign * 1e-5;
-        if (k < 3) step.linear() = Eigen::AngleAxisd(eps, Eigen::Vector3d::Unit(k)).toRotationMatrix();
-        else step.translation()(k - 3) = 0.1 * eps;
+        if (k < 3)
+          step.linear() = Eigen::AngleAxisd(eps, Eigen::Vector3d::Unit(k)).toRotationMatrix();
+        else
+          step.translation()(k - 3) = 0.1 * eps;
         // A step of 1e-5 rad (1e-6 m) from the minimum raises the cost by second order only.
         EXPECT_GT(cost(step * est.X_CR), c0 - 1e-7 * c0) << seed << " axis " << k << " sign " << sign;
       }

@@ -1,8 +1,5 @@
 // Tests of ReferenceModel save/load: a bit-exact round trip and diagnostics for broken files.
-#include "siftservo/servo/reference_model.hpp"
-
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,6 +11,8 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+
+#include "siftservo/servo/reference_model.hpp"
 
 namespace siftservo::servo::test {
 
@@ -27,8 +26,7 @@ namespace fs = std::filesystem;
 ReferenceModel make_model(int n) {
   cv::RNG rng(42);
   ReferenceModel model;
-  model.intrinsics =
-      Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
+  model.intrinsics = Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
   model.z_ref = 0.13 + 1.0 / 3.0 * 1e-9;
   model.features.descriptors = random_descriptors(n, rng) * 512.0F / 3.0F;
   for (int i = 0; i < n; ++i) {
@@ -103,8 +101,7 @@ TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
   ASSERT_EQ(loaded.report.views.size(), 3U);
   for (std::size_t k = 0; k < 3; ++k) {
     EXPECT_EQ(loaded.report.views[k].matched, model.report.views[k].matched);
-    EXPECT_EQ(loaded.report.views[k].rejected_orientation,
-              model.report.views[k].rejected_orientation);
+    EXPECT_EQ(loaded.report.views[k].rejected_orientation, model.report.views[k].rejected_orientation);
     EXPECT_EQ(loaded.report.views[k].rejected_epipolar, model.report.views[k].rejected_epipolar);
     EXPECT_EQ(loaded.report.views[k].passed, model.report.views[k].passed);
     EXPECT_TRUE(same_bits(loaded.report.views[k].rotation, model.report.views[k].rotation));
@@ -126,8 +123,7 @@ TEST(ReferenceModel, SaveLoadRoundTripIsBitExact) {
   }
   ASSERT_EQ(loaded.features.descriptors.type(), CV_32F);
   ASSERT_EQ(loaded.features.descriptors.size(), model.features.descriptors.size());
-  EXPECT_EQ(std::memcmp(loaded.features.descriptors.data, model.features.descriptors.data,
-                        16 * 128 * sizeof(float)),
+  EXPECT_EQ(std::memcmp(loaded.features.descriptors.data, model.features.descriptors.data, 16 * 128 * sizeof(float)),
             0);
   // Saving the loaded model reproduces the file byte for byte.
   const fs::path again = temp_file("roundtrip2.txt");
@@ -148,7 +144,8 @@ TEST(ReferenceModel, FacePlaneAndReferenceViewsRoundTrip) {
     view.X_RV.translation() = Eigen::Vector3d(0.01 * v, -0.02, 1.0 / 3.0);
     const int n = 3 + v;
     view.features.descriptors = random_descriptors(n, rng);
-    for (int i = 0; i < n; ++i) view.features.keypoints.push_back(Keypoint{1.0 / (i + 1), -2.5 * i, 0.1 * i, 1.5, 0.01F, i});
+    for (int i = 0; i < n; ++i)
+      view.features.keypoints.push_back(Keypoint{1.0 / (i + 1), -2.5 * i, 0.1 * i, 1.5, 0.01F, i});
     model.views.push_back(view);
   }
   model.views.push_back(ReferenceView{});  // a view with no features is kept
@@ -279,12 +276,10 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   // Truncated: cut in the middle of the second feature line, and cut at a line boundary.
   std::size_t second_feature = text.find("\nfeature ", text.find("\nfeature ") + 1) + 1;
   const std::size_t feature_line = static_cast<std::size_t>(
-      std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(second_feature), '\n') +
-      1);
+      std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(second_feature), '\n') + 1);
   write_all(bad, text.substr(0, second_feature + 200));
   message = load_error(bad);
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
   EXPECT_NE(message.find("truncated"), std::string::npos) << message;
   write_all(bad, text.substr(0, text.rfind("end\n")));
   message = load_error(bad);
@@ -307,8 +302,7 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   nan_descriptor.replace(last_value, line_end - last_value, "-nan");
   write_all(bad, nan_descriptor);
   message = load_error(bad);
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
   EXPECT_NE(message.find("NaN"), std::string::npos) << message;
 
   // Wrong descriptor length: header field and one short feature line.
@@ -317,14 +311,13 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   write_all(bad, length);
   EXPECT_NE(load_error(bad).find("descriptor length 64"), std::string::npos);
   std::string short_line = text;
-  short_line.erase(short_line.rfind(' ', short_line.find('\n', second_feature)),
-                   short_line.find('\n', second_feature) -
-                       short_line.rfind(' ', short_line.find('\n', second_feature)));
+  short_line.erase(
+      short_line.rfind(' ', short_line.find('\n', second_feature)),
+      short_line.find('\n', second_feature) - short_line.rfind(' ', short_line.find('\n', second_feature)));
   write_all(bad, short_line);
   message = load_error(bad);
   EXPECT_NE(message.find("descriptor length 127"), std::string::npos) << message;
-  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find(name + ":" + std::to_string(feature_line) + ":"), std::string::npos) << message;
 
   // A declared count far beyond what the file can hold is refused before anything is allocated
   // (it used to allocate a 1 TB matrix for 2147483647 features).

@@ -1,15 +1,15 @@
 // Tests of SiftExtractor: the orientation sign convention on a rotated image, counts, determinism,
 // region of interest, empty and wrong-typed input.
-#include "siftservo/servo/sift_extractor.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
+
+#include "siftservo/servo/sift_extractor.hpp"
 
 namespace siftservo::servo::test {
 
@@ -21,14 +21,12 @@ cv::Mat make_textured_image(int width, int height, std::uint64_t seed) {
   // Background: a diagonal colour gradient.
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      image.at<cv::Vec3b>(y, x) = cv::Vec3b(
-          static_cast<uchar>(60 + 80 * x / width), static_cast<uchar>(70 + 90 * y / height),
-          static_cast<uchar>(120 + 60 * (x + y) / (width + height)));
+      image.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(60 + 80 * x / width), static_cast<uchar>(70 + 90 * y / height),
+                    static_cast<uchar>(120 + 60 * (x + y) / (width + height)));
     }
   }
-  const auto colour = [&] {
-    return cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
-  };
+  const auto colour = [&] { return cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)); };
   const int count = width * height / 1500;
   for (int i = 0; i < count; ++i) {
     const cv::Point a(rng.uniform(0, width), rng.uniform(0, height));
@@ -39,18 +37,15 @@ cv::Mat make_textured_image(int width, int height, std::uint64_t seed) {
         break;
       }
       case 1:
-        cv::circle(image, a, rng.uniform(3, 20), colour(), rng.uniform(0, 2) == 0 ? cv::FILLED : 2,
-                   cv::LINE_AA);
+        cv::circle(image, a, rng.uniform(3, 20), colour(), rng.uniform(0, 2) == 0 ? cv::FILLED : 2, cv::LINE_AA);
         break;
       case 2:
-        cv::line(image, a, a + cv::Point(rng.uniform(-40, 40), rng.uniform(-40, 40)), colour(), 2,
-                 cv::LINE_AA);
+        cv::line(image, a, a + cv::Point(rng.uniform(-40, 40), rng.uniform(-40, 40)), colour(), 2, cv::LINE_AA);
         break;
       default: {
         std::string text(1, static_cast<char>('A' + rng.uniform(0, 26)));
         text.append(std::to_string(rng.uniform(0, 100)));
-        cv::putText(image, text, a, cv::FONT_HERSHEY_SIMPLEX, rng.uniform(0.4, 1.2), colour(), 2,
-                    cv::LINE_AA);
+        cv::putText(image, text, a, cv::FONT_HERSHEY_SIMPLEX, rng.uniform(0.4, 1.2), colour(), 2, cv::LINE_AA);
       }
     }
   }
@@ -108,8 +103,8 @@ RotationCheck measure_rotation(double theta) {
     double best_distance = 1e300;
     for (std::size_t j = 0; j < b.size(); ++j) {
       if (std::hypot(b.keypoints[j].u + K.cx - px, b.keypoints[j].v + K.cy - py) > 1.5) continue;
-      const double d = cv::norm(a.descriptors.row(static_cast<int>(i)),
-                                b.descriptors.row(static_cast<int>(j)), cv::NORM_L2);
+      const double d =
+          cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(static_cast<int>(j)), cv::NORM_L2);
       if (d < best_distance) {
         best_distance = d;
         best = static_cast<int>(j);

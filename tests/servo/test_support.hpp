@@ -1,10 +1,10 @@
 // Helpers shared by the servo tests: matching synthetic observations by id.
 #pragma once
 
+#include <vector>
+
 #include "siftservo/servo/moments.hpp"
 #include "siftservo/synth/planar_scene.hpp"
-
-#include <vector>
 
 namespace siftservo::test {
 

@@ -2,16 +2,16 @@
 // and tracked frames alternate as configured, tracked features follow the true motion in
 // position, orientation and scale, a lost frame is a handled state, and the output is
 // deterministic.
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/tracker.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/tracker.hpp"
 
 namespace siftservo::servo::test {
 

@@ -1,8 +1,8 @@
 // View selection for large-view servoing: the reference view when it has enough verified
 // matches, otherwise the additional view the frame matches best, kept while it works.
-#include "siftservo/servo/view_selection.hpp"
-
 #include <gtest/gtest.h>
+
+#include "siftservo/servo/view_selection.hpp"
 
 namespace siftservo::servo::test {
 
@@ -13,7 +13,8 @@ namespace {
 KeypointSet grid(int n, cv::RNG& rng) {
   KeypointSet set;
   set.descriptors = random_descriptors(n, rng);
-  for (int i = 0; i < n; ++i) set.keypoints.push_back(Keypoint{-100.0 + 20.0 * (i % 10), -80.0 + 20.0 * (i / 10), 0.2, 2.0});
+  for (int i = 0; i < n; ++i)
+    set.keypoints.push_back(Keypoint{-100.0 + 20.0 * (i % 10), -80.0 + 20.0 * (i / 10), 0.2, 2.0});
   return set;
 }
 
@@ -65,7 +66,8 @@ TEST(ViewSelector, ReferenceViewFirstThenTheBestAdditionalViewWithHysteresis) {
   for (const Match& x : m.result.matches) EXPECT_LT(x.reference, 40);
 
   // Views 1 and 3 both in the frame: the active view 3 is kept (tried first, still enough).
-  const KeypointSet both = concat(seen(model.views[0].features, 1.0, 1.0, rng), seen(model.views[2].features, 2.0, 0.0, rng));
+  const KeypointSet both =
+      concat(seen(model.views[0].features, 1.0, 1.0, rng), seen(model.views[2].features, 2.0, 0.0, rng));
   m = selector.select(both, matcher.match(model.features, both));
   EXPECT_EQ(m.view, 3);
   EXPECT_EQ(m.views_matched, 2);

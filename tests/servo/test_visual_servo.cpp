@@ -1,13 +1,16 @@
 // The pipeline object: the same frames through VisualServo and through the parts wired by hand
 // with the same rules give identical twists; the rules it applies for a model (SIFT settings,
 // geometric check, face plane, depths, views) and its handling of bad frames.
-#include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/visual_servo.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include <memory>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <vector>
+
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -19,9 +22,12 @@ cv::Mat print_image() {
   for (int k = 0; k < 120; ++k) {
     const cv::Point c(rng.uniform(20, 300), rng.uniform(20, 220));
     const cv::Scalar grey(rng.uniform(0, 255));
-    if (k % 3 == 0) cv::circle(image, c, rng.uniform(3, 14), grey, -1, cv::LINE_AA);
-    else if (k % 3 == 1) cv::rectangle(image, cv::Rect(c.x, c.y, rng.uniform(4, 24), rng.uniform(3, 10)), grey, -1);
-    else cv::putText(image, "SIFT", c, cv::FONT_HERSHEY_SIMPLEX, 0.4, grey, 1, cv::LINE_AA);
+    if (k % 3 == 0)
+      cv::circle(image, c, rng.uniform(3, 14), grey, -1, cv::LINE_AA);
+    else if (k % 3 == 1)
+      cv::rectangle(image, cv::Rect(c.x, c.y, rng.uniform(4, 24), rng.uniform(3, 10)), grey, -1);
+    else
+      cv::putText(image, "SIFT", c, cv::FONT_HERSHEY_SIMPLEX, 0.4, grey, 1, cv::LINE_AA);
   }
   return image;
 }
@@ -36,8 +42,8 @@ cv::Mat warped(const cv::Mat& image, double degrees, double scale, double shift)
 }
 
 std::shared_ptr<const ReferenceModel> taught_print() {
-  static const std::shared_ptr<const ReferenceModel> model = std::make_shared<const ReferenceModel>(
-      identify_features(print_image(), Intrinsics{}, 0.13, {}, SiftExtractor()));
+  static const std::shared_ptr<const ReferenceModel> model =
+      std::make_shared<const ReferenceModel>(identify_features(print_image(), Intrinsics{}, 0.13, {}, SiftExtractor()));
   return model;
 }
 
@@ -145,6 +151,43 @@ TEST(VisualServo, TheFastPipelineFollowsTheSameFramesDeterministically) {
   EXPECT_GT(tracked, 0);  // frames after the first are tracked
   a.reset();
   EXPECT_TRUE(a.step(warped(print_image(), 0.0, 1.0, 0.0)).sift_frame);  // a reset starts with SIFT
+}
+
+TEST(TeachReferenceViews, RendersEachViewsVerificationViewsThenTheViewWithSeedsInOrder) {
+  ReferenceModel model = *taught_print();
+  model.plane = FacePlane::fronto_parallel(model.z_ref);
+  ReferenceViewTeaching rings;
+  rings.tilts = {30.0 * std::numbers::pi / 180.0};
+  rings.azimuths = 2;
+  for (int k = 0; k < 3; ++k) rings.verification.push_back(Eigen::Isometry3d(Eigen::Translation3d(0.01 * k, 0.0, 0.0)));
+  struct Call {
+    Eigen::Isometry3d X_RV;
+    std::optional<Eigen::Isometry3d> X_VW;
+    std::uint64_t frame;
+  };
+  std::vector<Call> calls;
+  const cv::Mat image = print_image();
+  const auto render = [&](const Eigen::Isometry3d& X_RV, const std::optional<Eigen::Isometry3d>& X_VW,
+                          std::uint64_t frame) {
+    calls.push_back({X_RV, X_VW, frame});
+    return image;
+  };
+  const std::uint64_t next = teach_reference_views(model, render, rings, SiftExtractor(), {}, 100);
+  const auto poses = reference_view_poses(model.face_plane(), rings.tilts, rings.azimuths, rings.distance);
+  ASSERT_EQ(poses.size(), 2U);
+  ASSERT_EQ(calls.size(), 8U);  // per view: its 3 verification views, then the view
+  for (std::size_t c = 0; c < calls.size(); ++c) {
+    EXPECT_EQ(calls[c].frame, 101 + c);
+    EXPECT_TRUE(calls[c].X_RV.isApprox(poses[c / 4]));
+    EXPECT_EQ(calls[c].X_VW.has_value(), c % 4 != 3);
+    if (calls[c].X_VW) EXPECT_TRUE(calls[c].X_VW->isApprox(rings.verification[c % 4]));
+  }
+  EXPECT_EQ(next, 108U);
+  EXPECT_LE(model.views.size(), 2U);
+  // No rings: nothing rendered, nothing added.
+  calls.clear();
+  EXPECT_EQ(teach_reference_views(model, render, ReferenceViewTeaching{}, SiftExtractor(), {}, 7), 7U);
+  EXPECT_TRUE(calls.empty());
 }
 
 }  // namespace

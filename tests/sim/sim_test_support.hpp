@@ -1,14 +1,14 @@
 // Shared helpers of the sim tests: the generated asset catalogue and standard views.
 #pragma once
 
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/renderer.hpp"
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim::test {
 

@@ -1,12 +1,12 @@
 // The asset generator is deterministic: a second run writes the same bytes as the build's.
-#include "siftservo/sim/renderer.hpp"
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+
+#include "siftservo/sim/renderer.hpp"
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -64,7 +64,8 @@ TEST(FakeRenderer, ReturnsBackgroundOrCallsFunction) {
   const cv::Mat image = plain.render(view);
   EXPECT_EQ(image.size(), cv::Size(40, 30));
   EXPECT_EQ(image.at<cv::Vec3b>(10, 10), cv::Vec3b(1, 2, 3));
-  FakeRenderer custom([](const SceneView& v) { return cv::Mat(v.camera.height, v.camera.width, CV_8UC3, cv::Scalar(9, 9, 9)); });
+  FakeRenderer custom(
+      [](const SceneView& v) { return cv::Mat(v.camera.height, v.camera.width, CV_8UC3, cv::Scalar(9, 9, 9)); });
   EXPECT_EQ(custom.render(view).at<cv::Vec3b>(0, 0), cv::Vec3b(9, 9, 9));
   EXPECT_EQ(custom.frames_rendered(), 1);
 }

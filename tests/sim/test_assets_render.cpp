@@ -1,12 +1,12 @@
 // Generated assets and third-party models, rendered: SIFT richness, textures shown.
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
+
+#include <cstdio>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <cstdio>
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -79,15 +79,14 @@ TEST_F(AssetRenderTest, ThirdPartyBoxTexturedGltfRendersTextured) {
   const std::filesystem::path file = "/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf";
   if (!std::filesystem::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";
   LoadOptions options;
-  options.up_axis = UpAxis::Y;
+  options.up_axis = UpAxis::kY;
   const auto model = load_model(file, options);
   ASSERT_FALSE(model->materials.empty());
   bool textured = false;
   for (const auto& m : model->materials) textured = textured || !m.texture.empty();
   EXPECT_TRUE(textured);
   EXPECT_TRUE(model->warnings.empty());
-  SceneView view = lit_view(PinholeCamera::centred(320, 240, 300.0),
-                            pose_from_xyz_rpy(0.0, -2.2, 1.2, -2.1, 0.0, 0.0));
+  SceneView view = lit_view(PinholeCamera::centred(320, 240, 300.0), pose_from_xyz_rpy(0.0, -2.2, 1.2, -2.1, 0.0, 0.0));
   view.items.push_back({model, pose_from_xyz_rpy(0, 0, 0, 0, 0, 0.5)});
   const cv::Mat image = renderer_->render(view);
   cv::imwrite((output_dir() / "box_textured_gltf.png").string(), image);
@@ -97,7 +96,7 @@ TEST_F(AssetRenderTest, ThirdPartyBoxTexturedGltfRendersTextured) {
 TEST_F(AssetRenderTest, ThirdPartyColladaDuckRendersTextured) {
   const std::filesystem::path file = "/usr/share/assimp/models/Collada/duck.dae";
   if (!std::filesystem::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";
-  const auto model = load_model(file, LoadOptions{0.1, UpAxis::Y, true, {1, 0, 1}});
+  const auto model = load_model(file, LoadOptions{0.1, UpAxis::kY, true, {1, 0, 1}});
   bool textured = false;
   for (const auto& m : model->materials) textured = textured || !m.texture.empty();
   EXPECT_TRUE(textured) << "duckCM.tga must be read (stb_image)";
@@ -105,8 +104,8 @@ TEST_F(AssetRenderTest, ThirdPartyColladaDuckRendersTextured) {
   const double size = model->bounds.sizes().maxCoeff();
   EXPECT_GT(size, 0.05);
   EXPECT_LT(size, 0.5);
-  SceneView view = lit_view(PinholeCamera::centred(320, 240, 300.0),
-                            pose_from_xyz_rpy(0.0, -0.35, 0.1, -1.85, 0.0, 0.0));
+  SceneView view =
+      lit_view(PinholeCamera::centred(320, 240, 300.0), pose_from_xyz_rpy(0.0, -0.35, 0.1, -1.85, 0.0, 0.0));
   view.items.push_back({model, Eigen::Isometry3d::Identity()});
   const cv::Mat image = renderer_->render(view);
   cv::imwrite((output_dir() / "duck_dae.png").string(), image);

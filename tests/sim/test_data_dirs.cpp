@@ -1,11 +1,11 @@
 // The data folders found at run time: the environment variable, then the installed share folder
 // (next to the program's prefix, then the compiled-in prefix), then the build tree.
-#include "siftservo/sim/data_dirs.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
+
+#include "siftservo/sim/data_dirs.hpp"
 
 namespace fs = std::filesystem;
 using siftservo::sim::DataDirSearch;

@@ -1,16 +1,16 @@
 // The guarded mesh import: files on which assimp crashes, aborts, spins or allocates without end
 // are errors naming the file (through load_model and the cache); the guarded import gives the same
 // model bit for bit as the in-process one; the result format from the child is checked.
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/model_import.hpp"
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/model_import.hpp"
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -86,7 +86,7 @@ TEST(ModelGuard, TheLimitsComeFromTheLoadOrTheEnvironment) {
   ::setenv("SIFTSERVO_IMPORT_MEMORY_MIB", "100", 1);
   expect_error(kHostile / "text_in_p.dae", "ran out of its memory limit (100 MiB)");
   ::unsetenv("SIFTSERVO_IMPORT_MEMORY_MIB");
-  EXPECT_EQ(LoadOptions{}.import_mode, ImportMode::Guarded);
+  EXPECT_EQ(LoadOptions{}.import_mode, ImportMode::kGuarded);
   EXPECT_DOUBLE_EQ(kDefaultImportTimeout, 20.0);
   EXPECT_EQ(kDefaultImportMemoryMiB, 2048U);
 }
@@ -143,10 +143,10 @@ TEST(ModelGuard, GuardedAndInProcessImportsGiveTheSameModel) {
       files.push_back(root / f);
   }
   LoadOptions in_process;
-  in_process.import_mode = ImportMode::InProcess;
+  in_process.import_mode = ImportMode::kInProcess;
   LoadOptions scaled = in_process;
   scaled.scale = 0.01;
-  scaled.up_axis = UpAxis::Y;
+  scaled.up_axis = UpAxis::kY;
   scaled.recentre = true;
   for (std::size_t i = 0; i < files.size(); ++i) {
     const auto& file = files[i];
@@ -154,7 +154,7 @@ TEST(ModelGuard, GuardedAndInProcessImportsGiveTheSameModel) {
     // The load options travel too (on a few of the files: each guarded load is a fork).
     if (i % 5 == 0) {
       LoadOptions scaled_guarded = scaled;
-      scaled_guarded.import_mode = ImportMode::Guarded;
+      scaled_guarded.import_mode = ImportMode::kGuarded;
       expect_same_model(*load_model(file, scaled_guarded), *load_model(file, scaled), file.string() + " scaled");
     }
   }
@@ -170,7 +170,7 @@ TEST(ModelGuard, MalformedResultsFromTheImporterAreRefused) {
   const ImportedModel back = deserialise_import(bytes, name, {});
   ASSERT_EQ(back.model.meshes.size(), 1U);
   const auto material = static_cast<std::size_t>(back.model.meshes[0].material);
-  EXPECT_EQ(back.textures.at(material).kind, TextureSource::Kind::File);
+  EXPECT_EQ(back.textures.at(material).kind, TextureSource::Kind::kFile);
   EXPECT_EQ(back.textures.at(material).path, (test::asset_dir() / "soup_can.png").string());
   auto error = [&](const std::string& b, const LoadOptions& options = {}) -> std::string {
     try {

@@ -1,14 +1,14 @@
 // Model loading: generated and third-party files, and every broken-file case.
-#include "siftservo/sim/mesh.hpp"
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "siftservo/sim/mesh.hpp"
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -123,11 +123,14 @@ TEST(ModelLoading, GarbageFile) {
 TEST(ModelLoading, FileSignaturesMustFitTheirExtension) {
   expect_model_error(write("not_a.glb", "this is not a binary glTF"),
                      "not a binary glTF file (starts with \"this is not ...\")");
-  expect_model_error(write("not_a.ply", "solid cube\nfacet normal 0 0 1\n"), "not a PLY file (starts with \"solid cube\\nf...\")");
+  expect_model_error(write("not_a.ply", "solid cube\nfacet normal 0 0 1\n"),
+                     "not a PLY file (starts with \"solid cube\\nf...\")");
   expect_model_error(write("empty.ply", ""), "not a PLY file (it is empty)");
-  expect_model_error(write("not_a.dae", "{\"asset\": {}}"), "not a Collada file (starts with \"{\\\"asset\\\": {}...\")");
+  expect_model_error(write("not_a.dae", "{\"asset\": {}}"),
+                     "not a Collada file (starts with \"{\\\"asset\\\": {}...\")");
   expect_model_error(write("not_a.gltf", "<?xml version=\"1.0\"?>"), "not a glTF file");
-  expect_model_error(write("not_a.obj", std::string("v 0 0 0\0\x01\x02", 10)), "not an OBJ file (starts with \"v 0 0 0\\x00\\x01\\x02\")");
+  expect_model_error(write("not_a.obj", std::string("v 0 0 0\0\x01\x02", 10)),
+                     "not an OBJ file (starts with \"v 0 0 0\\x00\\x01\\x02\")");
   expect_model_error(write("not_a.stl", std::string(100, 'x')), "not an STL file");
   expect_model_error(write("not_a.3ds", "MM"), "cannot be read");  // the signature fits
   expect_model_error(write("not_a_3ds.3ds", "3DS?"), "not a 3DS file");
@@ -168,7 +171,7 @@ TEST(ModelLoading, ObjWithTextureLoadsTopLeftUvs) {
 TEST(ModelLoading, ScaleAndUpAxis) {
   LoadOptions o;
   o.scale = 0.001;
-  o.up_axis = UpAxis::Y;
+  o.up_axis = UpAxis::kY;
   const auto model = load_model(write("tall.obj", "v 0 0 0\nv 1000 0 0\nv 0 500 0\nf 1 2 3\n"), o);
   EXPECT_NEAR(model->bounds.max().x(), 1.0, 1e-9);
   EXPECT_NEAR(model->bounds.max().z(), 0.5, 1e-9);  // file +y is up
@@ -232,7 +235,8 @@ TEST(ModelLoading, TooManyVerticesOrFacesAreRefused) {
     (void)load_model(file, few_vertices);
     FAIL() << "no error";
   } catch (const ModelError& e) {
-    EXPECT_NE(std::string(e.what()).find(file.string() + ": 4 vertices: too many (at most 3)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file.string() + ": 4 vertices: too many (at most 3)"), std::string::npos)
+        << e.what();
   }
   LoadOptions few_faces;
   few_faces.max_triangles = 1;
@@ -257,8 +261,8 @@ TEST(ModelLoading, AHugeEmbeddedTextureIsRefusedBeforeDecoding) {
   std::memcpy(bin.data(), positions, sizeof positions);
   std::memcpy(bin.data() + 36, uvs, sizeof uvs);
   std::memcpy(bin.data() + 60, indices, sizeof indices);
-  const unsigned char png[33] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
-                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0};
+  const unsigned char png[33] = {0x89, 'P',  'N',  'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R', 0,
+                                 0,    0x75, 0x30, 0,   0,    0x75, 0x30, 8,    2, 0, 0, 0,  0,   0,   0,   0};
   bin.append(reinterpret_cast<const char*>(png), sizeof png);
   write("huge_embedded.bin", bin);
   const std::string gltf = R"({"asset": {"version": "2.0"},
@@ -273,7 +277,8 @@ TEST(ModelLoading, AHugeEmbeddedTextureIsRefusedBeforeDecoding) {
   "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
   "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
   "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0})";
-  expect_model_error(write("huge_embedded.gltf", gltf), "embedded texture '*0': image of 30000 x 30000 px is over the limit");
+  expect_model_error(write("huge_embedded.gltf", gltf),
+                     "embedded texture '*0': image of 30000 x 30000 px is over the limit");
 }
 
 // The cache reads a file once per key (canonical path and options): the same pointer back, and a
@@ -364,15 +369,14 @@ TEST(TextureFiles, TiffAndNetpbmHeaderSizesMatchTheDecodedImages) {
   EXPECT_EQ(size_of(text("P1 3 2 0 1 0 1 0 1")), (Size{{3, 2}}));
   EXPECT_EQ(size_of(text("P6\n30000 30000\n255\n")), (Size{{30000, 30000}}));
   EXPECT_EQ(size_of(text("P5\n640\n")), Size{});                   // no height
-  EXPECT_EQ(size_of(text("P5 999999999999999 1 255\n")), Size{});   // no size
-  EXPECT_EQ(size_of(text("P7\nWIDTH 4\nHEIGHT 4\n")), Size{});    // PAM: not read
+  EXPECT_EQ(size_of(text("P5 999999999999999 1 255\n")), Size{});  // no size
+  EXPECT_EQ(size_of(text("P7\nWIDTH 4\nHEIGHT 4\n")), Size{});     // PAM: not read
   EXPECT_EQ(size_of(text("P5x 4 4 255\n")), Size{});
   const auto tiff = [](bool little, int type, std::uint32_t w, std::uint32_t h) {
     std::vector<unsigned char> b = little ? std::vector<unsigned char>{'I', 'I', 42, 0, 8, 0, 0, 0}
                                           : std::vector<unsigned char>{'M', 'M', 0, 42, 0, 0, 0, 8};
     const auto put = [&](std::uint32_t v, int bytes) {
-      for (int k = 0; k < bytes; ++k)
-        b.push_back(static_cast<unsigned char>(v >> (8 * (little ? k : bytes - 1 - k))));
+      for (int k = 0; k < bytes; ++k) b.push_back(static_cast<unsigned char>(v >> (8 * (little ? k : bytes - 1 - k))));
     };
     put(3, 2);  // three entries
     const auto entry = [&](std::uint32_t tag, std::uint32_t value) {
@@ -404,8 +408,8 @@ TEST(TextureFiles, TiffAndNetpbmHeaderSizesMatchTheDecodedImages) {
 
 TEST(TextureFiles, AHugeDeclaredSizeIsRefusedBeforeDecoding) {
   // A PNG whose header declares 30000 x 30000 px (it took 120 s and 3.2 GB to decode).
-  std::vector<unsigned char> png{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
-                                 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0, 0, 0, 0, 0};
+  std::vector<unsigned char> png{0x89, 'P',  'N',  'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R', 0,
+                                 0,    0x75, 0x30, 0,   0,    0x75, 0x30, 8,    2, 0, 0, 0,  0,   0,   0,   0};
   const auto file = texture_scratch("huge.png");
   write_bytes(file, png);
   try {
@@ -502,7 +506,8 @@ TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
   write_bytes(jpeg, {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x00, 0x00, 0xFF, 0xD9, 0, 0, 0});
   EXPECT_EQ(problem_of(jpeg), "not a readable JPEG image (its header is broken or cut short)");
   const auto png = texture_scratch("no_ihdr.png");
-  write_bytes(png, {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'D', 'A', 'T', 0, 0, 0, 4, 0, 0, 0, 4});
+  write_bytes(png,
+              {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'D', 'A', 'T', 0, 0, 0, 4, 0, 0, 0, 4});
   EXPECT_EQ(problem_of(png), "not a readable PNG image (its header is broken or cut short)");
   EXPECT_EQ(problem_of(texture_scratch("no_such_texture.png")), "file not found");
   // Textures named by a mesh: the warning says why.
@@ -518,7 +523,8 @@ TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
                                     "(starts with \"GIF89a\\x01\\x00\\x01\\x00\"))"),
             std::string::npos)
       << model->warnings[0];
-  EXPECT_EQ(model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material)).texture_problem, "not a PNG, JPEG, BMP or TGA image (starts with \"GIF89a\\x01\\x00\\x01\\x00\")");
+  EXPECT_EQ(model->materials.at(static_cast<std::size_t>(model->meshes.at(0).material)).texture_problem,
+            "not a PNG, JPEG, BMP or TGA image (starts with \"GIF89a\\x01\\x00\\x01\\x00\")");
 }
 
 // A .tga of 13 bytes that starts like a PGM (fuzz_texture's finding): read as TGA only, its header

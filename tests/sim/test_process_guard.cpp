@@ -1,9 +1,6 @@
 // The process guard: work in a forked child under a timeout, a memory limit and no file writes;
 // crashes, hangs and exhausted budgets come back as outcomes, the result as bytes.
-#include "siftservo/sim/process_guard.hpp"
-
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <atomic>
@@ -15,23 +12,23 @@
 #include <string>
 #include <vector>
 
+#include "siftservo/sim/process_guard.hpp"
+
 namespace siftservo::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 TEST(ProcessGuard, TheResultComesBackByteForByte) {
   std::string big(3 << 20, '\0');  // more than a pipe holds at once
   for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i * 131 % 251);
   const GuardResult r = run_guarded([&] { return big; }, GuardLimits{});
-  ASSERT_EQ(r.outcome, GuardOutcome::Finished) << r.detail;
+  ASSERT_EQ(r.outcome, GuardOutcome::kFinished) << r.detail;
   EXPECT_EQ(r.bytes, big);
   const GuardResult empty = run_guarded([] { return std::string(); }, GuardLimits{});
-  EXPECT_EQ(empty.outcome, GuardOutcome::Finished);
+  EXPECT_EQ(empty.outcome, GuardOutcome::kFinished);
   EXPECT_TRUE(empty.bytes.empty());
 }
 
@@ -42,15 +39,11 @@ TEST(ProcessGuard, ACrashIsASignalNotTheEndOfThisProcess) {
         return "not reached";
       },
       GuardLimits{});
-  EXPECT_EQ(segv.outcome, GuardOutcome::Signalled);
+  EXPECT_EQ(segv.outcome, GuardOutcome::kSignalled);
   EXPECT_EQ(segv.signal, SIGSEGV);
   EXPECT_EQ(segv.detail, "SIGSEGV");
-  const GuardResult abort = run_guarded(
-      []() -> std::string {
-        std::abort();
-      },
-      GuardLimits{});
-  EXPECT_EQ(abort.outcome, GuardOutcome::Signalled);
+  const GuardResult abort = run_guarded([]() -> std::string { std::abort(); }, GuardLimits{});
+  EXPECT_EQ(abort.outcome, GuardOutcome::kSignalled);
   EXPECT_EQ(abort.signal, SIGABRT);
   EXPECT_EQ(signal_name(SIGABRT), "SIGABRT");
 }
@@ -66,7 +59,7 @@ TEST(ProcessGuard, AHangIsKilledAtTheTimeout) {
       },
       limits);
   const double took = seconds_since(start);
-  EXPECT_EQ(r.outcome, GuardOutcome::TimedOut);
+  EXPECT_EQ(r.outcome, GuardOutcome::kTimedOut);
   EXPECT_GE(took, 0.3);
   EXPECT_LT(took, 2.0);
   // Asleep (no CPU time) is the same.
@@ -76,7 +69,7 @@ TEST(ProcessGuard, AHangIsKilledAtTheTimeout) {
         return {};
       },
       limits);
-  EXPECT_EQ(sleeping.outcome, GuardOutcome::TimedOut);
+  EXPECT_EQ(sleeping.outcome, GuardOutcome::kTimedOut);
 }
 
 TEST(ProcessGuard, AllocationsBeyondTheMemoryLimitAreOutOfMemory) {
@@ -88,7 +81,7 @@ TEST(ProcessGuard, AllocationsBeyondTheMemoryLimitAreOutOfMemory) {
         for (;;) blocks.emplace_back(std::size_t{1} << 20, 'x');
       },
       limits);
-  EXPECT_EQ(r.outcome, GuardOutcome::OutOfMemory) << r.detail;
+  EXPECT_EQ(r.outcome, GuardOutcome::kOutOfMemory) << r.detail;
   // Within the limit the same work finishes.
   const GuardResult small = run_guarded(
       [] {
@@ -97,7 +90,7 @@ TEST(ProcessGuard, AllocationsBeyondTheMemoryLimitAreOutOfMemory) {
         return std::to_string(blocks.size());
       },
       limits);
-  EXPECT_EQ(small.outcome, GuardOutcome::Finished) << small.detail;
+  EXPECT_EQ(small.outcome, GuardOutcome::kFinished) << small.detail;
   EXPECT_EQ(small.bytes, "32");
 }
 
@@ -115,7 +108,7 @@ TEST(ProcessGuard, TheChildWritesNoFilesAndAResultOverTheLimitIsRefused) {
       },
       GuardLimits{});
   // Killed by SIGXFSZ on the write, or the write refused: either way nothing is in the file.
-  if (r.outcome == GuardOutcome::Finished) {
+  if (r.outcome == GuardOutcome::kFinished) {
     EXPECT_NE(r.bytes, "written");
   } else {
     EXPECT_EQ(r.signal, SIGXFSZ) << r.detail;
@@ -125,14 +118,10 @@ TEST(ProcessGuard, TheChildWritesNoFilesAndAResultOverTheLimitIsRefused) {
   GuardLimits limits;
   limits.max_result_bytes = 1000;
   const GuardResult long_result = run_guarded([] { return std::string(5000, 'x'); }, limits);
-  EXPECT_EQ(long_result.outcome, GuardOutcome::Failed);
+  EXPECT_EQ(long_result.outcome, GuardOutcome::kFailed);
   EXPECT_NE(long_result.detail.find("over the limit"), std::string::npos) << long_result.detail;
-  const GuardResult exited = run_guarded(
-      []() -> std::string {
-        ::_exit(5);
-      },
-      GuardLimits{});
-  EXPECT_EQ(exited.outcome, GuardOutcome::Failed);
+  const GuardResult exited = run_guarded([]() -> std::string { ::_exit(5); }, GuardLimits{});
+  EXPECT_EQ(exited.outcome, GuardOutcome::kFailed);
   EXPECT_EQ(exited.detail, "it exited with status 5");
 }
 

@@ -1,14 +1,13 @@
 // Pinhole projection accuracy and rendering determinism of the EGL renderer.
-#include "siftservo/sim/renderer.hpp"
-
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <filesystem>
-
-#include <cmath>
-#include <memory>
+#include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -125,9 +124,8 @@ TEST_F(RenderTest, MarkersLandOnPinholeProjection) {
       const Eigen::Vector2d found = centroid_near(image, expected[k], 10);
       const double error = (found - expected[k]).norm();
       worst = std::max(worst, error);
-      EXPECT_LT(error, 0.1) << "camera " << camera.width << "x" << camera.height << " marker " << k
-                            << " expected " << expected[k].transpose() << " found "
-                            << found.transpose();
+      EXPECT_LT(error, 0.1) << "camera " << camera.width << "x" << camera.height << " marker " << k << " expected "
+                            << expected[k].transpose() << " found " << found.transpose();
     }
   }
   std::printf("worst marker projection error: %.4f px\n", worst);

@@ -1,13 +1,13 @@
 // Scene files: the examples load; errors name file, line and key; lights change over time.
-#include "siftservo/sim/frame_io.hpp"
-#include "siftservo/sim/scene_file.hpp"
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
 #include <cstring>
+#include <opencv2/imgcodecs.hpp>
+
+#include "siftservo/sim/frame_io.hpp"
+#include "siftservo/sim/scene_file.hpp"
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -126,15 +126,19 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
                      {"/scenes/test.yaml:5:", "objects[0].mass", "(got -2)"});
   expect_scene_error("objects:\n  - name: a\n    asset: soup_can\n    mas: 2\n",
                      {"test.yaml:4:", "objects[0].mas", "unknown key"});
-  expect_scene_error("objects:\n  - name: a\n    asset: no_such_asset\n", {"test.yaml:3:", "objects[0].asset", "no generated asset"});
-  expect_scene_error("objects:\n  - name: a\n    mesh: missing.obj\n", {"objects[0].mesh", "file not found", "/scenes/missing.obj"});
+  expect_scene_error("objects:\n  - name: a\n    asset: no_such_asset\n",
+                     {"test.yaml:3:", "objects[0].asset", "no generated asset"});
+  expect_scene_error("objects:\n  - name: a\n    mesh: missing.obj\n",
+                     {"objects[0].mesh", "file not found", "/scenes/missing.obj"});
   expect_scene_error("camera:\n  fx: abc\n", {"test.yaml:2:", "camera.fx", "expected a number"});
   expect_scene_error("camera: {near: 2, far: 1}\n", {"camera.far"});
   expect_scene_error("camera: {width: 320.5}\n", {"camera.width", "whole number"});
   expect_scene_error("camera:\n  mount: {body: arm}\n", {"camera.mount.body", "no body named 'arm'"});
-  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - {t: 1}\n      - {t: 0.5}\n",
-                     {"test.yaml:6:", "occluders[0].keyframes[1].t", "increase"});
-  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1]\n    keyframes: [{t: 0}]\n", {"occluders[0].box", "3 numbers"});
+  expect_scene_error(
+      "occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes:\n      - {t: 1}\n      - {t: 0.5}\n",
+      {"test.yaml:6:", "occluders[0].keyframes[1].t", "increase"});
+  expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1]\n    keyframes: [{t: 0}]\n",
+                     {"occluders[0].box", "3 numbers"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    trigger: ''\n    keyframes: [{t: 0}]\n",
                      {"test.yaml:4:", "occluders[0].trigger", "must not be empty"});
   expect_scene_error("lights:\n  - {direction: [0, 0, 0]}\n", {"lights[0].direction", "zero"});
@@ -148,8 +152,8 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
 std::string many_objects(std::size_t n) {
   std::string text = "objects:\n";
   for (std::size_t i = 0; i < n; ++i)
-    text += "  - {name: can" + std::to_string(i) + ", asset: soup_can, pose: {xyz: [" + std::to_string(0.1 * static_cast<double>(i)) +
-            ", 0, 1]}}\n";
+    text += "  - {name: can" + std::to_string(i) + ", asset: soup_can, pose: {xyz: [" +
+            std::to_string(0.1 * static_cast<double>(i)) + ", 0, 1]}}\n";
   return text;
 }
 
@@ -167,7 +171,8 @@ TEST(SceneFile, TheSameAssetIsLoadedOnce) {
 // Limits (scenarios/README.md): counts of objects, occluders, lights and keyframes, keyframe times.
 TEST(SceneFile, LimitsAreErrorsAtTheirLine) {
   EXPECT_NO_THROW((void)parse_scene(many_objects(kMaxSceneObjects), "/scenes/test.yaml"));
-  expect_scene_error(many_objects(kMaxSceneObjects + 1), {"/scenes/test.yaml:2:", "objects: 65 objects: too many (at most 64)"});
+  expect_scene_error(many_objects(kMaxSceneObjects + 1),
+                     {"/scenes/test.yaml:2:", "objects: 65 objects: too many (at most 64)"});
   std::string occluders = "occluders:\n";
   for (std::size_t i = 0; i <= kMaxSceneOccluders; ++i)
     occluders += "  - {name: o" + std::to_string(i) + ", box: [0.1, 0.1, 0.1], keyframes: [{t: 0}]}\n";
@@ -185,7 +190,8 @@ TEST(SceneFile, LimitsAreErrorsAtTheirLine) {
                      {"test.yaml:4:", "occluders[0].keyframes[1].t", "must be in [0, 3600] (got 3601)"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: -1}]\n",
                      {"occluders[0].keyframes[0].t", "must be in [0, 3600]"});
-  expect_scene_error("lights:\n  - keyframes: [{t: 1e12}]\n", {"test.yaml:2:", "lights[0].keyframes[0].t", "must be in [0, 3600]"});
+  expect_scene_error("lights:\n  - keyframes: [{t: 1e12}]\n",
+                     {"test.yaml:2:", "lights[0].keyframes[0].t", "must be in [0, 3600]"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: .inf}]\n",
                      {"occluders[0].keyframes[0].t", "must be finite"});
 }
@@ -228,7 +234,8 @@ TEST(FrameIo, DumpsEveryKthFrame) {
       dumper.offer(image, 12);
       ADD_FAILURE() << "no error";
     } catch (const WriteError& e) {
-      EXPECT_EQ(std::string(e.what()), (dir / "frame_000012.png").string() + ": cannot write the frame: No space left on device");
+      EXPECT_EQ(std::string(e.what()),
+                (dir / "frame_000012.png").string() + ": cannot write the frame: No space left on device");
     }
     EXPECT_EQ(dumper.written(), 4);
   }

@@ -1,10 +1,11 @@
 // Scene files rendered end to end: determinism of physics + rendering, illumination change,
 // the eye-in-hand camera following its body.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
 #include "siftservo/sim/scene_file.hpp"
 #include "sim_test_support.hpp"
-
-#include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 namespace siftservo::sim {
 namespace {

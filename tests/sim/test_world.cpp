@@ -1,10 +1,10 @@
 // Bullet world: rest poses, stacking, scripted occluders, determinism, input checks.
-#include "siftservo/sim/world.hpp"
-#include "sim_test_support.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstring>
+
+#include "siftservo/sim/world.hpp"
+#include "sim_test_support.hpp"
 
 namespace siftservo::sim {
 namespace {
@@ -23,7 +23,7 @@ double tilt_deg(const Eigen::Isometry3d& X) {
 
 // A box dropped flat from 5 cm comes to rest on the table: z = top + h/2, upright, still.
 TEST(World, DroppedBoxRestsOnTable) {
-  for (auto kind : {CollisionShape::Kind::Box, CollisionShape::Kind::ConvexHull}) {
+  for (auto kind : {CollisionShape::Kind::kBox, CollisionShape::Kind::kConvexHull}) {
     WorldDescription d = table_only();
     ObjectDescription o;
     o.name = "box";
@@ -92,7 +92,8 @@ TEST(World, FineHullKeepsSmallSupports) {
   // Wheels: 1 cm cubes under the body, inset from its rim (z from -0.02 to -0.01).
   for (const double x : {-0.03, 0.03})
     for (const double y : {-0.02, 0.02})
-      for (int c = 0; c < 8; ++c) add(x + 0.005 * ((c & 1) ? 1 : -1), y + 0.005 * ((c & 2) ? 1 : -1), (c & 4) ? -0.01 : -0.02);
+      for (int c = 0; c < 8; ++c)
+        add(x + 0.005 * ((c & 1) ? 1 : -1), y + 0.005 * ((c & 2) ? 1 : -1), (c & 4) ? -0.01 : -0.02);
   for (std::uint32_t i = 0; i + 2 < mesh.vertex_count(); i += 3) {
     mesh.indices.push_back(i);
     mesh.indices.push_back(i + 1);
@@ -106,7 +107,7 @@ TEST(World, FineHullKeepsSmallSupports) {
   ObjectDescription o;
   o.name = "vehicle";
   o.model = model;
-  o.shape.kind = CollisionShape::Kind::FineHull;
+  o.shape.kind = CollisionShape::Kind::kFineHull;
   o.mass = 0.3;
   o.X_WO = pose_from_xyz_rpy(0, 0, 0.75 + 0.02 + 0.01, 0, 0, 0.2);
   d.objects.push_back(o);
@@ -123,13 +124,13 @@ TEST(World, StackOfTwoStays) {
   ObjectDescription bottom;
   bottom.name = "bottom";
   bottom.model = box_model({0.27, 0.19, 0.07});
-  bottom.shape.kind = CollisionShape::Kind::Box;
+  bottom.shape.kind = CollisionShape::Kind::kBox;
   bottom.mass = 0.4;
   bottom.X_WO = pose_from_xyz_rpy(0, 0, 0.75 + 0.035 + 0.002, 0, 0, 0);
   ObjectDescription top;
   top.name = "top";
   top.model = box_model({0.15, 0.065, 0.075});
-  top.shape.kind = CollisionShape::Kind::Box;
+  top.shape.kind = CollisionShape::Kind::kBox;
   top.mass = 0.12;
   top.X_WO = pose_from_xyz_rpy(0.01, 0.02, 0.75 + 0.07 + 0.0375 + 0.004, 0, 0, 0.4);
   d.objects = {bottom, top};
@@ -212,14 +213,15 @@ TEST(World, CollidingOccluderPushesObjects) {
     ObjectDescription o;
     o.name = "box";
     o.model = box_model({0.06, 0.06, 0.06});
-    o.shape.kind = CollisionShape::Kind::Box;
+    o.shape.kind = CollisionShape::Kind::kBox;
     o.X_WO = pose_from_xyz_rpy(0, 0, 0.75 + 0.03, 0, 0, 0);
     d.objects.push_back(o);
     OccluderDescription pusher;
     pusher.name = "pusher";
     pusher.model = box_model({0.05, 0.2, 0.05});
     pusher.colliding = colliding;
-    pusher.keyframes = {{0.0, pose_from_xyz_rpy(-0.2, 0, 0.78, 0, 0, 0)}, {1.0, pose_from_xyz_rpy(0.2, 0, 0.78, 0, 0, 0)}};
+    pusher.keyframes = {{0.0, pose_from_xyz_rpy(-0.2, 0, 0.78, 0, 0, 0)},
+                        {1.0, pose_from_xyz_rpy(0.2, 0, 0.78, 0, 0, 0)}};
     d.occluders.push_back(pusher);
     World world(d);
     world.step(1.5);
@@ -239,7 +241,7 @@ TEST(World, DeterministicBitForBit) {
       ObjectDescription o;
       o.name = std::string(1, static_cast<char>('a' + i));
       o.model = box_model({0.05 + 0.01 * i, 0.06, 0.07});
-      o.shape.kind = i % 2 ? CollisionShape::Kind::Box : CollisionShape::Kind::ConvexHull;
+      o.shape.kind = i % 2 ? CollisionShape::Kind::kBox : CollisionShape::Kind::kConvexHull;
       o.X_WO = pose_from_xyz_rpy(0.02 * i, 0.01 * i, 0.8 + 0.08 * i, 0.3 * i, 0.2, 0.1 * i);
       o.restitution = 0.2;
       d.objects.push_back(o);

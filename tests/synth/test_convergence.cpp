@@ -1,11 +1,11 @@
 // Closed-loop convergence on the synthetic scene from the paper's start
 // (dx = -50 mm, dy = -60 mm, dz = +50 mm, dalpha = 23 deg, dgamma = -60 deg; z_ref = 130 mm).
-#include "siftservo/synth/synthetic_servo.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <numbers>
+
+#include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::synth {
 namespace {
@@ -67,12 +67,11 @@ TEST_P(Convergence, SameSeedSameRunBitForBit) {
   for (std::size_t i = 0; i < a.log.size(); ++i) EXPECT_EQ(a.log[i].twist.value, b.log[i].twist.value);
 }
 
-INSTANTIATE_TEST_SUITE_P(Controllers, Convergence,
-                         ::testing::ValuesIn(kControllers), controller_test_name);
+INSTANTIATE_TEST_SUITE_P(Controllers, Convergence, ::testing::ValuesIn(kControllers), controller_test_name);
 
 TEST(TiltedPlane, EveryControllerConvergesUpTo30Degrees) {
-  for (ControllerKind kind : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
-                              ControllerKind::kPoint}) {
+  for (ControllerKind kind :
+       {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted, ControllerKind::kPoint}) {
     for (double tilt : {0.0, 15.0, 30.0}) {
       SyntheticRunOptions o = paper_start(kind);
       o.scene.tilt = tilt * kDeg;
@@ -113,8 +112,7 @@ TEST_P(RollSweep, EveryRollFromMinus180To180Converges) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Controllers, RollSweep,
-                         ::testing::ValuesIn(kControllers), controller_test_name);
+INSTANTIATE_TEST_SUITE_P(Controllers, RollSweep, ::testing::ValuesIn(kControllers), controller_test_name);
 
 TEST(StagedController, ThePapersOffsetsAtEveryRollIncludingBlindStarts) {
   // The paper's start (23 deg of tilt about the camera centre, 50-60 mm off) at rolls of 105 deg
@@ -138,7 +136,7 @@ TEST(StagedController, ThePapersOffsetsAtEveryRollIncludingBlindStarts) {
       EXPECT_TRUE(p == servo::Phase::kSearch || p == servo::Phase::kCoarse || p == servo::Phase::kFine)
           << roll << ": " << servo::to_string(p) << " " << it.diagnostics.status_text();
       if (p == servo::Phase::kSearch) {
-        EXPECT_EQ(last, servo::Phase::kSearch) << roll;  // no return to the search once the face was seen
+        EXPECT_EQ(last, servo::Phase::kSearch) << roll;   // no return to the search once the face was seen
         EXPECT_EQ(it.twist.value.head<3>().norm(), 0.0);  // the search only turns the camera
       }
       last = p;

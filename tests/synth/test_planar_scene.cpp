@@ -1,12 +1,12 @@
 // The synthetic scene's projection model: pinhole positions, the K/z scale law, orientations
 // that follow the image rotation, visibility and determinism.
-#include "siftservo/servo/geometry.hpp"
-#include "siftservo/synth/planar_scene.hpp"
-#include "siftservo/synth/synthetic_servo.hpp"
-
 #include <gtest/gtest.h>
 
 #include <numbers>
+
+#include "siftservo/servo/geometry.hpp"
+#include "siftservo/synth/planar_scene.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::synth {
 namespace {

@@ -1,14 +1,13 @@
 #include "siftservo/servo/confidence.hpp"
 
-#include "siftservo/servo/moments.hpp"
-
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
+
+#include "siftservo/servo/moments.hpp"
 
 namespace siftservo::servo {
 
@@ -81,9 +80,8 @@ double homography_residual(std::span<const Keypoint> reference, std::span<const 
   return std::sqrt(sum / static_cast<double>(n - 4));
 }
 
-Confidence assess_confidence(std::span<const Keypoint> used, std::span<const Keypoint> current,
-                             const FacePlane& plane, double lambda, double reference_hull_area,
-                             const ConfidenceOptions& options) {
+Confidence assess_confidence(std::span<const Keypoint> used, std::span<const Keypoint> current, const FacePlane& plane,
+                             double lambda, double reference_hull_area, const ConfidenceOptions& options) {
   Confidence c;
   c.pixel_sigma = options.pixel_sigma;
   if (current.size() == used.size() && used.size() >= 12) {
@@ -113,8 +111,10 @@ Confidence assess_confidence(std::span<const Keypoint> used, std::span<const Key
     for (int j = 0; j < 6; ++j) {
       const Eigen::Matrix<double, 6, 1> e = eig.eigenvectors().col(j);
       for (int a = 0; a < 6; ++a) {
-        if (w(j) > floor) variance(a) += e(a) * e(a) / w(j);
-        else if (std::abs(e(a)) > 1e-9) variance(a) = std::numeric_limits<double>::infinity();
+        if (w(j) > floor)
+          variance(a) += e(a) * e(a) / w(j);
+        else if (std::abs(e(a)) > 1e-9)
+          variance(a) = std::numeric_limits<double>::infinity();
       }
     }
     c.sigma = c.pixel_sigma * variance.cwiseSqrt();

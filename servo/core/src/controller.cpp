@@ -1,70 +1,94 @@
 #include "siftservo/servo/controller.hpp"
 
-#include "controller_internal.hpp"
-
-#include "siftservo/servo/geometry.hpp"
-
 #include <Eigen/QR>
 #include <Eigen/SVD>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+
+#include "controller_internal.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 
 const char* controller_name(ControllerKind kind) {
   switch (kind) {
-    case ControllerKind::kJacobian: return "jacobian";
-    case ControllerKind::kDecoupled: return "decoupled";
-    case ControllerKind::kWeighted: return "weighted";
-    case ControllerKind::kPoint: return "point";
-    case ControllerKind::kStaged: return "staged";
+    case ControllerKind::kJacobian:
+      return "jacobian";
+    case ControllerKind::kDecoupled:
+      return "decoupled";
+    case ControllerKind::kWeighted:
+      return "weighted";
+    case ControllerKind::kPoint:
+      return "point";
+    case ControllerKind::kStaged:
+      return "staged";
   }
   return "unknown";
 }
 
 const char* to_string(StepStatus status) {
   switch (status) {
-    case StepStatus::kOk: return "ok";
-    case StepStatus::kHold: return "hold";
-    case StepStatus::kSearch: return "search";
+    case StepStatus::kOk:
+      return "ok";
+    case StepStatus::kHold:
+      return "hold";
+    case StepStatus::kSearch:
+      return "search";
   }
   return "unknown";
 }
 
 const char* to_string(HoldReason reason) {
   switch (reason) {
-    case HoldReason::kNone: return "none";
-    case HoldReason::kNoMatches: return "no matches";
-    case HoldReason::kTooFewPoints: return "too few points";
-    case HoldReason::kSingularMatrix: return "singular matrix";
-    case HoldReason::kNonFiniteTwist: return "non-finite twist";
-    case HoldReason::kImplausibleResidual: return "implausible residual";
-    case HoldReason::kNoReferenceView: return "no reference view";
-    case HoldReason::kSearchGaveUp: return "search gave up";
-    case HoldReason::kTooFewVerified: return "too few verified matches";
-    case HoldReason::kPoseFailed: return "pose failed";
+    case HoldReason::kNone:
+      return "none";
+    case HoldReason::kNoMatches:
+      return "no matches";
+    case HoldReason::kTooFewPoints:
+      return "too few points";
+    case HoldReason::kSingularMatrix:
+      return "singular matrix";
+    case HoldReason::kNonFiniteTwist:
+      return "non-finite twist";
+    case HoldReason::kImplausibleResidual:
+      return "implausible residual";
+    case HoldReason::kNoReferenceView:
+      return "no reference view";
+    case HoldReason::kSearchGaveUp:
+      return "search gave up";
+    case HoldReason::kTooFewVerified:
+      return "too few verified matches";
+    case HoldReason::kPoseFailed:
+      return "pose failed";
   }
   return "unknown";
 }
 
 const char* to_string(Phase phase) {
   switch (phase) {
-    case Phase::kNone: return "";
-    case Phase::kSearch: return "search";
-    case Phase::kCoarse: return "coarse";
-    case Phase::kFine: return "fine";
-    case Phase::kHold: return "hold";
+    case Phase::kNone:
+      return "";
+    case Phase::kSearch:
+      return "search";
+    case Phase::kCoarse:
+      return "coarse";
+    case Phase::kFine:
+      return "fine";
+    case Phase::kHold:
+      return "hold";
   }
   return "unknown";
 }
 
 std::string Diagnostics::status_text() const {
   switch (status) {
-    case StepStatus::kOk: return "ok";
-    case StepStatus::kHold: return "hold: " + message;
-    case StepStatus::kSearch: return "search: " + message;
+    case StepStatus::kOk:
+      return "ok";
+    case StepStatus::kHold:
+      return "hold: " + message;
+    case StepStatus::kSearch:
+      return "search: " + message;
   }
   return "unknown";
 }
@@ -95,7 +119,8 @@ Controller::Controller(ControllerOptions options, std::vector<Keypoint> referenc
     const StagedOptions& so = options_.staged;
     if (so.fine != ControllerKind::kJacobian && so.fine != ControllerKind::kDecoupled &&
         so.fine != ControllerKind::kWeighted)
-      throw std::invalid_argument("Controller: the staged controller's fine phase must be jacobian, decoupled or weighted");
+      throw std::invalid_argument(
+          "Controller: the staged controller's fine phase must be jacobian, decoupled or weighted");
     if (so.min_matches < 4) throw std::invalid_argument("Controller: staged min_matches must be >= 4");
     if (!(so.gain > 0.0 && so.gain <= 1.0)) throw std::invalid_argument("Controller: staged gain must be in (0, 1]");
     if (!(so.fine_translation > 0.0 && so.fine_rotation > 0.0 && so.coarse_translation >= so.fine_translation &&
@@ -202,7 +227,8 @@ ControlOutput Controller::step(const MatchSet& match_set, std::span<const Keypoi
       // The fine phase's moment controller assessed the same features already (its subset is
       // the matches in reference order, none dropped): the same numbers, not computed twice.
       const auto same = [](std::span<const Keypoint> a, std::span<const Keypoint> b) {
-        return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](const Keypoint& x, const Keypoint& y) {
+        return a.size() == b.size() &&
+               std::equal(a.begin(), a.end(), b.begin(), [](const Keypoint& x, const Keypoint& y) {
                  return x.u == y.u && x.v == y.v && x.phi == y.phi && x.sigma == y.sigma;
                });
       };
@@ -221,8 +247,10 @@ ControlOutput Controller::step(const MatchSet& match_set, std::span<const Keypoi
   out.diagnostics.used = out.moments.n;
   out.diagnostics.invalid = out.moments.invalid;
   out.diagnostics.depth_estimate = out.moments.depth_estimate;
-  if (options_.kind == ControllerKind::kPoint) step_points(out);
-  else step_moments(out);
+  if (options_.kind == ControllerKind::kPoint)
+    step_points(out);
+  else
+    step_moments(out);
   finish(out);
   assess(out, out.moments.reference_points, out.moments.current_points);
   if (out.diagnostics.used > 0 && std::isfinite(out.diagnostics.normalised_error))
@@ -328,7 +356,8 @@ void Controller::step_moments(ControlOutput& out) const {
       Eigen::VectorXd rhs(used_rows.size());
       for (std::size_t r = 0; r < used_rows.size(); ++r) {
         const auto fi = static_cast<std::size_t>(features[static_cast<std::size_t>(used_rows[r])]);
-        for (std::size_t c = 0; c < used_cols.size(); ++c) L(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[fi](used_cols[c]);
+        for (std::size_t c = 0; c < used_cols.size(); ++c)
+          L(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[fi](used_cols[c]);
         rhs(static_cast<Eigen::Index>(r)) = -options_.gains(used_rows[r]) * e(used_rows[r]);
       }
       Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -351,7 +380,8 @@ void Controller::step_moments(ControlOutput& out) const {
         return;
       }
     }
-    for (int k = 0; k < 6; ++k) valid[static_cast<std::size_t>(k)] = valid[static_cast<std::size_t>(k)] && twist(k) == twist(k);
+    for (int k = 0; k < 6; ++k)
+      valid[static_cast<std::size_t>(k)] = valid[static_cast<std::size_t>(k)] && twist(k) == twist(k);
   } else {
     // Decoupled law: one feature per axis, v_k = -g_k e_k / K_k with the nominal diagonal K_k.
     for (int k = 0; k < 6; ++k)
@@ -380,10 +410,14 @@ void Controller::step_points(ControlOutput& out) const {
   Diagnostics& d = out.diagnostics;
   const Moments& m = out.moments;
   // The moments' errors for the log; point IBVS forms no pair moments (their errors stay 0).
-  for (int k = 0; k < 6; ++k) d.feature_error(k) = m.error[static_cast<std::size_t>(axis_features(ControllerKind::kDecoupled)[static_cast<std::size_t>(k)])];
+  for (int k = 0; k < 6; ++k)
+    d.feature_error(k) =
+        m.error[static_cast<std::size_t>(axis_features(ControllerKind::kDecoupled)[static_cast<std::size_t>(k)])];
   if (m.n < 3) {
-    if (m.n == 0) d.hold(HoldReason::kNoMatches, "no matched features");
-    else d.hold(HoldReason::kTooFewPoints, "point IBVS needs 3 or more points");
+    if (m.n == 0)
+      d.hold(HoldReason::kNoMatches, "no matched features");
+    else
+      d.hold(HoldReason::kTooFewPoints, "point IBVS needs 3 or more points");
     for (auto& r : d.reason) r = d.message;
     return;
   }
@@ -411,8 +445,8 @@ void Controller::step_points(ControlOutput& out) const {
         options_.point_jacobian == PointJacobian::kCurrent ? point_interaction(c.u, c.v, z_i, lambda_)
         : options_.point_jacobian == PointJacobian::kDesired
             ? point_interaction(r.u, r.v, z_ref_, lambda_)
-            : Eigen::Matrix<double, 2, 6>(0.5 * (point_interaction(c.u, c.v, z_i, lambda_) +
-                                                 point_interaction(r.u, r.v, z_ref_, lambda_)));
+            : Eigen::Matrix<double, 2, 6>(
+                  0.5 * (point_interaction(c.u, c.v, z_i, lambda_) + point_interaction(r.u, r.v, z_ref_, lambda_)));
     for (Eigen::Index c2 = 0; c2 < k; ++c2) L.block<2, 1>(row, c2) = Li.col(cols[static_cast<std::size_t>(c2)]);
   }
   d.point_error_rms = std::sqrt(sum_sq / static_cast<double>(n));

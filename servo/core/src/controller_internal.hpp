@@ -1,9 +1,9 @@
 // What the control laws of controller.cpp and staged_law.cpp share. Private to servo_core.
 #pragma once
 
-#include "siftservo/servo/controller.hpp"
-
 #include <array>
+
+#include "siftservo/servo/controller.hpp"
 
 namespace siftservo::servo::detail {
 
@@ -24,6 +24,5 @@ inline std::array<Feature, 6> axis_features(ControllerKind kind) {
 }
 
 inline bool finite(const Vector6d& v) { return v.allFinite(); }
-
 
 }  // namespace siftservo::servo::detail

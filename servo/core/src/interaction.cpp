@@ -1,11 +1,11 @@
 // Interaction matrices of the moments (section IV), derived as the exact time derivatives of the
 // features computed in moments.cpp. Every row is checked against finite differences of the
 // feature functions in tests/servo/test_interaction.cpp.
+#include <cmath>
+
 #include "pair_sums.hpp"
 #include "siftservo/servo/geometry.hpp"
 #include "siftservo/servo/moments.hpp"
-
-#include <cmath>
 
 namespace siftservo::servo {
 
@@ -42,8 +42,7 @@ RowVector6d orientation_interaction(double x, double y, double phi, double rho, 
   return c * s * (g22 - g11) + c * c * g21 - s * s * g12;
 }
 
-std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& m, const DepthModel& depth,
-                                                        double lambda) {
+std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& m, const DepthModel& depth, double lambda) {
   std::array<RowVector6d, kFeatureCount> rows;
   for (auto& r : rows) r.setZero();
   const std::size_t n = static_cast<std::size_t>(m.n);

@@ -1,18 +1,16 @@
 #include "siftservo/servo/moments.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
 #include "pair_sums.hpp"
 #include "siftservo/servo/geometry.hpp"
-
-#include <Eigen/Eigenvalues>
-
-#include <cmath>
 
 namespace siftservo::servo {
 
 const char* feature_name(Feature f) {
-  static constexpr const char* kNames[kFeatureCount] = {"f_x",       "f_y",     "f_x_weighted",
-                                                        "f_y_weighted", "f_z_sigma", "f_z_d",
-                                                        "f_alpha",   "f_beta",  "f_gamma"};
+  static constexpr const char* kNames[kFeatureCount] = {"f_x",   "f_y",     "f_x_weighted", "f_y_weighted", "f_z_sigma",
+                                                        "f_z_d", "f_alpha", "f_beta",       "f_gamma"};
   const int i = static_cast<int>(f);
   return (i >= 0 && i < kFeatureCount) ? kNames[i] : "unknown";
 }
@@ -20,8 +18,7 @@ const char* feature_name(Feature f) {
 namespace {
 
 bool finite_keypoint(const Keypoint& k) {
-  return std::isfinite(k.u) && std::isfinite(k.v) && std::isfinite(k.phi) && std::isfinite(k.sigma) &&
-         k.sigma > 0.0;
+  return std::isfinite(k.u) && std::isfinite(k.v) && std::isfinite(k.phi) && std::isfinite(k.sigma) && k.sigma > 0.0;
 }
 
 constexpr int idx(Feature f) { return static_cast<int>(f); }
@@ -85,8 +82,8 @@ Moments compute_moments(std::span<const Keypoint> reference, std::span<const Key
   return m;
 }
 
-Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<const Keypoint> current,
-                                double z_ref, const MomentOptions& options) {
+Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<const Keypoint> current, double z_ref,
+                                const MomentOptions& options) {
   Moments m;
   // Keep the pairs whose both sides are finite with a positive scale.
   const std::size_t pairs = std::min(reference.size(), current.size());
@@ -186,8 +183,8 @@ Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<c
     m.reference.f_beta = (ref_pairs.cb_length - m.reference.f_z_d * ref_pairs.cb) / ref_pairs.pairs;
   } else {
     const std::string why = !options.pair_features ? "not computed"
-                             : n < 3                ? "needs 3 or more features"
-                                                    : "features are collinear";
+                            : n < 3                ? "needs 3 or more features"
+                                                   : "features are collinear";
     mark(Feature::kAlpha, why);
     mark(Feature::kBeta, why);
   }

@@ -9,9 +9,10 @@ namespace {
 constexpr int kLanes = 8;
 }  // namespace
 
-__attribute__((target_clones("avx512f", "avx2", "default")))
-PairSums pair_sums(const double* x, const double* y, const double* ru, const double* rv, std::size_t n,
-                   PairGradients* gradients) {
+__attribute__((target_clones("avx512f", "avx2", "default"))) PairSums pair_sums(const double* x, const double* y,
+                                                                                const double* ru, const double* rv,
+                                                                                std::size_t n,
+                                                                                PairGradients* gradients) {
   PairSums s;
   if (n < 2) {
     if (gradients != nullptr) gradients->assign(6 * n, 0.0);

@@ -3,11 +3,11 @@
 // interaction row follows in O(n) for any depth model. Private to servo_core.
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <cstddef>
 #include <span>
 #include <vector>
+
+#include "siftservo/servo/basic_types.hpp"
 
 namespace siftservo::servo::detail {
 

@@ -1,13 +1,11 @@
 #include "siftservo/servo/planar_pose.hpp"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 
 namespace siftservo::servo {
 
@@ -51,7 +49,6 @@ double pose_distance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   const Eigen::Isometry3d d = a.inverse() * b;
   return d.translation().norm() + 0.1 * Eigen::AngleAxisd(d.linear()).angle();
 }
-
 
 // Levenberg-Marquardt on the reprojection error sum_i |lambda q_xy / q_z - uv_i|^2, q = X p_i,
 // over a left perturbation X <- exp(delta) X, delta = (omega, v): the 2 x 6 Jacobian of a point

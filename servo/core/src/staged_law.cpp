@@ -1,12 +1,11 @@
 // The staged controller (ControllerKind::kStaged): search, coarse position-based servoing from
 // the planar pose of the verified matches, then the paper's moment controller (controller.cpp).
-#include "siftservo/servo/controller.hpp"
-
-#include "controller_internal.hpp"
-#include "siftservo/servo/geometry.hpp"
-
 #include <algorithm>
 #include <cmath>
+
+#include "controller_internal.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 
@@ -45,12 +44,12 @@ void Controller::search_step(ControlOutput& out) {
   out.twist.value.tail<3>() = omega;
   d.status = StepStatus::kSearch;
   d.message = "step " + std::to_string(search_steps_) + ", axis " +
-             std::to_string(static_cast<int>(std::lround(search_tilt_ * 180.0 / std::numbers::pi))) +
-             " deg from the start view";
+              std::to_string(static_cast<int>(std::lround(search_tilt_ * 180.0 / std::numbers::pi))) +
+              " deg from the start view";
 }
 
-void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified,
-                             int view, ControlOutput& out) {
+void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
+                             ControlOutput& out) {
   Diagnostics& d = out.diagnostics;
   d.view = view;
   fine_assessed_ = false;
@@ -83,7 +82,8 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
       }
     } else {
       d.phase = Phase::kHold;
-      if (matches.empty()) d.hold(HoldReason::kNoMatches, "no matched features");
+      if (matches.empty())
+        d.hold(HoldReason::kNoMatches, "no matched features");
       else
         d.hold(HoldReason::kTooFewVerified, std::to_string(matches.size()) + " matches, " +
                                                 (verified ? "" : "not verified by the geometric check, ") + "need " +
@@ -143,9 +143,12 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   displacement.tail<3>() = theta_u;
   const double t_err = displacement.head<3>().norm();
   const double r_err = theta_u.norm();
-  if (view != 0) fine_phase_ = false;  // only the reference view's features give the paper's moments
-  else if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation)) fine_phase_ = false;
-  else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation) fine_phase_ = true;
+  if (view != 0)
+    fine_phase_ = false;  // only the reference view's features give the paper's moments
+  else if (fine_phase_ && (t_err > so.coarse_translation || r_err > so.coarse_rotation))
+    fine_phase_ = false;
+  else if (!fine_phase_ && t_err < so.fine_translation && r_err < so.fine_rotation)
+    fine_phase_ = true;
 
   reached_fine_ = reached_fine_ || fine_phase_;
   // A model that is not one flat face (per-feature depths): the moments' one-plane model does
@@ -173,7 +176,8 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     d.invalid = static_cast<int>(matches.size()) - d.used;
     d.depth_estimate = out.moments.depth_estimate;
     for (int k = 0; k < 6; ++k)
-      d.feature_error(k) = out.moments.error[static_cast<std::size_t>(axis_features(so.fine)[static_cast<std::size_t>(k)])];
+      d.feature_error(k) =
+          out.moments.error[static_cast<std::size_t>(axis_features(so.fine)[static_cast<std::size_t>(k)])];
     Eigen::Vector3d o_R = Eigen::Vector3d::Zero();
     for (const auto& p : points) o_R += p;
     o_R /= static_cast<double>(points.size());

@@ -1,10 +1,10 @@
 #include "siftservo/servo/task_space.hpp"
 
-#include "siftservo/servo/geometry.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "siftservo/servo/geometry.hpp"
 
 namespace siftservo::servo {
 

@@ -8,17 +8,16 @@
 // check.
 #pragma once
 
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-#include "siftservo/demo/video.hpp"
-
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/synth/synthetic_servo.hpp"
-
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/demo/video.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::demo {
 
@@ -27,18 +26,18 @@ namespace siftservo::demo {
 struct StepRecord {
   double time = 0.0;  ///< [s] simulated
   std::string target;
-  std::string state;   ///< sequencer state ("SERVO", "APPROACH", ..., "TRANSFER" between targets)
-  int step = -1;       ///< servo step of this target (-1 outside SERVO)
-  long long frame = -1;  ///< the frame rendered for this row (frames/frame_NNNNNN.png), -1: none
-  int detected = 0;    ///< SIFT keypoints in the frame
-  int matched = 0;     ///< matches to the reference model
-  int used = 0;        ///< features the controller used
+  grasp::State state = grasp::State::kServo;  ///< the sequencer's, or the episode's (kTransfer between targets)
+  int step = -1;                              ///< servo step of this target (-1 outside SERVO)
+  long long frame = -1;                       ///< the frame rendered for this row (frames/frame_NNNNNN.png), -1: none
+  int detected = 0;                           ///< SIFT keypoints in the frame
+  int matched = 0;                            ///< matches to the reference model
+  int used = 0;                               ///< features the controller used
   servo::Vector6d feature_error = servo::Vector6d::Zero();
-  double residual_translation = 0.0;  ///< [m] the controller's estimate (Diagnostics::axis_error)
-  double residual_rotation = 0.0;     ///< [rad]
+  double residual_translation = 0.0;                ///< [m] the controller's estimate (Diagnostics::axis_error)
+  double residual_rotation = 0.0;                   ///< [rad]
   servo::Vector6d twist = servo::Vector6d::Zero();  ///< commanded, per step (m and rad)
-  synth::TaskError task;  ///< ground truth, camera to the (object-attached) reference pose
-  std::string status;     ///< controller status or event, as text (the log's status column)
+  synth::TaskError task;                            ///< ground truth, camera to the (object-attached) reference pose
+  std::string status;                               ///< controller status or event, as text (the log's status column)
   /// SERVO rows: what the servo did this step (kHold also where the episode held on too few
   /// features); kOk on the other rows.
   servo::StepStatus servo_status = servo::StepStatus::kOk;
@@ -52,8 +51,8 @@ struct StepRecord {
 
 struct TargetOutcome {
   std::string name;
-  bool converged = false;   ///< the servo ended in tolerance (approach started)
-  int iterations = 0;       ///< servo steps
+  bool converged = false;             ///< the servo ended in tolerance (approach started)
+  int iterations = 0;                 ///< servo steps
   synth::TaskError final_task_error;  ///< ground truth when the approach started (or at the end)
   int min_features_used = 0;
   bool grasped = false;
@@ -77,7 +76,7 @@ struct EpisodeResult {
 struct FrameInfo {
   long long index = 0;  ///< global frame counter of the episode
   std::string target;
-  std::string state;
+  grasp::State state = grasp::State::kServo;
   int step = -1;
   /// Matched features: current position and reference position, image pixels.
   std::vector<std::pair<cv::Point2d, cv::Point2d>> matches;

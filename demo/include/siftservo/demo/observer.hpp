@@ -9,13 +9,12 @@
 // `orbit_period` turns the azimuth by a full turn in that many simulated seconds.
 #pragma once
 
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <Eigen/Geometry>
-
 #include <optional>
 #include <vector>
+
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/types.hpp"
 
 namespace YAML {
 class Node;
@@ -31,11 +30,11 @@ struct ObserverSpec {
   double fov = 50.0 * 3.14159265358979323846 / 180.0;  ///< [rad] horizontal field of view
   std::optional<Eigen::Vector3d> eye;      ///< [m] fixed position (excludes azimuth/elevation/distance/orbit)
   std::optional<Eigen::Vector3d> look_at;  ///< [m] default: the centre of the framed points
-  double azimuth = -90.0 * 3.14159265358979323846 / 180.0;    ///< [rad] at t = 0
-  double elevation = 45.0 * 3.14159265358979323846 / 180.0;   ///< [rad]
-  std::optional<double> distance;  ///< [m] default: frame everything
-  double orbit_period = 0.0;       ///< [s] one turn of the azimuth; 0: fixed
-  bool shadows = true;             ///< the first light casts shadows in the observer view
+  double azimuth = -90.0 * 3.14159265358979323846 / 180.0;   ///< [rad] at t = 0
+  double elevation = 45.0 * 3.14159265358979323846 / 180.0;  ///< [rad]
+  std::optional<double> distance;                            ///< [m] default: frame everything
+  double orbit_period = 0.0;                                 ///< [s] one turn of the azimuth; 0: fixed
+  bool shadows = true;                                       ///< the first light casts shadows in the observer view
 };
 
 /// Reads `observer:` (a mapping); fails through the reader with file:line:col and the key.

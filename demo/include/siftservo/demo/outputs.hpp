@@ -3,16 +3,15 @@
 // task-space error over the servo iterations (like the paper's figures 7 to 10), drawn with OpenCV.
 #pragma once
 
-#include "siftservo/demo/episode.hpp"
-
-#include "siftservo/sim/frame_io.hpp"
-
 #include <filesystem>
 #include <functional>
-#include <stdexcept>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
+
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/sim/frame_io.hpp"
 
 namespace siftservo::demo {
 
@@ -34,8 +33,8 @@ struct SummaryContext {
   std::string scenario_path;  ///< as given on the command line
   /// "success", "target_failed", "interrupted" or "error".
   std::string outcome;
-  std::string error;           ///< the error or the signal ("SIGINT"), empty otherwise
-  double wall_time_s = 0.0;    ///< the only value that differs between identical runs
+  std::string error;                                  ///< the error or the signal ("SIGINT"), empty otherwise
+  double wall_time_s = 0.0;                           ///< the only value that differs between identical runs
   const std::vector<TaughtTarget>* taught = nullptr;  ///< the teaching report per target
 };
 

@@ -3,14 +3,13 @@
 // episode will ask of it can be reached.
 #pragma once
 
-#include "siftservo/demo/scenario.hpp"
-#include "siftservo/demo/teach.hpp"
-
-#include "siftservo/grasp/gripper.hpp"
-
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/demo/teach.hpp"
+#include "siftservo/grasp/gripper.hpp"
 
 namespace siftservo::demo {
 

@@ -7,25 +7,23 @@
 // episode lines blanked out, so that both report errors at the file's own line numbers.
 #pragma once
 
-#include "siftservo/demo/observer.hpp"
-
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/grasp/sequencer.hpp"
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/identification.hpp"
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/tracker.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/sim/scene_file.hpp"
-
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "siftservo/demo/observer.hpp"
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/identification.hpp"
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/tracker.hpp"
+#include "siftservo/sim/scene_file.hpp"
 
 namespace siftservo::demo {
 
@@ -67,12 +65,12 @@ struct TargetSpec {
 
 /// Teaching (paper section II): reference image at the pre-grasp pose and verification views.
 struct TeachOptions {
-  double z_ref = 0.13;            ///< [m] camera to object top face at the pre-grasp pose
-  int views = 8;                  ///< verification views (>= 1); 8 cover tilt, shift and roll
-  double view_tilt = 15.0 * 3.14159265358979323846 / 180.0;   ///< [rad] orbit about the object
-  double view_shift = 0.03;                                    ///< [m] sideways shift
-  double view_roll = 20.0 * 3.14159265358979323846 / 180.0;   ///< [rad] about the optical axis
-  bool hide_occluders = true;  ///< teach without the scripted occluders in the scene
+  double z_ref = 0.13;  ///< [m] camera to object top face at the pre-grasp pose
+  int views = 8;        ///< verification views (>= 1); 8 cover tilt, shift and roll
+  double view_tilt = 15.0 * 3.14159265358979323846 / 180.0;  ///< [rad] orbit about the object
+  double view_shift = 0.03;                                  ///< [m] sideways shift
+  double view_roll = 20.0 * 3.14159265358979323846 / 180.0;  ///< [rad] about the optical axis
+  bool hide_occluders = true;                                ///< teach without the scripted occluders in the scene
   servo::IdentificationOptions identification{};
   /// The SIFT settings search of teaching (`teach.sift_adaptation`).
   servo::SiftAdaptation sift_adaptation{};
@@ -98,7 +96,7 @@ struct ControlTiming {
   /// [s] from taking a frame to the start of the motion it commands (the paper's 300 ms). The
   /// motion lasts one period; commands queue when latency exceeds the period.
   double latency = 0.3;
-  int max_steps = 300;  ///< servo steps per target before it fails as not converged
+  int max_steps = 300;   ///< servo steps per target before it fails as not converged
   int min_features = 4;  ///< fewer used features count as "features lost": hold still
   /// The convergence decision of the moment and point controllers sees the per-axis median of
   /// their last `residual_window` residual estimates (the matched subset, and so each estimate,
@@ -115,22 +113,22 @@ struct ControlTiming {
 /// scenario cannot know (the taught approach offset, the drop pose).
 struct SequencerSettings {
   grasp::SequencerOptions options = episode_sequencer_defaults();
-  Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};   ///< [m] palm position at the release (first target)
-  Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0}; ///< [m] added per target
-  double transfer_speed = 0.12;  ///< [m/s] palm motion from the drop zone to the next start
+  Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};     ///< [m] palm position at the release (first target)
+  Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0};  ///< [m] added per target
+  double transfer_speed = 0.12;                 ///< [m/s] palm motion from the drop zone to the next start
 };
 
 /// episode.robot: what carries the gripper and its camera.
 struct RobotSpec {
-  std::string model = "floating";  ///< katana5, arm6, or floating (the kinematic palm)
-  std::filesystem::path urdf;      ///< an own URDF file (model then names it in messages)
+  std::string model = "floating";                ///< katana5, arm6, or floating (the kinematic palm)
+  std::filesystem::path urdf;                    ///< an own URDF file (model then names it in messages)
   std::optional<robot::RobotModel> description;  ///< loaded at scenario load for arms
   /// Base pose X_WB; empty: the model's default place at the table (see robot_setup.hpp).
   std::optional<Eigen::Isometry3d> base;
   std::optional<Eigen::VectorXd> start_joints;  ///< [rad]; empty: inverse kinematics of the start
   std::optional<Eigen::VectorXd> home;          ///< [rad] the IK seed; empty: the model's
-  std::optional<double> palm_yaw;  ///< [rad] palm about the flange axis; empty: the model's
-  int line = 0;                    ///< of episode.robot in the file (1-based; 0: absent)
+  std::optional<double> palm_yaw;               ///< [rad] palm about the flange axis; empty: the model's
+  int line = 0;                                 ///< of episode.robot in the file (1-based; 0: absent)
   [[nodiscard]] bool is_arm() const { return model != "floating"; }
 };
 

@@ -7,19 +7,17 @@
 // reference pose (the paper's teach-in). Only the servo phase of an episode must not teleport.
 #pragma once
 
-#include "siftservo/demo/scenario.hpp"
-
-#include "siftservo/servo/reference_model.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/sim/world.hpp"
-
 #include <Eigen/Geometry>
-
 #include <filesystem>
 #include <ostream>
 #include <string>
 #include <vector>
+
+#include "siftservo/demo/scenario.hpp"
+#include "siftservo/servo/reference_model.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/world.hpp"
 
 namespace siftservo::demo {
 
@@ -27,9 +25,9 @@ namespace siftservo::demo {
 struct TargetGeometry {
   Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();  ///< reference (pre-grasp) camera pose
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  ///< object pose when taught
-  double top_height = 0.0;      ///< [m] world z of the object's top face
-  double object_height = 0.0;   ///< [m] above the table
-  double width_across = 0.0;    ///< [m] object extent along the jaw (camera x) direction
+  double top_height = 0.0;                                 ///< [m] world z of the object's top face
+  double object_height = 0.0;                              ///< [m] above the table
+  double width_across = 0.0;                               ///< [m] object extent along the jaw (camera x) direction
   /// [m] from the pre-grasp camera pose down the optical axis to the grasp pose (the sequencer's
   /// approach_offset): fingertips `grasp_depth` below the top face.
   double approach_offset = 0.0;
@@ -39,7 +37,7 @@ struct TaughtTarget {
   std::string name;
   TargetGeometry geometry;
   servo::ReferenceModel model;
-  bool loaded = false;  ///< read from a saved file instead of identified now
+  bool loaded = false;               ///< read from a saved file instead of identified now
   std::filesystem::path model_file;  ///< where the model was saved or read
   std::string provenance;            ///< hash of what it was taught from (provenance_hash)
   std::string reteach_reason;        ///< why a saved model was not reused (empty: none was found or it was reused)

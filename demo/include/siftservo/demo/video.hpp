@@ -6,16 +6,16 @@
 // "..." as a last resort), so nothing runs off the frame.
 #pragma once
 
-#include "siftservo/sim/frame_io.hpp"
-
-#include <opencv2/core.hpp>
-
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/sim/frame_io.hpp"
 
 namespace siftservo::demo {
 
@@ -38,15 +38,15 @@ struct VideoOverlay {
   int target_number = 0;  ///< 1-based
   int target_count = 0;
   std::string target;
-  std::string state;   ///< "SETTLE", "SERVO", "APPROACH", ..., "TRANSFER", "DONE", "FAILED"
-  int step = -1;       ///< servo step (SERVO)
-  std::string phase;   ///< staged controller's phase, empty otherwise
-  double time = 0.0;   ///< [s] simulated
+  grasp::State state = grasp::State::kSettle;
+  int step = -1;        ///< servo step (SERVO)
+  std::string phase;    ///< staged controller's phase, empty otherwise
+  double time = 0.0;    ///< [s] simulated
   bool counts = false;  ///< the feature counts and residual below exist (SERVO)
   int detected = 0, matched = 0, used = 0;
   double residual_mm = std::numeric_limits<double>::quiet_NaN();
   double residual_deg = std::numeric_limits<double>::quiet_NaN();
-  std::string status;  ///< controller status in the servo; the gripper and object outside it
+  std::string status;   ///< controller status in the servo; the gripper and object outside it
   std::string failure;  ///< FAILED: why
 };
 
@@ -66,8 +66,8 @@ struct VideoLayout {
   cv::Size frame;
   cv::Rect observer, wrist, band, reference;
   std::vector<std::pair<std::string, cv::Rect>> texts;  ///< every text drawn and its box
-  double smallest_scale = 0.0;  ///< smallest font scale any text needed
-  int truncated = 0;            ///< texts that had to be cut with "..."
+  double smallest_scale = 0.0;                          ///< smallest font scale any text needed
+  int truncated = 0;                                    ///< texts that had to be cut with "..."
 };
 
 /// Panel size of the video (each of the two views).
@@ -77,7 +77,7 @@ inline constexpr int kVideoPanelHeight = 480;
 inline constexpr int kVideoBandHeight = 150;
 
 /// One sentence on what a stage does, for a viewer who has never seen the project.
-[[nodiscard]] std::string stage_explanation(const std::string& state);
+[[nodiscard]] std::string stage_explanation(grasp::State state);
 
 /// Composes the frame: 1280 x 630 (two 640x480 panels and the band). Views of another size are
 /// scaled to the panel; `reference` (may be empty) goes into the inset.

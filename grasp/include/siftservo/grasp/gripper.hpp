@@ -24,17 +24,16 @@
 // kinematic palm and the finger motors before every fixed physics step.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "siftservo/robot/arm.hpp"
 #include "siftservo/servo/types.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
-#include <memory>
-#include <string>
-#include <vector>
 
 namespace siftservo::grasp {
 
@@ -50,12 +49,12 @@ namespace siftservo::grasp {
 /// offending value; the Gripper constructor calls it.
 struct GripperDescription {
   Eigen::Vector3d palm_size{0.09, 0.05, 0.02};  ///< palm box (x, y, z) [m]
-  double finger_length = 0.10;     ///< along palm z, from the palm face [m]
-  double finger_thickness = 0.012; ///< along palm x (the jaw direction) [m]
-  double finger_width = 0.025;     ///< along palm y [m]
-  double max_opening = 0.13;       ///< [m] between the finger pads, fully open
-  double finger_force = 40.0;      ///< [N] motor force limit per finger
-  double finger_speed = 0.15;      ///< [m/s] finger motor target speed (each finger)
+  double finger_length = 0.10;                  ///< along palm z, from the palm face [m]
+  double finger_thickness = 0.012;              ///< along palm x (the jaw direction) [m]
+  double finger_width = 0.025;                  ///< along palm y [m]
+  double max_opening = 0.13;                    ///< [m] between the finger pads, fully open
+  double finger_force = 40.0;                   ///< [N] motor force limit per finger
+  double finger_speed = 0.15;                   ///< [m/s] finger motor target speed (each finger)
   /// [kg] per finger, with its carriage. Not lighter than the objects: with 0.05 kg fingers the
   /// sequential-impulse solver lets a squeezed 0.4 kg can slide down the pads (measured, see
   /// docs/grasp.md).

@@ -3,7 +3,7 @@
 //
 // The episode loop drives it like this (one target):
 //   sequencer.reset(world.time());
-//   while (sequencer.state() == State::SERVO) {
+//   while (sequencer.state() == State::kServo) {
 //     render -> servo -> gripper.command_camera_twist(twist);
 //     gripper.step(control_period);
 //     sequencer.on_servo_step(residual, features_ok, world.time());
@@ -17,19 +17,21 @@
 // the success check.
 #pragma once
 
-#include "siftservo/grasp/gripper.hpp"
-#include "siftservo/sim/world.hpp"
-
 #include <Eigen/Geometry>
-
 #include <optional>
 #include <string>
 
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/sim/world.hpp"
+
 namespace siftservo::grasp {
 
-enum class State { SERVO, APPROACH, CLOSE, LIFT, VERIFY, PLACE, DONE, FAILED };
+/// The grasp sequence's states, and the episode's own states around it (kSettle before the first
+/// target, kTransfer between targets), which the sequencer never enters: one state type for the
+/// episode's log and video.
+enum class State { kServo, kApproach, kClose, kLift, kVerify, kPlace, kDone, kFailed, kSettle, kTransfer };
 
-/// "SERVO", "APPROACH", ...
+/// "SERVO", "APPROACH", ..., "SETTLE", "TRANSFER"
 [[nodiscard]] const char* to_string(State state);
 
 /// The servo's residual after one step, as the controller estimates it from the feature errors
@@ -48,8 +50,8 @@ struct SequencerOptions {
   /// apart because the feature noise differs: 1 mm of translation and 1 mrad (0.06 deg) of
   /// rotation are very different things to measure and to grasp with.
   double translation_tolerance = 2.5e-4;  ///< [m]
-  double rotation_tolerance = 1.75e-3;   ///< [rad] (0.1 deg)
-  int settle_steps = 5;                 ///< K consecutive in-tolerance servo steps end SERVO
+  double rotation_tolerance = 1.75e-3;    ///< [rad] (0.1 deg)
+  int settle_steps = 5;                   ///< K consecutive in-tolerance servo steps end SERVO
   /// [m] along the camera optical axis: the taught offset from the pre-grasp (reference) camera
   /// pose down to the grasp pose.
   double approach_offset = 0.10;
@@ -108,7 +110,7 @@ class Sequencer {
 
   [[nodiscard]] State state() const { return state_; }
   /// DONE or FAILED.
-  [[nodiscard]] bool finished() const { return state_ == State::DONE || state_ == State::FAILED; }
+  [[nodiscard]] bool finished() const { return state_ == State::kDone || state_ == State::kFailed; }
   /// Why FAILED; empty otherwise.
   [[nodiscard]] std::string failure() const { return failure_; }
   /// Measured object rise [m] in world z since the start of LIFT (the highest seen while held).
@@ -127,7 +129,7 @@ class Sequencer {
   void fail(const std::string& reason, double time);
 
   SequencerOptions options_;
-  State state_ = State::SERVO;
+  State state_ = State::kServo;
   double state_since_ = 0.0;
   int settled_ = 0;
   int doubtful_ = 0;  ///< consecutive within-tolerance steps without confidence

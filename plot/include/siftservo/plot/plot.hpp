@@ -2,10 +2,9 @@
 // ticks, labels, a legend; used for the report's figures.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <array>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -31,7 +30,7 @@ struct PlotOptions {
   std::string y_label;
   int width = 720;
   int height = 420;
-  bool log_y = false;  ///< logarithmic y axis (non-positive values skipped)
+  bool log_y = false;           ///< logarithmic y axis (non-positive values skipped)
   std::vector<Mark> y_marks{};  ///< dashed horizontal lines (e.g. tolerances), labelled at the left
   std::vector<Mark> x_marks{};  ///< dotted vertical lines (e.g. stage changes), labelled at the top
 };

@@ -11,17 +11,16 @@
 // Deterministic.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "siftservo/robot/kinematics.hpp"
 #include "siftservo/robot/model.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
-#include <memory>
-#include <string>
-#include <vector>
 
 class btCollisionObject;
 

@@ -6,13 +6,12 @@
 // Twists here are [v; omega] in the BASE frame, v the velocity of the tool frame's origin.
 #pragma once
 
-#include "siftservo/robot/model.hpp"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <string>
 #include <vector>
+
+#include "siftservo/robot/model.hpp"
 
 namespace siftservo::robot {
 
@@ -46,12 +45,12 @@ struct ResolveOptions {
 
 /// One resolved step.
 struct Resolution {
-  Eigen::VectorXd qdot;       ///< [rad/s] to command
-  double sigma_min = 0.0;     ///< smallest singular value of J
+  Eigen::VectorXd qdot;    ///< [rad/s] to command
+  double sigma_min = 0.0;  ///< smallest singular value of J
   double manipulability = 0.0;
-  double scale = 1.0;         ///< share of the damped solution that the limits let through
-  int blocking_joint = -1;    ///< the joint whose position limit scaled the motion down, -1: none
-  double twist_error = 0.0;   ///< |J qdot - twist| (m/s and rad/s mixed: for diagnostics)
+  double scale = 1.0;        ///< share of the damped solution that the limits let through
+  int blocking_joint = -1;   ///< the joint whose position limit scaled the motion down, -1: none
+  double twist_error = 0.0;  ///< |J qdot - twist| (m/s and rad/s mixed: for diagnostics)
 };
 
 struct JointLimitResult {
@@ -81,9 +80,9 @@ struct JointLimitResult {
 [[nodiscard]] Vector6d pose_error(const Eigen::Isometry3d& X, const Eigen::Isometry3d& X_goal);
 
 struct IkOptions {
-  double position_tolerance = 1e-4;   ///< [m]
-  double rotation_tolerance = 1e-3;   ///< [rad]
-  bool position_only = false;         ///< ignore the orientation (reach checks)
+  double position_tolerance = 1e-4;  ///< [m]
+  double rotation_tolerance = 1e-3;  ///< [rad]
+  bool position_only = false;        ///< ignore the orientation (reach checks)
   /// Weight of the orientation rows against the position rows [m per rad]; below 1 the solver
   /// gives the position priority (an arm with fewer than six joints reaching its nearest pose).
   double rotation_weight = 1.0;

@@ -7,14 +7,13 @@
 // (URDF `tool0` by convention): the gripper mounts on it with z pointing out of the flange.
 #pragma once
 
-#include "siftservo/sim/types.hpp"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::robot {
 
@@ -26,19 +25,19 @@ class RobotError : public sim::SimError {
 
 /// A primitive of a link's visual or collision geometry, in the link frame.
 struct Shape {
-  enum class Kind { Box, Cylinder, Sphere };
-  Kind kind = Kind::Box;
+  enum class Kind { kBox, kCylinder, kSphere };
+  Kind kind = Kind::kBox;
   /// Box: full size x, y, z; cylinder: (radius, radius, length) along its z; sphere: radius in x.
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();  ///< shape frame in the link frame
-  Eigen::Vector3f colour{0.6F, 0.6F, 0.62F};                ///< RGB in [0, 1] (visuals)
+  Eigen::Vector3f colour{0.6F, 0.6F, 0.62F};               ///< RGB in [0, 1] (visuals)
 };
 
 struct Link {
   std::string name;
-  double mass = 0.0;                                   ///< [kg]
+  double mass = 0.0;                                       ///< [kg]
   Eigen::Isometry3d X_LI = Eigen::Isometry3d::Identity();  ///< inertial frame (centre of mass)
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   ///< [kg m^2] about the COM, inertial axes
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();       ///< [kg m^2] about the COM, inertial axes
   std::vector<Shape> visuals;
   std::vector<Shape> collisions;
 };
@@ -47,10 +46,10 @@ struct Joint {
   std::string name;
   bool fixed = false;
   Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  ///< joint frame in the parent link
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();          ///< unit, in the joint frame
-  double lower = 0.0, upper = 0.0;  ///< [rad]; continuous joints get +-2 pi... see load
-  double max_velocity = 0.0;        ///< [rad/s]
-  double max_effort = 0.0;          ///< [N m]
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         ///< unit, in the joint frame
+  double lower = 0.0, upper = 0.0;                         ///< [rad]; continuous joints get +-2 pi... see load
+  double max_velocity = 0.0;                               ///< [rad/s]
+  double max_effort = 0.0;                                 ///< [N m]
 };
 
 /// links[0] is the base; joints[k] connects links[k] to links[k + 1].
@@ -87,7 +86,8 @@ struct RobotModel {
 /// The arms committed under assets/robots: "katana5", "arm6".
 [[nodiscard]] std::vector<std::string> builtin_robots();
 /// The URDF file of a built-in arm: $SIFTSERVO_ROBOTS/NAME.urdf when that variable is set, else
-/// the installed PREFIX/share/siftservo/robots when it exists, else the source tree's assets/robots. Throws RobotError for an unknown name (listing the known).
+/// the installed PREFIX/share/siftservo/robots when it exists, else the source tree's assets/robots. Throws RobotError
+/// for an unknown name (listing the known).
 [[nodiscard]] std::filesystem::path builtin_robot_file(const std::string& name);
 
 }  // namespace siftservo::robot

@@ -3,15 +3,17 @@
 // constraint, keep those that pass in enough views.
 #pragma once
 
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/servo/types.hpp"
-
-#include <Eigen/Geometry>
-
-#include <numbers>
-#include <string>
-#include <vector>
 
 namespace siftservo::servo {
 
@@ -44,9 +46,9 @@ struct IdentificationOptions {
   double ambiguity_median_ratio = 0.5;  ///< share of the median nn distance (0 = off)
 
   // Stage (b): verification in each view.
-  double match_ratio = 0.8;  ///< Lowe ratio for matching candidates into a view
+  double match_ratio = 0.8;                                        ///< Lowe ratio for matching candidates into a view
   double orientation_tolerance = 20.0 * std::numbers::pi / 180.0;  ///< [rad]
-  double epipolar_threshold = 2.0;  ///< largest distance to the epipolar line [px]
+  double epipolar_threshold = 2.0;                                 ///< largest distance to the epipolar line [px]
 
   // Stage (c): a candidate is kept when it passed in at least this share of the views.
   double min_view_share = 0.75;
@@ -68,15 +70,13 @@ struct IdentificationOptions {
 /// F = K^-T E K^-1 on pixel coordinates (u + cx, v + cy); the distance is that of the view point to
 /// the line F x_R. For a view with (almost) no translation (|t| < 1e-9 m) the constraint becomes
 /// the homography K R K^-1 and the distance is that to the predicted point.
-[[nodiscard]] ReferenceModel identify_features(const KeypointSet& reference,
-                                               const Intrinsics& intrinsics, double z_ref,
+[[nodiscard]] ReferenceModel identify_features(const KeypointSet& reference, const Intrinsics& intrinsics, double z_ref,
                                                const std::vector<VerificationView>& views,
                                                const IdentificationOptions& options = {});
 
 /// The same, extracting the features of the reference and view images with `extractor`.
-[[nodiscard]] ReferenceModel identify_features(const cv::Mat& reference_image,
-                                               const Intrinsics& intrinsics, double z_ref,
-                                               const std::vector<VerificationImage>& views,
+[[nodiscard]] ReferenceModel identify_features(const cv::Mat& reference_image, const Intrinsics& intrinsics,
+                                               double z_ref, const std::vector<VerificationImage>& views,
                                                const SiftExtractor& extractor,
                                                const IdentificationOptions& options = {});
 
@@ -88,9 +88,9 @@ struct IdentificationOptions {
 struct SiftAdaptation {
   bool enabled = true;
   int target_features = 150;
-  double step = 0.7;                     ///< factor of the threshold from one try to the next
+  double step = 0.7;  ///< factor of the threshold from one try to the next
   double min_contrast_threshold = 0.005;
-  int max_octave_layers = 5;             ///< tried last, at the lowest threshold (0: never)
+  int max_octave_layers = 5;  ///< tried last, at the lowest threshold (0: never)
 };
 
 /// One setting tried by identify_features_adaptive.
@@ -132,8 +132,33 @@ struct SiftTrial {
 /// reference camera frame on its optical axis) `azimuths` views evenly around it, at `distance`
 /// times the reference distance from the centre, each looking at the centre with the reference
 /// camera's x axis as nearly kept as possible.
-[[nodiscard]] std::vector<Eigen::Isometry3d> reference_view_poses(const FacePlane& plane, const std::vector<double>& tilts,
-                                                                  int azimuths, double distance);
+[[nodiscard]] std::vector<Eigen::Isometry3d> reference_view_poses(const FacePlane& plane,
+                                                                  const std::vector<double>& tilts, int azimuths,
+                                                                  double distance);
+
+/// Renders the additional view at X_RV (in the reference camera frame), or, with X_VW, its
+/// verification view at X_RV X_VW, with noise seed `frame`.
+using ViewRenderer = std::function<cv::Mat(const Eigen::Isometry3d& X_RV, const std::optional<Eigen::Isometry3d>& X_VW,
+                                           std::uint64_t frame)>;
+
+/// Where the additional reference views are and how each is verified (teaching's one path for
+/// them, used by the demonstrator and the evaluation rig).
+struct ReferenceViewTeaching {
+  std::vector<double> tilts;  ///< [rad] rings off the face normal (reference_view_poses); empty: none
+  int azimuths = 6;           ///< views per ring
+  double distance = 1.3;      ///< times the reference distance from the face centre
+  /// The verification views of each additional view, as poses X_VW relative to it.
+  std::vector<Eigen::Isometry3d> verification;
+  int min_features = 8;  ///< a view with fewer verified features is left out
+};
+
+/// Adds the additional reference views to `model` (its features and face plane already taught):
+/// for each pose of reference_view_poses, the verification views around it are rendered first
+/// (seeds first_frame + 1, + 2, ...), then the view itself, and the view is identified
+/// (identify_reference_view). Returns the next unused frame seed.
+std::uint64_t teach_reference_views(ReferenceModel& model, const ViewRenderer& render,
+                                    const ReferenceViewTeaching& teaching, const SiftExtractor& extractor,
+                                    const IdentificationOptions& options, std::uint64_t first_frame);
 
 /// Distance [px] of view pixel x_V from the epipolar line of reference pixel x_R, for the view at
 /// pose X_RV (see identify_features for the conventions). Exposed for tests and diagnostics.

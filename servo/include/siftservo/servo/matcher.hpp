@@ -4,16 +4,15 @@
 // rotation"), and a geometric consistency check of the matched positions (RANSAC).
 #pragma once
 
-#include "siftservo/servo/types.hpp"
-
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <numbers>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/types.hpp"
 
 namespace siftservo::servo {
 
@@ -74,11 +73,11 @@ struct MatchPrior {
 
 /// How many matches survived each stage of one match() call.
 struct MatchReport {
-  int candidates = 0;         ///< reference features with a nearest neighbour
-  int after_ratio = 0;        ///< ... that passed the ratio test
-  int after_uniqueness = 0;   ///< ... that kept their current keypoint
-  int after_orientation = 0;  ///< ... consistent with the overall rotation
-  int after_geometry = 0;     ///< ... consistent with the geometric model (the final count)
+  int candidates = 0;             ///< reference features with a nearest neighbour
+  int after_ratio = 0;            ///< ... that passed the ratio test
+  int after_uniqueness = 0;       ///< ... that kept their current keypoint
+  int after_orientation = 0;      ///< ... consistent with the overall rotation
+  int after_geometry = 0;         ///< ... consistent with the geometric model (the final count)
   bool geometry_applied = false;  ///< the geometric check ran and found a model
   /// Overall image rotation, the robust circular mean of phi_cur - phi_ref [rad], (-pi, pi];
   /// 0 when there was nothing to estimate it from (rotation_valid false).

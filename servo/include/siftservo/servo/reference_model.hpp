@@ -3,15 +3,15 @@
 // Saved to and loaded from a versioned text file, see docs/reference-model-format.md.
 #pragma once
 
-#include "siftservo/servo/planar_pose.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-#include "siftservo/servo/types.hpp"
-
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/planar_pose.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/types.hpp"
 
 namespace siftservo::servo {
 
@@ -50,7 +50,7 @@ class ModelFileError : public std::runtime_error {
 /// identified in an image taken from another known pose around the object.
 struct ReferenceView {
   Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();  ///< the view's camera in the reference camera frame
-  KeypointSet features;                                     ///< its verified features
+  KeypointSet features;                                    ///< its verified features
 };
 
 struct ReferenceModel {
@@ -83,9 +83,9 @@ struct ReferenceModel {
   void save(const std::filesystem::path& path) const;
 
   /// Reads a model written by save() (format 3) or by earlier versions (format 2: no SIFT
-  /// settings; format 1: no face plane, no additional views either). Throws ModelFileError naming the file, line and problem:
-  /// missing file, wrong header or version, truncated or malformed lines, non-finite numbers,
-  /// wrong descriptor length, inconsistent counts.
+  /// settings; format 1: no face plane, no additional views either). Throws ModelFileError naming the file, line and
+  /// problem: missing file, wrong header or version, truncated or malformed lines, non-finite numbers, wrong descriptor
+  /// length, inconsistent counts.
   [[nodiscard]] static ReferenceModel load(const std::filesystem::path& path);
 };
 

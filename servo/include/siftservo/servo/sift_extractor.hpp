@@ -2,11 +2,10 @@
 // features F_i = (u_i, v_i, phi_i, sigma_i) (section II), in the conventions of types.hpp.
 #pragma once
 
-#include "siftservo/servo/types.hpp"
-
 #include <opencv2/core.hpp>
-
 #include <optional>
+
+#include "siftservo/servo/types.hpp"
 
 namespace siftservo::servo {
 

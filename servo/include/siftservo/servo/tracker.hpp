@@ -15,15 +15,14 @@
 //    `min_tracked_share` of the last SIFT frame's matches are still tracked.
 #pragma once
 
-#include "siftservo/servo/matcher.hpp"
-#include "siftservo/servo/sift_extractor.hpp"
-
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
-
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/matcher.hpp"
+#include "siftservo/servo/sift_extractor.hpp"
 
 namespace siftservo::servo {
 
@@ -92,11 +91,11 @@ struct TrackedFrame {
   MatchResult matched;
   /// "sift (full frame)", "sift (crop WxH)" or "tracked".
   std::string source;
-  bool sift = false;             ///< a SIFT frame
-  cv::Rect crop;                 ///< the region SIFT searched (the frame on a full-frame SIFT frame)
-  StageTime sift_time;           ///< SIFT extraction
-  StageTime match_time;          ///< matching (and the geometric check)
-  StageTime track_time;          ///< Lucas-Kanade and the orientation/scale update
+  bool sift = false;     ///< a SIFT frame
+  cv::Rect crop;         ///< the region SIFT searched (the frame on a full-frame SIFT frame)
+  StageTime sift_time;   ///< SIFT extraction
+  StageTime match_time;  ///< matching (and the geometric check)
+  StageTime track_time;  ///< Lucas-Kanade and the orientation/scale update
 };
 
 class FeatureTracker {
@@ -116,8 +115,7 @@ class FeatureTracker {
  private:
   TrackedFrame sift_frame(const cv::Mat& gray, const Intrinsics& intrinsics, const KeypointSet& reference,
                           bool whole_frame);
-  bool track_frame(const cv::Mat& gray, const Intrinsics& intrinsics, const KeypointSet& reference,
-                   TrackedFrame& out);
+  bool track_frame(const cv::Mat& gray, const Intrinsics& intrinsics, const KeypointSet& reference, TrackedFrame& out);
   std::vector<cv::Mat> pyramid(const cv::Mat& gray) const;
 
   SiftOptions sift_options_;

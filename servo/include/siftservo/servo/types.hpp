@@ -2,11 +2,10 @@
 // keypoints, matches, twists) and the keypoints of one image with their SIFT descriptors (OpenCV).
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <opencv2/core.hpp>
-
 #include <vector>
+
+#include "siftservo/servo/basic_types.hpp"
 
 namespace siftservo::servo {
 

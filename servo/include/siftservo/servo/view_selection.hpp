@@ -10,8 +10,8 @@
 namespace siftservo::servo {
 
 struct ViewMatch {
-  int view = 0;        ///< 0: the reference view; k >= 1: model.views[k - 1]
-  MatchResult result;  ///< matches of that view's features (their indices) to the current frame
+  int view = 0;           ///< 0: the reference view; k >= 1: model.views[k - 1]
+  MatchResult result;     ///< matches of that view's features (their indices) to the current frame
   int views_matched = 0;  ///< how many views were matched this frame
 };
 

@@ -14,17 +14,16 @@
 // demonstrator's episode, the evaluation rig, the benchmarks and the Python module all hold one.
 #pragma once
 
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/servo/tracker.hpp"
 #include "siftservo/servo/view_selection.hpp"
-
-#include <opencv2/core.hpp>
-
-#include <memory>
-#include <optional>
 
 namespace siftservo::servo {
 

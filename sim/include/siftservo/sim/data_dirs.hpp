@@ -10,12 +10,12 @@ namespace siftservo::sim {
 
 /// The places a data folder is looked for, in order.
 struct DataDirSearch {
-  std::string environment;               ///< value of the environment variable ("" when unset)
-  std::filesystem::path executable;      ///< the running program (its prefix's share folder is tried)
-  std::filesystem::path installed;       ///< the install prefix's share folder, compiled in
-  std::filesystem::path build;           ///< the build tree's folder, compiled in
-  std::string subfolder = "assets";      ///< under PREFIX/share/siftservo/
-  std::string marker = "catalog.txt";    ///< a folder counts when it holds this file
+  std::string environment;             ///< value of the environment variable ("" when unset)
+  std::filesystem::path executable;    ///< the running program (its prefix's share folder is tried)
+  std::filesystem::path installed;     ///< the install prefix's share folder, compiled in
+  std::filesystem::path build;         ///< the build tree's folder, compiled in
+  std::string subfolder = "assets";    ///< under PREFIX/share/siftservo/
+  std::string marker = "catalog.txt";  ///< a folder counts when it holds this file
 };
 
 /// The folders tried, in order: `environment` when set (then only it: an explicit choice is

@@ -2,16 +2,15 @@
 // (matched features), and mp4 videos through the ffmpeg program.
 #pragma once
 
-#include "siftservo/sim/types.hpp"
-
-#include <opencv2/core.hpp>
-
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::sim {
 

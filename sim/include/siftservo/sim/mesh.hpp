@@ -6,21 +6,20 @@
 // the loader converts file conventions (OBJ/Collada/glTF) to this one.
 #pragma once
 
-#include "siftservo/sim/types.hpp"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <opencv2/core.hpp>
-
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::sim {
 
@@ -36,26 +35,26 @@ struct Material {
   Eigen::Vector3f diffuse{0.8F, 0.8F, 0.8F};   ///< RGB in [0, 1]; multiplies the texture
   Eigen::Vector3f specular{0.2F, 0.2F, 0.2F};  ///< RGB in [0, 1]
   float shininess = 32.0F;                     ///< Phong exponent
-  bool unlit = false;       ///< true: colour = texture * diffuse, no lighting, no noise-free change
-  cv::Mat texture;          ///< 8-bit BGR (CV_8UC3), row 0 at t = 0; empty for none
-  std::string texture_source;  ///< file or "embedded:N", for reports
-  std::string texture_problem;  ///< why `texture` is empty although the material names one
+  bool unlit = false;                          ///< true: colour = texture * diffuse, no lighting, no noise-free change
+  cv::Mat texture;                             ///< 8-bit BGR (CV_8UC3), row 0 at t = 0; empty for none
+  std::string texture_source;                  ///< file or "embedded:N", for reports
+  std::string texture_problem;                 ///< why `texture` is empty although the material names one
 };
 
 /// One mesh with one material. Arrays are flat: 3 floats per position/normal, 2 per uv.
 struct SubMesh {
   std::string name;
-  std::vector<float> positions;  ///< [m] in the model frame, 3 per vertex
-  std::vector<float> normals;    ///< unit, 3 per vertex
-  std::vector<float> uvs;        ///< 2 per vertex, or empty (no texture coordinates)
+  std::vector<float> positions;        ///< [m] in the model frame, 3 per vertex
+  std::vector<float> normals;          ///< unit, 3 per vertex
+  std::vector<float> uvs;              ///< 2 per vertex, or empty (no texture coordinates)
   std::vector<std::uint32_t> indices;  ///< 3 per triangle
-  int material = 0;              ///< index into Model::materials
+  int material = 0;                    ///< index into Model::materials
   [[nodiscard]] std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
 /// Several meshes and materials in one model frame O.
 struct Model {
-  std::string source;                 ///< file it came from, or a description
+  std::string source;  ///< file it came from, or a description
   std::vector<SubMesh> meshes;
   std::vector<Material> materials;
   Eigen::AlignedBox3d bounds;         ///< of all vertices, model frame [m]
@@ -74,27 +73,27 @@ inline constexpr std::size_t kMaxModelVertices = 2'000'000;
 inline constexpr std::size_t kMaxModelTriangles = 2'000'000;
 
 /// Up axis of the file's coordinates; models are returned Z-up.
-enum class UpAxis { Z, Y };
+enum class UpAxis { kZ, kY };
 
 /// Where the mesh importer (assimp) runs. Guarded: in a child process with a wall-clock timeout
 /// and a memory limit, so that a file on which the importer crashes, hangs or allocates without
 /// end is an error naming the file (the model is the same, bit for bit). InProcess: in this
 /// process, unprotected (for fuzzing and debugging the importer).
-enum class ImportMode { Guarded, InProcess };
+enum class ImportMode { kGuarded, kInProcess };
 
 /// Defaults of the guard; the environment variables SIFTSERVO_IMPORT_TIMEOUT_S and
 /// SIFTSERVO_IMPORT_MEMORY_MIB replace them for loads that do not set their own.
-inline constexpr double kDefaultImportTimeout = 20.0;          ///< [s] wall clock per file
-inline constexpr std::size_t kDefaultImportMemoryMiB = 2048;   ///< the importer's own allocations
+inline constexpr double kDefaultImportTimeout = 20.0;         ///< [s] wall clock per file
+inline constexpr std::size_t kDefaultImportMemoryMiB = 2048;  ///< the importer's own allocations
 
 struct LoadOptions {
-  double scale = 1.0;        ///< file units to metres (e.g. 0.001 for millimetre files)
-  UpAxis up_axis = UpAxis::Z;
-  bool recentre = false;     ///< move the model origin to the centre of its bounding box
+  double scale = 1.0;  ///< file units to metres (e.g. 0.001 for millimetre files)
+  UpAxis up_axis = UpAxis::kZ;
+  bool recentre = false;                              ///< move the model origin to the centre of its bounding box
   Eigen::Vector3f fallback_colour{1.0F, 0.0F, 1.0F};  ///< used when a texture cannot be read
-  std::size_t max_vertices = kMaxModelVertices;    ///< a file with more is refused
-  std::size_t max_triangles = kMaxModelTriangles;  ///< (faces, after triangulation)
-  ImportMode import_mode = ImportMode::Guarded;
+  std::size_t max_vertices = kMaxModelVertices;       ///< a file with more is refused
+  std::size_t max_triangles = kMaxModelTriangles;     ///< (faces, after triangulation)
+  ImportMode import_mode = ImportMode::kGuarded;
   std::optional<double> import_timeout_s{};        ///< Guarded: default kDefaultImportTimeout
   std::optional<std::size_t> import_memory_mib{};  ///< Guarded: default kDefaultImportMemoryMiB
 };
@@ -138,14 +137,14 @@ class ModelCache {
 };
 
 /// Box centred at the origin, size [m] along x, y, z, one material.
-[[nodiscard]] std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size,
-                                                          const Material& material);
+[[nodiscard]] std::shared_ptr<const Model> make_box_model(const Eigen::Vector3d& size, const Material& material);
 /// Cylinder centred at the origin along z: radius and length [m], `segments` sides (3..256),
 /// smooth sides and flat caps, one material.
 [[nodiscard]] std::shared_ptr<const Model> make_cylinder_model(double radius, double length, const Material& material,
                                                                int segments = 24);
 /// Sphere centred at the origin, radius [m], `segments` around (4..256), one material.
-[[nodiscard]] std::shared_ptr<const Model> make_sphere_model(double radius, const Material& material, int segments = 16);
+[[nodiscard]] std::shared_ptr<const Model> make_sphere_model(double radius, const Material& material,
+                                                             int segments = 16);
 /// Square in the model's z = 0 plane, side [m], normal +z, texture spanning it (s along +x,
 /// t along -y, so the image reads upright when seen from +z with the camera's y pointing -y).
 [[nodiscard]] std::shared_ptr<const Model> make_quad_model(double side, const Material& material);

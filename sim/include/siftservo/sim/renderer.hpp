@@ -5,18 +5,17 @@
 // p_C renders at pixel (fx X/Z + cx, fy Y/Z + cy), pixel centres at integers (tested to < 0.1 px).
 #pragma once
 
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::sim {
 
@@ -38,13 +37,13 @@ struct SceneView {
   PinholeCamera camera;
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  ///< camera in world (OpenCV frame)
   std::vector<DrawItem> items;
-  std::vector<Light> lights{Light{}};     ///< at most 8 are used
+  std::vector<Light> lights{Light{}};         ///< at most 8 are used
   Eigen::Vector3d ambient{0.35, 0.35, 0.35};  ///< RGB ambient term, multiplies the albedo
   cv::Vec3b background_colour{40, 40, 40};    ///< BGR, used where nothing is drawn
-  cv::Mat background_texture;  ///< 8-bit BGR, stretched over the whole image; empty for none
-  bool shadows = false;        ///< shadows cast by the first light (a shadow map)
-  double noise_sigma = 0.0;    ///< Gaussian pixel noise, standard deviation in grey levels
-  std::uint64_t noise_seed = 0;  ///< same seed, same noise
+  cv::Mat background_texture;                 ///< 8-bit BGR, stretched over the whole image; empty for none
+  bool shadows = false;                       ///< shadows cast by the first light (a shadow map)
+  double noise_sigma = 0.0;                   ///< Gaussian pixel noise, standard deviation in grey levels
+  std::uint64_t noise_seed = 0;               ///< same seed, same noise
 };
 
 /// Error when no rendering context can be made (no EGL device, no surfaceless platform, ...).

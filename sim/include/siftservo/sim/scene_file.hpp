@@ -2,46 +2,46 @@
 // their changes over time, background and noise. Errors name the file, the line and the key.
 #pragma once
 
-#include "siftservo/sim/data_dirs.hpp"
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/sim/world.hpp"
-
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <set>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/data_dirs.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/world.hpp"
 
 namespace siftservo::sim {
 
 /// A light's intensity and direction at time t; between keyframes both are interpolated
 /// linearly (the direction renormalised), held outside.
 struct LightKeyframe {
-  double t = 0.0;                 ///< [s]
+  double t = 0.0;  ///< [s]
   double intensity = 0.8;
   Eigen::Vector3d direction_W{0.0, 0.0, -1.0};
 };
 
 struct SceneLight {
-  Light light;                          ///< used when there are no keyframes
+  Light light;                           ///< used when there are no keyframes
   std::vector<LightKeyframe> keyframes;  ///< illumination change over time
 };
 
 /// Limits of a scene file (scenarios/README.md), errors at the key's line when exceeded.
 inline constexpr std::size_t kMaxSceneObjects = 64;
 inline constexpr std::size_t kMaxSceneOccluders = 32;
-inline constexpr std::size_t kMaxSceneLights = 8;       ///< what the renderer draws
-inline constexpr std::size_t kMaxKeyframes = 1000;      ///< per occluder or light
-inline constexpr double kMaxSimulatedTime = 3600.0;     ///< [s] keyframe times, `render --time`
+inline constexpr std::size_t kMaxSceneLights = 8;    ///< what the renderer draws
+inline constexpr std::size_t kMaxKeyframes = 1000;   ///< per occluder or light
+inline constexpr double kMaxSimulatedTime = 3600.0;  ///< [s] keyframe times, `render --time`
 
 struct SceneDescription {
-  std::filesystem::path file;     ///< where it was read from (for messages)
-  std::uint64_t seed = 0;         ///< noise seed (frame k uses seed + k)
+  std::filesystem::path file;  ///< where it was read from (for messages)
+  std::uint64_t seed = 0;      ///< noise seed (frame k uses seed + k)
   WorldDescription world;
   PinholeCamera camera;
-  std::string camera_body = "world";  ///< body the camera is mounted on
+  std::string camera_body = "world";                       ///< body the camera is mounted on
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  ///< camera in that body
   std::vector<SceneLight> lights;
   Eigen::Vector3d ambient{0.35, 0.35, 0.35};

@@ -13,7 +13,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -28,15 +27,13 @@ class SimError : public std::runtime_error {
 };
 
 /// Pose from a translation [m] and roll-pitch-yaw angles [rad], R = Rz(yaw) Ry(pitch) Rx(roll).
-[[nodiscard]] Eigen::Isometry3d pose_from_xyz_rpy(double x, double y, double z, double roll,
-                                                  double pitch, double yaw);
+[[nodiscard]] Eigen::Isometry3d pose_from_xyz_rpy(double x, double y, double z, double roll, double pitch, double yaw);
 /// Inverse of pose_from_xyz_rpy for the rotation: returns (roll, pitch, yaw) [rad],
 /// pitch in [-pi/2, pi/2].
 [[nodiscard]] Eigen::Vector3d rpy_from_rotation(const Eigen::Matrix3d& R);
 
 /// Interpolates between two poses: linear in translation, slerp in rotation; s in [0, 1].
-[[nodiscard]] Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& X_a,
-                                                 const Eigen::Isometry3d& X_b, double s);
+[[nodiscard]] Eigen::Isometry3d interpolate_pose(const Eigen::Isometry3d& X_a, const Eigen::Isometry3d& X_b, double s);
 
 /// Pinhole camera in pixels, with the clip range used by the renderer.
 /// A point p_C = (X, Y, Z), Z > 0, projects to x = fx X/Z + cx, y = fy Y/Z + cy (pixel centres

@@ -6,16 +6,15 @@
 // Bullet stays behind the pimpl; this header needs only Eigen.
 #pragma once
 
-#include "siftservo/sim/mesh.hpp"
-#include "siftservo/sim/renderer.hpp"
-#include "siftservo/sim/types.hpp"
-
 #include <Eigen/Geometry>
-
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "siftservo/sim/mesh.hpp"
+#include "siftservo/sim/renderer.hpp"
+#include "siftservo/sim/types.hpp"
 
 class btDiscreteDynamicsWorld;  // bullet_access.hpp
 
@@ -24,12 +23,12 @@ namespace siftservo::sim {
 /// Collision geometry of a body, in its model frame O (the mesh origin).
 struct CollisionShape {
   enum class Kind {
-    ConvexHull,  ///< simplified convex hull of the mesh vertices (default; at most 42 support points)
-    FineHull,    ///< the exact convex hull of the mesh vertices (every extreme vertex kept: wheels, feet)
-    Box,         ///< axis-aligned box: `size` if given, else the mesh bounding box (centred at O)
-    Cylinder,    ///< axis along z: `size` (diameter x, -, height z), else from the bounding box
+    kConvexHull,  ///< simplified convex hull of the mesh vertices (default; at most 42 support points)
+    kFineHull,    ///< the exact convex hull of the mesh vertices (every extreme vertex kept: wheels, feet)
+    kBox,         ///< axis-aligned box: `size` if given, else the mesh bounding box (centred at O)
+    kCylinder,    ///< axis along z: `size` (diameter x, -, height z), else from the bounding box
   };
-  Kind kind = Kind::ConvexHull;
+  Kind kind = Kind::kConvexHull;
   std::optional<Eigen::Vector3d> size;  ///< [m]
 };
 
@@ -39,9 +38,9 @@ struct ObjectDescription {
   std::string name;
   std::shared_ptr<const Model> model;  ///< drawn and, for ConvexHull, the collision source
   CollisionShape shape;
-  double mass = 0.3;         ///< [kg], > 0
-  double friction = 0.6;     ///< Coulomb coefficient, >= 0
-  double restitution = 0.0;  ///< [0, 1]
+  double mass = 0.3;                                       ///< [kg], > 0
+  double friction = 0.6;                                   ///< Coulomb coefficient, >= 0
+  double restitution = 0.0;                                ///< [0, 1]
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  ///< initial pose
 };
 
@@ -56,8 +55,8 @@ struct Keyframe {
 struct OccluderDescription {
   std::string name;
   std::shared_ptr<const Model> model;
-  CollisionShape shape{CollisionShape::Kind::Box, std::nullopt};
-  bool colliding = false;  ///< true: kinematic Bullet body that pushes objects; false: only drawn
+  CollisionShape shape{CollisionShape::Kind::kBox, std::nullopt};
+  bool colliding = false;           ///< true: kinematic Bullet body that pushes objects; false: only drawn
   std::vector<Keyframe> keyframes;  ///< at least one, times strictly increasing
   /// Empty: keyframe times are simulated times. Otherwise the script waits at its first keyframe
   /// until World::fire(trigger) is first called, and its times count from that moment (an
@@ -71,11 +70,11 @@ struct TableDescription {
   double top_height = 0.75;              ///< [m], world z of the top face
   Eigen::Vector2d centre_xy{0.0, 0.0};   ///< [m]
   double friction = 0.7;
-  std::shared_ptr<const Model> model;    ///< drawn centred on the table box; null: a plain box
+  std::shared_ptr<const Model> model;  ///< drawn centred on the table box; null: a plain box
 };
 
 struct WorldDescription {
-  double time_step = 1.0 / 240.0;  ///< [s], fixed
+  double time_step = 1.0 / 240.0;            ///< [s], fixed
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< [m/s^2]
   TableDescription table;
   std::vector<ObjectDescription> objects;

@@ -3,11 +3,11 @@
 // Bullet itself; sim's public headers stay free of Bullet.
 #pragma once
 
-#include "siftservo/sim/world.hpp"
-
 #include <btBulletDynamicsCommon.h>
 
 #include <string>
+
+#include "siftservo/sim/world.hpp"
 
 namespace siftservo::sim {
 

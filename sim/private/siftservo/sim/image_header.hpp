@@ -4,15 +4,14 @@
 // in model files. Private to sim.
 #pragma once
 
-#include "siftservo/sim/types.hpp"
-
-#include <opencv2/core.hpp>
-
 #include <cstddef>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <utility>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::sim {
 
@@ -20,7 +19,8 @@ namespace siftservo::sim {
 /// PNG IHDR, no JPEG frame header, no TIFF ImageWidth and ImageLength in the first directory, no
 /// PBM/PGM/PPM width and height, a TGA header of an unknown type or depth, ...).
 /// `extension` (lower case, with the dot) names formats without a magic number (".tga").
-[[nodiscard]] std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data, std::size_t size,
+[[nodiscard]] std::optional<std::pair<long long, long long>> image_header_size(const unsigned char* data,
+                                                                               std::size_t size,
                                                                                const std::string& extension);
 
 /// Empty when w x h is within kMaxTextureSide and kMaxTexturePixels, else "image of W x H px is over ...".

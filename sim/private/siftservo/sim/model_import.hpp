@@ -9,24 +9,24 @@
 // the model (build_model in model_loader.cpp).
 #pragma once
 
-#include "siftservo/sim/mesh.hpp"
-
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "siftservo/sim/mesh.hpp"
+
 namespace siftservo::sim {
 
 /// Where a material's diffuse texture comes from.
 struct TextureSource {
-  enum class Kind : std::uint8_t { None = 0, File = 1, Compressed = 2, Raw = 3 };
-  Kind kind = Kind::None;
-  std::string ref;     ///< as the model file names it (file:// and backslashes undone)
-  std::string path;    ///< File: resolved against the model's folder
-  std::string hint;    ///< Compressed: assimp's format hint, lower case with a dot (".png"), may be "."
-  std::string data;    ///< Compressed: the encoded bytes; Raw: width x height BGRA texels
+  enum class Kind : std::uint8_t { kNone = 0, kFile = 1, kCompressed = 2, kRaw = 3 };
+  Kind kind = Kind::kNone;
+  std::string ref;           ///< as the model file names it (file:// and backslashes undone)
+  std::string path;          ///< File: resolved against the model's folder
+  std::string hint;          ///< Compressed: assimp's format hint, lower case with a dot (".png"), may be "."
+  std::string data;          ///< Compressed: the encoded bytes; Raw: width x height BGRA texels
   std::uint32_t width = 0;   ///< Raw
   std::uint32_t height = 0;  ///< Raw
 };

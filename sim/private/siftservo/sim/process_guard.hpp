@@ -11,21 +11,21 @@
 namespace siftservo::sim {
 
 struct GuardLimits {
-  double timeout_s = 20.0;           ///< wall clock from the fork (the CPU limit is a little above it)
-  std::size_t memory_mib = 2048;     ///< address space the child may add to what it had at the fork
+  double timeout_s = 20.0;                    ///< wall clock from the fork (the CPU limit is a little above it)
+  std::size_t memory_mib = 2048;              ///< address space the child may add to what it had at the fork
   std::size_t max_result_bytes = 1ULL << 30;  ///< a longer result is refused (the child is killed)
 };
 
 enum class GuardOutcome {
-  Finished,     ///< the child sent its result and exited with status 0: `bytes` holds it
-  Signalled,    ///< the child died of `signal` (a crash: SIGSEGV, SIGABRT, ...)
-  TimedOut,     ///< it ran past the timeout (killed) or past its CPU limit (SIGXCPU)
-  OutOfMemory,  ///< an allocation failed within its memory limit
-  Failed        ///< anything else: `detail` says what (exit status, a malformed or too long result)
+  kFinished,     ///< the child sent its result and exited with status 0: `bytes` holds it
+  kSignalled,    ///< the child died of `signal` (a crash: SIGSEGV, SIGABRT, ...)
+  kTimedOut,     ///< it ran past the timeout (killed) or past its CPU limit (SIGXCPU)
+  kOutOfMemory,  ///< an allocation failed within its memory limit
+  kFailed        ///< anything else: `detail` says what (exit status, a malformed or too long result)
 };
 
 struct GuardResult {
-  GuardOutcome outcome = GuardOutcome::Failed;
+  GuardOutcome outcome = GuardOutcome::kFailed;
   std::string bytes;   ///< the result (Finished)
   int signal = 0;      ///< Signalled: the signal number
   std::string detail;  ///< Failed: what happened; Signalled: the signal's name ("SIGSEGV")

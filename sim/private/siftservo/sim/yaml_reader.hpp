@@ -2,13 +2,10 @@
 // "FILE:LINE:COL: KEY: PROBLEM". Readers of other file kinds derive and throw their own error type.
 #pragma once
 
-#include "siftservo/sim/types.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +13,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+
+#include "siftservo/sim/types.hpp"
 
 namespace siftservo::sim {
 
@@ -49,7 +48,8 @@ class YamlReader {
       if (!entry.first.IsScalar()) fail(entry.first, key, "a key must be a plain name, not a list or a mapping");
       const std::string name = entry.first.Scalar();
       const auto [at, fresh] = seen.emplace(name, entry.first.Mark().line + 1);
-      if (!fresh) fail(entry.first, join(key, name), "duplicate key (first given at line " + std::to_string(at->second) + ")");
+      if (!fresh)
+        fail(entry.first, join(key, name), "duplicate key (first given at line " + std::to_string(at->second) + ")");
       if (allowed.count(name) == 0U) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -64,9 +64,11 @@ class YamlReader {
     const std::string n = text(node, key);
     bool ok = !n.empty() && n.size() <= 64 && n.front() != '.';
     for (const char c : n)
-      ok = ok && ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.');
+      ok = ok && ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+                  c == '.');
     if (!ok)
-      fail(node, key, "'" + n + "' is not a valid name: use 1 to 64 letters, digits, '_', '-' or '.', not starting with '.'");
+      fail(node, key,
+           "'" + n + "' is not a valid name: use 1 to 64 letters, digits, '_', '-' or '.', not starting with '.'");
     return n;
   }
 
@@ -128,7 +130,8 @@ class YamlReader {
   }
 
   /// {xyz: [x, y, z], rpy_deg: [roll, pitch, yaw]} (both optional, default zero).
-  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key, const std::set<std::string>& extra = {}) const {
+  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key,
+                         const std::set<std::string>& extra = {}) const {
     std::set<std::string> allowed{"xyz", "rpy_deg"};
     allowed.insert(extra.begin(), extra.end());
     only_keys(node, key, allowed);

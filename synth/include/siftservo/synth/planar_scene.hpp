@@ -8,10 +8,10 @@
 // passes through (0, 0, z_ref) and is tilted by `tilt` about the reference camera's x axis.
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <cstdint>
 #include <vector>
+
+#include "siftservo/servo/basic_types.hpp"
 
 namespace siftservo::synth {
 

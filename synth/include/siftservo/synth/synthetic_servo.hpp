@@ -3,14 +3,14 @@
 // Task-space displacements (the paper's Fig. 1): siftservo/servo/task_space.hpp.
 #pragma once
 
-#include "siftservo/servo/controller.hpp"
-#include "siftservo/servo/task_space.hpp"
-#include "siftservo/synth/planar_scene.hpp"
-
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/task_space.hpp"
+#include "siftservo/synth/planar_scene.hpp"
 
 namespace siftservo::synth {
 
@@ -30,8 +30,8 @@ struct SyntheticRunOptions {
   servo::ControllerOptions controller{};
   SyntheticNoise noise{};
   /// Start displacement (m, rad): the paper's dx=-50 mm, dy=-60 mm, dz=+50 mm, dalpha=23 deg, dgamma=-60 deg.
-  double start[6] = {-0.050, -0.060, 0.050, 23.0 * 3.14159265358979323846 / 180.0, 0.0,
-                     -60.0 * 3.14159265358979323846 / 180.0};
+  double start[6] = {
+      -0.050, -0.060, 0.050, 23.0 * 3.14159265358979323846 / 180.0, 0.0, -60.0 * 3.14159265358979323846 / 180.0};
   int max_iterations = 400;
   std::uint64_t seed = 1;
   /// Converged when the final task error is within these (mm, deg).
@@ -54,7 +54,7 @@ struct SyntheticResult {
   int min_features_used = 0;
   double path_length_mm = 0.0;    ///< length of the camera centre's path
   double straight_line_mm = 0.0;  ///< distance from the start to the reference camera centre
-  std::string failure;  ///< empty on success
+  std::string failure;            ///< empty on success
   std::vector<SyntheticIteration> log;
 };
 

@@ -14,7 +14,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <stdexcept>
 #include <string>
 #include <vector>

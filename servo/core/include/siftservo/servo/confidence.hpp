@@ -11,13 +11,13 @@
 // tell.
 #pragma once
 
-#include "siftservo/servo/planar_pose.hpp"
-#include "siftservo/servo/basic_types.hpp"
-
 #include <limits>
 #include <numbers>
 #include <span>
 #include <string>
+
+#include "siftservo/servo/basic_types.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 
 namespace siftservo::servo {
 
@@ -30,8 +30,8 @@ struct ConfidenceOptions {
   double pixel_sigma = 0.1;
   /// High confidence needs every axis' standard deviation within these (3 sigma then stays below
   /// 2 mm and 1 deg, the bounds of a false convergence).
-  double max_sigma_translation = 0.6e-3;                           ///< [m]
-  double max_sigma_rotation = 0.3 * std::numbers::pi / 180.0;      ///< [rad]
+  double max_sigma_translation = 0.6e-3;                       ///< [m]
+  double max_sigma_rotation = 0.3 * std::numbers::pi / 180.0;  ///< [rad]
   /// Fewer features than this are never high confidence.
   int min_features = 6;
   /// With fewer than min_features (3 or more), a standard deviation of translation beyond this

@@ -23,11 +23,6 @@
 //                 verified; its residual estimate is the planar pose, robust over a short window.
 #pragma once
 
-#include "siftservo/servo/confidence.hpp"
-#include "siftservo/servo/moments.hpp"
-#include "siftservo/servo/planar_pose.hpp"
-#include "siftservo/servo/basic_types.hpp"
-
 #include <array>
 #include <deque>
 #include <memory>
@@ -36,6 +31,11 @@
 #include <span>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/basic_types.hpp"
+#include "siftservo/servo/confidence.hpp"
+#include "siftservo/servo/moments.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 
 namespace siftservo::servo {
 
@@ -162,14 +162,14 @@ struct ControllerOptions {
 
 /// What one step used and found.
 struct Diagnostics {
-  int matched = 0;   ///< matches handed in
-  int used = 0;      ///< features used after the budget and validity checks
-  int invalid = 0;   ///< matches dropped for NaN/inf values or bad indices
+  int matched = 0;                            ///< matches handed in
+  int used = 0;                               ///< features used after the budget and validity checks
+  int invalid = 0;                            ///< matches dropped for NaN/inf values or bad indices
   Vector6d feature_error = Vector6d::Zero();  ///< error of the feature driving each axis
   std::array<bool, 6> axis_controlled{};      ///< axis had a valid feature (and is not masked)
   std::array<std::string, 6> reason{};        ///< why an axis is not controlled
-  double condition_number = 0.0;  ///< of the inverted interaction matrix (0 where none is used)
-  double depth_estimate = 0.0;    ///< [m] eq 9
+  double condition_number = 0.0;              ///< of the inverted interaction matrix (0 where none is used)
+  double depth_estimate = 0.0;                ///< [m] eq 9
   /// Linearised estimate of the camera's displacement from the reference pose per axis (m and
   /// rad, camera frame): e_k / D_kk for the decoupled controllers (D: the nominal diagonal, what
   /// their one-feature-per-axis law assumes), L^+ e through the inverted matrix for the exact
@@ -181,7 +181,7 @@ struct Diagnostics {
   /// message say why) or kSearch (the staged law turns the camera; message: where the spiral is).
   StepStatus status = StepStatus::kOk;
   HoldReason hold_reason = HoldReason::kNone;  ///< kNone unless status is kHold
-  std::string message;  ///< why it holds, or the search's step; empty when ok
+  std::string message;                         ///< why it holds, or the search's step; empty when ok
   /// kStaged: kSearch, kCoarse, kFine or kHold; kNone for the other controllers.
   Phase phase = Phase::kNone;
   /// kStaged: the planar pose of the verified matches was estimated this step.
@@ -267,8 +267,8 @@ class Controller final : public ControlLaw {
   /// set_views), not of the reference view; it servos on their planar pose (coarse phase).
   ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) override;
   /// The same with the parts of a MatchSet (`verified` has no default: say whether they were).
-  [[deprecated("use step(MatchSet{matches, verified, view}, current)")]] ControlOutput
-  step(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view = 0) {
+  [[deprecated("use step(MatchSet{matches, verified, view}, current)")]] ControlOutput step(
+      std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view = 0) {
     return step(MatchSet{matches, verified, view}, current);
   }
   [[nodiscard]] int views() const override {
@@ -321,15 +321,15 @@ class Controller final : public ControlLaw {
   FacePlane plane_;
   std::vector<double> depths_;
   std::vector<ControllerView> views_;
-  std::unique_ptr<Controller> fine_;       ///< the fine phase's moment controller
-  bool acquired_ = false;                  ///< verified matches were seen since reset()
+  std::unique_ptr<Controller> fine_;  ///< the fine phase's moment controller
+  bool acquired_ = false;             ///< verified matches were seen since reset()
   bool fine_phase_ = false;
-  bool reached_fine_ = false;              ///< the fine phase was reached since reset()
-  bool fine_assessed_ = false;             ///< this step's moment controller assessed the confidence
-  int held_steps_ = 0;                     ///< consecutive steps holding after acquisition
+  bool reached_fine_ = false;   ///< the fine phase was reached since reset()
+  bool fine_assessed_ = false;  ///< this step's moment controller assessed the confidence
+  int held_steps_ = 0;          ///< consecutive steps holding after acquisition
   int search_steps_ = 0;
-  double search_psi_ = 0.0;                ///< spiral azimuth [rad]
-  double search_tilt_ = 0.0;               ///< spiral tilt from the start axis [rad]
+  double search_psi_ = 0.0;                                 ///< spiral azimuth [rad]
+  double search_tilt_ = 0.0;                                ///< spiral tilt from the start axis [rad]
   Eigen::Matrix3d search_R_ = Eigen::Matrix3d::Identity();  ///< commanded orientation w.r.t. the start
   std::optional<Eigen::Isometry3d> last_pose_;
   std::deque<Vector6d> residuals_;

@@ -2,9 +2,9 @@
 // rotations of image points and the SE(3) pose composition used by the servo loop.
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <span>
+
+#include "siftservo/servo/basic_types.hpp"
 
 namespace siftservo::servo {
 

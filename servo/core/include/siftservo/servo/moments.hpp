@@ -29,30 +29,19 @@
 //    depths and inverse-depth gradients; the controllers choose which estimates to feed them.
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <array>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "siftservo/servo/basic_types.hpp"
+
 namespace siftservo::servo {
 
 /// Names of the error components a controller can use. The error of each is e = f - f^ (current
 /// minus reference) except e_gamma = -Delta f_gamma.
-enum class Feature : int {
-  kX = 0,
-  kY,
-  kXWeighted,
-  kYWeighted,
-  kZSigma,
-  kZDistance,
-  kAlpha,
-  kBeta,
-  kGamma,
-  kCount
-};
+enum class Feature : int { kX = 0, kY, kXWeighted, kYWeighted, kZSigma, kZDistance, kAlpha, kBeta, kGamma, kCount };
 inline constexpr int kFeatureCount = static_cast<int>(Feature::kCount);
 const char* feature_name(Feature f);
 
@@ -87,20 +76,20 @@ struct SideFeatures {
 
 /// Moments of one matched subset, with the error of each feature and why it could not be formed.
 struct Moments {
-  int n = 0;                   ///< features in the subset (after dropping invalid ones)
-  int invalid = 0;             ///< pairs dropped for NaN/inf/non-positive scale
-  SideFeatures current;        ///< current side (u', v' derotated by delta_gamma)
-  SideFeatures reference;      ///< reference side
-  double delta_gamma = 0.0;    ///< [rad] eq 4 (corrected): circular mean of phi^_i - phi_i
-  double depth_estimate = 0.0; ///< [m] eq 9: z = z^ mean(sigma^_i / sigma_i); 0 if unknown
-  std::array<double, kFeatureCount> error{};  ///< e = f - f^ for each Feature (e_gamma = -delta)
-  std::array<bool, kFeatureCount> valid{};    ///< feature could be formed
+  int n = 0;                                        ///< features in the subset (after dropping invalid ones)
+  int invalid = 0;                                  ///< pairs dropped for NaN/inf/non-positive scale
+  SideFeatures current;                             ///< current side (u', v' derotated by delta_gamma)
+  SideFeatures reference;                           ///< reference side
+  double delta_gamma = 0.0;                         ///< [rad] eq 4 (corrected): circular mean of phi^_i - phi_i
+  double depth_estimate = 0.0;                      ///< [m] eq 9: z = z^ mean(sigma^_i / sigma_i); 0 if unknown
+  std::array<double, kFeatureCount> error{};        ///< e = f - f^ for each Feature (e_gamma = -delta)
+  std::array<bool, kFeatureCount> valid{};          ///< feature could be formed
   std::array<std::string, kFeatureCount> reason{};  ///< why not, when !valid
-  std::vector<Keypoint> current_points;       ///< the subset, current side (not derotated)
-  std::vector<Keypoint> reference_points;     ///< the subset, reference side
-  std::vector<Eigen::Vector2d> derotated;     ///< p'_i = R(delta_gamma) p_i, eq 5
-  std::vector<double> weights_x;              ///< normalised eq 18 weights over u'_i
-  std::vector<double> weights_y;              ///< the same over v'_i
+  std::vector<Keypoint> current_points;             ///< the subset, current side (not derotated)
+  std::vector<Keypoint> reference_points;           ///< the subset, reference side
+  std::vector<Eigen::Vector2d> derotated;           ///< p'_i = R(delta_gamma) p_i, eq 5
+  std::vector<double> weights_x;                    ///< normalised eq 18 weights over u'_i
+  std::vector<double> weights_y;                    ///< the same over v'_i
   /// Sums over the pairs of each feature's unit vectors to the others (6 per feature), from
   /// which interaction_rows() forms the pair features' rows in O(n); empty when not kept
   /// (MomentOptions::current_pair_gradients). The current side's are over the points as seen.
@@ -116,8 +105,8 @@ Moments compute_moments(std::span<const Keypoint> reference, std::span<const Key
                         std::span<const Match> matches, double z_ref, const MomentOptions& options = {});
 
 /// Same, for subsets already aligned by index (reference[i] corresponds to current[i]).
-Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<const Keypoint> current,
-                                double z_ref, const MomentOptions& options = {});
+Moments compute_moments_aligned(std::span<const Keypoint> reference, std::span<const Keypoint> current, double z_ref,
+                                const MomentOptions& options = {});
 
 /// The moments of the reference side of `moments` seen from the reference pose: the same as
 /// compute_moments_aligned(moments.reference_points, moments.reference_points, z_ref, options),
@@ -138,8 +127,7 @@ struct DepthModel {
 /// Interaction matrix of every feature error of `moments`: d e / dt = L * twist, with the twist of
 /// the camera in the camera frame (T_x, T_y, T_z, omega_x, omega_y, omega_z); lambda = focal length
 /// [px]. Rows of features that are not valid are zero.
-std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& moments, const DepthModel& depth,
-                                                        double lambda);
+std::array<RowVector6d, kFeatureCount> interaction_rows(const Moments& moments, const DepthModel& depth, double lambda);
 
 /// The interaction matrix as printed in section IV (signs converted to this library's convention):
 /// one depth z for all features, f_x, f_y as the mean point Jacobian of the derotated points with no

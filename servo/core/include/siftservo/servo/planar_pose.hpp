@@ -4,12 +4,12 @@
 // estimate near the reference, where a pose from a couple of hundred points is well conditioned.
 #pragma once
 
-#include "siftservo/servo/basic_types.hpp"
-
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
+
+#include "siftservo/servo/basic_types.hpp"
 
 namespace siftservo::servo {
 
@@ -35,7 +35,7 @@ struct PlanarPose {
   Eigen::Isometry3d X_CR = Eigen::Isometry3d::Identity();
   double rms_px = 0.0;  ///< reprojection error over the points [px]
   int points = 0;
-  std::string reason;   ///< why not valid
+  std::string reason;  ///< why not valid
 };
 
 /// Pose from at least 4 correspondences of points on one plane (reference frame; points off one
