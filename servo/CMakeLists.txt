@@ -14,6 +14,7 @@ add_library(servo_core
   core/src/interaction.cpp
   core/src/controller.cpp
   core/src/staged_law.cpp
+  core/src/moment_laws.cpp
   core/src/planar_pose.cpp
   core/src/confidence.cpp
   core/src/pair_sums.cpp

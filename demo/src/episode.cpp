@@ -419,7 +419,7 @@ class EpisodeRunner {
     if (out.converged) {
       // Scripted occluders triggered by the approach start now (scenes: `trigger: approach`).
       world_->fire("approach");
-      advance(std::llround(120.0 / dt_), "", taught.name, &sequencer, i);
+      advance(std::llround(120.0 / dt_), taught.name, &sequencer, i);
       if (!sequencer.finished() && arm_fault_.empty()) out.failure = "grasp sequence did not finish within 120 s";
     }
   }

@@ -270,3 +270,21 @@ def plane_homography(K, X_RV):
     n = np.array([0.0, 0.0, 1.0])
     H = K.matrix() @ (X_VR[:3, :3] + np.outer(X_VR[:3, 3], n) / Z_REF) @ np.linalg.inv(K.matrix())
     return H / H[2, 2]
+
+
+def test_visual_servo_steps_as_the_parts_wired_by_hand(taught_model, print_image):
+    current_image = cv2.warpAffine(print_image, cv2.getRotationMatrix2D((159.5, 119.5), 10.0, 1.05), (320, 240),
+                                   borderValue=128)
+    pipeline = siftservo.VisualServo(taught_model, kind="decoupled")
+    twist, diagnostics, info = pipeline.step(current_image)
+    current = taught_model.extractor().extract(current_image, taught_model.intrinsics)
+    matched = taught_model.matcher().match(taught_model.features, current)
+    by_hand, by_hand_diagnostics = siftservo.Controller(taught_model, kind="decoupled").step(matched, current)
+    assert np.array_equal(twist, by_hand)
+    assert info["matched"] == len(matched) and info["detected"] == len(current) and info["view"] == 0
+    assert diagnostics.status == by_hand_diagnostics.status == "ok" and not diagnostics.holds
+    # Nothing in view: the pipeline holds and says why, it does not raise.
+    twist, diagnostics, info = pipeline.step(np.full((240, 320), 128, np.uint8))
+    assert diagnostics.holds and diagnostics.hold_reason == "no matches" and not twist.any()
+    with pytest.raises(ValueError):
+        pipeline.step(np.zeros((120, 160), np.uint8))  # not the model's camera size

@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <memory>
 #include <numbers>
+#include <stdexcept>
+#include <vector>
 
 #include "siftservo/servo/controller.hpp"
 #include "siftservo/servo/geometry.hpp"
@@ -387,6 +390,65 @@ TEST(StagedController, ServosOnAnAdditionalReferenceViewsPlanarPose) {
   EXPECT_LT((out.diagnostics.axis_error - truth).cwiseAbs().maxCoeff(), 1e-6) << out.diagnostics.axis_error.transpose();
   // An unknown view holds.
   EXPECT_EQ(c.step(MatchSet{test::match_by_id(view, cur), true, 2}, cur.keypoints).diagnostics.phase, Phase::kHold);
+}
+
+}  // namespace
+}  // namespace siftservo::servo
+
+namespace siftservo::servo {
+namespace {
+
+// Each law is its own class; Controller (chosen by kind) steps exactly as the law itself.
+TEST(ControlLaws, ControllerByKindStepsAsTheLawItself) {
+  synth::PlanarScene scene{synth::PlanarSceneOptions{}};
+  const synth::Observation ref = scene.observe(Eigen::Isometry3d::Identity());
+  for (const ControllerKind kind : {ControllerKind::kJacobian, ControllerKind::kDecoupled, ControllerKind::kWeighted,
+                                    ControllerKind::kPoint, ControllerKind::kStaged}) {
+    ControllerOptions o;
+    o.kind = kind;
+    Controller by_kind(o, ref.keypoints, 0.13, 300.0);
+    std::unique_ptr<ControlLaw> law;
+    if (kind == ControllerKind::kStaged)
+      law = std::make_unique<StagedLaw>(o, ref.keypoints, 0.13, 300.0);
+    else if (kind == ControllerKind::kPoint)
+      law = std::make_unique<PointLaw>(o, ref.keypoints, 0.13, 300.0);
+    else
+      law = std::make_unique<MomentLaw>(o, ref.keypoints, 0.13, 300.0);
+    // A few steps from a displaced pose: the state (budget, phases, windows) evolves alike.
+    Eigen::Isometry3d X = synth::pose_from_task(0.004, -0.003, 0.005, 1.0 * kDeg, -1.0 * kDeg, 5.0 * kDeg);
+    for (int k = 0; k < 4; ++k) {
+      const synth::Observation cur = scene.observe(X);
+      const auto matches = test::match_by_id(ref, cur);
+      const ControlOutput a = by_kind.step(verified(matches), cur.keypoints);
+      const ControlOutput b = law->step(verified(matches), cur.keypoints);
+      EXPECT_EQ(a.twist.value, b.twist.value) << controller_name(kind) << " step " << k;
+      EXPECT_EQ(a.diagnostics.phase, b.diagnostics.phase);
+      EXPECT_GT(a.twist.value.norm(), 0.0) << controller_name(kind);
+      X = integrate_twist(X, a.twist.value, 1.0);
+    }
+  }
+}
+
+TEST(ControlLaws, EachLawTakesOnlyItsKindsAndOnlyTheStagedLawHasViews) {
+  const std::vector<Keypoint> reference(10, Keypoint{1.0, 2.0, 0.0, 2.0});
+  ControllerOptions o;
+  o.kind = ControllerKind::kPoint;
+  EXPECT_THROW(MomentLaw(o, reference, 0.13, 300.0), std::invalid_argument);
+  o.kind = ControllerKind::kDecoupled;
+  EXPECT_THROW(PointLaw(o, reference, 0.13, 300.0), std::invalid_argument);
+  EXPECT_NO_THROW(MomentLaw(o, reference, 0.13, 300.0));
+  MomentLaw moments(o, reference, 0.13, 300.0);
+  EXPECT_EQ(moments.views(), 0);
+  o.kind = ControllerKind::kStaged;
+  StagedLaw staged(o, reference, 0.13, 300.0);
+  EXPECT_EQ(staged.views(), 0);
+  staged.set_views({ControllerView{reference, Eigen::Isometry3d::Identity()}});
+  EXPECT_EQ(staged.views(), 1);
+  // A view the law does not have: hold, with the reason.
+  const std::vector<Match> none;
+  const ControlOutput out = staged.step(MatchSet{none, true, 2}, {});
+  EXPECT_EQ(out.diagnostics.hold_reason, HoldReason::kNoReferenceView);
+  EXPECT_EQ(out.diagnostics.phase, Phase::kHold);
 }
 
 }  // namespace

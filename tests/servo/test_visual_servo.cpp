@@ -180,7 +180,9 @@ TEST(TeachReferenceViews, RendersEachViewsVerificationViewsThenTheViewWithSeedsI
     EXPECT_EQ(calls[c].frame, 101 + c);
     EXPECT_TRUE(calls[c].X_RV.isApprox(poses[c / 4]));
     EXPECT_EQ(calls[c].X_VW.has_value(), c % 4 != 3);
-    if (calls[c].X_VW) EXPECT_TRUE(calls[c].X_VW->isApprox(rings.verification[c % 4]));
+    if (calls[c].X_VW) {
+      EXPECT_TRUE(calls[c].X_VW->isApprox(rings.verification[c % 4]));
+    }
   }
   EXPECT_EQ(next, 108U);
   EXPECT_LE(model.views.size(), 2U);

@@ -23,6 +23,17 @@ inline std::array<Feature, 6> axis_features(ControllerKind kind) {
   return {Feature::kX, Feature::kY, Feature::kZSigma, Feature::kAlpha, Feature::kBeta, Feature::kGamma};
 }
 
-inline bool finite(const Vector6d& v) { return v.allFinite(); }
+/// The checks every law makes of its options, the reference depth and the focal length; throws
+/// std::invalid_argument naming the value.
+void validate_common(const ControllerOptions& options, double z_ref, double lambda);
+
+/// The moments a law of `options.kind` reads: point IBVS none of the pair features, the
+/// decoupled laws the reference side's interaction rows, the exact-Jacobian law the current
+/// side's, the staged law (diagnostics only) the pair features.
+[[nodiscard]] MomentOptions moment_options_for(const ControllerOptions& options);
+
+/// The end of every law's step: a non-finite twist held, the 5-DOF aggregation, the per-axis
+/// saturation and the mask.
+void finish_twist(const ControllerOptions& options, ControlOutput& out);
 
 }  // namespace siftservo::servo::detail

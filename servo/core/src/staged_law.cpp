@@ -11,7 +11,101 @@ namespace siftservo::servo {
 
 using detail::axis_features;
 
-void Controller::search_step(ControlOutput& out) {
+StagedLaw::StagedLaw(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda)
+    : options_(std::move(options)), reference_(std::move(reference)), z_ref_(z_ref), lambda_(lambda) {
+  detail::validate_common(options_, z_ref_, lambda_);
+  plane_ = FacePlane::fronto_parallel(z_ref_);
+  reference_hull_area_ = hull_area(reference_);
+  {
+    const StagedOptions& so = options_.staged;
+    if (so.fine != ControllerKind::kJacobian && so.fine != ControllerKind::kDecoupled &&
+        so.fine != ControllerKind::kWeighted)
+      throw std::invalid_argument(
+          "Controller: the staged controller's fine phase must be jacobian, decoupled or weighted");
+    if (so.min_matches < 4) throw std::invalid_argument("Controller: staged min_matches must be >= 4");
+    if (!(so.gain > 0.0 && so.gain <= 1.0)) throw std::invalid_argument("Controller: staged gain must be in (0, 1]");
+    if (!(so.fine_translation > 0.0 && so.fine_rotation > 0.0 && so.coarse_translation >= so.fine_translation &&
+          so.coarse_rotation >= so.fine_rotation))
+      throw std::invalid_argument("Controller: staged thresholds must be > 0 with coarse >= fine");
+    if (so.residual_window < 1) throw std::invalid_argument("Controller: staged residual_window must be >= 1");
+    if (so.research_after < 0) throw std::invalid_argument("Controller: staged research_after must be >= 0");
+    if (!(so.visibility_start >= 0.0 && so.visibility_full > so.visibility_start))
+      throw std::invalid_argument("Controller: staged visibility_full must exceed visibility_start >= 0");
+    if (so.image_width < 0 || so.image_height < 0)
+      throw std::invalid_argument("Controller: staged image size must be >= 0");
+    if (!(so.search.step > 0.0 && so.search.pitch > 0.0 && so.search.max_tilt > 0.0 &&
+          so.search.max_tilt < std::numbers::pi))
+      throw std::invalid_argument("Controller: search step and pitch must be > 0, max_tilt in (0, pi)");
+  }
+  // The fine phase's moment controller keeps its own options (and its fronto-parallel plane).
+  ControllerOptions fine = options_;
+  fine.kind = options_.staged.fine;
+  fine_ = std::make_unique<MomentLaw>(fine, reference_, z_ref_, lambda_);
+}
+
+StagedLaw::StagedLaw(StagedLaw&&) noexcept = default;
+StagedLaw& StagedLaw::operator=(StagedLaw&&) noexcept = default;
+StagedLaw::~StagedLaw() = default;
+
+void StagedLaw::reset() {
+  if (fine_) fine_->reset();
+  acquired_ = false;
+  fine_phase_ = false;
+  reached_fine_ = false;
+  held_steps_ = 0;
+  search_steps_ = 0;
+  search_psi_ = 0.0;
+  search_tilt_ = 0.0;
+  search_R_.setIdentity();
+  last_pose_.reset();
+  residuals_.clear();
+}
+
+void StagedLaw::set_aggregate_axis(const Eigen::Vector2d& axis) {
+  if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
+}
+
+ControlOutput StagedLaw::step(const MatchSet& match_set, std::span<const Keypoint> current) {
+  const std::span<const Match> matches = match_set.matches;
+  const bool verified = match_set.verified;
+  const int view = match_set.view;
+  ControlOutput out;
+  if (view < 0 || static_cast<std::size_t>(view) > views_.size()) {
+    out.diagnostics.hold(HoldReason::kNoReferenceView, "no reference view " + std::to_string(view));
+    out.diagnostics.phase = Phase::kHold;
+    return out;
+  }
+  step_staged(matches, current, verified, view, out);
+  if (view == 0) {
+    std::vector<Keypoint> used;
+    std::vector<Keypoint> seen;
+    used.reserve(matches.size());
+    seen.reserve(matches.size());
+    for (const Match& m : matches)
+      if (m.reference >= 0 && static_cast<std::size_t>(m.reference) < reference_.size() && m.current >= 0 &&
+          static_cast<std::size_t>(m.current) < current.size()) {
+        used.push_back(reference_[static_cast<std::size_t>(m.reference)]);
+        seen.push_back(current[static_cast<std::size_t>(m.current)]);
+      }
+    // The fine phase's moment controller assessed the same features already (its subset is
+    // the matches in reference order, none dropped): the same numbers, not computed twice.
+    const auto same = [](std::span<const Keypoint> a, std::span<const Keypoint> b) {
+      return a.size() == b.size() &&
+             std::equal(a.begin(), a.end(), b.begin(), [](const Keypoint& x, const Keypoint& y) {
+               return x.u == y.u && x.v == y.v && x.phi == y.phi && x.sigma == y.sigma;
+             });
+    };
+    if (!(fine_assessed_ && same(used, out.moments.reference_points) && same(seen, out.moments.current_points)))
+      out.diagnostics.confidence =
+          assess_confidence(used, seen, plane_, lambda_, reference_hull_area_, options_.confidence);
+  } else {
+    out.diagnostics.confidence = Confidence{};
+    out.diagnostics.confidence.reason = "matches of reference view " + std::to_string(view);
+  }
+  return out;
+}
+
+void StagedLaw::search_step(ControlOutput& out) {
   Diagnostics& d = out.diagnostics;
   const SearchOptions& so = options_.staged.search;
   d.phase = Phase::kSearch;
@@ -48,8 +142,8 @@ void Controller::search_step(ControlOutput& out) {
               " deg from the start view";
 }
 
-void Controller::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
-                             ControlOutput& out) {
+void StagedLaw::step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
+                            ControlOutput& out) {
   Diagnostics& d = out.diagnostics;
   d.view = view;
   fine_assessed_ = false;
@@ -63,7 +157,8 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   const bool enough = verified && static_cast<int>(matches.size()) >= so.min_matches;
   if (!enough) {
     // Never move on unverified matches: search while the object has not been seen, hold after.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
+    if (view == 0)
+      out.moments = compute_moments(reference_, current, matches, z_ref_, detail::moment_options_for(options_));
     d.used = 0;
     d.invalid = out.moments.invalid;
     if (acquired_ && !reached_fine_ && ++held_steps_ > so.research_after) {
@@ -126,7 +221,8 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
   d.pose_valid = pose.valid;
   d.pose_rms_px = pose.rms_px;
   if (!pose.valid) {
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
+    if (view == 0)
+      out.moments = compute_moments(reference_, current, matches, z_ref_, detail::moment_options_for(options_));
     d.used = 0;
     d.phase = Phase::kHold;
     d.hold(HoldReason::kPoseFailed, "planar pose failed: " + pose.reason);
@@ -171,7 +267,8 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     //    centre moves on a straight line in the image (it stays in view).
     // The first drives while the object's centre is well inside the image; towards the border
     // the second takes over, fully from `visibility_full` of the half image.
-    if (view == 0) out.moments = compute_moments(reference_, current, matches, z_ref_, moment_options());
+    if (view == 0)
+      out.moments = compute_moments(reference_, current, matches, z_ref_, detail::moment_options_for(options_));
     d.used = static_cast<int>(points.size());
     d.invalid = static_cast<int>(matches.size()) - d.used;
     d.depth_estimate = out.moments.depth_estimate;
@@ -224,7 +321,7 @@ void Controller::step_staged(std::span<const Match> matches, std::span<const Key
     dd.axis_error = displacement;
   }
   dd.normalised_error = dd.axis_error.cwiseAbs().maxCoeff();
-  finish(out);
+  detail::finish_twist(options_, out);
   if (!out.twist.value.allFinite()) out.twist.value.setZero();
 }
 

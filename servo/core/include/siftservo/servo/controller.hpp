@@ -21,6 +21,10 @@
 //                 stays in view) and fine (the paper's moment controller, StagedOptions::fine,
 //                 below a few mm and degrees). It moves only on matches the geometric check has
 //                 verified; its residual estimate is the planar pose, robust over a short window.
+//
+// Each law is its own class behind ControlLaw: MomentLaw (kJacobian, kDecoupled, kWeighted) and
+// PointLaw (kPoint) share SubsetLaw's path over one matched subset; StagedLaw (kStaged) has its
+// own options, views, face plane and depths. Controller picks one by ControllerOptions::kind.
 #pragma once
 
 #include <array>
@@ -248,81 +252,111 @@ class ControlLaw {
   virtual void set_aggregate_axis(const Eigen::Vector2d& /*axis*/) {}
 };
 
-class Controller final : public ControlLaw {
+/// The paper's laws over one matched subset of the reference features: its moments (after the
+/// feature budget), the law, the saturation and mask, and the check that the residual estimate
+/// is credible. MomentLaw and PointLaw are the laws.
+class SubsetLaw : public ControlLaw {
  public:
-  /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
-  Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
-
-  Controller(const Controller&) = delete;
-  Controller& operator=(const Controller&) = delete;
-  Controller(Controller&&) noexcept;
-  Controller& operator=(Controller&&) noexcept;
-  ~Controller();
-
-  /// One control step for the matched subset of the current frame. Never throws for degenerate
-  /// input: no or too few matches give zero twist on the axes that cannot be controlled.
-  /// `verified`: the matches passed the matcher's geometric check (MatchReport::geometry_applied);
-  /// the staged controller never moves on unverified matches, the others ignore it.
-  /// `view`: kStaged only: the matches are of additional reference view `view` (1-based, see
-  /// set_views), not of the reference view; it servos on their planar pose (coarse phase).
-  ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) override;
-  /// The same with the parts of a MatchSet (`verified` has no default: say whether they were).
-  [[deprecated("use step(MatchSet{matches, verified, view}, current)")]] ControlOutput step(
-      std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view = 0) {
-    return step(MatchSet{matches, verified, view}, current);
-  }
-  [[nodiscard]] int views() const override {
-    return options_.kind == ControllerKind::kStaged ? static_cast<int>(views_.size()) : 0;
-  }
-
-  /// kStaged: the additional reference views (view k of step() is views[k - 1]).
-  void set_views(std::vector<ControllerView> views) { views_ = std::move(views); }
-
-  /// The taught face in the reference camera frame, for the staged controller's planar pose
+  ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) final;
+  void reset() override;
+  void set_aggregate_axis(const Eigen::Vector2d& axis) override;
+  /// The taught face in the reference camera frame, for the confidence of the residual estimate
   /// (default: fronto-parallel at z_ref).
   void set_face_plane(const FacePlane& plane) { plane_ = plane; }
-  /// Per-feature depths in the reference camera [m] (ReferenceModel::depths, one per reference
-  /// feature; NaN where unknown) for objects that are not one flat face: the staged
-  /// controller's pose uses them instead of the face plane (the moment controllers keep their
-  /// one-depth model, eq 9). Empty (the default): the face plane.
-  void set_depths(std::vector<double> depths) {
-    depths_ = std::move(depths);
-    if (fine_) fine_->set_depths(depths_);
-  }
-
-  /// The axis of a 5-DOF arm's aggregated alpha/beta rotation (ControllerOptions::aggregate_axis),
-  /// for an arm whose available axis turns with its configuration; ignored unless finite and
-  /// non-zero.
-  void set_aggregate_axis(const Eigen::Vector2d& axis) override {
-    if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
-  }
   [[nodiscard]] const ControllerOptions& options() const { return options_; }
-  void reset() override;
 
- private:
-  [[nodiscard]] MomentOptions moment_options() const;
-  void step_moments(ControlOutput& out) const;
-  void step_points(ControlOutput& out) const;
-  void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
-                   ControlOutput& out);
-  void search_step(ControlOutput& out);
-  std::vector<Match> apply_budget(std::span<const Match> matches) const;
-  void finish(ControlOutput& out) const;
-  void assess(ControlOutput& out, std::span<const Keypoint> used, std::span<const Keypoint> current) const;
+ protected:
+  /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
+  /// Throws std::invalid_argument for invalid options.
+  SubsetLaw(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+  /// The law on out.moments: twist, per-axis errors and reasons, condition number.
+  virtual void control(ControlOutput& out) const = 0;
 
   ControllerOptions options_;
   std::vector<Keypoint> reference_;
   double z_ref_;
   double lambda_;
-  std::optional<double> last_normalised_error_;
-  double reference_hull_area_ = 0.0;  ///< [px^2] of all reference features
 
-  // kStaged state.
+ private:
+  std::vector<Match> apply_budget(std::span<const Match> matches) const;
+  void assess(ControlOutput& out, std::span<const Keypoint> used, std::span<const Keypoint> current) const;
+
+  FacePlane plane_;
+  double reference_hull_area_ = 0.0;  ///< [px^2] of all reference features
+  std::optional<double> last_normalised_error_;
+};
+
+/// The paper's moment controllers (ControllerOptions::kind kJacobian: the exact inverse
+/// Jacobian, eq 13; kDecoupled: one feature per degree of freedom; kWeighted: with the weighted
+/// centroid, eq 15-18).
+class MomentLaw final : public SubsetLaw {
+ public:
+  /// Throws std::invalid_argument for another kind or invalid options.
+  MomentLaw(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+
+ private:
+  void control(ControlOutput& out) const override;
+};
+
+/// Classical IBVS on the matched points (ControllerOptions::kind kPoint), the baseline.
+class PointLaw final : public SubsetLaw {
+ public:
+  /// Throws std::invalid_argument for another kind or invalid options.
+  PointLaw(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+
+ private:
+  void control(ControlOutput& out) const override;
+};
+
+/// The staged (large-view) law (ControllerOptions::kind kStaged, options in
+/// ControllerOptions::staged): search, coarse position-based servoing from the planar pose of the
+/// verified matches, then a MomentLaw near the reference. Only it has views, a face plane for its
+/// pose and per-feature depths.
+class StagedLaw final : public ControlLaw {
+ public:
+  /// Throws std::invalid_argument for invalid options.
+  StagedLaw(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+  StagedLaw(const StagedLaw&) = delete;
+  StagedLaw& operator=(const StagedLaw&) = delete;
+  StagedLaw(StagedLaw&&) noexcept;
+  StagedLaw& operator=(StagedLaw&&) noexcept;
+  ~StagedLaw() override;
+
+  /// `matches.view`: the matches are of additional reference view `view` (1-based, see
+  /// set_views), not of the reference view; it servos on their planar pose (coarse phase).
+  /// Unverified matches never move it.
+  ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) override;
+  void reset() override;
+  [[nodiscard]] int views() const override { return static_cast<int>(views_.size()); }
+  void set_aggregate_axis(const Eigen::Vector2d& axis) override;
+
+  /// The additional reference views (view k of step() is views[k - 1]).
+  void set_views(std::vector<ControllerView> views) { views_ = std::move(views); }
+  /// The taught face in the reference camera frame, for the planar pose (default:
+  /// fronto-parallel at z_ref).
+  void set_face_plane(const FacePlane& plane) { plane_ = plane; }
+  /// Per-feature depths in the reference camera [m] (ReferenceModel::depths, one per reference
+  /// feature; NaN where unknown) for objects that are not one flat face: the pose uses them
+  /// instead of the face plane, and the pose law drives to the end. Empty (the default): the
+  /// face plane.
+  void set_depths(std::vector<double> depths) { depths_ = std::move(depths); }
+  [[nodiscard]] const ControllerOptions& options() const { return options_; }
+
+ private:
+  void step_staged(std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view,
+                   ControlOutput& out);
+  void search_step(ControlOutput& out);
+
+  ControllerOptions options_;
+  std::vector<Keypoint> reference_;
+  double z_ref_;
+  double lambda_;
+  double reference_hull_area_ = 0.0;  ///< [px^2] of all reference features
   FacePlane plane_;
   std::vector<double> depths_;
   std::vector<ControllerView> views_;
-  std::unique_ptr<Controller> fine_;  ///< the fine phase's moment controller
-  bool acquired_ = false;             ///< verified matches were seen since reset()
+  std::unique_ptr<MomentLaw> fine_;  ///< the fine phase's moment controller
+  bool acquired_ = false;            ///< verified matches were seen since reset()
   bool fine_phase_ = false;
   bool reached_fine_ = false;   ///< the fine phase was reached since reset()
   bool fine_assessed_ = false;  ///< this step's moment controller assessed the confidence
@@ -333,6 +367,54 @@ class Controller final : public ControlLaw {
   Eigen::Matrix3d search_R_ = Eigen::Matrix3d::Identity();  ///< commanded orientation w.r.t. the start
   std::optional<Eigen::Isometry3d> last_pose_;
   std::deque<Vector6d> residuals_;
+};
+
+/// The law ControllerOptions::kind names (MomentLaw, PointLaw or StagedLaw), for code that picks
+/// one by name (parse_controller) and for code written against 0.2's Controller. The setters a
+/// law does not have are ignored for it (set_views and set_depths on the paper's laws).
+class Controller final : public ControlLaw {
+ public:
+  /// reference: the reference model's features; z_ref: reference depth [m]; lambda: focal [px].
+  /// Throws std::invalid_argument for invalid options.
+  Controller(ControllerOptions options, std::vector<Keypoint> reference, double z_ref, double lambda);
+
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) noexcept;
+  Controller& operator=(Controller&&) noexcept;
+  ~Controller() override;
+
+  ControlOutput step(const MatchSet& matches, std::span<const Keypoint> current) override {
+    return law_->step(matches, current);
+  }
+  /// The same with the parts of a MatchSet (`verified` has no default: say whether they were).
+  [[deprecated("use step(MatchSet{matches, verified, view}, current)")]] ControlOutput step(
+      std::span<const Match> matches, std::span<const Keypoint> current, bool verified, int view = 0) {
+    return step(MatchSet{matches, verified, view}, current);
+  }
+  void reset() override { law_->reset(); }
+  [[nodiscard]] int views() const override { return law_->views(); }
+
+  /// kStaged: the additional reference views (StagedLaw::set_views).
+  void set_views(std::vector<ControllerView> views);
+  /// The taught face in the reference camera frame (StagedLaw's pose, the paper's laws'
+  /// confidence; default: fronto-parallel at z_ref).
+  void set_face_plane(const FacePlane& plane);
+  /// kStaged: per-feature depths (StagedLaw::set_depths).
+  void set_depths(std::vector<double> depths);
+  /// The axis of a 5-DOF arm's aggregated alpha/beta rotation (ControllerOptions::aggregate_axis),
+  /// for an arm whose available axis turns with its configuration; ignored unless finite and
+  /// non-zero.
+  void set_aggregate_axis(const Eigen::Vector2d& axis) override;
+  [[nodiscard]] const ControllerOptions& options() const { return options_; }
+  /// The law itself.
+  [[nodiscard]] ControlLaw& law() { return *law_; }
+
+ private:
+  ControllerOptions options_;
+  std::unique_ptr<ControlLaw> law_;
+  StagedLaw* staged_ = nullptr;  ///< law_ when kStaged
+  SubsetLaw* subset_ = nullptr;  ///< law_ otherwise
 };
 
 }  // namespace siftservo::servo
