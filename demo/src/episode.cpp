@@ -292,8 +292,7 @@ class EpisodeRunner {
     vo.controller = controller_options_;
     vo.tracking = s_.tracking;
     // The taught targets outlive the episode's loop: the pipeline refers to the model, no copy.
-    servo::VisualServo pipeline(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &taught.model),
-                                vo);
+    servo::VisualServo pipeline(servo::borrowed(taught.model), vo);
     const servo::ControllerOptions& co = controller_options_;
     // Servo: one frame per control period until the sequencer starts the approach.
     std::deque<servo::Vector6d> recent;  // the last residual estimates (control.residual_window)

@@ -122,7 +122,7 @@ servo::VisualServo Rig::pipeline(const TwistFunction& law, const std::optional<s
   vo.matcher = matcher.value_or(matcher_.options());
   vo.tracking = tracker;
   // The rig outlives its pipelines: they refer to the rig's model, no copy.
-  return servo::VisualServo(std::shared_ptr<const servo::ReferenceModel>(std::shared_ptr<void>(), &model_), vo, law);
+  return servo::VisualServo(servo::borrowed(model_), vo, law);
 }
 
 EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {

@@ -176,9 +176,7 @@ SubsetLaw::SubsetLaw(ControllerOptions options, std::vector<Keypoint> reference,
 
 void SubsetLaw::reset() { last_normalised_error_.reset(); }
 
-void SubsetLaw::set_aggregate_axis(const Eigen::Vector2d& axis) {
-  if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
-}
+void SubsetLaw::set_aggregate_axis(const Eigen::Vector2d& axis) { detail::set_aggregate_axis(options_, axis); }
 
 std::vector<Match> SubsetLaw::apply_budget(std::span<const Match> matches) const {
   std::vector<Match> subset(matches.begin(), matches.end());
@@ -289,7 +287,7 @@ void Controller::set_depths(std::vector<double> depths) {
 }
 
 void Controller::set_aggregate_axis(const Eigen::Vector2d& axis) {
-  if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
+  detail::set_aggregate_axis(options_, axis);
   law_->set_aggregate_axis(axis);
 }
 

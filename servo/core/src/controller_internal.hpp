@@ -32,6 +32,11 @@ void validate_common(const ControllerOptions& options, double z_ref, double lamb
 /// side's, the staged law (diagnostics only) the pair features.
 [[nodiscard]] MomentOptions moment_options_for(const ControllerOptions& options);
 
+/// A 5-DOF arm's aggregated alpha/beta axis into `options`, unless it is not finite or zero.
+inline void set_aggregate_axis(ControllerOptions& options, const Eigen::Vector2d& axis) {
+  if (axis.allFinite() && axis.norm() > 1e-9) options.aggregate_axis = axis.normalized();
+}
+
 /// The end of every law's step: a non-finite twist held, the 5-DOF aggregation, the per-axis
 /// saturation and the mask.
 void finish_twist(const ControllerOptions& options, ControlOutput& out);

@@ -61,9 +61,7 @@ void StagedLaw::reset() {
   residuals_.clear();
 }
 
-void StagedLaw::set_aggregate_axis(const Eigen::Vector2d& axis) {
-  if (axis.allFinite() && axis.norm() > 1e-9) options_.aggregate_axis = axis.normalized();
-}
+void StagedLaw::set_aggregate_axis(const Eigen::Vector2d& axis) { detail::set_aggregate_axis(options_, axis); }
 
 ControlOutput StagedLaw::step(const MatchSet& match_set, std::span<const Keypoint> current) {
   const std::span<const Match> matches = match_set.matches;

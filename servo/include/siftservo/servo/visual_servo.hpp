@@ -41,6 +41,12 @@ namespace siftservo::servo {
 /// the staged law) the model's additional reference views.
 [[nodiscard]] std::unique_ptr<Controller> make_controller(const ReferenceModel& model, ControllerOptions options);
 
+/// A model the caller keeps alive for as long as the pipeline that refers to it (no copy, no
+/// ownership): for a model held by value, like the episode's taught targets or the rig's model.
+[[nodiscard]] inline std::shared_ptr<const ReferenceModel> borrowed(const ReferenceModel& model) {
+  return std::shared_ptr<const ReferenceModel>(std::shared_ptr<void>(), &model);
+}
+
 struct VisualServoOptions {
   /// Online SIFT; the model's taught detector settings replace these (sift_options_for).
   SiftOptions sift{};
