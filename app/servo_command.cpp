@@ -388,6 +388,9 @@ int run_teach_image(int argc, char** argv) {
   if (views_dir.empty() != poses_file.empty()) throw cli::UsageError(cli::kBadInput, "--views and --poses go together");
   if (!poses_file.empty()) cli::check_input_file(poses_file, "--poses");
   cli::check_output_folder(out, "--out");
+  // The model's name stays a file in --out (an absolute or '../' name would leave it).
+  if (!app.count("--name")) name = fs::path(image_file).stem().string();
+  cli::check_file_name(name, "--name");
   const cv::Mat reference = read_user_image(image_file, cv::IMREAD_GRAYSCALE, "--image");
   const servo::Intrinsics K = read_camera(camera_file, reference.cols, reference.rows);
   const std::vector<servo::VerificationImage> views = poses_file.empty()
@@ -397,7 +400,6 @@ int run_teach_image(int argc, char** argv) {
   const servo::SiftAdaptation adaptation;
   servo::ReferenceModel model = servo::identify_features_adaptive(
       reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{}, servo::IdentificationOptions{}, adaptation, &trials);
-  if (name.empty()) name = fs::path(image_file).stem().string();
   const fs::path model_file = fs::path(out) / (name + ".model");
   try {
     model.save(model_file);

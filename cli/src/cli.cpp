@@ -151,6 +151,8 @@ void check_input_file(const std::filesystem::path& file, const std::string& what
   if (!std::filesystem::exists(status)) throw UsageError(kBadInput, what + ": " + file.string() + ": no such file");
   if (std::filesystem::is_directory(status))
     throw UsageError(kBadInput, what + ": " + file.string() + ": is a folder, not a file");
+  if (!std::filesystem::is_regular_file(status))
+    throw UsageError(kBadInput, what + ": " + file.string() + ": is not a regular file (a device, FIFO or socket)");
   std::ifstream in(file);
   if (!in) throw UsageError(kBadInput, what + ": " + file.string() + ": cannot be read: " + std::strerror(errno));
 }
@@ -174,6 +176,17 @@ void check_output_file(const std::filesystem::path& file, const std::string& wha
   check_output_folder(file.parent_path(), what);
   if (std::filesystem::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
     throw UsageError(kOutputError, what + ": " + file.string() + ": cannot be replaced: " + std::strerror(errno));
+}
+
+void check_file_name(const std::string& name, const std::string& what) {
+  const auto control_or_separator = [](char c) {
+    return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+  };
+  if (name.empty() || name.size() > 200 || name.front() == '.' ||
+      std::any_of(name.begin(), name.end(), control_or_separator))
+    throw UsageError(kBadInput, what + ": '" + name +
+                                    "' is not a file name: 1 to 200 characters, no '/' or '\\', no control "
+                                    "characters, not starting with '.'");
 }
 
 }  // namespace siftservo::cli

@@ -70,6 +70,14 @@ nlohmann::ordered_json teaching_json(const TaughtTarget& t) {
 void write_text_atomically(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write) {
   std::filesystem::path temporary = file;
   temporary += ".partial";
+  // Only a regular file (or a missing name) is replaced: never a device, a FIFO, a folder or a link.
+  for (const std::filesystem::path& p : {file, temporary}) {
+    std::error_code ec;
+    const auto status = std::filesystem::symlink_status(p, ec);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+      throw OutputError(p.string() +
+                        ": exists and is not a regular file (a device, FIFO, folder, socket or link): not replaced");
+  }
   auto failed = [&](const std::string& what, int error) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);

@@ -33,10 +33,29 @@ std::string format_float(float value) {
 
 // --- reading: one record (non-blank, non-comment line) at a time, with its line number -------
 
+/// The largest model file read [bytes]: 100,000 features with descriptors are about 130 MB.
+constexpr std::uintmax_t kMaxModelFileBytes = std::uintmax_t{1} << 29;
+
 class RecordReader {
  public:
-  explicit RecordReader(const std::filesystem::path& path) : path_(path), stream_(path) {
+  explicit RecordReader(const std::filesystem::path& path) : path_(path), stream_(checked(path)) {
     if (!stream_) fail_file("cannot open file for reading");
+  }
+
+  /// A regular file within the size limit, checked before it is opened (a FIFO would block the
+  /// open, a device would be read for ever).
+  static const std::filesystem::path& checked(const std::filesystem::path& path) {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (!std::filesystem::exists(status))
+      throw ModelFileError(path.string() + ": cannot open file for reading: no such file");
+    if (!std::filesystem::is_regular_file(status))
+      throw ModelFileError(path.string() + ": not a regular file (a folder, device, FIFO or socket): not read");
+    const auto bytes = std::filesystem::file_size(path, ec);
+    if (!ec && bytes > kMaxModelFileBytes)
+      throw ModelFileError(path.string() + ": " + std::to_string(bytes) + " bytes, more than a model may have (" +
+                           std::to_string(kMaxModelFileBytes >> 20) + " MiB)");
+    return path;
   }
 
   [[noreturn]] void fail_file(const std::string& problem) const {
@@ -147,9 +166,17 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
         (!view.features.keypoints.empty() && view.features.descriptors.cols != kDescriptorLength))
       throw ModelFileError(path.string() + ": a reference view's descriptors do not match its keypoints");
   // Written under a temporary name and renamed into place: a failed save never leaves a
-  // truncated model under the real name.
+  // truncated model under the real name. The rename replaces only a regular file (never a
+  // device, a FIFO, a folder or a link), and the temporary name must be free or a regular file.
   std::filesystem::path temporary = path;
   temporary += ".partial";
+  for (const std::filesystem::path& p : {path, temporary}) {
+    std::error_code ec;
+    const auto status = std::filesystem::symlink_status(p, ec);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+      throw ModelFileError(p.string() +
+                           ": exists and is not a regular file (a device, FIFO, folder, socket or link): not replaced");
+  }
   std::ofstream out(temporary, std::ios::trunc);
   if (!out) throw ModelFileError(path.string() + ": cannot open file for writing");
 

@@ -2,7 +2,11 @@
 // spins or allocates without end, and a texture whose header declares a huge image, are bad input
 // (exit status 2) with a message naming the file and the problem; nothing is written. No
 // rendering: the scenes fail while they load.
+#include <sys/stat.h>
+
+#include <filesystem>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include "command.hpp"
@@ -102,6 +106,54 @@ TEST(Untrusted, AHugeTextureOfAMeshIsBadInput) {
                                    ": image of 30000 x 30000 px is over the limit"))
       << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "a.png"));
+}
+
+// A FIFO or a device where a command expects a file is bad input at once (an open of a FIFO
+// would wait for ever, a device would be read without end).
+TEST(Untrusted, FifosAndDevicesAreNotReadAsInputFiles) {
+  const auto dir = output_dir("untrusted_special");
+  std::filesystem::create_directories(dir);
+  const auto fifo = dir / "scenario.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string exe = std::string("timeout 20 ") + SIFTSERVO_EXE;
+  for (const std::string& input : {fifo.string(), std::string("/dev/zero")}) {
+    const auto [status, output] = shell(exe + " run " + input + " --out " + (dir / "out").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, "scenario: " + input + ": is not a regular file")) << output;
+  }
+  const auto camera = scratch_file("untrusted_camera.yaml", "fx: 300\n");
+  const auto [status, output] = shell(exe + " teach --image " + fifo.string() + " --camera " + camera.string() +
+                                      " --z-ref 0.13 --out " + (dir / "models").string());
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--image: " + fifo.string() + ": is not a regular file")) << output;
+  const auto [model_status, model_output] =
+      shell(exe + " servo --model " + fifo.string() + " --images " + dir.string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(model_status, 2) << model_output;
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+}
+
+// `teach --image --name` names a file inside --out: absolute names, '..' and hidden or empty
+// names are refused before any work, and nothing is written outside the folder.
+TEST(Untrusted, TeachImageNameStaysInsideTheOutputFolder) {
+  const auto dir = output_dir("untrusted_name");
+  std::filesystem::create_directories(dir);
+  const auto image = scratch_file("untrusted_name_image.png", "not read: the name is checked first");
+  const auto camera = scratch_file("untrusted_name_camera.yaml", "fx: 300\n");
+  const auto out = dir / "models";
+  for (const std::string& name :
+       {(dir / "escaped").string(), std::string("../../escaped"), std::string("a/b"), std::string(".hidden")}) {
+    const auto [status, output] =
+        shell(std::string(SIFTSERVO_EXE) + " teach --image " + image.string() + " --camera " + camera.string() +
+              " --z-ref 0.13 --out " + out.string() + " --name '" + name + "'");
+    EXPECT_EQ(status, 2) << name << ": " << output;
+    EXPECT_TRUE(contains(output, "--name: '" + name + "' is not a file name")) << output;
+  }
+  const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " teach --image " + image.string() + " --camera " +
+                                      camera.string() + " --z-ref 0.13 --out " + out.string() + " --name ''");
+  EXPECT_EQ(status, 2) << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "escaped.model"));
+  EXPECT_FALSE(std::filesystem::exists(dir.parent_path().parent_path() / "escaped.model"));
+  EXPECT_FALSE(std::filesystem::exists(out / ".model"));
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Tests of ReferenceModel save/load: a bit-exact round trip and diagnostics for broken files.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -351,6 +352,49 @@ TEST(ReferenceModel, SavingAnInconsistentModelThrows) {
   EXPECT_TRUE(fs::is_directory(blocked));
   EXPECT_FALSE(fs::exists(fs::path(blocked.string() + ".partial")));
   fs::remove_all(blocked);
+}
+
+// A save renames only onto a regular file or a missing name; a load reads only a regular file:
+// a device, a FIFO or a link is left as it was (opening a FIFO would wait for ever).
+TEST(ReferenceModel, NeverReadsOrReplacesADeviceAFifoOrALink) {
+  const fs::path dir = temp_file("special");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path fifo = dir / "model.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const ReferenceModel model = make_model(4);
+  const auto refused = [](const auto& call, const std::string& problem) {
+    try {
+      call();
+      ADD_FAILURE() << "no error, expected: " << problem;
+    } catch (const ModelFileError& e) {
+      EXPECT_NE(std::string(e.what()).find(problem), std::string::npos) << e.what();
+    }
+  };
+  refused([&] { (void)ReferenceModel::load(fifo); }, fifo.string() + ": not a regular file");
+  refused([&] { (void)ReferenceModel::load("/dev/zero"); }, "/dev/zero: not a regular file");
+  refused([&] { model.save(fifo); }, fifo.string() + ": exists and is not a regular file");
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  refused([&] { model.save("/dev/null"); }, "/dev/null: exists and is not a regular file");
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  // A link is not replaced (it could point out of the folder), nor followed.
+  const fs::path target = dir / "elsewhere.model";
+  std::ofstream(target) << "kept";
+  const fs::path link = dir / "link.model";
+  fs::create_symlink(target, link);
+  refused([&] { model.save(link); }, link.string() + ": exists and is not a regular file");
+  EXPECT_EQ(read_all(target), "kept");
+  // A FIFO in place of the temporary name blocks nothing either.
+  const fs::path real = dir / "real.model";
+  ASSERT_EQ(::mkfifo((real.string() + ".partial").c_str(), 0600), 0);
+  refused([&] { model.save(real); }, real.string() + ".partial: exists and is not a regular file");
+  EXPECT_FALSE(fs::exists(real));
+  // A regular file is replaced as before.
+  const fs::path plain = dir / "plain.model";
+  std::ofstream(plain) << "old";
+  model.save(plain);
+  EXPECT_EQ(ReferenceModel::load(plain).features.size(), 4U);
+  fs::remove_all(dir);
 }
 
 }  // namespace siftservo::servo::test

@@ -62,11 +62,18 @@ int report(const std::string& name, const UsageError& error);
 
 // --- paths, checked before any work ------------------------------------------------------------
 
-/// An existing, readable regular file (exit 2 otherwise, naming the flag and the file).
+/// An existing, readable regular file (exit 2 otherwise, naming the flag and the file): a folder,
+/// a FIFO or a device is refused before anything opens it (opening a FIFO would wait for ever).
 void check_input_file(const std::filesystem::path& file, const std::string& what);
-/// A file that can be created or replaced: its folder exists (or can be created) and is
-/// writable, and it is not a folder (exit 3 otherwise). Creates the folder.
+/// A file that can be created or written: its folder exists (or can be created) and is
+/// writable, and it is not a folder (exit 3 otherwise). Creates the folder. (Files written in
+/// place, like images and logs; the atomic writes of models and summaries never rename over
+/// anything but a regular file.)
 void check_output_file(const std::filesystem::path& file, const std::string& what);
+/// A name for a file inside an output folder (`--name`): 1 to 200 characters, no '/' or '\\', no
+/// control characters, not starting with '.', so that it names a file in that folder and cannot
+/// leave it (exit 2 otherwise).
+void check_file_name(const std::string& name, const std::string& what);
 /// A folder that exists or can be created and is writable (exit 3 otherwise). Creates it.
 void check_output_folder(const std::filesystem::path& folder, const std::string& what);
 
