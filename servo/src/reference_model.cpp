@@ -33,6 +33,18 @@ std::string format_float(float value) {
 
 // --- reading: one record (non-blank, non-comment line) at a time, with its line number -------
 
+/// Bounds of a model's values that no camera or image of this project comes near: features
+/// within a million pixels of the principal point and scales up to 10,000 px, focal lengths up
+/// to 10^6 px, images up to 16384 px a side (as textures), z_ref from 0.1 mm to 100 m, and SIFT
+/// settings that OpenCV can run without exhausting memory (sigma 0.1 to 10 px, the edge
+/// threshold up to 1000).
+constexpr double kMaxPosition = 1e6;
+constexpr double kMaxSigma = 1e4;
+constexpr double kMaxFocal = 1e6;
+constexpr int kMaxImageSide = 16384;
+constexpr double kMinZRef = 1e-4;
+constexpr double kMaxZRef = 100.0;
+
 /// The largest model file read [bytes]: 100,000 features with descriptors are about 130 MB.
 constexpr std::uintmax_t kMaxModelFileBytes = std::uintmax_t{1} << 29;
 
@@ -263,6 +275,12 @@ Keypoint read_keypoint(const RecordReader& reader) {
   kp.sigma = reader.to_double(4, "sigma");
   kp.response = reader.to_float(5, "response");
   kp.octave = reader.to_int(6, "octave", std::numeric_limits<int>::min());
+  // Values no image can have: the moments divide by sigma and sum positions.
+  if (!(std::abs(kp.u) <= kMaxPosition && std::abs(kp.v) <= kMaxPosition) || !std::isfinite(kp.phi))
+    reader.fail("a feature's u and v must be within " + std::to_string(static_cast<int>(kMaxPosition)) +
+                " px and phi finite");
+  if (!(kp.sigma > 0.0 && kp.sigma <= kMaxSigma))
+    reader.fail("a feature's sigma must be in (0, " + std::to_string(static_cast<int>(kMaxSigma)) + "] px");
   return kp;
 }
 
@@ -300,10 +318,21 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
   if (!(model.intrinsics.fx > 0.0) || !(model.intrinsics.fy > 0.0)) {
     reader.fail("focal lengths must be positive");
   }
+  if (!(model.intrinsics.fx <= kMaxFocal && model.intrinsics.fy <= kMaxFocal))
+    reader.fail("focal lengths must be at most " + std::to_string(static_cast<int>(kMaxFocal)) + " px");
+  if (model.intrinsics.width > kMaxImageSide || model.intrinsics.height > kMaxImageSide)
+    reader.fail("the image size must be at most " + std::to_string(kMaxImageSide) + " px a side");
+  try {
+    model.intrinsics.validate();  // finite, square pixels (the moments' one focal length)
+  } catch (const std::invalid_argument& e) {
+    reader.fail(e.what());
+  }
   reader.next("z_ref");
   reader.expect_size(2);
   model.z_ref = reader.to_double(1, "z_ref");
   if (!(model.z_ref > 0.0)) reader.fail("z_ref must be positive");
+  if (!(model.z_ref >= kMinZRef && model.z_ref <= kMaxZRef))
+    reader.fail("z_ref must be in [0.0001, 100] m, got " + std::to_string(model.z_ref));
   model.plane = FacePlane::fronto_parallel(model.z_ref);
   if (version >= 2) {
     reader.next("plane");
@@ -354,6 +383,8 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       reader.fail("the contrast threshold must be in (0, 1)");
     if (!(settings.edge_threshold > 0.0) || !(settings.sigma > 0.0) || settings.n_octave_layers > 16)
       reader.fail("edge threshold and sigma must be positive, octave layers 1 to 16");
+    if (!(settings.edge_threshold <= 1000.0) || !(settings.sigma >= 0.1 && settings.sigma <= 10.0))
+      reader.fail("the edge threshold must be at most 1000 and sigma in [0.1, 10] px");
     if (set == 1) model.sift = settings;
   }
 

@@ -14,6 +14,9 @@ namespace siftservo::sim {
 
 namespace {
 
+/// The smallest physics time step a scene may ask for [s].
+constexpr double kMinTimeStep = 1e-5;
+
 /// Reads typed values out of YAML nodes, reporting "file:line:col: key: problem".
 class Reader : public YamlReader {
  public:
@@ -178,7 +181,9 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
   // physics
   if (const YAML::Node p = root["physics"]) {
     r.only_keys(p, "physics", {"time_step", "gravity", "settle_time"});
-    s.world.time_step = r.number_in(p, "physics", "time_step", 1.0 / 240.0, 0.0, 0.1, true);
+    // At least 10 us: every simulated second costs 1 / time_step physics steps (settling, the
+    // servo's periods, the grasp's stage timeouts), so 1e-9 would run for days.
+    s.world.time_step = r.number_in(p, "physics", "time_step", 1.0 / 240.0, kMinTimeStep, 0.1);
     if (p["gravity"]) s.world.gravity = r.vector(p["gravity"], "physics.gravity", 3);
     s.settle_time = r.number_in(p, "physics", "settle_time", 0.0, 0.0, 600.0);
   }

@@ -27,7 +27,8 @@ namespace fs = std::filesystem;
 ReferenceModel make_model(int n) {
   cv::RNG rng(42);
   ReferenceModel model;
-  model.intrinsics = Intrinsics{301.123456789012345, 299.0 / 3.0, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
+  // Square pixels (the moments have one focal length; the reader refuses fx != fy).
+  model.intrinsics = Intrinsics{301.123456789012345, 301.123456789012345, 160.5 + 1e-13, 119.0 / 7.0, 320, 240};
   model.z_ref = 0.13 + 1.0 / 3.0 * 1e-9;
   model.features.descriptors = random_descriptors(n, rng) * 512.0F / 3.0F;
   for (int i = 0; i < n; ++i) {
@@ -42,7 +43,7 @@ ReferenceModel make_model(int n) {
     model.stats.push_back(FeatureStats{3 * i + 1, 8, 6 + i % 3});
   }
   model.features.keypoints.front().u = std::numeric_limits<double>::denorm_min();
-  model.features.keypoints.back().v = -std::numeric_limits<double>::max();
+  model.features.keypoints.back().v = -999999.0 - 1.0 / 3.0;  // near the reader's bound of 10^6 px
   model.features.descriptors.at<float>(0, 0) = std::numeric_limits<float>::min();
   model.report.candidates = 120;
   model.report.after_ambiguity = 26;
@@ -352,6 +353,51 @@ TEST(ReferenceModel, SavingAnInconsistentModelThrows) {
   EXPECT_TRUE(fs::is_directory(blocked));
   EXPECT_FALSE(fs::exists(fs::path(blocked.string() + ".partial")));
   fs::remove_all(blocked);
+}
+
+// Records with values no image can have are refused naming the file, the line and the bound
+// (a sigma of 10^6 in the SIFT record allocated without end, a z_ref of 5e-324 divided).
+TEST(ReferenceModel, RecordsOutsideTheirBoundsAreRefusedNamingTheLine) {
+  const fs::path good = temp_file("bounds_good.txt");
+  make_model(4).save(good);
+  const std::string text = read_all(good);
+  const fs::path bad = temp_file("bounds_bad.txt");
+  // The text with the first line starting with `keyword` replaced by `line`.
+  const auto with = [&](const std::string& keyword, const std::string& line) {
+    std::string t = text;
+    const std::size_t at = t.find("\n" + keyword + " ");
+    EXPECT_NE(at, std::string::npos) << keyword;
+    const std::size_t end = t.find('\n', at + 1);
+    t.replace(at + 1, end - at - 1, line);
+    return t;
+  };
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {with("sift", "sift 1 0.04 10 1000000 3"), "sigma in [0.1, 10] px"},
+      {with("sift", "sift 1 0.04 1e300 1.6 3"), "edge threshold must be at most 1000"},
+      {with("intrinsics", "intrinsics 1e308 1e308 160 120 320 240"), "focal lengths must be at most"},
+      {with("intrinsics", "intrinsics 300 301 160 120 320 240"), "square pixels"},
+      {with("intrinsics", "intrinsics 300 300 160 120 100000 240"), "at most 16384 px a side"},
+      {with("z_ref", "z_ref 5e-324"), "z_ref must be in [0.0001, 100] m"},
+  };
+  for (const auto& [file, problem] : cases) {
+    write_all(bad, file);
+    const std::string message = load_error(bad);
+    EXPECT_NE(message.find(bad.string() + ":"), std::string::npos) << message;
+    EXPECT_NE(message.find(problem), std::string::npos) << message;
+  }
+  // A feature with sigma 0, -1 or 10^9 (the moments divide by it; NaN is refused as every field is).
+  for (const std::string sigma : {"0", "-1", "1e9"}) {
+    std::string t = text;
+    const std::size_t at = t.find("\nfeature ");
+    ASSERT_NE(at, std::string::npos);
+    // feature u v phi sigma ...: the fifth token.
+    std::size_t p = at + 1;
+    for (int k = 0; k < 4; ++k) p = t.find(' ', p) + 1;
+    t.replace(p, t.find(' ', p) - p, sigma);
+    write_all(bad, t);
+    const std::string message = load_error(bad);
+    EXPECT_NE(message.find("sigma must be in (0, 10000] px"), std::string::npos) << sigma << ": " << message;
+  }
 }
 
 // A save renames only onto a regular file or a missing name; a load reads only a regular file:

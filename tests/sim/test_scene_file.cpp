@@ -190,6 +190,9 @@ TEST(SceneFile, LimitsAreErrorsAtTheirLine) {
                      {"test.yaml:4:", "occluders[0].keyframes[1].t", "must be in [0, 3600] (got 3601)"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: -1}]\n",
                      {"occluders[0].keyframes[0].t", "must be in [0, 3600]"});
+  // A time step so small that settling would run for days (1e-9 s: 5e8 steps for 0.5 s).
+  expect_scene_error("physics: {time_step: 1e-9, settle_time: 0.5}\n",
+                     {"test.yaml:1:", "physics.time_step", "must be in [1e-05, 0.1] (got 1e-09)"});
   expect_scene_error("lights:\n  - keyframes: [{t: 1e12}]\n",
                      {"test.yaml:2:", "lights[0].keyframes[0].t", "must be in [0, 3600]"});
   expect_scene_error("occluders:\n  - name: h\n    box: [0.1, 0.1, 0.1]\n    keyframes: [{t: .inf}]\n",
