@@ -51,6 +51,10 @@ inline py::array as_array(const py::handle& obj, const std::string& what) {
 }
 
 // An image as a cv::Mat header over the numpy data (kept alive by `data`).
+/// The largest image the module takes [px] (as sim's textures and the command line's photos).
+constexpr py::ssize_t kMaxImageSide = 16384;
+constexpr double kMaxImagePixels = 64.0 * 1024 * 1024;
+
 struct ImageView {
   py::array_t<std::uint8_t, py::array::c_style> data;
   cv::Mat mat;
@@ -65,6 +69,12 @@ inline ImageView image_from(const py::handle& obj, const std::string& what) {
   if (!gray && !colour)
     throw py::value_error(what + " must have shape (H, W), (H, W, 3) or (H, W, 4), got " + shape_of(a));
   if (a.size() == 0) throw py::value_error(what + " is empty (shape " + shape_of(a) + ")");
+  // The limit of every image the project reads (textures, photos), checked before the array is
+  // copied or handed to OpenCV: a 100000 x 100000 view would allocate 10 GB there.
+  if (a.shape(0) > kMaxImageSide || a.shape(1) > kMaxImageSide ||
+      static_cast<double>(a.shape(0)) * static_cast<double>(a.shape(1)) > kMaxImagePixels)
+    throw py::value_error(what + " is " + shape_of(a) + ": at most " + std::to_string(kMaxImageSide) +
+                          " px a side and 64 Mpx");
   ImageView view{py::array_t<std::uint8_t, py::array::c_style>::ensure(a), {}};
   const int channels = gray ? 1 : static_cast<int>(a.shape(2));
   view.mat =

@@ -288,3 +288,12 @@ def test_visual_servo_steps_as_the_parts_wired_by_hand(taught_model, print_image
     assert diagnostics.holds and diagnostics.hold_reason == "no matches" and not twist.any()
     with pytest.raises(ValueError):
         pipeline.step(np.zeros((120, 160), np.uint8))  # not the model's camera size
+
+
+def test_images_beyond_the_size_limit_are_refused_before_any_copy():
+    extractor = siftservo.SiftExtractor()
+    huge = np.broadcast_to(np.zeros((1, 1), np.uint8), (100000, 100000))  # a view: no 10 GB behind it
+    with pytest.raises(ValueError, match="at most 16384 px a side"):
+        extractor.extract(huge, siftservo.Intrinsics())
+    with pytest.raises(ValueError, match="64 Mpx"):
+        extractor.extract(np.broadcast_to(np.zeros((1, 1), np.uint8), (16000, 16000)), siftservo.Intrinsics())
