@@ -36,7 +36,7 @@ add_test(NAME lint_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
 set_tests_properties(lint_layering lint_format PROPERTIES LABELS "unit;lint")
 
 # The installed package from a consumer's side: cmake --install into a temporary prefix, then
-# examples/consumer configured with find_package(siftservo 0.2 ... COMPONENTS servo), built, run;
+# examples/consumer configured with find_package(siftservo 0.3 ... COMPONENTS servo), built, run;
 # examples/consumer_core with COMPONENTS servo_core; the installed Python module imported.
 add_test(NAME package_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
