@@ -89,7 +89,9 @@ int run_render_command(int argc, char** argv) {
   app.add_option("--frames", frames, "how many frames to render, 1/FPS s of simulation apart")
       ->check(CLI::Range(1, 100000))
       ->type_name("N");
-  app.add_option("--fps", fps, "frame rate of the sequence and the video")->check(CLI::PositiveNumber);
+  app.add_option("--fps", fps, "frame rate of the sequence and the video")
+      ->check(CLI::PositiveNumber)
+      ->check(cli::within(0.01, 1000.0));
   app.add_option("--dump", dump, "write every K-th frame (--every) as DIR/frame_NNNNNN.png")->type_name("DIR");
   app.add_option("--every", every, "with --dump: write every K-th frame")
       ->check(CLI::Range(1, 1000000))

@@ -187,6 +187,7 @@ int run_run(int argc, char** argv) {
       ->type_name("[=FILE.mp4]");
   app.add_option("--video-fps", args.video_fps, "frames of the video per simulated second (default 15)")
       ->check(CLI::Range(1.0, 60.0))
+      ->check(cli::kFinite)
       ->type_name("FPS");
   app.add_flag("--fast-video", args.fast_video,
                "a faster video: its two views rendered at 256x192 (a sixth of the pixels) and scaled to the "

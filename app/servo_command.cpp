@@ -153,7 +153,7 @@ int run_servo(int argc, char** argv) {
   app.add_option("--video", video_file, "write an mp4 of the annotated frames (default FILE: DIR/servo.mp4)")
       ->expected(0, 1)
       ->type_name("[=FILE.mp4]");
-  app.add_option("--fps", fps, "frame rate of the --video file")->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--fps", fps, "frame rate of the --video file")->check(CLI::Range(0.1, 1000.0))->check(cli::kFinite);
 #endif
   if (const auto status = cli::parse(app, argc, argv)) return *status;
 #if SIFTSERVO_HAVE_GRASP

@@ -32,7 +32,7 @@ double parse_number(const std::string& flag, const std::string& text) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !std::isfinite(v))
+  if (text.empty() || used != text.size() || !std::isfinite(v))
     throw cli::UsageError(cli::kBadInput, flag + ": expected a finite number, got '" + text + "'");
   return v;
 }
@@ -74,21 +74,24 @@ int run_synth_command(int argc, char** argv) {
                  "staged, jacobian, decoupled, weighted or point (required unless --tilt-sweep)")
       ->check(CLI::IsMember({"staged", "jacobian", "decoupled", "weighted", "point"}));
   app.add_option("--noise", options.noise.pixel, "Gaussian pixel noise on u, v [px] (orientation noise PX/sigma rad)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::NonNegativeNumber)
+      ->check(cli::kFinite);
   app.add_option("--dropout", options.noise.dropout, "probability that a matched feature is lost in a step, [0, 1)")
-      ->check(CLI::Range(0.0, 0.999999));
+      ->check(CLI::Range(0.0, 0.999999))
+      ->check(cli::kFinite);
   app.add_option("--start", start_text,
                  "start displacement dx,dy,dz,da,db,dg in mm and deg (task frame, dz > 0 = farther)")
       ->default_str("-50,-60,50,23,0,-60");
-  app.add_option("--tilt", tilt_deg, "tilt of the object plane to the reference image plane [deg]");
-  app.add_option("--gain", gain, "gain of every axis, (0, 1]")->check(CLI::Range(1e-9, 1.0));
+  app.add_option("--tilt", tilt_deg, "tilt of the object plane to the reference image plane [deg]")
+      ->check(cli::kFinite);
+  app.add_option("--gain", gain, "gain of every axis, (0, 1]")->check(CLI::Range(1e-9, 1.0))->check(cli::kFinite);
   app.add_option("--point-jacobian", point_jacobian, "interaction matrix of the point controller")
       ->check(CLI::IsMember({"current", "desired", "mean"}));
   app.add_option("--jacobian-model", jacobian_model, "matrix inverted by the jacobian controller")
       ->check(CLI::IsMember({"exact", "paper"}));
   app.add_option("--iterations", options.max_iterations, "iterations to run")->check(CLI::Range(1, 1000000));
-  app.add_option("--seed", seed, "noise and dropout seed");
-  app.add_option("--scene-seed", scene_seed, "seed of the scene's points");
+  app.add_option("--seed", seed, "noise and dropout seed")->check(cli::kNotNegative);
+  app.add_option("--scene-seed", scene_seed, "seed of the scene's points")->check(cli::kNotNegative);
   app.add_flag("--json", json, "print one JSON object instead of the table");
   app.add_option("--log", log_path, "write one CSV row per iteration to FILE")->type_name("FILE");
   app.add_flag("--quiet", quiet, "no progress lines");

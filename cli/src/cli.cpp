@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <system_error>
 
 #include "siftservo/cli/version.hpp"
@@ -176,6 +178,37 @@ void check_output_file(const std::filesystem::path& file, const std::string& wha
   check_output_folder(file.parent_path(), what);
   if (std::filesystem::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
     throw UsageError(kOutputError, what + ": " + file.string() + ": cannot be replaced: " + std::strerror(errno));
+}
+
+const CLI::Validator kFinite(
+    [](std::string& input) -> std::string {
+      double value = 0.0;
+      if (!CLI::detail::lexical_cast(input, value) || !std::isfinite(value))
+        return "a finite number is needed, got '" + input + "'";
+      return {};
+    },
+    "");
+
+const CLI::Validator kNotNegative(
+    [](std::string& input) -> std::string {
+      const std::size_t start = input.find_first_not_of(" \t");
+      if (start != std::string::npos && input[start] == '-') return "must not be negative, got '" + input + "'";
+      return {};
+    },
+    "");
+
+CLI::Validator within(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& input) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(input, value) || !(value >= lo && value <= hi)) {
+          std::ostringstream os;
+          os << "must be a number in [" << lo << ", " << hi << "], got '" << input << "'";
+          return os.str();
+        }
+        return {};
+      },
+      "");
 }
 
 void check_file_name(const std::string& name, const std::string& what) {

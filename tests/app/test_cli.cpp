@@ -104,6 +104,30 @@ TEST(Cli, BadValuesAreExitTwoWithTheFlag) {
   EXPECT_TRUE(contains(output, "scenario is required")) << output;
 }
 
+// Numbers that are not finite, negative seeds and empty list items are bad input naming the flag
+// (CLI11's ranges let NaN through; "-1" wrapped into a huge seed; ",,," read as zeros).
+TEST(Cli, NumbersThatAreNotFiniteOrInRangeAreExitTwoWithTheFlag) {
+  const std::string scenario = source("scenarios/paper_experiment.yaml").string();
+  const std::string out = output_dir("bad_numbers").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"synth --controller decoupled --noise=nan", "--noise"},
+      {"synth --controller decoupled --dropout=nan", "--dropout"},
+      {"synth --controller decoupled --gain=nan", "--gain"},
+      {"synth --controller decoupled --tilt=inf", "--tilt"},
+      {"synth --controller decoupled --seed=-1", "--seed"},
+      {"synth --tilt-sweep=,,,", "--tilt-sweep: expected a finite number, got ''"},
+      {"run " + scenario + " --out " + out + " --video-fps nan", "--video-fps"},
+      {"render " + scenario + " --camera observer --out " + out + "/x.png --fps 1e-300", "--fps"},
+      {"render " + scenario + " --camera observer --out " + out + "/x.png --fps nan", "--fps"},
+  };
+  for (const auto& [args, flag] : cases) {
+    const auto [status, output] = siftservo(args);
+    EXPECT_EQ(status, 2) << args << ": " << output;
+    EXPECT_TRUE(contains(output, flag)) << args << ": " << output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out + "/x.png"));
+}
+
 TEST(Cli, InputPathsAreCheckedBeforeAnyWork) {
   const auto out = output_dir("missing_input");
   auto [status, output] = siftservo("run " + (out.parent_path() / "nowhere.yaml").string() + " --out " + out.string());

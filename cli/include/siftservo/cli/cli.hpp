@@ -60,6 +60,15 @@ using Renamed = std::map<std::string, std::string>;
 /// Prints "NAME: message" to stderr and returns the error's status.
 int report(const std::string& name, const UsageError& error);
 
+/// A number option that must be finite: CLI11's ranges let NaN through (both of their
+/// comparisons are false), and a caller's "nan" or "inf" would reach the work. Use with check();
+/// the help text is unchanged.
+extern const CLI::Validator kFinite;
+/// A whole number option that must not be negative (CLI11 wraps "-1" into a huge unsigned value).
+extern const CLI::Validator kNotNegative;
+/// A number in [lo, hi] (NaN refused), without changing the option's help text.
+[[nodiscard]] CLI::Validator within(double lo, double hi);
+
 // --- paths, checked before any work ------------------------------------------------------------
 
 /// An existing, readable regular file (exit 2 otherwise, naming the flag and the file): a folder,
