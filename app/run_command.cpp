@@ -202,6 +202,11 @@ int run_run(int argc, char** argv) {
   if (args.video && std::filesystem::path(args.video_file).extension() != ".mp4")
     throw cli::UsageError(cli::kBadInput, "--video: expected a .mp4 file name, got '" + args.video_file +
                                               "' (write --video=FILE.mp4 or put --video after the scenario)");
+  // SIGINT and SIGTERM are caught from here on, also while the scenario loads (meshes import in
+  // guarded children) and while teaching: the run stops at the next check with a summary.
+  g_signal = 0;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   const Scenario scenario = prepare(args);
   if (args.video) cli::check_output_file(args.video_file, "--video");
   std::optional<servo::ControllerKind> controller;
@@ -209,9 +214,6 @@ int run_run(int argc, char** argv) {
 
   const auto start = Clock::now();
   auto wall = [&]() { return std::chrono::duration<double>(Clock::now() - start).count(); };
-  g_signal = 0;
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
 
   std::vector<TaughtTarget> taught;
   EpisodeResult partial;  // what the episode logged so far, for a summary when it stops early
@@ -242,6 +244,7 @@ int run_run(int argc, char** argv) {
   };
 
   try {
+    check_interrupt();  // a signal while the scenario loaded
     sim::EglRenderer renderer;
     std::cout << "scenario " << scenario.name << " (" << args.scenario << "), seed " << scenario.scene.seed << ", "
               << scenario.targets.size() << " target(s); renderer: " << renderer.description() << "\n";
@@ -341,6 +344,7 @@ int run_teach(int argc, char** argv) {
   if (const auto status = cli::parse(app, argc, argv)) return *status;
   const Scenario scenario = prepare(args);
   try {
+    check_interrupt();  // a signal while the scenario loaded
     sim::EglRenderer renderer;
     const auto taught =
         teach_scenario(scenario, renderer, std::filesystem::path(args.out) / "models", false, &std::cout);

@@ -141,6 +141,28 @@ TEST(Outputs, AnInterruptedRunWritesASummarySayingSo) {
   EXPECT_TRUE(std::filesystem::exists(out / "log.csv"));
 }
 
+// A signal at the very start (while the scenario loads or the targets are taught) ends the run
+// with exit 130 and a summary saying so, as one during the servo does.
+TEST(Outputs, ASignalWhileLoadingOrTeachingWritesASummarySayingSo) {
+  // The demo scenario loads long enough (five objects, their meshes imported in guarded children)
+  // that 1 s in, the signal comes while it loads or teaches: the moment that ended the process
+  // by the signal before.
+  const auto scenario = source("scenarios/multi_object_demo.yaml");
+  for (const char* signal : {"INT", "TERM"}) {
+    const auto out = output_dir(std::string("interrupted_early_") + signal);
+    const std::string line = "( " + std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --out " +
+                             out.string() + " > /dev/null 2>&1 & pid=$!; sleep 1; kill -" + signal +
+                             " $pid; wait $pid; echo status=$? )";
+    const auto [status, output] = shell(line);
+    EXPECT_EQ(status, 0) << output;
+    EXPECT_TRUE(contains(output, "status=130")) << signal << ": " << output;
+    const auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+    EXPECT_EQ(j.at("outcome"), "interrupted");
+    EXPECT_EQ(j.at("error"), std::string("stopped by SIG") + signal);
+    EXPECT_FALSE(j.at("success").get<bool>());
+  }
+}
+
 TEST(Outputs, AModelOfAnotherSceneIsNeverReusedSilently) {
   const auto a = scratch_file("provenance_a.yaml", kTeaScenario);
   std::string moved = kTeaScenario;
