@@ -46,10 +46,7 @@ std::shared_ptr<const ReferenceModel> checked(std::shared_ptr<const ReferenceMod
 }  // namespace
 
 VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options)
-    : VisualServo(model, options, [&] {
-        if (!model) throw std::invalid_argument("VisualServo: no reference model");
-        return std::shared_ptr<ControlLaw>(make_controller(*model, options.controller));
-      }()) {}
+    : VisualServo(model, options, make_controller(*checked(model), options.controller)) {}
 
 VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options,
                          std::shared_ptr<ControlLaw> law)
