@@ -13,6 +13,7 @@
 #include "siftservo/cli/cli.hpp"
 #include "siftservo/demo/episode.hpp"
 #include "siftservo/demo/outputs.hpp"
+#include "siftservo/demo/recording.hpp"
 #include "siftservo/demo/robot_setup.hpp"
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
@@ -37,6 +38,7 @@ struct Arguments {
   double video_fps = 15.0;
   bool fast_video = false;
   bool reteach = false;
+  std::string record;
   bool quiet = false;
   bool force = false;
 };
@@ -193,6 +195,11 @@ int run_run(int argc, char** argv) {
                "a faster video: its two views rendered at 256x192 (a sixth of the pixels) and scaled to the "
                "640x480 panels, no shadows in the observer view, x264's superfast preset");
   app.add_flag("--reteach", args.reteach, "identify the reference models again even when DIR/models has them");
+  app.add_option("--record", args.record,
+                 "record the episode into the folder REC (created; an existing recording gains an episode): each "
+                 "servo step's frame, camera pose, commanded twist, matches and true task error (docs/outputs.md, "
+                 "\"Recordings\"; siftservo.load_recording reads it)")
+      ->type_name("REC");
   const cli::Renamed renamed{
       {"--frames", "renamed to '--every K' (write every K-th frame); 'render --frames N' counts frames"}};
   if (const auto status = cli::parse(app, argc, argv, renamed)) return *status;
@@ -258,6 +265,12 @@ int run_run(int argc, char** argv) {
       video.emplace(args.video_file, args.video_fps, reference_images(out / "models", taught), args.fast_video);
     EpisodeOptions options;
     options.controller = controller;
+    std::optional<Recorder> recorder;
+    if (!args.record.empty()) {
+      recorder.emplace(args.record);
+      recorder->begin(scenario, scenario.scene.seed, {});
+      options.step_sink = [&](const StepSample& s) { recorder->add(s); };
+    }
     // Frames of every state, so that every row of log.csv has its frame (the servo's own frames
     // are the same either way).
     options.render_all_states = args.every > 0;
@@ -293,6 +306,7 @@ int run_run(int argc, char** argv) {
     finished = run_episode(scenario, taught, renderer, options);
     const EpisodeResult& result = *finished;
     if (video) video->close();
+    if (recorder) recorder->end(result);
 
     write_log(out / "log.csv", result.log);
     const auto plots = write_plots(out, result, scenario);

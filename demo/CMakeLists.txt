@@ -10,6 +10,9 @@ add_library(demo STATIC
   src/observer.cpp
   src/teach.cpp
   src/episode.cpp
+  src/episode_video.cpp
+  src/randomize.cpp
+  src/recording.cpp
   src/episode_observer.cpp
   src/video.cpp
   src/outputs.cpp

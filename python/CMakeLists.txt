@@ -36,13 +36,25 @@ set(SIFTSERVO_PYTHON_DIR ${PROJECT_BINARY_DIR}/python PARENT_SCOPE)
 set_target_properties(siftservo_python PROPERTIES OUTPUT_NAME _siftservo
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/siftservo)
 target_link_libraries(siftservo_python PRIVATE servo opencv_core siftservo_warnings)
+# The simulator half (siftservo.Episode, Scenario, load_recording's writer): where the
+# demonstrator library is built. Its static libraries go into the module, so they are compiled
+# position-independent.
+if(TARGET demo)
+  target_sources(siftservo_python PRIVATE src/bind_episode.cpp)
+  target_compile_definitions(siftservo_python PRIVATE SIFTSERVO_PYTHON_EPISODE=1)
+  target_link_libraries(siftservo_python PRIVATE demo)
+  set_target_properties(demo grasp sim robot synth siftservo_plot siftservo_cli siftservo_version
+                        PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 configure_file(siftservo/__init__.py ${PROJECT_BINARY_DIR}/python/siftservo/__init__.py @ONLY)
+configure_file(siftservo/recording.py ${PROJECT_BINARY_DIR}/python/siftservo/recording.py COPYONLY)
 
 set(SIFTSERVO_PYTHON_INSTALL_DIR
     ${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages
     CACHE STRING "Where the siftservo package goes under the install prefix (add PREFIX/THIS to PYTHONPATH)")
 install(TARGETS siftservo_python LIBRARY DESTINATION ${SIFTSERVO_PYTHON_INSTALL_DIR}/siftservo)
-install(FILES ${PROJECT_BINARY_DIR}/python/siftservo/__init__.py DESTINATION ${SIFTSERVO_PYTHON_INSTALL_DIR}/siftservo)
+install(FILES ${PROJECT_BINARY_DIR}/python/siftservo/__init__.py ${PROJECT_BINARY_DIR}/python/siftservo/recording.py
+        DESTINATION ${SIFTSERVO_PYTHON_INSTALL_DIR}/siftservo)
 
 # The pytest suite and the example (tests/CMakeLists.txt registers them).
 set(SIFTSERVO_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} PARENT_SCOPE)

@@ -120,6 +120,12 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
   j["success"] = result != nullptr && c.outcome == "success" && result->success;
   j["wall_time_s"] = c.wall_time_s;
   j["sim_time_s"] = result ? finite_or_null(result->sim_time) : nullptr;
+  // What episode.randomize drew (only where the scenario has the section: older summaries unchanged).
+  if (result != nullptr && !result->randomized.empty()) {
+    nlohmann::ordered_json drawn = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : result->randomized) drawn[key] = value;
+    j["randomized"] = drawn;
+  }
   const auto& so = scenario.sequencer.options;
   j["tolerances"] = {{"translation_mm", so.translation_tolerance * 1e3},
                      {"rotation_deg", so.rotation_tolerance * kDeg},

@@ -133,6 +133,34 @@ void read_controller(const Reader& r, const YAML::Node& c, servo::ControllerOpti
   }
 }
 
+/// episode.randomize: each key a range [lo, hi] within the key's bounds.
+Randomization read_randomize(const Reader& r, const YAML::Node& node) {
+  const std::string k = "episode.randomize";
+  r.only_keys(node, k,
+              {"light_rotation_deg", "light_intensity", "ambient", "noise_sigma", "object_xy_mm", "object_yaw_deg",
+               "start_xyz_mm", "start_rpy_deg"});
+  auto range = [&](const char* name, double lo, double hi) -> std::optional<Range> {
+    const YAML::Node n = node[name];
+    if (!n) return std::nullopt;
+    const std::string key = k + "." + name;
+    const Eigen::VectorXd v = r.vector(n, key, 2);
+    std::ostringstream bounds;
+    bounds << "expected [lo, hi] with " << lo << " <= lo <= hi <= " << hi;
+    if (!(v[0] >= lo && v[0] <= v[1] && v[1] <= hi)) r.fail(n, key, bounds.str());
+    return Range{v[0], v[1]};
+  };
+  Randomization z;
+  z.light_rotation_deg = range("light_rotation_deg", -180.0, 180.0);
+  z.light_intensity = range("light_intensity", 0.0, 4.0);
+  z.ambient = range("ambient", 0.0, 1.0);
+  z.noise_sigma = range("noise_sigma", 0.0, 50.0);
+  z.object_xy_mm = range("object_xy_mm", -200.0, 200.0);
+  z.object_yaw_deg = range("object_yaw_deg", -180.0, 180.0);
+  z.start_xyz_mm = range("start_xyz_mm", -200.0, 200.0);
+  z.start_rpy_deg = range("start_rpy_deg", -90.0, 90.0);
+  return z;
+}
+
 void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   const std::string k = "episode.teach";
   r.only_keys(
@@ -278,7 +306,7 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   r.only_keys(e, "episode",
               {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift", "matcher",
-               "tracking", "teach", "sequencer", "gripper", "robot"});
+               "tracking", "teach", "sequencer", "gripper", "robot", "randomize"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
   s.blind_start = r.boolean(e, "episode", "blind_start", false);
 
@@ -394,6 +422,7 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   if (e["sequencer"]) read_sequencer(r, e["sequencer"], s.sequencer);
   if (e["gripper"]) read_gripper(r, e["gripper"], s.gripper);
   if (e["robot"]) read_robot(r, e["robot"], s);
+  if (const YAML::Node rz = e["randomize"]) s.randomize = read_randomize(r, rz);
   try {
     s.gripper.validate();
   } catch (const std::exception& ex) {
@@ -436,6 +465,80 @@ Eigen::Isometry3d TaskDisplacement::pose(double z_ref) const {
 
 Scenario load_scenario(const std::filesystem::path& file, sim::ModelCache* cache) {
   return parse_scenario(Reader(file).read_file("scenario"), file, cache);
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<Override>& overrides,
+                       sim::ModelCache* cache) {
+  if (overrides.empty()) return load_scenario(file, cache);
+  const std::string text = Reader(file).read_file("scenario");
+  return parse_scenario(scenario_with_overrides(text, file, overrides), file, cache);
+}
+
+std::string scenario_with_overrides(const std::string& text, const std::filesystem::path& file,
+                                    const std::vector<Override>& overrides) {
+  const Reader r(file);
+  return r.guarded([&] {
+    YAML::Node root = r.parse_mapping(text, "scenario");
+    for (const Override& o : overrides) {
+      const std::string where = file.string() + ": override " + o.key + ": ";
+      if (o.key.empty() || o.key.front() == '.' || o.key.back() == '.' || o.key.find("..") != std::string::npos)
+        throw ScenarioError(where + "expected a dotted key path such as episode.controller.kind");
+      YAML::Node value;
+      try {
+        value = YAML::Load(o.value);
+      } catch (const YAML::Exception& e) {
+        throw ScenarioError(where + "the value is not YAML (" + e.msg + ")");
+      }
+      // Walk the path; maps gain missing keys, lists must hold the index. (No assignment
+      // between YAML::Node variables: it would overwrite the referenced node, hence the
+      // reset() to re-seat the handle.)
+      std::vector<std::string> parts;
+      for (std::size_t at = 0;;) {
+        const std::size_t dot = o.key.find('.', at);
+        parts.push_back(o.key.substr(at, dot == std::string::npos ? std::string::npos : dot - at));
+        if (dot == std::string::npos) break;
+        at = dot + 1;
+      }
+      YAML::Node node;
+      node.reset(root);
+      std::string walked;
+      for (std::size_t i = 0; i < parts.size(); ++i) {
+        const std::string& part = parts[i];
+        walked += (walked.empty() ? "" : ".") + part;
+        const bool last = i + 1 == parts.size();
+        if (node.IsSequence()) {
+          std::size_t index = 0;
+          const bool numeric =
+              !part.empty() && part.size() <= 6 && part.find_first_not_of("0123456789") == std::string::npos;
+          if (numeric) index = static_cast<std::size_t>(std::stoul(part));
+          if (!numeric || index >= node.size())
+            throw ScenarioError(where + walked + ": the list has " + std::to_string(node.size()) +
+                                " entries (an index 0.." + std::to_string(node.size() == 0 ? 0 : node.size() - 1) +
+                                " expected)");
+          if (last) {
+            node[index] = value;
+          } else {
+            YAML::Node child = node[index];
+            node.reset(child);
+          }
+        } else if (node.IsMap() || node.IsNull()) {
+          if (last) {
+            node[part] = value;
+          } else {
+            if (!node[part]) node[part] = YAML::Node(YAML::NodeType::Map);
+            YAML::Node child = node[part];
+            node.reset(child);
+          }
+        } else {
+          throw ScenarioError(where + walked.substr(0, walked.size() - part.size() - 1) +
+                              " is a value, not a mapping or a list");
+        }
+      }
+    }
+    YAML::Emitter out;
+    out << root;
+    return std::string(out.c_str()) + "\n";
+  });
 }
 
 namespace {

@@ -151,6 +151,10 @@ void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, d
   if (settled_ >= options_.settle_steps) enter(State::kApproach, time);
 }
 
+void Sequencer::begin_approach(double time) {
+  if (state_ == State::kServo) enter(State::kApproach, time);
+}
+
 void Sequencer::update(Gripper& gripper, const sim::World& world, const std::string& target, double time) {
   if (state_ == State::kServo || finished()) return;
   if (time - state_since_ > options_.stage_timeout) {

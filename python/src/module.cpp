@@ -14,6 +14,10 @@ namespace siftservo::python {
 /// The control half of the module (bind_control.cpp): diagnostics, controllers, the pipeline,
 /// moments, interaction matrices and task-space helpers.
 void bind_control(py::module_& m);
+#ifdef SIFTSERVO_PYTHON_EPISODE
+/// The simulator half (bind_episode.cpp): Scenario, Episode, the recordings.
+void bind_episode(py::module_& m);
+#endif
 }  // namespace siftservo::python
 
 PYBIND11_MODULE(_siftservo, m) {
@@ -339,6 +343,9 @@ PYBIND11_MODULE(_siftservo, m) {
       });
 
   bind_control(m);
+#ifdef SIFTSERVO_PYTHON_EPISODE
+  bind_episode(m);
+#endif
 
   m.attr("REFERENCE_MODEL_FORMAT_VERSION") = sv::kReferenceModelFormatVersion;
 }

@@ -8,18 +8,24 @@
 // check.
 #pragma once
 
+#include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
 #include "siftservo/demo/video.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/synth/synthetic_servo.hpp"
 
 namespace siftservo::demo {
+
+struct StepSample;
 
 /// One row of log.csv: one control step (servo steps, and one row per control period in the
 /// other sequencer states).
@@ -70,6 +76,8 @@ struct EpisodeResult {
   std::vector<TargetOutcome> targets;
   std::vector<StepRecord> log;
   double sim_time = 0.0;  ///< [s]
+  /// What `episode.randomize` drew for this episode (key, value); empty without the section.
+  std::vector<std::pair<std::string, double>> randomized;
 };
 
 /// A rendered frame and what the servo found in it, for the frame and video outputs.
@@ -102,6 +110,8 @@ struct EpisodeOptions {
   cv::Size observer_size{kVideoPanelWidth, kVideoPanelHeight};  ///< rendered size of the observer view
   cv::Size wrist_size{kVideoPanelWidth, kVideoPanelHeight};     ///< the wrist view of the video
   bool observer_shadows = true;  ///< false: no shadows in the observer view whatever the scenario says
+  /// Receives every servo step (recording.hpp): its frame, camera pose, log row and pipeline output.
+  std::function<void(const StepSample&)> step_sink;
 };
 
 /// The world points the default observer view frames: every object's bounding box, the robot's
@@ -121,8 +131,120 @@ struct EpisodeOptions {
 [[nodiscard]] sim::SceneView observer_view(const Scenario& scenario, const sim::World& world, const Observer& observer,
                                            const std::vector<sim::DrawItem>& robot_items, bool shadows = true);
 
-/// Runs the episode on a fresh world of the scenario with the taught targets (same order).
+/// Runs the episode on a fresh world of the scenario with the taught targets (same order): the
+/// built-in loop over Episode (reset, servo_step until the target's servo ends, grasp).
 [[nodiscard]] EpisodeResult run_episode(const Scenario& scenario, const std::vector<TaughtTarget>& taught,
                                         sim::Renderer& renderer, const EpisodeOptions& options);
+
+/// What the episode shows a controller after a reset or a step.
+struct Observation {
+  cv::Mat image;  ///< the wrist camera's frame as the servo sees it (CV_8UC3 BGR, with the scenario's noise)
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  ///< camera pose (ground truth)
+  Eigen::VectorXd joints;                                  ///< [rad] the arm's joint positions (empty: no arm)
+  double gripper_opening = 0.0;                            ///< [m] between the finger pads
+  double time = 0.0;                                       ///< [s] simulated
+};
+
+/// What happened in a step, beside the observation.
+struct StepInfo {
+  std::string target;    ///< the current target (the one the step servoed)
+  int target_index = 0;  ///< in the scenario's order
+  int step = 0;          ///< servo steps of this target so far
+  grasp::State state = grasp::State::kServo;
+  synth::TaskError task;  ///< ground truth: camera to the target's (object-attached) reference pose
+  /// The built-in pipeline's output for the frame the step was taken on (servo::VisualServo on
+  /// it): its twist, matches, diagnostics (phase, confidence), the features.
+  servo::ServoOutput pipeline;
+  /// The convergence decision's residual for that frame (the per-axis median of the last
+  /// control.residual_window estimates; NaN while searching), its confidence and doubt.
+  grasp::ServoResidual residual;
+  bool features_ok = false;  ///< enough features used for the law to move (or searching)
+  StepRecord record;         ///< the log row the step wrote
+  /// The sequencer's convergence decision (servo_step only): the residual stayed within tolerance
+  /// with a confident estimate for the settle steps; grasp() would start from here.
+  bool converged = false;
+  /// The target's servo ended this step without convergence (step limit, lost features, low
+  /// confidence): its outcome is in `outcome`, the episode moved on to the next target.
+  std::optional<TargetOutcome> outcome;
+  std::string fault;  ///< the arm's fault once it stopped (the episode then ends)
+};
+
+/// One step's result, in the shape of Gymnasium's step().
+struct Transition {
+  Observation observation;
+  /// Minus the true task error's size: -(|dx, dy, dz| [mm] + |dalpha, dbeta, dgamma| [deg]).
+  double reward = 0.0;
+  bool terminated = false;  ///< every target finished (grasped or failed), or the arm stopped on a fault
+  bool truncated = false;   ///< the episode ended at the last target's servo step limit
+  StepInfo info;
+};
+
+/// Bad use of an Episode: a step after its end or after a fault, or before reset().
+class EpisodeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The episode as a step interface (reset, step, servo_step, grasp), for controllers outside the
+/// library and for run_episode. One control period per step: the frame is taken, the command
+/// starts after the scenario's latency and lasts one period (look-then-move) or is held
+/// (continuous), through the gripper's speed and acceleration limits and, on an arm, its joint
+/// mapping and faults: the same path as the built-in loop.
+///
+/// The pipeline (servo::VisualServo) runs on every observed frame, whoever drives, so that
+/// `info.pipeline` reports what the built-in law would do; servo_step() commands its twist and
+/// feeds the sequencer's convergence decision, step() commands the caller's twist (and leaves the
+/// sequencer alone). grasp() runs approach, close, lift, verify and place from the current pose
+/// and moves on to the next target.
+class Episode {
+ public:
+  /// The scenario is copied (reset's randomisation changes the copy); `taught` in the scenario's
+  /// target order (teach_scenario).
+  Episode(Scenario scenario, std::vector<TaughtTarget> taught, sim::Renderer& renderer, EpisodeOptions options = {});
+  ~Episode();
+  Episode(const Episode&) = delete;
+  Episode& operator=(const Episode&) = delete;
+
+  /// A fresh world: the scene settled, the gripper at the first target's start. `seed`: the
+  /// scene's noise seed and the draw of `episode.randomize` (the same seed gives the same world);
+  /// empty: the scenario's own seed on the first reset, then a new seed drawn from the last.
+  Observation reset(std::optional<std::uint64_t> seed = std::nullopt);
+  /// One control period with the caller's camera twist (T [m/s], omega [rad/s], camera frame).
+  /// Throws std::invalid_argument on a non-finite twist, EpisodeError after the episode's end.
+  Transition step(const servo::Vector6d& camera_twist);
+  /// One control period with the built-in pipeline's twist for the current frame.
+  Transition servo_step();
+  /// The grasp sequence from the current pose (approach, close, lift, verify, place), then the
+  /// next target's start. Returns the target's outcome.
+  TargetOutcome grasp();
+
+  /// The observation now (renders the frame once per control period).
+  const Observation& observe();
+  /// The observer's view of the world now (the demo video's outside camera), at `size`.
+  cv::Mat render_observer(cv::Size size = {kVideoPanelWidth, kVideoPanelHeight});
+
+  [[nodiscard]] bool done() const;
+  /// Ground truth now: the camera to the current target's reference pose (carried with the object).
+  [[nodiscard]] synth::TaskError task_error() const;
+  /// The current target's reference features (its model's; the pipeline's matches index them).
+  [[nodiscard]] const std::vector<servo::Keypoint>& reference_features() const;
+  /// The current target's index in the scenario's order (== targets.size() when done).
+  [[nodiscard]] std::size_t target_index() const;
+  /// What reset drew from `episode.randomize` ("light_rotation_deg 12.5", ...); empty without it.
+  [[nodiscard]] const std::vector<std::pair<std::string, double>>& randomized() const;
+  [[nodiscard]] std::uint64_t seed() const;
+  /// The scenario as this reset made it (randomised).
+  [[nodiscard]] const Scenario& scenario() const;
+  /// The log, outcomes and robot so far (the episode's result when done).
+  [[nodiscard]] const EpisodeResult& result() const;
+  /// The episode's result, with the sim time, after the last target; the episode is then spent.
+  EpisodeResult finish();
+
+  class Impl;
+
+ private:
+  Transition advance_step(const servo::Vector6d* user);
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace siftservo::demo

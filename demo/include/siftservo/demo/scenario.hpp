@@ -132,6 +132,25 @@ struct RobotSpec {
   [[nodiscard]] bool is_arm() const { return model != "floating"; }
 };
 
+/// A closed range [lo, hi] drawn uniformly.
+struct Range {
+  double lo = 0.0, hi = 0.0;
+};
+
+/// episode.randomize: domain randomisation drawn at every reset from its seed (demo::Episode;
+/// `siftservo run` draws from the scenario's seed). Unset entries are not randomised; teaching
+/// always sees the scene as written.
+struct Randomization {
+  std::optional<Range> light_rotation_deg;  ///< every light's direction turned about the world z [deg]
+  std::optional<Range> light_intensity;     ///< factor on every light's intensity
+  std::optional<Range> ambient;             ///< the grey ambient term (replaces the scene's)
+  std::optional<Range> noise_sigma;         ///< the camera's noise [grey levels] (replaces the scene's)
+  std::optional<Range> object_xy_mm;        ///< every object moved along world x and y, each its own draw [mm]
+  std::optional<Range> object_yaw_deg;      ///< every object turned about the world z through its centre [deg]
+  std::optional<Range> start_xyz_mm;        ///< every target's start displaced along the task x, y, z [mm]
+  std::optional<Range> start_rpy_deg;       ///< and turned about the task axes [deg]
+};
+
 struct Scenario {
   std::filesystem::path file;
   std::string name;  ///< episode.name or the file's stem
@@ -156,12 +175,31 @@ struct Scenario {
   RobotSpec robot{};
   /// The demo video's outside view (top-level `observer:`); the default frames the scene.
   ObserverSpec observer{};
+  /// episode.randomize; empty (the default): every reset is the scene as written.
+  std::optional<Randomization> randomize;
 };
 
 /// Replaces the scenario's robot by a built-in model (katana5, arm6, floating) at the model's
 /// default base (a base placed for another arm does not suit this one). Throws ScenarioError
 /// when the model cannot be loaded.
 void use_robot(Scenario& scenario, const std::string& model);
+
+/// A scenario key set by its dotted path ("episode.controller.kind", "objects.0.mass",
+/// "lights.0.intensity"), its value in YAML ("arm6", "[0.1, 0.2, 0.3]"): scenario_with_overrides.
+struct Override {
+  std::string key;
+  std::string value;
+};
+
+/// The scenario text with the overrides applied (a map key is added where missing; a list entry
+/// must exist). Throws ScenarioError naming the override's key when its path or value is bad.
+[[nodiscard]] std::string scenario_with_overrides(const std::string& text, const std::filesystem::path& file,
+                                                  const std::vector<Override>& overrides);
+
+/// Reads a scenario with overrides (load_scenario of the changed text; messages name the file and
+/// the key). No overrides: load_scenario.
+[[nodiscard]] Scenario load_scenario(const std::filesystem::path& file, const std::vector<Override>& overrides,
+                                     sim::ModelCache* cache = nullptr);
 
 /// Reads and validates a scenario. Throws ScenarioError naming the file, line and key. Its meshes
 /// and textures are read through `cache` when given (a command that loads the file's scene more

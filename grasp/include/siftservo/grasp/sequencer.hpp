@@ -102,6 +102,10 @@ class Sequencer {
   /// lost for lost_timeout seconds -> FAILED with a reason. Ignored outside SERVO.
   void on_servo_step(const ServoResidual& residual, bool features_ok, double time);
 
+  /// Starts the approach from SERVO without the convergence decision (a grasp asked for by a
+  /// caller's own law: demo::Episode::grasp). Ignored outside SERVO.
+  void begin_approach(double time);
+
   /// Drives APPROACH -> CLOSE -> LIFT -> VERIFY -> PLACE -> DONE with the gripper; call once per
   /// physics step (or more rarely) after SERVO ended. `target`: the world object being grasped
   /// (its ground-truth pose is read for the success check only). No effect in SERVO, DONE,

@@ -1,0 +1,193 @@
+// The episode's state machine behind demo::Episode and run_episode (episode.hpp): episode.cpp
+// holds the stepping (reset, the targets in turn, the servo step, the grasp), episode_video.cpp
+// the frame and video outputs, randomize.cpp the draw of `episode.randomize`.
+#pragma once
+
+#include <algorithm>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "siftservo/demo/episode.hpp"
+#include "siftservo/grasp/gripper.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/servo/visual_servo.hpp"
+
+namespace siftservo::demo {
+
+/// What `episode.randomize` drew for one reset (randomize.cpp): the scenario changed in place,
+/// and the placements of the targets (world transforms of their objects, identity when not moved)
+/// and the extra start displacements, X_S per target (start = X_WR * start * X_S).
+struct RandomDraw {
+  std::vector<std::pair<std::string, double>> values;
+  std::vector<Eigen::Isometry3d> placements;
+  std::vector<Eigen::Isometry3d> start_offsets;
+  bool moved = false;  ///< some object was moved or some start changed
+};
+
+/// Applies `scenario.randomize` (when set) drawn from `seed` to the scenario (lights, ambient,
+/// noise, object poses) and returns what it drew. Without a randomize section: nothing changes.
+[[nodiscard]] RandomDraw apply_randomization(Scenario& scenario, const std::vector<TaughtTarget>& taught,
+                                             std::uint64_t seed);
+
+class Episode::Impl {
+ public:
+  Impl(Scenario scenario, std::vector<TaughtTarget> taught, sim::Renderer& renderer, EpisodeOptions options);
+
+  /// A fresh world (the scene settled, the gripper at the first target's start), no frame yet.
+  void start(std::optional<std::uint64_t> seed);
+  /// Begins the next target that can servo (transfer, refusals and skipped targets logged on the
+  /// way); false when none is left.
+  bool next_target();
+  /// One servo step of the current target with the pipeline's twist (`user` null) or the
+  /// caller's velocity [m/s, rad/s]; false when its servo ended (converged, failed, step limit,
+  /// fault) and there is no further step to take.
+  bool servo_once(const servo::Vector6d* user);
+  /// The grasp stage and the target's outcome (`force`: start the approach even where the
+  /// sequencer did not decide convergence).
+  void end_target(bool force);
+  /// The observation now (the servo frame of this control period, rendered once).
+  const Observation& observe();
+  /// The pipeline's output for the current frame (once per frame).
+  struct Perception;
+  const Perception& perceive();
+  EpisodeResult finish();
+
+  [[nodiscard]] bool started() const { return world_ != nullptr; }
+  [[nodiscard]] bool done() const { return started() && !run_.has_value() && next_ >= s_.targets.size(); }
+  [[nodiscard]] bool target_active() const { return run_.has_value(); }
+  [[nodiscard]] bool waiting_for_grasp() const;
+  [[nodiscard]] bool truncated() const { return truncated_; }
+  [[nodiscard]] const std::string& fault() const { return arm_fault_; }
+  [[nodiscard]] std::size_t current_index() const { return run_ ? run_->index : next_; }
+  [[nodiscard]] int current_step() const { return run_ ? run_->step : 0; }
+  [[nodiscard]] synth::TaskError task_error_now() const;
+  [[nodiscard]] const std::string& target_name() const;
+  [[nodiscard]] const std::vector<servo::Keypoint>& reference_features() const {
+    const std::size_t i = std::min(current_index(), taught_.size() - 1);
+    return taught_[i].model.features.keypoints;
+  }
+  [[nodiscard]] const EpisodeResult& result() const { return result_; }
+  [[nodiscard]] const Scenario& scenario() const { return s_; }
+  [[nodiscard]] const RandomDraw& draw() const { return draw_; }
+  [[nodiscard]] std::uint64_t seed() const { return seed_; }
+  [[nodiscard]] grasp::State state() const;
+  cv::Mat render_observer(cv::Size size);
+
+  /// The current frame's perception (perceive()).
+  struct Perception {
+    servo::ServoOutput out;
+    grasp::ServoResidual residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+                                  false, ""};
+    bool ok = false;         ///< enough features (or searching) and a finite twist
+    bool searching = false;  ///< the staged controller's search
+  };
+
+  std::optional<TargetOutcome> last_failed_;  ///< a target that ended without a grasp in the last call
+
+ private:
+  /// The current target's servo and grasp state.
+  struct TargetRun {
+    std::size_t index = 0;
+    TargetOutcome out;
+    grasp::SequencerOptions so;
+    std::optional<grasp::Sequencer> sequencer;
+    std::optional<servo::VisualServo> pipeline;
+    std::deque<servo::Vector6d> recent;  ///< the last residual estimates (control.residual_window)
+    grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(),
+                                       std::numeric_limits<double>::quiet_NaN(), false, ""};
+    servo::Confidence last_confidence;
+    int step = 0;
+    bool servo_over = false;  ///< the servo loop ended
+  };
+
+  /// A queued camera command: from physics step `at` on, this velocity [m/s, rad/s].
+  struct Command {
+    long long at = 0;
+    servo::Vector6d velocity = servo::Vector6d::Zero();
+  };
+
+  Eigen::Isometry3d start_camera_pose(std::size_t i) const;
+  synth::TaskError task_error(std::size_t i) const;
+  void advance(long long n, const std::string& target, grasp::Sequencer* sequencer, std::size_t target_index = 0);
+  void step_once();
+  void physics_step();
+  void log_state(grasp::State state, std::size_t target_index);
+  void push_with_frame(StepRecord& row);
+  void push(const StepRecord& row);
+  cv::Mat render(long long index);
+  void transfer(std::size_t i);
+  bool refused_at_teaching(std::size_t i, const TaughtTarget& taught, TargetOutcome& out);
+  void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer, TargetOutcome& out);
+  void record_outcome(TargetOutcome outcome);
+  void check_distractors(TargetOutcome& outcome);
+  Eigen::Vector2d aggregate_axis() const;
+
+  // --- the demo video and the frame outputs (episode_video.cpp) ---
+  struct AnchoredMark {
+    Eigen::Vector3d p_O;    ///< on the object's top face, object frame
+    cv::Point2d reference;  ///< in the reference image, servo image pixels
+  };
+  struct VideoState {
+    std::size_t target = 0;
+    grasp::State state = grasp::State::kSettle;
+    VideoOverlay servo;  ///< the counts and residual of the last servo step
+    bool counts = false;
+    std::vector<AnchoredMark> marks;
+    std::string failure;
+    double object_z0 = 0.0;
+  };
+  void start_video(const Eigen::Isometry3d& X_WC0);
+  void set_video_state(grasp::State state);
+  void anchor_video_marks(const StepRecord& row, const std::string& phase, const std::vector<servo::Match>& matches,
+                          const servo::KeypointSet& current, const TaughtTarget& taught);
+  void video_frame();
+  void emit_frame(const cv::Mat& frame, const StepRecord& row, const std::vector<servo::Match>& matches,
+                  const servo::KeypointSet& current, const TaughtTarget& taught);
+
+  Scenario s_;
+  Scenario original_;  ///< before randomisation
+  std::vector<TaughtTarget> taught_;
+  grasp::GripperDescription gripper_description_;
+  std::string arm_fault_;  ///< the arm's fault once it stopped
+  sim::Renderer& renderer_;
+  EpisodeOptions options_;
+  servo::Intrinsics intrinsics_;
+  servo::ControllerOptions controller_options_;
+  RandomDraw draw_;
+  std::uint64_t seed_ = 0;
+  std::optional<std::uint64_t> next_seed_;  ///< a seedless reset's seed (empty: the scenario's own)
+
+  std::unique_ptr<sim::World> world_;
+  std::unique_ptr<grasp::Gripper> gripper_;
+  double dt_ = 1.0 / 240.0;
+  long long period_steps_ = 1;
+  long long latency_steps_ = 0;
+  long long step_count_ = 0;
+  long long frame_index_ = 0;   ///< every rendered frame: names and the log's `frame` column
+  long long servo_frames_ = 0;  ///< servo frames: their noise seed (the same with or without other frames)
+  static constexpr long long kStateFrameSeed = 500000000;
+  std::deque<Command> pending_;
+  long long active_until_ = -1;
+  std::vector<double> distractor_z0_;
+  EpisodeResult result_;
+  std::size_t next_ = 0;  ///< the next target to begin
+  std::optional<TargetRun> run_;
+  bool truncated_ = false;
+  // The frame of this control period and what the pipeline made of it.
+  std::optional<Observation> observation_;
+  std::optional<Perception> perception_;
+  // The demo video.
+  std::optional<Observer> observer_;
+  sim::PinholeCamera wrist_camera_;
+  double wrist_scale_ = 1.0;
+  double steps_per_video_frame_ = 16.0;
+  long long video_frames_ = 0;
+  VideoState video_;
+};
+
+}  // namespace siftservo::demo
