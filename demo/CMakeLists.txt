@@ -21,3 +21,9 @@ add_library(demo STATIC
 target_include_directories(demo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(demo PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_imgproc opencv_imgcodecs
   PRIVATE siftservo_sim_private yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)
+
+# The committed scenarios, installed beside the assets (PREFIX/share/siftservo/scenarios; the
+# Python module's siftservo.scenario_dir() finds them).
+include(GNUInstallDirs)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/siftservo/scenarios
+        FILES_MATCHING PATTERN "*.yaml" PATTERN "README.md")

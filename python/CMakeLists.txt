@@ -41,7 +41,9 @@ target_link_libraries(siftservo_python PRIVATE servo opencv_core siftservo_warni
 # position-independent.
 if(TARGET demo)
   target_sources(siftservo_python PRIVATE src/bind_episode.cpp)
-  target_compile_definitions(siftservo_python PRIVATE SIFTSERVO_PYTHON_EPISODE=1)
+  target_compile_definitions(siftservo_python PRIVATE SIFTSERVO_PYTHON_EPISODE=1
+    SIFTSERVO_SOURCE_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+    SIFTSERVO_INSTALL_SCENARIO_DIR="${CMAKE_INSTALL_FULL_DATADIR}/siftservo/scenarios")
   target_link_libraries(siftservo_python PRIVATE demo)
   set_target_properties(demo grasp sim robot synth siftservo_plot siftservo_cli siftservo_version
                         PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -52,11 +52,31 @@ if(TARGET siftservo_python)
                   OUTPUT_QUIET ERROR_QUIET)
   if(_python_test_modules EQUAL 0)
     add_test(NAME python_pytest
-      COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+      COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+              --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_episode.py ${PROJECT_SOURCE_DIR}/python/tests)
     add_test(NAME python_example_servo_planar
       COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/servo_planar.py)
     set_tests_properties(python_pytest python_example_servo_planar PROPERTIES LABELS "unit;python"
       ENVIRONMENT "PYTHONPATH=${SIFTSERVO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1" TIMEOUT 300)
+    # The simulator from Python (where the module binds it): the episode tests and the two
+    # examples (a law of one's own on the 6-DOF arm; three recorded episodes loaded back).
+    if(TARGET demo)
+      set(_models ${PROJECT_BINARY_DIR}/test_output/python_models)
+      set(_recording ${PROJECT_BINARY_DIR}/test_output/python_recording)
+      add_test(NAME python_episode_pytest
+        COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                ${PROJECT_SOURCE_DIR}/python/tests/test_episode.py)
+      add_test(NAME python_example_own_controller
+        COMMAND ${SIFTSERVO_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/own_controller.py)
+      add_test(NAME python_example_record_dataset
+        COMMAND sh -c "rm -rf '${_recording}' && '${SIFTSERVO_PYTHON_EXECUTABLE}' \
+                '${PROJECT_SOURCE_DIR}/examples/python/record_dataset.py' --out '${_recording}'")
+      set_tests_properties(python_episode_pytest python_example_own_controller python_example_record_dataset
+        PROPERTIES LABELS "e2e;render;python" TIMEOUT 600
+        ENVIRONMENT "PYTHONPATH=${SIFTSERVO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;SIFTSERVO_MODEL_CACHE=${_models}")
+      set_tests_properties(python_example_own_controller python_example_record_dataset PROPERTIES
+        PASS_REGULAR_EXPRESSION "grasp: grasped|recording: .* \\(ok\\)")
+    endif()
   else()
     message(WARNING "siftservo: python_pytest and the Python example need pytest and cv2 for "
                     "${SIFTSERVO_PYTHON_EXECUTABLE} (Debian's python3-pytest, python3-opencv)")

@@ -19,6 +19,7 @@
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
 #include "siftservo/grasp/camera.hpp"
+#include "siftservo/sim/data_dirs.hpp"
 #include "siftservo/sim/renderer.hpp"
 
 namespace py = pybind11;
@@ -50,6 +51,13 @@ py::array_t<double> task_to(const sv::TaskError& e) {
   const double v[6] = {e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg};
   for (int i = 0; i < 6; ++i) out.mutable_at(i) = v[i];
   return out;
+}
+
+/// X_RC (4, 4), the camera in the target's reference camera frame, from the task error.
+py::object reference_pose_to(const sv::TaskError& e) {
+  const Eigen::Isometry3d X = sv::pose_from_task(1e-3 * e.x_mm, 1e-3 * e.y_mm, 1e-3 * e.z_mm, e.alpha_deg / kDeg,
+                                                 e.beta_deg / kDeg, e.gamma_deg / kDeg);
+  return py::cast(Eigen::Matrix4d(X.matrix()));
 }
 
 std::vector<dm::Override> overrides_from(const py::object& overrides) {
@@ -193,6 +201,7 @@ class PyEpisode {
     info["randomized"] = drawn_to(episode_->randomized());
     info["target"] = episode_->scenario().targets.empty() ? std::string() : current_target();
     info["task_error"] = task_to(current_task());
+    info["X_RC"] = reference_pose_to(current_task());
     return py::make_tuple(observation(obs), info);
   }
 
@@ -361,6 +370,7 @@ class PyEpisode {
     info["step"] = t.info.step;
     info["state"] = grasp::to_string(t.info.state);
     info["task_error"] = task_to(t.info.task);
+    info["X_RC"] = reference_pose_to(t.info.task);
     info["time"] = t.observation.time;
     info["converged"] = t.info.converged;
     info["outcome"] = t.info.outcome ? py::object(outcome_to(*t.info.outcome)) : py::object(py::none());
@@ -388,6 +398,24 @@ class PyEpisode {
 }  // namespace
 
 void bind_episode(py::module_& m) {
+  m.def(
+      "asset_dir", [] { return sim::default_asset_dir(); },
+      "The generated assets' folder the scenes' `asset: NAME` entries are read from ($SIFTSERVO_ASSET_DIR, else\n"
+      "PREFIX/share/siftservo/assets of the installed module, else the build tree's).");
+  m.def(
+      "scenario_dir",
+      [] {
+        sim::DataDirSearch search;
+        if (const char* env = std::getenv("SIFTSERVO_SCENARIO_DIR"); env != nullptr) search.environment = env;
+        search.module = sim::this_module();
+        search.installed = SIFTSERVO_INSTALL_SCENARIO_DIR;
+        search.build = SIFTSERVO_SOURCE_SCENARIO_DIR;
+        search.subfolder = "scenarios";
+        search.marker = "paper_experiment.yaml";
+        return sim::find_data_dir(search);
+      },
+      "The committed scenarios' folder: $SIFTSERVO_SCENARIO_DIR, else PREFIX/share/siftservo/scenarios of the\n"
+      "installed module, else the source tree's scenarios/ (e.g. siftservo.scenario_dir() / 'paper_experiment.yaml').");
   m.def(
       "_read_image",
       [](const std::filesystem::path& file) {
@@ -483,8 +511,9 @@ void bind_episode(py::module_& m) {
       "  target's start.\n\n"
       "obs: image (H, W, 3) uint8 BGR (the servo's frame, with the scenario's noise), X_WC (4, 4), joints (n,)\n"
       "  [rad] (empty without an arm), gripper_opening [m], time [s] (and observer (H, W, 3) on request).\n"
-      "info: target, target_index, step, state, task_error (6,) [mm, deg] (ground truth: camera to the\n"
-      "  target's reference pose), pipeline (the built-in pipeline on obs's frame: twist per period,\n"
+      "info: target, target_index, step, state, task_error (6,) [mm, deg] and X_RC (4, 4) (ground truth: the\n"
+      "  camera in the target's reference camera frame, carried with the object), pipeline (the built-in pipeline on "
+      "obs's frame: twist per period,\n"
       "  velocity, detected, matched, used, residual_mm, residual_deg, confident, doubt, phase, status,\n"
       "  matches (M, 2), points (M, 4): u, v, u_ref, v_ref in pixels), converged, outcome (a target that\n"
       "  ended without a grasp), fault, status, time.\n"

@@ -36,6 +36,11 @@ siftservo_add_test(NAME app_video_run_tests
 target_compile_definitions(app_video_run_tests PRIVATE SIFTSERVO_EXE="$<TARGET_FILE:siftservo>")
 add_dependencies(app_video_run_tests siftservo)
 
+# The step interface (demo::Episode), episode.randomize, the recorder and the scenario overrides.
+siftservo_add_test(NAME app_episode_step_tests
+  SOURCES test_episode_step.cpp
+  LIBS demo opencv_imgcodecs LABELS "e2e;render")
+
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
   LIBS demo LABELS "e2e;render")

@@ -55,6 +55,25 @@ if(PYTHON_SUBDIR)
   if(NOT status EQUAL 0 OR NOT output MATCHES "${WORK}/prefix/")
     message(FATAL_ERROR "import siftservo from the installed prefix failed (${status}):\n${output}")
   endif()
+  # An episode from the installed module: the assets and the scenarios found in the prefix.
+  set(episode_script "import siftservo, numpy as np
+a, s = siftservo.asset_dir(), siftservo.scenario_dir()
+print('assets', a, 'scenarios', s)
+assert str(a).startswith('${WORK}/prefix/'), a
+assert str(s).startswith('${WORK}/prefix/'), s
+e = siftservo.Episode(s / 'paper_experiment.yaml', model_dir='${WORK}/models')
+obs, info = e.reset(seed=1)
+obs, reward, terminated, truncated, info = e.servo_step()
+assert obs['image'].shape == (240, 320, 3) and info['pipeline']['matched'] > 20, info
+print('episode ok', info['pipeline']['matched'])
+")
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=SIFTSERVO_ASSET_DIR PYTHONPATH=${WORK}/prefix/${PYTHON_SUBDIR}
+                          ${PYTHON} -c "${episode_script}"
+                  RESULT_VARIABLE status OUTPUT_VARIABLE output ERROR_VARIABLE output)
+  message(STATUS "${output}")
+  if(NOT status EQUAL 0 OR NOT output MATCHES "episode ok")
+    message(FATAL_ERROR "an episode from the installed Python module failed (${status}):\n${output}")
+  endif()
 endif()
 
 # pkg-config finds the library too, relative to where the prefix was installed.

@@ -77,3 +77,27 @@ TEST(DataDirs, DefaultAssetDirFollowsTheEnvironment) {
   // Unset: this test program is in the build tree, whose generated assets are found.
   EXPECT_EQ(siftservo::sim::default_asset_dir(), fs::path(SIFTSERVO_BINARY_DIR) / "assets");
 }
+
+// The Python module: PREFIX/lib/python3.11/site-packages/siftservo/_siftservo.so finds
+// PREFIX/share/siftservo/assets (a parent folder of the module), after the program's prefix and
+// before the compiled-in folders.
+TEST(DataDirs, TheModulesPrefixIsFoundAmongItsParents) {
+  const Tree t;
+  const fs::path share = t.with_catalog("venv/share/siftservo/assets");
+  t.with_catalog("usr/share/siftservo/assets");
+  DataDirSearch s = search_in(t);
+  s.module = t.root / "venv/lib/python3.11/site-packages/siftservo/_siftservo.so";
+  EXPECT_EQ(find_data_dir(s), share);
+  t.with_catalog("prefix/share/siftservo/assets");
+  EXPECT_EQ(find_data_dir(s), t.root / "prefix/share/siftservo/assets");
+  // Only the first five parents: a module deeper below the prefix does not reach it.
+  s.module = t.root / "venv/a/b/c/d/e/f/_siftservo.so";
+  fs::remove_all(t.root / "prefix");
+  EXPECT_EQ(find_data_dir(s), t.root / "usr/share/siftservo/assets");
+}
+
+TEST(DataDirs, ThisModuleIsTheProgramThatLinksTheLibrary) {
+  const fs::path m = siftservo::sim::this_module();
+  ASSERT_FALSE(m.empty());
+  EXPECT_EQ(m.filename(), "sim_unit_tests");
+}
