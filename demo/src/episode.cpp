@@ -589,6 +589,35 @@ Transition Episode::step(const servo::Vector6d& camera_twist) {
 
 Transition Episode::servo_step() { return advance_step(nullptr); }
 
+Transition Episode::step_joints(const Eigen::VectorXd& joint_velocities) {
+  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  const servo::Vector6d twist = impl_->camera_twist_for_joints(joint_velocities);
+  return advance_step(&twist);
+}
+
+servo::Vector6d Episode::Impl::camera_twist_for_joints(const Eigen::VectorXd& qdot) const {
+  const robot::Arm* arm = gripper_->arm();
+  if (arm == nullptr)
+    throw EpisodeError("joint velocities need an arm: the gripper of " + s_.name +
+                       " floats (episode.robot: floating; choose arm6 or katana5)");
+  const int n = arm->model().dofs();
+  if (qdot.size() != n)
+    throw std::invalid_argument("joint_velocities: expected " + std::to_string(n) + " values (the arm's joints), got " +
+                                std::to_string(qdot.size()));
+  if (!qdot.allFinite()) throw std::invalid_argument("joint_velocities must be finite");
+  // The palm's twist in the base frame, then the camera's, in the camera frame.
+  const Eigen::MatrixXd J_B = robot::tool_jacobian(arm->model(), arm->q(), gripper_description_.X_FP);
+  const robot::Vector6d t_B = J_B * qdot;
+  const Eigen::Matrix3d R_WB = arm->base_pose().linear();
+  const Eigen::Vector3d w_W = R_WB * t_B.tail<3>();
+  const Eigen::Isometry3d X_WC = gripper_->camera_pose();
+  const Eigen::Vector3d v_W =
+      R_WB * t_B.head<3>() + w_W.cross(X_WC.translation() - gripper_->palm_pose().translation());
+  servo::Vector6d twist_C;
+  twist_C << X_WC.linear().transpose() * v_W, X_WC.linear().transpose() * w_W;
+  return twist_C;
+}
+
 Transition Episode::advance_step(const servo::Vector6d* user) {
   Impl& e = *impl_;
   if (!e.started()) throw EpisodeError("the episode has not started: call reset() first");

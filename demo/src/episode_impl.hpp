@@ -77,6 +77,8 @@ class Episode::Impl {
   [[nodiscard]] std::uint64_t seed() const { return seed_; }
   [[nodiscard]] grasp::State state() const;
   cv::Mat render_observer(cv::Size size);
+  /// The camera twist (camera frame) the arm makes with these joint velocities at its joints now.
+  [[nodiscard]] servo::Vector6d camera_twist_for_joints(const Eigen::VectorXd& qdot) const;
 
   /// The current frame's perception (perceive()).
   struct Perception {

@@ -127,7 +127,11 @@ class PyEpisode {
  public:
   PyEpisode(dm::Scenario scenario, const std::string& robot, const std::string& controller,
             const std::optional<std::filesystem::path>& model_dir, bool reteach, bool verbose,
-            const std::optional<std::filesystem::path>& record, bool observer_image) {
+            const std::optional<std::filesystem::path>& record, bool observer_image, const std::string& action) {
+    if (action != "twist" && action != "joints")
+      throw py::value_error("action: expected 'twist' (a camera twist) or 'joints' (an arm's joint velocities), got '" +
+                            action + "'");
+    joint_actions_ = action == "joints";
     if (!robot.empty()) {
       try {
         dm::use_robot(scenario, robot);
@@ -156,6 +160,12 @@ class PyEpisode {
                               v.where + " (set 'episode.blind_start: true' if the start is meant to be blind)");
     observer_image_ = observer_image;
     intrinsics_ = grasp::servo_intrinsics(scenario.scene.camera);
+    if (joint_actions_) {
+      if (!scenario.robot.is_arm() || !scenario.robot.description)
+        throw py::value_error("action='joints' needs an arm: " + scenario.file.string() +
+                              " has episode.robot: floating (pass robot='arm6' or 'katana5')");
+      joints_ = scenario.robot.description->dofs();
+    }
     const std::filesystem::path dir = model_dir.value_or(default_model_dir(scenario));
     std::vector<dm::TaughtTarget> taught;
     {
@@ -206,6 +216,24 @@ class PyEpisode {
   }
 
   py::tuple step(const py::object& action) {
+    if (joint_actions_) {
+      const py::array a = py::array::ensure(action);
+      if (!a || (a.dtype().kind() != 'f' && a.dtype().kind() != 'i'))
+        throw py::type_error("action must hold the arm's joint velocities (numbers, rad/s)");
+      if (a.ndim() != 1 || a.size() != joints_)
+        throw py::value_error("action must hold " + std::to_string(joints_) + " joint velocities (rad/s), got shape " +
+                              shape_of(a));
+      const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+      Eigen::VectorXd qdot(joints_);
+      for (int i = 0; i < joints_; ++i) qdot[i] = d.data()[i];
+      if (!qdot.allFinite()) throw py::value_error("action must be finite (joint velocities in rad/s), got NaN or inf");
+      dm::Transition t;
+      {
+        py::gil_scoped_release release;
+        t = guarded([&] { return episode_->step_joints(qdot); });
+      }
+      return transition(t);
+    }
     const sv::Vector6d twist = vector6_from(action, "action");
     if (!twist.allFinite())
       throw py::value_error("action must be finite (a camera twist in m/s and rad/s), got NaN or inf");
@@ -271,6 +299,7 @@ class PyEpisode {
   void close() { end_recording(); }
 
   [[nodiscard]] bool done() const { return episode_->done(); }
+  [[nodiscard]] int action_size() const { return joint_actions_ ? joints_ : 6; }
   [[nodiscard]] const dm::Scenario& scenario() const { return episode_->scenario(); }
   [[nodiscard]] const std::vector<std::filesystem::path>& models() const { return models_; }
   [[nodiscard]] Eigen::Matrix3d camera_matrix() const { return intrinsics_.matrix(); }
@@ -389,6 +418,8 @@ class PyEpisode {
   std::unique_ptr<dm::Episode> episode_;
   std::unique_ptr<dm::Recorder> recorder_;
   bool recording_ = false;
+  bool joint_actions_ = false;
+  int joints_ = 0;
   bool observer_image_ = false;
   sv::Intrinsics intrinsics_;
   std::vector<std::filesystem::path> models_;
@@ -491,13 +522,15 @@ void bind_episode(py::module_& m) {
       m, "Episode",
       "A grasp episode in the simulator, stepped from Python in Gymnasium's shape.\n\n"
       "Episode(scenario, robot=None, controller=None, overrides=None, model_dir=None, reteach=False,\n"
-      "        verbose=False, record=None, observer_image=False)\n"
+      "        verbose=False, record=None, observer_image=False, action='twist')\n"
       "  scenario: a path or a Scenario; robot: katana5, arm6 or floating instead of the scenario's;\n"
       "  controller: the built-in law of servo_step() (staged, jacobian, decoupled, weighted, point);\n"
       "  overrides: {dotted key: value} as for Scenario.load; model_dir: where taught models are kept\n"
       "  (default $SIFTSERVO_MODEL_CACHE or ~/.cache/siftservo/models/NAME; a model taught from the\n"
       "  same scene is reused, as `siftservo run` does); record: a folder that receives every\n"
-      "  episode (load_recording reads it); observer_image: add the outside view to each observation.\n"
+      "  episode (load_recording reads it); observer_image: add the outside view to each observation;\n"
+      "  action: 'twist' (a camera twist, below) or 'joints' (an arm's joint velocities [rad/s], as many\n"
+      "  as its joints: the camera twist they make at the current joints, resolved back by the arm).\n"
       "  Teaching runs when the episode is made.\n\n"
       "reset(seed=None) -> (obs, info): a fresh world, the scene settled, the gripper at the first target's\n"
       "  start; the same seed gives the same world (episode.randomize drawn from it); no seed: the scenario's\n"
@@ -524,7 +557,8 @@ void bind_episode(py::module_& m) {
       .def(py::init([](const py::object& scenario, const std::optional<std::string>& robot,
                        const std::optional<std::string>& controller, const py::object& overrides,
                        const std::optional<std::filesystem::path>& model_dir, bool reteach, bool verbose,
-                       const std::optional<std::filesystem::path>& record, bool observer_image) {
+                       const std::optional<std::filesystem::path>& record, bool observer_image,
+                       const std::string& action) {
              dm::Scenario s;
              if (py::isinstance<dm::Scenario>(scenario)) {
                if (!overrides.is_none())
@@ -534,11 +568,12 @@ void bind_episode(py::module_& m) {
                s = load(scenario.cast<std::filesystem::path>(), overrides);
              }
              return std::make_unique<PyEpisode>(std::move(s), robot.value_or(""), controller.value_or(""), model_dir,
-                                                reteach, verbose, record, observer_image);
+                                                reteach, verbose, record, observer_image, action);
            }),
            py::arg("scenario"), py::arg("robot") = py::none(), py::arg("controller") = py::none(),
            py::arg("overrides") = py::none(), py::arg("model_dir") = py::none(), py::arg("reteach") = false,
-           py::arg("verbose") = false, py::arg("record") = py::none(), py::arg("observer_image") = false)
+           py::arg("verbose") = false, py::arg("record") = py::none(), py::arg("observer_image") = false,
+           py::arg("action") = "twist")
       .def("reset", &PyEpisode::reset, py::arg("seed") = py::none())
       .def("step", &PyEpisode::step, py::arg("action"))
       .def("servo_step", &PyEpisode::servo_step)
@@ -548,6 +583,8 @@ void bind_episode(py::module_& m) {
       .def("result", &PyEpisode::result, "The outcomes so far: success, controller, robot, targets, steps, randomized.")
       .def("close", &PyEpisode::close, "Ends the recording of the current episode (also at the next reset).")
       .def_property_readonly("done", &PyEpisode::done)
+      .def_property_readonly("action_size", &PyEpisode::action_size,
+                             "6 (a camera twist) or the arm's joint count (action='joints').")
       .def_property_readonly("scenario", &PyEpisode::scenario, "The scenario as the last reset made it.")
       .def_property_readonly("models", &PyEpisode::models, "The taught models' files, in target order.")
       .def_property_readonly("camera_matrix", &PyEpisode::camera_matrix, "3x3 K of the servo camera.")

@@ -199,3 +199,21 @@ def test_episodes_release_the_gil_while_they_run(models):
     # with the GIL held it would tick about once per call.
     assert elapsed_ms > 20
     assert len(ticks) >= 0.3 * elapsed_ms, (len(ticks), elapsed_ms)
+
+
+def test_joint_velocities_as_actions_move_the_arms_joints(models):
+    episode = siftservo.Episode(PAPER, model_dir=models, robot="arm6", action="joints")
+    assert episode.action_size == 6
+    obs, info = episode.reset(seed=1)
+    q0 = obs["joints"].copy()
+    period = episode.scenario.control["period"]
+    episode.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.1]))  # the wrist's last joint, 0.1 rad/s
+    for _ in range(2):
+        obs, *_ = episode.step(np.zeros(6))
+    moved = obs["joints"] - q0
+    assert moved[5] == pytest.approx(0.1 * period, rel=0.05)
+    assert np.abs(moved[:5]).max() < 1e-3
+    with pytest.raises(ValueError, match="6 joint velocities"):
+        episode.step(np.zeros(5))
+    with pytest.raises(ValueError, match="needs an arm"):
+        siftservo.Episode(PAPER, model_dir=models, action="joints")

@@ -212,6 +212,11 @@ class Episode {
   /// One control period with the caller's camera twist (T [m/s], omega [rad/s], camera frame).
   /// Throws std::invalid_argument on a non-finite twist, EpisodeError after the episode's end.
   Transition step(const servo::Vector6d& camera_twist);
+  /// The same with the arm's joint velocities [rad/s] (as many as its joints): the camera twist
+  /// they make at the current joints (its Jacobian), which the arm resolves back into these
+  /// joint velocities. Throws EpisodeError without an arm, std::invalid_argument on a wrong count
+  /// or a non-finite entry.
+  Transition step_joints(const Eigen::VectorXd& joint_velocities);
   /// One control period with the built-in pipeline's twist for the current frame.
   Transition servo_step();
   /// The grasp sequence from the current pose (approach, close, lift, verify, place), then the
