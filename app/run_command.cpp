@@ -134,12 +134,19 @@ Scenario prepare(const Arguments& args) {
   for (const StartView& v : start_views(scenario)) {
     char share[64];
     std::snprintf(share, sizeof share, "%.0f %%", 100.0 * v.visible_share);
-    if (!v.in_view && !scenario.blind_start)
+    // A law that searches (the staged controller) looks for a target out of view: a note.
+    const servo::ControllerKind kind =
+        args.controller.empty() ? scenario.controller.kind : *servo::parse_controller(args.controller);
+    const bool searches = kind == servo::ControllerKind::kStaged;
+    if (!v.in_view && !scenario.blind_start && !searches)
       throw cli::UsageError(cli::kBadInput, scenario.file.string() + ": target " + v.target +
-                                                " is outside the start view: " + v.where +
-                                                " (set 'episode.blind_start: true' if the start is meant to be blind)");
+                                                " is outside the start view: " + v.where + " (the " +
+                                                servo::controller_name(kind) +
+                                                " controller cannot search for it: use the staged controller, or set "
+                                                "'episode.blind_start: true' if the start is meant to be blind)");
     if (!v.in_view)
-      std::cout << "target " << v.target << " starts out of view (" << v.where << "; blind_start)\n";
+      std::cout << "target " << v.target << " starts out of view (" << v.where << "; "
+                << (scenario.blind_start ? "blind_start" : "the staged controller searches for it") << ")\n";
     else if (v.visible_share < 1.0)
       std::cout << "target " << v.target << " is partly outside the start view (" << share
                 << " of its vertices in the image)\n";

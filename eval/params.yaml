@@ -31,6 +31,7 @@ pipeline_domain_starts: 50       # 9: starts of the domain run through both pipe
 matching_frames: 20              # 10: noisy frames per pose for the geometric-check ablation
 matching_hidden_shares: [0.0, 0.5, 0.6, 0.7]
 object_starts: 4                 # 13: seeded starts per object
+roll_step_deg: 15                # 12: rolls -180 ... 180 deg in these steps (a divisor of 180)
 quick:
   gamma_steps: 32
   table1_rolls: 8
@@ -48,3 +49,4 @@ quick:
   matching_frames: 5
   matching_hidden_shares: [0.6]
   object_starts: 1
+  roll_step_deg: 90

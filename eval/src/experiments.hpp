@@ -39,6 +39,8 @@ struct Params {
   std::vector<double> matching_hidden_shares{0.0, 0.5, 0.6, 0.7};
   /// Objects part: seeded starts per object.
   int object_starts = 4;
+  /// Part 12: rolls -180 ... 180 deg in steps of this [deg] (a divisor of 180).
+  int roll_step_deg = 15;
   std::uint64_t seed = 1;
 };
 

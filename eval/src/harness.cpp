@@ -103,6 +103,7 @@ Params load_params(const std::filesystem::path& file, bool quick) {
     get("matching_frames", p.matching_frames);
     get("matching_hidden_shares", p.matching_hidden_shares);
     get("object_starts", p.object_starts);
+    get("roll_step_deg", p.roll_step_deg);
     get("seed", p.seed);
   };
   try {
@@ -111,6 +112,9 @@ Params load_params(const std::filesystem::path& file, bool quick) {
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file.string() + ": " + e.what());
   }
+  if (p.roll_step_deg < 1 || p.roll_step_deg > 180 || 180 % p.roll_step_deg != 0)
+    throw std::runtime_error(file.string() + ": roll_step_deg: expected a divisor of 180 (1 ... 180), got " +
+                             std::to_string(p.roll_step_deg));
   p.rig.seed = p.seed;
   return p;
 }

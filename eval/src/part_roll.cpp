@@ -8,13 +8,14 @@
 namespace siftservo::eval {
 
 std::string experiment_roll(const RunContext& ctx) {
-  // The roll sweep on rendered frames: rolls -180 ... 180 deg in 15 deg steps with offsets that
+  // The roll sweep on rendered frames: rolls -180 ... 180 deg in roll_step_deg steps with offsets that
   // keep the face in view (30 mm, 30 mm, 30 mm farther, 10 deg and -5 deg of tilt).
   const Params& p = ctx.params;
   const std::vector<std::string> names = sweep_controllers(ctx);
   const int nc = static_cast<int>(names.size());
   std::vector<int> rolls;
-  for (int r = -180; r <= 180; r += 15) rolls.push_back(r);
+  const int step = p.roll_step_deg;  // a divisor of 180 (load_params)
+  for (int r = -180; r <= 180; r += step) rolls.push_back(r);
   const int nr = static_cast<int>(rolls.size());
   std::vector<EpisodeResult> results(static_cast<std::size_t>(nr * nc));
   parallel_for(nr * nc, ctx, p.rig, [&](int k, Rig& rig) {
@@ -31,7 +32,9 @@ std::string experiment_roll(const RunContext& ctx) {
                       "roll_deg,controller,success,iterations_to_tolerance,max_mm,max_deg,path_mm,straight_mm,failure");
   std::ostringstream md;
   md << "## 12. The roll sweep\n\nStarts 30 mm off in x and y, 30 mm farther, tilted by 10 and -5 deg (the face stays "
-        "in view), rolled by -180 ... 180 deg in 15 deg steps (+-179.9 at the ends). Entries: iterations to 1 mm / 0.5 "
+        "in view), rolled by -180 ... 180 deg in "
+     << step
+     << " deg steps (+-179.9 at the ends). Entries: iterations to 1 mm / 0.5 "
         "deg, or 'fail'; last row: the median path over the straight line.\n\n| roll [deg] |"
      << header_cells(names) << "\n|---|" << separators(names.size());
   std::vector<std::vector<double>> ratio(static_cast<std::size_t>(nc));

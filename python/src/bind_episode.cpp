@@ -154,10 +154,14 @@ class PyEpisode {
       for (std::size_t k = 0; k < problems.size(); ++k) text += (k == 0 ? "" : "; ") + problems[k];
       throw py::value_error(text);
     }
+    // A law that searches (the staged controller) looks for a target out of view.
+    const sv::ControllerKind kind = options.controller.value_or(scenario.controller.kind);
     for (const dm::StartView& v : dm::start_views(scenario))
-      if (!v.in_view && !scenario.blind_start)
-        throw py::value_error(scenario.file.string() + ": target " + v.target + " is outside the start view: " +
-                              v.where + " (set 'episode.blind_start: true' if the start is meant to be blind)");
+      if (!v.in_view && !scenario.blind_start && kind != sv::ControllerKind::kStaged)
+        throw py::value_error(scenario.file.string() + ": target " + v.target +
+                              " is outside the start view: " + v.where + " (the " + sv::controller_name(kind) +
+                              " controller cannot search for it: use the staged controller, or set "
+                              "'episode.blind_start: true' if the start is meant to be blind)");
     observer_image_ = observer_image;
     intrinsics_ = grasp::servo_intrinsics(scenario.scene.camera);
     if (joint_actions_) {

@@ -271,13 +271,24 @@ TEST(StartView, ATargetOutOfViewIsReportedWhenTheScenarioIsLoaded) {
   text.replace(text.find("period: 0.25"), 12, "period: 0.25, max_steps: 2");
   const auto scenario = scratch_file("out_of_view.yaml", text);
   const auto out = output_dir("out_of_view");
+  // A law that cannot search (the scenario's decoupled one): refused before any work.
   auto [status, output] = siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet");
   EXPECT_EQ(status, 2) << output;
   EXPECT_TRUE(contains(output, scenario.string() +
-                                   ": target tea is outside the start view: 417 px left of the image "
-                                   "(set 'episode.blind_start: true' if the start is meant to be blind)"))
+                                   ": target tea is outside the start view: 417 px left of the image (the decoupled "
+                                   "controller cannot search for it: use the staged controller, or set "
+                                   "'episode.blind_start: true' if the start is meant to be blind)"))
       << output;
   EXPECT_FALSE(std::filesystem::exists(out));  // before any work
+  // The staged controller searches: a note, and the run goes on (two steps: status 1).
+  std::tie(status, output) =
+      siftservo("run " + scenario.string() + " --out " + out.string() + " --quiet --controller staged");
+  EXPECT_EQ(status, 1) << output;
+  EXPECT_TRUE(contains(output,
+                       "target tea starts out of view (417 px left of the image; the staged controller "
+                       "searches for it)"))
+      << output;
+  std::filesystem::remove_all(out);
   // Meant to be blind: a note, and the run goes on (two steps, not converged: status 1).
   text.replace(text.find("  targets: [tea]\n"), 16, "  targets: [tea]\n  blind_start: true\n");
   const auto blind = scratch_file("blind.yaml", text);

@@ -32,3 +32,15 @@ add_test(NAME eval_progress_says_what_it_counts
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
 set_tests_properties(eval_progress_says_what_it_counts PROPERTIES LABELS render TIMEOUT 300
   PASS_REGULAR_EXPRESSION "gamma: rendered views: [0-9]+ of [0-9]+ done \\([0-9]+ %\\), [0-9]+ s so far, about [0-9]+ s left")
+# The shards as a cluster runs them: a small domain sweep in 4 shards through GNU parallel
+# (Debian's parallel), merged; the merged section equals the unsharded run's.
+find_program(SIFTSERVO_GNU_PARALLEL parallel)
+if(SIFTSERVO_GNU_PARALLEL)
+  add_test(NAME eval_shards_through_gnu_parallel
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards.sh $<TARGET_FILE:siftservo-eval>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/shard_params.yaml ${PROJECT_BINARY_DIR}/test_output/eval_shards)
+  set_tests_properties(eval_shards_through_gnu_parallel PROPERTIES LABELS render TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "merged report of 4 shards equals the unsharded run's")
+else()
+  message(WARNING "siftservo: eval_shards_through_gnu_parallel needs GNU parallel (Debian's parallel)")
+endif()
