@@ -60,6 +60,21 @@ void check_interrupt() {
   if (const int s = g_signal.load()) throw Interrupted{s};
 }
 
+/// The renderer with a signal check before every frame: teaching, settling and rendering stop
+/// at the next frame once SIGINT or SIGTERM came (the episode also checks at every log row).
+class InterruptibleRenderer final : public sim::Renderer {
+ public:
+  explicit InterruptibleRenderer(sim::Renderer& inner) : inner_(inner) {}
+  [[nodiscard]] cv::Mat render(const sim::SceneView& view) override {
+    check_interrupt();
+    return inner_.render(view);
+  }
+  [[nodiscard]] std::string description() const override { return inner_.description(); }
+
+ private:
+  sim::Renderer& inner_;
+};
+
 const char* signal_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "a signal"; }
 
 // --- the command lines ----------------------------------------------------------------------------
@@ -259,7 +274,8 @@ int run_run(int argc, char** argv) {
 
   try {
     check_interrupt();  // a signal while the scenario loaded
-    sim::EglRenderer renderer;
+    sim::EglRenderer egl;
+    InterruptibleRenderer renderer(egl);
     std::cout << "scenario " << scenario.name << " (" << args.scenario << "), seed " << scenario.scene.seed << ", "
               << scenario.targets.size() << " target(s); renderer: " << renderer.description() << "\n";
     taught = teach_scenario(scenario, renderer, out / "models", !args.reteach, &std::cout);

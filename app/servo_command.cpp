@@ -284,17 +284,58 @@ int run_servo(int argc, char** argv) {
 
 // --- siftservo teach --image: a reference model from photographs ----------------------------------
 
+/// The deepest nesting of a camera file's text before OpenCV's parser sees it (which recurses
+/// per level): brackets and braces (YAML flow, JSON), XML elements, and YAML block indentation
+/// (two spaces a level). Stops counting past `limit`.
+int nesting_depth(const std::string& text, int limit) {
+  int brackets = 0, elements = 0, deepest = 0;
+  std::size_t line_start = 0;
+  for (std::size_t i = 0; i < text.size() && deepest <= limit; ++i) {
+    const char c = text[i];
+    if (c == '[' || c == '{') deepest = std::max(deepest, ++brackets);
+    if ((c == ']' || c == '}') && brackets > 0) --brackets;
+    if (c == '<' && i + 1 < text.size()) {
+      const char n = text[i + 1];
+      const std::size_t close = text.find('>', i);
+      const bool self_closing = close != std::string::npos && close > i && text[close - 1] == '/';
+      if (n == '/') {
+        if (elements > 0) --elements;
+      } else if (n != '?' && n != '!' && !self_closing) {
+        deepest = std::max(deepest, ++elements);
+      }
+    }
+    if (c == '\n' || i == 0) {
+      line_start = c == '\n' ? i + 1 : 0;
+      std::size_t j = line_start;
+      while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
+      deepest = std::max(deepest, static_cast<int>((j - line_start) / 2));
+    }
+  }
+  return deepest;
+}
+
 servo::Intrinsics read_camera(const std::string& file, int width, int height) {
   servo::Intrinsics K;
   K.width = width;
   K.height = height;
   cv::FileStorage fs;
+  // A camera file is a few lines: a regular file of at most 1 MiB, nested at most 32 levels.
+  constexpr std::uintmax_t kMaxCameraFile = 1U << 20U;
+  constexpr int kMaxCameraNesting = 32;
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": not a regular file");
+  if (fs::file_size(file, ec) > kMaxCameraFile)
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": larger than 1 MiB; not a camera file");
   try {
     // OpenCV reads YAML only after a "%YAML:1.0" line: plain YAML files get it added.
     std::ifstream in(file);
     std::stringstream text;
     text << in.rdbuf();
     std::string content = text.str();
+    if (const int depth = nesting_depth(content, kMaxCameraNesting); depth > kMaxCameraNesting)
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": nested more than " +
+                                                std::to_string(kMaxCameraNesting) + " levels deep; not a camera file");
     const std::string ext = fs::path(file).extension().string();
     if ((ext == ".yaml" || ext == ".yml") && content.rfind("%YAML", 0) != 0) content = "%YAML:1.0\n" + content;
     fs.open(content, cv::FileStorage::READ | cv::FileStorage::MEMORY |
@@ -303,8 +344,36 @@ servo::Intrinsics read_camera(const std::string& file, int width, int height) {
     throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": not a YAML, JSON or XML file OpenCV can read");
   }
   if (!fs.isOpened()) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": cannot read it");
+  // Every number a plain finite number (a list or a string where a number belongs is an error).
+  auto number = [&](const char* key) {
+    const cv::FileNode n = fs[key];
+    if (!n.isInt() && !n.isReal())
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": " + key + ": expected a number");
+    const double v = static_cast<double>(n);
+    if (!std::isfinite(v)) throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": " + key + ": not finite");
+    return v;
+  };
+  // A size the file states must be the image's.
+  for (const auto& [w_key, h_key] : {std::pair{"width", "height"}, std::pair{"image_width", "image_height"}}) {
+    if (!fs[w_key].empty() && number(w_key) != width)
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": " + w_key + " " + std::to_string(number(w_key)) +
+                                                " is not the image's width " + std::to_string(width));
+    if (!fs[h_key].empty() && number(h_key) != height)
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": " + h_key + " " + std::to_string(number(h_key)) +
+                                                " is not the image's height " + std::to_string(height));
+  }
   cv::Mat M;
-  if (!fs["camera_matrix"].empty()) fs["camera_matrix"] >> M;  // OpenCV's calibration output
+  if (const cv::FileNode m = fs["camera_matrix"]; !m.empty()) {  // OpenCV's calibration output
+    // Its declared size before OpenCV allocates for it.
+    if (m.isMap() && (static_cast<int>(m["rows"]) != 3 || static_cast<int>(m["cols"]) != 3))
+      throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": camera_matrix is not 3x3");
+    try {
+      m >> M;
+    } catch (const cv::Exception&) {
+      throw cli::UsageError(cli::kBadInput,
+                            "--camera: " + file + ": camera_matrix is not a 3x3 matrix OpenCV can read");
+    }
+  }
   if (!M.empty()) {
     if (M.rows != 3 || M.cols != 3)
       throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": camera_matrix is not 3x3");
@@ -316,14 +385,25 @@ servo::Intrinsics read_camera(const std::string& file, int width, int height) {
   } else {
     if (fs["fx"].empty())
       throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": needs fx (and fy, cx, cy) or camera_matrix");
-    K.fx = static_cast<double>(fs["fx"]);
-    K.fy = fs["fy"].empty() ? K.fx : static_cast<double>(fs["fy"]);
-    K.cx = fs["cx"].empty() ? 0.5 * (width - 1) : static_cast<double>(fs["cx"]);
-    K.cy = fs["cy"].empty() ? 0.5 * (height - 1) : static_cast<double>(fs["cy"]);
+    K.fx = number("fx");
+    K.fy = fs["fy"].empty() ? K.fx : number("fy");
+    K.cx = fs["cx"].empty() ? 0.5 * (width - 1) : number("cx");
+    K.cy = fs["cy"].empty() ? 0.5 * (height - 1) : number("cy");
   }
-  if (!(K.fx > 0 && K.fy > 0 && std::isfinite(K.cx) && std::isfinite(K.cy)))
+  if (!(K.fx > 0 && K.fy > 0 && std::isfinite(K.fx) && std::isfinite(K.fy) && std::isfinite(K.cx) &&
+        std::isfinite(K.cy)))
     throw cli::UsageError(cli::kBadInput,
-                          "--camera: " + file + ": focal lengths must be > 0 and the principal point finite");
+                          "--camera: " + file + ": focal lengths must be finite and > 0, the principal point finite");
+  // The principal point within the image (a calibration of another camera size is not this one).
+  if (K.cx < 0.0 || K.cx > width || K.cy < 0.0 || K.cy > height)
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": the principal point (" + std::to_string(K.cx) +
+                                              ", " + std::to_string(K.cy) + ") is outside the " +
+                                              std::to_string(width) + "x" + std::to_string(height) + " image");
+  try {
+    K.validate();
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(cli::kBadInput, "--camera: " + file + ": " + e.what());
+  }
   return K;
 }
 

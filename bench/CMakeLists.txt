@@ -13,6 +13,13 @@ if(TARGET demo)
   target_link_libraries(siftservo_loop_rate PRIVATE demo siftservo_warnings)
   target_compile_definitions(siftservo_loop_rate PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+# The soak run: many episodes in one process, memory and descriptors measured. Run:
+# <build>/bench/siftservo_soak [--episodes 200] [--renderer-per-episode]
+if(TARGET demo)
+  add_executable(siftservo_soak soak.cpp)
+  target_link_libraries(siftservo_soak PRIVATE demo siftservo_warnings)
+  target_compile_definitions(siftservo_soak PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 # siftservo_servo_core_bench (servo_core_bench.cpp) is defined in eval/CMakeLists.txt: it uses the
 # compute part's synthetic fixture.
 # siftservo_pipeline_bench (pipeline_bench.cpp) is defined in eval/CMakeLists.txt: it needs the evaluation rig.

@@ -15,7 +15,7 @@ endfunction()
 
 # Tests of the parts this build has (SIFTSERVO_BUILD_SIM, _APPS, _EVAL).
 set(needs_sim grasp robot sim)
-foreach(dir servo synth sim robot grasp app eval)
+foreach(dir servo synth sim robot grasp app eval fuzz_replay)
   if(dir IN_LIST needs_sim AND NOT TARGET sim)
     continue()
   endif()

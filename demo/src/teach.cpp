@@ -398,7 +398,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
         target.loaded = true;
         if (log)
           *log << "teach " << spec.name << ": loaded " << model_file.string() << " (" << target.model.features.size()
-               << " features, provenance " << target.provenance << ")\n";
+               << " features, provenance " << target.provenance << ")\n"
+               << std::flush;
         taught.push_back(std::move(target));
         continue;
       }
@@ -482,7 +483,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       log->unsetf(std::ios::floatfield);
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
            << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> " << model_file.string()
-           << "\n";
+           << "\n"
+           << std::flush;  // each target's line as it is taught (a log file shows where teaching is)
       log->unsetf(std::ios::floatfield);
       *log << std::setprecision(6);
     }

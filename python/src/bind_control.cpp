@@ -233,7 +233,13 @@ void bind_control(py::module_& m) {
   m.def(
       "integrate_twist",
       [](const py::object& X_WC, const py::object& twist, double dt) {
-        return pose_to(sv::integrate_twist(pose_from(X_WC, "X_WC"), vector6_from(twist, "twist"), dt));
+        const sv::Vector6d v = vector6_from(twist, "twist");
+        if (!v.allFinite()) throw py::value_error("twist must be finite");
+        if (!std::isfinite(dt)) throw py::value_error("dt must be finite");
+        const Eigen::Matrix4d X = pose_to(sv::integrate_twist(pose_from(X_WC, "X_WC"), v, dt));
+        // A twist so large that its exponential overflows gives no pose.
+        if (!X.allFinite()) throw py::value_error("twist * dt is too large: the pose it gives is not finite");
+        return X;
       },
       py::arg("X_WC"), py::arg("twist"), py::arg("dt") = 1.0,
       "Applies a camera twist (6, camera frame) for one step of length dt: X_WC exp(twist dt) (4x4).");

@@ -132,7 +132,56 @@ Eigen::VectorXd RobotModel::effort_limits() const {
   return per_joint(*this, [](const Joint& j) { return j.max_effort; });
 }
 
+namespace {
+
+/// The deepest element nesting of an XML text, by a scan of its tags (comments, CDATA,
+/// declarations and processing instructions skipped; quotes in attributes respected); stops
+/// counting past `limit`. The URDF parser recurses per level: a text nested too deep is refused
+/// before it sees it.
+int xml_depth(const std::string& xml, int limit) {
+  int depth = 0, deepest = 0;
+  for (std::size_t i = xml.find('<'); i != std::string::npos && deepest <= limit; i = xml.find('<', i)) {
+    if (xml.compare(i, 4, "<!--") == 0) {
+      i = xml.find("-->", i);
+      if (i == std::string::npos) break;
+      continue;
+    }
+    if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      i = xml.find("]]>", i);
+      if (i == std::string::npos) break;
+      continue;
+    }
+    // The tag's end, outside quoted attribute values.
+    std::size_t j = i + 1;
+    char quote = 0;
+    for (; j < xml.size(); ++j) {
+      if (quote != 0) {
+        if (xml[j] == quote) quote = 0;
+      } else if (xml[j] == '"' || xml[j] == '\'') {
+        quote = xml[j];
+      } else if (xml[j] == '>') {
+        break;
+      }
+    }
+    if (j >= xml.size()) break;
+    const char first = i + 1 < xml.size() ? xml[i + 1] : '\0';
+    if (first == '/') {
+      depth = std::max(0, depth - 1);
+    } else if (first != '?' && first != '!' && xml[j - 1] != '/') {
+      deepest = std::max(deepest, ++depth);
+    }
+    i = j;
+  }
+  return deepest;
+}
+
+}  // namespace
+
 RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file) {
+  // A URDF is a few levels deep (robot, link, visual, geometry, box).
+  constexpr int kMaxUrdfDepth = 64;
+  if (xml_depth(xml, kMaxUrdfDepth) > kMaxUrdfDepth)
+    fail(file, "elements nested more than " + std::to_string(kMaxUrdfDepth) + " levels deep; not an arm description");
   urdf::ModelInterfaceSharedPtr urdf;
   std::string messages;
   {
@@ -256,6 +305,9 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
 
 RobotModel load_urdf(const std::filesystem::path& file) {
   std::error_code ec;
+  // A regular file only: a FIFO or a device would block or never end.
+  if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+    fail(file, "not a regular file");
   const auto size = std::filesystem::file_size(file, ec);
   if (ec) fail(file, "cannot read the file (" + ec.message() + ")");
   if (size > 4U * 1024U * 1024U) fail(file, "larger than 4 MB; not an arm description");

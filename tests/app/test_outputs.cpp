@@ -318,5 +318,25 @@ TEST(StartView, AnOrbitAboutTheObjectKeepsItInView) {
   EXPECT_GT(std::stoi(cells[6]), 20) << first;  // matched in the first frame
 }
 
+// A signal while the targets are taught (after the first target's teach line, before the servo)
+// is acted on at the next rendered frame: exit 130 and a summary saying so.
+TEST(Outputs, ASignalDuringTeachingIsActedOnAtTheNextFrame) {
+  const auto scenario = source("scenarios/multi_object_demo.yaml");
+  const auto out = output_dir("interrupted_teaching");
+  const auto log = out.parent_path() / "interrupted_teaching.txt";
+  const std::string line = "( " + std::string(SIFTSERVO_EXE) + " run " + scenario.string() + " --reteach --out " +
+                           out.string() + " > " + log.string() +
+                           " 2>&1 & pid=$!; for i in $(seq 600); do grep -q '^teach ' " + log.string() +
+                           " && break; sleep 0.01; done; kill -INT $pid; wait $pid; echo status=$? )";
+  const auto [status, output] = shell(line);
+  EXPECT_EQ(status, 0) << output;
+  EXPECT_TRUE(contains(output, "status=130")) << output << read_text(log);
+  const auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(j.at("outcome"), "interrupted");
+  EXPECT_EQ(j.at("error"), "stopped by SIGINT");
+  // Stopped before the servo of the first target.
+  EXPECT_FALSE(contains(read_text(log), "SERVO  step")) << read_text(log);
+}
+
 }  // namespace
 }  // namespace siftservo::test

@@ -156,5 +156,38 @@ TEST(Untrusted, TeachImageNameStaysInsideTheOutputFolder) {
   EXPECT_FALSE(std::filesystem::exists(out / ".model"));
 }
 
+// Camera files are checked before OpenCV parses them (a file nested 200,000 levels deep crashed
+// its recursive parser) and their values where they enter: numbers that are numbers, finite, a
+// principal point inside the image, a stated size that is the image's, a camera_matrix declared
+// 3x3 before it is allocated.
+TEST(Untrusted, CameraFilesAreCheckedBeforeAndAfterTheyAreParsed) {
+  const auto image = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "assets" / "tea_box.png";
+  ASSERT_TRUE(std::filesystem::is_regular_file(image));
+  const auto out = output_dir("untrusted_camera") / "models";
+  const std::string deep = "fx: " + std::string(200000, '[') + "300" + std::string(200000, ']') + "\n";
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {deep, "nested more than 32 levels deep; not a camera file"},
+      {"fx: [300]\n", "fx: expected a number"},
+      {"fx: .inf\n", "fx: not finite"},
+      {"fx: 300\ncx: .nan\n", "cx: not finite"},
+      {"fx: 300\ncx: -400\n", "is outside the"},
+      {"fx: 300\nwidth: 10\n", "width 10"},
+      {"fx: 300\nfy: 310\n", "square pixels required"},
+      {"camera_matrix: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n  dt: d\n  data: [1]\n",
+       "camera_matrix is not 3x3"},
+  };
+  int k = 0;
+  for (const auto& [text, problem] : cases) {
+    const auto camera = scratch_file("untrusted_camera_" + std::to_string(k++) + ".yaml", text);
+    const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " teach --image " + image.string() + " --camera " +
+                                        camera.string() + " --z-ref 0.13 --out " + out.string());
+    EXPECT_EQ(status, 2) << problem << ": " << output;
+    EXPECT_TRUE(contains(output, "--camera: " + camera.string() + ": ")) << output;
+    EXPECT_TRUE(contains(output, problem)) << problem << ": " << output;
+  }
+  // Nothing written.
+  EXPECT_TRUE(!std::filesystem::exists(out) || std::filesystem::is_empty(out));
+}
+
 }  // namespace
 }  // namespace siftservo::test

@@ -2,8 +2,10 @@
 // published geometry, the Jacobian against finite differences, Bullet's multibody against our
 // kinematics, twist tracking, joint limits, 5-DOF behaviour, reach and fault reasons.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -91,6 +93,41 @@ TEST(RobotModel, BadFilesNameTheFileAndTheProblem) {
   } catch (const RobotError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/arm.urdf: cannot read"), std::string::npos);
   }
+}
+
+// A URDF nested 60,000 levels deep (the parser recurses per level) is refused before it is
+// parsed; depth counts elements, not comments or self-closing tags; a FIFO is not read.
+TEST(RobotModel, DeepNestingAndNonRegularFilesAreRefusedBeforeParsing) {
+  std::string deep = "<robot name='x'>";
+  for (int i = 0; i < 60000; ++i) deep += "<link name='a'>";
+  for (int i = 0; i < 60000; ++i) deep += "</link>";
+  deep += "</robot>";
+  try {
+    (void)parse_urdf(deep, "deep.urdf");
+    FAIL() << "accepted";
+  } catch (const RobotError& e) {
+    EXPECT_NE(std::string(e.what()).find("deep.urdf: elements nested more than 64 levels deep"), std::string::npos)
+        << e.what();
+  }
+  // 60 levels of comments and self-closing tags are no nesting: the text reaches the parser.
+  std::string flat = "<robot name='x'>";
+  for (int i = 0; i < 200; ++i) flat += "<!-- <a><b><c> --><link name='l" + std::to_string(i) + "'/>";
+  flat += "</robot>";
+  try {
+    (void)parse_urdf(flat, "flat.urdf");
+  } catch (const RobotError& e) {
+    EXPECT_EQ(std::string(e.what()).find("nested"), std::string::npos) << e.what();
+  }
+  const auto fifo = std::filesystem::temp_directory_path() / "siftservo-test-arm.fifo";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    (void)load_urdf(fifo);
+    FAIL() << "a FIFO was read";
+  } catch (const RobotError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(fifo);
 }
 
 // arm6's URDF against the UR5's published standard DH table, multiplied out independently.
