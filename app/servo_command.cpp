@@ -411,12 +411,26 @@ servo::Intrinsics read_camera(const std::string& file, int width, int height) {
 /// rotation vector in radians); '#' comments.
 std::vector<servo::VerificationImage> read_views(const std::string& dir, const std::string& poses,
                                                  const cv::Size& size) {
+  constexpr std::size_t kMaxViews = 256;
   std::ifstream in(poses);
   if (!in) throw cli::UsageError(cli::kBadInput, "--poses: cannot read " + poses);
+  auto blank = [](const std::string& l) {
+    return l.find_first_not_of(" \t\r") == std::string::npos || l[l.find_first_not_of(" \t")] == '#';
+  };
+  std::vector<std::string> lines;
+  std::size_t entries = 0;
+  for (std::string line; std::getline(in, line);) {
+    entries += blank(line) ? 0 : 1;
+    // Teaching's cost grows with the views: 256 is far beyond what identification needs (8).
+    if (entries > kMaxViews)
+      throw cli::UsageError(cli::kBadInput, poses + ":" + std::to_string(lines.size() + 1) + ": more than " +
+                                                std::to_string(kMaxViews) + " verification views");
+    lines.push_back(std::move(line));
+  }
   std::vector<servo::VerificationImage> views;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+  for (int number = 1; number <= static_cast<int>(lines.size()); ++number) {
+    const std::string& line = lines[static_cast<std::size_t>(number - 1)];
+    if (blank(line)) continue;
     std::istringstream split(line);
     std::string name;
     double p[6];

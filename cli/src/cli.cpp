@@ -176,6 +176,13 @@ void check_output_file(const std::filesystem::path& file, const std::string& wha
   if (std::filesystem::is_directory(file, ec))
     throw UsageError(kOutputError, what + ": " + file.string() + ": is a folder, not a file");
   check_output_folder(file.parent_path(), what);
+  // A FIFO or a socket would block the write (or feed another program); a device such as
+  // /dev/null is written as itself, never replaced.
+  const auto type = std::filesystem::status(file, ec).type();
+  if (type == std::filesystem::file_type::fifo || type == std::filesystem::file_type::socket)
+    throw UsageError(kOutputError, what + ": " + file.string() + ": is a " +
+                                       (type == std::filesystem::file_type::fifo ? "FIFO" : "socket") +
+                                       ", not a file (the write would block)");
   if (std::filesystem::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
     throw UsageError(kOutputError, what + ": " + file.string() + ": cannot be replaced: " + std::strerror(errno));
 }

@@ -83,12 +83,19 @@ inline ImageView image_from(const py::handle& obj, const std::string& what) {
 }
 
 // An (N, 4) float array [u, v, phi, sigma] as keypoints.
+/// Keypoints one array may hold (SIFT on a 16384 px frame gives far fewer).
+inline constexpr py::ssize_t kMaxKeypoints = 100000;
+
 inline std::vector<sv::Keypoint> keypoints_from(const py::handle& obj, const std::string& what) {
   const py::array a = as_array(obj, what);
   if (a.dtype().kind() != 'f')
     throw py::type_error(what + " must be a float array (u, v, phi, sigma per row), got " + dtype_of(a));
   if (a.ndim() != 2 || a.shape(1) != 4)
     throw py::value_error(what + " must have shape (N, 4): u, v, phi, sigma per row, got " + shape_of(a));
+  // More keypoints than any frame gives (a step on 2 million took minutes): refused first.
+  if (a.shape(0) > kMaxKeypoints)
+    throw py::value_error(what + " has " + std::to_string(a.shape(0)) + " rows: at most " +
+                          std::to_string(kMaxKeypoints) + " keypoints");
   const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   std::vector<sv::Keypoint> out(static_cast<std::size_t>(a.shape(0)));
   const double* p = d.data();

@@ -297,3 +297,10 @@ def test_images_beyond_the_size_limit_are_refused_before_any_copy():
         extractor.extract(huge, siftservo.Intrinsics())
     with pytest.raises(ValueError, match="64 Mpx"):
         extractor.extract(np.broadcast_to(np.zeros((1, 1), np.uint8), (16000, 16000)), siftservo.Intrinsics())
+
+
+def test_keypoint_arrays_beyond_the_limit_are_refused_before_any_work():
+    k = np.zeros((100001, 4))
+    k[:, 3] = 2.0
+    with pytest.raises(ValueError, match="reference has 100001 rows: at most 100000 keypoints"):
+        siftservo.Controller(k, Z_REF, 300.0)

@@ -285,6 +285,12 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     }
     cam.width = static_cast<int>(r.number_in(c, "camera", "width", cam.width, 1, 16384));
     cam.height = static_cast<int>(r.number_in(c, "camera", "height", cam.height, 1, 16384));
+    // Every frame is rendered, read back and searched at this size: 16 Mpx at most (a 16384 x
+    // 16384 camera took 3.9 GB to render one frame).
+    if (static_cast<long long>(cam.width) * cam.height > kMaxCameraPixels)
+      r.fail(c, "camera",
+             std::to_string(cam.width) + " x " + std::to_string(cam.height) +
+                 " px: too many pixels (at most 16 Mpx, e.g. 4096 x 4096)");
     cam.fx = r.number_in(c, "camera", "fx", cam.fx, 0.0, 1e6, true);
     cam.fy = r.number_in(c, "camera", "fy", cam.fx, 0.0, 1e6, true);
     cam.cx = r.number_in(c, "camera", "cx", 0.5 * (cam.width - 1), -1e5, 1e5);

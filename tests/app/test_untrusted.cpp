@@ -189,5 +189,57 @@ TEST(Untrusted, CameraFilesAreCheckedBeforeAndAfterTheyAreParsed) {
   EXPECT_TRUE(!std::filesystem::exists(out) || std::filesystem::is_empty(out));
 }
 
+// Work before refusal: a scenario file past 4 MiB is refused before the YAML parser reads it
+// (100,000 objects took 52 s and 2.4 GB before "too many"); a camera of 16384 x 16384 px before
+// any frame is rendered; a poses file of 300 views before any image is read; a FIFO given as an
+// output file is left as it was and refused (the write would block).
+TEST(Untrusted, ProhibitiveInputsAreRefusedBeforeTheWork) {
+  const std::string exe = SIFTSERVO_EXE;
+  {
+    std::string big = "seed: 1\nobjects:\n";
+    while (big.size() < (5U << 20U)) big += "  - {name: o, asset: tea_box, shape: box, pose: {xyz: [0, 0, 0]}}\n";
+    const auto file = scratch_file("untrusted_big.yaml", big);
+    const auto [status, output] =
+        shell(exe + " run " + file.string() + " --out " + output_dir("untrusted_big").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, file.string() + ": ")) << output;
+    EXPECT_TRUE(contains(output, "larger than 4 MiB; not a scenario file")) << output;
+  }
+  {
+    const auto file = scratch_file("untrusted_camera_size.yaml",
+                                   "seed: 1\ntable: {asset: table, top_height: 0.75}\n"
+                                   "camera: {fx: 300, width: 16384, height: 16384}\n");
+    const auto [status, output] =
+        shell(exe + " render " + file.string() + " --out " + (output_dir("untrusted_camera_size") / "f.png").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, "camera: 16384 x 16384 px: too many pixels (at most 16 Mpx")) << output;
+  }
+  {
+    std::string poses;
+    for (int i = 0; i < 300; ++i) poses += "view.png 0 0 0 0 0 0\n";
+    const auto file = scratch_file("untrusted_poses.txt", poses);
+    const auto image = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "assets" / "tea_box.png";
+    const auto camera = scratch_file("untrusted_poses_camera.yaml", "fx: 300\n");
+    const auto [status, output] = shell(exe + " teach --image " + image.string() + " --camera " + camera.string() +
+                                        " --z-ref 0.13 --views " + file.parent_path().string() + " --poses " +
+                                        file.string() + " --out " + output_dir("untrusted_poses").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, file.string() + ":257: more than 256 verification views")) << output;
+  }
+  {
+    const auto dir = output_dir("untrusted_fifo_out");
+    std::filesystem::create_directories(dir);
+    const auto fifo = dir / "frame.png";
+    std::filesystem::remove(fifo);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const auto [status, output] =
+        shell(exe + " render " + source("scenarios/paper_experiment.yaml").string() + " --out " + fifo.string());
+    EXPECT_NE(status, 0) << output;
+    EXPECT_TRUE(contains(output, fifo.string() + ": is a FIFO, not a file (the write would block)")) << output;
+    EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+    std::filesystem::remove(fifo);
+  }
+}
+
 }  // namespace
 }  // namespace siftservo::test

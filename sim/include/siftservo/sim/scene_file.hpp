@@ -32,9 +32,10 @@ struct SceneLight {
 /// Limits of a scene file (scenarios/README.md), errors at the key's line when exceeded.
 inline constexpr std::size_t kMaxSceneObjects = 64;
 inline constexpr std::size_t kMaxSceneOccluders = 32;
-inline constexpr std::size_t kMaxSceneLights = 8;    ///< what the renderer draws
-inline constexpr std::size_t kMaxKeyframes = 1000;   ///< per occluder or light
-inline constexpr double kMaxSimulatedTime = 3600.0;  ///< [s] keyframe times, `render --time`
+inline constexpr std::size_t kMaxSceneLights = 8;          ///< what the renderer draws
+inline constexpr std::size_t kMaxKeyframes = 1000;         ///< per occluder or light
+inline constexpr double kMaxSimulatedTime = 3600.0;        ///< [s] keyframe times, `render --time`
+inline constexpr long long kMaxCameraPixels = 16LL << 20;  ///< width x height of the scene's camera
 
 struct SceneDescription {
   std::filesystem::path file;  ///< where it was read from (for messages)

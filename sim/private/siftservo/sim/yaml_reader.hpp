@@ -145,7 +145,15 @@ class YamlReader {
   [[nodiscard]] const std::filesystem::path& file() const { return file_; }
 
   /// The text of the reader's file; fails with "FILE: cannot open WHAT file".
+  /// A scene or scenario file is text of at most this size: a larger one would cost the YAML
+  /// parser seconds and gigabytes before any limit of its contents is checked (every list at its
+  /// limit fits, in flow style).
+  static constexpr std::uintmax_t kMaxFileBytes = 4U << 20U;
+
   [[nodiscard]] std::string read_file(const std::string& what) const {
+    std::error_code ec;
+    if (const auto size = std::filesystem::file_size(file_, ec); !ec && size > kMaxFileBytes)
+      fail_plain(file_.string() + ": " + std::to_string(size) + " bytes: larger than 4 MiB; not a " + what + " file");
     std::ifstream in(file_);
     if (!in) fail_plain(file_.string() + ": cannot open " + what + " file");
     std::stringstream buffer;
