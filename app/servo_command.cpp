@@ -59,8 +59,9 @@ class Frames {
       if (files_.empty()) throw cli::UsageError(cli::kBadInput, "--images: " + source + " holds no image files");
       return;
     }
-    const bool device =
-        !source.empty() && std::all_of(source.begin(), source.end(), [](char c) { return c >= '0' && c <= '9'; });
+    // A camera number: a few digits (a longer number is no device; it is tried as a file).
+    const bool device = !source.empty() && source.size() <= 4 &&
+                        std::all_of(source.begin(), source.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (device)
       capture_.open(std::stoi(source));
     else if (fs::is_regular_file(source))

@@ -136,7 +136,11 @@ bool Episode::Impl::next_target() {
     r.so = s_.sequencer.options;
     r.so.approach_offset = taught.geometry.approach_offset;
     r.so.X_W_drop = drop_pose(s_, i);
-    r.sequencer.emplace(r.so);
+    try {
+      r.sequencer.emplace(r.so);
+    } catch (const sim::SimError& e) {  // the sequencer's options out of range: name the file and the target
+      throw ScenarioError(s_.file.string() + ": target " + taught.name + ": " + e.what());
+    }
     r.sequencer->reset(world_->time());
     // The perception-to-twist pipeline for this target: the model's SIFT settings, its
     // geometric check, its views, the law with its face plane and depths; the fast pipeline when

@@ -318,7 +318,11 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
     const double tip_depth = (d.X_PC.inverse() * tip_P).z();
     g.approach_offset = std::max(0.0, scenario.teach.z_ref + *target.grasp_depth - tip_depth);
   } else {
-    g.approach_offset = grasp::taught_approach_offset(d, scenario.teach.z_ref, g.object_height);
+    try {
+      g.approach_offset = grasp::taught_approach_offset(d, scenario.teach.z_ref, g.object_height);
+    } catch (const sim::SimError& e) {
+      throw ScenarioError(scenario.file.string() + ": target " + target.name + ": " + e.what());
+    }
   }
   return g;
 }

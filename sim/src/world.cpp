@@ -90,7 +90,8 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       btConvexHullComputer computer;
       computer.compute(coordinates.data(), 3 * static_cast<int>(sizeof(btScalar)),
                        static_cast<int>(coordinates.size() / 3), 0.0F, 0.0F);
-      if (computer.vertices.size() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
+      if (computer.vertices.size() < 4)
+        throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       if (computer.vertices.size() > kMaxFineHullVertices)
         throw SimError(where + ": the exact convex hull has " + std::to_string(computer.vertices.size()) +
                        " vertices (at most " + std::to_string(kMaxFineHullVertices) + "); use shape: hull");
@@ -113,7 +114,8 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       btShapeHull hull(&full);
       hull.buildHull(0.0F);
       // Checked before the vertex pointer is touched: an empty hull has no vertex array.
-      if (hull.numVertices() < 4) throw SimError(where + ": convex hull is degenerate (flat or empty mesh)");
+      if (hull.numVertices() < 4)
+        throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       auto simplified = std::make_unique<btConvexHullShape>(reinterpret_cast<const btScalar*>(hull.getVertexPointer()),
                                                             hull.numVertices(), sizeof(btVector3));
       simplified->setMargin(kCollisionMargin);
