@@ -270,8 +270,14 @@ PYBIND11_MODULE(_siftservo, m) {
             sv::SiftAdaptation adaptation;
             adaptation.enabled = adapt;
             adaptation.target_features = target_features;
-            return sv::identify_features_adaptive(reference.mat, cv::Mat(), intrinsics, z_ref, verification,
-                                                  sv::SiftOptions{}, sv::IdentificationOptions{}, adaptation);
+            sv::ReferenceModel model =
+                sv::identify_features_adaptive(reference.mat, cv::Mat(), intrinsics, z_ref, verification,
+                                               sv::SiftOptions{}, sv::IdentificationOptions{}, adaptation);
+            // A model without features can never servo (VisualServo refuses it): said here, with why.
+            if (model.features.size() == 0)
+              throw py::value_error("image: no feature was verified (" + std::to_string(model.report.candidates) +
+                                    " SIFT candidates): the image has no texture to servo on");
+            return model;
           },
           py::arg("image"), py::arg("intrinsics"), py::arg("z_ref"), py::arg("views") = py::list(),
           py::arg("adapt") = true, py::arg("target_features") = 150,

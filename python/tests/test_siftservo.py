@@ -304,3 +304,8 @@ def test_keypoint_arrays_beyond_the_limit_are_refused_before_any_work():
     k[:, 3] = 2.0
     with pytest.raises(ValueError, match="reference has 100001 rows: at most 100000 keypoints"):
         siftservo.Controller(k, Z_REF, 300.0)
+
+
+def test_a_uniform_image_teaches_no_model():
+    with pytest.raises(ValueError, match="image: no feature was verified .*no texture"):
+        siftservo.ReferenceModel.teach(np.zeros((240, 320), np.uint8), siftservo.Intrinsics(), Z_REF)
