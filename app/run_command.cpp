@@ -124,6 +124,13 @@ void print_table(const EpisodeResult& result, double wall) {
   std::printf("success: %s (%d of %zu grasped), controller %s, simulated %.1f s, wall time %.1f s\n",
               result.success ? "yes" : "no", grasped, result.targets.size(), result.controller.c_str(), result.sim_time,
               wall);
+  // Where the episode's time went (teaching and the outputs are the rest of the wall time).
+  const EpisodeResult::Times& t = result.times;
+  std::printf(
+      "episode wall time %.1f s: servo frames rendered %.1f s, perception (SIFT, matching, law) %.1f s, "
+      "physics %.1f s, video and frame outputs %.1f s, the rest %.1f s\n",
+      t.total, t.servo_render, t.perception, t.physics, t.video,
+      std::max(0.0, t.total - t.servo_render - t.perception - t.physics - t.video));
 }
 
 /// Loads the scenario and readies the output folder, before any work. Throws cli::UsageError.

@@ -56,6 +56,7 @@ void Episode::Impl::start(std::optional<std::uint64_t> seed) {
   active_until_ = -1;
   distractor_z0_.clear();
   result_ = EpisodeResult{};
+  started_at_ = std::chrono::steady_clock::now();
   next_ = 0;
   run_.reset();
   truncated_ = false;
@@ -161,7 +162,7 @@ bool Episode::Impl::next_target() {
 const Observation& Episode::Impl::observe() {
   if (!observation_) {
     Observation o;
-    o.image = render(servo_frames_++);
+    o.image = timed(result_.times.servo_render, [&] { return render(servo_frames_++); });
     o.X_WC = gripper_->camera_pose();
     if (gripper_->arm() != nullptr) o.joints = gripper_->arm()->q();
     o.gripper_opening = gripper_->opening();
@@ -178,7 +179,7 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
   const servo::ControllerOptions& co = controller_options_;
   if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) t.pipeline->set_aggregate_axis(aggregate_axis());
   Perception p;
-  p.out = t.pipeline->step(frame);
+  p.out = timed(result_.times.perception, [&] { return t.pipeline->step(frame); });
   const servo::ControlOutput& control = p.out.control;
   const servo::Diagnostics& d = control.diagnostics;
   // The staged controller's search turns the camera with nothing matched yet: a motion, but no
@@ -358,6 +359,7 @@ void Episode::Impl::record_outcome(TargetOutcome outcome) {
 
 EpisodeResult Episode::Impl::finish() {
   result_.sim_time = world_->time();
+  result_.times.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_at_).count();
   gripper_.reset();
   return std::move(result_);
 }
@@ -429,7 +431,7 @@ void Episode::Impl::step_once() {
 }
 
 void Episode::Impl::physics_step() {
-  gripper_->step_n(1);
+  timed(result_.times.physics, [&] { gripper_->step_n(1); });
   ++step_count_;
   observation_.reset();  // the world moved: the next observation is a new frame
   perception_.reset();

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -91,6 +92,18 @@ class Episode::Impl {
 
   std::optional<TargetOutcome> last_failed_;  ///< a target that ended without a grasp in the last call
 
+  /// Adds the wall-clock time of `body` to `into` (EpisodeResult::times).
+  template <class F>
+  static auto timed(double& into, F&& body) -> decltype(body()) {
+    const auto start = std::chrono::steady_clock::now();
+    struct Add {
+      double& into;
+      std::chrono::steady_clock::time_point start;
+      ~Add() { into += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+    } add{into, start};
+    return body();
+  }
+
  private:
   /// The current target's servo and grasp state.
   struct TargetRun {
@@ -164,6 +177,7 @@ class Episode::Impl {
   std::uint64_t seed_ = 0;
   std::optional<std::uint64_t> next_seed_;  ///< a seedless reset's seed (empty: the scenario's own)
 
+  std::chrono::steady_clock::time_point started_at_;
   std::unique_ptr<sim::World> world_;
   std::unique_ptr<grasp::Gripper> gripper_;
   double dt_ = 1.0 / 240.0;

@@ -26,8 +26,8 @@ void Episode::Impl::push_with_frame(StepRecord& row) {
     info.caption_lines = {line, row.status};
     // Frames of the other states draw their noise apart from the servo's, so that rendering
     // them (for --video or --every) never changes what the servo sees.
-    const cv::Mat frame = render(kStateFrameSeed + frame_index_++);
-    options_.frame_sink(frame, info);
+    const cv::Mat frame = timed(result_.times.video, [&] { return render(kStateFrameSeed + frame_index_++); });
+    timed(result_.times.video, [&] { options_.frame_sink(frame, info); });
   }
 }
 
@@ -99,13 +99,15 @@ void Episode::Impl::video_frame() {
   f.target_index = video_.target;
   const std::string& target = s_.targets[video_.target].name;
   const std::vector<sim::DrawItem> robot = gripper_->draw_items();
-  f.observer = renderer_.render(observer_view(s_, *world_, *observer_, robot, options_.observer_shadows));
+  f.observer = timed(result_.times.video, [&] {
+    return renderer_.render(observer_view(s_, *world_, *observer_, robot, options_.observer_shadows));
+  });
   sim::SceneView wrist = sim::make_scene_view(s_.scene, *world_, 0);
   wrist.camera = wrist_camera_;
   wrist.X_WC = gripper_->camera_pose();
   wrist.items.insert(wrist.items.end(), robot.begin(), robot.end());
   wrist.noise_sigma = 0.0;
-  f.wrist = renderer_.render(wrist);
+  f.wrist = timed(result_.times.video, [&] { return renderer_.render(wrist); });
   if (video_.state == grasp::State::kServo && !video_.marks.empty()) {
     const Eigen::Isometry3d X_WO = world_->pose(target);
     const Eigen::Isometry3d X_CW = gripper_->camera_pose().inverse();
@@ -150,7 +152,7 @@ void Episode::Impl::video_frame() {
   } else if (!video_.counts) {
     o.status = "waiting for the first servo frame";
   }
-  options_.video_sink(f);
+  timed(result_.times.video, [&] { options_.video_sink(f); });
 }
 
 void Episode::Impl::emit_frame(const cv::Mat& frame, const StepRecord& row, const std::vector<servo::Match>& matches,
@@ -185,7 +187,7 @@ void Episode::Impl::emit_frame(const cv::Mat& frame, const StepRecord& row, cons
     std::snprintf(line2, sizeof line2, "residual -  matched %d  used %d  (%d detected)  %s", row.matched, row.used,
                   row.detected, row.status.c_str());
   info.caption_lines = {line1, line2};
-  options_.frame_sink(frame, info);
+  timed(result_.times.video, [&] { options_.frame_sink(frame, info); });
 }
 
 }  // namespace siftservo::demo

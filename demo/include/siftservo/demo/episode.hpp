@@ -78,6 +78,15 @@ struct EpisodeResult {
   double sim_time = 0.0;  ///< [s]
   /// What `episode.randomize` drew for this episode (key, value); empty without the section.
   std::vector<std::pair<std::string, double>> randomized;
+  /// Where the episode's wall-clock time went [s] (varies from run to run: kept out of the
+  /// summary and the log).
+  struct Times {
+    double servo_render = 0.0;  ///< rendering and reading back the servo's frames
+    double perception = 0.0;    ///< the pipeline on them: SIFT, matching, the law
+    double physics = 0.0;       ///< physics steps of the world, the gripper and the arm
+    double video = 0.0;         ///< the demo video (its views, composing, encoding) and the frame outputs
+    double total = 0.0;         ///< the whole episode (the rest: the sequencer, logs, set-up)
+  } times;
 };
 
 /// A rendered frame and what the servo found in it, for the frame and video outputs.
