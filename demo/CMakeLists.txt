@@ -7,6 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS imgcodecs imgproc)
 add_library(demo STATIC
   src/scenario.cpp
+  src/camera_file.cpp
   src/observer.cpp
   src/teach.cpp
   src/episode.cpp
@@ -19,7 +20,7 @@ add_library(demo STATIC
   src/robot_setup.cpp
 )
 target_include_directories(demo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(demo PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_imgproc opencv_imgcodecs
+target_link_libraries(demo PUBLIC grasp sim servo synth siftservo_plot siftservo_cli opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE siftservo_sim_private yaml-cpp nlohmann_json::nlohmann_json siftservo_warnings)
 
 # The committed scenarios, installed beside the assets (PREFIX/share/siftservo/scenarios; the

@@ -173,6 +173,7 @@ TEST(Untrusted, CameraFilesAreCheckedBeforeAndAfterTheyAreParsed) {
       {"fx: 300\ncx: -400\n", "is outside the"},
       {"fx: 300\nwidth: 10\n", "width 10"},
       {"fx: 300\nfy: 310\n", "square pixels required"},
+      {"fx: 300\nfx: 200\n", "key 'fx' given twice (line 2)"},
       {"camera_matrix: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n  dt: d\n  data: [1]\n",
        "camera_matrix is not 3x3"},
   };
