@@ -420,6 +420,25 @@ std::string mesh_format_problem(const std::filesystem::path& path) {
   const bool binary = head.find('\0') != std::string::npos;
   if (ext == ".ply") {
     if (!(starts(head, "ply\n") || starts(head, "ply\r\n"))) return not_a("PLY");
+    // Each element count of the header must fit the importer's 32-bit count (4294967304 wrapped
+    // to 8 and was read as 8) and the file (every element takes at least one byte).
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    std::ifstream header(path, std::ios::binary);
+    std::string line;
+    for (int n = 0; n < 200 && std::getline(header, line); ++n) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line == "end_header") break;
+      std::istringstream words(line);
+      std::string keyword, name, count;
+      if (!(words >> keyword >> name >> count) || keyword != "element") continue;
+      const bool digits = !count.empty() && count.size() <= 20 &&
+                          std::all_of(count.begin(), count.end(), [](char c) { return c >= '0' && c <= '9'; });
+      const unsigned long long value = digits && count.size() < 20 ? std::stoull(count) : ~0ULL;
+      if (!digits || value > 0x7fffffffULL || (!ec && value > size))
+        return "element " + name + " " + count + ": more elements than the file can hold (" +
+               std::to_string(ec ? 0 : size) + " bytes)";
+    }
   } else if (ext == ".glb") {
     if (!starts(head, "glTF")) return not_a("binary glTF");
   } else if (ext == ".gltf") {

@@ -113,6 +113,22 @@ TEST(ModelLoading, TextureWithoutUvsWarns) {
   EXPECT_TRUE(model->meshes.at(0).uvs.empty());
 }
 
+// A PLY header's element counts are checked before the importer reads them: a count past its
+// 32-bit field (4294967304 wrapped to 8 and was read as 8 vertices) or past the file's bytes.
+TEST(ModelLoading, PlyElementCountsMustFitTheFile) {
+  auto ply = [](const std::string& vertices) {
+    return "ply\nformat ascii 1.0\nelement vertex " + vertices +
+           "\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+           "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  };
+  expect_model_error(write("wrapped.ply", ply("4294967304")),
+                     "element vertex 4294967304: more elements than the file can hold");
+  expect_model_error(write("too_many.ply", ply("100000")), "element vertex 100000: more elements than the file can hold");
+  expect_model_error(write("negative.ply", ply("-3")), "element vertex -3: more elements than the file can hold");
+  const auto model = load_model(write("fits.ply", ply("3")));
+  EXPECT_EQ(model->meshes.at(0).vertex_count(), 3U);
+}
+
 TEST(ModelLoading, GarbageFile) {
   // The signature fits, the rest does not: assimp's error.
   expect_model_error(write("garbage.glb", "glTF is what this is not"), "cannot be read");
