@@ -398,6 +398,52 @@ ImportedModel deserialise_import(const std::string& bytes, const std::string& fi
   return out;
 }
 
+namespace {
+
+/// The OBJ reader keeps names in fixed strings of 1024 bytes and drops a longer one silently (a
+/// texture of 5000 characters was left out without a word): the OBJ's `mtllib` names and the
+/// texture names of the MTL files they name are checked first. Returns "FILE:LINE: KEYWORD: a
+/// name of N bytes: too long (at most 1000)" or "".
+std::string long_mtl_names(const std::filesystem::path& obj) {
+  constexpr std::size_t kMaxName = 1000;
+  auto scan = [&](const std::filesystem::path& file, bool is_obj, std::vector<std::string>* mtllibs) -> std::string {
+    std::ifstream in(file, std::ios::binary);
+    std::string line;
+    for (int number = 1; std::getline(in, line); ++number) {
+      std::size_t start = line.find_first_not_of(" \t");
+      if (start == std::string::npos) continue;
+      const std::size_t end = line.find_first_of(" \t", start);
+      if (end == std::string::npos) continue;
+      const std::string keyword = line.substr(start, end - start);
+      const bool named = is_obj ? keyword == "mtllib"
+                                : keyword.rfind("map_", 0) == 0 || keyword == "bump" || keyword == "disp" ||
+                                      keyword == "decal" || keyword == "refl" || keyword == "norm";
+      if (!named) continue;
+      std::string rest = line.substr(end);
+      while (!rest.empty() && (rest.back() == '\r' || rest.back() == ' ' || rest.back() == '\t')) rest.pop_back();
+      const std::size_t name_start = rest.find_first_not_of(" \t");
+      const std::string name = name_start == std::string::npos ? std::string() : rest.substr(name_start);
+      if (name.size() > kMaxName)
+        return file.string() + ":" + std::to_string(number) + ": " + keyword + ": a name of " +
+               std::to_string(name.size()) + " bytes: too long (at most " + std::to_string(kMaxName) + ")";
+      if (mtllibs != nullptr && !name.empty()) mtllibs->push_back(name);
+    }
+    return {};
+  };
+  std::vector<std::string> mtllibs;
+  if (std::string problem = scan(obj, true, &mtllibs); !problem.empty()) return problem;
+  for (const std::string& name : mtllibs) {
+    const std::filesystem::path mtl = obj.parent_path() / name;
+    std::error_code ec;
+    // A missing MTL is the importer's warning; a huge or odd one its own problem, not a name's.
+    if (!std::filesystem::is_regular_file(mtl, ec) || std::filesystem::file_size(mtl, ec) > (64U << 20U)) continue;
+    if (std::string problem = scan(mtl, false, nullptr); !problem.empty()) return problem;
+  }
+  return {};
+}
+
+}  // namespace
+
 std::string mesh_format_problem(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -457,6 +503,7 @@ std::string mesh_format_problem(const std::filesystem::path& path) {
     }
   } else if (ext == ".obj") {
     if (binary) return not_a("OBJ");
+    if (std::string problem = long_mtl_names(path); !problem.empty()) return problem;
   } else if (ext == ".fbx") {
     if (!starts(head, "Kaydara FBX Binary") && binary) return not_a("FBX");
   } else if (ext == ".3ds") {

@@ -123,10 +123,22 @@ TEST(ModelLoading, PlyElementCountsMustFitTheFile) {
   };
   expect_model_error(write("wrapped.ply", ply("4294967304")),
                      "element vertex 4294967304: more elements than the file can hold");
-  expect_model_error(write("too_many.ply", ply("100000")), "element vertex 100000: more elements than the file can hold");
+  expect_model_error(write("too_many.ply", ply("100000")),
+                     "element vertex 100000: more elements than the file can hold");
   expect_model_error(write("negative.ply", ply("-3")), "element vertex -3: more elements than the file can hold");
   const auto model = load_model(write("fits.ply", ply("3")));
   EXPECT_EQ(model->meshes.at(0).vertex_count(), 3U);
+}
+
+// The OBJ reader drops a name longer than its 1024-byte strings without a word: a texture name
+// of 5000 characters is an error naming the MTL file, the line and the keyword.
+TEST(ModelLoading, OverlongMtlNamesAreErrorsNotDropped) {
+  const std::string long_name(5000, 't');
+  const auto mtl = write("long_name.mtl", "newmtl m\nKd 1 1 1\nmap_Kd " + long_name + ".png\n");
+  const auto obj = write("long_name.obj", "mtllib long_name.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
+  expect_model_error(obj, mtl.string() + ":3: map_Kd: a name of 5004 bytes: too long (at most 1000)");
+  const auto obj2 = write("long_mtllib.obj", "mtllib " + long_name + ".mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  expect_model_error(obj2, ":1: mtllib: a name of 5004 bytes: too long");
 }
 
 TEST(ModelLoading, GarbageFile) {
