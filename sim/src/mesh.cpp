@@ -445,6 +445,28 @@ DecodedImage decode_image(const unsigned char* data, std::size_t size, const std
       return {{},
               "TGA image of " + std::to_string(w) + " x " + std::to_string(h) + " px cut short (" +
                   std::to_string(size) + " bytes, at least " + std::to_string(needed) + " needed)"};
+    // Run-length data: its packets walked to the last pixel (a stream that ends early would be
+    // filled with made-up pixels by the decoder).
+    if (type >= 9) {
+      long long at = 18 + data[0] + map_bytes;
+      long long done = 0;
+      while (done < pixels) {
+        if (at >= static_cast<long long>(size))
+          return {{},
+                  "TGA image of " + std::to_string(w) + " x " + std::to_string(h) +
+                      " px cut short (its run-length data ends after " + std::to_string(done) + " of " +
+                      std::to_string(pixels) + " pixels)"};
+        const unsigned char packet = data[at++];
+        const long long run = (packet & 0x7F) + 1;
+        at += (packet & 0x80) != 0 ? pixel_bytes : run * pixel_bytes;
+        done += run;
+        if (at > static_cast<long long>(size))
+          return {{},
+                  "TGA image of " + std::to_string(w) + " x " + std::to_string(h) +
+                      " px cut short (its run-length data ends inside a packet, " + std::to_string(done) + " of " +
+                      std::to_string(pixels) + " pixels)"};
+      }
+    }
   }
   DecodedImage out;
   if (format == Format::kTga) {

@@ -529,6 +529,21 @@ TEST(TextureFiles, OnlyCheckedPngJpegBmpAndTgaReachADecoder) {
   const auto cut = texture_scratch("cut.tga");
   write_bytes(cut, raw);
   EXPECT_EQ(problem_of(cut), "TGA image of 2 x 2 px cut short (29 bytes, at least 30 needed)");
+  // Run-length data long enough for the least size but ending early: the packets are walked.
+  // 16 x 16 px of 24 bits in raw packets of 1 px (4 bytes each) need 1024 bytes; 100 px given.
+  std::vector<unsigned char> short_rle = {0, 0, 10, 0, 0, 0, 0, 0, 0, 0, 0, 0, 16, 0, 16, 0, 24, 0};
+  for (int k = 0; k < 100; ++k) short_rle.insert(short_rle.end(), {0x00, 10, 20, 30});
+  short_rle.resize(18 + 8 + 400, 0x00);  // still above the least size (two 128-px runs: 8 bytes)
+  const auto rle_cut = texture_scratch("rle_cut.tga");
+  write_bytes(rle_cut, short_rle);
+  EXPECT_NE(problem_of(rle_cut).find("TGA image of 16 x 16 px cut short (its run-length data ends"), std::string::npos)
+      << problem_of(rle_cut);
+  // The same stream completed decodes.
+  std::vector<unsigned char> whole_rle(short_rle.begin(), short_rle.begin() + 18);
+  for (int k = 0; k < 256; ++k) whole_rle.insert(whole_rle.end(), {0x00, 10, 20, 30});
+  const auto rle_whole = texture_scratch("rle_whole.tga");
+  write_bytes(rle_whole, whole_rle);
+  EXPECT_EQ(read_texture_file(rle_whole).size(), cv::Size(16, 16));
   // A JPEG without a frame header, a PNG without its IHDR.
   const auto jpeg = texture_scratch("no_frame.jpg");
   write_bytes(jpeg, {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x04, 0x00, 0x00, 0xFF, 0xD9, 0, 0, 0});
