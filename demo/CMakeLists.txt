@@ -11,6 +11,7 @@ add_library(demo STATIC
   src/observer.cpp
   src/teach.cpp
   src/episode.cpp
+  src/episode_step.cpp
   src/episode_video.cpp
   src/randomize.cpp
   src/recording.cpp
