@@ -362,6 +362,10 @@ EpisodeResult Episode::Impl::finish() {
   result_.sim_time = world_->time();
   result_.times.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_at_).count();
   gripper_.reset();
+  world_.reset();  // spent: started() is false until the next reset
+  run_.reset();
+  observation_.reset();
+  perception_.reset();
   return std::move(result_);
 }
 

@@ -12,6 +12,10 @@ Episode::Episode(Scenario scenario, std::vector<TaughtTarget> taught, sim::Rende
 
 Episode::~Episode() = default;
 
+void Episode::require_started() const {
+  if (!impl_->started()) throw EpisodeError("the episode has not started (or was finished): call reset() first");
+}
+
 Observation Episode::reset(std::optional<std::uint64_t> seed) {
   impl_->start(seed);
   impl_->next_target();
@@ -34,7 +38,7 @@ Transition Episode::step(const servo::Vector6d& camera_twist) {
 Transition Episode::servo_step() { return advance_step(nullptr); }
 
 Transition Episode::step_joints(const Eigen::VectorXd& joint_velocities) {
-  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   const servo::Vector6d twist = impl_->camera_twist_for_joints(joint_velocities);
   return advance_step(&twist);
 }
@@ -64,7 +68,7 @@ servo::Vector6d Episode::Impl::camera_twist_for_joints(const Eigen::VectorXd& qd
 
 Transition Episode::advance_step(const servo::Vector6d* user) {
   Impl& e = *impl_;
-  if (!e.started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   if (!e.fault().empty() && e.done()) throw EpisodeError("the episode ended on an arm fault: " + e.fault());
   if (e.done()) throw EpisodeError("the episode has ended (every target finished): call reset() for a new one");
   if (user == nullptr && e.waiting_for_grasp())
@@ -105,7 +109,7 @@ Transition Episode::advance_step(const servo::Vector6d* user) {
 
 TargetOutcome Episode::grasp() {
   Impl& e = *impl_;
-  if (!e.started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   if (!e.target_active()) {
     if (!e.fault().empty()) throw EpisodeError("the episode ended on an arm fault: " + e.fault());
     throw EpisodeError("no target to grasp: the episode has ended; call reset() for a new one");
@@ -117,18 +121,18 @@ TargetOutcome Episode::grasp() {
 }
 
 const Observation& Episode::observe() {
-  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   return impl_->observe();
 }
 
 cv::Mat Episode::render_observer(cv::Size size) {
-  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   return impl_->render_observer(size);
 }
 
 bool Episode::done() const { return impl_->started() && impl_->done(); }
 synth::TaskError Episode::task_error() const {
-  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   return impl_->task_error_now();
 }
 const std::vector<servo::Keypoint>& Episode::reference_features() const { return impl_->reference_features(); }
@@ -139,7 +143,7 @@ const Scenario& Episode::scenario() const { return impl_->scenario(); }
 const EpisodeResult& Episode::result() const { return impl_->result(); }
 
 EpisodeResult Episode::finish() {
-  if (!impl_->started()) throw EpisodeError("the episode has not started: call reset() first");
+  require_started();
   return impl_->finish();
 }
 

@@ -155,6 +155,15 @@ TEST(EpisodeStep, MisuseIsRefusedWithAMessage) {
   } catch (const demo::EpisodeError& err) {
     EXPECT_NE(std::string(err.what()).find("call reset()"), std::string::npos) << err.what();
   }
+  // Finished: the world is released and every call but reset() is refused, then reset() starts anew.
+  const demo::EpisodeResult r = e.finish();
+  EXPECT_FALSE(r.success);
+  EXPECT_THROW((void)e.step(servo::Vector6d::Zero()), demo::EpisodeError);
+  EXPECT_THROW((void)e.observe(), demo::EpisodeError);
+  EXPECT_THROW((void)e.finish(), demo::EpisodeError);
+  (void)e.reset();
+  EXPECT_FALSE(e.done());
+  EXPECT_GT(e.servo_step().info.pipeline.matched.matches.size(), 20U);
 }
 
 TEST(EpisodeStep, TheRecorderWritesOneRowPerServoStep) {

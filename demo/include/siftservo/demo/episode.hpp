@@ -251,12 +251,14 @@ class Episode {
   [[nodiscard]] const Scenario& scenario() const;
   /// The log, outcomes and robot so far (the episode's result when done).
   [[nodiscard]] const EpisodeResult& result() const;
-  /// The episode's result, with the sim time, after the last target; the episode is then spent.
+  /// The episode's result, with the sim time, after the last target; the episode is then spent
+  /// (its world released: a step throws until reset() starts a new one).
   EpisodeResult finish();
 
   class Impl;
 
  private:
+  void require_started() const;
   Transition advance_step(const servo::Vector6d* user);
   std::unique_ptr<Impl> impl_;
 };
