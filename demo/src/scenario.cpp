@@ -265,7 +265,13 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
       spec.urdf = r.text(n["urdf"], k + ".urdf");
       if (spec.urdf.is_relative()) spec.urdf = s.file.parent_path() / spec.urdf;
     }
-    if (n["base"]) spec.base = r.pose(n["base"], k + ".base");
+    if (n["base"]) {
+      spec.base = r.pose(n["base"], k + ".base");
+      // An arm stands at the table: a base farther than 100 m from the origin is a typo, and its
+      // distances would overflow the reach check's arithmetic.
+      if (spec.base->translation().cwiseAbs().maxCoeff() > 100.0)
+        r.fail(n["base"], k + ".base.xyz", "must be within 100 m of the world origin");
+    }
     if (n["palm_yaw_deg"]) spec.palm_yaw = r.number_in(n, k, "palm_yaw_deg", 0.0, -360.0, 360.0) * kDegree;
   }
   const YAML::Node model_node = n.IsScalar() ? n : n["model"];

@@ -216,4 +216,8 @@ TEST(ScenarioOverrides, SetKeysByTheirDottedPathAndNameTheKeyWhenWrong) {
   EXPECT_NE(message({{"episode.randomize.ambient", "[0.5, 0.1]"}}).find("episode.randomize.ambient: expected [lo, hi]"),
             std::string::npos);
   EXPECT_NE(message({{"..", "1"}}).find("expected a dotted key path"), std::string::npos);
+  EXPECT_NE(message({{"episode.robot", "{model: arm6, base: {xyz: [1e300, 0, 0.75]}}"}})
+                .find("episode.robot.base.xyz: must be within 100 m of the world origin"),
+            std::string::npos)
+      << message({{"episode.robot", "{model: arm6, base: {xyz: [1e300, 0, 0.75]}}"}});
 }
