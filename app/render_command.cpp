@@ -220,6 +220,11 @@ int run_render_command(int argc, char** argv) {
               << X_WC.translation().transpose() << "\n";
   }
 #endif
+  if (time && *time / scene.world.time_step > sim::kMaxSettleSteps)
+    throw cli::UsageError(cli::kBadInput, "--time " + std::to_string(*time) + " s at the time step of " + scene_file +
+                                              " (" + std::to_string(scene.world.time_step) + " s) is " +
+                                              std::to_string(std::llround(*time / scene.world.time_step)) +
+                                              " physics steps (at most 2000000)");
   step(time.value_or(scene.settle_time));
 #ifdef SIFTSERVO_HAVE_GRASP
   // The observer frames the scene as it is now (the gripper at its start pose).

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <limits>
 #include <set>
+#include <sstream>
 
 #include "siftservo/sim/yaml_reader.hpp"
 
@@ -186,6 +187,14 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     s.world.time_step = r.number_in(p, "physics", "time_step", 1.0 / 240.0, kMinTimeStep, 0.1);
     if (p["gravity"]) s.world.gravity = r.vector(p["gravity"], "physics.gravity", 3);
     s.settle_time = r.number_in(p, "physics", "settle_time", 0.0, 0.0, 600.0);
+    // Settling is done before any frame: its physics steps are bounded as a product.
+    if (s.settle_time / s.world.time_step > kMaxSettleSteps) {
+      std::ostringstream os;
+      os << s.settle_time << " s at a time step of " << s.world.time_step << " s is "
+         << std::llround(s.settle_time / s.world.time_step) << " physics steps (at most " << kMaxSettleSteps
+         << "): a shorter settle_time or a longer time_step";
+      r.fail(p["settle_time"], "physics.settle_time", os.str());
+    }
   }
 
   // table

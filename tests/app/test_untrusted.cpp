@@ -216,6 +216,29 @@ TEST(Untrusted, ProhibitiveInputsAreRefusedBeforeTheWork) {
     EXPECT_TRUE(contains(output, "camera: 16384 x 16384 px: too many pixels (at most 16 Mpx")) << output;
   }
   {
+    // Settling of 600 s at a time step of 1e-5 s: 60 million physics steps before the first frame.
+    const auto file =
+        scratch_file("untrusted_settle.yaml",
+                     "seed: 1\nphysics: {time_step: 0.00001, settle_time: 600}\n"
+                     "table: {asset: table, top_height: 0.75}\ncamera: {fx: 300, width: 320, height: 240}\n");
+    auto [status, output] =
+        shell(exe + " render " + file.string() + " --out " + (output_dir("untrusted_settle") / "f.png").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, file.string() + ":2:")) << output;
+    EXPECT_TRUE(contains(output,
+                         "physics.settle_time: 600 s at a time step of 1e-05 s is 60000000 physics steps "
+                         "(at most 2e+06)"))
+        << output;
+    const auto fine = scratch_file("untrusted_time.yaml",
+                                   "seed: 1\nphysics: {time_step: 0.0001}\n"
+                                   "table: {asset: table, top_height: 0.75}\n"
+                                   "camera: {fx: 300, width: 320, height: 240}\n");
+    std::tie(status, output) = shell(exe + " render " + fine.string() + " --time 3600 --out " +
+                                     (output_dir("untrusted_time") / "f.png").string());
+    EXPECT_EQ(status, 2) << output;
+    EXPECT_TRUE(contains(output, "physics steps (at most 2000000)")) << output;
+  }
+  {
     std::string poses;
     for (int i = 0; i < 300; ++i) poses += "view.png 0 0 0 0 0 0\n";
     const auto file = scratch_file("untrusted_poses.txt", poses);

@@ -36,6 +36,8 @@ inline constexpr std::size_t kMaxSceneLights = 8;          ///< what the rendere
 inline constexpr std::size_t kMaxKeyframes = 1000;         ///< per occluder or light
 inline constexpr double kMaxSimulatedTime = 3600.0;        ///< [s] keyframe times, `render --time`
 inline constexpr long long kMaxCameraPixels = 16LL << 20;  ///< width x height of the scene's camera
+/// Physics steps of settling (physics.settle_time / time_step), and of `render --time`.
+inline constexpr double kMaxSettleSteps = 2e6;
 
 struct SceneDescription {
   std::filesystem::path file;  ///< where it was read from (for messages)
