@@ -145,34 +145,13 @@ Scenario prepare(const Arguments& args) {
     throw cli::UsageError(cli::kBadInput, e.what());
   }
   // A target out of view at the start is an error unless the scenario says the start is blind.
-  // An arm that cannot reach a pose of the episode: refused before any work.
-  if (const auto problems = reach_problems(scenario); !problems.empty()) {
-    std::string text = scenario.file.string();
-    if (scenario.robot.line > 0) text.append(":").append(std::to_string(scenario.robot.line));
-    text.append(": episode.robot: ").append(scenario.robot.model).append(" cannot reach ");
-    for (std::size_t k = 0; k < problems.size(); ++k) text += (k == 0 ? "" : "; ") + problems[k];
-    throw cli::UsageError(cli::kBadInput, text);
-  }
-  for (const StartView& v : start_views(scenario)) {
-    char share[64];
-    std::snprintf(share, sizeof share, "%.0f %%", 100.0 * v.visible_share);
-    // A law that searches (the staged controller) looks for a target out of view: a note.
-    const servo::ControllerKind kind =
-        args.controller.empty() ? scenario.controller.kind : *servo::parse_controller(args.controller);
-    const bool searches = kind == servo::ControllerKind::kStaged;
-    if (!v.in_view && !scenario.blind_start && !searches)
-      throw cli::UsageError(cli::kBadInput, scenario.file.string() + ": target " + v.target +
-                                                " is outside the start view: " + v.where + " (the " +
-                                                servo::controller_name(kind) +
-                                                " controller cannot search for it: use the staged controller, or set "
-                                                "'episode.blind_start: true' if the start is meant to be blind)");
-    if (!v.in_view)
-      std::cout << "target " << v.target << " starts out of view (" << v.where << "; "
-                << (scenario.blind_start ? "blind_start" : "the staged controller searches for it") << ")\n";
-    else if (v.visible_share < 1.0)
-      std::cout << "target " << v.target << " is partly outside the start view (" << share
-                << " of its vertices in the image)\n";
-  }
+  // An arm that cannot reach a pose of the episode, or a target out of view for a law that
+  // cannot search: refused before any work.
+  const servo::ControllerKind kind =
+      args.controller.empty() ? scenario.controller.kind : *servo::parse_controller(args.controller);
+  const StartCheck check = check_start(scenario, kind);
+  for (const std::string& note : check.notes) std::cout << note << "\n";
+  if (!check.error.empty()) throw cli::UsageError(cli::kBadInput, check.error);
   const auto removed = prepare_output_folder(args.out, args.force);
   if (!removed.empty()) {
     std::cout << "--force: removed the earlier outputs in " << args.out << ":";

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "siftservo/demo/teach.hpp"
 #include "siftservo/robot/kinematics.hpp"
 #include "siftservo/servo/geometry.hpp"
 
@@ -154,6 +155,37 @@ std::string robot_description(const Scenario& s, const grasp::Gripper& gripper) 
   }
   (void)s;
   return out;
+}
+
+StartCheck check_start(const Scenario& scenario, servo::ControllerKind kind) {
+  StartCheck c;
+  if (const auto problems = reach_problems(scenario); !problems.empty()) {
+    c.error = scenario.file.string();
+    if (scenario.robot.line > 0) c.error.append(":").append(std::to_string(scenario.robot.line));
+    c.error.append(": episode.robot: ").append(scenario.robot.model).append(" cannot reach ");
+    for (std::size_t k = 0; k < problems.size(); ++k) c.error += (k == 0 ? "" : "; ") + problems[k];
+    return c;
+  }
+  // A law that searches (the staged controller) looks for a target out of view: a note.
+  const bool searches = kind == servo::ControllerKind::kStaged;
+  for (const StartView& v : start_views(scenario)) {
+    if (!v.in_view && !scenario.blind_start && !searches) {
+      c.error = scenario.file.string() + ": target " + v.target + " is outside the start view: " + v.where + " (the " +
+                servo::controller_name(kind) +
+                " controller cannot search for it: use the staged controller, or set 'episode.blind_start: true' if "
+                "the start is meant to be blind)";
+      return c;
+    }
+    char share[64];
+    std::snprintf(share, sizeof share, "%.0f %%", 100.0 * v.visible_share);
+    if (!v.in_view)
+      c.notes.push_back("target " + v.target + " starts out of view (" + v.where + "; " +
+                        (scenario.blind_start ? "blind_start" : "the staged controller searches for it") + ")");
+    else if (v.visible_share < 1.0)
+      c.notes.push_back("target " + v.target + " is partly outside the start view (" + share +
+                        " of its vertices in the image)");
+  }
+  return c;
 }
 
 }  // namespace siftservo::demo

@@ -223,12 +223,7 @@ void bind_control(py::module_& m) {
       "X_RC (4x4, the camera in the reference camera frame) from a task-space displacement (m, rad): the\n"
       "paper's Fig. 1 frame, x the camera's x, z away from the object (dz > 0 is farther), R = Rz Ry Rx.");
   m.def(
-      "task_error",
-      [](const py::object& X_RC) {
-        const sv::TaskError e = sv::task_error(pose_from(X_RC, "X_RC"));
-        return py::array_t<double>(
-            6, std::array<double, 6>{e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg}.data());
-      },
+      "task_error", [](const py::object& X_RC) { return task_error_to(sv::task_error(pose_from(X_RC, "X_RC"))); },
       py::arg("X_RC"), "The task-space displacement of X_RC (4x4): (x, y, z) [mm], (alpha, beta, gamma) [deg].");
   m.def(
       "integrate_twist",

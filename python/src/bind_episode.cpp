@@ -46,13 +46,6 @@ py::array_t<double> vector_to(const Eigen::VectorXd& v) {
   return out;
 }
 
-py::array_t<double> task_to(const sv::TaskError& e) {
-  py::array_t<double> out(6);
-  const double v[6] = {e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg};
-  for (int i = 0; i < 6; ++i) out.mutable_at(i) = v[i];
-  return out;
-}
-
 /// X_RC (4, 4), the camera in the target's reference camera frame, from the task error.
 py::object reference_pose_to(const sv::TaskError& e) {
   const Eigen::Isometry3d X = sv::pose_from_task(1e-3 * e.x_mm, 1e-3 * e.y_mm, 1e-3 * e.z_mm, e.alpha_deg / kDeg,
@@ -93,7 +86,7 @@ py::dict outcome_to(const dm::TargetOutcome& t) {
   d["iterations"] = t.iterations;
   d["grasped"] = t.grasped;
   d["lift_height_m"] = t.lift_height_m;
-  d["final_task_error"] = task_to(t.final_task_error);
+  d["final_task_error"] = task_error_to(t.final_task_error);
   d["min_features_used"] = t.min_features_used;
   d["reference_features"] = t.reference_features;
   d["failure"] = t.failure;
@@ -148,20 +141,10 @@ class PyEpisode {
       options.controller = *kind;
     }
     // Refused as the command line refuses them: a pose the arm cannot reach, a target out of view
-    // at the start (unless the scenario says the start is blind).
-    if (const auto problems = dm::reach_problems(scenario); !problems.empty()) {
-      std::string text = scenario.file.string() + ": episode.robot: " + scenario.robot.model + " cannot reach ";
-      for (std::size_t k = 0; k < problems.size(); ++k) text += (k == 0 ? "" : "; ") + problems[k];
-      throw py::value_error(text);
-    }
-    // A law that searches (the staged controller) looks for a target out of view.
-    const sv::ControllerKind kind = options.controller.value_or(scenario.controller.kind);
-    for (const dm::StartView& v : dm::start_views(scenario))
-      if (!v.in_view && !scenario.blind_start && kind != sv::ControllerKind::kStaged)
-        throw py::value_error(scenario.file.string() + ": target " + v.target +
-                              " is outside the start view: " + v.where + " (the " + sv::controller_name(kind) +
-                              " controller cannot search for it: use the staged controller, or set "
-                              "'episode.blind_start: true' if the start is meant to be blind)");
+    // at the start for a law that cannot search.
+    if (const dm::StartCheck check = dm::check_start(scenario, options.controller.value_or(scenario.controller.kind));
+        !check.error.empty())
+      throw py::value_error(check.error);
     observer_image_ = observer_image;
     intrinsics_ = grasp::servo_intrinsics(scenario.scene.camera);
     if (joint_actions_) {
@@ -214,7 +197,7 @@ class PyEpisode {
     info["seed"] = episode_->seed();
     info["randomized"] = drawn_to(episode_->randomized());
     info["target"] = episode_->scenario().targets.empty() ? std::string() : current_target();
-    info["task_error"] = task_to(current_task());
+    info["task_error"] = task_error_to(current_task());
     info["X_RC"] = reference_pose_to(current_task());
     return py::make_tuple(observation(obs), info);
   }
@@ -402,7 +385,7 @@ class PyEpisode {
     info["target_index"] = t.info.target_index;
     info["step"] = t.info.step;
     info["state"] = grasp::to_string(t.info.state);
-    info["task_error"] = task_to(t.info.task);
+    info["task_error"] = task_error_to(t.info.task);
     info["X_RC"] = reference_pose_to(t.info.task);
     info["time"] = t.observation.time;
     info["converged"] = t.info.converged;

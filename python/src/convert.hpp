@@ -9,6 +9,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -189,6 +190,12 @@ inline Eigen::Isometry3d pose_from(const py::handle& obj, const std::string& wha
 }
 
 inline Eigen::Matrix4d pose_to(const Eigen::Isometry3d& X) { return X.matrix(); }
+
+/// A task-space displacement as a (6,) array: (x, y, z) [mm], (alpha, beta, gamma) [deg].
+inline py::array_t<double> task_error_to(const sv::TaskError& e) {
+  return py::array_t<double>(
+      6, std::array<double, 6>{e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg}.data());
+}
 
 inline sv::Vector6d vector6_from(const py::handle& obj, const std::string& what) {
   const py::array a = py::array::ensure(obj);

@@ -36,6 +36,18 @@ namespace siftservo::demo {
 /// pose.
 [[nodiscard]] std::vector<std::string> reach_problems(const Scenario& scenario);
 
+/// What keeps an episode of the scenario from starting, checked before any work (the command
+/// line's `run` and the Python Episode): a pose the arm cannot reach ("FILE:LINE: episode.robot:
+/// arm6 cannot reach ..."), or a target out of view at the start for a law that cannot search
+/// (`kind`; the staged controller searches). `error` is empty when it can start; `notes` says
+/// what a run reports about the start views on the way (a target out of view that is searched
+/// for or meant to be, one partly outside the image).
+struct StartCheck {
+  std::string error;
+  std::vector<std::string> notes;
+};
+[[nodiscard]] StartCheck check_start(const Scenario& scenario, servo::ControllerKind kind);
+
 /// Palm pose for a camera pose, X_WP = X_WC X_PC^-1.
 [[nodiscard]] Eigen::Isometry3d palm_for_camera(const grasp::GripperDescription& d, const Eigen::Isometry3d& X_WC);
 
