@@ -18,6 +18,7 @@ add_library(servo_core
   core/src/planar_pose.cpp
   core/src/confidence.cpp
   core/src/pair_sums.cpp
+  core/src/target_motion.cpp
 )
 add_library(siftservo::servo_core ALIAS servo_core)
 # Installed as libsiftservo_servo_core.a, imported by consumers as siftservo::servo_core.

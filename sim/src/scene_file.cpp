@@ -125,6 +125,60 @@ class Reader : public YamlReader {
       fail(list, key, std::to_string(list.size()) + " " + what + ": too many (at most " + std::to_string(limit) + ")");
   }
 
+  /// `conveyor:` (scenarios/README.md): the belt box on the table, its velocity (constant or
+  /// keyframed, mm/s), its friction and its end.
+  ConveyorDescription conveyor(const YAML::Node& c) const {
+    const std::string key = "conveyor";
+    if (!c.IsMap()) fail(c, key, "expected a mapping");
+    only_keys(c, key, {"name", "centre", "size", "yaw_deg", "velocity_mm_s", "keyframes", "friction", "end", "colour"});
+    ConveyorDescription d;
+    if (c["name"]) d.name = name(c["name"], key + ".name");
+    if (c["centre"]) d.centre_xy = vector(c["centre"], key + ".centre", 2);
+    if (c["size"]) {
+      d.size = vector(c["size"], key + ".size", 3);
+      if (d.size.minCoeff() <= 0.0) fail(c["size"], key + ".size", "sizes must be > 0");
+      if (d.size.maxCoeff() > 100.0) fail(c["size"], key + ".size", "sizes must be at most 100 m");
+    }
+    d.yaw = number_in(c, key, "yaw_deg", 0.0, -360.0, 360.0) * kDegree;
+    d.friction = number_in(c, key, "friction", d.friction, 0.0, 10.0);
+    if (c["end"]) {
+      const std::string end = text(c["end"], key + ".end");
+      if (end != "open" && end != "stop") fail(c["end"], key + ".end", "expected open or stop, got '" + end + "'");
+      d.stop = end == "stop";
+    }
+    auto velocity = [&](const YAML::Node& node, const std::string& k) {
+      Eigen::Vector3d v = vector(node, k, 3) * 1e-3;
+      if (v.z() != 0.0) fail(node, k, "the belt moves horizontally: z must be 0");
+      if (v.norm() > 2.0) fail(node, k, "at most 2000 mm/s");
+      return v;
+    };
+    if (c["velocity_mm_s"] && c["keyframes"])
+      fail(c["keyframes"], key + ".keyframes", "give velocity_mm_s or keyframes, not both");
+    if (const YAML::Node v = c["velocity_mm_s"]) d.velocity.push_back({0.0, velocity(v, key + ".velocity_mm_s")});
+    if (const YAML::Node k = c["keyframes"]) {
+      if (!k.IsSequence() || k.size() == 0) fail(k, key + ".keyframes", "expected a non-empty list");
+      at_most(k, key + ".keyframes", kMaxKeyframes, "keyframes");
+      for (std::size_t j = 0; j < k.size(); ++j) {
+        const std::string kk = key + ".keyframes[" + std::to_string(j) + "]";
+        BeltKeyframe f;
+        f.t = keyframe_time(k[j], kk);
+        only_keys(k[j], kk, {"t", "velocity_mm_s"});
+        if (!k[j]["velocity_mm_s"]) fail(k[j], kk, "missing key 'velocity_mm_s'");
+        f.velocity_W = velocity(k[j]["velocity_mm_s"], kk + ".velocity_mm_s");
+        if (!d.velocity.empty() && !(f.t > d.velocity.back().t))
+          fail(k[j]["t"], kk + ".t", "keyframe times must increase strictly");
+        d.velocity.push_back(f);
+      }
+    }
+    if (d.velocity.empty()) fail(c, key, "needs velocity_mm_s: [x, y, 0] or keyframes");
+    if (c["colour"]) {
+      Material m;
+      m.diffuse = colour(c["colour"], key + ".colour").cast<float>();
+      d.model = make_box_model(d.size, m);
+    }
+    return d;
+  }
+
   /// A keyframe time: finite and in [0, kMaxSimulatedTime] s.
   double keyframe_time(const YAML::Node& keyframe, const std::string& key) const {
     if (!keyframe.IsMap()) fail(keyframe, key, "expected a mapping {t: ..., xyz: ..., rpy_deg: ...}");
@@ -171,8 +225,8 @@ namespace {
 SceneDescription parse_scene_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
                                   const std::set<std::string>& ignored) {
   const YAML::Node root = r.parse_mapping(text, "scene");
-  std::set<std::string> allowed{"seed",   "physics", "table",      "objects", "occluders", "camera",
-                                "lights", "ambient", "background", "noise",   "shadows"};
+  std::set<std::string> allowed{"seed",   "physics", "table",   "objects",    "occluders", "conveyor",
+                                "camera", "lights",  "ambient", "background", "noise",     "shadows"};
   allowed.insert(ignored.begin(), ignored.end());
   r.only_keys(root, "", allowed);
   SceneDescription s;
@@ -212,6 +266,8 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
     s.world.table.model = r.model(t, "table");
   }
 
+  if (const YAML::Node c = root["conveyor"]) s.world.conveyor = r.conveyor(c);
+
   // objects
   if (const YAML::Node objects = root["objects"]) {
     if (!objects.IsSequence()) r.fail(objects, "objects", "expected a list");
@@ -221,7 +277,7 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
       const std::string key = "objects[" + std::to_string(i) + "]";
       r.only_keys(o, key,
                   {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape", "shape_size",
-                   "mass", "friction", "restitution", "pose", "on_table"});
+                   "mass", "friction", "restitution", "pose", "on_table", "on_conveyor"});
       ObjectDescription d;
       if (!o["name"]) r.fail(o, key, "missing key 'name'");
       d.name = r.name(o["name"], key + ".name");
@@ -235,6 +291,14 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
       if (r.boolean(o, key, "on_table", false)) {
         // Rest the lowest vertex on the table top, 1 mm above it.
         d.X_WO.translation().z() = s.world.table.top_height - lowest_z(*d.model, d.X_WO.linear()) + 0.001;
+      }
+      if (r.boolean(o, key, "on_conveyor", false)) {
+        // The same on the belt's top.
+        if (!s.world.conveyor) r.fail(o["on_conveyor"], key + ".on_conveyor", "the scene has no conveyor");
+        if (o["on_table"] && r.boolean(o, key, "on_table", false))
+          r.fail(o["on_conveyor"], key + ".on_conveyor", "on_table and on_conveyor exclude each other");
+        const double top = s.world.table.top_height + s.world.conveyor->size.z();
+        d.X_WO.translation().z() = top - lowest_z(*d.model, d.X_WO.linear()) + 0.001;
       }
       s.world.objects.push_back(std::move(d));
     }

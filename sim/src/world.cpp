@@ -128,6 +128,18 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
 
 }  // namespace
 
+Eigen::Vector3d belt_velocity_at(const std::vector<BeltKeyframe>& keyframes, double t) {
+  if (keyframes.empty()) return Eigen::Vector3d::Zero();
+  if (t <= keyframes.front().t) return keyframes.front().velocity_W;
+  if (t >= keyframes.back().t) return keyframes.back().velocity_W;
+  std::size_t k = 1;
+  while (keyframes[k].t < t) ++k;
+  const BeltKeyframe& a = keyframes[k - 1];
+  const BeltKeyframe& b = keyframes[k];
+  const double s = (t - a.t) / (b.t - a.t);
+  return (1.0 - s) * a.velocity_W + s * b.velocity_W;
+}
+
 Eigen::Isometry3d occluder_pose_at(const std::vector<Keyframe>& keyframes, double t) {
   if (keyframes.empty()) return Eigen::Isometry3d::Identity();
   if (t <= keyframes.front().t) return keyframes.front().X_WO;
@@ -161,6 +173,9 @@ struct World::Impl {
   std::vector<Body> objects;
   std::vector<Body> occluders;  // all scripted ones; body null when visual-only
   std::shared_ptr<const Model> table_model;
+  // The conveyor (WorldDescription::conveyor): the belt, and the stop at its end.
+  Body belt, belt_stop;
+  Eigen::Isometry3d X_W_belt = Eigen::Isometry3d::Identity(), X_W_stop = Eigen::Isometry3d::Identity();
   long long steps = 0;
   std::string mount_body = "world";
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
@@ -175,6 +190,8 @@ struct World::Impl {
     std::vector<Body*> out{&table};
     for (Body& b : objects) out.push_back(&b);
     for (Body& b : occluders) out.push_back(&b);
+    out.push_back(&belt);
+    out.push_back(&belt_stop);
     return out;
   }
 
@@ -244,6 +261,21 @@ void validate(const WorldDescription& d) {
       check_pose(o.keyframes[k].X_WO, kw);
     }
     if (o.colliding && !o.model && !o.shape.size) throw SimError(where + ": colliding needs a model or shape size");
+  }
+  if (const auto& c = d.conveyor) {
+    const std::string where = check_name("conveyor", 0, c->name);
+    if (!c->size.allFinite() || c->size.minCoeff() <= 0.0) throw SimError(where + ": size must be finite and > 0");
+    if (!c->centre_xy.allFinite() || !std::isfinite(c->yaw)) throw SimError(where + ": centre and yaw must be finite");
+    if (!std::isfinite(c->friction) || c->friction < 0.0) throw SimError(where + ": friction must be >= 0");
+    if (c->velocity.empty()) throw SimError(where + ": needs a velocity");
+    for (std::size_t k = 0; k < c->velocity.size(); ++k) {
+      const std::string kw = where + " velocity keyframe " + std::to_string(k);
+      const BeltKeyframe& f = c->velocity[k];
+      if (!std::isfinite(f.t) || !f.velocity_W.allFinite()) throw SimError(kw + ": not finite");
+      if (f.velocity_W.z() != 0.0) throw SimError(kw + ": the belt moves horizontally (z must be 0)");
+      if (f.velocity_W.norm() > 2.0) throw SimError(kw + ": faster than 2 m/s");
+      if (k > 0 && !(f.t > c->velocity[k - 1].t)) throw SimError(kw + ": times must increase strictly");
+    }
   }
 }
 
@@ -323,6 +355,52 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
     }
     w.occluders.push_back(std::move(b));
   }
+
+  if (w.description.conveyor) build_conveyor();
+}
+
+void World::build_conveyor() {
+  Impl& w = *impl_;
+  const ConveyorDescription& c = *w.description.conveyor;
+  const TableDescription& t = w.description.table;
+  w.X_W_belt = Eigen::Isometry3d::Identity();
+  w.X_W_belt.linear() = Eigen::AngleAxisd(c.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  w.X_W_belt.translation() = Eigen::Vector3d(c.centre_xy.x(), c.centre_xy.y(), t.top_height + c.size.z() / 2);
+  auto add_static = [&](Impl::Body& b, const std::string& name, const Eigen::Vector3d& size, const Eigen::Isometry3d& X,
+                        bool kinematic, const Eigen::Vector3f& colour) {
+    b.name = name;
+    b.shape = make_shape({CollisionShape::Kind::kBox, size}, nullptr, name);
+    b.motion = std::make_unique<btDefaultMotionState>(to_bullet(X));
+    btRigidBody::btRigidBodyConstructionInfo info(0.0F, b.motion.get(), b.shape.get());
+    info.m_friction = static_cast<btScalar>(c.friction);
+    b.body = std::make_unique<btRigidBody>(info);
+    if (kinematic) {
+      b.body->setCollisionFlags(b.body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      b.body->setActivationState(DISABLE_DEACTIVATION);
+    }
+    w.world->addRigidBody(b.body.get());
+    Material m;
+    m.diffuse = colour;
+    b.model = make_box_model(size, m);
+  };
+  add_static(w.belt, c.name, c.size, w.X_W_belt, true, Eigen::Vector3f(0.16F, 0.16F, 0.18F));
+  if (c.model) w.belt.model = c.model;
+  if (c.stop) {
+    // Across the end the belt first runs to, 5 cm above the belt.
+    double direction = 1.0;
+    for (const BeltKeyframe& f : c.velocity)
+      if (f.velocity_W.norm() > 0.0) {
+        direction = (w.X_W_belt.linear().col(0).dot(f.velocity_W) < 0.0) ? -1.0 : 1.0;
+        break;
+      }
+    const Eigen::Vector3d size(0.01, c.size.y(), c.size.z() + 0.05);
+    w.X_W_stop = w.X_W_belt;
+    w.X_W_stop.translation() += w.X_W_belt.linear() * Eigen::Vector3d(direction * (c.size.x() + size.x()) / 2, 0.0,
+                                                                      (size.z() - c.size.z()) / 2);
+    add_static(w.belt_stop, c.name + "_stop", size, w.X_W_stop, false, Eigen::Vector3f(0.5F, 0.5F, 0.52F));
+  }
+  // What stands on the belt never sleeps: a belt that starts later must still carry it.
+  for (Impl::Body& b : w.objects) b.body->setActivationState(DISABLE_DEACTIVATION);
 }
 
 World::~World() = default;
@@ -335,6 +413,15 @@ void World::step_n(int n) {
     const double t_next = static_cast<double>(w.steps + 1) * w.description.time_step;
     for (Impl::Body& b : w.occluders)
       if (b.body) b.motion->setWorldTransform(to_bullet(Impl::script_pose(b, t_next)));
+    if (w.belt.body) {
+      // The belt stays in place with the surface velocity of this step: Bullet derives a kinematic
+      // body's velocity from the transform it had before the step, so that one is set a step
+      // behind (the contact solver's friction then drives what stands on it to this velocity).
+      const Eigen::Vector3d v = belt_velocity_at(w.description.conveyor->velocity, w.time());
+      Eigen::Isometry3d before = w.X_W_belt;
+      before.translation() -= v * w.description.time_step;
+      w.belt.body->setInterpolationWorldTransform(to_bullet(before));
+    }
     w.world->stepSimulation(dt, 0);
     ++w.steps;
   }
@@ -394,6 +481,29 @@ Eigen::Vector3d World::linear_velocity(const std::string& name) const {
 
 double World::table_top_height() const { return impl_->description.table.top_height; }
 
+bool World::has_conveyor() const { return impl_->belt.body != nullptr; }
+
+Eigen::Vector3d World::conveyor_velocity() const {
+  if (!impl_->description.conveyor) return Eigen::Vector3d::Zero();
+  return belt_velocity_at(impl_->description.conveyor->velocity, impl_->time());
+}
+
+bool World::on_conveyor(const std::string& name) const {
+  const Impl::Body* b = impl_->find(name);
+  if (b == nullptr || !b->body) throw SimError("world: no dynamic body named '" + name + "'");
+  if (!impl_->belt.body) return false;
+  btDispatcher& dispatcher = *impl_->world->getDispatcher();
+  for (int i = 0; i < dispatcher.getNumManifolds(); ++i) {
+    const btPersistentManifold& m = *dispatcher.getManifoldByIndexInternal(i);
+    const bool pair = (m.getBody0() == b->body.get() && m.getBody1() == impl_->belt.body.get()) ||
+                      (m.getBody1() == b->body.get() && m.getBody0() == impl_->belt.body.get());
+    if (!pair) continue;
+    for (int k = 0; k < m.getNumContacts(); ++k)
+      if (m.getContactPoint(k).getDistance() < 0.002F) return true;
+  }
+  return false;
+}
+
 void World::set_pose(const std::string& name, const Eigen::Isometry3d& X_WO) {
   check_pose(X_WO, "World::set_pose '" + name + "'");
   for (auto& b : impl_->objects) {
@@ -430,6 +540,8 @@ std::vector<DrawItem> World::draw_items() const {
   for (const auto& b : impl_->objects) items.push_back({b.model, impl_->pose_of(b)});
   for (const auto& b : impl_->occluders)
     if (b.model) items.push_back({b.model, impl_->pose_of(b)});
+  if (impl_->belt.body) items.push_back({impl_->belt.model, impl_->X_W_belt});
+  if (impl_->belt_stop.body) items.push_back({impl_->belt_stop.model, impl_->X_W_stop});
   return items;
 }
 

@@ -73,12 +73,38 @@ struct TableDescription {
   std::shared_ptr<const Model> model;  ///< drawn centred on the table box; null: a plain box
 };
 
+/// The belt's surface velocity at time t [s]: interpolated linearly between keyframes, held
+/// outside them.
+struct BeltKeyframe {
+  double t = 0.0;
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< [m/s], world frame, horizontal
+};
+
+/// A conveyor: a box standing on the table whose top surface moves, so that what stands on it is
+/// carried by friction (Bullet: a kinematic body that stays in place but has the belt's velocity,
+/// which the contact solver's friction acts on). Its end is open (objects fall off) or a stop (a
+/// wall across the downstream end: objects stay there while the belt slides under them).
+struct ConveyorDescription {
+  std::string name = "conveyor";
+  Eigen::Vector3d size{0.9, 0.2, 0.02};  ///< [m] length (along the belt's x), width, height above the table top
+  Eigen::Vector2d centre_xy{0.0, 0.0};   ///< [m]
+  double yaw = 0.0;                      ///< [rad] of the belt's x axis about world z
+  std::vector<BeltKeyframe> velocity;    ///< at least one, times strictly increasing
+  double friction = 0.9;
+  bool stop = false;                   ///< a wall across the downstream end (the end the first motion runs to)
+  std::shared_ptr<const Model> model;  ///< drawn centred on the belt box; null: a plain dark box
+};
+
+/// The belt's velocity at time t from its keyframes (exposed for tests).
+[[nodiscard]] Eigen::Vector3d belt_velocity_at(const std::vector<BeltKeyframe>& keyframes, double t);
+
 struct WorldDescription {
   double time_step = 1.0 / 240.0;            ///< [s], fixed
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< [m/s^2]
   TableDescription table;
   std::vector<ObjectDescription> objects;
   std::vector<OccluderDescription> occluders;
+  std::optional<ConveyorDescription> conveyor;  ///< none by default
 };
 
 /// Pose of an occluder at time t from its keyframes (exposed for tests and renderers).
@@ -110,6 +136,13 @@ class World {
   /// Table top height [m].
   [[nodiscard]] double table_top_height() const;
 
+  /// The scene has a conveyor (WorldDescription::conveyor).
+  [[nodiscard]] bool has_conveyor() const;
+  /// The belt's surface velocity now [m/s] (zero without a conveyor).
+  [[nodiscard]] Eigen::Vector3d conveyor_velocity() const;
+  /// The dynamic object touches the belt's top (Bullet's contact manifolds of the last step).
+  [[nodiscard]] bool on_conveyor(const std::string& name) const;
+
   /// Starts the scripts of the occluders whose trigger is `event` and that have not started yet:
   /// their keyframe times count from now. Unknown events do nothing. Returns how many started.
   int fire(const std::string& event);
@@ -127,6 +160,7 @@ class World {
 
  private:
   friend btDiscreteDynamicsWorld& bullet_world(World& world);
+  void build_conveyor();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
