@@ -12,6 +12,7 @@ add_library(demo STATIC
   src/teach.cpp
   src/episode.cpp
   src/episode_step.cpp
+  src/episode_motion.cpp
   src/episode_video.cpp
   src/randomize.cpp
   src/recording.cpp

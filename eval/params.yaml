@@ -32,6 +32,8 @@ matching_frames: 20              # 10: noisy frames per pose for the geometric-c
 matching_hidden_shares: [0.0, 0.5, 0.6, 0.7]
 object_starts: 4                 # 13: seeded starts per object
 roll_step_deg: 15                # 12: rolls -180 ... 180 deg in these steps (a divisor of 180)
+moving_speeds_mm_s: [0, 20, 40, 60]  # 14: conveyor speeds
+moving_starts: 10                # 14: seeded starts per speed, with and without feedforward
 quick:
   gamma_steps: 32
   table1_rolls: 8
@@ -50,3 +52,5 @@ quick:
   matching_hidden_shares: [0.6]
   object_starts: 1
   roll_step_deg: 90
+  moving_speeds_mm_s: [0, 40]
+  moving_starts: 2

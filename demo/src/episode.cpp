@@ -73,6 +73,9 @@ void Episode::Impl::start(std::optional<std::uint64_t> seed) {
   gripper_description_ = gripper_for_robot(s_);
   result_.controller = servo::controller_name(controller_options_.kind);
   world_ = sim::make_world(s_.scene);
+  moving_scene_ = world_->has_conveyor();
+  feedforward_ = s_.control.feedforward == ControlTiming::Feedforward::kOn ||
+                 (s_.control.feedforward == ControlTiming::Feedforward::kAuto && moving_scene_);
   dt_ = world_->time_step();
   period_steps_ = std::max(1LL, std::llround(s_.control.period / dt_));
   latency_steps_ = std::llround(s_.control.latency / dt_);
@@ -154,6 +157,7 @@ bool Episode::Impl::next_target() {
     vo.tracking = s_.tracking;
     // The taught targets outlive the pipeline: it refers to the model, no copy.
     r.pipeline.emplace(servo::borrowed(taught.model), vo);
+    if (feedforward_) r.motion.emplace(s_.control.motion);
     run_.emplace(std::move(r));
     return true;
   }
@@ -260,6 +264,8 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   row.residual_rotation = searching ? std::numeric_limits<double>::quiet_NaN() : residual.rotation;
   row.twist = ok ? control.twist.value : servo::Vector6d::Zero();
   row.task = task_error(t.index);
+  if (t.motion && user == nullptr) track_target(p, row);
+  if (moving_scene_ && ok && !searching) note_tracking_error(row.task);
   const std::string view_note = d.view > 0 ? " (reference view " + std::to_string(d.view) + ")" : "";
   const std::string perception = s_.tracking ? (described ? " [sift]" : " [tracked]") : "";
   if (ok && d.status == servo::StepStatus::kOk && d.phase != servo::Phase::kNone) {
@@ -342,7 +348,9 @@ void Episode::Impl::end_target(bool force) {
     advance(std::llround(120.0 / dt_), taught.name, &sequencer, i);
     if (!sequencer.finished() && arm_fault_.empty()) out.failure = "grasp sequence did not finish within 120 s";
   }
+  if (moving_scene_ || feedforward_) record_motion(out);
   finish_target(i, taught, sequencer, out);
+  if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
   TargetOutcome outcome = std::move(out);
   run_.reset();
   perception_.reset();
@@ -419,6 +427,7 @@ void Episode::Impl::advance(long long n, const std::string& target, grasp::Seque
     }
     if (sequencer) {
       sequencer->update(*gripper_, *world_, target, world_->time());
+      if (feedforward_) release_carrier(sequencer->state(), target);
       if (sequencer->finished()) return;
       set_video_state(sequencer->state());
       if (step_count_ % period_steps_ == 0) log_state(sequencer->state(), target_index);
@@ -474,8 +483,11 @@ void Episode::Impl::transfer(std::size_t i) {
   pending_.clear();
   active_until_ = -1;
   gripper_->open();
-  gripper_->command_palm_motion(palm_for_camera(gripper_description_, start_camera_pose(i)),
-                                s_.sequencer.transfer_speed);
+  if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
+  // On a conveyor the start follows where the belt has taken the object (an initial condition of
+  // the experiment, as the first target's start is).
+  const Eigen::Isometry3d start = moving_scene_ ? moved_start(i) : start_camera_pose(i);
+  gripper_->command_palm_motion(palm_for_camera(gripper_description_, start), s_.sequencer.transfer_speed);
   const long long limit = std::llround(60.0 / dt_);
   video_.target = i;
   video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();

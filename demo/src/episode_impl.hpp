@@ -117,6 +117,8 @@ class Episode::Impl {
     grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(),
                                        std::numeric_limits<double>::quiet_NaN(), false, ""};
     servo::Confidence last_confidence;
+    std::optional<servo::TargetMotionFilter> motion;  ///< feedforward: the target's motion
+    std::vector<double> moving_mm, moving_deg;        ///< true errors at frames while the belt carried the target
     int step = 0;
     bool servo_over = false;  ///< the servo loop ended
   };
@@ -141,6 +143,12 @@ class Episode::Impl {
   void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer, TargetOutcome& out);
   void record_outcome(TargetOutcome outcome);
   void check_distractors(TargetOutcome& outcome);
+  // --- a moving target (episode_motion.cpp) ---
+  void track_target(const Perception& p, StepRecord& row);
+  void release_carrier(grasp::State state, const std::string& target);
+  void note_tracking_error(const synth::TaskError& task);
+  [[nodiscard]] Eigen::Isometry3d moved_start(std::size_t i) const;
+  void record_motion(TargetOutcome& out) const;
   Eigen::Vector2d aggregate_axis() const;
 
   // --- the demo video and the frame outputs (episode_video.cpp) ---
@@ -181,6 +189,8 @@ class Episode::Impl {
   std::chrono::steady_clock::time_point started_at_;
   std::unique_ptr<sim::World> world_;
   std::unique_ptr<grasp::Gripper> gripper_;
+  bool moving_scene_ = false;  ///< the world has a conveyor
+  bool feedforward_ = false;   ///< the target's motion is estimated and fed forward
   double dt_ = 1.0 / 240.0;
   long long period_steps_ = 1;
   long long latency_steps_ = 0;

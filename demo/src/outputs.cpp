@@ -162,6 +162,23 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
     t["grasped"] = o ? o->grasped : false;
     t["lift_height_m"] = o ? finite_or_null(o->lift_height_m) : nullptr;
     t["failure"] = o ? text_or_null(o->failure) : nlohmann::ordered_json(nullptr);
+    if (o != nullptr && o->motion) {
+      // A moving target (only there: other summaries unchanged).
+      const TargetOutcome::Motion& m = *o->motion;
+      auto mm_s = [](const Eigen::Vector3d& v) {
+        return nlohmann::ordered_json::array({v.x() * 1e3, v.y() * 1e3, v.z() * 1e3});
+      };
+      t["motion"] = {{"feedforward", m.feedforward},
+                     {"estimated_velocity_mm_s", m.estimated_velocity ? mm_s(*m.estimated_velocity) : nullptr},
+                     {"belt_velocity_mm_s", mm_s(m.belt_velocity)},
+                     {"steady_state_true_error",
+                      {{"translation_mm", m.steady_translation_mm}, {"rotation_deg", m.steady_rotation_deg}}},
+                     {"tracking_true_error",
+                      {{"translation_mm", finite_or_null(m.moving_translation_mm)},
+                       {"rotation_deg", finite_or_null(m.moving_rotation_deg)},
+                       {"frames", m.moving_frames}}},
+                     {"filter_restarts", m.filter_restarts}};
+    }
     if (c.taught && i < c.taught->size())
       t["teaching"] = teaching_json((*c.taught)[i]);
     else
@@ -178,8 +195,12 @@ void write_log(const std::filesystem::path& file, const std::vector<StepRecord>&
     out << "time_s,target,state,step,frame,detected,matched,used,"
            "e_x_px,e_y_px,e_z_px,e_alpha_px2,e_beta_px2,e_gamma_deg,residual_mm,residual_deg,"
            "twist_x_mm,twist_y_mm,twist_z_mm,twist_alpha_deg,twist_beta_deg,twist_gamma_deg,"
-           "true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,true_task_beta_deg,true_task_gamma_deg,"
-           "status\n";
+           "true_task_x_mm,true_task_y_mm,true_task_z_mm,true_task_alpha_deg,true_task_beta_deg,true_task_gamma_deg,";
+    // A moving target's estimated velocity: three more columns, only in logs that have one.
+    const bool motion =
+        std::any_of(log.begin(), log.end(), [](const StepRecord& r) { return r.target_velocity.has_value(); });
+    if (motion) out << "target_vx_mm_s,target_vy_mm_s,target_vz_mm_s,";
+    out << "status\n";
     for (const StepRecord& r : log) {
       const bool servo = r.state == grasp::State::kServo;
       out << number(r.time) << ',' << r.target << ',' << grasp::to_string(r.state) << ',';
@@ -198,6 +219,9 @@ void write_log(const std::filesystem::path& file, const std::vector<StepRecord>&
       for (int k = 0; k < 6; ++k) out << ',' << (servo ? number(r.twist[k] * (k < 3 ? 1e3 : kDeg)) : std::string());
       out << ',' << number(r.task.x_mm) << ',' << number(r.task.y_mm) << ',' << number(r.task.z_mm) << ','
           << number(r.task.alpha_deg) << ',' << number(r.task.beta_deg) << ',' << number(r.task.gamma_deg) << ',';
+      if (motion)
+        for (int k = 0; k < 3; ++k)
+          out << (r.target_velocity ? number((*r.target_velocity)[k] * 1e3) : std::string()) << ',';
       std::string status = r.status;
       std::replace(status.begin(), status.end(), ',', ';');
       out << status << '\n';

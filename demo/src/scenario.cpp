@@ -368,7 +368,21 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   if (e["controller"]) read_controller(r, e["controller"], s.controller);
   if (const YAML::Node c = e["control"]) {
     const std::string k = "episode.control";
-    r.only_keys(c, k, {"mode", "period", "latency", "max_steps", "min_features", "residual_window"});
+    r.only_keys(
+        c, k,
+        {"mode", "period", "latency", "max_steps", "min_features", "residual_window", "feedforward", "motion_theta"});
+    if (c["feedforward"]) {
+      const std::string f = r.text(c["feedforward"], k + ".feedforward");
+      if (f == "auto")
+        s.control.feedforward = ControlTiming::Feedforward::kAuto;
+      else if (f == "true" || f == "on")
+        s.control.feedforward = ControlTiming::Feedforward::kOn;
+      else if (f == "false" || f == "off")
+        s.control.feedforward = ControlTiming::Feedforward::kOff;
+      else
+        r.fail(c["feedforward"], k + ".feedforward", "expected auto, true or false, got '" + f + "'");
+    }
+    s.control.motion.theta = r.number_in(c, k, "motion_theta", s.control.motion.theta, 0.05, 0.95);
     if (c["mode"]) {
       const std::string mode = r.text(c["mode"], k + ".mode");
       if (mode == "look_then_move") {

@@ -280,7 +280,7 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
   Eigen::AlignedBox3d box;
   for (const Eigen::Vector3d& p : object.model->all_positions()) box.extend(g.X_WO * p);
   g.top_height = box.max().z();
-  g.object_height = g.top_height - world.table_top_height();
+  g.object_height = g.top_height - world.support_height(target.name);  // the table's or the belt's top
 
   // Jaw direction: across the narrower of the two most horizontal object axes.
   const Eigen::Matrix3d R = g.X_WO.linear();

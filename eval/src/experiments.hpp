@@ -41,6 +41,9 @@ struct Params {
   int object_starts = 4;
   /// Part 12: rolls -180 ... 180 deg in steps of this [deg] (a divisor of 180).
   int roll_step_deg = 15;
+  /// Moving part: belt speeds [mm/s] and seeded starts per speed and feedforward setting.
+  std::vector<double> moving_speeds_mm_s{0, 20, 40, 60};
+  int moving_starts = 3;
   std::uint64_t seed = 1;
 };
 
@@ -126,5 +129,8 @@ std::string visp_step_comparison();
 std::string experiment_matching(const RunContext& ctx);  // 10: the geometric check, with and without
 /// 13: grasp episodes on objects that differ in texture, shape, light and noise (eval/src/objects.cpp).
 std::string experiment_objects(const RunContext& ctx);
+/// 14: grasp episodes on a conveyor at several speeds, with and without feedforward
+/// (eval/src/part_moving.cpp).
+std::string experiment_moving(const RunContext& ctx);
 
 }  // namespace siftservo::eval

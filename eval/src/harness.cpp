@@ -104,6 +104,8 @@ Params load_params(const std::filesystem::path& file, bool quick) {
     get("matching_hidden_shares", p.matching_hidden_shares);
     get("object_starts", p.object_starts);
     get("roll_step_deg", p.roll_step_deg);
+    get("moving_speeds_mm_s", p.moving_speeds_mm_s);
+    get("moving_starts", p.moving_starts);
     get("seed", p.seed);
   };
   try {

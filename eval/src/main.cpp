@@ -23,8 +23,8 @@ using namespace siftservo::eval;
 
 namespace {
 
-const std::vector<std::string> kOrder{"gamma",   "scale_depth", "trajectories", "tilt", "domain", "occlusion",
-                                      "compute", "matching",    "hemisphere",   "roll", "objects"};
+const std::vector<std::string> kOrder{"gamma",   "scale_depth", "trajectories", "tilt", "domain",  "occlusion",
+                                      "compute", "matching",    "hemisphere",   "roll", "objects", "moving"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -245,6 +245,7 @@ int main(int argc, char** argv) {
         {"hemisphere", experiment_hemisphere},
         {"roll", experiment_roll},
         {"objects", experiment_objects},
+        {"moving", experiment_moving},
         {"occlusion", experiment_occlusion},
         {"compute", experiment_compute},
         {"matching", experiment_matching}};
@@ -254,7 +255,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "== part %s\n", name.c_str());
       ctx.progress_label = name + ": " +
                            (name == "gamma" || name == "scale_depth" ? "rendered views"
-                            : name == "objects"                      ? "grasp episodes"
+                            : name == "objects" || name == "moving"  ? "grasp episodes"
                                                                      : "servo runs");
       const std::string section = experiments.at(name)(ctx);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

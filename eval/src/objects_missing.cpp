@@ -8,5 +8,8 @@ namespace siftservo::eval {
 std::string experiment_objects(const RunContext&) {
   throw std::runtime_error("part 'objects' needs the grasp demonstrator (app/), which this build does not have");
 }
+std::string experiment_moving(const RunContext&) {
+  throw std::runtime_error("part 'moving' needs the grasp demonstrator (demo/), which this build does not have");
+}
 }  // namespace siftservo::eval
 #endif

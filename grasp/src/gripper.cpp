@@ -119,6 +119,9 @@ struct Gripper::Impl {
   Eigen::Isometry3d X_WP_goal = Eigen::Isometry3d::Identity();
   double motion_speed = 0.0;
   bool at_goal = true;
+  // The carrier frame's velocity (world); `carried` while it is not zero.
+  Eigen::Vector3d carrier_W = Eigen::Vector3d::Zero();
+  bool carried = false;
 
   // The arm carrying the palm (null: floating). Declared before nothing that it outlives: the
   // destructor body removes the palm and fingers first, then the members go (arm last of all).
@@ -160,6 +163,12 @@ struct Gripper::Impl {
     for (auto& f : fingers) f.body->activate(true);
   }
 
+  /// The carrier's velocity in the camera frame now (zero when not carried).
+  [[nodiscard]] Eigen::Vector3d carrier_camera() const {
+    if (!carried) return Eigen::Vector3d::Zero();
+    return (X_WP * d.X_PC).linear().transpose() * carrier_W;
+  }
+
   /// Desired camera twist (in C) of a palm motion toward the goal: braking profile on the
   /// remaining distance and angle, converted from palm-origin velocity to the camera point.
   void motion_twist(Eigen::Vector3d& v_des_C, Eigen::Vector3d& w_des_C) {
@@ -195,6 +204,14 @@ struct Gripper::Impl {
       w_des = w_C_command;
     } else if (mode == Mode::kMotion && !at_goal) {
       motion_twist(v_des, w_des);
+    }
+    Eigen::Vector3d carrier_C = Eigen::Vector3d::Zero();
+    if (carried) {
+      // Every command is relative to the carrier: its velocity added at the camera point, the goal
+      // of a palm motion carried along.
+      carrier_C = carrier_camera();
+      v_des += carrier_C;
+      X_WP_goal.translation() += carrier_W * h;
     }
     // Speed limits, then acceleration limits (each part scaled as a vector).
     v_des = clamp_norm(v_des, d.max_linear_speed);
@@ -234,10 +251,13 @@ struct Gripper::Impl {
     if (mode == Mode::kMotion && !at_goal) {
       const double distance = (X_WP_goal.translation() - X_WP.translation()).norm();
       const double angle_left = Eigen::AngleAxisd(X_WP_goal.linear() * X_WP.linear().transpose()).angle();
-      if (distance < kGoalTolerance && angle_left < kGoalTolerance && v_C.norm() <= d.max_linear_accel * h &&
-          w_C.norm() <= d.max_angular_accel * h) {
+      if (distance < kGoalTolerance && angle_left < kGoalTolerance &&
+          (v_C - carrier_C).norm() <= d.max_linear_accel * h && w_C.norm() <= d.max_angular_accel * h) {
         X_WP = X_WP_goal;
-        v_C.setZero();
+        if (carried)
+          v_C = carrier_C;
+        else
+          v_C.setZero();
         w_C.setZero();
         at_goal = true;
       }
@@ -275,9 +295,13 @@ struct Gripper::Impl {
       if (mode == Mode::kMotion && !at_goal) {
         const double distance = (X_WP_goal.translation() - X_WP.translation()).norm();
         const double angle_left = Eigen::AngleAxisd(X_WP_goal.linear() * X_WP.linear().transpose()).angle();
-        if (distance < kArmGoalDistance && angle_left < kArmGoalAngle && v_C.norm() <= 2.0 * d.max_linear_accel * h &&
-            w_C.norm() <= 2.0 * d.max_angular_accel * h) {
-          v_C.setZero();
+        const Eigen::Vector3d carrier_C = carrier_camera();
+        if (distance < kArmGoalDistance && angle_left < kArmGoalAngle &&
+            (v_C - carrier_C).norm() <= 2.0 * d.max_linear_accel * h && w_C.norm() <= 2.0 * d.max_angular_accel * h) {
+          if (carried)
+            v_C = carrier_C;
+          else
+            v_C.setZero();
           w_C.setZero();
           at_goal = true;
         }
@@ -408,6 +432,7 @@ void Gripper::command_camera_twist_held(const servo::Vector6d& twist_C) {
   const Eigen::Vector3d w_W = X_WC.linear() * twist_C.tail<3>();
   robot::Vector6d twist_W;
   twist_W << X_WC.linear() * twist_C.head<3>() + w_W.cross(g.X_WP.translation() - X_WC.translation()), w_W;
+  if (g.carried) twist_W.head<3>() += g.carrier_W;  // relative to the carrier frame
   const robot::RobotModel& m = g.arm->model();
   const Eigen::VectorXd q = g.arm->q();
   const Eigen::Matrix3d R_BW = g.arm->base_pose().linear().transpose();
@@ -461,10 +486,25 @@ bool Gripper::motion_done() const {
     case Impl::Mode::kMotion:
       return g.at_goal;
     case Impl::Mode::kStop:
+      // Carried: at rest in the carrier frame (the arm turns the frame by float-rounding amounts).
+      if (g.carried) return (g.v_C - g.carrier_camera()).norm() <= 1e-6 && g.w_C.norm() <= 1e-9;
       return g.v_C.isZero(0.0) && g.w_C.isZero(0.0);
   }
   return false;
 }
+
+void Gripper::set_carrier_velocity(const Eigen::Vector3d& v_W) {
+  if (!v_W.allFinite()) {
+    std::ostringstream os;
+    os << "Gripper::set_carrier_velocity: velocity is not finite (" << v_W.transpose() << ")";
+    throw sim::SimError(os.str());
+  }
+  impl_->carrier_W = v_W;
+  impl_->carried = !v_W.isZero(0.0);
+  if (impl_->mode == Impl::Mode::kMotion) impl_->at_goal = false;  // to be reached again in the new frame
+}
+
+Eigen::Vector3d Gripper::carrier_velocity() const { return impl_->carrier_W; }
 
 void Gripper::open() {
   impl_->closing = false;

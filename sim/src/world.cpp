@@ -488,6 +488,11 @@ Eigen::Vector3d World::conveyor_velocity() const {
   return belt_velocity_at(impl_->description.conveyor->velocity, impl_->time());
 }
 
+double World::support_height(const std::string& name) const {
+  if (on_conveyor(name)) return impl_->description.table.top_height + impl_->description.conveyor->size.z();
+  return impl_->description.table.top_height;
+}
+
 bool World::on_conveyor(const std::string& name) const {
   const Impl::Body* b = impl_->find(name);
   if (b == nullptr || !b->body) throw SimError("world: no dynamic body named '" + name + "'");

@@ -41,6 +41,10 @@ siftservo_add_test(NAME app_episode_step_tests
   SOURCES test_episode_step.cpp
   LIBS demo opencv_imgcodecs LABELS "e2e;render")
 
+siftservo_add_test(NAME app_moving_target_tests
+  SOURCES test_moving_target.cpp
+  LIBS demo LABELS "e2e;render")
+
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
   LIBS demo LABELS "e2e;render")

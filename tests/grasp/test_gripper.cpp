@@ -279,3 +279,44 @@ TEST(Gripper, IsDeterministic) {
 
 }  // namespace
 }  // namespace siftservo::grasp
+
+namespace siftservo::grasp {
+namespace {
+
+// The carrier frame: a stop holds the palm still relative to it (moving at its velocity), a palm
+// motion's goal moves with it and is reached at rest in it, and zero carrier is today's behaviour.
+TEST(Gripper, CommandsAreRelativeToTheCarrierFrame) {
+  sim::World world(test::table_world({}));
+  GripperDescription d;
+  const Eigen::Isometry3d X0 = test::palm_down(0.0, 0.0, 1.1);
+  Gripper g(world, d, X0);
+  const Eigen::Vector3d v(0.03, -0.02, 0.0);
+  g.set_carrier_velocity(v);
+  EXPECT_EQ(g.carrier_velocity(), v);
+  g.stop();
+  g.step(1.0);
+  EXPECT_TRUE(g.motion_done());
+  const Eigen::Vector3d p1 = g.palm_pose().translation();
+  g.step(1.0);
+  EXPECT_NEAR(((g.palm_pose().translation() - p1) - v).norm(), 0.0, 1e-9);
+  // A goal 5 cm down in the moving frame: reached there, at rest in the frame.
+  Eigen::Isometry3d goal = g.palm_pose();
+  goal.translation().z() -= 0.05;
+  g.command_palm_motion(goal, 0.05);
+  const double t0 = world.time();
+  int guard = 0;
+  while (!g.motion_done() && ++guard < 240 * 10) g.step_n(1);
+  ASSERT_TRUE(g.motion_done());
+  const Eigen::Vector3d expected = goal.translation() + v * (world.time() - t0);
+  EXPECT_NEAR((g.palm_pose().translation() - expected).norm(), 0.0, 1e-6);
+  // Dropped: the palm comes to rest in the world.
+  g.set_carrier_velocity(Eigen::Vector3d::Zero());
+  g.stop();
+  g.step(1.0);
+  EXPECT_TRUE(g.motion_done());
+  EXPECT_TRUE(g.camera_twist().isZero(0.0));
+  EXPECT_THROW(g.set_carrier_velocity(Eigen::Vector3d(NAN, 0, 0)), sim::SimError);
+}
+
+}  // namespace
+}  // namespace siftservo::grasp

@@ -237,3 +237,59 @@ TEST(Sequencer, IsDeterministic) {
 
 }  // namespace
 }  // namespace siftservo::grasp
+
+namespace siftservo::grasp {
+namespace {
+
+/// A box on a belt at 40 mm/s along the jaws, the gripper above it (`carried`: moving with the
+/// belt, the carrier dropped once the box is off the belt, as demo::Episode does).
+Episode run_grasp_on_belt(bool carried) {
+  const Eigen::Vector3d size(0.065, 0.15, 0.075), v(0.04, 0.0, 0.0);
+  sim::WorldDescription w = table_world({table_object("target", size, 0.12, -0.25, 0.0)});
+  sim::ConveyorDescription belt;
+  belt.size = {1.0, 0.25, 0.02};
+  belt.velocity = {{0.0, v}};
+  w.conveyor = belt;
+  w.objects[0].X_WO.translation().z() += belt.size.z() + 0.001;
+  sim::World world(w);
+  world.step(0.3);
+  GripperDescription d;
+  SequencerOptions o = options();
+  const double reference_distance = 0.13;
+  o.approach_offset = taught_approach_offset(d, reference_distance, size.z());
+  const double top = test::kTableTop + belt.size.z();
+  const double z_palm = top + size.z() + reference_distance + d.X_PC.translation().z();
+  o.X_W_drop = palm_down(0.0, 0.3, z_palm - o.approach_offset + 0.02);
+  Gripper g(world, d, palm_down(world.pose("target").translation().x(), 0, z_palm));
+  if (carried) g.set_carrier_velocity(v);
+  g.stop();
+  Sequencer s(o);
+  s.reset(world.time());
+  for (int k = 0; k < o.settle_steps; ++k) {
+    g.step(0.1);
+    s.on_servo_step(near(0.001), true, world.time());
+  }
+  EXPECT_EQ(s.state(), State::kApproach);
+  int guard = 0;
+  while (!s.finished() && ++guard < 240 * 40) {
+    s.update(g, world, "target", world.time());
+    if (carried && s.state() == State::kLift && !world.on_conveyor("target"))
+      g.set_carrier_velocity(Eigen::Vector3d::Zero());
+    g.step(world.time_step());
+  }
+  return {s.state(), s.failure(), s.grasped(), s.lift_height_m(), world.pose("target").translation(), world.time()};
+}
+
+// Grasp on the move: with the belt's velocity added to the palm's motion (and dropped once the box
+// is off the belt) the box is grasped, lifted off the belt and placed in the drop zone.
+TEST(Sequencer, GraspsABoxOnAMovingBeltWhenCarriedAlong) {
+  const Episode moving = run_grasp_on_belt(true);
+  EXPECT_EQ(moving.state, State::kDone) << moving.failure;
+  EXPECT_TRUE(moving.grasped);
+  EXPECT_GE(moving.lift, 0.05);
+  EXPECT_NEAR(moving.object_end.y(), 0.3, 0.02);
+  EXPECT_LT(moving.object_end.z(), test::kTableTop + 0.075 / 2 + 0.01);  // on the table in the drop zone
+}
+
+}  // namespace
+}  // namespace siftservo::grasp

@@ -305,6 +305,7 @@ void StagedLaw::step_staged(std::span<const Match> matches, std::span<const Keyp
   }
   // Residual estimate: the pose, robust (per-axis median) over the last few fine-phase frames.
   Diagnostics& dd = out.diagnostics;
+  dd.pose_displacement = displacement;
   if (fine_phase_) {
     residuals_.push_back(displacement);
     while (static_cast<int>(residuals_.size()) > so.residual_window) residuals_.pop_front();

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -51,6 +52,9 @@ struct StepRecord {
   /// view and the perception frame as the status shows them ("coarse (reference view 2) [sift]").
   servo::Phase phase = servo::Phase::kNone;
   std::string phase_detail;
+  /// SERVO rows with feedforward (a moving target): the target's estimated velocity [m/s] in the
+  /// world fed forward this step; empty otherwise (and before the filter has two frames).
+  std::optional<Eigen::Vector3d> target_velocity;
 
   [[nodiscard]] bool holding() const { return servo_status == servo::StepStatus::kHold; }
 };
@@ -65,6 +69,25 @@ struct TargetOutcome {
   double lift_height_m = 0.0;
   std::string failure;  ///< empty on success
   int reference_features = 0;
+  /// A moving target (the scene has a conveyor, or feedforward is on): the estimated velocity
+  /// [m/s, world] when the servo ended (empty: none estimated), the belt's then, the largest
+  /// true error over the last settle_steps servo frames (the steady-state error) and the tracking
+  /// error while the belt carried the target.
+  struct Motion {
+    bool feedforward = false;
+    std::optional<Eigen::Vector3d> estimated_velocity;
+    Eigen::Vector3d belt_velocity = Eigen::Vector3d::Zero();
+    double steady_translation_mm = 0.0;
+    double steady_rotation_deg = 0.0;
+    /// The median true error over the servo frames from step 10 on with features in view at which
+    /// the belt carried the target (moving at more than half the belt's speed): the tracking lag; NaN without such
+    /// frames.
+    double moving_translation_mm = std::numeric_limits<double>::quiet_NaN();
+    double moving_rotation_deg = std::numeric_limits<double>::quiet_NaN();
+    int moving_frames = 0;
+    int filter_restarts = 0;
+  };
+  std::optional<Motion> motion;
 };
 
 struct EpisodeResult {

@@ -22,6 +22,7 @@
 #include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
+#include "siftservo/servo/target_motion.hpp"
 #include "siftservo/servo/tracker.hpp"
 #include "siftservo/sim/scene_file.hpp"
 
@@ -103,6 +104,12 @@ struct ControlTiming {
   /// changes from frame to frame under noise); 1: each step's own. The staged controller filters
   /// its pose estimate itself.
   int residual_window = 3;
+  /// A moving target: its motion estimated from the servo's pose estimates
+  /// (servo::TargetMotionFilter) and fed forward, the camera and the grasp moving with it. Auto:
+  /// on where the scene has a conveyor.
+  enum class Feedforward { kAuto, kOn, kOff };
+  Feedforward feedforward = Feedforward::kAuto;
+  servo::TargetMotionOptions motion{};  ///< the filter's discount and restart limits
 };
 
 /// The sequencer's options as a scenario sets them: the library's, except 3 settle steps, a 7 cm

@@ -112,8 +112,15 @@ class Gripper {
   /// Decelerates to zero twist under the acceleration limits.
   void stop();
   /// True when the palm is at the goal of the last command_palm_motion (and at rest), or at rest
-  /// after stop(); false while a twist is commanded.
+  /// after stop(); false while a twist is commanded. At rest: relative to the carrier frame.
   [[nodiscard]] bool motion_done() const;
+
+  /// Every command from now on is relative to a frame translating at v_W [m/s] (world): a
+  /// camera twist, a stop and a palm motion's goal all move with it (a target on a conveyor:
+  /// servo, hold still, approach and close on the move). Zero (the default) is a still frame;
+  /// the change of velocity is under the acceleration limits. A non-finite v_W is rejected.
+  void set_carrier_velocity(const Eigen::Vector3d& v_W);
+  [[nodiscard]] Eigen::Vector3d carrier_velocity() const;
 
   /// Drives both fingers outwards to max_opening.
   void open();

@@ -142,6 +142,9 @@ class World {
   [[nodiscard]] Eigen::Vector3d conveyor_velocity() const;
   /// The dynamic object touches the belt's top (Bullet's contact manifolds of the last step).
   [[nodiscard]] bool on_conveyor(const std::string& name) const;
+  /// The height [m] of what the object stands on: the belt's top while on_conveyor, else the
+  /// table's.
+  [[nodiscard]] double support_height(const std::string& name) const;
 
   /// Starts the scripts of the occluders whose trigger is `event` and that have not started yet:
   /// their keyframe times count from now. Unknown events do nothing. Returns how many started.

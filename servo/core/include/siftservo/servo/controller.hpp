@@ -29,6 +29,7 @@
 
 #include <array>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -191,7 +192,10 @@ struct Diagnostics {
   /// kStaged: the planar pose of the verified matches was estimated this step.
   bool pose_valid = false;
   double pose_rms_px = 0.0;  ///< its reprojection error
-  int view = 0;              ///< kStaged: the reference view that drove the step (0: the grasp view)
+  /// kStaged with pose_valid: this frame's own planar-pose displacement (as axis_error, before
+  /// the residual's window); NaN otherwise. What a moving target's motion is estimated from.
+  Vector6d pose_displacement = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  int view = 0;  ///< kStaged: the reference view that drove the step (0: the grasp view)
   /// How far axis_error can be trusted, from the used features' number and spread (reference
   /// side; for kStaged the verified matches of the reference view, low on another view).
   Confidence confidence;
