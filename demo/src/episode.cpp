@@ -351,6 +351,12 @@ void Episode::Impl::end_target(bool force) {
   if (moving_scene_ || feedforward_) record_motion(out);
   finish_target(i, taught, sequencer, out);
   if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
+  if (out.motion && !out.grasped && out.motion->unfollowable_mm_s > 1.0) {
+    char text[120];
+    std::snprintf(text, sizeof text, "; the %d-DOF arm cannot follow %.1f mm/s of the target's motion",
+                  gripper_->arm()->model().dofs(), out.motion->unfollowable_mm_s);
+    out.failure += text;
+  }
   TargetOutcome outcome = std::move(out);
   run_.reset();
   perception_.reset();

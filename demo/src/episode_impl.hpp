@@ -119,6 +119,7 @@ class Episode::Impl {
     servo::Confidence last_confidence;
     std::optional<servo::TargetMotionFilter> motion;  ///< feedforward: the target's motion
     std::vector<double> moving_mm, moving_deg;        ///< true errors at frames while the belt carried the target
+    double unfollowable = 0.0;  ///< [m/s] a 5-DOF arm: the largest part of the motion it cannot make
     int step = 0;
     bool servo_over = false;  ///< the servo loop ended
   };

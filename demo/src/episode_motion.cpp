@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "episode_impl.hpp"
+#include "siftservo/robot/arm.hpp"
+#include "siftservo/robot/kinematics.hpp"
 
 namespace siftservo::demo {
 
@@ -21,8 +23,14 @@ void Episode::Impl::track_target(const Perception& p, StepRecord& row) {
   }
   // Lost features keep the last estimate: the gripper holds still relative to the target.
   if (t.motion->has_velocity()) {
-    gripper_->set_carrier_velocity(t.motion->velocity());
+    gripper_->set_carrier_velocity(t.motion->feedforward());
     row.target_velocity = t.motion->velocity();
+    // A 5-DOF arm cannot make one twist direction: the part of the target's motion along it is
+    // what the arm cannot follow (reported; the feedback takes what it can).
+    if (const robot::Arm* arm = gripper_->arm(); arm != nullptr && arm->model().dofs() < 6) {
+      const robot::Vector6d u = robot::uncontrollable_twist(arm->jacobian_world());
+      t.unfollowable = std::max(t.unfollowable, std::abs(u.head<3>().dot(t.motion->feedforward())));
+    }
   }
 }
 
@@ -59,6 +67,7 @@ void Episode::Impl::record_motion(TargetOutcome& out) const {
   m.feedforward = feedforward_;
   if (t.motion && t.motion->has_velocity()) m.estimated_velocity = t.motion->velocity();
   if (t.motion) m.filter_restarts = t.motion->restarts();
+  if (gripper_->arm() != nullptr && gripper_->arm()->model().dofs() < 6) m.unfollowable_mm_s = 1e3 * t.unfollowable;
   m.belt_velocity = world_->conveyor_velocity();
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());

@@ -178,6 +178,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
                        {"rotation_deg", finite_or_null(m.moving_rotation_deg)},
                        {"frames", m.moving_frames}}},
                      {"filter_restarts", m.filter_restarts}};
+      if (std::isfinite(m.unfollowable_mm_s)) t["motion"]["unfollowable_mm_s"] = m.unfollowable_mm_s;
     }
     if (c.taught && i < c.taught->size())
       t["teaching"] = teaching_json((*c.taught)[i]);

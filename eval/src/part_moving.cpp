@@ -204,7 +204,10 @@ std::string experiment_moving(const RunContext& ctx) {
        << (failures.str().empty() ? "-" : failures.str()) << " |\n";
   }
   md << "\nEach row's scenarios are kept in `moving-scenarios/` (`siftservo run FILE` reproduces a row); the "
-        "committed `scenarios/conveyor.yaml` and `scenarios/conveyor_two.yaml` are the CI cases.\n\n";
+        "committed `scenarios/conveyor.yaml` and `scenarios/conveyor_two.yaml` are the CI cases.\n\n"
+        "![conveyor](report/conveyor_lift.jpg)\n\n`scenarios/conveyor.yaml` during LIFT (`siftservo run "
+        "scenarios/conveyor.yaml --out OUT --video`, OUT/episode.mp4 at 8.5 s): the belt's slats move with its "
+        "surface; the box is lifted off it on the move.\n\n";
   return md.str();
 }
 

@@ -176,6 +176,8 @@ struct World::Impl {
   // The conveyor (WorldDescription::conveyor): the belt, and the stop at its end.
   Body belt, belt_stop;
   Eigen::Isometry3d X_W_belt = Eigen::Isometry3d::Identity(), X_W_stop = Eigen::Isometry3d::Identity();
+  std::shared_ptr<const Model> slat_model;  // drawn across the belt, moving with its surface
+  double belt_travel = 0.0;                 // [m] the surface's travel along the belt's x
   long long steps = 0;
   std::string mount_body = "world";
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
@@ -383,8 +385,11 @@ void World::build_conveyor() {
     m.diffuse = colour;
     b.model = make_box_model(size, m);
   };
-  add_static(w.belt, c.name, c.size, w.X_W_belt, true, Eigen::Vector3f(0.16F, 0.16F, 0.18F));
+  add_static(w.belt, c.name, c.size, w.X_W_belt, true, Eigen::Vector3f(0.30F, 0.32F, 0.38F));
   if (c.model) w.belt.model = c.model;
+  Material slat;
+  slat.diffuse = Eigen::Vector3f(0.62F, 0.64F, 0.68F);
+  w.slat_model = make_box_model(Eigen::Vector3d(0.012, c.size.y() * 0.96, 0.0008), slat);
   if (c.stop) {
     // Across the end the belt first runs to, 5 cm above the belt.
     double direction = 1.0;
@@ -421,6 +426,7 @@ void World::step_n(int n) {
       Eigen::Isometry3d before = w.X_W_belt;
       before.translation() -= v * w.description.time_step;
       w.belt.body->setInterpolationWorldTransform(to_bullet(before));
+      w.belt_travel += w.X_W_belt.linear().col(0).dot(v) * w.description.time_step;
     }
     w.world->stepSimulation(dt, 0);
     ++w.steps;
@@ -545,7 +551,20 @@ std::vector<DrawItem> World::draw_items() const {
   for (const auto& b : impl_->objects) items.push_back({b.model, impl_->pose_of(b)});
   for (const auto& b : impl_->occluders)
     if (b.model) items.push_back({b.model, impl_->pose_of(b)});
-  if (impl_->belt.body) items.push_back({impl_->belt.model, impl_->X_W_belt});
+  if (impl_->belt.body) {
+    items.push_back({impl_->belt.model, impl_->X_W_belt});
+    // Slats across the belt every 10 cm, carried with its surface: the video shows it moving.
+    constexpr double kSpacing = 0.1;
+    const Eigen::Vector3d& size = impl_->description.conveyor->size;
+    const double offset = std::fmod(impl_->belt_travel, kSpacing);
+    for (double x = -size.x() / 2 + (offset < 0.0 ? offset + kSpacing : offset); x < size.x() / 2 - 0.006;
+         x += kSpacing) {
+      if (x < -size.x() / 2 + 0.006) continue;
+      Eigen::Isometry3d X = impl_->X_W_belt;
+      X.translation() += impl_->X_W_belt.linear() * Eigen::Vector3d(x, 0.0, size.z() / 2 + 0.0004);
+      items.push_back({impl_->slat_model, X});
+    }
+  }
   if (impl_->belt_stop.body) items.push_back({impl_->belt_stop.model, impl_->X_W_stop});
   return items;
 }

@@ -108,6 +108,14 @@ TEST(TargetMotion, JumpsGapsAndBadInputRestartOrAreIgnored) {
   g.update(0.0, Eigen::Vector3d::Zero());
   g.update(kDt, Eigen::Vector3d(0.02, 0, 0));
   EXPECT_NEAR(g.velocity().norm(), 0.01, 1e-12);
+  // Below min_speed nothing is fed forward.
+  TargetMotionFilter still;
+  still.update(0.0, Eigen::Vector3d::Zero());
+  still.update(kDt, Eigen::Vector3d(0.0005, 0, 0));  // 1.5 mm/s
+  EXPECT_GT(still.velocity().norm(), 0.0);
+  EXPECT_TRUE(still.feedforward().isZero(0.0));
+  still.update(2 * kDt, Eigen::Vector3d(0.003, 0, 0));
+  EXPECT_EQ(still.feedforward(), still.velocity());
 }
 
 // The sign convention: a camera 10 mm to the right of (camera +x) and 50 mm farther than the

@@ -16,6 +16,7 @@ void TargetMotionOptions::validate() const {
   if (!(std::isfinite(reset_jump) && reset_jump > 0.0)) fail("reset_jump", reset_jump);
   if (!(std::isfinite(max_gap) && max_gap > 0.0)) fail("max_gap", max_gap);
   if (!(std::isfinite(max_speed) && max_speed > 0.0)) fail("max_speed", max_speed);
+  if (!(std::isfinite(min_speed) && min_speed >= 0.0 && min_speed < max_speed)) fail("min_speed", min_speed);
 }
 
 TargetMotionFilter::TargetMotionFilter(const TargetMotionOptions& options) : options_(options) { options_.validate(); }

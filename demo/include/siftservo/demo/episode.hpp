@@ -86,6 +86,9 @@ struct TargetOutcome {
     double moving_rotation_deg = std::numeric_limits<double>::quiet_NaN();
     int moving_frames = 0;
     int filter_restarts = 0;
+    /// A 5-DOF arm: the largest part [mm/s] of the estimated motion along the camera twist it
+    /// cannot make (its Jacobian's missing direction); NaN on other robots.
+    double unfollowable_mm_s = std::numeric_limits<double>::quiet_NaN();
   };
   std::optional<Motion> motion;
 };

@@ -36,6 +36,10 @@ struct TargetMotionOptions {
   double max_gap = 2.0;
   /// [m/s] the estimate is clamped to this speed.
   double max_speed = 0.5;
+  /// [m/s] below this speed the target counts as still and nothing is fed forward: the
+  /// estimate's noise (0.16 mm/s at 0.3 mm, above) would otherwise push the camera along the
+  /// direction its pose estimate resolves worst (a shift across the face with a tilt).
+  double min_speed = 0.002;
 
   /// Throws std::invalid_argument naming the value out of range.
   void validate() const;
@@ -57,6 +61,11 @@ class TargetMotionFilter {
   [[nodiscard]] int measurements() const { return count_; }
   /// [m/s]; zero until has_velocity().
   [[nodiscard]] Eigen::Vector3d velocity() const { return has_velocity() ? velocity_ : Eigen::Vector3d::Zero(); }
+  /// What to feed forward: velocity(), or zero below min_speed (a still target).
+  [[nodiscard]] Eigen::Vector3d feedforward() const {
+    const Eigen::Vector3d v = velocity();
+    return v.norm() >= options_.min_speed ? v : Eigen::Vector3d::Zero();
+  }
   /// The filtered position, predicted to time t (constant velocity).
   [[nodiscard]] Eigen::Vector3d position_at(double t) const { return position_ + velocity() * (t - time_); }
   /// How many restarts a jump or a gap caused.
