@@ -155,6 +155,7 @@ bool Episode::Impl::next_target() {
     vo.matcher = s_.matcher;
     vo.controller = controller_options_;
     vo.tracking = s_.tracking;
+    vo.first_octave_from_model = s_.sift_first_octave_from_model;
     // The taught targets outlive the pipeline: it refers to the model, no copy.
     r.pipeline.emplace(servo::borrowed(taught.model), vo);
     if (feedforward_) r.motion.emplace(s_.control.motion);

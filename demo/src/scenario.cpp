@@ -403,8 +403,17 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   }
   if (const YAML::Node c = e["sift"]) {
     const std::string k = "episode.sift";
-    r.only_keys(c, k, {"max_features", "contrast_threshold", "edge_threshold"});
+    r.only_keys(c, k, {"max_features", "contrast_threshold", "edge_threshold", "first_octave"});
     s.sift.max_features = r.integer_in(c, k, "max_features", s.sift.max_features, 0, 100000);
+    if (const YAML::Node f = c["first_octave"]) {
+      const std::string v = r.text(f, k + ".first_octave");
+      if (v == "model")
+        s.sift_first_octave_from_model = true;
+      else if (v == "-1" || v == "0")
+        s.sift.first_octave = std::stoi(v);
+      else
+        r.fail(f, k + ".first_octave", "expected -1, 0 or model, got '" + v + "'");
+    }
     s.sift.contrast_threshold = r.number_in(c, k, "contrast_threshold", s.sift.contrast_threshold, 0.0, 1.0, true);
     s.sift.edge_threshold = r.number_in(c, k, "edge_threshold", s.sift.edge_threshold, 0.0, 1000.0, true);
   }

@@ -484,6 +484,10 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       *log << "; " << target.sift_report;
       *log << "; " << (target.model.planar ? "planar" : "not planar") << " (rms " << std::fixed << std::setprecision(1)
            << 1e3 * target.model.plane_rms << " mm from one plane)";
+      double doubled = 0.0;
+      (void)servo::choose_first_octave(target.model.features, 0.25, 40, &doubled);
+      *log << "; first octave " << (target.model.sift ? target.model.sift->first_octave : -1) << " ("
+           << std::setprecision(0) << 100.0 * doubled << " % of the verified features from the doubled octave)";
       log->unsetf(std::ios::floatfield);
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
            << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> " << model_file.string()

@@ -106,9 +106,17 @@ struct PipelineComparison {
   int height = 0;
   int model_features = 0;
   PipelineStages full;
+  /// The full-frame loop (every frame searched and matched) with SIFT in the predicted region,
+  /// from the frame's own resolution (first octave 0), on two threads.
+  PipelineStages full_fast;
+  PipelineStages full_octave0;  ///< full_fast from the first octave 0 whatever the model's choice
   PipelineStages fast;
-  double overhead_over_sift = 0.0;  ///< full frame: (match + moments + control) / SIFT, CPU time
-  double loop_speedup = 0.0;        ///< loop time of the full-frame pipeline over the fast one's
+  double overhead_over_sift = 0.0;       ///< full frame: (match + moments + control) / SIFT, CPU time
+  double overhead_over_fast_sift = 0.0;  ///< full_fast: (match + moments + control) / SIFT, wall time
+  double full_frame_speedup = 0.0;       ///< full frame's loop over full_fast's, wall time
+  int first_octave = -1;                 ///< full_fast's: the model's choice (servo::choose_first_octave)
+  double doubled_octave_share = 0.0;     ///< share of the model's features from the doubled octave
+  double loop_speedup = 0.0;             ///< loop time of the full-frame pipeline over the fast one's
 };
 /// Both pipelines at 320x240 and 640x480 (the rig of `p`, one OpenCV thread).
 std::vector<PipelineComparison> compare_pipelines(const Params& p);

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "harness.hpp"
+#include "siftservo/servo/identification.hpp"
 #include "siftservo/synth/planar_scene.hpp"
 #include "visp_baseline.hpp"
 
@@ -92,7 +93,30 @@ std::vector<PipelineComparison> compare_pipelines(const Params& p) {
       const EpisodeResult r = rig.run(eo, make_controller(rig, p, "staged"));
       (fast ? c.fast : c.full) = stages_of(r);
     }
+    {
+      // The full-frame loop with SIFT at the servo's speed: every frame searched and matched, but
+      // in the predicted region of the object (a crop with a margin), from the first octave the
+      // model's features need, on both cores.
+      EpisodeOptions eo;
+      eo.max_iterations = p.iterations;
+      eo.keep_log = false;
+      servo::TrackerOptions t = full_frame_pipeline();
+      t.full_frame_period = 0;  // the whole frame only without a prediction
+      eo.tracker = t;
+      // Teaching's choice for this model (servo::choose_first_octave of its verified features).
+      c.first_octave = servo::choose_first_octave(rig.model().features, 0.25, 40, &c.doubled_octave_share);
+      cv::setNumThreads(2);
+      eo.first_octave = c.first_octave;
+      c.full_fast = stages_of(rig.run(eo, make_controller(rig, p, "staged")));
+      // The same from the frame's own resolution whatever the model says (what skipping the
+      // doubled octave costs this model).
+      eo.first_octave = 0;
+      c.full_octave0 = stages_of(rig.run(eo, make_controller(rig, p, "staged")));
+      cv::setNumThreads(1);
+    }
     c.overhead_over_sift = (c.full.match.cpu_ms + c.full.control.cpu_ms) / c.full.sift.cpu_ms;
+    c.overhead_over_fast_sift = (c.full_fast.match.wall_ms + c.full_fast.control.wall_ms) / c.full_fast.sift.wall_ms;
+    c.full_frame_speedup = c.full.loop.wall_ms / c.full_fast.loop.wall_ms;
     c.loop_speedup = c.full.loop.cpu_ms / c.fast.loop.cpu_ms;
     out.push_back(c);
   }
@@ -124,7 +148,15 @@ std::string pipeline_json(const std::vector<PipelineComparison>& comparisons) {
     j << "  {\n    \"resolution\": \"" << c.width << "x" << c.height
       << "\",\n    \"model_features\": " << c.model_features << ",\n";
     pipeline("full_frame", c.full, true);
+    pipeline("full_frame_fast_sift", c.full_fast, true);
+    pipeline("full_frame_first_octave_0", c.full_octave0, true);
     pipeline("fast", c.fast, true);
+    j << "    \"first_octave\": " << c.first_octave
+      << ", \"doubled_octave_share\": " << fmt("%.3f", c.doubled_octave_share) << ",\n";
+    j << "    \"full_frame_speedup_over_default_sift\": " << fmt("%.3f", c.full_frame_speedup)
+      << ",\n    \"overhead_over_fast_sift\": " << fmt("%.4f", c.overhead_over_fast_sift)
+      << ",\n    \"first_octave_0_speedup_over_default_sift\": "
+      << fmt("%.3f", c.full.loop.wall_ms / c.full_octave0.loop.wall_ms) << ",\n";
     j << "    \"overhead_over_sift\": " << fmt("%.4f", c.overhead_over_sift)
       << ",\n    \"loop_speedup\": " << fmt("%.3f", c.loop_speedup) << "\n  }"
       << (k + 1 < comparisons.size() ? "," : "") << "\n";
@@ -157,6 +189,26 @@ std::string experiment_compute(const RunContext& ctx) {
          << fmt("%.1f", 1000.0 / s.loop.cpu_ms) << " | "
          << (s.success ? fmt("%.3f", s.final_mm) + " / " + fmt("%.3f", s.final_deg) : std::string("fail")) << " |\n";
     }
+  }
+  md << "\nThe full-frame loop with faster SIFT (wall time, two OpenCV threads; `full_frame_fast_sift` and "
+        "`full_frame_first_octave_0` in the benchmark's JSON): every frame searched and matched, but SIFT on the "
+        "predicted region of the object with a "
+     << servo::TrackerOptions{}.crop_margin
+     << " px margin (the whole frame without a prediction), from the first octave the model's verified features "
+        "need (servo::choose_first_octave: 0 where at most a quarter come from OpenCV's doubled octave), and the "
+        "same from octave 0 whatever the model says.\n\n"
+     << "| resolution | SIFT | model's features from the doubled octave | SIFT [ms] | loop [ms] | speedup over "
+        "default SIFT | overhead / SIFT | iterations | final error mm / deg |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const PipelineComparison& c : comparisons) {
+    const auto row = [&](const char* name, const PipelineStages& s, int octave) {
+      md << "| " << c.width << "x" << c.height << " | " << name << " (first octave " << octave << ") | "
+         << fmt("%.0f", 100.0 * c.doubled_octave_share) << " % | " << fmt("%.2f", s.sift.wall_ms) << " | "
+         << fmt("%.2f", s.loop.wall_ms) << " | " << fmt("%.2f", c.full.loop.wall_ms / s.loop.wall_ms) << " | "
+         << fmt("%.3f", (s.match.wall_ms + s.control.wall_ms) / s.sift.wall_ms) << " | " << s.iterations << " | "
+         << (s.success ? fmt("%.3f", s.final_mm) + " / " + fmt("%.3f", s.final_deg) : std::string("fail")) << " |\n";
+    };
+    row("crop, the model's octave, 2 threads", c.full_fast, c.first_octave);
+    row("crop, 2 threads", c.full_octave0, 0);
   }
   md << "\n| resolution | servo overhead / SIFT (full frame: match + moments + control over SIFT) | loop speedup (fast "
         "over full "

@@ -17,6 +17,11 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 }  // namespace
 
 Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options), renderer_(renderer) {
+  {
+    servo::SiftOptions sift;
+    sift.first_octave = options_.first_octave;
+    extractor_ = servo::SiftExtractor(sift);
+  }
   // Scene: the object on a textured table, one key light and a fill light.
   const auto object = sim::load_model(sim::default_asset_dir() / (options_.asset + ".obj"));
   const auto table = sim::load_model(sim::default_asset_dir() / "table.obj");
@@ -116,9 +121,11 @@ TwistFunction Rig::controller(const servo::ControllerOptions& options) const {
 }
 
 servo::VisualServo Rig::pipeline(const TwistFunction& law, const std::optional<servo::MatcherOptions>& matcher,
-                                 const std::optional<servo::TrackerOptions>& tracker) const {
+                                 const std::optional<servo::TrackerOptions>& tracker,
+                                 std::optional<int> first_octave) const {
   servo::VisualServoOptions vo;
   vo.sift = extractor_.options();
+  if (first_octave) vo.sift.first_octave = *first_octave;
   vo.matcher = matcher.value_or(matcher_.options());
   vo.tracking = tracker;
   // The rig outlives its pipelines: they refer to the rig's model, no copy.
@@ -135,7 +142,7 @@ EpisodeResult Rig::run(const EpisodeOptions& o, const TwistFunction& control) {
   r.min_matched = static_cast<int>(model_.features.size());
   int lost = 0;
   int still = 0;
-  servo::VisualServo pipeline = this->pipeline(control, o.matcher, o.tracker);
+  servo::VisualServo pipeline = this->pipeline(control, o.matcher, o.tracker, o.first_octave);
   for (int k = 0; k < o.max_iterations; ++k) {
     Occlusion occ;
     occ.hidden = o.hidden;

@@ -40,6 +40,8 @@ struct RigOptions {
   int reference_view_azimuths = 6;
   double reference_view_distance = 1.3;
   int reference_view_verification = 4;
+  /// SIFT's first octave for teaching and online (servo::SiftOptions::first_octave).
+  int first_octave = -1;
   std::uint64_t seed = 1;
 };
 
@@ -87,6 +89,8 @@ struct EpisodeOptions {
   /// every few frames, tracked features between); unset: full-frame SIFT and brute-force
   /// matching every frame.
   std::optional<servo::TrackerOptions> tracker;
+  /// Online SIFT's first octave (servo::SiftOptions::first_octave); unset: the rig's (-1).
+  std::optional<int> first_octave;
 };
 
 /// Time spent per stage over an episode (render is the simulator's, not the loop's).
@@ -160,7 +164,8 @@ class Rig {
   /// `tracker` is set) around `law`. The rig must outlive it.
   [[nodiscard]] servo::VisualServo pipeline(const TwistFunction& law,
                                             const std::optional<servo::MatcherOptions>& matcher = {},
-                                            const std::optional<servo::TrackerOptions>& tracker = {}) const;
+                                            const std::optional<servo::TrackerOptions>& tracker = {},
+                                            std::optional<int> first_octave = std::nullopt) const;
 
  private:
   RigOptions options_;

@@ -377,6 +377,16 @@ ReferenceView identify_reference_view(const cv::Mat& image, const Eigen::Isometr
   return out;
 }
 
+int choose_first_octave(const KeypointSet& verified, double max_share, int min_remaining, double* share) {
+  int doubled = 0;
+  for (const Keypoint& k : verified.keypoints)
+    if (static_cast<signed char>(k.octave & 255) < 0) ++doubled;
+  const int n = static_cast<int>(verified.keypoints.size());
+  const double s = n > 0 ? static_cast<double>(doubled) / n : 0.0;
+  if (share != nullptr) *share = s;
+  return n > 0 && s <= max_share && n - doubled >= min_remaining ? 0 : -1;
+}
+
 ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const cv::Mat& reference_mask,
                                           const Intrinsics& intrinsics, double z_ref,
                                           const std::vector<VerificationImage>& views, const SiftOptions& sift,
@@ -404,7 +414,10 @@ ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const 
   SiftSettings settings = settings_of(sift);
   SiftTrial trial;
   ReferenceModel best = run(settings, trial);
-  if (!adaptation.enabled) return best;
+  if (!adaptation.enabled) {
+    if (best.sift) best.sift->first_octave = choose_first_octave(best.features);
+    return best;
+  }
   int best_count = trial.verified;
   while (best_count < adaptation.target_features &&
          settings.contrast_threshold * adaptation.step >= adaptation.min_contrast_threshold * (1.0 - 1e-9)) {
@@ -420,6 +433,7 @@ ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const 
     ReferenceModel model = run(settings, trial);
     if (trial.verified > best_count) best = std::move(model);
   }
+  if (best.sift) best.sift->first_octave = choose_first_octave(best.features);
   return best;
 }
 

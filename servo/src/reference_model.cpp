@@ -208,8 +208,11 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   out << '\n';
   const SiftSettings taught = sift.value_or(SiftSettings{});
   out << "sift " << (sift ? 1 : 0) << ' ' << format_double(taught.contrast_threshold) << ' '
-      << format_double(taught.edge_threshold) << ' ' << format_double(taught.sigma) << ' ' << taught.n_octave_layers
-      << '\n';
+      << format_double(taught.edge_threshold) << ' ' << format_double(taught.sigma) << ' ' << taught.n_octave_layers;
+  // The first octave only where teaching chose 0: files of the default keep their bytes and are
+  // read by older builds.
+  if (taught.first_octave != -1) out << ' ' << taught.first_octave;
+  out << '\n';
 
   // The identification report.
   out << "report " << report.candidates << ' ' << report.after_ambiguity << ' ' << report.after_verification << ' '
@@ -369,15 +372,20 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
     }
   }
   if (version >= 3) {
-    // sift SET CONTRAST EDGE SIGMA LAYERS (SET 0: the model carries no settings).
-    reader.next("sift");
-    reader.expect_size(6);
+    // sift SET CONTRAST EDGE SIGMA LAYERS [FIRST_OCTAVE] (SET 0: the model carries no settings;
+    // FIRST_OCTAVE -1 when absent).
+    const std::size_t sift_tokens = reader.next("sift").size();
+    if (sift_tokens != 7) reader.expect_size(6);
     const int set = reader.to_int(1, "sift settings flag", 0);
     SiftSettings settings;
     settings.contrast_threshold = reader.to_double(2, "contrast threshold");
     settings.edge_threshold = reader.to_double(3, "edge threshold");
     settings.sigma = reader.to_double(4, "sigma");
     settings.n_octave_layers = reader.to_int(5, "octave layers", 1);
+    if (sift_tokens == 7) {
+      settings.first_octave = reader.to_int(6, "first octave", -1);
+      if (settings.first_octave > 0) reader.fail("the first octave must be -1 or 0");
+    }
     if (set > 1) reader.fail("the sift settings flag must be 0 or 1");
     if (!(settings.contrast_threshold > 0.0 && settings.contrast_threshold < 1.0))
       reader.fail("the contrast threshold must be in (0, 1)");

@@ -38,11 +38,13 @@ bool keypoint_before(const cv::KeyPoint& a, const cv::KeyPoint& b) {
 
 SiftExtractor::SiftExtractor(SiftOptions options) : options_(std::move(options)) {
   if (options_.max_features < 0 || options_.n_octave_layers < 1 || options_.sigma <= 0.0 ||
-      !(options_.contrast_threshold >= 0.0) || !(options_.edge_threshold > 0.0)) {
+      !(options_.contrast_threshold >= 0.0) || !(options_.edge_threshold > 0.0) ||
+      (options_.first_octave != -1 && options_.first_octave != 0)) {
     std::ostringstream message;
     message << "SiftExtractor: invalid options: max_features=" << options_.max_features
             << " n_octave_layers=" << options_.n_octave_layers << " sigma=" << options_.sigma
-            << " contrast_threshold=" << options_.contrast_threshold << " edge_threshold=" << options_.edge_threshold;
+            << " contrast_threshold=" << options_.contrast_threshold << " edge_threshold=" << options_.edge_threshold
+            << " first_octave=" << options_.first_octave << " (-1 or 0)";
     throw std::invalid_argument(message.str());
   }
 }
@@ -97,7 +99,23 @@ KeypointSet SiftExtractor::extract(const cv::Mat& image, const Intrinsics& intri
                                             options_.contrast_threshold, options_.edge_threshold, options_.sigma);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
-  sift->detectAndCompute(gray, mask, keypoints, descriptors);
+  if (options_.first_octave == 0 && gray.cols >= 2 && gray.rows >= 2) {
+    // OpenCV's detector always doubles its input before the first octave: on the half-size frame
+    // that first octave is the frame's own resolution. Keypoints back in the frame's pixels (a
+    // half-size pixel i covers the frame's 2i and 2i + 1), sizes and octaves alike.
+    cv::Mat half, half_mask;
+    cv::resize(gray, half, cv::Size(gray.cols / 2, gray.rows / 2), 0, 0, cv::INTER_AREA);
+    if (!mask.empty()) cv::resize(mask, half_mask, half.size(), 0, 0, cv::INTER_NEAREST);
+    sift->detectAndCompute(half, half_mask, keypoints, descriptors);
+    for (cv::KeyPoint& kp : keypoints) {
+      kp.pt = cv::Point2f(2.0F * kp.pt.x + 0.5F, 2.0F * kp.pt.y + 0.5F);
+      kp.size *= 2.0F;
+      const int octave = static_cast<signed char>(kp.octave & 255) + 1;
+      kp.octave = (kp.octave & ~255) | (octave & 255);
+    }
+  } else {
+    sift->detectAndCompute(gray, mask, keypoints, descriptors);
+  }
   if (keypoints.empty()) return result;
   if (descriptors.type() != CV_32F) descriptors.convertTo(descriptors, CV_32F);
 

@@ -51,7 +51,11 @@ VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServ
 VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServoOptions options,
                          std::shared_ptr<ControlLaw> law)
     : model_(checked(std::move(model))),
-      extractor_(sift_options_for(*model_, options.sift)),
+      extractor_([&] {
+        SiftOptions o = sift_options_for(*model_, options.sift);
+        if (options.first_octave_from_model && model_->sift) o.first_octave = model_->sift->first_octave;
+        return o;
+      }()),
       matcher_(matcher_options_for(*model_, options.matcher)),
       law_(std::move(law)) {
   if (!law_) throw std::invalid_argument("VisualServo: no control law");

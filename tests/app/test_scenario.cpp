@@ -161,6 +161,22 @@ TEST(Scenario, TrackingIsReadAndValidated) {
   expect_rejected("tracking_key.yaml", replaced(kGood, at, at + "\n  tracking: {period: 3}"), "episode.tracking");
 }
 
+TEST(Scenario, SiftFirstOctaveIsReadAndValidated) {
+  const Scenario plain = load_scenario(scratch("octave_default.yaml", kGood));
+  EXPECT_EQ(plain.sift.first_octave, -1);  // absent: OpenCV's, as before
+  EXPECT_FALSE(plain.sift_first_octave_from_model);
+  const std::string at = "  control: {period: 0.25, latency: 0.1}";
+  const Scenario zero =
+      load_scenario(scratch("octave_zero.yaml", replaced(kGood, at, at + "\n  sift: {first_octave: 0}")));
+  EXPECT_EQ(zero.sift.first_octave, 0);
+  const Scenario model =
+      load_scenario(scratch("octave_model.yaml", replaced(kGood, at, at + "\n  sift: {first_octave: model}")));
+  EXPECT_TRUE(model.sift_first_octave_from_model);
+  EXPECT_EQ(model.sift.first_octave, -1);
+  expect_rejected("octave_bad.yaml", replaced(kGood, at, at + "\n  sift: {first_octave: 2}"),
+                  "episode.sift.first_octave: expected -1, 0 or model, got '2'");
+}
+
 TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   // Absent: the floating palm, look-then-move.
   const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood), &models());

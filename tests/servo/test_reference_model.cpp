@@ -209,6 +209,19 @@ TEST(ReferenceModel, SiftSettingsRoundTripAndFormatTwoStillLoads) {
   EXPECT_EQ(loaded.sift->edge_threshold, 9.0);
   EXPECT_EQ(loaded.sift->sigma, 1.5);
   EXPECT_EQ(loaded.sift->n_octave_layers, 4);
+  EXPECT_EQ(loaded.sift->first_octave, -1);
+  // The default first octave keeps the record's bytes (older builds read it); 0 is a 6th value.
+  EXPECT_NE(read_all(path).find("sift 1 0.0137 9 1.5 4\n"), std::string::npos) << read_all(path);
+  model.sift->first_octave = 0;
+  model.save(path);
+  EXPECT_NE(read_all(path).find("sift 1 0.0137 9 1.5 4 0\n"), std::string::npos) << read_all(path);
+  EXPECT_EQ(ReferenceModel::load(path).sift->first_octave, 0);
+  {
+    std::string bad = read_all(path);
+    bad.replace(bad.find("sift 1 0.0137 9 1.5 4 0"), 23, "sift 1 0.0137 9 1.5 4 1");
+    write_all(path, bad);
+    EXPECT_NE(load_error(path).find("the first octave must be -1 or 0"), std::string::npos) << load_error(path);
+  }
   model.sift.reset();
   model.save(path);
   EXPECT_FALSE(ReferenceModel::load(path).sift.has_value());

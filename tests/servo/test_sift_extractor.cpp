@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "siftservo/servo/identification.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 
 namespace siftservo::servo::test {
@@ -251,4 +252,60 @@ TEST(SiftExtractor, WrongImageTypeThrowsNamingTheType) {
   }
 }
 
+}  // namespace siftservo::servo::test
+
+namespace siftservo::servo::test {
+namespace {
+
+// First octave 0: the half-size frame's doubled octave is the frame itself. Its keypoints are in
+// the frame's pixels and octaves (none from the doubled octave, sigma above 1.7 px), they are
+// found where the default detector finds its own octave >= 0 keypoints, and it is deterministic.
+TEST(SiftExtractor, FirstOctaveZeroSkipsTheDoubledOctave) {
+  const Intrinsics K = camera_320x240();
+  const cv::Mat image = make_textured_image(320, 240, 13);
+  const KeypointSet all = SiftExtractor().extract(image, K);
+  SiftOptions o;
+  o.first_octave = 0;
+  const KeypointSet coarse = SiftExtractor(o).extract(image, K);
+  ASSERT_GT(coarse.size(), 30U);
+  EXPECT_LT(coarse.size(), all.size());
+  int doubled = 0, found = 0;
+  for (const Keypoint& k : all.keypoints)
+    if (static_cast<signed char>(k.octave & 255) < 0) ++doubled;
+  EXPECT_GT(doubled, 0);
+  for (const Keypoint& k : coarse.keypoints) {
+    EXPECT_GE(static_cast<signed char>(k.octave & 255), 0);
+    EXPECT_GT(k.sigma, 1.7);
+    // The nearest default keypoint of a similar scale.
+    double best = 1e9;
+    for (const Keypoint& a : all.keypoints)
+      if (std::abs(std::log(a.sigma / k.sigma)) < 0.3) best = std::min(best, std::hypot(a.u - k.u, a.v - k.v));
+    if (best < 1.5) ++found;
+  }
+  EXPECT_GT(found, static_cast<int>(0.6 * coarse.size())) << found << " of " << coarse.size();
+  const KeypointSet again = SiftExtractor(o).extract(image, K);
+  ASSERT_EQ(again.size(), coarse.size());
+  for (std::size_t i = 0; i < coarse.size(); ++i) EXPECT_EQ(again.keypoints[i].u, coarse.keypoints[i].u);
+  o.first_octave = 1;
+  EXPECT_THROW(SiftExtractor{o}, std::invalid_argument);
+}
+
+TEST(SiftExtractor, TeachingChoosesTheFirstOctaveFromTheVerifiedFeatures) {
+  KeypointSet set;
+  Keypoint doubled, own;
+  doubled.octave = 255;  // OpenCV's octave -1 in the low byte
+  own.octave = 1 | (2 << 8);
+  for (int i = 0; i < 100; ++i) set.keypoints.push_back(i < 20 ? doubled : own);
+  double share = 0.0;
+  EXPECT_EQ(choose_first_octave(set, 0.25, 40, &share), 0);
+  EXPECT_NEAR(share, 0.2, 1e-12);
+  for (int i = 20; i < 40; ++i) set.keypoints[static_cast<std::size_t>(i)] = doubled;
+  EXPECT_EQ(choose_first_octave(set, 0.25, 40, &share), -1);  // 40 % from the doubled octave
+  EXPECT_EQ(choose_first_octave(KeypointSet{}), -1);
+  KeypointSet few;
+  few.keypoints.assign(30, own);
+  EXPECT_EQ(choose_first_octave(few, 0.25, 40), -1);  // too few would remain
+}
+
+}  // namespace
 }  // namespace siftservo::servo::test

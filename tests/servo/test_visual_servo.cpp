@@ -103,6 +103,16 @@ TEST(VisualServo, AppliesTheModelsSiftSettingsGeometricCheckAndViews) {
   decoupled.kind = ControllerKind::kDecoupled;
   EXPECT_EQ(make_controller(model, decoupled)->views(), 0);
   EXPECT_EQ(make_controller(model, staged)->options().staged.image_width, model.intrinsics.width);
+
+  // The first octave teaching chose applies only when asked (episode.sift.first_octave: model).
+  model.sift = SiftSettings{};
+  model.sift->first_octave = 0;
+  EXPECT_EQ(sift_options_for(model, base).first_octave, -1);
+  auto shared = std::make_shared<const ReferenceModel>(model);
+  EXPECT_EQ(VisualServo(shared).sift_options().first_octave, -1);
+  VisualServoOptions from_model;
+  from_model.first_octave_from_model = true;
+  EXPECT_EQ(VisualServo(shared, from_model).sift_options().first_octave, 0);
 }
 
 TEST(VisualServo, UnverifiedMatchesNeverMoveTheStagedLaw) {

@@ -171,6 +171,9 @@ struct Scenario {
   bool blind_start = false;
   servo::ControllerOptions controller{};
   servo::SiftOptions sift{};
+  /// `episode.sift.first_octave: model`: online SIFT starts at the first octave teaching chose
+  /// for each model (servo::VisualServoOptions::first_octave_from_model); teaching keeps `sift`'s.
+  bool sift_first_octave_from_model = false;
   servo::MatcherOptions matcher{};
   /// episode.tracking: the fast perception pipeline (servo::FeatureTracker); unset (the
   /// default): full-frame SIFT and matching every frame.

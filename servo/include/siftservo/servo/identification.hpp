@@ -93,6 +93,13 @@ struct SiftAdaptation {
   int max_octave_layers = 5;  ///< tried last, at the lowest threshold (0: never)
 };
 
+/// The first octave the verified features need (SiftSettings::first_octave): 0 when at most
+/// `max_share` of them come from OpenCV's doubled octave (Keypoint::octave -1) and at least
+/// `min_remaining` do not, so that online SIFT can skip it; -1 otherwise. `share` (optional)
+/// receives the share from the doubled octave.
+[[nodiscard]] int choose_first_octave(const KeypointSet& verified, double max_share = 0.25, int min_remaining = 40,
+                                      double* share = nullptr);
+
 /// One setting tried by identify_features_adaptive.
 struct SiftTrial {
   SiftSettings settings;
@@ -102,7 +109,8 @@ struct SiftTrial {
 
 /// identify_features over images with the settings search of SiftAdaptation, starting from
 /// `sift` (its settings first; `reference_mask` limits the reference image's candidates, empty:
-/// none). The model's `sift` holds the chosen settings; `trials` (optional) receives every try
+/// none). The model's `sift` holds the chosen settings (with choose_first_octave of the verified
+/// features); `trials` (optional) receives every try
 /// in order, the chosen one last-but-not-necessarily: see describe_trials.
 [[nodiscard]] ReferenceModel identify_features_adaptive(const cv::Mat& reference_image, const cv::Mat& reference_mask,
                                                         const Intrinsics& intrinsics, double z_ref,

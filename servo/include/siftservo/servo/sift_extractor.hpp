@@ -21,6 +21,11 @@ struct SiftOptions {
   double sigma = 1.6;
   /// Scale levels per octave.
   int n_octave_layers = 3;
+  /// The first octave: -1 (OpenCV's, the frame doubled before the first octave, the finest
+  /// keypoints) or 0 (the frame's own resolution: OpenCV runs on the half-size frame, whose
+  /// doubled first octave is the frame itself; about 3x faster, without the keypoints below
+  /// sigma 1.8 px). Keypoints are returned in the frame's pixels and octaves either way.
+  int first_octave = -1;
   /// Only keypoints inside this rectangle (image pixels, column/row) are kept; clipped to the
   /// image.
   std::optional<cv::Rect> region_of_interest;
@@ -36,6 +41,9 @@ struct SiftSettings {
   double edge_threshold = 10.0;
   double sigma = 1.6;
   int n_octave_layers = 3;
+  /// The first octave teaching found the verified features need (SiftOptions::first_octave): 0
+  /// when few of them come from the doubled octave; -1 otherwise (and for older models).
+  int first_octave = -1;
 };
 
 /// `base` with the detector settings of `settings` (cap, region and mask kept).
@@ -47,7 +55,8 @@ struct SiftSettings {
   return base;
 }
 [[nodiscard]] inline SiftSettings settings_of(const SiftOptions& options) {
-  return {options.contrast_threshold, options.edge_threshold, options.sigma, options.n_octave_layers};
+  return {options.contrast_threshold, options.edge_threshold, options.sigma, options.n_octave_layers,
+          options.first_octave};
 }
 
 /// Keeps the memory SIFT allocates for its pyramids in the process between frames (glibc: raises

@@ -57,6 +57,10 @@ struct VisualServoOptions {
   /// The fast pipeline (SIFT in the predicted region every few frames, tracked features between);
   /// unset: SIFT on the whole frame and matching every frame.
   std::optional<TrackerOptions> tracking;
+  /// Online SIFT starts at the first octave teaching chose for the model
+  /// (SiftSettings::first_octave: 0 skips OpenCV's doubled octave where the verified features do
+  /// not come from it); false: `sift.first_octave` as given.
+  bool first_octave_from_model = false;
 };
 
 /// CPU and wall time of one step's stages [ms].
