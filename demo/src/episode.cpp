@@ -208,6 +208,13 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
                            : grasp::ServoResidual{estimate.head<3>().cwiseAbs().maxCoeff(),
                                                   estimate.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
                                                   d.confidence.reason};
+  if (s_.sequencer.stop == SequencerSettings::Stop::kCapture && !p.searching) {
+    // The grasp stop: the grasp frame's estimate and its uncertainty inside the capture region.
+    std::string why;
+    p.residual.within =
+        p.ok && grasp::within_capture(taught_[t.index].geometry.capture, estimate, d.confidence, 2.0, &why);
+    p.residual.doubt = why;
+  }
   perception_.emplace(std::move(p));
   return *perception_;
 }
@@ -534,6 +541,18 @@ bool Episode::Impl::refused_at_teaching(std::size_t i, const TaughtTarget& taugh
   const auto& all = taught.model.features.keypoints;
   const servo::Confidence c =
       servo::assess_confidence(all, {}, taught.model.face_plane(), intrinsics_.lambda(), servo::hull_area(all), margin);
+  if (s_.sequencer.stop == SequencerSettings::Stop::kCapture) {
+    // The grasp stop refuses only what cannot be grasped: a grasp frame whose uncertainty, with
+    // every feature in view, leaves no room inside the capture region.
+    std::string why;
+    if (grasp::within_capture(taught.geometry.capture, servo::Vector6d::Zero(), c, 2.0, &why)) return false;
+    out.min_features_used = 0;
+    out.final_task_error = task_error(i);
+    out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
+                  " verified features cannot bring the grasp frame inside its capture region even all in view (" + why +
+                  ", two standard deviations)";
+    return true;
+  }
   if (!c.high) {
     out.min_features_used = 0;
     out.final_task_error = task_error(i);

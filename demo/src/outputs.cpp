@@ -180,6 +180,17 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
                      {"filter_restarts", m.filter_restarts}};
       if (std::isfinite(m.unfollowable_mm_s)) t["motion"]["unfollowable_mm_s"] = m.unfollowable_mm_s;
     }
+    if (scenario.sequencer.stop == SequencerSettings::Stop::kCapture && c.taught && i < c.taught->size()) {
+      // The grasp stop and its region (only with it: the precision stop is `tolerances`).
+      const grasp::CaptureRegion& r = (*c.taught)[i].geometry.capture;
+      t["stop"] = {{"mode", "capture"},
+                   {"across_mm", r.across * 1e3},
+                   {"along_mm", r.along * 1e3},
+                   {"depth_mm", r.depth * 1e3},
+                   {"yaw_deg", r.yaw * kDeg},
+                   {"tilt_deg", r.tilt * kDeg},
+                   {"grasp_point_mm", r.grasp_depth * 1e3}};
+    }
     if (c.taught && i < c.taught->size())
       t["teaching"] = teaching_json((*c.taught)[i]);
     else

@@ -212,9 +212,19 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
 
 void read_sequencer(const Reader& r, const YAML::Node& s, SequencerSettings& settings) {
   const std::string k = "episode.sequencer";
-  r.only_keys(s, k,
-              {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time",
-               "lost_timeout", "stage_timeout", "drop", "transfer_speed", "max_slip", "low_confidence_steps"});
+  r.only_keys(
+      s, k,
+      {"translation_tolerance_mm", "rotation_tolerance_deg", "settle_steps", "lift_height", "hold_time", "lost_timeout",
+       "stage_timeout", "drop", "transfer_speed", "max_slip", "low_confidence_steps", "tolerance"});
+  if (const YAML::Node t = s["tolerance"]) {
+    const std::string v = r.text(t, k + ".tolerance");
+    if (v == "precision")
+      settings.stop = SequencerSettings::Stop::kPrecision;
+    else if (v == "capture")
+      settings.stop = SequencerSettings::Stop::kCapture;
+    else
+      r.fail(t, k + ".tolerance", "expected precision or capture, got '" + v + "'");
+  }
   grasp::SequencerOptions& o = settings.options;
   o.translation_tolerance =
       r.number_in(s, k, "translation_tolerance_mm", o.translation_tolerance * 1e3, 0.0, 1000.0, true) * 1e-3;

@@ -300,14 +300,17 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
   g.X_WR = Eigen::Isometry3d::Identity();
   g.X_WR.linear() = looking_down(yaw);
   g.X_WR.translation() = Eigen::Vector3d(box.center().x(), box.center().y(), g.top_height + scenario.teach.z_ref);
-  const Eigen::Vector3d jaw = g.X_WR.linear().col(0);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const Eigen::Vector3d jaw = g.X_WR.linear().col(0), pad = g.X_WR.linear().col(1);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, lo_y = lo, hi_y = -lo;
   for (const Eigen::Vector3d& p : object.model->all_positions()) {
-    const double s = jaw.dot(g.X_WO * p);
+    const double s = jaw.dot(g.X_WO * p), t = pad.dot(g.X_WO * p);
     lo = std::min(lo, s);
     hi = std::max(hi, s);
+    lo_y = std::min(lo_y, t);
+    hi_y = std::max(hi_y, t);
   }
   g.width_across = hi - lo;
+  g.length_along = hi_y - lo_y;
 
   // Approach offset: by default the grasp library's top-down rule (tips 1 cm above the table or
   // the palm 1 cm above the top); with grasp_depth, the fingertips that far below the top face
@@ -323,6 +326,11 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
     } catch (const sim::SimError& e) {
       throw ScenarioError(scenario.file.string() + ": target " + target.name + ": " + e.what());
     }
+  }
+  try {
+    g.capture = grasp::capture_region(d, g.width_across, g.length_along, scenario.teach.z_ref, g.approach_offset);
+  } catch (const sim::SimError& e) {
+    throw ScenarioError(scenario.file.string() + ": target " + target.name + ": " + e.what());
   }
   return g;
 }
@@ -490,8 +498,14 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
            << std::setprecision(0) << 100.0 * doubled << " % of the verified features from the doubled octave)";
       log->unsetf(std::ios::floatfield);
       *log << "; approach offset " << std::fixed << std::setprecision(1) << 1e3 * target.geometry.approach_offset
-           << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm -> " << model_file.string()
-           << "\n"
+           << " mm, width across the jaws " << 1e3 * target.geometry.width_across << " mm";
+      if (scenario.sequencer.stop == SequencerSettings::Stop::kCapture) {
+        const grasp::CaptureRegion& c = target.geometry.capture;
+        *log << "; capture region x +-" << 1e3 * c.across << " mm, y +-" << 1e3 * c.along << " mm, z +-"
+             << 1e3 * c.depth << " mm, yaw +-" << c.yaw * 180.0 / std::numbers::pi << " deg, tilt +-"
+             << c.tilt * 180.0 / std::numbers::pi << " deg at " << 1e3 * c.grasp_depth << " mm";
+      }
+      *log << " -> " << model_file.string() << "\n"
            << std::flush;  // each target's line as it is taught (a log file shows where teaching is)
       log->unsetf(std::ios::floatfield);
       *log << std::setprecision(6);

@@ -21,10 +21,14 @@
 #include "siftservo/demo/episode.hpp"
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
+#include "siftservo/grasp/sequencer.hpp"
+#include "siftservo/servo/task_space.hpp"
 #include "siftservo/sim/renderer.hpp"
 
 namespace siftservo::eval {
 namespace {
+
+constexpr double kRad = 3.14159265358979323846 / 180.0;  // one degree (the capture column)
 
 struct ObjectCase {
   std::string name;     ///< row name
@@ -59,7 +63,7 @@ std::string scenario_yaml(const ObjectCase& c, std::uint64_t seed, const double 
     << "  start:\n    displacement: {xyz_mm: [" << start[0] << ", " << start[1] << ", " << start[2] << "], rpy_deg: ["
     << start[3] << ", " << start[4] << ", " << start[5] << "]}\n"
     << "  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}\n"
-    << "  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}\n";
+    << "  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}\n";
   return y.str();
 }
 
@@ -71,6 +75,9 @@ std::vector<ObjectCase> object_cases() {
   const std::string cube =
       "mesh: /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf, scale: 0.06, "
       "up_axis: y, recentre: true, mass: 0.1, shape: box";
+  const std::string truck =
+      "mesh: /usr/share/assimp/models/glTF/CesiumMilkTruck/CesiumMilkTruck.gltf, scale: 0.025, up_axis: y, "
+      "recentre: true, mass: 0.15, shape: fine_hull";
   return {
       {"tea box", "rich", "box", "normal", 0.0, "asset: tea_box, scale: 0.8, " + box},
       {"cereal box", "rich", "box", "normal", 1.0, "asset: cereal_box, scale: 0.5, mass: 0.2, shape: box"},
@@ -90,6 +97,7 @@ std::vector<ObjectCase> object_cases() {
       {"duck (Collada)", "third-party", "non-planar mesh", "normal", 1.0, duck, "[0, 0, 0]"},
       {"BoxTextured (glTF)", "third-party logo", "box", "normal", 1.0, cube, "[0, 0, 0]"},
       {"photo print, noise 3", "photo-like (1/f)", "box", "normal", 3.0, "asset: photo_box, " + box},
+      {"toy truck (glTF)", "third-party", "vehicle (not planar)", "normal", 1.0, truck, "[0, 0, 0]"},
   };
 }
 
@@ -123,7 +131,9 @@ struct Run {
   std::string sift;  ///< teaching's SIFT choice
   bool converged = false;
   bool grasped = false;
-  bool false_convergence = false;  ///< converged with true error above 2 mm or 1 deg
+  bool false_convergence = false;  ///< converged with the true grasp frame outside the capture region
+  bool grasp_inside = false;       ///< the true grasp frame inside the capture region at the approach
+  grasp::CaptureRegion capture;    ///< the target's capture region (teaching)
   double error_mm = 0.0, error_deg = 0.0;
   int iterations = 0;
   std::string failure;
@@ -170,7 +180,12 @@ std::string experiment_objects(const RunContext& ctx) {
         r.iterations = t.iterations;
         r.error_mm = t.final_task_error.max_translation_mm();
         r.error_deg = t.final_task_error.max_rotation_deg();
-        r.false_convergence = t.converged && (r.error_mm > 2.0 || r.error_deg > 1.0);
+        // False: converged with the true grasp frame outside the capture region (the stop's own
+        // region), from the true task error as the camera's displacement.
+        r.grasp_inside =
+            grasp::inside_capture(taught.front().geometry.capture, servo::camera_displacement(t.final_task_error));
+        r.false_convergence = t.converged && !r.grasp_inside;
+        r.capture = taught.front().geometry.capture;
         r.failure = t.failure;
       } catch (const std::exception& error) {
         r.failure = error.what();
@@ -203,11 +218,15 @@ std::string experiment_objects(const RunContext& ctx) {
         "differ in texture, shape, light and camera noise, each taught once and started from "
      << starts
      << " seeded displacements (x, y +-30 mm, z -20 ... +40 mm, tilts +-12 deg, roll +-60 deg about the camera). "
-        "A false convergence is an approach started with the true error above 2 mm or 1 deg. Teaching adapts SIFT "
+        "The servo ends with the grasp stop (`episode.sequencer.tolerance: capture`): the confident estimate of the "
+        "grasp frame (the point between the pads, two standard deviations) inside the capture region that teaching "
+        "computes from the gripper and the object (the column: across and along the jaws, yaw). A false convergence "
+        "is an approach started with the true grasp frame outside that region. Teaching adapts SIFT "
         "(the column says what it chose); an object whose teaching keeps too few verified features is refused with "
         "its reason.\n\n"
-     << "| object | texture | shape | light | noise | verified features (SIFT) | grasped | false conv. | final error "
-        "mm / deg (median) | failures |\n|---|---|---|---|---|---|---|---|---|---|\n";
+     << "| object | texture | shape | light | noise | verified features (SIFT) | capture region mm / mm / deg | "
+        "perception | grasped | false conv. | final error mm / deg (median) | failures |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   int total = 0, grasped = 0, false_conv = 0, refused_runs = 0;
   std::vector<std::string> refused;
   for (std::size_t c = 0; c < cases.size(); ++c) {
@@ -251,9 +270,14 @@ std::string experiment_objects(const RunContext& ctx) {
     std::sort(deg.begin(), deg.end());
     char error[64] = "-";
     if (!mm.empty()) std::snprintf(error, sizeof error, "%.2f / %.2f", mm[mm.size() / 2], deg[deg.size() / 2]);
+    char capture[64] = "-";
+    if (first.taught)
+      std::snprintf(capture, sizeof capture, "+-%.0f / +-%.0f / +-%.0f", 1e3 * first.capture.across,
+                    1e3 * first.capture.along, first.capture.yaw / kRad);
     md << "| " << oc.name << " | " << oc.texture << " | " << oc.shape << " | " << oc.light << " | " << oc.noise << " | "
-       << first.features << " (" << sift << ") | " << g << " / " << runs[c].size() << " | " << f << " | " << error
-       << " | " << (failures.str().empty() ? "-" : failures.str()) << " |\n";
+       << first.features << " (" << sift << ") | " << capture << " | "
+       << (refused_at_teaching ? "none (refused)" : "SIFT") << " | " << g << " / " << runs[c].size() << " | " << f
+       << " | " << error << " | " << (failures.str().empty() ? "-" : failures.str()) << " |\n";
   }
   const int attempted = total - refused_runs;
   md << "\nOver all " << total << " episodes: " << grasped << " grasped (" << fmt_share(grasped, total) << "), "

@@ -96,6 +96,80 @@ double taught_approach_offset(const GripperDescription& gripper, double referenc
   return std::max(0.0, std::min(tips_descent, face_descent));
 }
 
+CaptureRegion capture_region(const GripperDescription& gripper, double width_across, double length_along,
+                             double reference_distance, double approach_offset) {
+  gripper.validate();
+  check_value(std::isfinite(width_across) && width_across > 0.0, "width_across", width_across);
+  check_value(std::isfinite(length_along) && length_along > 0.0, "length_along", length_along);
+  check_value(std::isfinite(reference_distance) && reference_distance > 0.0, "reference_distance", reference_distance);
+  check_value(std::isfinite(approach_offset) && approach_offset >= 0.0, "approach_offset", approach_offset);
+  constexpr double kMargin = 0.005;
+  CaptureRegion r;
+  r.across = std::max(0.0, 0.5 * (gripper.max_opening - width_across) - kMargin);
+  r.along = std::max(0.0, 0.5 * (length_along - gripper.finger_width) - kMargin);
+  r.depth = 0.008;
+  // The closing jaws do not square a box (friction holds it at its yaw; tests/grasp): the yaw a
+  // grasp tolerates is the one whose footprint still fits between the open jaws with the margins.
+  const double room = gripper.max_opening - 2.0 * kMargin;
+  r.yaw = 0.0;
+  for (int k = 1; k <= 200; ++k) {
+    const double yaw = kMaxCaptureYaw * k / 200.0;
+    if (width_across * std::cos(yaw) + length_along * std::sin(yaw) > room) break;
+    r.yaw = yaw;
+  }
+  const Eigen::Vector3d tip_P(0.0, 0.0, 0.5 * gripper.palm_size.z() + gripper.finger_length);
+  const double tip_depth = (gripper.X_PC.inverse() * tip_P).z();
+  r.grasp_depth = 0.5 * (reference_distance + approach_offset + tip_depth);
+  // A tilt swings the finger tips sideways by finger_length x tilt: at most half of the smaller
+  // lateral room, and never beyond kMaxCaptureTilt.
+  r.tilt = std::min(kMaxCaptureTilt, std::atan(0.5 * std::min(r.across, r.along) / gripper.finger_length));
+  return r;
+}
+
+bool within_capture(const CaptureRegion& region, const servo::Vector6d& e, const servo::Confidence& confidence,
+                    double k, std::string* why) {
+  // The grasp point p = (0, 0, d) of the camera frame moves by t + w x p = (t_x + d w_y, t_y - d w_x, t_z).
+  const double d = region.grasp_depth;
+  struct Axis {
+    const char* name;
+    servo::Vector6d g;
+    double bound;
+    bool angle;
+  };
+  const Axis axes[] = {
+      {"x at the grasp point", (servo::Vector6d() << 1, 0, 0, 0, d, 0).finished(), region.across, false},
+      {"y at the grasp point", (servo::Vector6d() << 0, 1, 0, -d, 0, 0).finished(), region.along, false},
+      {"z at the grasp point", (servo::Vector6d() << 0, 0, 1, 0, 0, 0).finished(), region.depth, false},
+      {"tilt about x", (servo::Vector6d() << 0, 0, 0, 1, 0, 0).finished(), region.tilt, true},
+      {"tilt about y", (servo::Vector6d() << 0, 0, 0, 0, 1, 0).finished(), region.tilt, true},
+      {"yaw", (servo::Vector6d() << 0, 0, 0, 0, 0, 1).finished(), region.yaw, true},
+  };
+  bool inside = e.allFinite();
+  double worst = -1.0;
+  for (const Axis& a : axes) {
+    const double value = std::abs(a.g.dot(e));
+    const double sigma = confidence.sigma_along(a.g);
+    const double used = (value + k * sigma) / std::max(a.bound, 1e-12);
+    if (!(used <= 1.0)) inside = false;
+    if (why != nullptr && (used > worst || !std::isfinite(used))) {
+      worst = std::isfinite(used) ? used : 1e300;
+      const double unit = a.angle ? 180.0 / 3.14159265358979323846 : 1e3;
+      char text[160];
+      std::snprintf(text, sizeof text, "%s %.2f +- %.2f %s of %.2f %s", a.name, unit * value, unit * k * sigma,
+                    a.angle ? "deg" : "mm", unit * a.bound, a.angle ? "deg" : "mm");
+      *why = text;
+    }
+  }
+  return inside;
+}
+
+bool inside_capture(const CaptureRegion& region, const servo::Vector6d& displacement) {
+  servo::Confidence exact;  // no uncertainty: every direction known to 0
+  exact.pixel_sigma = 0.0;
+  exact.information = Eigen::Matrix<double, 6, 6>::Identity();
+  return within_capture(region, displacement, exact, 0.0);
+}
+
 Sequencer::Sequencer(const SequencerOptions& options) : options_(options) { options_.validate(); }
 
 void Sequencer::reset(double time) {
@@ -136,9 +210,10 @@ void Sequencer::on_servo_step(const ServoResidual& residual, bool features_ok, d
   }
   lost_since_.reset();
   // K consecutive steps within tolerance end the servo.
-  const bool within = std::abs(residual.translation) <= options_.translation_tolerance &&
-                      std::abs(residual.rotation) <= options_.rotation_tolerance;
-  if (within && !residual.confident) {
+  const bool within = residual.within ? *residual.within
+                                      : std::abs(residual.translation) <= options_.translation_tolerance &&
+                                            std::abs(residual.rotation) <= options_.rotation_tolerance;
+  if (within && !residual.confident && !residual.within) {
     settled_ = 0;
     if (++doubtful_ >= options_.low_confidence_steps)
       fail("low confidence: " +

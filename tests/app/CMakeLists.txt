@@ -45,6 +45,10 @@ siftservo_add_test(NAME app_moving_target_tests
   SOURCES test_moving_target.cpp
   LIBS demo LABELS "e2e;render")
 
+siftservo_add_test(NAME app_grasp_stop_tests
+  SOURCES test_grasp_stop.cpp
+  LIBS demo LABELS "e2e;render")
+
 siftservo_add_test(NAME app_determinism_tests
   SOURCES test_determinism.cpp
   LIBS demo LABELS "e2e;render")

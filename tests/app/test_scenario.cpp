@@ -177,6 +177,16 @@ TEST(Scenario, SiftFirstOctaveIsReadAndValidated) {
                   "episode.sift.first_octave: expected -1, 0 or model, got '2'");
 }
 
+TEST(Scenario, TheStopIsPrecisionByDefaultOrTheGraspStop) {
+  EXPECT_EQ(load_scenario(scratch("stop_default.yaml", kGood)).sequencer.stop, SequencerSettings::Stop::kPrecision);
+  const std::string at = "  control: {period: 0.25, latency: 0.1}";
+  EXPECT_EQ(load_scenario(scratch("stop_capture.yaml", replaced(kGood, at, at + "\n  sequencer: {tolerance: capture}")))
+                .sequencer.stop,
+            SequencerSettings::Stop::kCapture);
+  expect_rejected("stop_bad.yaml", replaced(kGood, at, at + "\n  sequencer: {tolerance: loose}"),
+                  "episode.sequencer.tolerance: expected precision or capture, got 'loose'");
+}
+
 TEST(Scenario, RobotIsReadAndValidatedAtItsLine) {
   // Absent: the floating palm, look-then-move.
   const Scenario plain = load_scenario(scratch("robot_default.yaml", kGood), &models());

@@ -293,3 +293,102 @@ TEST(Sequencer, GraspsABoxOnAMovingBeltWhenCarriedAlong) {
 
 }  // namespace
 }  // namespace siftservo::grasp
+
+namespace siftservo::grasp {
+namespace {
+
+/// The yaw of a box relative to the closed jaws after the close (rad), the box yawed by `yaw` and
+/// shifted by `dx` across the jaws before; and whether it was grasped and held.
+std::pair<double, bool> squared_yaw(double yaw, double dx) {
+  const Eigen::Vector3d size(0.065, 0.15, 0.075);
+  sim::ObjectDescription o = table_object("target", size, 0.12, dx, 0.0);
+  o.X_WO.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  sim::World world(table_world({o}));
+  world.step(0.3);
+  GripperDescription d;
+  SequencerOptions so = options();
+  so.approach_offset = taught_approach_offset(d, 0.13, size.z());
+  const double z_palm = test::kTableTop + size.z() + 0.13 + d.X_PC.translation().z();
+  so.X_W_drop = palm_down(0.0, 0.25, z_palm - so.approach_offset + 0.02);
+  Gripper g(world, d, palm_down(0, 0, z_palm));
+  Sequencer s(so);
+  s.reset(world.time());
+  for (int k = 0; k < so.settle_steps; ++k) {
+    g.step(0.1);
+    s.on_servo_step(near(0.001), true, world.time());
+  }
+  double relative = 0.0;
+  int guard = 0;
+  while (!s.finished() && ++guard < 240 * 30) {
+    s.update(g, world, "target", world.time());
+    if (s.state() == State::kVerify) {
+      const Eigen::Matrix3d R = g.palm_pose().linear().transpose() * world.pose("target").linear();
+      relative = std::atan2(R(1, 0), R(0, 0));
+    }
+    g.step(world.time_step());
+  }
+  // The box's x axis against the jaw axis (either sense).
+  relative = std::remainder(relative, 3.14159265358979323846);
+  return {std::abs(relative), s.grasped()};
+}
+
+// Measured: the closing jaws do not square a yawed box (friction holds it at its yaw), yet the
+// grasp holds it. The capture region's yaw is therefore the one whose footprint fits between the
+// open jaws; at that yaw (and 5 mm off across the jaws) the box is grasped and held, at its yaw.
+TEST(Sequencer, AGraspToleratesTheCaptureYaw) {
+  GripperDescription d;
+  const CaptureRegion r = capture_region(d, 0.065, 0.15, 0.13, taught_approach_offset(d, 0.13, 0.075));
+  EXPECT_GT(r.yaw, 15.0 * M_PI / 180.0);
+  for (const double yaw : {-r.yaw, 0.5 * r.yaw, r.yaw}) {
+    const auto [left, grasped] = squared_yaw(yaw, 0.005);
+    EXPECT_TRUE(grasped) << yaw * 180.0 / M_PI;
+    EXPECT_NEAR(left, std::abs(yaw), 2.0 * M_PI / 180.0) << yaw * 180.0 / M_PI;  // not squared
+  }
+}
+
+TEST(Sequencer, CaptureRegionFromTheGripperAndTheObject) {
+  GripperDescription d;  // 130 mm opening, 25 mm wide pads
+  const double offset = taught_approach_offset(d, 0.13, 0.075);
+  const CaptureRegion r = capture_region(d, 0.06, 0.15, 0.13, offset);
+  EXPECT_NEAR(r.across, 0.5 * (0.13 - 0.06) - 0.005, 1e-12);
+  EXPECT_NEAR(r.along, 0.5 * (0.15 - 0.025) - 0.005, 1e-12);
+  EXPECT_NEAR(r.depth, 0.008, 1e-12);
+  EXPECT_GT(r.grasp_depth, 0.13);  // below the top face, above the tips
+  EXPECT_GT(r.tilt, 0.0);
+  EXPECT_LE(r.tilt, kMaxCaptureTilt);
+  EXPECT_EQ(capture_region(d, 0.14, 0.15, 0.13, offset).across, 0.0);  // wider than the opening
+  EXPECT_THROW((void)capture_region(d, -0.01, 0.15, 0.13, offset), sim::SimError);
+}
+
+// The grasp stop: the grasp point's error and two standard deviations within the region. A tilt
+// of the camera about the face point (an orbit) leaves the grasp point nearly in place.
+TEST(Sequencer, WithinCaptureJudgesTheGraspPointWithItsUncertainty) {
+  CaptureRegion r;
+  r.across = 0.03;
+  r.along = 0.05;
+  r.depth = 0.008;
+  r.yaw = 0.17;
+  r.tilt = 0.2;
+  r.grasp_depth = 0.16;
+  servo::Confidence c;
+  c.pixel_sigma = 0.1;
+  c.information = Eigen::Matrix<double, 6, 6>::Identity() * 1e8;  // sigma 1e-5 on every axis
+  servo::Vector6d e = servo::Vector6d::Zero();
+  EXPECT_TRUE(within_capture(r, e, c));
+  e(0) = 0.02;  // 20 mm across: inside 30 mm
+  EXPECT_TRUE(within_capture(r, e, c));
+  // The camera 16 mm to +x and tilted by -0.1 rad about y: the grasp point at 0.16 m moves by
+  // t_x + d w_y = 0.016 - 0.016 = 0.
+  e << 0.016, 0, 0, 0, -0.1, 0;
+  EXPECT_TRUE(within_capture(r, e, c));
+  e << 0.016, 0, 0, 0, 0.1, 0;  // the other way: 32 mm, outside
+  std::string why;
+  EXPECT_FALSE(within_capture(r, e, c, 2.0, &why));
+  EXPECT_NE(why.find("x at the grasp point 32.00"), std::string::npos) << why;
+  // An unconstrained direction is never inside.
+  servo::Confidence none;
+  EXPECT_FALSE(within_capture(r, servo::Vector6d::Zero(), none));
+}
+
+}  // namespace
+}  // namespace siftservo::grasp

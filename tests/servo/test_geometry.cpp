@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/task_space.hpp"
 
 namespace siftservo::servo {
 namespace {
@@ -101,6 +102,22 @@ TEST(Geometry, IntrinsicsValidation) {
   k = Intrinsics{};
   k.width = 0;
   EXPECT_THROW(k.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace siftservo::servo
+
+namespace siftservo::servo {
+namespace {
+
+// The controllers' displacement convention from a task-space error: the camera's position in the
+// reference frame in camera axes, and R_RC's rotation vector (independently: from the pose).
+TEST(TaskSpace, CameraDisplacementFromATaskErrorMatchesThePose) {
+  const Eigen::Isometry3d X_RC = pose_from_task(0.012, -0.007, 0.02, 0.1, -0.05, 0.3);
+  const Eigen::Matrix<double, 6, 1> d = camera_displacement(task_error(X_RC));
+  const Eigen::AngleAxisd aa(X_RC.linear());
+  EXPECT_NEAR((d.head<3>() - X_RC.linear().transpose() * X_RC.translation()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((d.tail<3>() - aa.angle() * aa.axis()).norm(), 0.0, 1e-12);
 }
 
 }  // namespace

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-15.4149833, 16.58029755, -16.88507807], rpy_deg: [4.214448734, 2.165586306, 31.28866319]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [1.206023609, -7.167668877, -13.99551334], rpy_deg: [2.07156953, -4.254365059, 2.056149311]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [11.95614492, -13.99969693, 27.74574429], rpy_deg: [-8.943498904, 2.226339729, -36.47682455]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

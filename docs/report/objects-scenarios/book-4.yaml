@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [26.28612973, 27.66591663, 4.549556918], rpy_deg: [-10.44673555, -0.6068110122, 21.43811814]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-0.2286641818, 0.3617551761, -10.48632892], rpy_deg: [-6.842159033, 0.2567509222, 0.03324067538]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

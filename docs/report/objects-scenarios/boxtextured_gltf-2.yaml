@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-29.62772437, 2.027737799, 22.21961037], rpy_deg: [-5.875514338, 6.830980272, -55.27232046]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [0.4360565034, 6.053707768, 0.9697727739], rpy_deg: [-3.511635066, -9.697110401, 7.526910646]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

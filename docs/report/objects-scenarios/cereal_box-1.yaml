@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-16.25009157, -19.26414673, 35.62132074], rpy_deg: [-6.60919137, 1.697304911, 20.29811699]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [5.504788527, 16.93035912, 11.96432444], rpy_deg: [11.8524675, 9.836847177, 33.29309403]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-24.24120999, 0.639433051, -16.47779899], rpy_deg: [-7.854437829, -6.429898848, -0.6597346237]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

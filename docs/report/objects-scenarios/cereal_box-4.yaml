@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-9.90674259, -19.2160833, 26.87875807], rpy_deg: [-3.98768883, -0.2479326823, -53.06677912]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

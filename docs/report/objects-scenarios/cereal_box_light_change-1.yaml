@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [-13.12386075, -1.251076733, 38.23148598], rpy_deg: [-2.506179208, 10.41240951, -50.36921676]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

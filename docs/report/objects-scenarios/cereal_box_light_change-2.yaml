@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [16.24658883, -8.986486346, 13.90165959], rpy_deg: [-3.409796431, 9.201027662, 34.05634959]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [-29.68926408, -18.35046103, 26.32427169], rpy_deg: [-0.8365209595, -11.29464526, -54.75915377]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

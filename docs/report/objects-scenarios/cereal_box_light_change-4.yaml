@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [-12.73619813, -14.39878306, 0.5525080904], rpy_deg: [0.7733458014, -4.670935582, -7.186370185]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-6.986048756, -5.093517841, 16.2136413], rpy_deg: [-2.377699015, 11.24226676, 8.742040215]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-9.794156956, -8.233186692, 2.702967973], rpy_deg: [5.862119985, 5.487817208, -26.84911225]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-29.41898661, 12.97494741, -18.05816554], rpy_deg: [-9.8278431, -8.906903413, -26.3130492]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [28.15211912, 12.90722931, 16.0865573], rpy_deg: [9.132159968, 1.062869556, 59.12736906]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [24.98065532, 3.899252997, -16.82563167], rpy_deg: [6.026159375, 7.397150318, -37.87558548]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-27.31910474, 16.78310661, -9.188440061], rpy_deg: [3.721015633, -8.094879285, 17.45183919]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [10.53054963, -21.39503049, -13.27247652], rpy_deg: [-4.298629355, 4.919987051, 38.70425625]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-11.99832823, 19.24950038, 19.70613691], rpy_deg: [10.59225189, -5.390028723, 48.59641244]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

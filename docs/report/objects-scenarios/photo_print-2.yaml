@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-21.45981224, 29.79349378, -3.726668858], rpy_deg: [10.23442817, -8.170668942, -26.0738206]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

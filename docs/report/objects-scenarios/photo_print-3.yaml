@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-10.51680433, -18.37941656, 0.9380138106], rpy_deg: [2.803809497, -6.304514913, -16.29398024]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [29.88436205, 23.38077843, 16.93285009], rpy_deg: [-5.574089707, 8.914659441, 0.7234790749]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-27.01653886, 6.40177672, -16.33885552], rpy_deg: [-5.117566772, 7.27670149, -47.01393664]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

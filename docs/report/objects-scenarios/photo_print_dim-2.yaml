@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [9.327952666, 10.36344199, 16.99267389], rpy_deg: [10.31595804, 0.818818304, 26.38830727]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

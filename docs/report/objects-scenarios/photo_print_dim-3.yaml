@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [15.71838024, 23.10850376, -10.99859944], rpy_deg: [-7.49916206, 8.015209007, -30.23678888]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

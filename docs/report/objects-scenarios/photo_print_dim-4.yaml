@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [24.39374434, -8.621048979, 7.108182455], rpy_deg: [4.725304138, 10.8568311, 14.23744952]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-15.76664379, 29.99698239, -0.5963691781], rpy_deg: [-10.57578284, 3.129877819, 3.242964339]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-16.23157966, 16.4427285, -19.56519314], rpy_deg: [-4.086316969, 3.933765589, 35.19722954]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

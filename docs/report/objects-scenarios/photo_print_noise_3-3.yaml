@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [25.04080878, -27.95658565, -7.832649067], rpy_deg: [-0.1964704644, -3.702735632, -48.66151897]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-3.604497671, -5.558811618, 21.35574313], rpy_deg: [4.648777239, -1.053808622, -5.470522944]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

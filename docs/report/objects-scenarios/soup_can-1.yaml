@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [25.24776481, -26.43468452, 21.22661047], rpy_deg: [1.623228507, 0.9915175318, -31.42482746]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [21.64155145, 14.9880935, 33.24268273], rpy_deg: [11.43681612, 1.73561235, 27.11328794]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

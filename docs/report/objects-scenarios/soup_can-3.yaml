@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [2.402101171, 11.01802479, 11.04430971], rpy_deg: [10.14901032, -11.3663376, 13.80736933]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

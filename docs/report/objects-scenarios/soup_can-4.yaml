@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [10.03836949, 11.75278299, 6.512454422], rpy_deg: [0.1216652443, 4.380610755, -19.09107556]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

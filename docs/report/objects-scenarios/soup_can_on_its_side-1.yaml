@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [15.83007252, -11.85259921, -8.511302878], rpy_deg: [6.334553429, 8.531051742, 24.18656483]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [11.24546906, -1.115638106, 21.65378708], rpy_deg: [10.19937406, 5.032167373, 58.24240154]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

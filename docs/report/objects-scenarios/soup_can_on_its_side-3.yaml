@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [10.8909986, 8.429753695, 15.73895632], rpy_deg: [-7.437909149, 2.839790019, 7.657776097]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [15.03015753, -10.14048567, 7.275490392], rpy_deg: [5.43688109, -6.439262037, -19.3571058]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

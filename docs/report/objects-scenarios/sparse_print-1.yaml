@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [7.956176174, 16.10158793, 20.12068603], rpy_deg: [4.490821108, 9.735630006, 24.9228534]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

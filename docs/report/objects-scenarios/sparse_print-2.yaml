@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-24.95091394, 26.9069388, -10.25164776], rpy_deg: [4.234075055, 5.887696607, -36.21683915]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

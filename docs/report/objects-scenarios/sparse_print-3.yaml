@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-23.78298652, 20.28838274, 0.7295124144], rpy_deg: [-7.944570906, -4.461829737, 41.81404193]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [4.645864545, 7.690845139, -16.21797571], rpy_deg: [-9.486841568, -10.88724569, -17.44775355]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [2.597290833, -15.9333809, -0.2178463194], rpy_deg: [6.132556173, -6.876291329, -8.395757381]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

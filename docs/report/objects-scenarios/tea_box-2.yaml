@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-19.06557621, 29.81178753, 30.68772115], rpy_deg: [-7.473187604, 2.457330819, 39.78586663]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

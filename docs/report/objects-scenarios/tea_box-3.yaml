@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-6.132036657, -16.44663789, -11.37631919], rpy_deg: [-0.3254527905, -10.32612554, 35.27476121]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [9.177596208, 3.667703682, 39.01414102], rpy_deg: [-7.12763931, 4.062001659, 31.86926634]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [13.45759623, -25.24126741, 36.57493453], rpy_deg: [-1.673097805, 6.715185328, 47.46936945]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [2.502880573, -27.62644138, -11.82313751], rpy_deg: [-9.0157174, 6.916469385, -50.37542593]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

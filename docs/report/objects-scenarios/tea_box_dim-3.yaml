@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [-2.054507969, -1.864045847, -13.19047874], rpy_deg: [-7.613312501, 6.322854602, 6.614478034]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [16.72544979, 17.48769537, 38.96802779], rpy_deg: [8.311330209, -9.126498253, -26.80274651]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [19.19640895, -11.06414994, 16.50230484], rpy_deg: [1.022317855, 9.635649541, -34.26211117]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

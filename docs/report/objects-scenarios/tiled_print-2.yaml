@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [24.89951101, -0.7033893084, 5.136961561], rpy_deg: [-11.92592364, 0.3123317244, 9.660528789]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

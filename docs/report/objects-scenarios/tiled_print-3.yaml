@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [26.24751224, -15.53294284, -7.423386246], rpy_deg: [11.4269722, 3.46363455, -13.37205263]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

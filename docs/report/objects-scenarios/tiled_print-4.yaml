@@ -14,4 +14,4 @@ episode:
   start:
     displacement: {xyz_mm: [6.902088333, 8.438963991, -5.671949088], rpy_deg: [5.052389472, -0.6561562562, 57.26458098]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

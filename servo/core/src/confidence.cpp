@@ -102,6 +102,7 @@ Confidence assess_confidence(std::span<const Keypoint> used, std::span<const Key
     ++valid;
   }
   if (valid >= 3 && std::isfinite(A.sum())) {
+    c.information = A;
     // Covariance sigma^2 A^-1 through the eigen-decomposition (A is symmetric positive
     // semi-definite); a null direction gives infinite variance on the axes it touches.
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(A);
@@ -150,6 +151,26 @@ Confidence assess_confidence(std::span<const Keypoint> used, std::span<const Key
     c.reason = text;
   }
   return c;
+}
+
+}  // namespace siftservo::servo
+
+namespace siftservo::servo {
+
+double Confidence::sigma_along(const Vector6d& g) const {
+  if (!information.allFinite() || information.isZero(0.0)) return std::numeric_limits<double>::infinity();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(information);
+  const Eigen::Matrix<double, 6, 1> w = eig.eigenvalues();
+  const double floor = 1e-12 * std::max(w.maxCoeff(), 1e-300);
+  double variance = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    const double projection = eig.eigenvectors().col(j).dot(g);
+    if (w(j) > floor)
+      variance += projection * projection / w(j);
+    else if (std::abs(projection) > 1e-9 * g.norm())
+      return std::numeric_limits<double>::infinity();
+  }
+  return pixel_sigma * std::sqrt(variance);
 }
 
 }  // namespace siftservo::servo

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "siftservo/servo/geometry.hpp"
+#include "siftservo/servo/planar_pose.hpp"
 
 namespace siftservo::servo {
 
@@ -45,6 +46,15 @@ TaskError task_error(const Eigen::Isometry3d& X_RC) {
   e.alpha_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
   e.gamma_deg = std::atan2(R(1, 0), R(0, 0)) * kRadToDeg;
   return e;
+}
+
+Eigen::Matrix<double, 6, 1> camera_displacement(const TaskError& e) {
+  constexpr double kRad = std::numbers::pi / 180.0;
+  const Eigen::Isometry3d X_RC = pose_from_task(e.x_mm * 1e-3, e.y_mm * 1e-3, e.z_mm * 1e-3, e.alpha_deg * kRad,
+                                                e.beta_deg * kRad, e.gamma_deg * kRad);
+  Eigen::Matrix<double, 6, 1> d;
+  d << X_RC.linear().transpose() * X_RC.translation(), rotation_vector(X_RC.linear());
+  return d;
 }
 
 }  // namespace siftservo::servo

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "siftservo/demo/scenario.hpp"
+#include "siftservo/grasp/sequencer.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/sim/renderer.hpp"
@@ -28,6 +29,9 @@ struct TargetGeometry {
   double top_height = 0.0;                                 ///< [m] world z of the object's top face
   double object_height = 0.0;                              ///< [m] above the table
   double width_across = 0.0;                               ///< [m] object extent along the jaw (camera x) direction
+  double length_along = 0.0;                               ///< [m] object extent along camera y (the pads' width)
+  /// Where the grasp succeeds around the reference (grasp::capture_region): the grasp stop's region.
+  grasp::CaptureRegion capture;
   /// [m] from the pre-grasp camera pose down the optical axis to the grasp pose (the sequencer's
   /// approach_offset): fingertips `grasp_depth` below the top face.
   double approach_offset = 0.0;

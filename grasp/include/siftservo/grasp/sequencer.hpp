@@ -22,6 +22,7 @@
 #include <string>
 
 #include "siftservo/grasp/gripper.hpp"
+#include "siftservo/servo/confidence.hpp"
 #include "siftservo/sim/world.hpp"
 
 namespace siftservo::grasp {
@@ -43,6 +44,9 @@ struct ServoResidual {
   /// estimate within tolerance is not convergence. `doubt`: why not (for the failure reason).
   bool confident = true;
   std::string doubt;
+  /// The grasp stop (within_capture) decided this step: it replaces the tolerances (and the
+  /// confidence, which it includes). Empty: the precision stop on translation and rotation.
+  std::optional<bool> within;
 };
 
 struct SequencerOptions {
@@ -85,6 +89,50 @@ struct SequencerOptions {
 [[nodiscard]] double taught_approach_offset(const GripperDescription& gripper, double reference_distance,
                                             double object_height, double tip_clearance = 0.01,
                                             double palm_clearance = 0.01);
+
+/// Where a parallel-jaw grasp still succeeds: the errors of the grasp frame (the point between the
+/// pads, in the pre-grasp camera's axes: x across the jaws, y along them, z the approach) and of
+/// its yaw and tilt that the open jaws capture and the closing fingers correct. From the gripper
+/// and the object at teaching (capture_region); the servo's grasp stop ends when the confident
+/// estimate lies inside it.
+struct CaptureRegion {
+  double across = 0.0;  ///< [m] |x|: half the free opening around the object, less a margin
+  double along = 0.0;   ///< [m] |y|: the pads stay on the object's length, less a margin
+  double depth = 0.0;   ///< [m] |z|: the clearances of the taught approach (tips over the support, palm over the top)
+  double yaw = 0.0;     ///< [rad] about the approach axis: the footprint still fits between the open jaws
+  double tilt = 0.0;    ///< [rad] about x and y
+  /// [m] the grasp point's distance along the optical axis from the pre-grasp camera: midway
+  /// between the object's top face and the finger tips after the approach.
+  double grasp_depth = 0.0;
+};
+
+/// The largest yaw error [rad] of a capture region. Below it, the yaw whose footprint
+/// (width cos + length sin) still fits between the open jaws: the closing jaws do not square a
+/// box, they hold it at its yaw (Sequencer.AGraspToleratesTheCaptureYaw measures both).
+inline constexpr double kMaxCaptureYaw = 20.0 * 3.14159265358979323846 / 180.0;
+/// The largest tilt [rad] allowed; below it, the tilt whose sideways swing of the finger tips
+/// (finger_length x tilt) uses half the smaller lateral room.
+inline constexpr double kMaxCaptureTilt = 10.0 * 3.14159265358979323846 / 180.0;
+
+/// The capture region of `gripper` around an object `width_across` wide between the jaws and
+/// `length_along` long along them, taught at `reference_distance` above its top with the
+/// approach `approach_offset` (taught_approach_offset or a grasp depth). 5 mm margins across and
+/// along; the depth within the approach's 1 cm clearances less 2 mm. Throws sim::SimError for
+/// non-positive sizes.
+[[nodiscard]] CaptureRegion capture_region(const GripperDescription& gripper, double width_across, double length_along,
+                                           double reference_distance, double approach_offset);
+
+/// The grasp stop's decision on one residual estimate (servo::Diagnostics::axis_error: the camera's
+/// displacement from the reference, camera axes, m and rad) and its confidence: the grasp point's
+/// error and `k` standard deviations of it (servo::Confidence::sigma_along) within the region on
+/// every axis. `why` (optional) receives the axis nearest its bound, e.g. "x at the grasp point
+/// 1.20 +- 0.40 mm of 30.00 mm".
+[[nodiscard]] bool within_capture(const CaptureRegion& region, const servo::Vector6d& estimate,
+                                  const servo::Confidence& confidence, double k = 2.0, std::string* why = nullptr);
+
+/// The same for a displacement known exactly (ground truth: servo::camera_displacement of the
+/// true task error): the grasp frame inside the region.
+[[nodiscard]] bool inside_capture(const CaptureRegion& region, const servo::Vector6d& displacement);
 
 class Sequencer {
  public:

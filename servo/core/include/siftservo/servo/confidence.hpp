@@ -54,6 +54,15 @@ struct Confidence {
   /// Why not high, e.g. "features cover 4 % of the reference face (6 features; x uncertain by
   /// 3.2 mm)"; empty when high.
   std::string reason;
+  /// The features' information about the displacement, sum_i L_i^T L_i (the covariance is
+  /// pixel_sigma^2 times its inverse); zero when not assessed.
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
+
+  /// Standard deviation of the linear function g . v of the displacement v (m and rad mixed as
+  /// g says): a point of the camera frame, p, moves by v_t + v_w x p, so the grasp point's
+  /// uncertainty along an axis is sigma_along((axis, p x axis)). Infinite where the features do
+  /// not constrain g.
+  [[nodiscard]] double sigma_along(const Vector6d& g) const;
 };
 
 /// Area [px^2] of the convex hull of the keypoints' (u, v) (0 for fewer than 3 or collinear).

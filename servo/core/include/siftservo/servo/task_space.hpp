@@ -21,5 +21,9 @@ struct TaskError {
                                                double gamma);
 /// The task-space displacement of X_RC.
 [[nodiscard]] TaskError task_error(const Eigen::Isometry3d& X_RC);
+/// The camera's displacement from the reference in the convention of the controllers' residual
+/// estimate (Diagnostics::axis_error): the camera's position in the reference frame in camera
+/// axes (m), then the rotation vector of R_RC (rad); from a task-space error (mm, deg).
+[[nodiscard]] Eigen::Matrix<double, 6, 1> camera_displacement(const TaskError& error);
 
 }  // namespace siftservo::servo
