@@ -67,6 +67,7 @@ void Episode::Impl::start(std::optional<std::uint64_t> seed) {
   video_frames_ = 0;
   video_ = VideoState{};
   last_failed_.reset();
+  lift_start_z_.reset();
 
   controller_options_ = s_.controller;
   if (options_.controller) controller_options_.kind = *options_.controller;
@@ -359,6 +360,7 @@ void Episode::Impl::end_target(bool force) {
   if (moving_scene_ || feedforward_) record_motion(out);
   finish_target(i, taught, sequencer, out);
   if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
+  lift_start_z_.reset();
   if (out.motion && !out.grasped && out.motion->unfollowable_mm_s > 1.0) {
     char text[120];
     std::snprintf(text, sizeof text, "; the %d-DOF arm cannot follow %.1f mm/s of the target's motion",

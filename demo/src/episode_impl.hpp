@@ -190,8 +190,9 @@ class Episode::Impl {
   std::chrono::steady_clock::time_point started_at_;
   std::unique_ptr<sim::World> world_;
   std::unique_ptr<grasp::Gripper> gripper_;
-  bool moving_scene_ = false;  ///< the world has a conveyor
-  bool feedforward_ = false;   ///< the target's motion is estimated and fed forward
+  bool moving_scene_ = false;           ///< the world has a conveyor
+  bool feedforward_ = false;            ///< the target's motion is estimated and fed forward
+  std::optional<double> lift_start_z_;  ///< the palm's height when the carried lift began
   double dt_ = 1.0 / 240.0;
   long long period_steps_ = 1;
   long long latency_steps_ = 0;

@@ -45,13 +45,20 @@ void Episode::Impl::note_tracking_error(const synth::TaskError& task) {
   t.moving_deg.push_back(task.max_rotation_deg());
 }
 
-void Episode::Impl::release_carrier(grasp::State state, const std::string& target) {
+void Episode::Impl::release_carrier(grasp::State state, const std::string& /*target*/) {
   if (gripper_->carrier_velocity().isZero(0.0)) return;
-  // Carried along until the object is off the belt; the place and a failure are still motions.
-  const bool lifting = state == grasp::State::kLift || state == grasp::State::kVerify;
-  if ((lifting && !world_->on_conveyor(target)) || state == grasp::State::kPlace || state == grasp::State::kFailed ||
-      state == grasp::State::kDone)
-    gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
+  // Carried along until the object is off the belt, from the kinematics alone: the palm risen
+  // kOffTheBelt since the lift began (the grasped object with it). The place and a failure are
+  // motions of their own.
+  constexpr double kOffTheBelt = 0.015;  // [m]
+  if (state == grasp::State::kLift || state == grasp::State::kVerify) {
+    if (!lift_start_z_) lift_start_z_ = gripper_->palm_pose().translation().z();
+    if (gripper_->palm_pose().translation().z() - *lift_start_z_ < kOffTheBelt) return;
+  } else if (state != grasp::State::kPlace && state != grasp::State::kFailed && state != grasp::State::kDone) {
+    return;
+  }
+  gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
+  lift_start_z_.reset();
 }
 
 Eigen::Isometry3d Episode::Impl::moved_start(std::size_t i) const {
