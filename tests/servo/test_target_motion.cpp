@@ -44,7 +44,9 @@ TEST(TargetMotion, SettlesAfterAStepInVelocity) {
       p += v1 * kDt;
       f.update(k * kDt, p);
       peak = std::max(peak, f.velocity().x());
-      if (k - 10 >= settle) EXPECT_LT(std::abs(f.velocity().x() - v1.x()), 0.05 * v1.x()) << theta << " " << k;
+      if (k - 10 >= settle) {
+        EXPECT_LT(std::abs(f.velocity().x() - v1.x()), 0.05 * v1.x()) << theta << " " << k;
+      }
     }
     EXPECT_LT(peak, 1.001 * v1.x()) << theta;
   }

@@ -46,7 +46,7 @@ struct ServoResidual {
   std::string doubt;
   /// The grasp stop (within_capture) decided this step: it replaces the tolerances (and the
   /// confidence, which it includes). Empty: the precision stop on translation and rotation.
-  std::optional<bool> within;
+  std::optional<bool> within = std::nullopt;
 };
 
 struct SequencerOptions {
