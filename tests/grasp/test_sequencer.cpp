@@ -25,6 +25,17 @@ SequencerOptions options() {
 
 ServoResidual near(double translation, double rotation = 0.0) { return {translation, rotation, true, ""}; }
 
+/// The servo converged with the camera where the gripper stands: settle_steps good steps, a
+/// tenth of a second apart, take the sequencer to APPROACH.
+void converge(Gripper& g, Sequencer& s, const sim::World& world) {
+  s.reset(world.time());
+  for (int k = 0; k < s.options().settle_steps; ++k) {
+    g.step(0.1);
+    s.on_servo_step(near(0.001), true, world.time());
+  }
+  EXPECT_EQ(s.state(), State::kApproach);
+}
+
 TEST(Sequencer, NeedsKConsecutiveStepsWithinTolerance) {
   Sequencer s(options());
   s.reset(0.0);
@@ -170,12 +181,7 @@ Episode run_grasp(double object_x, const Eigen::Vector3d& size = {0.065, 0.15, 0
   o.X_W_drop = palm_down(0.0, 0.25, z_palm - o.approach_offset + 0.02);
   Gripper g(world, d, palm_down(0, 0, z_palm));
   Sequencer s(o);
-  s.reset(world.time());
-  for (int k = 0; k < o.settle_steps; ++k) {
-    g.step(0.1);
-    s.on_servo_step(near(0.001), true, world.time());
-  }
-  EXPECT_EQ(s.state(), State::kApproach);
+  converge(g, s, world);
   int guard = 0;
   while (!s.finished() && ++guard < 240 * 30) {
     s.update(g, world, "target", world.time());
@@ -264,12 +270,7 @@ Episode run_grasp_on_belt(bool carried) {
   if (carried) g.set_carrier_velocity(v);
   g.stop();
   Sequencer s(o);
-  s.reset(world.time());
-  for (int k = 0; k < o.settle_steps; ++k) {
-    g.step(0.1);
-    s.on_servo_step(near(0.001), true, world.time());
-  }
-  EXPECT_EQ(s.state(), State::kApproach);
+  converge(g, s, world);
   int guard = 0;
   while (!s.finished() && ++guard < 240 * 40) {
     s.update(g, world, "target", world.time());
@@ -312,11 +313,7 @@ std::pair<double, bool> squared_yaw(double yaw, double dx) {
   so.X_W_drop = palm_down(0.0, 0.25, z_palm - so.approach_offset + 0.02);
   Gripper g(world, d, palm_down(0, 0, z_palm));
   Sequencer s(so);
-  s.reset(world.time());
-  for (int k = 0; k < so.settle_steps; ++k) {
-    g.step(0.1);
-    s.on_servo_step(near(0.001), true, world.time());
-  }
+  converge(g, s, world);
   double relative = 0.0;
   int guard = 0;
   while (!s.finished() && ++guard < 240 * 30) {
