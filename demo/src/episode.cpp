@@ -443,7 +443,7 @@ void Episode::Impl::advance(long long n, const std::string& target, grasp::Seque
     }
     if (sequencer) {
       sequencer->update(*gripper_, *world_, target, world_->time());
-      if (feedforward_) release_carrier(sequencer->state(), target);
+      if (feedforward_) release_carrier(sequencer->state());
       if (sequencer->finished()) return;
       set_video_state(sequencer->state());
       if (step_count_ % period_steps_ == 0) log_state(sequencer->state(), target_index);

@@ -146,7 +146,7 @@ class Episode::Impl {
   void check_distractors(TargetOutcome& outcome);
   // --- a moving target (episode_motion.cpp) ---
   void track_target(const Perception& p, StepRecord& row);
-  void release_carrier(grasp::State state, const std::string& target);
+  void release_carrier(grasp::State state);
   void note_tracking_error(const synth::TaskError& task);
   [[nodiscard]] Eigen::Isometry3d moved_start(std::size_t i) const;
   void record_motion(TargetOutcome& out) const;

@@ -45,7 +45,7 @@ void Episode::Impl::note_tracking_error(const synth::TaskError& task) {
   t.moving_deg.push_back(task.max_rotation_deg());
 }
 
-void Episode::Impl::release_carrier(grasp::State state, const std::string& /*target*/) {
+void Episode::Impl::release_carrier(grasp::State state) {
   if (gripper_->carrier_velocity().isZero(0.0)) return;
   // Carried along until the object is off the belt, from the kinematics alone: the palm risen
   // kOffTheBelt since the lift began (the grasped object with it). The place and a failure are
