@@ -161,8 +161,8 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
          const Eigen::Isometry3d& X_FT, const ArmOptions& options)
     : impl_(std::make_unique<Impl>()) {
   options.validate();
-  sim::check_pose(X_WB, model.name + ": base pose");
-  sim::check_pose(X_FT, model.name + ": tool frame");
+  sim::check_pose(X_WB, model.label() + ": base pose");
+  sim::check_pose(X_FT, model.label() + ": tool frame");
   Impl& a = *impl_;
   a.world = &world;
   a.model = std::move(model);
@@ -171,15 +171,15 @@ Arm::Arm(sim::World& world, RobotModel model, const Eigen::Isometry3d& X_WB, con
   a.options = options;
   const RobotModel& m = a.model;
   if (q0.size() != m.dofs() || !q0.allFinite())
-    throw RobotError(m.name + ": start joint vector needs " + std::to_string(m.dofs()) + " finite entries");
+    throw RobotError(m.label() + ": start joint vector needs " + std::to_string(m.dofs()) + " finite entries");
   const Eigen::VectorXd lo = m.lower_limits(), hi = m.upper_limits();
   const auto names = m.joint_names();
   for (Eigen::Index i = 0; i < q0.size(); ++i)
     if (q0(i) < lo(i) - 1e-9 || q0(i) > hi(i) + 1e-9) {
       char buf[200];
-      std::snprintf(buf, sizeof buf, "%s: start joint %s = %.1f deg is outside its limits [%.1f, %.1f] deg",
-                    m.name.c_str(), names[static_cast<std::size_t>(i)].c_str(), deg(q0(i)), deg(lo(i)), deg(hi(i)));
-      throw RobotError(buf);
+      std::snprintf(buf, sizeof buf, " = %.1f deg is outside its limits [%.1f, %.1f] deg", deg(q0(i)), deg(lo(i)),
+                    deg(hi(i)));
+      throw RobotError(m.label() + ": start joint " + names[static_cast<std::size_t>(i)] + buf);
     }
   const double h = world.time_step();
   btDiscreteDynamicsWorld& main = sim::bullet_world(world);
@@ -382,7 +382,7 @@ std::vector<Eigen::Isometry3d> Arm::bullet_link_poses() const {
 
 Resolution Arm::command_tool_twist(const Vector6d& twist_W, double h) {
   Impl& a = *impl_;
-  if (!twist_W.allFinite()) throw RobotError(a.model.name + ": tool twist is not finite");
+  if (!twist_W.allFinite()) throw RobotError(a.model.label() + ": tool twist is not finite");
   const Eigen::VectorXd q = a.measured_q();
   const Eigen::Matrix3d R_BW = a.X_WB.linear().transpose();
   Vector6d twist_B;
@@ -399,7 +399,7 @@ Resolution Arm::command_tool_twist(const Vector6d& twist_W, double h) {
 Eigen::VectorXd Arm::command_joint_velocity(const Eigen::VectorXd& qdot, double h) {
   Impl& a = *impl_;
   if (qdot.size() != a.model.dofs() || !qdot.allFinite())
-    throw RobotError(a.model.name + ": joint velocity needs " + std::to_string(a.model.dofs()) + " finite entries");
+    throw RobotError(a.model.label() + ": joint velocity needs " + std::to_string(a.model.dofs()) + " finite entries");
   const Eigen::VectorXd q = a.measured_q();
   const JointLimitResult r = limit_joint_velocity(a.model, q, qdot, a.qdot_cmd, h, a.max_accel());
   a.last.qdot = r.qdot;
@@ -523,7 +523,7 @@ std::vector<btCollisionObject*> Arm::colliders() const {
 
 void Arm::step(double h) {
   Impl& a = *impl_;
-  if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(a.model.name + ": time step must be > 0");
+  if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(a.model.label() + ": time step must be > 0");
   a.bullet->stepSimulation(static_cast<btScalar>(h), 0);
   a.place_proxies();
   after_step(h);

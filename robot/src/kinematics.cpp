@@ -12,9 +12,9 @@ namespace {
 
 void check_q(const RobotModel& model, const Eigen::VectorXd& q) {
   if (q.size() != model.dofs())
-    throw RobotError(model.name + ": joint vector has " + std::to_string(q.size()) + " entries, the arm " +
+    throw RobotError(model.label() + ": joint vector has " + std::to_string(q.size()) + " entries, the arm " +
                      std::to_string(model.dofs()) + " joints");
-  if (!q.allFinite()) throw RobotError(model.name + ": joint vector is not finite");
+  if (!q.allFinite()) throw RobotError(model.label() + ": joint vector is not finite");
 }
 
 Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
@@ -143,11 +143,11 @@ Resolution resolve_twist(const RobotModel& model, const Eigen::VectorXd& q, cons
                          const ResolveOptions& options) {
   check_q(model, q);
   const Eigen::Index n = q.size();
-  if (J.rows() != 6 || J.cols() != n) throw RobotError(model.name + ": Jacobian has the wrong size");
+  if (J.rows() != 6 || J.cols() != n) throw RobotError(model.label() + ": Jacobian has the wrong size");
   if (qdot_prev.size() != n || !qdot_prev.allFinite())
-    throw RobotError(model.name + ": previous joint velocity is not usable");
-  if (!twist.allFinite()) throw RobotError(model.name + ": twist is not finite");
-  if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(model.name + ": time step must be > 0");
+    throw RobotError(model.label() + ": previous joint velocity is not usable");
+  if (!twist.allFinite()) throw RobotError(model.label() + ": twist is not finite");
+  if (!(h > 0.0) || !std::isfinite(h)) throw RobotError(model.label() + ": time step must be > 0");
   Resolution r;
 
   // Damped least squares through the SVD; the damping grows as the smallest singular value of J

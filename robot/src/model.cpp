@@ -7,11 +7,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
 #include <numbers>
 #include <sstream>
+
+#include "siftservo/sim/process_guard.hpp"
 
 #ifndef SIFTSERVO_ROBOT_DIR
 #error "SIFTSERVO_ROBOT_DIR must name the source tree's assets/robots folder"
@@ -92,6 +95,8 @@ Shape to_shape(const urdf::GeometrySharedPtr& g, const urdf::Pose& origin, const
 }
 
 }  // namespace
+
+std::string RobotModel::label() const { return file.empty() ? name : file.string() + " (arm " + name + ")"; }
 
 int RobotModel::dofs() const { return static_cast<int>(moving_joints().size()); }
 
@@ -175,27 +180,71 @@ int xml_depth(const std::string& xml, int limit) {
   return deepest;
 }
 
+/// urdfdom's parse of `xml`, its messages in `messages` (null when it refused the text).
+urdf::ModelInterfaceSharedPtr parse_with_urdfdom(const std::string& xml, std::string& messages) {
+  urdf::ModelInterfaceSharedPtr urdf;
+  const std::lock_guard<std::mutex> lock(parse_mutex());
+  CaptureHandler capture;
+  console_bridge::useOutputHandler(&capture);
+  try {
+    urdf = urdf::parseURDF(xml);
+  } catch (const std::exception& e) {
+    capture.messages += e.what();
+  }
+  console_bridge::restorePreviousOutputHandler();
+  messages = capture.messages;
+  return urdf;
+}
+
+/// urdfdom on `xml` in a child process: returns when it finished there (parsed or refused: the
+/// parse here repeats it on the same bytes), throws RobotError naming the file when it crashed,
+/// hung or ran out of memory.
+void parse_in_guarded_child(const std::string& xml, const std::filesystem::path& file, const UrdfReadLimits& limits) {
+  if (!(limits.parse_timeout_s > 0.0) || limits.parse_memory_mib == 0)
+    fail(file, "the URDF parse's timeout and memory limit must be > 0");
+  sim::GuardLimits guard;
+  guard.timeout_s = limits.parse_timeout_s;
+  guard.memory_mib = limits.parse_memory_mib;
+  guard.max_result_bytes = 16;
+  // The lock is held across the fork, so no other thread is inside urdfdom or console_bridge (and
+  // holds their locks) when the child starts; the child parses without taking it.
+  const std::lock_guard<std::mutex> lock(parse_mutex());
+  const sim::GuardResult result = sim::run_guarded(
+      [&]() -> std::string {
+        try {
+          return urdf::parseURDF(xml) ? "parsed" : "refused";
+        } catch (const std::exception&) {
+          return "refused";
+        }
+      },
+      guard);
+  char seconds[32];
+  std::snprintf(seconds, sizeof seconds, "%g", limits.parse_timeout_s);
+  switch (result.outcome) {
+    case sim::GuardOutcome::kFinished:
+      return;
+    case sim::GuardOutcome::kSignalled:
+      fail(file, "the URDF parser crashed on this file (" + result.detail + "); not an arm description");
+    case sim::GuardOutcome::kTimedOut:
+      fail(file, "the URDF parser did not finish within " + std::string(seconds) + " s");
+    case sim::GuardOutcome::kOutOfMemory:
+      fail(file, "the URDF parser ran out of its memory limit (" + std::to_string(limits.parse_memory_mib) + " MiB)");
+    case sim::GuardOutcome::kFailed:
+      break;
+  }
+  fail(file, "the URDF parser failed: " + result.detail);
+}
+
 }  // namespace
 
-RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file) {
+RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file, const UrdfReadLimits& limits) {
   // A URDF is a few levels deep (robot, link, visual, geometry, box).
-  constexpr int kMaxUrdfDepth = 64;
-  if (xml_depth(xml, kMaxUrdfDepth) > kMaxUrdfDepth)
-    fail(file, "elements nested more than " + std::to_string(kMaxUrdfDepth) + " levels deep; not an arm description");
-  urdf::ModelInterfaceSharedPtr urdf;
+  if (xml_depth(xml, limits.max_depth) > limits.max_depth)
+    fail(file,
+         "elements nested more than " + std::to_string(limits.max_depth) + " levels deep; not an arm description");
+  if (limits.guarded) parse_in_guarded_child(xml, file, limits);
   std::string messages;
-  {
-    const std::lock_guard<std::mutex> lock(parse_mutex());
-    CaptureHandler capture;
-    console_bridge::useOutputHandler(&capture);
-    try {
-      urdf = urdf::parseURDF(xml);
-    } catch (const std::exception& e) {
-      capture.messages += e.what();
-    }
-    console_bridge::restorePreviousOutputHandler();
-    messages = capture.messages;
-  }
+  const urdf::ModelInterfaceSharedPtr urdf = parse_with_urdfdom(xml, messages);
   if (!urdf) fail(file, "not a valid URDF" + (messages.empty() ? std::string() : " (" + messages + ")"));
 
   RobotModel model;
@@ -303,7 +352,7 @@ RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file)
   return model;
 }
 
-RobotModel load_urdf(const std::filesystem::path& file) {
+RobotModel load_urdf(const std::filesystem::path& file, const UrdfReadLimits& limits) {
   std::error_code ec;
   // A regular file only: a FIFO or a device would block or never end.
   if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
@@ -315,7 +364,7 @@ RobotModel load_urdf(const std::filesystem::path& file) {
   if (!in) fail(file, "cannot open the file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_urdf(text.str(), file);
+  return parse_urdf(text.str(), file, limits);
 }
 
 std::vector<std::string> builtin_robots() { return {"katana5", "arm6"}; }

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -99,8 +100,8 @@ TEST(RobotModel, BadFilesNameTheFileAndTheProblem) {
 // parsed; depth counts elements, not comments or self-closing tags; a FIFO is not read.
 TEST(RobotModel, DeepNestingAndNonRegularFilesAreRefusedBeforeParsing) {
   std::string deep = "<robot name='x'>";
-  for (int i = 0; i < 60000; ++i) deep += "<link name='a'>";
-  for (int i = 0; i < 60000; ++i) deep += "</link>";
+  for (int i = 0; i < 10000; ++i) deep += "<link name='a'>";
+  for (int i = 0; i < 10000; ++i) deep += "</link>";
   deep += "</robot>";
   try {
     (void)parse_urdf(deep, "deep.urdf");
@@ -128,6 +129,40 @@ TEST(RobotModel, DeepNestingAndNonRegularFilesAreRefusedBeforeParsing) {
     EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
   }
   std::filesystem::remove(fifo);
+}
+
+// With the depth scan lifted, the same text reaches urdfdom, which spins for seconds on it and
+// then overflows its stack (7 s here): in the guarded child that is an error naming the file
+// (here past a 1 s timeout, or the crash on a faster machine), and this process goes on. A
+// valid arm parses the same guarded and unguarded.
+TEST(RobotModel, TheParserRunsInAGuardedChild) {
+  std::string deep = "<robot name='x'>";
+  for (int i = 0; i < 60000; ++i) deep += "<link name='a'>";
+  for (int i = 0; i < 60000; ++i) deep += "</link>";
+  deep += "</robot>";
+  UrdfReadLimits limits;
+  limits.max_depth = 1 << 30;
+  limits.parse_timeout_s = 1.0;
+  try {
+    (void)parse_urdf(deep, "deep.urdf", limits);
+    FAIL() << "accepted";
+  } catch (const RobotError& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(what.find("deep.urdf: the URDF parser did not finish within 1 s") != std::string::npos ||
+                what.find("deep.urdf: the URDF parser crashed on this file (SIGSEGV)") != std::string::npos)
+        << what;
+  }
+  UrdfReadLimits unguarded;
+  unguarded.guarded = false;
+  const RobotModel a = load_urdf(builtin_robot_file("arm6"));
+  const RobotModel b = load_urdf(builtin_robot_file("arm6"), unguarded);
+  ASSERT_EQ(a.links.size(), b.links.size());
+  ASSERT_EQ(a.joints.size(), b.joints.size());
+  for (std::size_t k = 0; k < a.joints.size(); ++k) {
+    EXPECT_EQ(a.joints[k].name, b.joints[k].name);
+    EXPECT_TRUE(a.joints[k].X_PJ.isApprox(b.joints[k].X_PJ, 0.0));
+  }
+  EXPECT_EQ(a.home, b.home);
 }
 
 // arm6's URDF against the UR5's published standard DH table, multiplied out independently.
@@ -412,6 +447,22 @@ TEST(Arm, SingularityAndTableCollisionAreReported) {
     }
     EXPECT_EQ(arm.fault().rfind("collision with the table: ", 0), 0U) << arm.fault();
   }
+}
+
+// Errors at run time name the arm's file as well as its name.
+TEST(Kinematics, ErrorsNameTheArmsFile) {
+  const RobotModel m = arm6();
+  Eigen::VectorXd q = m.home;
+  q(1) = std::numeric_limits<double>::quiet_NaN();
+  try {
+    (void)link_poses(m, q);
+    FAIL() << "accepted";
+  } catch (const RobotError& e) {
+    EXPECT_EQ(std::string(e.what()), m.file.string() + " (arm arm6): joint vector is not finite");
+  }
+  RobotModel unnamed = m;
+  unnamed.file.clear();
+  EXPECT_EQ(unnamed.label(), "arm6");
 }
 
 TEST(Arm, RefusesAStartOutsideTheLimits) {

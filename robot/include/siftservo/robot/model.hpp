@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -63,6 +64,8 @@ struct RobotModel {
   /// ranges, within +-pi, for other files).
   Eigen::VectorXd home;
 
+  /// How messages name the arm: "FILE (arm NAME)" for an arm read from a file, else its name.
+  [[nodiscard]] std::string label() const;
   /// Number of moving joints.
   [[nodiscard]] int dofs() const;
   /// Indices into `joints` of the moving ones, in chain order.
@@ -75,13 +78,25 @@ struct RobotModel {
   [[nodiscard]] Eigen::VectorXd effort_limits() const;
 };
 
+/// How an untrusted URDF text is read. The text's element nesting is scanned first (a deeper text
+/// is refused before any parser sees it); then urdfdom parses it once in a guarded child process
+/// (a crash, a hang or an exhausted memory budget there is an error naming the file, not the end
+/// of this process), and only a text it parsed there is parsed here.
+struct UrdfReadLimits {
+  int max_depth = 64;                  ///< element nesting (a URDF is a few levels deep)
+  double parse_timeout_s = 10.0;       ///< the guarded parse's wall clock
+  std::size_t parse_memory_mib = 512;  ///< the memory the guarded parse may add
+  bool guarded = true;                 ///< false: parse in this process only (trusted text)
+};
+
 /// Reads a URDF file with urdfdom. Accepted: one serial chain (every link has at most one child),
 /// revolute, continuous (limited to +-2 pi) and fixed joints, box / cylinder / sphere geometry;
 /// revolute joints need velocity and effort limits > 0 and lower < upper. Throws RobotError
 /// "FILE: problem" (urdfdom's own parse messages included).
-[[nodiscard]] RobotModel load_urdf(const std::filesystem::path& file);
+[[nodiscard]] RobotModel load_urdf(const std::filesystem::path& file, const UrdfReadLimits& limits = {});
 /// The same from text; `file` names it in messages.
-[[nodiscard]] RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file);
+[[nodiscard]] RobotModel parse_urdf(const std::string& xml, const std::filesystem::path& file,
+                                    const UrdfReadLimits& limits = {});
 
 /// The arms committed under assets/robots: "katana5", "arm6".
 [[nodiscard]] std::vector<std::string> builtin_robots();
