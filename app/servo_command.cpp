@@ -328,6 +328,12 @@ int run_teach_image(int argc, char** argv) {
   servo::ReferenceModel model = servo::identify_features_adaptive(
       reference, cv::Mat(), K, z_ref, views, servo::SiftOptions{}, servo::IdentificationOptions{}, adaptation, &trials);
   const fs::path model_file = fs::path(out) / (name + ".model");
+  if (model.features.size() == 0) {
+    // Nothing to servo on: no model file is written (a model of 0 features would only be refused later).
+    std::cout << "teach " << name << " failed: no feature was verified (" << model.report.candidates
+              << " candidates; the image has no texture to match); no model written\n";
+    return cli::kFailed;
+  }
   try {
     model.save(model_file);
   } catch (const servo::ModelFileError& e) {

@@ -1,6 +1,8 @@
 """The siftservo module from Python: round trips, the controller's signs, a servo loop over a
 synthetic planar scene, bad inputs."""
 import math
+import os
+import stat
 
 import cv2
 import numpy as np
@@ -309,3 +311,19 @@ def test_keypoint_arrays_beyond_the_limit_are_refused_before_any_work():
 def test_a_uniform_image_teaches_no_model():
     with pytest.raises(ValueError, match="image: no feature was verified .*no texture"):
         siftservo.ReferenceModel.teach(np.zeros((240, 320), np.uint8), siftservo.Intrinsics(), Z_REF)
+
+
+def test_save_and_load_never_touch_devices_or_fifos(taught_model, tmp_path):
+    # A save renames only onto a regular file or a missing name: /dev/full stays a device.
+    with pytest.raises(siftservo.ModelFileError, match="/dev/full: exists and is not a regular file"):
+        taught_model.save("/dev/full")
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+    assert not os.path.exists("/dev/full.partial")
+    # A device or a FIFO is not read (/dev/zero used to be read to 2.2 GB; a FIFO blocked).
+    with pytest.raises(siftservo.ModelFileError, match="/dev/zero: not a regular file"):
+        siftservo.ReferenceModel.load("/dev/zero")
+    fifo = tmp_path / "model.fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(siftservo.ModelFileError, match="not a regular file"):
+        siftservo.ReferenceModel.load(fifo)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)

@@ -50,6 +50,31 @@ namespace {
 constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
 constexpr int kMaxFineHullVertices = 4096;     // exact hulls beyond this are refused (use the simplified one)
 
+/// Whether points span a volume: a tetrahedron of them is at least 0.1 mm thick in every
+/// direction (a flat or collinear mesh has a hull without volume, and Bullet would integrate a
+/// body without inertia).
+bool spans_volume(const std::vector<Eigen::Vector3d>& points) {
+  constexpr double kThin = 1e-4;  // [m]
+  if (points.size() < 4) return false;
+  const Eigen::Vector3d p0 = points.front();
+  auto farthest = [&](auto distance) {
+    double best = -1.0;
+    Eigen::Vector3d q = p0;
+    for (const auto& p : points)
+      if (const double d = distance(p); d > best) best = d, q = p;
+    return std::make_pair(q, best);
+  };
+  const auto [p1, d1] = farthest([&](const Eigen::Vector3d& p) { return (p - p0).norm(); });
+  if (d1 < kThin) return false;
+  const Eigen::Vector3d u = (p1 - p0) / d1;
+  const auto [p2, d2] = farthest([&](const Eigen::Vector3d& p) { return ((p - p0) - (p - p0).dot(u) * u).norm(); });
+  if (d2 < kThin) return false;
+  const Eigen::Vector3d n = u.cross(p2 - p0).normalized();
+  const auto [p3, d3] = farthest([&](const Eigen::Vector3d& p) { return std::abs((p - p0).dot(n)); });
+  (void)p3;
+  return d3 >= kThin;
+}
+
 /// Collision shape for a model and a request.
 std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, const Model* model,
                                              const std::string& where) {
@@ -90,7 +115,10 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       btConvexHullComputer computer;
       computer.compute(coordinates.data(), 3 * static_cast<int>(sizeof(btScalar)),
                        static_cast<int>(coordinates.size() / 3), 0.0F, 0.0F);
-      if (computer.vertices.size() < 4)
+      std::vector<Eigen::Vector3d> extreme;
+      for (int i = 0; i < computer.vertices.size(); ++i)
+        extreme.emplace_back(computer.vertices[i].x(), computer.vertices[i].y(), computer.vertices[i].z());
+      if (computer.vertices.size() < 4 || !spans_volume(extreme))
         throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       if (computer.vertices.size() > kMaxFineHullVertices)
         throw SimError(where + ": the exact convex hull has " + std::to_string(computer.vertices.size()) +
@@ -114,7 +142,8 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       btShapeHull hull(&full);
       hull.buildHull(0.0F);
       // Checked before the vertex pointer is touched: an empty hull has no vertex array.
-      if (hull.numVertices() < 4)
+      // On the mesh's own vertices: Bullet's hull library inflates flat input into a thin box.
+      if (hull.numVertices() < 4 || !spans_volume(model->all_positions()))
         throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       auto simplified = std::make_unique<btConvexHullShape>(reinterpret_cast<const btScalar*>(hull.getVertexPointer()),
                                                             hull.numVertices(), sizeof(btVector3));

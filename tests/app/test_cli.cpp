@@ -119,6 +119,8 @@ TEST(Cli, NumbersThatAreNotFiniteOrInRangeAreExitTwoWithTheFlag) {
       {"run " + scenario + " --out " + out + " --video-fps nan", "--video-fps"},
       {"render " + scenario + " --camera observer --out " + out + "/x.png --fps 1e-300", "--fps"},
       {"render " + scenario + " --camera observer --out " + out + "/x.png --fps nan", "--fps"},
+      {"servo --model " + out + "/none.model --images " + out + " --out " + out + "/s --fps=nan",
+       "--fps: a finite number is needed, got 'nan'"},
   };
   for (const auto& [args, flag] : cases) {
     const auto [status, output] = siftservo(args);

@@ -129,7 +129,15 @@ TEST(Untrusted, FifosAndDevicesAreNotReadAsInputFiles) {
   const auto [model_status, model_output] =
       shell(exe + " servo --model " + fifo.string() + " --images " + dir.string() + " --out " + (dir / "s").string());
   EXPECT_EQ(model_status, 2) << model_output;
+  EXPECT_TRUE(contains(model_output, "--model: " + fifo.string() + ": is not a regular file")) << model_output;
   EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  // A number too long for a camera is tried as a file (it was a bare std::stoi out of range).
+  const auto [images_status, images_output] =
+      shell(exe + " servo --model " + source("tests/data/four_features.model").string() +
+            " --images 99999999999999999999 --out " + (dir / "s").string());
+  EXPECT_EQ(images_status, 2) << images_output;
+  EXPECT_TRUE(contains(images_output, "--images: cannot open '99999999999999999999' (not a folder of images"))
+      << images_output;
 }
 
 // `teach --image --name` names a file inside --out: absolute names, '..' and hidden or empty
@@ -151,9 +159,25 @@ TEST(Untrusted, TeachImageNameStaysInsideTheOutputFolder) {
   const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " teach --image " + image.string() + " --camera " +
                                       camera.string() + " --z-ref 0.13 --out " + out.string() + " --name ''");
   EXPECT_EQ(status, 2) << output;
+  EXPECT_TRUE(contains(output, "--name: '' is not a file name")) << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "escaped.model"));
   EXPECT_FALSE(std::filesystem::exists(dir.parent_path().parent_path() / "escaped.model"));
   EXPECT_FALSE(std::filesystem::exists(out / ".model"));
+}
+
+// An image without texture teaches nothing: exit 1 with the reason, and no model of 0 features
+// is written for `servo` to refuse later.
+TEST(Untrusted, ATexturelessImageWritesNoModel) {
+  const auto dir = output_dir("untrusted_black");
+  std::filesystem::create_directories(dir);
+  const auto image = dir / "black.pgm";
+  std::ofstream(image, std::ios::binary) << "P5\n320 240\n255\n" << std::string(320 * 240, '\0');
+  const auto camera = scratch_file("untrusted_black_camera.yaml", "fx: 300\n");
+  const auto [status, output] = shell(std::string(SIFTSERVO_EXE) + " teach --image " + image.string() + " --camera " +
+                                      camera.string() + " --z-ref 0.13 --out " + (dir / "models").string());
+  EXPECT_EQ(status, 1) << output;
+  EXPECT_TRUE(contains(output, "teach black failed: no feature was verified")) << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "models" / "black.model"));
 }
 
 // Camera files are checked before OpenCV parses them (a file nested 200,000 levels deep crashed

@@ -386,6 +386,7 @@ TEST(ReferenceModel, RecordsOutsideTheirBoundsAreRefusedNamingTheLine) {
   };
   const std::vector<std::pair<std::string, std::string>> cases{
       {with("sift", "sift 1 0.04 10 1000000 3"), "sigma in [0.1, 10] px"},
+      {with("sift", "sift 1 0.04 10 1e-300 3"), "sigma in [0.1, 10] px"},
       {with("sift", "sift 1 0.04 1e300 1.6 3"), "edge threshold must be at most 1000"},
       {with("intrinsics", "intrinsics 1e308 1e308 160 120 320 240"), "focal lengths must be at most"},
       {with("intrinsics", "intrinsics 300 301 160 120 320 240"), "square pixels"},

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include "siftservo/sim/world.hpp"
 #include "sim_test_support.hpp"
@@ -51,6 +53,31 @@ TEST(World, OverlongStepIsAnError) {
   EXPECT_EQ(world.time(), 0.0);
   world.step(0.1);
   EXPECT_NEAR(world.time(), 0.1, 1e-9);
+}
+
+// A mesh of collinear points has no convex hull: the error names the object and the mesh file, for both hulls.
+TEST(World, ADegenerateHullNamesTheMeshFile) {
+  const auto file = std::filesystem::temp_directory_path() / "siftservo-test-flat.obj";
+  std::ofstream(file) << "v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n";
+  for (auto kind : {CollisionShape::Kind::kConvexHull, CollisionShape::Kind::kFineHull}) {
+    WorldDescription d = table_only();
+    ObjectDescription o;
+    o.name = "sheet";
+    o.model = load_model(file);
+    o.shape.kind = kind;
+    o.X_WO = pose_from_xyz_rpy(0, 0, 0.8, 0, 0, 0);
+    d.objects.push_back(o);
+    try {
+      World world(d);
+      FAIL() << "accepted";
+    } catch (const SimError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("sheet"), std::string::npos) << what;
+      EXPECT_NE(what.find(file.string() + "): convex hull is degenerate (flat or empty mesh)"), std::string::npos)
+          << what;
+    }
+  }
+  std::filesystem::remove(file);
 }
 
 // The generated can (convex hull of its mesh) lands upright at its half height.
