@@ -73,6 +73,23 @@ void expect_rejected(const std::string& name, const std::string& text, const std
   EXPECT_NE(output.find(needle), std::string::npos) << output;
 }
 
+// A target that fell off the table (its top below the table's) cannot be approached: the
+// sequencer's range error names the scenario file and the target.
+TEST(Scenario, AnUnreachableTargetHeightNamesTheFileAndTheTarget) {
+  const auto file = scratch("fallen.yaml", replaced(replaced(kGood, "pose: {xyz: [0, 0, 0]", "pose: {xyz: [2.0, 0, 0]"),
+                                                    "seed: 3\n", "seed: 3\nphysics: {settle_time: 1.0}\n"));
+  const Scenario s = load_scenario(file, &models());
+  const auto world = make_teach_world(s);
+  try {
+    (void)target_geometry(s, *world, s.targets.front());
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file.string() + ": target tea: sequencer: object_height is out of range"), std::string::npos)
+        << what;
+  }
+}
+
 TEST(Scenario, ReadsTheEpisodeSection) {
   const Scenario s = load_scenario(scratch("good.yaml", kGood), &models());
   ASSERT_EQ(s.targets.size(), 1U);
