@@ -18,6 +18,8 @@ add_library(sim
   src/gl_programs.cpp
   src/fake_renderer.cpp
   src/world.cpp
+  src/world_queries.cpp
+  src/clutter.cpp
   src/scene_file.cpp
   src/frame_io.cpp
   src/data_dirs.cpp

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "siftservo/sim/clutter.hpp"
 #include "siftservo/sim/yaml_reader.hpp"
 
 namespace siftservo::sim {
@@ -179,6 +180,95 @@ class Reader : public YamlReader {
     return d;
   }
 
+  /// A tray (scenarios/README.md): `{name, centre, size, yaw_deg, wall_height, wall_thickness,
+  /// colour, friction}`, sizes in m.
+  TrayDescription tray(const YAML::Node& t, const std::string& key, const std::string& default_name) const {
+    if (!t.IsMap()) fail(t, key, "expected a mapping");
+    only_keys(t, key, {"name", "centre", "size", "yaw_deg", "wall_height", "wall_thickness", "colour", "friction"});
+    TrayDescription d;
+    d.name = t["name"] ? name(t["name"], key + ".name") : default_name;
+    if (t["centre"]) d.centre_xy = vector(t["centre"], key + ".centre", 2);
+    if (t["size"]) {
+      d.inner_size = vector(t["size"], key + ".size", 2);
+      if (d.inner_size.minCoeff() <= 0.0 || d.inner_size.maxCoeff() > 10.0)
+        fail(t["size"], key + ".size", "sizes must be in (0, 10] m");
+    }
+    d.yaw = number_in(t, key, "yaw_deg", 0.0, -360.0, 360.0) * kDegree;
+    d.wall_height = number_in(t, key, "wall_height", d.wall_height, 0.0, 1.0, true);
+    d.wall_thickness = number_in(t, key, "wall_thickness", d.wall_thickness, 0.0, 0.2, true);
+    d.friction = number_in(t, key, "friction", d.friction, 0.0, 10.0);
+    if (t["colour"]) d.colour = colour(t["colour"], key + ".colour").cast<float>();
+    return d;
+  }
+
+  /// The physical part of an object entry (name, model, shape, mass, friction, restitution).
+  ObjectDescription object(const YAML::Node& o, const std::string& key) const {
+    ObjectDescription d;
+    if (!o["name"]) fail(o, key, "missing key 'name'");
+    d.name = name(o["name"], key + ".name");
+    d.model = model(o, key);
+    if (!d.model) fail(o, key, "needs 'asset: NAME' or 'mesh: FILE'");
+    d.shape = shape(o, key, CollisionShape::Kind::kConvexHull);
+    d.mass = number_in(o, key, "mass", 0.3, 0.0, 1000.0, true);
+    d.friction = number_in(o, key, "friction", 0.6, 0.0, 10.0);
+    d.restitution = number_in(o, key, "restitution", 0.0, 0.0, 1.0);
+    return d;
+  }
+
+  /// `clutter:` (scenarios/README.md): the region, the items with their counts, the drop.
+  ClutterDescription clutter(const YAML::Node& c, std::uint64_t seed) const {
+    const std::string key = "clutter";
+    if (!c.IsMap()) fail(c, key, "expected a mapping");
+    only_keys(c, key, {"centre", "size", "items", "drop_height", "tilt_deg", "settle_time", "seed", "tray"});
+    ClutterDescription d;
+    d.seed = c["seed"] ? static_cast<std::uint64_t>(number_in(c, key, "seed", 0, 0, 1e15)) : seed;
+    if (c["centre"]) d.centre_xy = vector(c["centre"], key + ".centre", 2);
+    if (c["size"]) {
+      d.size = vector(c["size"], key + ".size", 2);
+      if (d.size.minCoeff() <= 0.0 || d.size.maxCoeff() > 10.0)
+        fail(c["size"], key + ".size", "sizes must be in (0, 10] m");
+    }
+    d.drop_height = number_in(c, key, "drop_height", d.drop_height, 0.0, 1.0);
+    d.max_tilt = number_in(c, key, "tilt_deg", 0.0, 0.0, 90.0) * kDegree;
+    d.settle_time = number_in(c, key, "settle_time", d.settle_time, 0.0, 10.0, true);
+    const YAML::Node items = c["items"];
+    if (!items || !items.IsSequence() || items.size() == 0) fail(c, key + ".items", "expected a non-empty list");
+    at_most(items, key + ".items", kMaxClutterObjects, "items");
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const YAML::Node o = items[i];
+      const std::string k = key + ".items[" + std::to_string(i) + "]";
+      only_keys(o, k,
+                {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape", "shape_size",
+                 "mass", "friction", "restitution", "rpy_deg", "count"});
+      ClutterItem item;
+      item.object = object(o, k);
+      if (o["rpy_deg"]) {
+        const Eigen::Vector3d rpy = vector(o["rpy_deg"], k + ".rpy_deg", 3) * kDegree;
+        item.R_rest = pose_from_xyz_rpy(0.0, 0.0, 0.0, rpy.x(), rpy.y(), rpy.z()).linear();
+      }
+      const double count = number_in(o, k, "count", 1, 1, static_cast<double>(kMaxClutterObjects));
+      if (count != std::floor(count)) fail(o["count"], k + ".count", "must be a whole number");
+      item.count = static_cast<int>(count);
+      total += static_cast<std::size_t>(item.count);
+      d.items.push_back(std::move(item));
+    }
+    if (total > kMaxClutterObjects)
+      fail(items, key + ".items",
+           std::to_string(total) + " objects: too many (at most " + std::to_string(kMaxClutterObjects) + ")");
+    if (const YAML::Node t = c["tray"]) {
+      const bool plain = t.IsScalar();
+      if (!plain || boolean(c, key, "tray", false)) {
+        TrayDescription tray = plain ? TrayDescription{} : this->tray(t, key + ".tray", "tray");
+        if (plain || !t["centre"]) tray.centre_xy = d.centre_xy;
+        // The walls 2 cm around the region: a drop that settles against them is inside.
+        if (plain || !t["size"]) tray.inner_size = d.size + Eigen::Vector2d::Constant(0.04);
+        d.tray = tray;
+      }
+    }
+    return d;
+  }
+
   /// A keyframe time: finite and in [0, kMaxSimulatedTime] s.
   double keyframe_time(const YAML::Node& keyframe, const std::string& key) const {
     if (!keyframe.IsMap()) fail(keyframe, key, "expected a mapping {t: ..., xyz: ..., rpy_deg: ...}");
@@ -225,8 +315,8 @@ namespace {
 SceneDescription parse_scene_with(const Reader& r, const std::string& text, const std::filesystem::path& file,
                                   const std::set<std::string>& ignored) {
   const YAML::Node root = r.parse_mapping(text, "scene");
-  std::set<std::string> allowed{"seed",   "physics", "table",   "objects",    "occluders", "conveyor",
-                                "camera", "lights",  "ambient", "background", "noise",     "shadows"};
+  std::set<std::string> allowed{"seed",   "physics", "table",   "objects",    "occluders", "conveyor", "trays",
+                                "camera", "lights",  "ambient", "background", "noise",     "shadows",  "clutter"};
   allowed.insert(ignored.begin(), ignored.end());
   r.only_keys(root, "", allowed);
   SceneDescription s;
@@ -278,15 +368,7 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
       r.only_keys(o, key,
                   {"name", "asset", "mesh", "scale", "up_axis", "recentre", "texture_fallback", "shape", "shape_size",
                    "mass", "friction", "restitution", "pose", "on_table", "on_conveyor"});
-      ObjectDescription d;
-      if (!o["name"]) r.fail(o, key, "missing key 'name'");
-      d.name = r.name(o["name"], key + ".name");
-      d.model = r.model(o, key);
-      if (!d.model) r.fail(o, key, "needs 'asset: NAME' or 'mesh: FILE'");
-      d.shape = r.shape(o, key, CollisionShape::Kind::kConvexHull);
-      d.mass = r.number_in(o, key, "mass", 0.3, 0.0, 1000.0, true);
-      d.friction = r.number_in(o, key, "friction", 0.6, 0.0, 10.0);
-      d.restitution = r.number_in(o, key, "restitution", 0.0, 0.0, 1.0);
+      ObjectDescription d = r.object(o, key);
       if (o["pose"]) d.X_WO = r.pose(o["pose"], key + ".pose");
       if (r.boolean(o, key, "on_table", false)) {
         // Rest the lowest vertex on the table top, 1 mm above it.
@@ -302,6 +384,32 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
       }
       s.world.objects.push_back(std::move(d));
     }
+  }
+
+  if (const YAML::Node trays = root["trays"]) {
+    if (!trays.IsSequence()) r.fail(trays, "trays", "expected a list");
+    r.at_most(trays, "trays", 8, "trays");
+    for (std::size_t i = 0; i < trays.size(); ++i)
+      s.world.trays.push_back(r.tray(trays[i], "trays[" + std::to_string(i) + "]", "tray_" + std::to_string(i + 1)));
+  }
+
+  // clutter: dropped with the physics into the world so far (table, objects, trays)
+  if (const YAML::Node c = root["clutter"]) {
+    const ClutterDescription clutter = r.clutter(c, s.seed);
+    if (s.world.objects.size() +
+            [&] {
+              std::size_t n = 0;
+              for (const auto& item : clutter.items) n += static_cast<std::size_t>(item.count);
+              return n;
+            }() >
+        kMaxSceneObjects)
+      r.fail(c, "clutter", "the scene's objects and the clutter's are more than " + std::to_string(kMaxSceneObjects));
+    try {
+      s.world.objects = drop_clutter(s.world, clutter, &s.clutter);
+    } catch (const SimError& e) {
+      r.fail(c, "clutter", e.what());
+    }
+    if (clutter.tray) s.world.trays.push_back(*clutter.tray);
   }
 
   // occluders

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "siftservo/sim/bullet_access.hpp"
+#include "world_impl.hpp"
 
 namespace siftservo::sim {
 
@@ -180,78 +181,6 @@ Eigen::Isometry3d occluder_pose_at(const std::vector<Keyframe>& keyframes, doubl
   return interpolate_pose(a.X_WO, b.X_WO, (t - a.t) / (b.t - a.t));
 }
 
-struct World::Impl {
-  struct Body {
-    std::string name;
-    std::shared_ptr<const Model> model;
-    std::unique_ptr<btCollisionShape> shape;
-    std::unique_ptr<btDefaultMotionState> motion;
-    std::unique_ptr<btRigidBody> body;
-    const OccluderDescription* occluder = nullptr;  // scripted bodies
-    std::optional<double> started;                  // triggered scripts: when the trigger fired
-  };
-
-  WorldDescription description;
-  // Order matters: the dynamics world is destroyed before its dispatcher, broadphase, solver.
-  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
-  std::unique_ptr<btCollisionDispatcher> dispatcher;
-  std::unique_ptr<btBroadphaseInterface> broadphase;
-  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
-  std::unique_ptr<btDiscreteDynamicsWorld> world;
-  Body table;
-  std::vector<Body> objects;
-  std::vector<Body> occluders;  // all scripted ones; body null when visual-only
-  std::shared_ptr<const Model> table_model;
-  // The conveyor (WorldDescription::conveyor): the belt, and the stop at its end.
-  Body belt, belt_stop;
-  Eigen::Isometry3d X_W_belt = Eigen::Isometry3d::Identity(), X_W_stop = Eigen::Isometry3d::Identity();
-  std::shared_ptr<const Model> slat_model;  // drawn across the belt, moving with its surface
-  double belt_travel = 0.0;                 // [m] the surface's travel along the belt's x
-  long long steps = 0;
-  std::string mount_body = "world";
-  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
-
-  ~Impl() {
-    if (!world) return;
-    for (Body* b : all_bodies())
-      if (b->body) world->removeRigidBody(b->body.get());
-  }
-
-  std::vector<Body*> all_bodies() {
-    std::vector<Body*> out{&table};
-    for (Body& b : objects) out.push_back(&b);
-    for (Body& b : occluders) out.push_back(&b);
-    out.push_back(&belt);
-    out.push_back(&belt_stop);
-    return out;
-  }
-
-  [[nodiscard]] double time() const { return static_cast<double>(steps) * description.time_step; }
-
-  const Body* find(const std::string& name) const {
-    for (const Body& b : objects)
-      if (b.name == name) return &b;
-    for (const Body& b : occluders)
-      if (b.name == name) return &b;
-    return nullptr;
-  }
-
-  // Pose of a scripted body's script at simulated time t (triggered scripts wait at their first
-  // keyframe, then count from the trigger).
-  static Eigen::Isometry3d script_pose(const Body& b, double t) {
-    const std::vector<Keyframe>& k = b.occluder->keyframes;
-    if (b.occluder->trigger.empty()) return occluder_pose_at(k, t);
-    return b.started ? occluder_pose_at(k, t - *b.started) : k.front().X_WO;
-  }
-
-  Eigen::Isometry3d pose_of(const Body& b) const {
-    if (b.occluder != nullptr && !b.body) return script_pose(b, time());
-    btTransform T;
-    b.motion->getWorldTransform(T);
-    return from_bullet(T);
-  }
-};
-
 namespace {
 
 void validate(const WorldDescription& d) {
@@ -292,6 +221,16 @@ void validate(const WorldDescription& d) {
       check_pose(o.keyframes[k].X_WO, kw);
     }
     if (o.colliding && !o.model && !o.shape.size) throw SimError(where + ": colliding needs a model or shape size");
+  }
+  for (std::size_t i = 0; i < d.trays.size(); ++i) {
+    const TrayDescription& t = d.trays[i];
+    const std::string where = check_name("trays", i, t.name);
+    if (!t.centre_xy.allFinite() || !std::isfinite(t.yaw)) throw SimError(where + ": centre and yaw must be finite");
+    if (!t.inner_size.allFinite() || t.inner_size.minCoeff() <= 0.0 || t.inner_size.maxCoeff() > 10.0)
+      throw SimError(where + ": size must be in (0, 10] m");
+    if (!(t.wall_height > 0.0 && t.wall_height <= 1.0) || !(t.wall_thickness > 0.0 && t.wall_thickness <= 0.2))
+      throw SimError(where + ": walls must be (0, 1] m high and (0, 0.2] m thick");
+    if (!std::isfinite(t.friction) || t.friction < 0.0) throw SimError(where + ": friction must be >= 0");
   }
   if (const auto& c = d.conveyor) {
     const std::string where = check_name("conveyor", 0, c->name);
@@ -388,6 +327,41 @@ World::World(const WorldDescription& description) : impl_(std::make_unique<Impl>
   }
 
   if (w.description.conveyor) build_conveyor();
+  build_trays();
+}
+
+void World::build_trays() {
+  Impl& w = *impl_;
+  const double top = w.description.table.top_height;
+  for (const TrayDescription& t : w.description.trays) {
+    Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+    X_WT.linear() = Eigen::AngleAxisd(t.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    X_WT.translation() = Eigen::Vector3d(t.centre_xy.x(), t.centre_xy.y(), top + t.wall_height / 2);
+    const double a = t.inner_size.x(), b = t.inner_size.y(), h = t.wall_height, d = t.wall_thickness;
+    // Two long walls along x (covering the corners) and two along y between them.
+    const std::pair<Eigen::Vector3d, Eigen::Vector3d> walls[4] = {
+        {{a + 2 * d, d, h}, {0.0, (b + d) / 2, 0.0}},
+        {{a + 2 * d, d, h}, {0.0, -(b + d) / 2, 0.0}},
+        {{d, b, h}, {(a + d) / 2, 0.0, 0.0}},
+        {{d, b, h}, {-(a + d) / 2, 0.0, 0.0}},
+    };
+    Material m;
+    m.diffuse = t.colour;
+    for (const auto& [size, offset] : walls) {
+      Impl::Body wall;
+      wall.name = t.name;
+      wall.shape = make_shape({CollisionShape::Kind::kBox, size}, nullptr, t.name);
+      Eigen::Isometry3d X = X_WT;
+      X.translation() += X_WT.linear() * offset;
+      wall.motion = std::make_unique<btDefaultMotionState>(to_bullet(X));
+      btRigidBody::btRigidBodyConstructionInfo info(0.0F, wall.motion.get(), wall.shape.get());
+      info.m_friction = static_cast<btScalar>(t.friction);
+      wall.body = std::make_unique<btRigidBody>(info);
+      w.world->addRigidBody(wall.body.get());
+      wall.model = make_box_model(size, m);
+      w.tray_walls.push_back(std::move(wall));
+    }
+  }
 }
 
 void World::build_conveyor() {
@@ -595,6 +569,7 @@ std::vector<DrawItem> World::draw_items() const {
     }
   }
   if (impl_->belt_stop.body) items.push_back({impl_->belt_stop.model, impl_->X_W_stop});
+  for (const auto& b : impl_->tray_walls) items.push_back({b.model, impl_->pose_of(b)});
   return items;
 }
 

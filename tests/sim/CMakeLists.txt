@@ -6,7 +6,7 @@ if(TARGET siftservo_assets)
   add_dependencies(sim_render_tests siftservo_assets)
 endif()
 siftservo_add_test(NAME sim_unit_tests
-  SOURCES test_world.cpp test_conveyor.cpp test_model_loading.cpp test_model_guard.cpp test_process_guard.cpp test_scene_file.cpp
+  SOURCES test_world.cpp test_clutter.cpp test_conveyor.cpp test_model_loading.cpp test_model_guard.cpp test_process_guard.cpp test_scene_file.cpp
           test_assets_generator.cpp test_data_dirs.cpp
   LIBS sim siftservo_sim_private opencv_imgcodecs opencv_imgproc LABELS unit)
 if(TARGET siftservo_assets)

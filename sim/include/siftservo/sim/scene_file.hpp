@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "siftservo/sim/clutter.hpp"
 #include "siftservo/sim/data_dirs.hpp"
 #include "siftservo/sim/renderer.hpp"
 #include "siftservo/sim/world.hpp"
@@ -33,6 +34,7 @@ struct SceneLight {
 inline constexpr std::size_t kMaxSceneObjects = 64;
 inline constexpr std::size_t kMaxSceneOccluders = 32;
 inline constexpr std::size_t kMaxSceneLights = 8;          ///< what the renderer draws
+inline constexpr std::size_t kMaxClutterObjects = 32;      ///< objects a clutter drops
 inline constexpr std::size_t kMaxKeyframes = 1000;         ///< per occluder or light
 inline constexpr double kMaxSimulatedTime = 3600.0;        ///< [s] keyframe times, `render --time`
 inline constexpr long long kMaxCameraPixels = 16LL << 20;  ///< width x height of the scene's camera
@@ -53,6 +55,9 @@ struct SceneDescription {
   bool shadows = false;      ///< the first light casts shadows
   double noise_sigma = 0.0;  ///< grey levels
   double settle_time = 0.0;  ///< [s] simulated before the first frame is taken
+  /// `clutter:`: each dropped object with its item, settled pose and draws (in drop order); the
+  /// objects themselves are in world.objects (after the listed ones).
+  std::vector<ClutterObject> clutter;
 };
 
 /// Reads and validates a scene file. Throws SimError "FILE:LINE:COLUMN: KEY: problem".

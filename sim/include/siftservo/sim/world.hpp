@@ -98,6 +98,19 @@ struct ConveyorDescription {
 /// The belt's velocity at time t from its keyframes (exposed for tests).
 [[nodiscard]] Eigen::Vector3d belt_velocity_at(const std::vector<BeltKeyframe>& keyframes, double t);
 
+/// A tray: four static walls standing on the table around a rectangle, so that objects dropped
+/// into it stay together (clutter), or a bin that cleared objects are placed in.
+struct TrayDescription {
+  std::string name = "tray";
+  Eigen::Vector2d centre_xy{0.0, 0.0};
+  Eigen::Vector2d inner_size{0.32, 0.24};  ///< [m] between the walls, along the tray's x and y
+  double yaw = 0.0;                        ///< [rad] of the tray's x axis about world z
+  double wall_height = 0.04;               ///< [m] above the table top
+  double wall_thickness = 0.01;            ///< [m]
+  double friction = 0.6;
+  Eigen::Vector3f colour{0.55F, 0.45F, 0.33F};
+};
+
 struct WorldDescription {
   double time_step = 1.0 / 240.0;            ///< [s], fixed
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< [m/s^2]
@@ -105,6 +118,7 @@ struct WorldDescription {
   std::vector<ObjectDescription> objects;
   std::vector<OccluderDescription> occluders;
   std::optional<ConveyorDescription> conveyor;  ///< none by default
+  std::vector<TrayDescription> trays;           ///< none by default
 };
 
 /// Pose of an occluder at time t from its keyframes (exposed for tests and renderers).
@@ -146,6 +160,20 @@ class World {
   /// table's.
   [[nodiscard]] double support_height(const std::string& name) const;
 
+  /// The dynamic objects whose weight rests on `name`: a contact of the last step between them
+  /// whose normal points up from `name` (more than 17 deg above the horizontal) and the other's
+  /// centre above the contact point. Objects that only touch it side by side are not listed.
+  [[nodiscard]] std::vector<std::string> resting_on(const std::string& name) const;
+  /// The first body on the segment from `from` to `to`: its name (an object, an occluder,
+  /// "table", a tray's or the conveyor's name), "" for a body the world does not name (the
+  /// gripper's, an arm's), nothing when the segment is free.
+  [[nodiscard]] std::optional<std::string> ray_hit(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+  /// The named bodies a box at X_WB with these half extents [m] would overlap by more than
+  /// 0.5 mm (Bullet's contact test), but those in `ignore`; unnamed bodies are left out.
+  [[nodiscard]] std::vector<std::string> box_overlaps(const Eigen::Isometry3d& X_WB,
+                                                      const Eigen::Vector3d& half_extents,
+                                                      const std::vector<std::string>& ignore = {}) const;
+
   /// Starts the scripts of the occluders whose trigger is `event` and that have not started yet:
   /// their keyframe times count from now. Unknown events do nothing. Returns how many started.
   int fire(const std::string& event);
@@ -164,6 +192,7 @@ class World {
  private:
   friend btDiscreteDynamicsWorld& bullet_world(World& world);
   void build_conveyor();
+  void build_trays();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
