@@ -59,6 +59,11 @@ void Episode::Impl::start(std::optional<std::uint64_t> seed) {
   result_ = EpisodeResult{};
   started_at_ = std::chrono::steady_clock::now();
   next_ = 0;
+  order_.resize(s_.targets.size());
+  for (std::size_t k = 0; k < order_.size(); ++k) order_[k] = k;
+  pick_.reset();
+  neighbours_at_start_.clear();
+  cleared_.clear();
   run_.reset();
   truncated_ = false;
   observation_.reset();
@@ -113,7 +118,9 @@ bool Episode::Impl::next_target() {
   run_.reset();
   perception_.reset();
   while (next_ < s_.targets.size()) {
-    const std::size_t i = next_++;
+    pick_.reset();
+    if (s_.order == Scenario::Order::kAuto && arm_fault_.empty() && !choose_next()) return false;
+    const std::size_t i = order_[next_++];
     if (!arm_fault_.empty()) {
       // The arm stopped: the targets after it are not attempted.
       TargetOutcome skipped;
@@ -124,11 +131,28 @@ bool Episode::Impl::next_target() {
       result_.targets.push_back(std::move(skipped));
       continue;
     }
-    if (i > 0) transfer(i);
+    if (pick_) {
+      gripper_->set_open_width(pick_->opening);
+      gripper_->open();
+    }
+    if (s_.order == Scenario::Order::kAuto ? next_ > 1 || i > 0 : i > 0) transfer(i);
     const TaughtTarget& taught = taught_[i];
     TargetRun r;
     r.index = i;
     r.out.name = taught.name;
+    r.out.pick = pick_;
+    if (s_.order == Scenario::Order::kAuto) {
+      start_disturbance(i);
+      if (pick_) {
+        StepRecord row;
+        row.time = world_->time();
+        row.target = taught.name;
+        row.state = grasp::State::kTransfer;
+        row.task = task_error(i);
+        row.status = "pick " + pick_->reason;
+        push(row);
+      }
+    }
     r.out.reference_features = static_cast<int>(taught.model.features.size());
     r.out.min_features_used = std::numeric_limits<int>::max();
     // A model that can never servo ends here with the reason.
@@ -375,6 +399,10 @@ void Episode::Impl::end_target(bool force) {
 
 void Episode::Impl::record_outcome(TargetOutcome outcome) {
   check_distractors(outcome);
+  if (s_.order == Scenario::Order::kAuto) {
+    end_disturbance(outcome);
+    if (outcome.grasped) cleared_.push_back(outcome.name);
+  }
   if (!outcome.grasped || !outcome.failure.empty()) {
     result_.success = false;
     last_failed_ = outcome;
@@ -402,13 +430,13 @@ grasp::State Episode::Impl::state() const {
 const std::string& Episode::Impl::target_name() const {
   static const std::string none;
   if (run_) return s_.targets[run_->index].name;
-  if (next_ < s_.targets.size()) return s_.targets[next_].name;
+  if (next_ < s_.targets.size()) return s_.targets[order_[next_]].name;
   return s_.targets.empty() ? none : s_.targets.back().name;
 }
 
 synth::TaskError Episode::Impl::task_error_now() const {
   if (run_) return task_error(run_->index);
-  if (next_ < s_.targets.size()) return task_error(next_);
+  if (next_ < s_.targets.size()) return task_error(order_[next_]);
   return task_error(s_.targets.size() - 1);
 }
 
@@ -502,7 +530,13 @@ void Episode::Impl::transfer(std::size_t i) {
   if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
   // On a conveyor the start follows where the belt has taken the object (an initial condition of
   // the experiment, as the first target's start is).
-  const Eigen::Isometry3d start = moving_scene_ ? moved_start(i) : start_camera_pose(i);
+  // Chosen in the world as it is now (episode.order auto), the start follows the object where
+  // the earlier picks left it.
+  const Eigen::Isometry3d start =
+      moving_scene_ ? moved_start(i)
+      : s_.order == Scenario::Order::kAuto
+          ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() * s_.targets[i].start.pose(s_.teach.z_ref))
+          : start_camera_pose(i);
   gripper_->command_palm_motion(palm_for_camera(gripper_description_, start), s_.sequencer.transfer_speed);
   const long long limit = std::llround(60.0 / dt_);
   video_.target = i;

@@ -65,7 +65,9 @@ class Episode::Impl {
   [[nodiscard]] bool waiting_for_grasp() const;
   [[nodiscard]] bool truncated() const { return truncated_; }
   [[nodiscard]] const std::string& fault() const { return arm_fault_; }
-  [[nodiscard]] std::size_t current_index() const { return run_ ? run_->index : next_; }
+  [[nodiscard]] std::size_t current_index() const {
+    return run_ ? run_->index : next_ < order_.size() ? order_[next_] : next_;
+  }
   [[nodiscard]] int current_step() const { return run_ ? run_->step : 0; }
   [[nodiscard]] synth::TaskError task_error_now() const;
   [[nodiscard]] const std::string& target_name() const;
@@ -144,6 +146,20 @@ class Episode::Impl {
   void finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer, TargetOutcome& out);
   void record_outcome(TargetOutcome outcome);
   void check_distractors(TargetOutcome& outcome);
+  // --- the next target of `episode.order: auto` (episode_pick.cpp) ---
+  struct PickCandidate {
+    std::size_t index = 0;
+    double visible_share = 0.0;
+    double opening = 0.0;  ///< [m] the pre-shaped opening: the width across the jaws and a margin
+    std::vector<std::string> under, jaw_contacts;
+    std::string problem;  ///< why it cannot be attempted at all (off the table, ...)
+  };
+  [[nodiscard]] PickCandidate assess_pick(std::size_t i) const;
+  /// Moves the target to attempt next to order_[next_] (listed: as it is) and records why;
+  /// false when every target left is not reachable (their outcomes recorded).
+  bool choose_next();
+  void start_disturbance(std::size_t i);
+  void end_disturbance(TargetOutcome& out);
   // --- a moving target (episode_motion.cpp) ---
   void track_target(const Perception& p, StepRecord& row);
   void release_carrier(grasp::State state);
@@ -204,7 +220,13 @@ class Episode::Impl {
   long long active_until_ = -1;
   std::vector<double> distractor_z0_;
   EpisodeResult result_;
-  std::size_t next_ = 0;  ///< the next target to begin
+  std::size_t next_ = 0;  ///< the next target to begin (a position in order_)
+  /// The targets' indices in the order they are begun: as listed, or chosen one at a time
+  /// (episode.order auto) from the positions not begun yet.
+  std::vector<std::size_t> order_;
+  std::optional<TargetOutcome::Pick> pick_;  ///< the current target's choice (auto order)
+  std::vector<std::pair<std::string, Eigen::Vector3d>> neighbours_at_start_;  ///< disturbance reference
+  std::vector<std::string> cleared_;  ///< targets grasped (not counted as neighbours after)
   std::optional<TargetRun> run_;
   bool truncated_ = false;
   // The frame of this control period and what the pipeline made of it.

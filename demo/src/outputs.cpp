@@ -180,6 +180,19 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
                      {"filter_restarts", m.filter_restarts}};
       if (std::isfinite(m.unfollowable_mm_s)) t["motion"]["unfollowable_mm_s"] = m.unfollowable_mm_s;
     }
+    if (o != nullptr && o->pick) {
+      // episode.order auto: when and why it was chosen (only there: other summaries unchanged).
+      t["pick"] = {{"rank", o->pick->rank},
+                   {"visible_share", o->pick->visible_share},
+                   {"opening_mm", o->pick->opening * 1e3},
+                   {"under", o->pick->under},
+                   {"jaw_contacts", o->pick->jaw_contacts},
+                   {"reason", o->pick->reason}};
+    }
+    if (o != nullptr && o->disturbance)
+      t["neighbours"] = {{"max_displacement_mm", o->disturbance->max_mm},
+                         {"most_moved", text_or_null(o->disturbance->object)},
+                         {"moved_over_10mm", o->disturbance->over_10mm}};
     if (scenario.sequencer.stop == SequencerSettings::Stop::kCapture && c.taught && i < c.taught->size()) {
       // The grasp stop and its region (only with it: the precision stop is `tolerances`).
       const grasp::CaptureRegion& r = (*c.taught)[i].geometry.capture;
@@ -198,6 +211,21 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
     targets.push_back(std::move(t));
   }
   j["targets"] = std::move(targets);
+  if (!scenario.scene.clutter.empty()) {
+    // The clutter's settled objects in drop order, to full precision (a replay lists them as
+    // `objects:` with these poses).
+    nlohmann::ordered_json dropped = nlohmann::ordered_json::array();
+    for (const sim::ClutterObject& d : scenario.scene.clutter) {
+      const Eigen::Vector3d p = d.X_WO.translation();
+      const Eigen::Vector3d rpy = sim::rpy_from_rotation(d.X_WO.linear()) * kDeg;
+      dropped.push_back({{"name", d.name},
+                         {"item", d.item},
+                         {"xyz", {p.x(), p.y(), p.z()}},
+                         {"rpy_deg", {rpy.x(), rpy.y(), rpy.z()}},
+                         {"drops", d.tries}});
+    }
+    j["clutter"] = std::move(dropped);
+  }
   write_text_atomically(file, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
 }
 

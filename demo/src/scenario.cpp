@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -321,8 +322,8 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
 
 void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   r.only_keys(e, "episode",
-              {"name", "targets", "distractors", "start", "blind_start", "controller", "control", "sift", "matcher",
-               "tracking", "teach", "sequencer", "gripper", "robot", "randomize"});
+              {"name", "targets", "distractors", "order", "start", "blind_start", "controller", "control", "sift",
+               "matcher", "tracking", "teach", "sequencer", "gripper", "robot", "randomize"});
   if (e["name"]) s.name = r.name(e["name"], "episode.name");
   s.blind_start = r.boolean(e, "episode", "blind_start", false);
 
@@ -342,10 +343,12 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
   std::set<std::string> objects;
   for (const auto& o : s.scene.world.objects) objects.insert(o.name);
   const YAML::Node targets = e["targets"];
-  if (!targets || !targets.IsSequence() || targets.size() == 0)
-    r.fail(targets ? targets : e, "episode.targets", "expected a non-empty list of object names");
+  // `targets: all`: every object of the scene but the distractors, in scene order.
+  const bool all = targets && targets.IsScalar() && targets.Scalar() == "all";
+  if (!all && (!targets || !targets.IsSequence() || targets.size() == 0))
+    r.fail(targets ? targets : e, "episode.targets", "expected a non-empty list of object names, or all");
   std::set<std::string> seen;
-  for (std::size_t i = 0; i < targets.size(); ++i) {
+  for (std::size_t i = 0; !all && i < targets.size(); ++i) {
     const YAML::Node t = targets[i];
     const std::string key = "episode.targets[" + std::to_string(i) + "]";
     TargetSpec spec;
@@ -373,6 +376,26 @@ void read_episode(const Reader& r, const YAML::Node& e, Scenario& s) {
       if (seen.count(name) != 0U) r.fail(d[i], key, "'" + name + "' is also a target");
       s.distractors.push_back(name);
     }
+  }
+  if (all) {
+    for (const auto& o : s.scene.world.objects)
+      if (std::find(s.distractors.begin(), s.distractors.end(), o.name) == s.distractors.end()) {
+        TargetSpec spec;
+        spec.name = o.name;
+        spec.start = default_start;
+        s.targets.push_back(spec);
+      }
+    if (s.targets.empty()) r.fail(targets, "episode.targets", "all: the scene has no object that is not a distractor");
+    s.order = Scenario::Order::kAuto;
+  }
+  if (const YAML::Node o = e["order"]) {
+    const std::string order = r.text(o, "episode.order");
+    if (order == "listed")
+      s.order = Scenario::Order::kListed;
+    else if (order == "auto")
+      s.order = Scenario::Order::kAuto;
+    else
+      r.fail(o, "episode.order", "expected listed or auto, got '" + order + "'");
   }
 
   if (e["controller"]) read_controller(r, e["controller"], s.controller);

@@ -281,6 +281,8 @@ TargetGeometry target_geometry(const Scenario& scenario, const sim::World& world
   for (const Eigen::Vector3d& p : object.model->all_positions()) box.extend(g.X_WO * p);
   g.top_height = box.max().z();
   g.object_height = g.top_height - world.support_height(target.name);  // the table's or the belt's top
+  // Lying on other objects (clutter): the fingers go down beside it, not to the table.
+  if (box.min().z() > world.support_height(target.name) + 0.005) g.object_height = g.top_height - box.min().z();
 
   // Jaw direction: across the narrower of the two most horizontal object axes.
   const Eigen::Matrix3d R = g.X_WO.linear();

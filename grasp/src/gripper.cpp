@@ -144,6 +144,7 @@ struct Gripper::Impl {
   }
 
   [[nodiscard]] double dt() const { return world->time_step(); }
+  double open_width = 0.0;  // set_open_width (max_opening from the start)
   [[nodiscard]] double finger_offset_z() const { return d.palm_size.z() / 2 + d.finger_length / 2; }
 
   [[nodiscard]] Eigen::Isometry3d finger_pose(int i) const {
@@ -407,6 +408,7 @@ void Gripper::build(sim::World& world, const GripperDescription& description, co
   g.fingers[0].body->setIgnoreCollisionCheck(g.fingers[1].body.get(), true);
   g.fingers[1].body->setIgnoreCollisionCheck(g.fingers[0].body.get(), true);
   g.closing = false;
+  g.open_width = d.max_opening;
   g.set_finger_motors();
   g.last_opening = g.opening();
 
@@ -510,6 +512,18 @@ void Gripper::open() {
   impl_->closing = false;
   impl_->set_finger_motors();
 }
+
+void Gripper::set_open_width(double width) {
+  Impl& g = *impl_;
+  if (!std::isfinite(width)) throw sim::SimError("Gripper::set_open_width: width must be finite");
+  g.open_width = std::clamp(width, g.d.finger_thickness, g.d.max_opening);
+  // The sliders' outer limits: the pad (inner face) at half the width.
+  const double x_open = g.open_width / 2 + g.d.finger_thickness / 2;
+  g.sliders[0]->setUpperLinLimit(static_cast<btScalar>(x_open));
+  g.sliders[1]->setLowerLinLimit(static_cast<btScalar>(-x_open));
+}
+
+double Gripper::open_width() const { return impl_->open_width; }
 
 void Gripper::close() {
   impl_->closing = true;

@@ -62,6 +62,23 @@ std::optional<std::string> World::ray_hit(const Eigen::Vector3d& from, const Eig
   return w.name_of(hit.m_collisionObject);
 }
 
+std::vector<std::string> World::ray_hits(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const {
+  if (!from.allFinite() || !to.allFinite()) throw SimError("World::ray_hits: the segment is not finite");
+  Impl& w = *impl_;
+  btCollisionWorld::AllHitsRayResultCallback hits(to_bt(from), to_bt(to));
+  w.world->rayTest(to_bt(from), to_bt(to), hits);
+  std::vector<std::pair<btScalar, std::string>> found;
+  for (int i = 0; i < hits.m_collisionObjects.size(); ++i) {
+    std::string name = w.name_of(hits.m_collisionObjects[i]);
+    if (!name.empty()) found.emplace_back(hits.m_hitFractions[i], std::move(name));
+  }
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::string> out;
+  for (auto& [fraction, name] : found)
+    if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(std::move(name));
+  return out;
+}
+
 std::vector<std::string> World::box_overlaps(const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& half_extents,
                                              const std::vector<std::string>& ignore) const {
   check_pose(X_WB, "World::box_overlaps");

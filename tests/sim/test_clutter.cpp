@@ -112,6 +112,7 @@ TEST(Clutter, RaysAndBoxOverlapsNameTheBodies) {
   EXPECT_EQ(world.ray_hit({-0.09, 0.0, 1.2}, {-0.09, 0.0, 0.5}), std::optional<std::string>("low"));
   EXPECT_EQ(world.ray_hit({0.0, 0.3, 1.2}, {0.0, 0.3, 0.5}), std::optional<std::string>("table"));
   EXPECT_EQ(world.ray_hit({0.0, 0.0, 1.2}, {0.0, 0.0, 1.0}), std::nullopt);
+  EXPECT_EQ(world.ray_hits({0.02, 0.0, 1.2}, {0.02, 0.0, 0.5}), (std::vector<std::string>{"high", "low", "table"}));
   // The bin's wall at x = 0.3 - 0.16 - 0.005.
   EXPECT_EQ(world.ray_hit({0.3 - 0.165, 0.0, 1.2}, {0.3 - 0.165, 0.0, 0.7}), std::optional<std::string>("bin"));
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();

@@ -91,6 +91,24 @@ struct TargetOutcome {
     double unfollowable_mm_s = std::numeric_limits<double>::quiet_NaN();
   };
   std::optional<Motion> motion;
+  /// episode.order auto: why the target was chosen when it was (episode_pick.cpp).
+  struct Pick {
+    int rank = 0;                           ///< its place in the attempts (1: the first)
+    double visible_share = 1.0;             ///< of its top face from its pre-grasp pose (ray tests)
+    double opening = 0.0;                   ///< [m] the fingers' pre-shaped opening for it
+    std::vector<std::string> under;         ///< objects resting on it when it was chosen
+    std::vector<std::string> jaw_contacts;  ///< what the fingers' and the palm's descent would touch
+    std::string reason;                     ///< the choice in words, with the others' reasons
+  };
+  std::optional<Pick> pick;
+  /// Clutter reports (episode.order auto): the other objects' largest displacement [mm] while
+  /// this target was servoed, grasped and placed, which object, and how many moved over 10 mm.
+  struct Disturbance {
+    double max_mm = 0.0;
+    std::string object;
+    int over_10mm = 0;
+  };
+  std::optional<Disturbance> disturbance;
 };
 
 struct EpisodeResult {

@@ -170,6 +170,11 @@ struct Scenario {
   sim::SceneDescription scene;
   std::vector<TargetSpec> targets;
   std::vector<std::string> distractors;  ///< objects that must not be lifted
+  /// episode.order: the targets in the order listed (the default), or `auto`: the episode
+  /// chooses the next target by what can be picked now (episode_pick.cpp; the default of
+  /// `targets: all`).
+  enum class Order { kListed, kAuto };
+  Order order = Order::kListed;
   /// Camera pose X_WC at the start (first target); empty: the first target's displacement.
   std::optional<Eigen::Isometry3d> start_camera_pose;
   /// episode.blind_start: the start is meant to have targets out of view (the staged

@@ -122,8 +122,13 @@ class Gripper {
   void set_carrier_velocity(const Eigen::Vector3d& v_W);
   [[nodiscard]] Eigen::Vector3d carrier_velocity() const;
 
-  /// Drives both fingers outwards to max_opening.
+  /// Drives both fingers outwards to the open width (max_opening unless set_open_width chose less).
   void open();
+  /// The width [m] open() drives the pads to: a pre-shape a little wider than the object, so that
+  /// the fingers' descent into clutter does not sweep its neighbours. Clamped to
+  /// [finger_thickness, max_opening]; takes effect at the next open(). Non-finite is rejected.
+  void set_open_width(double width);
+  [[nodiscard]] double open_width() const;
   /// Drives both fingers inwards until they meet or an object blocks them.
   void close();
   /// True when the finger motion has finished (at the joint limit) or is blocked by an object

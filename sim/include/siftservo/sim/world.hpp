@@ -168,6 +168,8 @@ class World {
   /// "table", a tray's or the conveyor's name), "" for a body the world does not name (the
   /// gripper's, an arm's), nothing when the segment is free.
   [[nodiscard]] std::optional<std::string> ray_hit(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+  /// Every named body on the segment, nearest first, each once (unnamed ones left out).
+  [[nodiscard]] std::vector<std::string> ray_hits(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
   /// The named bodies a box at X_WB with these half extents [m] would overlap by more than
   /// 0.5 mm (Bullet's contact test), but those in `ignore`; unnamed bodies are left out.
   [[nodiscard]] std::vector<std::string> box_overlaps(const Eigen::Isometry3d& X_WB,

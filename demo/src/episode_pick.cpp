@@ -1,0 +1,180 @@
+// The next target of `episode.order: auto`: what can be picked now. Each target left is judged
+// in the world as it is (ground truth from the simulator, as a robot would know it from its
+// scene model): whether another object's weight rests on it (Bullet's contact graph), how much
+// of its top face its pre-grasp camera sees (ray tests), and whether the fingers' and the
+// palm's descent to the grasp would touch anything else (Bullet's contact test of their swept
+// boxes). The free target with the most of its face in view goes first; its neighbours'
+// displacement while it is grasped is measured.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "episode_impl.hpp"
+#include "siftservo/demo/robot_setup.hpp"
+
+namespace siftservo::demo {
+
+namespace {
+
+constexpr double kPreshapeMargin = 0.02;  // [m] between each pad and the object as the fingers descend
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+std::string percent(double share) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * share);
+  return text;
+}
+
+}  // namespace
+
+Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) const {
+  PickCandidate c;
+  c.index = i;
+  const std::string& name = s_.targets[i].name;
+  if (world_->pose(name).translation().z() < world_->table_top_height() - 0.02) {
+    c.problem = "off the table";
+    return c;
+  }
+  TargetGeometry g;
+  try {
+    g = target_geometry(s_, *world_, s_.targets[i]);
+  } catch (const std::exception& e) {
+    c.problem = e.what();
+    return c;
+  }
+  c.under = world_->resting_on(name);
+  // The top face from the pre-grasp camera: a 7 x 5 grid of rays over 90 % of its extent; a ray
+  // that meets the target is visible when the target is the first body on it.
+  const Eigen::Vector3d eye = g.X_WR.translation();
+  int meets = 0, visible = 0;
+  for (int a = 0; a < 7; ++a)
+    for (int b = 0; b < 5; ++b) {
+      const Eigen::Vector3d p_C(0.45 * g.width_across * (a / 3.0 - 1.0), 0.45 * g.length_along * (b / 2.0 - 1.0),
+                                s_.teach.z_ref);
+      const Eigen::Vector3d p = g.X_WR * p_C;
+      const std::vector<std::string> hits = world_->ray_hits(eye, eye + 3.0 * (p - eye));
+      if (std::find(hits.begin(), hits.end(), name) == hits.end()) continue;
+      ++meets;
+      if (hits.front() == name) ++visible;
+    }
+  c.visible_share = meets > 0 ? static_cast<double>(visible) / meets : 0.0;
+  // The descent to the grasp: the fingers (fully open) and the palm from the pre-grasp pose
+  // down the approach, as boxes swept along it.
+  const grasp::GripperDescription& d = gripper_description_;
+  Eigen::Isometry3d X_WC = g.X_WR;
+  X_WC.translation() += g.X_WR.linear().col(2) * g.approach_offset;
+  const Eigen::Isometry3d X_WP = palm_for_camera(d, X_WC);
+  const double sweep = g.approach_offset;
+  std::vector<std::string> touched;
+  auto sweep_box = [&](const Eigen::Vector3d& centre_P, const Eigen::Vector3d& half) {
+    Eigen::Isometry3d X = X_WP;
+    X.translation() = X_WP * Eigen::Vector3d(centre_P.x(), centre_P.y(), centre_P.z() - sweep / 2);
+    for (const std::string& n : world_->box_overlaps(X, half + Eigen::Vector3d(0.0, 0.0, sweep / 2), {name}))
+      if (std::find(touched.begin(), touched.end(), n) == touched.end()) touched.push_back(n);
+  };
+  // The fingers pre-shaped to the width across the jaws and 2 cm on each side.
+  c.opening = std::min(d.max_opening, g.width_across + 2 * kPreshapeMargin);
+  const double x_open = c.opening / 2 + d.finger_thickness / 2;
+  const double finger_z = d.palm_size.z() / 2 + d.finger_length / 2;
+  const Eigen::Vector3d finger_half(d.finger_thickness / 2, d.finger_width / 2, d.finger_length / 2);
+  sweep_box({x_open, 0.0, finger_z}, finger_half);
+  sweep_box({-x_open, 0.0, finger_z}, finger_half);
+  sweep_box(Eigen::Vector3d::Zero(), d.palm_size / 2);
+  std::sort(touched.begin(), touched.end());
+  c.jaw_contacts = touched;
+  return c;
+}
+
+bool Episode::Impl::choose_next() {
+  std::vector<PickCandidate> candidates;
+  for (std::size_t k = next_; k < order_.size(); ++k) candidates.push_back(assess_pick(order_[k]));
+  // Free first (nothing on it, nothing in the jaws' way), then nothing on it, then anything that
+  // can be attempted; within a class the most visible, then the earliest listed.
+  auto rank = [](const PickCandidate& c) {
+    if (!c.problem.empty()) return 3;
+    if (!c.under.empty()) return 2;
+    return c.jaw_contacts.empty() ? 0 : 1;
+  };
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < candidates.size(); ++k) {
+    const PickCandidate &a = candidates[k], &b = candidates[best];
+    if (rank(a) < rank(b) || (rank(a) == rank(b) && (a.visible_share > b.visible_share + 1e-9 ||
+                                                     (std::abs(a.visible_share - b.visible_share) <= 1e-9 &&
+                                                      a.index < b.index))))
+      best = k;
+  }
+  const PickCandidate& chosen = candidates[best];
+  auto why_not = [](const PickCandidate& c) {
+    if (!c.problem.empty()) return c.problem;
+    if (!c.under.empty()) return joined(c.under) + " on it";
+    if (!c.jaw_contacts.empty()) return "the jaws would touch " + joined(c.jaw_contacts);
+    return std::string("less of its face in view");
+  };
+  if (rank(chosen) == 3) {
+    // Nothing left can be attempted: each is reported with its reason.
+    for (const PickCandidate& c : candidates) {
+      TargetOutcome out;
+      out.name = s_.targets[c.index].name;
+      out.final_task_error = task_error(c.index);
+      out.failure = "not reachable: " + c.problem;
+      record_outcome(std::move(out));
+    }
+    next_ = order_.size();
+    return false;
+  }
+  std::ostringstream why;
+  why << s_.targets[chosen.index].name << ": top face " << percent(chosen.visible_share) << " in view, "
+      << (chosen.under.empty() ? "nothing on it" : joined(chosen.under) + " on it (nothing else is free of weight)")
+      << ", "
+      << (chosen.jaw_contacts.empty() ? "the jaws' way free"
+                                      : "the jaws would touch " + joined(chosen.jaw_contacts) + " (no free grasp left)");
+  std::string deferred;
+  for (std::size_t k = 0; k < candidates.size(); ++k)
+    if (k != best)
+      deferred += (deferred.empty() ? "" : "; ") + s_.targets[candidates[k].index].name + " (" +
+                  why_not(candidates[k]) + ")";
+  if (!deferred.empty()) why << "; later: " << deferred;
+  TargetOutcome::Pick pick;
+  pick.rank = static_cast<int>(next_) + 1;
+  pick.visible_share = chosen.visible_share;
+  pick.opening = chosen.opening;
+  pick.under = chosen.under;
+  pick.jaw_contacts = chosen.jaw_contacts;
+  pick.reason = why.str();
+  pick_ = pick;
+  // The chosen target takes this position; the others keep their order.
+  const auto at = std::find(order_.begin() + static_cast<std::ptrdiff_t>(next_), order_.end(), chosen.index);
+  std::rotate(order_.begin() + static_cast<std::ptrdiff_t>(next_), at, at + 1);
+  return true;
+}
+
+void Episode::Impl::start_disturbance(std::size_t i) {
+  neighbours_at_start_.clear();
+  for (const std::string& name : world_->object_names()) {
+    if (name == s_.targets[i].name || std::find(cleared_.begin(), cleared_.end(), name) != cleared_.end()) continue;
+    if (world_->pose(name).translation().z() < world_->table_top_height() - 0.02) continue;  // off the table already
+    neighbours_at_start_.emplace_back(name, world_->pose(name).translation());
+  }
+}
+
+void Episode::Impl::end_disturbance(TargetOutcome& out) {
+  TargetOutcome::Disturbance d;
+  for (const auto& [name, p] : neighbours_at_start_) {
+    // One that fell off the table counts as moved by as far as it was from the table's edge height.
+    Eigen::Vector3d now = world_->pose(name).translation();
+    now.z() = std::max(now.z(), world_->table_top_height() - 0.1);
+    const double mm = 1e3 * (now - p).norm();
+    if (mm > d.max_mm) d.max_mm = mm, d.object = name;
+    if (mm > 10.0) ++d.over_10mm;
+  }
+  neighbours_at_start_.clear();
+  out.disturbance = d;
+}
+
+}  // namespace siftservo::demo
