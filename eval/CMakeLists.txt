@@ -13,7 +13,7 @@ target_include_directories(siftservo_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(siftservo_eval PUBLIC servo synth sim grasp siftservo_plot yaml-cpp PRIVATE opencv_imgproc opencv_imgcodecs siftservo_warnings)
 # Part 13 (objects) runs the demonstrator's grasp episodes.
 if(TARGET demo)
-  target_sources(siftservo_eval PRIVATE src/objects.cpp src/part_moving.cpp)
+  target_sources(siftservo_eval PRIVATE src/objects.cpp src/part_moving.cpp src/part_clutter.cpp)
   target_link_libraries(siftservo_eval PRIVATE demo)
   target_compile_definitions(siftservo_eval PUBLIC SIFTSERVO_HAVE_OBJECTS=1)
 endif()

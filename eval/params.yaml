@@ -34,6 +34,9 @@ object_starts: 4                 # 13: seeded starts per object
 roll_step_deg: 15                # 12: rolls -180 ... 180 deg in these steps (a divisor of 180)
 moving_speeds_mm_s: [0, 20, 40, 60]  # 14: conveyor speeds
 moving_starts: 10                # 14: seeded starts per speed, with and without feedforward
+clutter_trays: 20                # 15: seeded trays to clear
+clutter_min_objects: 6           # 15: objects per tray, drawn in [min, max]
+clutter_max_objects: 10
 quick:
   gamma_steps: 32
   table1_rolls: 8
@@ -54,3 +57,6 @@ quick:
   roll_step_deg: 90
   moving_speeds_mm_s: [0, 40]
   moving_starts: 2
+  clutter_trays: 2
+  clutter_min_objects: 6
+  clutter_max_objects: 6

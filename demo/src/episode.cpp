@@ -134,6 +134,12 @@ bool Episode::Impl::next_target() {
     if (pick_) {
       gripper_->set_open_width(pick_->opening);
       gripper_->open();
+      video_.number = pick_->rank;
+      video_.pick = pick_->under.empty() ? "nothing on it" : "under " + pick_->under.front();
+      video_.pick += pick_->jaw_contacts.empty() ? ", jaws free" : ", jaws touch " + pick_->jaw_contacts.front();
+      char share[48];
+      std::snprintf(share, sizeof share, ", face %.0f %% in view", 100.0 * pick_->visible_share);
+      video_.pick += share;
     }
     if (s_.order == Scenario::Order::kAuto ? next_ > 1 || i > 0 : i > 0) transfer(i);
     const TaughtTarget& taught = taught_[i];
@@ -164,8 +170,15 @@ bool Episode::Impl::next_target() {
     video_.object_z0 = world_->pose(taught.name).translation().z();
     set_video_state(grasp::State::kServo);
     r.so = s_.sequencer.options;
-    r.so.approach_offset = taught.geometry.approach_offset;
+    r.so.approach_offset = pick_ ? pick_->approach_offset : taught.geometry.approach_offset;
     r.so.X_W_drop = drop_pose(s_, i);
+    if (s_.order == Scenario::Order::kAuto) {
+      // The palm keeps the yaw it grasps with on the way to the drop: the wrist turns only between
+      // the drop and the next target (a fixed drop yaw let the turns add up to the wrist's limit).
+      const Eigen::Matrix3d R =
+          palm_for_camera(gripper_description_, world_->pose(taught.name) * taught.X_OR()).linear();
+      r.so.X_W_drop.linear() = servo::rotation_z(std::atan2(R(1, 0), R(0, 0))) * servo::rotation_x(std::numbers::pi);
+    }
     try {
       r.sequencer.emplace(r.so);
     } catch (const sim::SimError& e) {  // the sequencer's options out of range: name the file and the target
@@ -532,11 +545,11 @@ void Episode::Impl::transfer(std::size_t i) {
   // the experiment, as the first target's start is).
   // Chosen in the world as it is now (episode.order auto), the start follows the object where
   // the earlier picks left it.
-  const Eigen::Isometry3d start =
-      moving_scene_ ? moved_start(i)
-      : s_.order == Scenario::Order::kAuto
-          ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() * s_.targets[i].start.pose(s_.teach.z_ref))
-          : start_camera_pose(i);
+  const Eigen::Isometry3d start = moving_scene_ ? moved_start(i)
+                                  : s_.order == Scenario::Order::kAuto
+                                      ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() *
+                                                          s_.targets[i].start.pose(s_.teach.z_ref))
+                                      : start_camera_pose(i);
   gripper_->command_palm_motion(palm_for_camera(gripper_description_, start), s_.sequencer.transfer_speed);
   const long long limit = std::llround(60.0 / dt_);
   video_.target = i;

@@ -150,7 +150,9 @@ class Episode::Impl {
   struct PickCandidate {
     std::size_t index = 0;
     double visible_share = 0.0;
-    double opening = 0.0;  ///< [m] the pre-shaped opening: the width across the jaws and a margin
+    double opening = 0.0;          ///< [m] the pre-shaped opening: the width across the jaws and a margin
+    double approach_offset = 0.0;  ///< [m] the descent chosen (the taught one, or shallower where that touches)
+    double shallower_mm = 0.0;
     std::vector<std::string> under, jaw_contacts;
     std::string problem;  ///< why it cannot be attempted at all (off the table, ...)
   };
@@ -181,6 +183,8 @@ class Episode::Impl {
     std::vector<AnchoredMark> marks;
     std::string failure;
     double object_z0 = 0.0;
+    std::string pick;  ///< episode.order auto: why the target was chosen (on its label)
+    int number = 0;    ///< its place in the attempts (auto order; 0: the listed index)
   };
   void start_video(const Eigen::Isometry3d& X_WC0);
   void set_video_state(grasp::State state);

@@ -18,6 +18,7 @@ namespace siftservo::demo {
 namespace {
 
 constexpr double kPreshapeMargin = 0.02;  // [m] between each pad and the object as the fingers descend
+constexpr double kMinGrip = 0.012;        // [m] of the object between the pads at the shallowest grasp
 
 std::string joined(const std::vector<std::string>& names) {
   std::string out;
@@ -64,30 +65,46 @@ Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) const {
       if (hits.front() == name) ++visible;
     }
   c.visible_share = meets > 0 ? static_cast<double>(visible) / meets : 0.0;
-  // The descent to the grasp: the fingers (fully open) and the palm from the pre-grasp pose
-  // down the approach, as boxes swept along it.
+  // The descent to the grasp: the fingers (pre-shaped to the width across the jaws and 2 cm on
+  // each side) and the palm from the pre-grasp pose down the approach, as boxes swept along it.
+  // The taught depth first; where it touches something, shallower descents in 5 mm steps while
+  // the fingertips still reach kMinGrip below the top face: the deepest free one is taken.
   const grasp::GripperDescription& d = gripper_description_;
-  Eigen::Isometry3d X_WC = g.X_WR;
-  X_WC.translation() += g.X_WR.linear().col(2) * g.approach_offset;
-  const Eigen::Isometry3d X_WP = palm_for_camera(d, X_WC);
-  const double sweep = g.approach_offset;
-  std::vector<std::string> touched;
-  auto sweep_box = [&](const Eigen::Vector3d& centre_P, const Eigen::Vector3d& half) {
-    Eigen::Isometry3d X = X_WP;
-    X.translation() = X_WP * Eigen::Vector3d(centre_P.x(), centre_P.y(), centre_P.z() - sweep / 2);
-    for (const std::string& n : world_->box_overlaps(X, half + Eigen::Vector3d(0.0, 0.0, sweep / 2), {name}))
-      if (std::find(touched.begin(), touched.end(), n) == touched.end()) touched.push_back(n);
-  };
-  // The fingers pre-shaped to the width across the jaws and 2 cm on each side.
   c.opening = std::min(d.max_opening, g.width_across + 2 * kPreshapeMargin);
   const double x_open = c.opening / 2 + d.finger_thickness / 2;
   const double finger_z = d.palm_size.z() / 2 + d.finger_length / 2;
   const Eigen::Vector3d finger_half(d.finger_thickness / 2, d.finger_width / 2, d.finger_length / 2);
-  sweep_box({x_open, 0.0, finger_z}, finger_half);
-  sweep_box({-x_open, 0.0, finger_z}, finger_half);
-  sweep_box(Eigen::Vector3d::Zero(), d.palm_size / 2);
-  std::sort(touched.begin(), touched.end());
-  c.jaw_contacts = touched;
+  auto touched_at = [&](double offset, double* tips_below_top) {
+    Eigen::Isometry3d X_WC = g.X_WR;
+    X_WC.translation() += g.X_WR.linear().col(2) * offset;
+    const Eigen::Isometry3d X_WP = palm_for_camera(d, X_WC);
+    *tips_below_top = g.top_height - (X_WP * Eigen::Vector3d(0.0, 0.0, finger_z + d.finger_length / 2)).z();
+    std::vector<std::string> touched;
+    auto sweep_box = [&](const Eigen::Vector3d& centre_P, const Eigen::Vector3d& half) {
+      Eigen::Isometry3d X = X_WP;
+      X.translation() = X_WP * Eigen::Vector3d(centre_P.x(), centre_P.y(), centre_P.z() - offset / 2);
+      for (const std::string& n : world_->box_overlaps(X, half + Eigen::Vector3d(0.0, 0.0, offset / 2), {name}))
+        if (std::find(touched.begin(), touched.end(), n) == touched.end()) touched.push_back(n);
+    };
+    sweep_box({x_open, 0.0, finger_z}, finger_half);
+    sweep_box({-x_open, 0.0, finger_z}, finger_half);
+    sweep_box(Eigen::Vector3d::Zero(), d.palm_size / 2);
+    std::sort(touched.begin(), touched.end());
+    return touched;
+  };
+  double below = 0.0;
+  c.approach_offset = g.approach_offset;
+  c.jaw_contacts = touched_at(g.approach_offset, &below);
+  const double min_grip = std::min(kMinGrip, below);
+  for (double offset = g.approach_offset - 0.005; !c.jaw_contacts.empty() && offset > 0.0; offset -= 0.005) {
+    const std::vector<std::string> touched = touched_at(offset, &below);
+    if (below < min_grip) break;
+    if (touched.empty()) {
+      c.jaw_contacts.clear();
+      c.approach_offset = offset;
+      c.shallower_mm = 1e3 * (g.approach_offset - offset);
+    }
+  }
   return c;
 }
 
@@ -104,9 +121,12 @@ bool Episode::Impl::choose_next() {
   std::size_t best = 0;
   for (std::size_t k = 1; k < candidates.size(); ++k) {
     const PickCandidate &a = candidates[k], &b = candidates[best];
-    if (rank(a) < rank(b) || (rank(a) == rank(b) && (a.visible_share > b.visible_share + 1e-9 ||
-                                                     (std::abs(a.visible_share - b.visible_share) <= 1e-9 &&
-                                                      a.index < b.index))))
+    // With the jaws' way blocked everywhere: the fewest bodies in the way.
+    const bool fewer = rank(a) == 1 && a.jaw_contacts.size() != b.jaw_contacts.size();
+    if (rank(a) < rank(b) || (rank(a) == rank(b) &&
+                              (fewer ? a.jaw_contacts.size() < b.jaw_contacts.size()
+                                     : a.visible_share > b.visible_share + 1e-9 ||
+                                           (std::abs(a.visible_share - b.visible_share) <= 1e-9 && a.index < b.index))))
       best = k;
   }
   const PickCandidate& chosen = candidates[best];
@@ -132,18 +152,25 @@ bool Episode::Impl::choose_next() {
   why << s_.targets[chosen.index].name << ": top face " << percent(chosen.visible_share) << " in view, "
       << (chosen.under.empty() ? "nothing on it" : joined(chosen.under) + " on it (nothing else is free of weight)")
       << ", "
-      << (chosen.jaw_contacts.empty() ? "the jaws' way free"
-                                      : "the jaws would touch " + joined(chosen.jaw_contacts) + " (no free grasp left)");
+      << (chosen.jaw_contacts.empty()
+              ? "the jaws' way free"
+              : "the jaws would touch " + joined(chosen.jaw_contacts) + " (no free grasp left)");
+  if (chosen.shallower_mm > 0.0) {
+    char text[64];
+    std::snprintf(text, sizeof text, " (%.0f mm shallower than taught)", chosen.shallower_mm);
+    why << text;
+  }
   std::string deferred;
   for (std::size_t k = 0; k < candidates.size(); ++k)
     if (k != best)
-      deferred += (deferred.empty() ? "" : "; ") + s_.targets[candidates[k].index].name + " (" +
-                  why_not(candidates[k]) + ")";
+      deferred +=
+          (deferred.empty() ? "" : "; ") + s_.targets[candidates[k].index].name + " (" + why_not(candidates[k]) + ")";
   if (!deferred.empty()) why << "; later: " << deferred;
   TargetOutcome::Pick pick;
   pick.rank = static_cast<int>(next_) + 1;
   pick.visible_share = chosen.visible_share;
   pick.opening = chosen.opening;
+  pick.approach_offset = chosen.approach_offset;
   pick.under = chosen.under;
   pick.jaw_contacts = chosen.jaw_contacts;
   pick.reason = why.str();

@@ -124,13 +124,14 @@ void Episode::Impl::video_frame() {
     if (const auto px = observer_->camera().project(X_CW_observer * p_W))
       f.labels.push_back({{px->x(), px->y()}, text, is_target});
   };
-  label(world_->pose(target).translation(), "target: " + target, true);
+  label(world_->pose(target).translation(), "target: " + target + (video_.pick.empty() ? "" : " (" + video_.pick + ")"),
+        true);
   for (const std::string& name : world_->occluder_names()) label(world_->pose(name).translation(), "occluder", false);
 
   VideoOverlay& o = f.overlay;
   if (video_.counts) o = video_.servo;
   o.counts = video_.counts && video_.state == grasp::State::kServo;
-  o.target_number = static_cast<int>(video_.target) + 1;
+  o.target_number = video_.number > 0 ? video_.number : static_cast<int>(video_.target) + 1;
   o.target_count = static_cast<int>(s_.targets.size());
   o.target = target;
   o.state = video_.state;

@@ -185,6 +185,7 @@ void write_summary(const std::filesystem::path& file, const Scenario& scenario, 
       t["pick"] = {{"rank", o->pick->rank},
                    {"visible_share", o->pick->visible_share},
                    {"opening_mm", o->pick->opening * 1e3},
+                   {"approach_offset_mm", o->pick->approach_offset * 1e3},
                    {"under", o->pick->under},
                    {"jaw_contacts", o->pick->jaw_contacts},
                    {"reason", o->pick->reason}};

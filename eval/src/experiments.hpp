@@ -44,6 +44,10 @@ struct Params {
   /// Moving part: belt speeds [mm/s] and seeded starts per speed and feedforward setting.
   std::vector<double> moving_speeds_mm_s{0, 20, 40, 60};
   int moving_starts = 3;
+  /// Clutter part: seeded trays and their object counts.
+  int clutter_trays = 20;
+  int clutter_min_objects = 6;
+  int clutter_max_objects = 10;
   std::uint64_t seed = 1;
 };
 
@@ -140,5 +144,7 @@ std::string experiment_objects(const RunContext& ctx);
 /// 14: grasp episodes on a conveyor at several speeds, with and without feedforward
 /// (eval/src/part_moving.cpp).
 std::string experiment_moving(const RunContext& ctx);
+/// 15: clearing seeded cluttered trays (eval/src/part_clutter.cpp).
+std::string experiment_clutter(const RunContext& ctx);
 
 }  // namespace siftservo::eval

@@ -106,6 +106,9 @@ Params load_params(const std::filesystem::path& file, bool quick) {
     get("roll_step_deg", p.roll_step_deg);
     get("moving_speeds_mm_s", p.moving_speeds_mm_s);
     get("moving_starts", p.moving_starts);
+    get("clutter_trays", p.clutter_trays);
+    get("clutter_min_objects", p.clutter_min_objects);
+    get("clutter_max_objects", p.clutter_max_objects);
     get("seed", p.seed);
   };
   try {

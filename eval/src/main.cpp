@@ -23,8 +23,9 @@ using namespace siftservo::eval;
 
 namespace {
 
-const std::vector<std::string> kOrder{"gamma",   "scale_depth", "trajectories", "tilt", "domain",  "occlusion",
-                                      "compute", "matching",    "hemisphere",   "roll", "objects", "moving"};
+const std::vector<std::string> kOrder{"gamma",     "scale_depth", "trajectories", "tilt",       "domain",
+                                      "occlusion", "compute",     "matching",     "hemisphere", "roll",
+                                      "objects",   "moving",      "clutter"};
 
 std::string read_file(const std::filesystem::path& f) {
   std::ifstream in(f);
@@ -246,6 +247,7 @@ int main(int argc, char** argv) {
         {"roll", experiment_roll},
         {"objects", experiment_objects},
         {"moving", experiment_moving},
+        {"clutter", experiment_clutter},
         {"occlusion", experiment_occlusion},
         {"compute", experiment_compute},
         {"matching", experiment_matching}};
@@ -254,9 +256,9 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       std::fprintf(stderr, "== part %s\n", name.c_str());
       ctx.progress_label = name + ": " +
-                           (name == "gamma" || name == "scale_depth" ? "rendered views"
-                            : name == "objects" || name == "moving"  ? "grasp episodes"
-                                                                     : "servo runs");
+                           (name == "gamma" || name == "scale_depth"                     ? "rendered views"
+                            : name == "objects" || name == "moving" || name == "clutter" ? "grasp episodes"
+                                                                                         : "servo runs");
       const std::string section = experiments.at(name)(ctx);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::ofstream(ctx.out / ("section-" + name + ".md"))

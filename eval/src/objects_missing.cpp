@@ -11,5 +11,8 @@ std::string experiment_objects(const RunContext&) {
 std::string experiment_moving(const RunContext&) {
   throw std::runtime_error("part 'moving' needs the grasp demonstrator (demo/), which this build does not have");
 }
+std::string experiment_clutter(const RunContext&) {
+  throw std::runtime_error("part 'clutter' needs the grasp demonstrator (demo/), which this build does not have");
+}
 }  // namespace siftservo::eval
 #endif

@@ -35,15 +35,13 @@ std::vector<std::string> World::resting_on(const std::string& name) const {
     for (const Impl::Body& b : w.objects)
       if (b.body.get() == other) o = &b;
     if (o == nullptr) continue;  // the table, walls, occluders, the gripper
-    const btVector3 centre = o->body->getCenterOfMassPosition();
     for (int k = 0; k < m.getNumContacts(); ++k) {
       const btManifoldPoint& p = m.getContactPoint(k);
       if (p.getDistance() > 0.002F) continue;
       // m_normalWorldOnB points from body 1 to body 0: from `name` to the other when `name` is
       // body 1.
       const btScalar up = first ? -p.m_normalWorldOnB.z() : p.m_normalWorldOnB.z();
-      const btVector3 at = first ? p.getPositionWorldOnA() : p.getPositionWorldOnB();
-      if (up > kUp && centre.z() > at.z()) {
+      if (up > kUp) {
         if (std::find(out.begin(), out.end(), o->name) == out.end()) out.push_back(o->name);
         break;
       }

@@ -94,6 +94,17 @@ TEST(Clutter, RestingOnFollowsTheContactGraph) {
   EXPECT_TRUE(world.resting_on("high").empty());
   EXPECT_TRUE(world.resting_on("beside").empty());
   EXPECT_THROW((void)world.resting_on("nothing"), SimError);
+  // A board leaning on a box's edge (its centre below the contact) rests on the box too.
+  WorldDescription lean = table_only();
+  lean.objects.push_back(box("box", {0.06, 0.12, 0.05}, {0.0, 0.0, 0.776}));
+  ObjectDescription board = box("board", {0.09, 0.13, 0.018}, {0.0, 0.085, 0.79});
+  board.X_WO.linear() = Eigen::AngleAxisd(-0.44, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  lean.objects.push_back(board);
+  World leaning(lean);
+  leaning.step(1.0);
+  ASSERT_GT(leaning.pose("board").translation().z(), 0.76);  // still leaning, not flat on the table
+  EXPECT_EQ(leaning.resting_on("box"), std::vector<std::string>{"board"});
+  EXPECT_TRUE(leaning.resting_on("board").empty());
 }
 
 // A ray down onto the stack hits the top box first; one beside it the table; one into the air

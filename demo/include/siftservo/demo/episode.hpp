@@ -96,6 +96,7 @@ struct TargetOutcome {
     int rank = 0;                           ///< its place in the attempts (1: the first)
     double visible_share = 1.0;             ///< of its top face from its pre-grasp pose (ray tests)
     double opening = 0.0;                   ///< [m] the fingers' pre-shaped opening for it
+    double approach_offset = 0.0;           ///< [m] its descent (shallower than taught where that was blocked)
     std::vector<std::string> under;         ///< objects resting on it when it was chosen
     std::vector<std::string> jaw_contacts;  ///< what the fingers' and the palm's descent would touch
     std::string reason;                     ///< the choice in words, with the others' reasons

@@ -161,8 +161,8 @@ class World {
   [[nodiscard]] double support_height(const std::string& name) const;
 
   /// The dynamic objects whose weight rests on `name`: a contact of the last step between them
-  /// whose normal points up from `name` (more than 17 deg above the horizontal) and the other's
-  /// centre above the contact point. Objects that only touch it side by side are not listed.
+  /// whose normal points up from `name` (more than 17 deg above the horizontal), as for one
+  /// lying on it or leaning on its edge. Objects that only touch it side by side are not listed.
   [[nodiscard]] std::vector<std::string> resting_on(const std::string& name) const;
   /// The first body on the segment from `from` to `to`: its name (an object, an occluder,
   /// "table", a tray's or the conveyor's name), "" for a body the world does not name (the
