@@ -3,7 +3,7 @@
 # what can be picked now (nothing resting on it, the jaws' way free, the most of its face in
 # view), servoes on that object's own features, grasps it and drops it into the bin; the
 # others' displacement is measured at every grasp. The gripper rides on the 6-DOF arm.
-seed: 11
+seed: 16
 physics: {time_step: 0.004166666666666667, settle_time: 0.5}
 table: {asset: table, top_height: 0.75}
 trays:
@@ -19,7 +19,7 @@ clutter:
     - {name: crackers, asset: cracker_box, scale: 0.5, mass: 0.12, shape: box, rpy_deg: [-90, 0, 0]}
     - {name: book, asset: book, scale: 0.6, mass: 0.12, shape: box}
     - {name: photo, asset: photo_box, scale: 0.8, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}
-    - {name: word, asset: word_box, scale: 0.8, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}
+    - {name: small_cereal, asset: cereal_box, scale: 0.4, mass: 0.12, shape: box, rpy_deg: [-90, 0, 0]}
     - {name: small_crackers, asset: cracker_box, scale: 0.42, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}
 camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
 lights:
@@ -33,4 +33,5 @@ episode:
   start:
     displacement: {xyz_mm: [-20, 15, 30], rpy_deg: [4, 0, -15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
+  tracking: {enabled: true}
   sequencer: {lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, 0.0]}}

@@ -117,7 +117,7 @@ void Episode::Impl::start(std::optional<std::uint64_t> seed) {
 bool Episode::Impl::next_target() {
   run_.reset();
   perception_.reset();
-  while (next_ < s_.targets.size()) {
+  while (next_ < order_.size()) {
     pick_.reset();
     if (s_.order == Scenario::Order::kAuto && arm_fault_.empty() && !choose_next()) return false;
     const std::size_t i = order_[next_++];
@@ -281,7 +281,7 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
       out.failure += text;
     }
     out.failure += ")";
-    if (t.index + 1 == s_.targets.size()) truncated_ = true;
+    if (next_ == order_.size() && t.index + 1 == s_.targets.size()) truncated_ = true;
     t.servo_over = true;
     return false;
   }
@@ -415,6 +415,15 @@ void Episode::Impl::record_outcome(TargetOutcome outcome) {
   if (s_.order == Scenario::Order::kAuto) {
     end_disturbance(outcome);
     if (outcome.grasped) cleared_.push_back(outcome.name);
+    // A failed attempt (its servo ran, the object is still on the table) is tried once more after
+    // the others: the tray is less cluttered then.
+    const auto it =
+        std::find_if(s_.targets.begin(), s_.targets.end(), [&](const TargetSpec& t) { return t.name == outcome.name; });
+    const auto index = static_cast<std::size_t>(it - s_.targets.begin());
+    if (!outcome.grasped && outcome.iterations > 0 && arm_fault_.empty() && it != s_.targets.end() &&
+        std::count(order_.begin(), order_.end(), index) < 2 &&
+        world_->pose(outcome.name).translation().z() > world_->table_top_height() - 0.02)
+      order_.push_back(index);
   }
   if (!outcome.grasped || !outcome.failure.empty()) {
     result_.success = false;
@@ -443,13 +452,13 @@ grasp::State Episode::Impl::state() const {
 const std::string& Episode::Impl::target_name() const {
   static const std::string none;
   if (run_) return s_.targets[run_->index].name;
-  if (next_ < s_.targets.size()) return s_.targets[order_[next_]].name;
+  if (next_ < order_.size()) return s_.targets[order_[next_]].name;
   return s_.targets.empty() ? none : s_.targets.back().name;
 }
 
 synth::TaskError Episode::Impl::task_error_now() const {
   if (run_) return task_error(run_->index);
-  if (next_ < s_.targets.size()) return task_error(order_[next_]);
+  if (next_ < order_.size()) return task_error(order_[next_]);
   return task_error(s_.targets.size() - 1);
 }
 
@@ -550,15 +559,33 @@ void Episode::Impl::transfer(std::size_t i) {
                                       ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() *
                                                           s_.targets[i].start.pose(s_.teach.z_ref))
                                       : start_camera_pose(i);
-  gripper_->command_palm_motion(palm_for_camera(gripper_description_, start), s_.sequencer.transfer_speed);
+  const Eigen::Isometry3d goal = palm_for_camera(gripper_description_, start);
+  std::vector<Eigen::Isometry3d> legs{goal};
+  if (s_.order == Scenario::Order::kAuto) {
+    // The palm turns the way that does not cross yaw 180 deg (the yaws of top-down grasps and
+    // drops lie within half a turn of 0): a turn the short way across it, repeated, would add up
+    // on the wrist to its limit. Through the middle yaw when the short way would cross.
+    auto yaw = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
+    const Eigen::Isometry3d from = gripper_->palm_pose();
+    const double a = yaw(from), b = yaw(goal);
+    if (std::abs(b - a) > std::numbers::pi) {
+      Eigen::Isometry3d middle = goal;
+      middle.linear() = servo::rotation_z(0.5 * (a + b) - b) * goal.linear();
+      middle.translation() = 0.5 * (from.translation() + goal.translation());
+      legs.insert(legs.begin(), middle);
+    }
+  }
   const long long limit = std::llround(60.0 / dt_);
   video_.target = i;
   video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();
   set_video_state(grasp::State::kTransfer);
-  for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
-       ++k) {
-    if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
-    step_once();
+  for (const Eigen::Isometry3d& leg : legs) {
+    gripper_->command_palm_motion(leg, s_.sequencer.transfer_speed);
+    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
+         ++k) {
+      if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
+      step_once();
+    }
   }
 }
 

@@ -60,7 +60,7 @@ class Episode::Impl {
   EpisodeResult finish();
 
   [[nodiscard]] bool started() const { return world_ != nullptr; }
-  [[nodiscard]] bool done() const { return started() && !run_.has_value() && next_ >= s_.targets.size(); }
+  [[nodiscard]] bool done() const { return started() && !run_.has_value() && next_ >= order_.size(); }
   [[nodiscard]] bool target_active() const { return run_.has_value(); }
   [[nodiscard]] bool waiting_for_grasp() const;
   [[nodiscard]] bool truncated() const { return truncated_; }

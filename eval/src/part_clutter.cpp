@@ -1,6 +1,6 @@
 // Part 15 of the evaluation: clearing cluttered trays. Seeded trays of 6-10 objects (the
 // generated boxes and prints, an identical pair of tea boxes in every tray, a sparse print too
-// weak to servo) are dropped into a tray with the physics; the demonstrator clears each with the
+// weak to servo, in every other tray) are dropped into a tray with the physics; the demonstrator clears each with the
 // default staged controller on the 6-DOF arm, choosing the next target by what can be picked now
 // (episode.order auto), and drops what it grasps into a bin.
 #include <unistd.h>
@@ -28,7 +28,7 @@ struct Item {
   double area;       // [m^2] its footprint, for the tray's size
 };
 
-// The identical pair and the weak print are in every tray; the others are drawn.
+// The identical pair is in every tray, the weak print in every other one; the others are drawn.
 const Item kPair{"{name: tea, asset: tea_box, scale: 0.8, mass: 0.12, shape: box, rpy_deg: [-90, 0, 0], count: 2}",
                  2 * 0.12 * 0.06};
 const Item kWeak{"{name: sparse, asset: sparse_box, scale: 0.8, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}",
@@ -52,12 +52,18 @@ std::uint64_t mix(std::uint64_t x) {
 }
 
 /// Tray t: its object count and items drawn from its seed, the tray sized to hold them loosely.
-std::string tray_yaml(std::uint64_t seed, int objects) {
-  std::vector<const Item*> items{&kPair, &kWeak};
+std::string tray_yaml(std::uint64_t seed, int objects, bool weak) {
+  std::vector<const Item*> items{&kPair};
+  if (weak) items.push_back(&kWeak);
   std::vector<const Item*> pool;
   for (const Item& i : kOthers) pool.push_back(&i);
   std::uint64_t s = seed;
-  while (static_cast<int>(items.size()) + 1 < objects && !pool.empty()) {
+  auto count = [&] {
+    int n = 0;
+    for (const Item* i : items) n += i == &kPair ? 2 : 1;
+    return n;
+  };
+  while (count() < objects && !pool.empty()) {
     s = mix(s);
     const std::size_t k = s % pool.size();
     items.push_back(pool[k]);
@@ -127,13 +133,15 @@ std::string experiment_clutter(const RunContext& ctx) {
     const std::uint64_t seed = mix(p.seed * 15485863ULL + static_cast<std::uint64_t>(t));
     const int span = std::max(0, p.clutter_max_objects - p.clutter_min_objects);
     const int n = p.clutter_min_objects + static_cast<int>(mix(seed) % static_cast<std::uint64_t>(span + 1));
-    const std::string yaml = tray_yaml(seed % 1000000ULL, n);
+    // The weak print in every other tray: at least one object too weak to servo, without capping
+    // every tray's share.
+    const std::string yaml = tray_yaml(seed % 1000000ULL, n, t % 2 == 0);
     char name[64];
     std::snprintf(name, sizeof name, "tray-%02d.yaml", t + 1);
     const std::filesystem::path file = ctx.out / "clutter-scenarios" / name;
     std::ofstream(file) << "# siftservo-eval part 15 (clutter): tray " << t + 1 << " of " << n << " objects\n" << yaml;
     const auto t0 = std::chrono::steady_clock::now();
-    int tray_grasped = 0, tray_attempts = 0, tray_disturbing = 0, tray_objects = 0;
+    int tray_grasped = 0, tray_attempts = 0, tray_disturbing = 0, tray_objects = 0, tray_cleared = 0;
     std::string tray_failures;
     try {
       std::filesystem::remove_all(models);
@@ -142,7 +150,11 @@ std::string experiment_clutter(const RunContext& ctx) {
       const auto taught = demo::teach_scenario(scenario, renderer, models, true, &teach_log);
       const demo::EpisodeResult e = demo::run_episode(scenario, taught, renderer, demo::EpisodeOptions{});
       sim_time += e.sim_time;
-      tray_objects = static_cast<int>(e.targets.size());
+      // A failed attempt is tried once more: a target may have two outcomes.
+      std::map<std::string, bool> held;
+      for (const demo::TargetOutcome& o : e.targets) held[o.name] = held[o.name] || o.grasped;
+      tray_objects = static_cast<int>(held.size());
+      for (const auto& [object, g] : held) tray_cleared += g ? 1 : 0;
       for (const demo::TargetOutcome& o : e.targets) {
         const bool attempted = o.iterations > 0;
         const double mm = o.final_task_error.max_translation_mm(), deg = o.final_task_error.max_rotation_deg();
@@ -178,18 +190,18 @@ std::string experiment_clutter(const RunContext& ctx) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     wall += seconds;
     objects += tray_objects;
-    cleared += tray_grasped;
+    cleared += tray_cleared;
     attempts += tray_attempts;
     grasped += tray_grasped;
     disturbing += tray_disturbing;
-    trays_cleared += tray_grasped == tray_objects ? 1 : 0;
-    rows << "| " << t + 1 << " | " << tray_objects << " | " << tray_grasped << " | " << tray_grasped << " / "
+    trays_cleared += tray_cleared == tray_objects ? 1 : 0;
+    rows << "| " << t + 1 << " | " << tray_objects << " | " << tray_cleared << " | " << tray_grasped << " / "
          << tray_attempts << " | " << tray_disturbing << " | " << number(seconds, "%.0f") << " | "
          << (tray_failures.empty() ? "-" : tray_failures) << " |\n";
     if (ctx.progress) {
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-      std::fprintf(stderr, "  clutter: tray %d of %d (%d objects, %d grasped), %.0f s left\n", t + 1, trays,
-                   tray_objects, tray_grasped, elapsed / (t + 1) * (trays - t - 1));
+      std::fprintf(stderr, "  clutter: tray %d of %d (%d objects, %d cleared), %.0f s left\n", t + 1, trays,
+                   tray_objects, tray_cleared, elapsed / (t + 1) * (trays - t - 1));
     }
   }
   std::filesystem::remove_all(models);
@@ -201,12 +213,15 @@ std::string experiment_clutter(const RunContext& ctx) {
   md << "## 15. Clutter: clearing a tray\n\n"
      << trays << " seeded trays of " << p.clutter_min_objects << "-" << p.clutter_max_objects
      << " objects dropped one after another into a tray with the physics (random yaw, tilt up to 8 deg; an identical "
-        "pair of tea boxes and the sparse print in every tray, the other boxes and prints drawn). The demonstrator "
+        "pair of tea boxes in every tray, the sparse print (too weak to servo) in every other one, the other boxes and "
+        "prints drawn). The demonstrator "
         "clears each tray with the default staged controller on the 6-DOF arm (1 grey level of noise, 3 Hz "
-        "look-then-move, the precision stop): the next target is the one with nothing resting on it and the jaws' "
+        "look-then-move, the precision stop, the tracking pipeline: SIFT in the predicted region of the target): the "
+        "next target is the one with nothing resting on it and the jaws' "
         "descent free (pre-shaped to its width and 2 cm a side, shallower where the taught depth would touch a "
         "neighbour), the most of its face in view; what it grasps goes into a bin. A refused object (teaching) "
-        "counts as not cleared. An attempt is a target whose servo ran. A false convergence is a convergence with "
+        "counts as not cleared. An attempt is a target whose servo ran; a failed attempt is tried once more after the "
+        "others. A false convergence is a convergence with "
         "the true error above 2 mm or 1 deg. A disturbing attempt moved another object more than 10 mm.\n\n"
      << "| objects | cleared | grasped per attempt | false convergences | disturbing attempts | trays cleared | "
         "simulated s per object | wall s per object |\n|---|---|---|---|---|---|---|---|\n"

@@ -45,6 +45,10 @@ siftservo_add_test(NAME app_moving_target_tests
   SOURCES test_moving_target.cpp
   LIBS demo LABELS "e2e;render")
 
+siftservo_add_test(NAME app_clutter_tests
+  SOURCES test_clutter.cpp
+  LIBS demo LABELS "e2e;render")
+
 siftservo_add_test(NAME app_grasp_stop_tests
   SOURCES test_grasp_stop.cpp
   LIBS demo LABELS "e2e;render")
@@ -62,7 +66,8 @@ add_dependencies(app_determinism_tests siftservo)
 file(GLOB scenario_files ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 foreach(file ${scenario_files})
   file(READ ${file} text)
-  if(NOT text MATCHES "\nepisode:")
+  # A clutter scene reports what it cannot servo (exit 1): test_clutter.cpp checks it is cleared.
+  if(NOT text MATCHES "\nepisode:" OR text MATCHES "\nclutter:")
     continue()
   endif()
   get_filename_component(name ${file} NAME_WE)
