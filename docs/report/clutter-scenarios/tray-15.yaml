@@ -1,0 +1,31 @@
+# siftservo-eval part 15 (clutter): tray 15 of 6 objects
+seed: 628477
+physics: {time_step: 0.004166666666666667, settle_time: 0.5}
+table: {asset: table, top_height: 0.75}
+trays:
+  - {name: bin, centre: [-0.36, -0.22], size: [0.30, 0.26], wall_height: 0.06, colour: [0.35, 0.4, 0.45]}
+clutter:
+  centre: [0.10, -0.04]
+  size: [0.27696, 0.20772]
+  tray: {wall_height: 0.035}
+  tilt_deg: 8
+  items:
+    - {name: tea, asset: tea_box, scale: 0.8, mass: 0.12, shape: box, rpy_deg: [-90, 0, 0], count: 2}
+    - {name: sparse, asset: sparse_box, scale: 0.8, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}
+    - {name: small_crackers, asset: cracker_box, scale: 0.42, mass: 0.10, shape: box, rpy_deg: [-90, 0, 0]}
+    - {name: cereal_2, asset: cereal_box, scale: 0.4, mass: 0.12, shape: box, rpy_deg: [-90, 0, 0]}
+    - {name: cereal, asset: cereal_box, scale: 0.45, mass: 0.15, shape: box, rpy_deg: [-90, 0, 0]}
+camera: {fx: 300, width: 320, height: 240, near: 0.01, far: 5.0}
+lights:
+  - {direction: [0.3, 0.4, -1.0], intensity: 0.75}
+  - {direction: [-0.5, -0.2, -0.6], intensity: 0.2}
+ambient: 0.35
+noise: {sigma: 1.0}
+episode:
+  robot: {model: arm6, base: {xyz: [0.0, 0.34, 0.75], rpy_deg: [0, 0, 90]}}
+  targets: all
+  start:
+    displacement: {xyz_mm: [-20, 15, 30], rpy_deg: [4, 0, -15]}
+  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
+  tracking: {enabled: true}
+  sequencer: {lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, 0.0]}}
