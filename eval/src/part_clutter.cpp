@@ -19,6 +19,7 @@
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
 #include "siftservo/sim/renderer.hpp"
+#include "stats.hpp"
 
 namespace siftservo::eval {
 namespace {
@@ -102,12 +103,7 @@ std::string failure_class(const std::string& failure) {
   return failure.substr(0, std::min<std::size_t>(failure.size(), 30));
 }
 
-std::string number(double v, const char* format = "%.2f") {
-  if (!std::isfinite(v)) return "-";
-  char text[32];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
+std::string number(double v, const char* format = "%.2f") { return table_number(v, format); }
 
 }  // namespace
 

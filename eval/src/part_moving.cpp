@@ -20,6 +20,7 @@
 #include "siftservo/demo/scenario.hpp"
 #include "siftservo/demo/teach.hpp"
 #include "siftservo/sim/renderer.hpp"
+#include "stats.hpp"
 
 namespace siftservo::eval {
 namespace {
@@ -70,12 +71,7 @@ double largest(const std::vector<double>& v) {
   return m;
 }
 
-std::string number(double v, const char* format = "%.2f") {
-  if (!std::isfinite(v)) return "-";
-  char text[32];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
+std::string number(double v, const char* format = "%.2f") { return table_number(v, format); }
 
 }  // namespace
 

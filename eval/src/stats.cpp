@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace siftservo::eval {
 
@@ -35,6 +36,13 @@ Summary summarize(std::vector<double> v) {
   s.median = percentile(v, 50.0);
   s.p90 = percentile(v, 90.0);
   return s;
+}
+
+std::string table_number(double v, const char* format) {
+  if (!std::isfinite(v)) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
 }
 
 }  // namespace siftservo::eval

@@ -1,6 +1,7 @@
 // Small statistics over samples: mean, standard deviation, median, percentiles.
 #pragma once
 
+#include <string>
 #include <vector>
 
 namespace siftservo::eval {
@@ -13,5 +14,7 @@ struct Summary {
 /// Summary of the finite values (population standard deviation; linear-interpolated percentiles).
 Summary summarize(std::vector<double> values);
 double percentile(std::vector<double> values, double p);
+/// A table cell: v in the printf format, "-" when not finite.
+std::string table_number(double v, const char* format = "%.2f");
 
 }  // namespace siftservo::eval
