@@ -231,7 +231,10 @@ std::string experiment_clutter(const RunContext& ctx) {
         "|\n|---|---|---|---|---|---|---|\n"
      << rows.str()
      << "\nThe trays' scenarios are kept in `clutter-scenarios/` (`siftservo run FILE` replays one; its summary.json "
-        "lists the settled poses under `clutter`), every target in `clutter.csv`.\n\n";
+        "lists the settled poses under `clutter`), every target in `clutter.csv`.\n\n"
+        "![clutter](report/clutter_tray.jpg)\n\n`scenarios/clutter_tray.yaml` at 75 s (`siftservo run "
+        "scenarios/clutter_tray.yaml --out OUT --video --fast-video`, OUT/episode.mp4): the fourth target, the book, "
+        "in its fine phase; its label says why it was chosen; three objects are in the bin.\n\n";
   return md.str();
 }
 
