@@ -154,9 +154,10 @@ class Episode::Impl {
     double approach_offset = 0.0;  ///< [m] the descent chosen (the taught one, or shallower where that touches)
     double shallower_mm = 0.0;
     std::vector<std::string> under, jaw_contacts;
-    std::string problem;  ///< why it cannot be attempted at all (off the table, ...)
+    std::string problem;   ///< why it cannot be attempted at all (off the table, ...)
+    bool refused = false;  ///< teaching refused its model (it goes last, reported then)
   };
-  [[nodiscard]] PickCandidate assess_pick(std::size_t i) const;
+  [[nodiscard]] PickCandidate assess_pick(std::size_t i);
   /// Moves the target to attempt next to order_[next_] (listed: as it is) and records why;
   /// false when every target left is not reachable (their outcomes recorded).
   bool choose_next();

@@ -34,7 +34,7 @@ std::string percent(double share) {
 
 }  // namespace
 
-Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) const {
+Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) {
   PickCandidate c;
   c.index = i;
   const std::string& name = s_.targets[i].name;
@@ -50,6 +50,9 @@ Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) const {
     return c;
   }
   c.under = world_->resting_on(name);
+  TargetOutcome scratch;
+  scratch.reference_features = static_cast<int>(taught_[i].model.features.size());
+  c.refused = refused_at_teaching(i, taught_[i], scratch);
   // The top face from the pre-grasp camera: a 7 x 5 grid of rays over 90 % of its extent; a ray
   // that meets the target is visible when the target is the first body on it.
   const Eigen::Vector3d eye = g.X_WR.translation();
@@ -112,9 +115,11 @@ bool Episode::Impl::choose_next() {
   std::vector<PickCandidate> candidates;
   for (std::size_t k = next_; k < order_.size(); ++k) candidates.push_back(assess_pick(order_[k]));
   // Free first (nothing on it, nothing in the jaws' way), then nothing on it, then anything that
-  // can be attempted; within a class the most visible, then the earliest listed.
+  // can be attempted, then what teaching refused (reported when its turn comes); within a class
+  // the most visible, then the earliest listed.
   auto rank = [](const PickCandidate& c) {
-    if (!c.problem.empty()) return 3;
+    if (!c.problem.empty()) return 4;
+    if (c.refused) return 3;
     if (!c.under.empty()) return 2;
     return c.jaw_contacts.empty() ? 0 : 1;
   };
@@ -132,11 +137,12 @@ bool Episode::Impl::choose_next() {
   const PickCandidate& chosen = candidates[best];
   auto why_not = [](const PickCandidate& c) {
     if (!c.problem.empty()) return c.problem;
+    if (c.refused) return std::string("refused at teaching");
     if (!c.under.empty()) return joined(c.under) + " on it";
     if (!c.jaw_contacts.empty()) return "the jaws would touch " + joined(c.jaw_contacts);
     return std::string("less of its face in view");
   };
-  if (rank(chosen) == 3) {
+  if (rank(chosen) == 4) {
     // Nothing left can be attempted: each is reported with its reason.
     for (const PickCandidate& c : candidates) {
       TargetOutcome out;
