@@ -29,6 +29,13 @@ add_test(NAME eval_quick_moving
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
 set_tests_properties(eval_quick_moving PROPERTIES LABELS "render;e2e" TIMEOUT 300
   PASS_REGULAR_EXPRESSION "report written to eval_moving/report.md")
+# The clutter part (two trays of six objects cleared on the arm), quick.
+add_test(NAME eval_quick_clutter
+  COMMAND siftservo-eval --quick --only clutter --params ${PROJECT_SOURCE_DIR}/eval/params.yaml
+          --out eval_clutter --report eval_clutter/report.md
+  WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
+set_tests_properties(eval_quick_clutter PROPERTIES LABELS "render;e2e" TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "report written to eval_clutter/report.md")
 add_test(NAME eval_report_links_resolve
   COMMAND ${CMAKE_COMMAND} -DREPORT=${PROJECT_BINARY_DIR}/test_output/eval_report/report.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_report_links.cmake)
