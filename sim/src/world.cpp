@@ -51,12 +51,12 @@ namespace {
 constexpr btScalar kCollisionMargin = 0.001F;  // [m]; Bullet's default 0.04 is larger than a can
 constexpr int kMaxFineHullVertices = 4096;     // exact hulls beyond this are refused (use the simplified one)
 
-/// Whether points span a volume: a tetrahedron of them is at least 0.1 mm thick in every
-/// direction (a flat or collinear mesh has a hull without volume, and Bullet would integrate a
-/// body without inertia).
-bool spans_volume(const std::vector<Eigen::Vector3d>& points) {
+/// Whether points span a volume (a tetrahedron of them at least 0.1 mm thick in every direction),
+/// or with `volume` false a plane (a triangle of them 0.1 mm wide): a collinear mesh has no hull,
+/// and Bullet would integrate a body without inertia.
+bool spans(const std::vector<Eigen::Vector3d>& points, bool volume) {
   constexpr double kThin = 1e-4;  // [m]
-  if (points.size() < 4) return false;
+  if (points.size() < (volume ? 4U : 3U)) return false;
   const Eigen::Vector3d p0 = points.front();
   auto farthest = [&](auto distance) {
     double best = -1.0;
@@ -70,6 +70,7 @@ bool spans_volume(const std::vector<Eigen::Vector3d>& points) {
   const Eigen::Vector3d u = (p1 - p0) / d1;
   const auto [p2, d2] = farthest([&](const Eigen::Vector3d& p) { return ((p - p0) - (p - p0).dot(u) * u).norm(); });
   if (d2 < kThin) return false;
+  if (!volume) return true;
   const Eigen::Vector3d n = u.cross(p2 - p0).normalized();
   const auto [p3, d3] = farthest([&](const Eigen::Vector3d& p) { return std::abs((p - p0).dot(n)); });
   (void)p3;
@@ -119,7 +120,7 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       std::vector<Eigen::Vector3d> extreme;
       for (int i = 0; i < computer.vertices.size(); ++i)
         extreme.emplace_back(computer.vertices[i].x(), computer.vertices[i].y(), computer.vertices[i].z());
-      if (computer.vertices.size() < 4 || !spans_volume(extreme))
+      if (computer.vertices.size() < 4 || !spans(extreme, true))
         throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       if (computer.vertices.size() > kMaxFineHullVertices)
         throw SimError(where + ": the exact convex hull has " + std::to_string(computer.vertices.size()) +
@@ -143,8 +144,9 @@ std::unique_ptr<btCollisionShape> make_shape(const CollisionShape& request, cons
       btShapeHull hull(&full);
       hull.buildHull(0.0F);
       // Checked before the vertex pointer is touched: an empty hull has no vertex array.
-      // On the mesh's own vertices: Bullet's hull library inflates flat input into a thin box.
-      if (hull.numVertices() < 4 || !spans_volume(model->all_positions()))
+      // On the mesh's own vertices: Bullet's hull library inflates flat input into a thin box
+      // (a flat plate keeps that), and collinear input too (refused).
+      if (hull.numVertices() < 4 || !spans(model->all_positions(), false))
         throw SimError(where + " (" + model->source + "): convex hull is degenerate (flat or empty mesh)");
       auto simplified = std::make_unique<btConvexHullShape>(reinterpret_cast<const btScalar*>(hull.getVertexPointer()),
                                                             hull.numVertices(), sizeof(btVector3));

@@ -55,7 +55,8 @@ TEST(World, OverlongStepIsAnError) {
   EXPECT_NEAR(world.time(), 0.1, 1e-9);
 }
 
-// A mesh of collinear points has no convex hull: the error names the object and the mesh file, for both hulls.
+// A mesh of collinear points has no convex hull: the error names the object and the mesh file, for both
+// hulls.
 TEST(World, ADegenerateHullNamesTheMeshFile) {
   const auto file = std::filesystem::temp_directory_path() / "siftservo-test-flat.obj";
   std::ofstream(file) << "v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n";
@@ -78,6 +79,17 @@ TEST(World, ADegenerateHullNamesTheMeshFile) {
     }
   }
   std::filesystem::remove(file);
+  // A flat plate keeps its simplified hull (Bullet makes it a thin box), as scenes have it.
+  const auto plate = std::filesystem::temp_directory_path() / "siftservo-test-plate.obj";
+  std::ofstream(plate) << "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n";
+  WorldDescription d = table_only();
+  ObjectDescription o;
+  o.name = "plate";
+  o.model = load_model(plate);
+  o.X_WO = pose_from_xyz_rpy(0, 0, 0.8, 0, 0, 0);
+  d.objects.push_back(o);
+  EXPECT_NO_THROW(World world(d));
+  std::filesystem::remove(plate);
 }
 
 // The generated can (convex hull of its mesh) lands upright at its half height.
