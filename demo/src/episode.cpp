@@ -242,6 +242,7 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
   } else {
     t.recent.clear();
   }
+  p.estimate = estimate;
   p.residual = p.searching ? grasp::ServoResidual{1.0, std::numbers::pi, false, "searching"}  // never within tolerance
                            : grasp::ServoResidual{estimate.head<3>().cwiseAbs().maxCoeff(),
                                                   estimate.tail<3>().cwiseAbs().maxCoeff(), d.confidence.high,
@@ -265,6 +266,25 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   const grasp::SequencerOptions& so = t.so;
   // A caller's step after the sequencer decided convergence: the servo goes on.
   if (user != nullptr && sequencer.state() == grasp::State::kApproach) sequencer.reset(world_->time());
+  if (t.step >= s_.control.max_steps && s_.order == Scenario::Order::kAuto && t.last_estimate &&
+      grasp::within_capture(taught.geometry.capture, *t.last_estimate, t.last_confidence, 2.0)) {
+    // Clutter (episode.order auto): a servo that hovers above the precision stop at its step
+    // limit, with the grasp frame's confident estimate inside the gripper's capture region (the
+    // grasp stop of `sequencer.tolerance: capture`), goes on to the grasp instead of failing.
+    sequencer.begin_approach(world_->time());
+    StepRecord row;
+    row.time = world_->time();
+    row.target = taught.name;
+    row.state = grasp::State::kApproach;
+    row.task = task_error(t.index);
+    char text[200];
+    std::snprintf(text, sizeof text, "the capture stop at the step limit (residual %.2f mm / %.2f deg)",
+                  1e3 * t.last_residual.translation, t.last_residual.rotation * 180.0 / std::numbers::pi);
+    row.status = text;
+    push(row);
+    t.servo_over = true;
+    return false;
+  }
   if (t.step >= s_.control.max_steps) {
     // Why not: the last residual against the tolerance, and what the features could resolve.
     char text[320];
@@ -351,6 +371,7 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   if (ok && !searching) {
     t.last_residual = residual;
     t.last_confidence = d.confidence;
+    t.last_estimate = p.estimate;
   }
   if (user == nullptr) sequencer.on_servo_step(residual, ok, world_->time());
   ++t.step;

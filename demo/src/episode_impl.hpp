@@ -89,8 +89,9 @@ class Episode::Impl {
     servo::ServoOutput out;
     grasp::ServoResidual residual{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
                                   false, ""};
-    bool ok = false;         ///< enough features (or searching) and a finite twist
-    bool searching = false;  ///< the staged controller's search
+    bool ok = false;                                     ///< enough features (or searching) and a finite twist
+    bool searching = false;                              ///< the staged controller's search
+    servo::Vector6d estimate = servo::Vector6d::Zero();  ///< the residual's displacement estimate
   };
 
   std::optional<TargetOutcome> last_failed_;  ///< a target that ended without a grasp in the last call
@@ -119,6 +120,7 @@ class Episode::Impl {
     grasp::ServoResidual last_residual{std::numeric_limits<double>::quiet_NaN(),
                                        std::numeric_limits<double>::quiet_NaN(), false, ""};
     servo::Confidence last_confidence;
+    std::optional<servo::Vector6d> last_estimate;     ///< with last_residual
     std::optional<servo::TargetMotionFilter> motion;  ///< feedforward: the target's motion
     std::vector<double> moving_mm, moving_deg;        ///< true errors at frames while the belt carried the target
     double unfollowable = 0.0;  ///< [m/s] a 5-DOF arm: the largest part of the motion it cannot make
