@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "siftservo/demo/episode.hpp"
 #include "siftservo/demo/scenario.hpp"
@@ -26,9 +28,10 @@ struct ClutterRun {
   demo::EpisodeResult result;
 };
 
-ClutterRun run(const std::string& name) {
-  ClutterRun r{demo::load_scenario(fs::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / name), {}};
-  const fs::path models = fs::path(SIFTSERVO_BINARY_DIR) / "test_output" / "clutter" / name / "models";
+ClutterRun run(const std::string& name, const std::vector<demo::Override>& overrides = {}) {
+  ClutterRun r{demo::load_scenario(fs::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / name, overrides), {}};
+  const fs::path models =
+      fs::path(SIFTSERVO_BINARY_DIR) / "test_output" / "clutter" / (name + std::to_string(overrides.size())) / "models";
   fs::remove_all(models);
   const auto taught = demo::teach_scenario(r.scenario, renderer(), models, true, nullptr);
   r.result = demo::run_episode(r.scenario, taught, renderer(), demo::EpisodeOptions{});
@@ -84,6 +87,22 @@ TEST(Clutter, ABoxLeaningOnAnotherGoesFirst) {
   EXPECT_TRUE(second.grasped) << second.failure;
   ASSERT_TRUE(second.pick);
   EXPECT_TRUE(second.pick->under.empty());
+}
+
+// With 10 servo steps only, neither target reaches the precision stop; each goes on to the grasp
+// with its grasp frame inside the capture region (a log row says so), and both are grasped.
+TEST(Clutter, AtTheStepLimitTheGraspStopDecides) {
+  const ClutterRun r = run("leaning_box.yaml", {{"episode.control.max_steps", "10"}});
+  ASSERT_EQ(r.result.targets.size(), 2U);
+  for (const demo::TargetOutcome& o : r.result.targets) {
+    EXPECT_EQ(o.iterations, 10) << o.name;
+    EXPECT_TRUE(o.converged) << o.name;
+    EXPECT_TRUE(o.grasped) << o.name << ": " << o.failure;
+    int rows = 0;
+    for (const demo::StepRecord& row : r.result.log)
+      if (row.target == o.name && row.status.rfind("the capture stop at the step limit", 0) == 0) ++rows;
+    EXPECT_EQ(rows, 1) << o.name;
+  }
 }
 
 }  // namespace
