@@ -20,6 +20,11 @@ namespace siftservo::demo {
 
 namespace {
 
+/// Clutter's step-limit grasp: a residual within this many times the precision stop's tolerances
+/// (a servo that hovers just above them; farther off, a true error of 3 mm passed the capture
+/// region's test in the clutter part).
+constexpr double kHoverFactor = 4.0;
+
 /// splitmix64: the next seedless reset's seed from the last one.
 std::uint64_t next_seed(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -267,10 +272,13 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   // A caller's step after the sequencer decided convergence: the servo goes on.
   if (user != nullptr && sequencer.state() == grasp::State::kApproach) sequencer.reset(world_->time());
   if (t.step >= s_.control.max_steps && s_.order == Scenario::Order::kAuto && t.last_estimate &&
+      t.last_residual.translation <= kHoverFactor * so.translation_tolerance &&
+      t.last_residual.rotation <= kHoverFactor * so.rotation_tolerance &&
       grasp::within_capture(taught.geometry.capture, *t.last_estimate, t.last_confidence, 2.0)) {
-    // Clutter (episode.order auto): a servo that hovers above the precision stop at its step
-    // limit, with the grasp frame's confident estimate inside the gripper's capture region (the
-    // grasp stop of `sequencer.tolerance: capture`), goes on to the grasp instead of failing.
+    // Clutter (episode.order auto): a servo that hovers just above the precision stop at its
+    // step limit (within kHoverFactor times its tolerances), with the grasp frame's confident
+    // estimate inside the gripper's capture region (the grasp stop of `sequencer.tolerance:
+    // capture`), goes on to the grasp instead of failing.
     sequencer.begin_approach(world_->time());
     StepRecord row;
     row.time = world_->time();

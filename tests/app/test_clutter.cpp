@@ -89,19 +89,32 @@ TEST(Clutter, ABoxLeaningOnAnotherGoesFirst) {
   EXPECT_TRUE(second.pick->under.empty());
 }
 
-// With 10 servo steps only, neither target reaches the precision stop; each goes on to the grasp
-// with its grasp frame inside the capture region (a log row says so), and both are grasped.
-TEST(Clutter, AtTheStepLimitTheGraspStopDecides) {
-  const ClutterRun r = run("leaning_box.yaml", {{"episode.control.max_steps", "10"}});
-  ASSERT_EQ(r.result.targets.size(), 2U);
-  for (const demo::TargetOutcome& o : r.result.targets) {
-    EXPECT_EQ(o.iterations, 10) << o.name;
-    EXPECT_TRUE(o.converged) << o.name;
-    EXPECT_TRUE(o.grasped) << o.name << ": " << o.failure;
+// With 20 servo steps the book is within the precision stop's tolerances but not yet settled
+// there: it goes on to the grasp with its grasp frame inside the capture region (a log row says
+// so); the tea box settles before. With 10 steps both are still millimetres off, more than four
+// times the tolerances: neither is grasped, whatever the capture region would allow.
+TEST(Clutter, AtTheStepLimitTheGraspStopDecidesOnlyJustAboveThePrecisionStop) {
+  auto limit_rows = [](const demo::EpisodeResult& e, const std::string& name) {
     int rows = 0;
-    for (const demo::StepRecord& row : r.result.log)
-      if (row.target == o.name && row.status.rfind("the capture stop at the step limit", 0) == 0) ++rows;
-    EXPECT_EQ(rows, 1) << o.name;
+    for (const demo::StepRecord& row : e.log)
+      if (row.target == name && row.status.rfind("the capture stop at the step limit", 0) == 0) ++rows;
+    return rows;
+  };
+  const ClutterRun r = run("leaning_box.yaml", {{"episode.control.max_steps", "20"}});
+  ASSERT_EQ(r.result.targets.size(), 2U);
+  const demo::TargetOutcome& book = r.result.targets[0];
+  EXPECT_EQ(book.name, "book");
+  EXPECT_EQ(book.iterations, 20);
+  EXPECT_TRUE(book.converged);
+  EXPECT_TRUE(book.grasped) << book.failure;
+  EXPECT_EQ(limit_rows(r.result, "book"), 1);
+  EXPECT_LT(r.result.targets[1].iterations, 20);
+  EXPECT_EQ(limit_rows(r.result, "tea"), 0);
+  const ClutterRun short_run = run("leaning_box.yaml", {{"episode.control.max_steps", "10"}});
+  for (const demo::TargetOutcome& o : short_run.result.targets) {
+    EXPECT_FALSE(o.grasped) << o.name;
+    EXPECT_EQ(o.failure.rfind("servo did not converge within 10 steps", 0), 0U) << o.failure;
+    EXPECT_EQ(limit_rows(short_run.result, o.name), 0);
   }
 }
 
