@@ -574,50 +574,6 @@ cv::Mat Episode::Impl::render(long long index) {
                      gripper_->draw_items());
 }
 
-void Episode::Impl::transfer(std::size_t i) {
-  pending_.clear();
-  active_until_ = -1;
-  gripper_->open();
-  if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
-  // On a conveyor the start follows where the belt has taken the object (an initial condition of
-  // the experiment, as the first target's start is).
-  // Chosen in the world as it is now (episode.order auto), the start follows the object where
-  // the earlier picks left it.
-  const Eigen::Isometry3d start = moving_scene_ ? moved_start(i)
-                                  : s_.order == Scenario::Order::kAuto
-                                      ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() *
-                                                          s_.targets[i].start.pose(s_.teach.z_ref))
-                                      : start_camera_pose(i);
-  const Eigen::Isometry3d goal = palm_for_camera(gripper_description_, start);
-  std::vector<Eigen::Isometry3d> legs{goal};
-  if (s_.order == Scenario::Order::kAuto) {
-    // The palm turns the way that does not cross yaw 180 deg (the yaws of top-down grasps and
-    // drops lie within half a turn of 0): a turn the short way across it, repeated, would add up
-    // on the wrist to its limit. Through the middle yaw when the short way would cross.
-    auto yaw = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
-    const Eigen::Isometry3d from = gripper_->palm_pose();
-    const double a = yaw(from), b = yaw(goal);
-    if (std::abs(b - a) > std::numbers::pi) {
-      Eigen::Isometry3d middle = goal;
-      middle.linear() = servo::rotation_z(0.5 * (a + b) - b) * goal.linear();
-      middle.translation() = 0.5 * (from.translation() + goal.translation());
-      legs.insert(legs.begin(), middle);
-    }
-  }
-  const long long limit = std::llround(60.0 / dt_);
-  video_.target = i;
-  video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();
-  set_video_state(grasp::State::kTransfer);
-  for (const Eigen::Isometry3d& leg : legs) {
-    gripper_->command_palm_motion(leg, s_.sequencer.transfer_speed);
-    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
-         ++k) {
-      if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
-      step_once();
-    }
-  }
-}
-
 bool Episode::Impl::refused_at_teaching(std::size_t i, const TaughtTarget& taught, TargetOutcome& out) {
   // Fewer verified features than the law needs to move.
   const int needed =

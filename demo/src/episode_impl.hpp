@@ -1,7 +1,8 @@
 // The episode's state machine behind demo::Episode and run_episode (episode.hpp): episode.cpp
 // holds the stepping (reset, the targets in turn, the servo step, the grasp), episode_step.cpp the
 // public step interface and run_episode, episode_video.cpp the frame and video outputs,
-// randomize.cpp the draw of `episode.randomize`.
+// episode_motion.cpp a moving target, episode_pick.cpp the next target of `order: auto` and the
+// transfer to a target's start, randomize.cpp the draw of `episode.randomize`.
 #pragma once
 
 #include <algorithm>
