@@ -22,20 +22,16 @@ add_test(NAME eval_quick_scale_depth
 set_tests_properties(eval_quick_scale_depth PROPERTIES LABELS render TIMEOUT 300
   PASS_REGULAR_EXPRESSION "report written to eval_report/report.md"
   FIXTURES_SETUP eval_report)
-# The moving-target part (grasp episodes on a conveyor, with and without feedforward), quick.
-add_test(NAME eval_quick_moving
-  COMMAND siftservo-eval --quick --only moving --params ${PROJECT_SOURCE_DIR}/eval/params.yaml
-          --out eval_moving --report eval_moving/report.md
-  WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
-set_tests_properties(eval_quick_moving PROPERTIES LABELS "render;e2e" TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "report written to eval_moving/report.md")
-# The clutter part (two trays of six objects cleared on the arm), quick.
-add_test(NAME eval_quick_clutter
-  COMMAND siftservo-eval --quick --only clutter --params ${PROJECT_SOURCE_DIR}/eval/params.yaml
-          --out eval_clutter --report eval_clutter/report.md
-  WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
-set_tests_properties(eval_quick_clutter PROPERTIES LABELS "render;e2e" TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "report written to eval_clutter/report.md")
+# The grasp-episode parts, quick: moving (a conveyor, with and without feedforward) and clutter
+# (two trays of six objects cleared on the arm).
+foreach(part moving clutter)
+  add_test(NAME eval_quick_${part}
+    COMMAND siftservo-eval --quick --only ${part} --params ${PROJECT_SOURCE_DIR}/eval/params.yaml
+            --out eval_${part} --report eval_${part}/report.md
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/test_output)
+  set_tests_properties(eval_quick_${part} PROPERTIES LABELS "render;e2e" TIMEOUT 300
+    PASS_REGULAR_EXPRESSION "report written to eval_${part}/report.md")
+endforeach()
 add_test(NAME eval_report_links_resolve
   COMMAND ${CMAKE_COMMAND} -DREPORT=${PROJECT_BINARY_DIR}/test_output/eval_report/report.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_report_links.cmake)
