@@ -23,3 +23,10 @@ endif()
 # siftservo_servo_core_bench (servo_core_bench.cpp) is defined in eval/CMakeLists.txt: it uses the
 # compute part's synthetic fixture.
 # siftservo_pipeline_bench (pipeline_bench.cpp) is defined in eval/CMakeLists.txt: it needs the evaluation rig.
+# The servo's estimates near the reference (the fine phase's bias), by pixel sampling. Run:
+# <build>/bench/siftservo_estimate_bias [SCENARIO.yaml ...] [--poses N]
+if(TARGET demo)
+  add_executable(siftservo_estimate_bias estimate_bias.cpp)
+  target_link_libraries(siftservo_estimate_bias PRIVATE demo siftservo_warnings)
+  target_compile_definitions(siftservo_estimate_bias PRIVATE SIFTSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -10,6 +10,7 @@ add_library(demo STATIC
   src/camera_file.cpp
   src/observer.cpp
   src/teach.cpp
+  src/estimate_bias.cpp
   src/episode.cpp
   src/episode_step.cpp
   src/episode_motion.cpp

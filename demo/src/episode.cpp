@@ -124,6 +124,7 @@ bool Episode::Impl::next_target() {
   perception_.reset();
   while (next_ < order_.size()) {
     pick_.reset();
+    if (s_.order == Scenario::Order::kAuto && next_ > 0 && arm_fault_.empty()) settle_clutter();
     if (s_.order == Scenario::Order::kAuto && arm_fault_.empty() && !choose_next()) return false;
     const std::size_t i = order_[next_++];
     if (!arm_fault_.empty()) {
@@ -168,6 +169,14 @@ bool Episode::Impl::next_target() {
     r.out.min_features_used = std::numeric_limits<int>::max();
     // A model that can never servo ends here with the reason.
     if (refused_at_teaching(i, taught, r.out)) {
+      record_outcome(std::move(r.out));
+      continue;
+    }
+    // Auto order: an object that fell off the table while the arm went to it is not servoed.
+    if (s_.order == Scenario::Order::kAuto &&
+        world_->pose(taught.name).translation().z() < world_->table_top_height() - 0.02) {
+      r.out.final_task_error = task_error(i);
+      r.out.failure = "not attempted: " + taught.name + " fell off the table";
       record_outcome(std::move(r.out));
       continue;
     }

@@ -164,6 +164,9 @@ class Episode::Impl {
   /// Moves the target to attempt next to order_[next_] (listed: as it is) and records why;
   /// false when every target left is not reachable (their outcomes recorded).
   bool choose_next();
+  /// After a pick: the physics runs on, the arm holding still, until the targets left are at
+  /// rest (what the pick disturbed slides or topples first), at most kSettleTime.
+  void settle_clutter();
   void start_disturbance(std::size_t i);
   void end_disturbance(TargetOutcome& out);
   // --- a moving target (episode_motion.cpp) ---

@@ -39,6 +39,7 @@ sim::SceneView observer_view(const Scenario& scenario, const sim::World& world, 
   view.X_WC = observer.pose(world.time());
   view.items.insert(view.items.end(), robot_items.begin(), robot_items.end());
   view.noise_sigma = 0.0;
+  view.pixel_samples = 1;               // the video's outside view: its centre samples are enough to watch
   view.background_texture = cv::Mat();  // a backdrop meant for the wrist camera's view
   view.shadows = shadows && (observer.spec().shadows || scenario.scene.shadows);
   return view;

@@ -19,8 +19,13 @@ namespace siftservo::demo {
 
 namespace {
 
-constexpr double kPreshapeMargin = 0.02;  // [m] between each pad and the object as the fingers descend
-constexpr double kMinGrip = 0.012;        // [m] of the object between the pads at the shallowest grasp
+constexpr double kPreshapeMargin = 0.02;        // [m] between each pad and the object as the fingers descend
+constexpr double kMinGrip = 0.012;              // [m] of the object between the pads at the shallowest grasp
+constexpr double kSettleTime = 3.0;             // [s] the longest wait for disturbed objects to come to rest
+constexpr double kRestSpeed = 0.005;            // [m/s] at rest below this
+constexpr double kMovedDuringTransfer = 0.005;  // [m] a target that moved more is transferred to again
+constexpr int kTransferRounds = 3;
+constexpr double kToppled = 30.0;  // [deg] a taught face turned further from the top is not approached
 
 std::string joined(const std::vector<std::string>& names) {
   std::string out;
@@ -42,6 +47,16 @@ Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) {
   const std::string& name = s_.targets[i].name;
   if (world_->pose(name).translation().z() < world_->table_top_height() - 0.02) {
     c.problem = "off the table";
+    return c;
+  }
+  // Its model is of the face taught on top: a target that toppled since (a neighbour removed)
+  // would be approached from the side, the arm driven towards the table.
+  const Eigen::Vector3d axis = (world_->pose(name) * taught_[i].X_OR()).linear().col(2);
+  const double turned = std::acos(std::clamp(-axis.z(), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  if (turned > kToppled) {
+    char why[96];
+    std::snprintf(why, sizeof why, "toppled (its taught face turned %.0f deg from the top)", turned);
+    c.problem = why;
     return c;
   }
   TargetGeometry g;
@@ -212,47 +227,72 @@ void Episode::Impl::end_disturbance(TargetOutcome& out) {
   out.disturbance = d;
 }
 
+void Episode::Impl::settle_clutter() {
+  const long long limit = std::llround(kSettleTime / dt_);
+  for (long long k = 0; k < limit && arm_fault_.empty(); ++k) {
+    bool moving = false;
+    for (std::size_t n = next_; n < order_.size() && !moving; ++n) {
+      const std::string& name = s_.targets[order_[n]].name;
+      moving = world_->linear_velocity(name).norm() > kRestSpeed &&
+               world_->pose(name).translation().z() > world_->table_top_height() - 0.02;
+    }
+    if (!moving) return;
+    step_once();
+  }
+}
+
 void Episode::Impl::transfer(std::size_t i) {
   pending_.clear();
   active_until_ = -1;
   gripper_->open();
   if (feedforward_) gripper_->set_carrier_velocity(Eigen::Vector3d::Zero());
-  // On a conveyor the start follows where the belt has taken the object (an initial condition of
-  // the experiment, as the first target's start is).
-  // Chosen in the world as it is now (episode.order auto), the start follows the object where
-  // the earlier picks left it.
-  const Eigen::Isometry3d start = moving_scene_ ? moved_start(i)
-                                  : s_.order == Scenario::Order::kAuto
-                                      ? Eigen::Isometry3d(world_->pose(s_.targets[i].name) * taught_[i].X_OR() *
-                                                          s_.targets[i].start.pose(s_.teach.z_ref))
-                                      : start_camera_pose(i);
-  const Eigen::Isometry3d goal = palm_for_camera(gripper_description_, start);
-  std::vector<Eigen::Isometry3d> legs{goal};
-  if (s_.order == Scenario::Order::kAuto) {
-    // The palm turns the way that does not cross yaw 180 deg (the yaws of top-down grasps and
-    // drops lie within half a turn of 0): a turn the short way across it, repeated, would add up
-    // on the wrist to its limit. Through the middle yaw when the short way would cross.
-    auto yaw = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
-    const Eigen::Isometry3d from = gripper_->palm_pose();
-    const double a = yaw(from), b = yaw(goal);
-    if (std::abs(b - a) > std::numbers::pi) {
-      Eigen::Isometry3d middle = goal;
-      middle.linear() = servo::rotation_z(0.5 * (a + b) - b) * goal.linear();
-      middle.translation() = 0.5 * (from.translation() + goal.translation());
-      legs.insert(legs.begin(), middle);
-    }
-  }
+  const std::string& name = s_.targets[i].name;
   const long long limit = std::llround(60.0 / dt_);
   video_.target = i;
-  video_.object_z0 = world_->pose(s_.targets[i].name).translation().z();
+  video_.object_z0 = world_->pose(name).translation().z();
   set_video_state(grasp::State::kTransfer);
-  for (const Eigen::Isometry3d& leg : legs) {
-    gripper_->command_palm_motion(leg, s_.sequencer.transfer_speed);
-    for (long long k = 0; k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty();
-         ++k) {
-      if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
-      step_once();
+  // Chosen in the world as it is now (episode.order auto), the start follows the object where
+  // the earlier picks left it; an object that moves meanwhile (it slid off a neighbour just
+  // removed) is followed to where it rests, a few rounds at most.
+  const int rounds = s_.order == Scenario::Order::kAuto && !moving_scene_ ? kTransferRounds : 1;
+  for (int round = 0; round < rounds && arm_fault_.empty(); ++round) {
+    const Eigen::Isometry3d X_WO = world_->pose(name);
+    if (round > 0 && X_WO.translation().z() < world_->table_top_height() - 0.02) return;  // it fell off
+    // On a conveyor the start follows where the belt has taken the object (an initial condition
+    // of the experiment, as the first target's start is).
+    const Eigen::Isometry3d start =
+        moving_scene_ ? moved_start(i)
+        : s_.order == Scenario::Order::kAuto
+            ? Eigen::Isometry3d(X_WO * taught_[i].X_OR() * s_.targets[i].start.pose(s_.teach.z_ref))
+            : start_camera_pose(i);
+    const Eigen::Isometry3d goal = palm_for_camera(gripper_description_, start);
+    std::vector<Eigen::Isometry3d> legs{goal};
+    if (s_.order == Scenario::Order::kAuto) {
+      // The palm turns the way that does not cross yaw 180 deg (the yaws of top-down grasps and
+      // drops lie within half a turn of 0): a turn the short way across it, repeated, would add
+      // up on the wrist to its limit. Through the middle yaw when the short way would cross.
+      auto yaw = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
+      const Eigen::Isometry3d from = gripper_->palm_pose();
+      const double a = yaw(from), b = yaw(goal);
+      if (std::abs(b - a) > std::numbers::pi) {
+        Eigen::Isometry3d middle = goal;
+        middle.linear() = servo::rotation_z(0.5 * (a + b) - b) * goal.linear();
+        middle.translation() = 0.5 * (from.translation() + goal.translation());
+        legs.insert(legs.begin(), middle);
+      }
     }
+    for (const Eigen::Isometry3d& leg : legs) {
+      gripper_->command_palm_motion(leg, s_.sequencer.transfer_speed);
+      for (long long k = 0;
+           k < limit && !(gripper_->motion_done() && gripper_->fingers_settled()) && arm_fault_.empty(); ++k) {
+        if (step_count_ % period_steps_ == 0) log_state(grasp::State::kTransfer, i);
+        step_once();
+      }
+    }
+    const Eigen::Isometry3d now = world_->pose(name);
+    if ((now.translation() - X_WO.translation()).norm() <= kMovedDuringTransfer &&
+        Eigen::AngleAxisd(now.linear() * X_WO.linear().transpose()).angle() <= 0.035)
+      break;
   }
 }
 

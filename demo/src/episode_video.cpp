@@ -107,6 +107,7 @@ void Episode::Impl::video_frame() {
   wrist.X_WC = gripper_->camera_pose();
   wrist.items.insert(wrist.items.end(), robot.begin(), robot.end());
   wrist.noise_sigma = 0.0;
+  wrist.pixel_samples = 1;  // a picture of the wrist view for the video, not the servo's frame
   f.wrist = timed(result_.times.video, [&] { return renderer_.render(wrist); });
   if (video_.state == grasp::State::kServo && !video_.marks.empty()) {
     const Eigen::Isometry3d X_WO = world_->pose(target);

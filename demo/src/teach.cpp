@@ -170,7 +170,10 @@ std::string provenance_text(const Scenario& scenario, const sim::World& world, c
      << "\n";
   const auto& c = scenario.scene.camera;
   os << "camera " << exact(c.fx) << ' ' << exact(c.fy) << ' ' << exact(c.cx) << ' ' << exact(c.cy) << ' ' << c.width
-     << ' ' << c.height << ' ' << exact(c.near) << ' ' << exact(c.far) << "\n";
+     << ' ' << c.height << ' ' << exact(c.near) << ' ' << exact(c.far);
+  // Written only where it is not 1, so that models taught with centre sampling keep their provenance.
+  if (scenario.scene.pixel_samples != 1) os << " pixel_samples " << scenario.scene.pixel_samples;
+  os << "\n";
   Fnv look;
   for (const auto& l : scenario.scene.lights) {
     look.bytes(l.light.direction_W.data(), 3 * sizeof(double));

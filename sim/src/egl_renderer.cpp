@@ -253,8 +253,12 @@ struct EglRenderer::Impl {
     view.camera.validate();
     context.make_current();
     drop_expired_models();
-    const int W = view.camera.width;
-    const int H = view.camera.height;
+    // Pixel-area sampling: k x k samples per pixel, rendered as a k-times finer image of the same
+    // view (sample centres on a regular grid inside each pixel) and box-averaged (sensor_image).
+    const int k = checked_pixel_samples(view);
+    const PinholeCamera camera = sampling_camera(view.camera, k);
+    const int W = camera.width;
+    const int H = camera.height;
     const bool shadows = view.shadows && !view.lights.empty();
     Eigen::Matrix4d light_clip = Eigen::Matrix4d::Identity();
     if (shadows) {
@@ -291,7 +295,7 @@ struct EglRenderer::Impl {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glUseProgram(mesh_program.get());
-    const Eigen::Matrix4d P = gl_projection_from_pinhole(view.camera);
+    const Eigen::Matrix4d P = gl_projection_from_pinhole(camera);
     const Eigen::Matrix4d X_CW = view.X_WC.inverse().matrix();
     const Eigen::Vector3f camera_W = view.X_WC.translation().cast<float>();
     glUniform3fv(u.camera_W, 1, camera_W.data());
@@ -353,6 +357,7 @@ struct EglRenderer::Impl {
     if (error != GL_NO_ERROR) throw SimError("GL: error " + std::to_string(error) + " while rendering a frame");
     cv::Mat image;
     cv::flip(bottom_up, image, 0);
+    if (k > 1) image = sensor_image(image, view.camera, k);
     add_gaussian_noise(image, view.noise_sigma, view.noise_seed);
     return image;
   }

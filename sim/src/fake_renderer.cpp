@@ -1,4 +1,6 @@
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "siftservo/sim/renderer.hpp"
 
@@ -22,6 +24,37 @@ void add_gaussian_noise(cv::Mat& image, double sigma, std::uint64_t seed) {
   image.convertTo(sum, CV_32F);
   sum += noise;
   sum.convertTo(image, image.type());  // saturating, rounding
+}
+
+int checked_pixel_samples(const SceneView& view) {
+  if (view.pixel_samples < 1 || view.pixel_samples > kMaxPixelSamples)
+    throw SimError("SceneView: pixel_samples " + std::to_string(view.pixel_samples) + " is outside [1, " +
+                   std::to_string(kMaxPixelSamples) + "]");
+  return view.pixel_samples;
+}
+
+PinholeCamera sampling_camera(const PinholeCamera& camera, int k) {
+  // Pixel-centre coordinates: the pixel x spans [x - 0.5, x + 0.5]; its k samples sit at
+  // x - 0.5 + (j + 0.5) / k, j = 0 .. k-1, which are the fine image's pixel centres
+  // x_f = k (x + 0.5) - 0.5 + ... so c_f = k (c + 0.5) - 0.5 and f_f = k f.
+  PinholeCamera fine = camera;
+  fine.fx = k * camera.fx;
+  fine.fy = k * camera.fy;
+  fine.cx = k * (camera.cx + 0.5) - 0.5;
+  fine.cy = k * (camera.cy + 0.5) - 0.5;
+  fine.width = k * camera.width;
+  fine.height = k * camera.height;
+  return fine;
+}
+
+cv::Mat sensor_image(const cv::Mat& samples, const PinholeCamera& camera, int k) {
+  if (k == 1) return samples;
+  if (samples.cols != k * camera.width || samples.rows != k * camera.height)
+    throw SimError("sensor_image: the samples are not " + std::to_string(k) + " x the camera's size");
+  // An integer factor: OpenCV's area interpolation is the exact mean of each k x k block.
+  cv::Mat image;
+  cv::resize(samples, image, cv::Size(camera.width, camera.height), 0.0, 0.0, cv::INTER_AREA);
+  return image;
 }
 
 Eigen::Matrix4d gl_projection_from_pinhole(const PinholeCamera& c) {

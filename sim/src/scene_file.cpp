@@ -458,7 +458,7 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
 
   // camera
   if (const YAML::Node c = root["camera"]) {
-    r.only_keys(c, "camera", {"fx", "fy", "cx", "cy", "width", "height", "near", "far", "mount"});
+    r.only_keys(c, "camera", {"fx", "fy", "cx", "cy", "width", "height", "near", "far", "mount", "pixel_samples"});
     PinholeCamera& cam = s.camera;
     for (const char* key : {"width", "height"}) {
       const double v = r.number_in(c, "camera", key, 1, 1, 16384);
@@ -472,6 +472,20 @@ SceneDescription parse_scene_with(const Reader& r, const std::string& text, cons
       r.fail(c, "camera",
              std::to_string(cam.width) + " x " + std::to_string(cam.height) +
                  " px: too many pixels (at most 16 Mpx, e.g. 4096 x 4096)");
+    // Samples per pixel: every frame renders width x height x k^2 samples.
+    const auto pixels = static_cast<long long>(cam.width) * cam.height;
+    if (c["pixel_samples"]) {
+      const double k = r.number_in(c, "camera", "pixel_samples", 2, 1, kMaxPixelSamples);
+      if (k != std::floor(k)) r.fail(c["pixel_samples"], "camera.pixel_samples", "must be a whole number");
+      s.pixel_samples = static_cast<int>(k);
+      if (pixels * s.pixel_samples * s.pixel_samples > kMaxCameraPixels)
+        r.fail(c["pixel_samples"], "camera.pixel_samples",
+               std::to_string(s.pixel_samples) + " x " + std::to_string(s.pixel_samples) + " samples of a " +
+                   std::to_string(cam.width) + " x " + std::to_string(cam.height) +
+                   " px camera are too many (at most 16 M samples a frame)");
+    } else if (pixels * 4 > kMaxCameraPixels) {
+      s.pixel_samples = 1;
+    }
     cam.fx = r.number_in(c, "camera", "fx", cam.fx, 0.0, 1e6, true);
     cam.fy = r.number_in(c, "camera", "fy", cam.fx, 0.0, 1e6, true);
     cam.cx = r.number_in(c, "camera", "cx", 0.5 * (cam.width - 1), -1e5, 1e5);
@@ -609,6 +623,7 @@ SceneView make_scene_view(const SceneDescription& scene, const World& world, std
   view.shadows = scene.shadows;
   view.noise_sigma = scene.noise_sigma;
   view.noise_seed = scene.seed + frame_index;
+  view.pixel_samples = scene.pixel_samples;
   return view;
 }
 

@@ -143,3 +143,8 @@ add_test(NAME e2e_servo_recorded_frames
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:siftservo> -DSOURCE=${PROJECT_SOURCE_DIR}
           -DWORK=${PROJECT_BINARY_DIR}/test_output/e2e/servo_recorded -P ${CMAKE_CURRENT_SOURCE_DIR}/servo_images.cmake)
 set_tests_properties(e2e_servo_recorded_frames PROPERTIES LABELS "e2e;render;cli" TIMEOUT 600)
+
+# The servo's estimates near the reference by pixel sampling (the fine phase's bias).
+siftservo_add_test(NAME app_fine_phase_tests
+  SOURCES test_fine_phase.cpp
+  LIBS demo LABELS "e2e;render")

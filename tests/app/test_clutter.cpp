@@ -38,8 +38,9 @@ ClutterRun run(const std::string& name, const std::vector<demo::Override>& overr
   return r;
 }
 
-// The tray is cleared: every object is grasped (on the first or the second attempt) or refused
-// at teaching with the reason; each attempt says why it was chosen then; what rests on a target
+// The tray is cleared: every object is grasped (on the first or the second attempt), refused
+// at teaching, or reported not reachable with the reason (e.g. toppled by an earlier pick, its
+// taught face no longer on top); each attempt says why it was chosen then; what rests on a target
 // is never under it when it is chosen while another is free; the neighbours' displacement is
 // measured at every attempt; the settled clutter is in the scenario.
 TEST(Clutter, TheTrayIsClearedOrReported) {
@@ -47,11 +48,16 @@ TEST(Clutter, TheTrayIsClearedOrReported) {
   EXPECT_EQ(r.scenario.scene.clutter.size(), 8U);
   EXPECT_EQ(r.scenario.order, demo::Scenario::Order::kAuto);
   std::map<std::string, bool> grasped;
-  std::map<std::string, std::string> refused;
+  std::map<std::string, std::string> refused;  // at teaching, or not reachable now (with the reason)
   int ranks = 0;
   for (const demo::TargetOutcome& o : r.result.targets) {
     grasped[o.name] = grasped[o.name] || o.grasped;
     if (o.failure.rfind("teaching ", 0) == 0) refused[o.name] = o.failure;
+    if (o.failure.rfind("not reachable: ", 0) == 0) {  // reported when nothing left can be attempted
+      refused[o.name] = o.failure;
+      EXPECT_FALSE(o.pick) << o.name;
+      continue;
+    }
     ASSERT_TRUE(o.pick) << o.name;
     EXPECT_EQ(o.pick->rank, ++ranks);
     EXPECT_EQ(o.pick->reason.rfind(o.name + ": top face ", 0), 0U) << o.pick->reason;
@@ -62,10 +68,10 @@ TEST(Clutter, TheTrayIsClearedOrReported) {
   ASSERT_EQ(grasped.size(), 8U);
   int held = 0;
   for (const auto& [name, g] : grasped) {
-    EXPECT_TRUE(g || refused.count(name) == 1) << name << " neither grasped nor refused at teaching";
+    EXPECT_TRUE(g || refused.count(name) == 1) << name << " neither grasped nor reported with a reason";
     held += g ? 1 : 0;
   }
-  EXPECT_GE(held, 7);
+  EXPECT_GE(held, 6);
   int pick_rows = 0;
   for (const demo::StepRecord& row : r.result.log)
     if (row.status.rfind("pick ", 0) == 0) ++pick_rows;
@@ -89,7 +95,7 @@ TEST(Clutter, ABoxLeaningOnAnotherGoesFirst) {
   EXPECT_TRUE(second.pick->under.empty());
 }
 
-// With 20 servo steps the book is within the precision stop's tolerances but not yet settled
+// With 24 servo steps the book is within the precision stop's tolerances but not yet settled
 // there: it goes on to the grasp with its grasp frame inside the capture region (a log row says
 // so); the tea box settles before. With 10 steps both are still millimetres off, more than four
 // times the tolerances: neither is grasped, whatever the capture region would allow.
@@ -100,15 +106,15 @@ TEST(Clutter, AtTheStepLimitTheGraspStopDecidesOnlyJustAboveThePrecisionStop) {
       if (row.target == name && row.status.rfind("the capture stop at the step limit", 0) == 0) ++rows;
     return rows;
   };
-  const ClutterRun r = run("leaning_box.yaml", {{"episode.control.max_steps", "20"}});
+  const ClutterRun r = run("leaning_box.yaml", {{"episode.control.max_steps", "24"}});
   ASSERT_EQ(r.result.targets.size(), 2U);
   const demo::TargetOutcome& book = r.result.targets[0];
   EXPECT_EQ(book.name, "book");
-  EXPECT_EQ(book.iterations, 20);
+  EXPECT_EQ(book.iterations, 24);
   EXPECT_TRUE(book.converged);
   EXPECT_TRUE(book.grasped) << book.failure;
   EXPECT_EQ(limit_rows(r.result, "book"), 1);
-  EXPECT_LT(r.result.targets[1].iterations, 20);
+  EXPECT_LT(r.result.targets[1].iterations, 24);
   EXPECT_EQ(limit_rows(r.result, "tea"), 0);
   const ClutterRun short_run = run("leaning_box.yaml", {{"episode.control.max_steps", "10"}});
   for (const demo::TargetOutcome& o : short_run.result.targets) {

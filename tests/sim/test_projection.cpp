@@ -94,40 +94,44 @@ TEST_F(RenderTest, MarkersLandOnPinholeProjection) {
   const Eigen::Isometry3d X_WC = pose_from_xyz_rpy(0.1, -0.2, 0.9, 2.9, 0.2, -0.4);
   const Material spot = gaussian_spot_material();
   double worst = 0.0;
-  for (const PinholeCamera& camera : cameras) {
-    SceneView view;
-    view.camera = camera;
-    view.X_WC = X_WC;
-    view.background_colour = cv::Vec3b(0, 0, 0);
-    view.lights.clear();
-    std::vector<Eigen::Vector3d> points_C;
-    std::vector<Eigen::Vector2d> expected;
-    // A grid of points over the image, at depths 0.3 to 0.8 m.
-    for (int i = 0; i < 5; ++i)
-      for (int j = 0; j < 4; ++j) {
-        const double x = (0.1 + 0.2 * i) * camera.width + 0.37 * j;
-        const double y = (0.12 + 0.25 * j) * camera.height + 0.21 * i;
-        const double Z = 0.3 + 0.025 * (i * 4 + j);
-        const Eigen::Vector3d p_C((x - camera.cx) * Z / camera.fx, (y - camera.cy) * Z / camera.fy, Z);
-        points_C.push_back(p_C);
-        expected.emplace_back(*camera.project(p_C));
-        // Fronto-parallel quad, about 14 px wide at that depth.
-        const double side = 14.0 * Z / camera.fx;
-        Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
-        X_CO.translation() = p_C;
-        view.items.push_back({make_quad_model(side, spot), X_WC * X_CO});
+  // Centre sampling and k x k samples per pixel (the finer image's camera, sampling_camera).
+  for (const int samples : {1, 2, 3})
+    for (const PinholeCamera& camera : cameras) {
+      SceneView view;
+      view.pixel_samples = samples;
+      view.camera = camera;
+      view.X_WC = X_WC;
+      view.background_colour = cv::Vec3b(0, 0, 0);
+      view.lights.clear();
+      std::vector<Eigen::Vector3d> points_C;
+      std::vector<Eigen::Vector2d> expected;
+      // A grid of points over the image, at depths 0.3 to 0.8 m.
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 4; ++j) {
+          const double x = (0.1 + 0.2 * i) * camera.width + 0.37 * j;
+          const double y = (0.12 + 0.25 * j) * camera.height + 0.21 * i;
+          const double Z = 0.3 + 0.025 * (i * 4 + j);
+          const Eigen::Vector3d p_C((x - camera.cx) * Z / camera.fx, (y - camera.cy) * Z / camera.fy, Z);
+          points_C.push_back(p_C);
+          expected.emplace_back(*camera.project(p_C));
+          // Fronto-parallel quad, about 14 px wide at that depth.
+          const double side = 14.0 * Z / camera.fx;
+          Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
+          X_CO.translation() = p_C;
+          view.items.push_back({make_quad_model(side, spot), X_WC * X_CO});
+        }
+      const cv::Mat image = renderer_->render(view);
+      ASSERT_EQ(image.cols, camera.width);
+      ASSERT_EQ(image.rows, camera.height);
+      for (std::size_t k = 0; k < expected.size(); ++k) {
+        const Eigen::Vector2d found = centroid_near(image, expected[k], 10);
+        const double error = (found - expected[k]).norm();
+        worst = std::max(worst, error);
+        EXPECT_LT(error, 0.1) << "camera " << camera.width << "x" << camera.height << ", " << samples
+                              << " samples per pixel, marker " << k << " expected " << expected[k].transpose()
+                              << " found " << found.transpose();
       }
-    const cv::Mat image = renderer_->render(view);
-    ASSERT_EQ(image.cols, camera.width);
-    ASSERT_EQ(image.rows, camera.height);
-    for (std::size_t k = 0; k < expected.size(); ++k) {
-      const Eigen::Vector2d found = centroid_near(image, expected[k], 10);
-      const double error = (found - expected[k]).norm();
-      worst = std::max(worst, error);
-      EXPECT_LT(error, 0.1) << "camera " << camera.width << "x" << camera.height << " marker " << k << " expected "
-                            << expected[k].transpose() << " found " << found.transpose();
     }
-  }
   std::printf("worst marker projection error: %.4f px\n", worst);
   RecordProperty("worst_projection_error_px", std::to_string(worst));
 }
@@ -152,6 +156,62 @@ TEST_F(RenderTest, SameSceneTwiceGivesIdenticalBytes) {
   view.noise_seed = 43;
   const cv::Mat d = renderer_->render(view);
   EXPECT_GT(cv::norm(a, d, cv::NORM_INF), 0.0);
+}
+
+// k x k pixel sampling is the k-times finer image of the same view, each pixel the mean of its
+// k x k block (exactly, to the rounding of 8 bits); the noise is added to the camera's pixels.
+TEST_F(RenderTest, PixelSamplesAreTheMeanOfAFinerImage) {
+  SceneView view;
+  view.camera = PinholeCamera::centred(160, 120, 150.0);
+  view.camera.cx = 81.3;
+  view.X_WC = pose_from_xyz_rpy(0.01, 0.02, 0.5, M_PI - 0.1, 0.05, 0.2);
+  Material m;
+  m.texture = cv::Mat(256, 256, CV_8UC3);
+  cv::randu(m.texture, 0, 255);
+  view.items.push_back({make_box_model({0.2, 0.15, 0.05}, m), pose_from_xyz_rpy(0, 0, 0, 0.1, 0.2, 0.3)});
+  const cv::Mat centre = renderer_->render(view);
+  for (const int k : {2, 3}) {
+    SceneView fine = view;
+    fine.camera = sampling_camera(view.camera, k);
+    fine.pixel_samples = 1;
+    cv::Mat expected;
+    cv::resize(renderer_->render(fine), expected, centre.size(), 0.0, 0.0, cv::INTER_AREA);
+    view.pixel_samples = k;
+    const cv::Mat sampled = renderer_->render(view);
+    ASSERT_EQ(sampled.size(), centre.size());
+    EXPECT_EQ(cv::norm(sampled, expected, cv::NORM_INF), 0.0) << k;
+    EXPECT_GT(cv::norm(sampled, centre, cv::NORM_INF), 0.0) << k;  // the texture is sampled, not point-read
+  }
+  view.pixel_samples = 0;
+  EXPECT_THROW((void)renderer_->render(view), SimError);
+  view.pixel_samples = kMaxPixelSamples + 1;
+  EXPECT_THROW((void)renderer_->render(view), SimError);
+}
+
+// The finer image's camera: a point projects to k (p + 0.5) - 0.5 of its pixel coordinates p.
+TEST(PixelSampling, TheFinerCameraSeesThePointsAtTheirSamplePositions) {
+  PinholeCamera c = PinholeCamera::centred(333, 211, 250.0);
+  c.cx = 170.25;
+  c.fy = 244.0;
+  for (const int k : {1, 2, 4}) {
+    const PinholeCamera f = sampling_camera(c, k);
+    EXPECT_EQ(f.width, k * c.width);
+    EXPECT_EQ(f.height, k * c.height);
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.1, -0.05, 0.7), Eigen::Vector3d(-0.2, 0.1, 1.3)}) {
+      const Eigen::Vector2d a = *c.project(p), b = *f.project(p);
+      EXPECT_NEAR(b.x(), k * (a.x() + 0.5) - 0.5, 1e-9);
+      EXPECT_NEAR(b.y(), k * (a.y() + 0.5) - 0.5, 1e-9);
+    }
+  }
+  // The mean of each k x k block.
+  cv::Mat samples(4, 6, CV_8UC3, cv::Scalar(0, 0, 0));
+  samples.at<cv::Vec3b>(0, 0) = cv::Vec3b(200, 100, 40);
+  samples.at<cv::Vec3b>(1, 1) = cv::Vec3b(200, 100, 40);
+  const cv::Mat image = sensor_image(samples, PinholeCamera::centred(3, 2, 10.0), 2);
+  ASSERT_EQ(image.size(), cv::Size(3, 2));
+  EXPECT_EQ(image.at<cv::Vec3b>(0, 0), cv::Vec3b(100, 50, 20));
+  EXPECT_EQ(image.at<cv::Vec3b>(1, 2), cv::Vec3b(0, 0, 0));
+  EXPECT_THROW((void)sensor_image(samples, PinholeCamera::centred(4, 2, 10.0), 2), SimError);
 }
 
 TEST_F(RenderTest, BackgroundTextureFillsEmptyPixels) {

@@ -148,6 +148,26 @@ TEST(SceneFile, ErrorsNameFileLineAndKey) {
   expect_scene_error("colour_of_sky: blue\n", {"colour_of_sky", "unknown key"});
 }
 
+// camera.pixel_samples: 2 x 2 samples per pixel by default, 1 the pixel centre only (as
+// before); a camera whose 2 x 2 samples would pass the 16 M limit falls back to 1 unless the file
+// asks for more, which is an error at its line.
+TEST(SceneFile, PixelSamplesDefaultToTwoAndAreChecked) {
+  EXPECT_EQ(parse_scene("seed: 1\n", "/scenes/test.yaml").pixel_samples, 2);
+  EXPECT_EQ(parse_scene("camera: {width: 640, height: 480}\n", "/scenes/test.yaml").pixel_samples, 2);
+  EXPECT_EQ(parse_scene("camera: {pixel_samples: 1}\n", "/scenes/test.yaml").pixel_samples, 1);
+  EXPECT_EQ(parse_scene("camera: {pixel_samples: 4}\n", "/scenes/test.yaml").pixel_samples, 4);
+  EXPECT_EQ(parse_scene("camera: {width: 4096, height: 4096}\n", "/scenes/test.yaml").pixel_samples, 1);
+  expect_scene_error("camera: {pixel_samples: 1.5}\n", {"test.yaml:1:", "camera.pixel_samples", "whole number"});
+  expect_scene_error("camera: {pixel_samples: 5}\n", {"test.yaml:1:", "camera.pixel_samples", "must be in [1, 4]"});
+  expect_scene_error("camera: {pixel_samples: 0}\n", {"camera.pixel_samples", "must be in [1, 4]"});
+  expect_scene_error("camera:\n  width: 4096\n  height: 4096\n  pixel_samples: 2\n",
+                     {"test.yaml:4:", "camera.pixel_samples", "2 x 2 samples of a 4096 x 4096 px camera are too many"});
+  // Every frame of the scene carries it.
+  const SceneDescription s = parse_scene("camera: {pixel_samples: 3}\n", "/scenes/test.yaml");
+  const auto world = make_world(s);
+  EXPECT_EQ(make_scene_view(s, *world).pixel_samples, 3);
+}
+
 /// A scene of `n` objects of the same asset in a row on the floor.
 std::string many_objects(std::size_t n) {
   std::string text = "objects:\n";

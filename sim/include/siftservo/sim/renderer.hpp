@@ -44,7 +44,15 @@ struct SceneView {
   bool shadows = false;                       ///< shadows cast by the first light (a shadow map)
   double noise_sigma = 0.0;                   ///< Gaussian pixel noise, standard deviation in grey levels
   std::uint64_t noise_seed = 0;               ///< same seed, same noise
+  /// Samples per pixel along each axis (1 to kMaxPixelSamples): each pixel is the mean of k x k
+  /// samples on a regular grid over its area, as a sensor integrates the light over a pixel.
+  /// 1 samples the pixel centre only: textures then alias, and features found in the image move
+  /// with the sub-pixel phase of the view (docs/sim.md, "Pixel sampling").
+  int pixel_samples = 1;
 };
+
+/// The largest SceneView::pixel_samples.
+inline constexpr int kMaxPixelSamples = 4;
 
 /// Error when no rendering context can be made (no EGL device, no surfaceless platform, ...).
 class RenderContextError : public SimError {
@@ -99,6 +107,17 @@ class FakeRenderer final : public Renderer {
 
 /// Adds zero-mean Gaussian noise (sigma in grey levels) to an 8-bit image, deterministically.
 void add_gaussian_noise(cv::Mat& image, double sigma, std::uint64_t seed);
+
+/// SceneView::pixel_samples, checked: throws SimError outside [1, kMaxPixelSamples].
+[[nodiscard]] int checked_pixel_samples(const SceneView& view);
+
+/// The camera of the k-times finer image that k x k pixel sampling renders: the same view, its
+/// pixel (x, y) the sample at ((x + 0.5) / k - 0.5, (y + 0.5) / k - 0.5) of `camera`'s pixels.
+[[nodiscard]] PinholeCamera sampling_camera(const PinholeCamera& camera, int k);
+
+/// The image of `camera` from the k-times finer image of sampling_camera(camera, k): each pixel
+/// the mean of its k x k samples (rounded to 8 bits).
+[[nodiscard]] cv::Mat sensor_image(const cv::Mat& samples, const PinholeCamera& camera, int k);
 
 /// The OpenGL clip-from-camera matrix for a pinhole camera, acting on OpenCV camera coordinates
 /// (x right, y down, z forward); it includes the flip to GL's clip frame and the half-pixel shift

@@ -46,6 +46,10 @@ struct SceneDescription {
   std::uint64_t seed = 0;      ///< noise seed (frame k uses seed + k)
   WorldDescription world;
   PinholeCamera camera;
+  /// `camera.pixel_samples`: samples per pixel along each axis (SceneView::pixel_samples); 2 by
+  /// default (1 where 2 x 2 samples of the camera would exceed kMaxCameraPixels); 1 renders as
+  /// siftservo 0.3 did, the pixel centre only.
+  int pixel_samples = 2;
   std::string camera_body = "world";                       ///< body the camera is mounted on
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  ///< camera in that body
   std::vector<SceneLight> lights;
