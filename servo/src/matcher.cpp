@@ -355,6 +355,26 @@ std::vector<std::vector<cv::DMatch>> two_nearest_bytes(const std::vector<std::ui
 
 }  // namespace
 
+std::vector<int> nearest_descriptors(const cv::Mat& query, const cv::Mat& train) {
+  if (query.empty() || train.empty() || query.cols != train.cols || query.type() != train.type()) return {};
+  std::vector<int> out(static_cast<std::size_t>(query.rows), -1);
+  std::vector<std::uint8_t> q, t;
+  if (as_bytes(query, q) && as_bytes(train, t)) {
+    std::vector<float> d(static_cast<std::size_t>(train.rows));
+    for (int i = 0; i < query.rows; ++i) {
+      squared_distances_bytes(q.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(query.cols), t.data(),
+                              train.rows, query.cols, d.data());
+      out[static_cast<std::size_t>(i)] = static_cast<int>(std::min_element(d.begin(), d.end()) - d.begin());
+    }
+    return out;
+  }
+  std::vector<cv::DMatch> nearest;
+  cv::BFMatcher(cv::NORM_L2, false).match(query, train, nearest);
+  for (const cv::DMatch& m : nearest)
+    if (m.queryIdx >= 0 && m.queryIdx < query.rows) out[static_cast<std::size_t>(m.queryIdx)] = m.trainIdx;
+  return out;
+}
+
 struct Matcher::Bytes {
   std::vector<std::uint8_t> reference;
   std::vector<std::uint8_t> current;

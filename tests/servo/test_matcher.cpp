@@ -624,4 +624,29 @@ TEST(Matcher, SearchOptionsAreValidated) {
   EXPECT_THROW(Matcher{o}, std::invalid_argument);
 }
 
+// nearest_descriptors: the nearest train row of each query row, over bytes for SIFT-like whole
+// numbers and over floats otherwise, the same as OpenCV's brute force either way.
+TEST(Matcher, NearestDescriptorsAreOpenCvsBruteForceOverBytesOrFloats) {
+  cv::RNG rng(11);
+  for (const bool whole : {true, false}) {
+    cv::Mat train(300, 128, CV_32F), query(40, 128, CV_32F);
+    rng.fill(train, cv::RNG::UNIFORM, 0.0, 255.0);
+    rng.fill(query, cv::RNG::UNIFORM, 0.0, 255.0);
+    if (whole) {
+      train.convertTo(train, CV_8U);
+      train.convertTo(train, CV_32F);
+      query.convertTo(query, CV_8U);
+      query.convertTo(query, CV_32F);
+    }
+    std::vector<cv::DMatch> expected;
+    cv::BFMatcher(cv::NORM_L2, false).match(query, train, expected);
+    const std::vector<int> nearest = nearest_descriptors(query, train);
+    ASSERT_EQ(nearest.size(), 40U);
+    for (const cv::DMatch& m : expected) EXPECT_EQ(nearest[static_cast<std::size_t>(m.queryIdx)], m.trainIdx) << whole;
+  }
+  EXPECT_TRUE(
+      nearest_descriptors(cv::Mat(3, 64, CV_32F, cv::Scalar(1)), cv::Mat(3, 128, CV_32F, cv::Scalar(1))).empty());
+  EXPECT_TRUE(nearest_descriptors(cv::Mat(), cv::Mat(3, 128, CV_32F, cv::Scalar(1))).empty());
+}
+
 }  // namespace siftservo::servo::test

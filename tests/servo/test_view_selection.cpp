@@ -2,6 +2,9 @@
 // matches, otherwise the additional view the frame matches best, kept while it works.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
+
 #include "siftservo/servo/view_selection.hpp"
 
 namespace siftservo::servo::test {
@@ -84,6 +87,43 @@ TEST(ViewSelector, ReferenceViewFirstThenTheBestAdditionalViewWithHysteresis) {
   m = selector.select(mixed, matcher.match(model.features, mixed));
   EXPECT_EQ(m.view, 0);
   EXPECT_THROW(ViewSelector(model, {}, 3), std::invalid_argument);
+}
+
+// Eight views on a ring about the face (each turned 45 deg further about the face normal, tilted
+// 40 deg off it). Not every view is matched: with no active view, the vote picks the few to
+// match in full; when the active view is lost, its neighbours on the ring are tried first.
+TEST(ViewSelector, TheVoteAndTheActiveViewsNeighboursSpareMatchingEveryView) {
+  cv::RNG rng(5);
+  ReferenceModel model;
+  model.z_ref = 0.13;
+  model.features = grid(40, rng);
+  for (int v = 0; v < 8; ++v) {
+    Eigen::Isometry3d X_RV = Eigen::Isometry3d::Identity();
+    X_RV.linear() = (Eigen::AngleAxisd(v * M_PI / 4.0, Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+    model.views.push_back(ReferenceView{X_RV, grid(40, rng)});
+  }
+  const Matcher matcher;
+  ViewSelector selector(model);
+  // View 6's features only, nothing active: the vote ranks it first; 1 + kRankedViews matched.
+  const KeypointSet v6 = seen(model.views[5].features, 2.0, -1.0, rng);
+  ViewMatch m = selector.select(v6, matcher.match(model.features, v6));
+  EXPECT_EQ(m.view, 6);
+  EXPECT_EQ(m.views_matched, 1 + ViewSelector::kRankedViews);
+  EXPECT_GE(verified_matches(m.result), 30);
+  // The camera moves on to view 7: view 6 fails, its neighbours (5 and 7 first) have it.
+  const KeypointSet v7 = seen(model.views[6].features, -1.0, 2.0, rng);
+  m = selector.select(v7, matcher.match(model.features, v7));
+  EXPECT_EQ(m.view, 7);
+  EXPECT_EQ(selector.active(), 7);
+  EXPECT_LE(m.views_matched, 2 + ViewSelector::kNeighbours);
+  // A view far round the ring from the active one: neither it nor its neighbours have the
+  // frame; the vote finds view 3 (the active view, its neighbours, the best-voted at most).
+  const KeypointSet v3 = seen(model.views[2].features, 0.0, 0.0, rng);
+  m = selector.select(v3, matcher.match(model.features, v3));
+  EXPECT_EQ(m.view, 3);
+  EXPECT_LE(m.views_matched, 2 + ViewSelector::kNeighbours + ViewSelector::kRankedViews);
 }
 
 }  // namespace

@@ -106,6 +106,11 @@ struct MatchResult {
 /// leading candidates are then scored exactly as above.
 double estimate_rotation(std::span<const double> angle_differences, double tolerance);
 
+/// For each row of `query`, the index of the nearest row of `train` (L2; ties: the lower index):
+/// over bytes where both hold whole numbers in [0, 255] (SIFT's), else OpenCV's brute force.
+/// Empty where either is empty or their widths or types differ.
+[[nodiscard]] std::vector<int> nearest_descriptors(const cv::Mat& query, const cv::Mat& train);
+
 /// Matches reference descriptors against current descriptors (cv::BFMatcher, NORM_L2, k = 2).
 class Matcher {
  public:
