@@ -154,6 +154,7 @@ bool Episode::Impl::next_target() {
     r.out.name = taught.name;
     r.out.pick = pick_;
     if (s_.order == Scenario::Order::kAuto) {
+      r.X_WR_prior = world_->pose(taught.name) * taught.X_OR();
       start_disturbance(i);
       if (pick_) {
         StepRecord row;
@@ -237,6 +238,7 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
   const servo::ControllerOptions& co = controller_options_;
   if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) t.pipeline->set_aggregate_axis(aggregate_axis());
   Perception p;
+  apply_region_prior(t, observe().X_WC);
   p.out = timed(result_.times.perception, [&] { return t.pipeline->step(frame); });
   const servo::ControlOutput& control = p.out.control;
   const servo::Diagnostics& d = control.diagnostics;
@@ -268,6 +270,9 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
         p.ok && grasp::within_capture(taught_[t.index].geometry.capture, estimate, d.confidence, 2.0, &why);
     p.residual.doubt = why;
   }
+  // Clutter: matches that put the target elsewhere are a look-alike's: hold still, as when lost.
+  t.elsewhere = p.searching ? std::string() : elsewhere(t, d, observe().X_WC);
+  if (!t.elsewhere.empty()) p.ok = false;
   perception_.emplace(std::move(p));
   return *perception_;
 }
@@ -280,7 +285,7 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   const grasp::SequencerOptions& so = t.so;
   // A caller's step after the sequencer decided convergence: the servo goes on.
   if (user != nullptr && sequencer.state() == grasp::State::kApproach) sequencer.reset(world_->time());
-  if (t.step >= s_.control.max_steps && s_.order == Scenario::Order::kAuto && t.last_estimate &&
+  if (t.step >= s_.control.max_steps && s_.order == Scenario::Order::kAuto && t.last_estimate && t.elsewhere.empty() &&
       t.last_residual.translation <= kHoverFactor * so.translation_tolerance &&
       t.last_residual.rotation <= kHoverFactor * so.rotation_tolerance &&
       grasp::within_capture(taught.geometry.capture, *t.last_estimate, t.last_confidence, 2.0)) {
@@ -357,8 +362,10 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
     row.status = "ok: " + row.phase_detail;
   } else {
     row.servo_status = ok || d.holds() ? d.status : servo::StepStatus::kHold;
-    row.status =
-        (ok || d.holds() ? d.status_text() : "hold: features lost (" + std::to_string(d.used) + " used)") + perception;
+    row.status = (ok || d.holds()       ? d.status_text()
+                  : t.elsewhere.empty() ? "hold: features lost (" + std::to_string(d.used) + " used)"
+                                        : "hold: " + t.elsewhere) +
+                 perception;
   }
   if (user != nullptr) {
     // The caller's twist moved the camera; the pipeline's status stays beside it.
@@ -639,7 +646,8 @@ bool Episode::Impl::refused_at_teaching(std::size_t i, const TaughtTarget& taugh
 void Episode::Impl::finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer,
                                   TargetOutcome& out) {
   if (!arm_fault_.empty() && out.failure.empty()) out.failure = "arm: " + arm_fault_;
-  if (sequencer.state() == grasp::State::kFailed && out.failure.empty()) out.failure = sequencer.failure();
+  if (sequencer.state() == grasp::State::kFailed && out.failure.empty())
+    out.failure = sequencer.failure() + (run_ && !run_->elsewhere.empty() ? " (" + run_->elsewhere + ")" : "");
   out.grasped = sequencer.grasped() && sequencer.state() == grasp::State::kDone;
   out.lift_height_m = sequencer.lift_height_m();
   if (!out.grasped && out.failure.empty()) out.failure = "not grasped";

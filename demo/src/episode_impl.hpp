@@ -127,6 +127,10 @@ class Episode::Impl {
     double unfollowable = 0.0;  ///< [m/s] a 5-DOF arm: the largest part of the motion it cannot make
     int step = 0;
     bool servo_over = false;  ///< the servo loop ended
+    /// episode.order auto: the target's pre-grasp camera pose where the pick saw it, and why the
+    /// last frame's matches were not of it (another object's: they put it elsewhere).
+    std::optional<Eigen::Isometry3d> X_WR_prior;
+    std::string elsewhere;
   };
 
   /// A queued camera command: from physics step `at` on, this velocity [m/s, rad/s].
@@ -167,6 +171,14 @@ class Episode::Impl {
   /// After a pick: the physics runs on, the arm holding still, until the targets left are at
   /// rest (what the pick disturbed slides or topples first), at most kSettleTime.
   void settle_clutter();
+  /// episode.order auto: tells the target's pipeline where its face will be in the next frame,
+  /// from the kinematics and where the pick saw it (VisualServo::set_region_prior).
+  void apply_region_prior(TargetRun& t, const Eigen::Isometry3d& X_WC);
+  /// Why a frame's planar pose (the staged law's) is of another object than the one picked: it
+  /// puts the target further from where the pick saw it than 4 cm and a quarter of the camera's
+  /// distance from there (empty: it does not).
+  [[nodiscard]] std::string elsewhere(const TargetRun& t, const servo::Diagnostics& d,
+                                      const Eigen::Isometry3d& X_WC) const;
   void start_disturbance(std::size_t i);
   void end_disturbance(TargetOutcome& out);
   // --- a moving target (episode_motion.cpp) ---

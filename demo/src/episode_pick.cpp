@@ -25,7 +25,10 @@ constexpr double kSettleTime = 3.0;             // [s] the longest wait for dist
 constexpr double kRestSpeed = 0.005;            // [m/s] at rest below this
 constexpr double kMovedDuringTransfer = 0.005;  // [m] a target that moved more is transferred to again
 constexpr int kTransferRounds = 3;
-constexpr double kToppled = 30.0;  // [deg] a taught face turned further from the top is not approached
+constexpr double kElsewhere = 0.04;     // [m] at the pre-grasp pose: matches that put the target further off
+                                        // are another object's
+constexpr double kPriorRadius = 0.025;  // [m] on the face: matches further from where the pick saw them are dropped
+constexpr double kToppled = 30.0;       // [deg] a taught face turned further from the top is not approached
 
 std::string joined(const std::vector<std::string>& names) {
   std::string out;
@@ -225,6 +228,44 @@ void Episode::Impl::end_disturbance(TargetOutcome& out) {
   }
   neighbours_at_start_.clear();
   out.disturbance = d;
+}
+
+void Episode::Impl::apply_region_prior(TargetRun& t, const Eigen::Isometry3d& X_WC) {
+  if (!t.X_WR_prior || !t.pipeline) return;
+  const servo::ReferenceModel& model = taught_[t.index].model;
+  // The face plane n . p = d (reference frame) seen from the camera: p_C = (R + t n^T / d) p_R.
+  const Eigen::Isometry3d X_CR = X_WC.inverse() * *t.X_WR_prior;
+  const servo::FacePlane& plane = model.plane;
+  if (!(plane.distance > 0.0)) return;
+  const Eigen::Matrix3d H = X_CR.linear() + X_CR.translation() * plane.normal.transpose() / plane.distance;
+  const Eigen::Matrix3d K = Eigen::Vector3d(model.intrinsics.fx, model.intrinsics.fy, 1.0).asDiagonal();
+  const Eigen::Matrix3d H_px = K * H * K.inverse();
+  const double depth = (X_CR * (plane.distance * plane.normal)).z();
+  if (!(depth > 0.0) || !H_px.allFinite()) {
+    t.pipeline->set_region_prior(std::nullopt);
+    return;
+  }
+  t.pipeline->set_region_prior(H_px, std::max(12.0, model.intrinsics.fx * kPriorRadius / depth));
+}
+
+std::string Episode::Impl::elsewhere(const TargetRun& t, const servo::Diagnostics& d,
+                                     const Eigen::Isometry3d& X_WC) const {
+  // Only near the reference: a coarse view's planar pose can take the mirrored tilt (IPPE's other
+  // solution) until the camera comes closer.
+  if (!t.X_WR_prior || d.phase != servo::Phase::kFine || !d.pose_valid || !d.pose_displacement.allFinite()) return {};
+  // The displacement d = (R^T t, theta u) of the camera from the reference (X_RC = (R, t)).
+  const Eigen::Vector3d w = d.pose_displacement.tail<3>();
+  Eigen::Isometry3d X_RC = Eigen::Isometry3d::Identity();
+  if (w.norm() > 0.0) X_RC.linear() = Eigen::AngleAxisd(w.norm(), w / w.norm()).toRotationMatrix();
+  X_RC.translation() = X_RC.linear() * Eigen::Vector3d(d.pose_displacement.head<3>());
+  // A margin of a quarter of the camera's distance from the pre-grasp pose.
+  const double off = ((X_WC * X_RC.inverse()).translation() - t.X_WR_prior->translation()).norm();
+  const double far = (X_WC.translation() - t.X_WR_prior->translation()).norm();
+  if (off <= kElsewhere + 0.25 * far) return {};
+  char why[200];
+  std::snprintf(why, sizeof why, "the matched features put %s %.0f mm from where the pick saw it (another object's)",
+                s_.targets[t.index].name.c_str(), 1e3 * off);
+  return why;
 }
 
 void Episode::Impl::settle_clutter() {

@@ -1,5 +1,7 @@
 #include "siftservo/servo/visual_servo.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -97,6 +99,24 @@ ServoOutput VisualServo::step(const cv::Mat& image) {
     else
       out.driving.result = out.matched;
   }
+  // The caller's region prior: the reference view's matches far from where it expects them are
+  // another object's (the subset left is still verified: the check's inliers, fewer).
+  dropped_by_prior_ = 0;
+  if (prior_ && out.driving.view == 0) {
+    std::vector<Match>& m = out.driving.result.matches;
+    const auto far = [&](const Match& x) {
+      const Keypoint& r = model_->features.keypoints[static_cast<std::size_t>(x.reference)];
+      const Keypoint& c = out.current.keypoints[static_cast<std::size_t>(x.current)];
+      const Eigen::Vector3d q = *prior_ * Eigen::Vector3d(r.u, r.v, 1.0);
+      if (!(q.z() > 0.0)) return true;
+      return std::hypot(q.x() / q.z() - c.u, q.y() / q.z() - c.v) > prior_radius_;
+    };
+    const std::size_t before = m.size();
+    m.erase(std::remove_if(m.begin(), m.end(), far), m.end());
+    dropped_by_prior_ = static_cast<int>(before - m.size());
+    if (dropped_by_prior_ > 0 && static_cast<int>(m.size()) < matcher_.min_verified())
+      out.driving.result.report.geometry_applied = false;  // too few of the target's own to verify
+  }
   // Another reference view drives: the tracker follows the reference view's features only, so
   // the next frame is a whole-frame SIFT frame again.
   if (tracker_ && out.driving.view != 0) tracker_->reset();
@@ -108,7 +128,16 @@ ServoOutput VisualServo::step(const cv::Mat& image) {
   return out;
 }
 
+void VisualServo::set_region_prior(const std::optional<Eigen::Matrix3d>& homography, double radius) {
+  if (homography && (!homography->allFinite() || !std::isfinite(radius) || radius <= 0.0))
+    throw std::invalid_argument(
+        "VisualServo::set_region_prior: the homography and the radius must be finite, the radius > 0");
+  prior_ = homography;
+  prior_radius_ = radius;
+}
+
 void VisualServo::reset() {
+  prior_.reset();
   law_->reset();
   if (tracker_) tracker_->reset();
   if (selector_) selector_->reset();

@@ -3,6 +3,7 @@
 // geometric check, face plane, depths, views) and its handling of bad frames.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
@@ -200,6 +201,40 @@ TEST(TeachReferenceViews, RendersEachViewsVerificationViewsThenTheViewWithSeedsI
   calls.clear();
   EXPECT_EQ(teach_reference_views(model, render, ReferenceViewTeaching{}, SiftExtractor(), {}, 7), 7U);
   EXPECT_TRUE(calls.empty());
+}
+
+// The region prior: the print shifted by 12 px; a prior that expects it 12 px to the right keeps
+// every match (all lie within 4 px of their prediction); one that expects it 60 px to the left
+// drops them all (another object's, as an identical copy beside the target would be), and the
+// rest is not verified, so the staged law does not servo on it. reset() clears the prior.
+TEST(VisualServo, TheRegionPriorDropsMatchesFarFromWhereTheObjectIsExpected) {
+  const auto model = taught_print();
+  const cv::Mat frame = warped(print_image(), 0.0, 1.0, 12.0);
+  auto shift = [](double du) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+    H(0, 2) = du;
+    return H;
+  };
+  VisualServo pipeline(model, VisualServoOptions{});
+  const ServoOutput free = pipeline.step(frame);
+  ASSERT_GE(free.driving.result.matches.size(), 20U);
+  pipeline.reset();
+  pipeline.set_region_prior(shift(12.0), 4.0);
+  const ServoOutput kept = pipeline.step(frame);
+  EXPECT_EQ(pipeline.dropped_by_prior(), 0);
+  EXPECT_EQ(kept.driving.result.matches.size(), free.driving.result.matches.size());
+  pipeline.reset();
+  pipeline.set_region_prior(shift(-60.0), 10.0);
+  const ServoOutput dropped = pipeline.step(frame);
+  EXPECT_EQ(pipeline.dropped_by_prior(), static_cast<int>(free.driving.result.matches.size()));
+  EXPECT_TRUE(dropped.driving.result.matches.empty());
+  EXPECT_FALSE(dropped.driving.result.report.geometry_applied);
+  EXPECT_EQ(dropped.control.diagnostics.used, 0);  // the law holds or searches, it servoes on nothing
+  pipeline.reset();                                // clears the prior
+  EXPECT_EQ(pipeline.step(frame).driving.result.matches.size(), free.driving.result.matches.size());
+  EXPECT_EQ(pipeline.dropped_by_prior(), 0);
+  EXPECT_THROW(pipeline.set_region_prior(shift(0.0), 0.0), std::invalid_argument);
+  EXPECT_THROW(pipeline.set_region_prior(shift(std::nan("")), 5.0), std::invalid_argument);
 }
 
 }  // namespace

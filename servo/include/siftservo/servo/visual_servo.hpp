@@ -104,6 +104,14 @@ class VisualServo {
 
   /// Forgets everything earlier frames left: the law's state, the tracked features, the active view.
   void reset();
+  /// Where the caller expects the object in the next frames: `homography` maps reference (u, v)
+  /// to current (u, v) (both relative to the principal point), predicted from the kinematics and
+  /// where the object was seen; the reference view's matches whose current keypoint lies more
+  /// than `radius` px from its prediction are dropped before the law (another object's features:
+  /// an identical copy or a look-alike beside the target). std::nullopt, or reset(), clears it.
+  void set_region_prior(const std::optional<Eigen::Matrix3d>& homography, double radius = 0.0);
+  /// The reference view's matches the region prior dropped in the last step.
+  [[nodiscard]] int dropped_by_prior() const { return dropped_by_prior_; }
   /// A 5-DOF arm's aggregated alpha/beta axis, for an arm whose available axis turns (forwarded
   /// to the law).
   void set_aggregate_axis(const Eigen::Vector2d& axis) { law_->set_aggregate_axis(axis); }
@@ -122,6 +130,9 @@ class VisualServo {
   std::optional<FeatureTracker> tracker_;
   std::optional<ViewSelector> selector_;
   std::shared_ptr<ControlLaw> law_;
+  std::optional<Eigen::Matrix3d> prior_;
+  double prior_radius_ = 0.0;
+  int dropped_by_prior_ = 0;
 };
 
 }  // namespace siftservo::servo
