@@ -7,6 +7,8 @@ rig:
   focal: 300           # px
   z_ref_mm: 130        # the paper's reference distance
   noise_sigma: 1.0     # grey levels
+  pixel_samples: 1     # per pixel and axis: 1 the pixel centre (the rig's parts as measured);
+                       # the scenario-based parts (objects, moving, clutter) use the scene files' 2
   verification_views: 8
 gain: 0.25             # share of each feature error removed per step
 iterations: 150

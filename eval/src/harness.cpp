@@ -78,6 +78,7 @@ Params load_params(const std::filesystem::path& file, bool quick) {
       if (r["focal"]) p.rig.focal = r["focal"].as<double>();
       if (r["z_ref_mm"]) p.rig.z_ref = r["z_ref_mm"].as<double>() / 1000.0;
       if (r["noise_sigma"]) p.rig.noise_sigma = r["noise_sigma"].as<double>();
+      if (r["pixel_samples"]) p.rig.pixel_samples = r["pixel_samples"].as<int>();
       if (r["verification_views"]) p.rig.verification_views = r["verification_views"].as<int>();
     }
     get("gain", p.gain);
@@ -120,6 +121,10 @@ Params load_params(const std::filesystem::path& file, bool quick) {
   if (p.roll_step_deg < 1 || p.roll_step_deg > 180 || 180 % p.roll_step_deg != 0)
     throw std::runtime_error(file.string() + ": roll_step_deg: expected a divisor of 180 (1 ... 180), got " +
                              std::to_string(p.roll_step_deg));
+  if (p.rig.pixel_samples < 1 || p.rig.pixel_samples > siftservo::sim::kMaxPixelSamples)
+    throw std::runtime_error(file.string() + ": rig.pixel_samples: expected 1 ... " +
+                             std::to_string(siftservo::sim::kMaxPixelSamples) + ", got " +
+                             std::to_string(p.rig.pixel_samples));
   p.rig.seed = p.seed;
   return p;
 }

@@ -84,7 +84,9 @@ void write_report(const RunContext& ctx, const std::filesystem::path& report, co
         "simulator (EGL, textured `"
      << ctx.params.rig.asset << "` asset on the table, " << ctx.params.rig.width << "x" << ctx.params.rig.height
      << ", lambda = " << ctx.params.rig.focal << " px, " << ctx.params.rig.noise_sigma
-     << " grey levels of pixel noise), with real SIFT, the automatic feature identification of section II "
+     << " grey levels of pixel noise, " << ctx.params.rig.pixel_samples << " x " << ctx.params.rig.pixel_samples
+     << " samples per pixel; the scenario-based parts 13-15 render as their scene files say, 2 x 2 by default), "
+        "with real SIFT, the automatic feature identification of section II "
         "("
      << ctx.params.rig.verification_views
      << " verification views) and a free-flying camera that integrates "

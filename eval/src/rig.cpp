@@ -38,6 +38,7 @@ Rig::Rig(const RigOptions& options, sim::Renderer& renderer) : options_(options)
   base_.lights = {sim::Light{Eigen::Vector3d(0.2, 0.3, -1.0).normalized(), {1.0, 1.0, 1.0}, 0.75},
                   sim::Light{Eigen::Vector3d(-0.4, -0.1, -0.7).normalized(), {1.0, 1.0, 1.0}, 0.2}};
   base_.noise_sigma = options_.noise_sigma;
+  base_.pixel_samples = options_.pixel_samples;
   sim::Material dark;
   dark.diffuse = Eigen::Vector3f(0.12F, 0.12F, 0.14F);
   dark.specular = Eigen::Vector3f(0.0F, 0.0F, 0.0F);

@@ -31,6 +31,9 @@ struct RigOptions {
   double z_ref = 0.13;       ///< [m] reference distance to the textured face
   double tilt = 0.0;         ///< [rad] tilt of the face to the reference image plane
   double noise_sigma = 1.0;  ///< grey levels of Gaussian pixel noise per frame
+  /// Samples per pixel along each axis (sim::SceneView::pixel_samples); 1, the pixel centre, is
+  /// what the rig's parts of the report were measured with (scene files default to 2).
+  int pixel_samples = 1;
   int verification_views = 8;
   /// Additional reference views (large-view servoing): rings at these tilts off the face normal
   /// [deg], `reference_view_azimuths` views each, at `reference_view_distance` times z_ref from

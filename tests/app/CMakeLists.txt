@@ -148,3 +148,12 @@ set_tests_properties(e2e_servo_recorded_frames PROPERTIES LABELS "e2e;render;cli
 siftservo_add_test(NAME app_fine_phase_tests
   SOURCES test_fine_phase.cpp
   LIBS demo LABELS "e2e;render")
+
+# scripts/convergence-report (true error at convergence against the stop's tolerances).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME convergence_report
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_convergence_report.py
+            ${PROJECT_SOURCE_DIR}/scripts/convergence-report)
+  set_tests_properties(convergence_report PROPERTIES LABELS unit)
+endif()
