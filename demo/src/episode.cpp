@@ -174,8 +174,7 @@ bool Episode::Impl::next_target() {
       continue;
     }
     // Auto order: an object that fell off the table while the arm went to it is not servoed.
-    if (s_.order == Scenario::Order::kAuto &&
-        world_->pose(taught.name).translation().z() < world_->table_top_height() - 0.02) {
+    if (s_.order == Scenario::Order::kAuto && off_table(taught.name)) {
       r.out.final_task_error = task_error(i);
       r.out.failure = "not attempted: " + taught.name + " fell off the table";
       record_outcome(std::move(r.out));
@@ -466,8 +465,7 @@ void Episode::Impl::record_outcome(TargetOutcome outcome) {
         std::find_if(s_.targets.begin(), s_.targets.end(), [&](const TargetSpec& t) { return t.name == outcome.name; });
     const auto index = static_cast<std::size_t>(it - s_.targets.begin());
     if (!outcome.grasped && outcome.iterations > 0 && arm_fault_.empty() && it != s_.targets.end() &&
-        std::count(order_.begin(), order_.end(), index) < 2 &&
-        world_->pose(outcome.name).translation().z() > world_->table_top_height() - 0.02)
+        std::count(order_.begin(), order_.end(), index) < 2 && !off_table(outcome.name))
       order_.push_back(index);
   }
   if (!outcome.grasped || !outcome.failure.empty()) {

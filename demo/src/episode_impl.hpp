@@ -164,6 +164,8 @@ class Episode::Impl {
     std::string problem;   ///< why it cannot be attempted at all (off the table, ...)
     bool refused = false;  ///< teaching refused its model (it goes last, reported then)
   };
+  /// The object fell off the table (more than 2 cm below its top).
+  [[nodiscard]] bool off_table(const std::string& name) const;
   [[nodiscard]] PickCandidate assess_pick(std::size_t i);
   /// Moves the target to attempt next to order_[next_] (listed: as it is) and records why;
   /// false when every target left is not reachable (their outcomes recorded).

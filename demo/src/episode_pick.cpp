@@ -44,11 +44,15 @@ std::string percent(double share) {
 
 }  // namespace
 
+bool Episode::Impl::off_table(const std::string& name) const {
+  return world_->pose(name).translation().z() < world_->table_top_height() - 0.02;
+}
+
 Episode::Impl::PickCandidate Episode::Impl::assess_pick(std::size_t i) {
   PickCandidate c;
   c.index = i;
   const std::string& name = s_.targets[i].name;
-  if (world_->pose(name).translation().z() < world_->table_top_height() - 0.02) {
+  if (off_table(name)) {
     c.problem = "off the table";
     return c;
   }
@@ -211,7 +215,7 @@ void Episode::Impl::start_disturbance(std::size_t i) {
   neighbours_at_start_.clear();
   for (const std::string& name : world_->object_names()) {
     if (name == s_.targets[i].name || std::find(cleared_.begin(), cleared_.end(), name) != cleared_.end()) continue;
-    if (world_->pose(name).translation().z() < world_->table_top_height() - 0.02) continue;  // off the table already
+    if (off_table(name)) continue;  // off the table already
     neighbours_at_start_.emplace_back(name, world_->pose(name).translation());
   }
 }
@@ -274,8 +278,7 @@ void Episode::Impl::settle_clutter() {
     bool moving = false;
     for (std::size_t n = next_; n < order_.size() && !moving; ++n) {
       const std::string& name = s_.targets[order_[n]].name;
-      moving = world_->linear_velocity(name).norm() > kRestSpeed &&
-               world_->pose(name).translation().z() > world_->table_top_height() - 0.02;
+      moving = world_->linear_velocity(name).norm() > kRestSpeed && !off_table(name);
     }
     if (!moving) return;
     step_once();
@@ -298,7 +301,7 @@ void Episode::Impl::transfer(std::size_t i) {
   const int rounds = s_.order == Scenario::Order::kAuto && !moving_scene_ ? kTransferRounds : 1;
   for (int round = 0; round < rounds && arm_fault_.empty(); ++round) {
     const Eigen::Isometry3d X_WO = world_->pose(name);
-    if (round > 0 && X_WO.translation().z() < world_->table_top_height() - 0.02) return;  // it fell off
+    if (round > 0 && off_table(name)) return;  // it fell off
     // On a conveyor the start follows where the belt has taken the object (an initial condition
     // of the experiment, as the first target's start is).
     const Eigen::Isometry3d start =
