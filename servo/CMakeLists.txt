@@ -47,6 +47,7 @@ add_library(servo
   src/identification.cpp
   src/reference_model.cpp
   src/tracker.cpp
+  src/edge_tracker.cpp
 )
 add_library(siftservo::servo ALIAS servo)
 # Installed as libsiftservo_servo.a, imported by consumers as siftservo::servo.

@@ -145,6 +145,10 @@ add_test(NAME e2e_servo_recorded_frames
 set_tests_properties(e2e_servo_recorded_frames PROPERTIES LABELS "e2e;render;cli" TIMEOUT 600)
 
 # The servo's estimates near the reference by pixel sampling (the fine phase's bias).
+siftservo_add_test(NAME app_edge_tracker_tests
+  SOURCES test_edge_tracker.cpp
+  LIBS demo LABELS render)
+
 siftservo_add_test(NAME app_fine_phase_tests
   SOURCES test_fine_phase.cpp
   LIBS demo LABELS "e2e;render")
