@@ -623,6 +623,31 @@ cv::Mat word_print(int W, int H, const Palette& p, const std::string& word) {
   return face;
 }
 
+/// A word and a small label (a sticker with a line of print and a bar code) on a plain colour: a
+/// plain box with little on it, the features clustered in two places.
+cv::Mat word_and_label_print(int W, int H, const Palette& p) {
+  cv::Mat face(H, W, CV_8UC3, p.base);
+  int baseline = 0;
+  const double scale = W / 320.0;
+  const cv::Size size = cv::getTextSize("NORD", cv::FONT_HERSHEY_TRIPLEX, scale, 3, &baseline);
+  cv::putText(face, "NORD", {W / 10, H / 3 + size.height / 2}, cv::FONT_HERSHEY_TRIPLEX, scale, p.accent, 3,
+              cv::LINE_AA);
+  const cv::Rect label(W * 3 / 5, H * 3 / 5, W / 4, H / 4);
+  cv::rectangle(face, label, cv::Scalar(245, 245, 245), -1, cv::LINE_AA);
+  cv::putText(face, "250 g", {label.x + label.width / 10, label.y + label.height / 3}, cv::FONT_HERSHEY_SIMPLEX,
+              label.width / 260.0, p.ink, 1, cv::LINE_AA);
+  // A bar code: bars of 1 to 3 units, from a fixed pattern.
+  const int unit = std::max(1, label.width / 60);
+  int x = label.x + label.width / 10;
+  const int widths[] = {1, 2, 1, 3, 1, 1, 2, 3, 1, 2, 2, 1, 3, 1, 2, 1, 1, 3};
+  for (std::size_t k = 0; k < std::size(widths) && x < label.x + label.width * 9 / 10; ++k) {
+    if (k % 2 == 0)
+      cv::rectangle(face, cv::Rect(x, label.y + label.height / 2, widths[k] * unit, label.height * 2 / 5), p.ink, -1);
+    x += widths[k] * unit;
+  }
+  return face;
+}
+
 CatalogEntry make_print_box(const std::filesystem::path& dir, const std::string& name, double sx, double sy, double sz,
                             double mass, const cv::Mat& print, const Palette& p) {
   const auto px = [](double m) { return static_cast<int>(std::lround(m * kPixelsPerMetre)); };
@@ -702,6 +727,9 @@ int main(int argc, char** argv) {
     catalog.push_back(make_print_box(
         dir, "word_box", 0.15, 0.065, 0.075, 0.12,
         word_print(W, H, {{220, 225, 230}, {180, 190, 200}, {40, 40, 200}, {20, 20, 150}}, "ZEN"), print_palette));
+    catalog.push_back(make_print_box(
+        dir, "label_box", 0.15, 0.065, 0.075, 0.12,
+        word_and_label_print(W, H, {{200, 215, 225}, {170, 180, 190}, {30, 90, 30}, {25, 25, 25}}), print_palette));
   }
 
   std::ofstream out(dir / "catalog.txt");

@@ -238,6 +238,11 @@ const Episode::Impl::Perception& Episode::Impl::perceive() {
   if (co.aggregate_alpha_beta && gripper_->arm() != nullptr) t.pipeline->set_aggregate_axis(aggregate_axis());
   Perception p;
   apply_region_prior(t, observe().X_WC);
+  // A target tracked by its edges starts from where the kinematics put it: the taught pose, or
+  // where the pick saw it.
+  if (taught_[t.index].model.edges)
+    t.pipeline->set_pose_prior(observe().X_WC.inverse() *
+                               (t.X_WR_prior ? *t.X_WR_prior : taught_[t.index].geometry.X_WR));
   p.out = timed(result_.times.perception, [&] { return t.pipeline->step(frame); });
   const servo::ControlOutput& control = p.out.control;
   const servo::Diagnostics& d = control.diagnostics;
@@ -354,7 +359,11 @@ bool Episode::Impl::servo_once(const servo::Vector6d* user) {
   if (t.motion && user == nullptr) track_target(p, row);
   if (moving_scene_ && ok && !searching) note_tracking_error(row.task);
   const std::string view_note = d.view > 0 ? " (reference view " + std::to_string(d.view) + ")" : "";
-  const std::string perception = s_.tracking ? (described ? " [sift]" : " [tracked]") : "";
+  // Which perception drove the step: the mesh's edges, or (with the fast pipeline) SIFT or tracking.
+  const servo::EdgeTrack* edges = p.out.edge_track ? &*p.out.edge_track : nullptr;
+  const std::string perception = edges != nullptr ? (edges->ok ? " [edges]" : " [" + edges->reason + "]")
+                                 : s_.tracking    ? (described ? " [sift]" : " [tracked]")
+                                                  : "";
   if (ok && d.status == servo::StepStatus::kOk && d.phase != servo::Phase::kNone) {
     row.phase = d.phase;
     row.phase_detail = servo::to_string(d.phase) + view_note + perception;

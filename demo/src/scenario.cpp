@@ -167,13 +167,14 @@ void read_teach(const Reader& r, const YAML::Node& t, TeachOptions& o) {
   r.only_keys(
       t, k,
       {"z_ref", "views", "tilt_deg", "shift_mm", "roll_deg", "hide_occluders", "min_view_share", "epipolar_threshold",
-       "ambiguity_median_ratio", "ambiguity_norm_ratio", "reference_views", "sift_adaptation"});
+       "ambiguity_median_ratio", "ambiguity_norm_ratio", "reference_views", "sift_adaptation", "edge_tracking_below"});
   o.z_ref = r.number_in(t, k, "z_ref", o.z_ref, 0.03, 2.0);
   o.views = r.integer_in(t, k, "views", o.views, 0, 64);
   o.view_tilt = r.number_in(t, k, "tilt_deg", o.view_tilt / kDegree, 0.0, 45.0) * kDegree;
   o.view_shift = r.number_in(t, k, "shift_mm", o.view_shift * 1e3, 0.0, 200.0) * 1e-3;
   o.view_roll = r.number_in(t, k, "roll_deg", o.view_roll / kDegree, 0.0, 90.0) * kDegree;
   o.hide_occluders = r.boolean(t, k, "hide_occluders", o.hide_occluders);
+  o.edge_tracking_below = r.integer_in(t, k, "edge_tracking_below", o.edge_tracking_below, 0, 100000);
   o.identification.min_view_share = r.number_in(t, k, "min_view_share", o.identification.min_view_share, 0.0, 1.0);
   o.identification.epipolar_threshold =
       r.number_in(t, k, "epipolar_threshold", o.identification.epipolar_threshold, 0.0, 100.0, true);

@@ -248,6 +248,42 @@ std::vector<std::string> provenance_changes(const std::string& saved, const std:
   return changed;
 }
 
+namespace {
+
+// Replaces a target's SIFT model by its edge model (teach.edge_tracking_below).
+void use_edge_model(const Scenario& scenario, TaughtTarget& target, const servo::Intrinsics& intrinsics) {
+  // The object's mesh in the reference camera frame.
+  const sim::ObjectDescription& object = object_description(scenario, target.name);
+  const Eigen::Isometry3d X_RO = target.geometry.X_WR.inverse() * target.geometry.X_WO;
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  for (const sim::SubMesh& mesh : object.model->meshes) {
+    const int base = static_cast<int>(vertices.size());
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
+      vertices.push_back(X_RO *
+                         Eigen::Vector3d(mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]));
+    for (std::size_t i = 0; i + 2 < mesh.indices.size(); i += 3)
+      triangles.push_back({base + static_cast<int>(mesh.indices[i]), base + static_cast<int>(mesh.indices[i + 1]),
+                           base + static_cast<int>(mesh.indices[i + 2])});
+  }
+  servo::ReferenceModel& m = target.model;
+  servo::EdgeModel edges =
+      servo::make_edge_model(std::move(vertices), std::move(triangles), m.face_plane(), intrinsics);
+  // The virtual features replace the few SIFT ones (the identification report stays).
+  m.features.keypoints = edges.keypoints_at(Eigen::Isometry3d::Identity(), intrinsics);
+  m.features.descriptors =
+      cv::Mat::zeros(static_cast<int>(m.features.keypoints.size()), 128, CV_32F);  // SIFT's descriptor length
+  m.stats.assign(m.features.keypoints.size(), servo::FeatureStats{});
+  for (std::size_t i = 0; i < m.stats.size(); ++i) m.stats[i].candidate_index = static_cast<int>(i);
+  m.depths.clear();
+  m.planar = true;
+  m.plane_rms = 0.0;
+  m.views.clear();
+  m.edges = std::move(edges);
+}
+
+}  // namespace
+
 cv::Mat object_mask(const Scenario& scenario, const std::string& name, const TargetGeometry& geometry) {
   const sim::ObjectDescription& object = object_description(scenario, name);
   const sim::PinholeCamera& camera = scenario.scene.camera;
@@ -412,6 +448,13 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       }
       if (target.reteach_reason.empty()) {
         target.model = servo::ReferenceModel::load(model_file);
+        // A model saved before edge tracking, of an object that now gets it.
+        if (!target.model.edges && static_cast<int>(target.model.features.size()) < scenario.teach.edge_tracking_below)
+          target.reteach_reason = "it has " + std::to_string(target.model.features.size()) +
+                                  " verified features and no edge model (edge tracking is used below " +
+                                  std::to_string(scenario.teach.edge_tracking_below) + ")";
+      }
+      if (target.reteach_reason.empty()) {
         target.loaded = true;
         if (log)
           *log << "teach " << spec.name << ": loaded " << model_file.string() << " (" << target.model.features.size()
@@ -472,6 +515,8 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
     };
     (void)servo::teach_reference_views(target.model, render_at, rings, taught_extractor, to.identification,
                                        seed_base + 1000);
+    const int verified = static_cast<int>(target.model.features.size());
+    if (verified < to.edge_tracking_below) use_edge_model(scenario, target, intrinsics);
     target.model.save(model_file);
     write_text_atomically(provenance_file, [&](std::ostream& out) {
       out << "siftservo-model-provenance 1\n" << provenance;
@@ -495,6 +540,10 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
         *log << ")";
       }
       *log << "; " << target.sift_report;
+      if (target.model.edges)
+        *log << "; tracked by its edges (" << verified << " verified SIFT features, fewer than "
+             << to.edge_tracking_below << "): " << target.model.edges->triangles.size() << " triangles, "
+             << target.model.features.size() << " virtual features";
       *log << "; " << (target.model.planar ? "planar" : "not planar") << " (rms " << std::fixed << std::setprecision(1)
            << 1e3 * target.model.plane_rms << " mm from one plane)";
       double doubled = 0.0;

@@ -92,6 +92,7 @@ std::vector<ObjectCase> object_cases() {
       {"sparse print", "sparse", "box", "normal", 1.0, "asset: sparse_box, " + box},
       {"tiled print", "repetitive", "box", "normal", 1.0, "asset: tiled_box, " + box},
       {"one word", "one word", "box", "normal", 1.0, "asset: word_box, " + box},
+      {"word and label", "a word and a label", "box", "normal", 1.0, "asset: label_box, " + box},
       {"soup can on its side", "curved label", "cylinder (not planar)", "normal", 1.0,
        "asset: soup_can, mass: 0.3, shape: cylinder", "[90, 0, 90]"},
       {"duck (Collada)", "third-party", "non-planar mesh", "normal", 1.0, duck, "[0, 0, 0]"},
@@ -127,7 +128,9 @@ std::string slug(const std::string& name) {
 
 struct Run {
   bool taught = false;
-  int features = 0;
+  int features = 0;    ///< verified SIFT features (the model's, or before its edge model replaced them)
+  bool edges = false;  ///< tracked by its mesh's edges (teach.edge_tracking_below)
+  std::size_t edge_triangles = 0;
   std::string sift;  ///< teaching's SIFT choice
   bool converged = false;
   bool grasped = false;
@@ -171,7 +174,10 @@ std::string experiment_objects(const RunContext& ctx) {
         std::ostringstream teach_log;
         const auto taught = demo::teach_scenario(scenario, renderer, models, true, &teach_log);
         r.taught = true;
-        r.features = static_cast<int>(taught.front().model.features.size());
+        const servo::ReferenceModel& model = taught.front().model;
+        r.edges = model.edges.has_value();
+        r.edge_triangles = r.edges ? model.edges->triangles.size() : 0U;
+        r.features = r.edges ? model.report.after_verification : static_cast<int>(model.features.size());
         if (!taught.front().sift_report.empty()) r.sift = taught.front().sift_report;
         const demo::EpisodeResult e = demo::run_episode(scenario, taught, renderer, demo::EpisodeOptions{});
         const demo::TargetOutcome& t = e.targets.front();
@@ -222,8 +228,10 @@ std::string experiment_objects(const RunContext& ctx) {
         "grasp frame (the point between the pads, two standard deviations) inside the capture region that teaching "
         "computes from the gripper and the object (the column: across and along the jaws, yaw). A false convergence "
         "is an approach started with the true grasp frame outside that region. Teaching adapts SIFT "
-        "(the column says what it chose); an object whose teaching keeps too few verified features is refused with "
-        "its reason.\n\n"
+        "(the column says what it chose); an object whose teaching keeps fewer than 10 verified features "
+        "(`teach.edge_tracking_below`) is tracked by its mesh's edges instead (servo::EdgeTracker: the pose of the "
+        "mesh from the image's edges, started from the taught pose and the kinematics; the perception column), "
+        "and one that still cannot be servoed is refused with its reason.\n\n"
      << "| object | texture | shape | light | noise | verified features (SIFT) | capture region mm / mm / deg | "
         "perception | grasped | false conv. | final error mm / deg (median) | failures |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -276,8 +284,11 @@ std::string experiment_objects(const RunContext& ctx) {
                     1e3 * first.capture.along, first.capture.yaw / kRad);
     md << "| " << oc.name << " | " << oc.texture << " | " << oc.shape << " | " << oc.light << " | " << oc.noise << " | "
        << first.features << " (" << sift << ") | " << capture << " | "
-       << (refused_at_teaching ? "none (refused)" : "SIFT") << " | " << g << " / " << runs[c].size() << " | " << f
-       << " | " << error << " | " << (failures.str().empty() ? "-" : failures.str()) << " |\n";
+       << (refused_at_teaching ? "none (refused)"
+           : first.edges       ? "mesh edges (" + std::to_string(first.edge_triangles) + " triangles)"
+                               : std::string("SIFT"))
+       << " | " << g << " / " << runs[c].size() << " | " << f << " | " << error << " | "
+       << (failures.str().empty() ? "-" : failures.str()) << " |\n";
   }
   const int attempted = total - refused_runs;
   md << "\nOver all " << total << " episodes: " << grasped << " grasped (" << fmt_share(grasped, total) << "), "

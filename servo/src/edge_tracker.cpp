@@ -285,11 +285,18 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
         g[static_cast<std::size_t>(k + reach)] =
             std::abs(s.normal.x() * sample(gx, p.x(), p.y()) + s.normal.y() * sample(gy, p.x(), p.y()));
       }
+      // The nearest local maximum of the gradient that is an edge at all (the prediction is
+      // good: the camera's motion is known; a textured face's inner edges lie beyond it), the
+      // stronger of two equally near.
       int best = -1;
       for (int k = 1; k + 1 < static_cast<int>(g.size()); ++k) {
         const auto i = static_cast<std::size_t>(k);
         if (g[i] < options_.min_gradient || g[i] < g[i - 1] || g[i] < g[i + 1]) continue;
-        if (best < 0 || g[i] > g[static_cast<std::size_t>(best)]) best = k;
+        const int distance = std::abs(k - reach);
+        const int best_distance = std::abs(best - reach);
+        if (best < 0 || distance < best_distance ||
+            (distance == best_distance && g[i] > g[static_cast<std::size_t>(best)]))
+          best = k;
       }
       if (best < 0) continue;
       // Sub-pixel: the parabola through the peak and its neighbours.

@@ -1,4 +1,5 @@
-// Save and load of the reference model, format version 3, reading 1 and 2 too (docs/reference-model-format.md).
+// Save and load of the reference model, format version 3 (4 with an edge model), reading 1 and 2 too
+// (docs/reference-model-format.md).
 #include "siftservo/servo/reference_model.hpp"
 
 #include <algorithm>
@@ -193,7 +194,7 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
   if (!out) throw ModelFileError(path.string() + ": cannot open file for writing");
 
   // Header and model-level values.
-  out << kMagic << ' ' << kReferenceModelFormatVersion << '\n';
+  out << kMagic << ' ' << (edges ? 4 : 3) << '\n';
   out << "# docs/reference-model-format.md; lengths in px (u, v relative to the principal point), "
          "angles in rad, z_ref in m\n";
   out << "intrinsics " << format_double(intrinsics.fx) << ' ' << format_double(intrinsics.fy) << ' '
@@ -250,6 +251,20 @@ void ReferenceModel::save(const std::filesystem::path& path) const {
       const float* row = view.features.descriptors.ptr<float>(static_cast<int>(i));
       for (int j = 0; j < kDescriptorLength; ++j) out << ' ' << format_float(row[j]);
       out << '\n';
+    }
+  }
+  // The edge model (format 4): the mesh in the reference camera frame, then the virtual points.
+  if (edges) {
+    out << "edges " << edges->vertices.size() << ' ' << edges->triangles.size() << ' ' << edges->points.size() << ' '
+        << format_double(edges->sigma) << '\n';
+    for (const Eigen::Vector3d& v : edges->vertices)
+      out << "vertex " << format_double(v.x()) << ' ' << format_double(v.y()) << ' ' << format_double(v.z()) << '\n';
+    for (const auto& t : edges->triangles) out << "triangle " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+    for (std::size_t i = 0; i < edges->points.size(); ++i) {
+      const Eigen::Vector3d& p = edges->points[i];
+      const Eigen::Vector3d& d = edges->directions[i];
+      out << "vpoint " << format_double(p.x()) << ' ' << format_double(p.y()) << ' ' << format_double(p.z()) << ' '
+          << format_double(d.x()) << ' ' << format_double(d.y()) << ' ' << format_double(d.z()) << '\n';
     }
   }
   out << "end\n";
@@ -492,6 +507,47 @@ ReferenceModel ReferenceModel::load(const std::filesystem::path& path) {
       if (n > 0) std::copy(values.begin(), values.end(), view.features.descriptors.ptr<float>(0));
       model.views.push_back(std::move(view));
     }
+  }
+
+  if (version >= 4) {
+    // edges VERTICES TRIANGLES POINTS SIGMA, then the records.
+    reader.next("edges");
+    reader.expect_size(5);
+    const int nv = reader.to_int(1, "edge model vertex count", 0);
+    const int nt = reader.to_int(2, "edge model triangle count", 0);
+    const int np = reader.to_int(3, "edge model point count", 0);
+    check_count(nv, 4U, "edge model vertices");
+    check_count(nt, 4U, "edge model triangles");
+    check_count(np, 7U, "edge model points");
+    EdgeModel e;
+    e.sigma = reader.to_double(4, "edge model sigma");
+    for (int i = 0; i < nv; ++i) {
+      reader.next("vertex");
+      reader.expect_size(4);
+      e.vertices.emplace_back(reader.to_double(1, "x"), reader.to_double(2, "y"), reader.to_double(3, "z"));
+    }
+    for (int i = 0; i < nt; ++i) {
+      reader.next("triangle");
+      reader.expect_size(4);
+      e.triangles.push_back({reader.to_int(1, "vertex index", 0), reader.to_int(2, "vertex index", 0),
+                             reader.to_int(3, "vertex index", 0)});
+    }
+    for (int i = 0; i < np; ++i) {
+      reader.next("vpoint");
+      reader.expect_size(7);
+      e.points.emplace_back(reader.to_double(1, "x"), reader.to_double(2, "y"), reader.to_double(3, "z"));
+      e.directions.emplace_back(reader.to_double(4, "dx"), reader.to_double(5, "dy"), reader.to_double(6, "dz"));
+    }
+    try {
+      e.validate();
+    } catch (const std::invalid_argument& error) {
+      reader.fail(error.what());
+    }
+    if (e.empty()) reader.fail("the edge model has no triangles");
+    if (e.points.size() != model.features.keypoints.size())
+      reader.fail("the edge model has " + std::to_string(e.points.size()) + " virtual points for " +
+                  std::to_string(model.features.keypoints.size()) + " features");
+    model.edges = std::move(e);
   }
 
   // Terminator: guards against files cut exactly at a line boundary.

@@ -61,6 +61,10 @@ VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServ
       matcher_(matcher_options_for(*model_, options.matcher)),
       law_(std::move(law)) {
   if (!law_) throw std::invalid_argument("VisualServo: no control law");
+  if (model_->edges) {
+    edges_.emplace(*model_->edges, model_->intrinsics);
+    return;
+  }
   if (options.tracking) tracker_.emplace(extractor_.options(), matcher_.options(), *options.tracking);
   // The view that matches best drives a law with additional reference views.
   if (law_->views() > 0 && !model_->views.empty()) selector_.emplace(*model_, matcher_.options());
@@ -73,6 +77,7 @@ ServoOutput VisualServo::step(const cv::Mat& image) {
     throw std::invalid_argument("VisualServo: the image is " + std::to_string(image.cols) + "x" +
                                 std::to_string(image.rows) + ", the model's camera " +
                                 std::to_string(intrinsics.width) + "x" + std::to_string(intrinsics.height));
+  if (edges_) return step_edges(image);
   // Look: SIFT and matching, or the fast pipeline.
   if (tracker_) {
     TrackedFrame tracked = tracker_->process(image, intrinsics, model_->features);
@@ -136,7 +141,55 @@ void VisualServo::set_region_prior(const std::optional<Eigen::Matrix3d>& homogra
   prior_radius_ = radius;
 }
 
+ServoOutput VisualServo::step_edges(const cv::Mat& image) {
+  ServoOutput out;
+  out.sift_frame = false;
+  {
+    const StageClock clock(out.times.track);
+    // The prediction: the last track moved with the camera (the object's offset from where the
+    // kinematics put it is kept), or the kinematics' pose itself.
+    Eigen::Isometry3d predicted = Eigen::Isometry3d::Identity();
+    if (pose_prior_)
+      predicted = offset_ ? *pose_prior_ * *offset_ : *pose_prior_;
+    else if (offset_)
+      predicted = *offset_;
+    EdgeTrack track = image.empty() ? EdgeTrack{} : edges_->track(image, predicted, acquire_);
+    if (image.empty()) track.reason = "edges: no image";
+    if (track.ok) {
+      offset_ = pose_prior_ ? pose_prior_->inverse() * track.X_CR : track.X_CR;
+      acquire_ = false;
+      out.current.keypoints = model_->edges->keypoints_at(track.X_CR, model_->intrinsics);
+      for (int i = 0; i < static_cast<int>(out.current.keypoints.size()); ++i) {
+        const Keypoint& kp = out.current.keypoints[static_cast<std::size_t>(i)];
+        if (std::isfinite(kp.u) && std::isfinite(kp.v)) out.driving.result.matches.push_back({i, i, 0.0F});
+      }
+    } else {
+      acquire_ = true;
+    }
+    out.edge_track = std::move(track);
+  }
+  // The virtual keypoints of a track are verified by the track itself.
+  MatchReport& report = out.driving.result.report;
+  report.candidates = report.after_ratio = report.after_uniqueness = report.after_orientation = report.after_geometry =
+      static_cast<int>(out.driving.result.matches.size());
+  report.geometry_applied = !out.driving.result.matches.empty();
+  out.matched = out.driving.result;
+  const StageClock clock(out.times.control);
+  out.control = law_->step(MatchSet{out.driving.result.matches, out.driving.result.report.geometry_applied, 0},
+                           out.current.keypoints);
+  return out;
+}
+
+void VisualServo::set_pose_prior(const std::optional<Eigen::Isometry3d>& X_CR) {
+  if (X_CR && !X_CR->matrix().allFinite())
+    throw std::invalid_argument("VisualServo::set_pose_prior: the pose must be finite");
+  pose_prior_ = X_CR;
+}
+
 void VisualServo::reset() {
+  pose_prior_.reset();
+  offset_.reset();
+  acquire_ = true;
   prior_.reset();
   law_->reset();
   if (tracker_) tracker_->reset();

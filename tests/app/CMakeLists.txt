@@ -149,6 +149,10 @@ siftservo_add_test(NAME app_edge_tracker_tests
   SOURCES test_edge_tracker.cpp
   LIBS demo LABELS render)
 
+siftservo_add_test(NAME app_textureless_tests
+  SOURCES test_textureless.cpp
+  LIBS demo LABELS "e2e;render")
+
 siftservo_add_test(NAME app_fine_phase_tests
   SOURCES test_fine_phase.cpp
   LIBS demo LABELS "e2e;render")

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "siftservo/servo/edge_tracker.hpp"
+#include "siftservo/servo/visual_servo.hpp"
 #include "siftservo/sim/mesh.hpp"
 #include "siftservo/sim/renderer.hpp"
 
@@ -163,6 +164,51 @@ TEST_F(EdgeTrackerTest, NoObjectInTheImageIsNoTrack) {
   const servo::EdgeTrack t = tracker.track(frame, Eigen::Isometry3d::Identity(), false);
   EXPECT_FALSE(t.ok);
   EXPECT_NE(t.reason.find("contour samples on an image edge"), std::string::npos) << t.reason;
+}
+
+// The pipeline on a model tracked by its edges, in a closed loop on rendered frames: from a start
+// 25 mm and 20 deg away, the staged law drives the camera to the taught pose of a plain box that
+// was moved 12 mm and 5 deg after teaching (the kinematics' pose prior is off by that much; the
+// track finds the box and keeps the offset).
+TEST_F(EdgeTrackerTest, ThePipelineServoesOnAPlainBoxThatMovedAfterTeaching) {
+  const auto box = sim::make_box_model(Eigen::Vector3d(0.07, 0.11, 0.05), plain(0.6F));
+  const Eigen::Isometry3d X_WO_taught = pose(0, 0, 0.025, 0, 0, 0.2);
+  const Eigen::Isometry3d X_WR = looking_down(Eigen::Vector3d(0, 0, 0.05), 0.25);
+  auto model = std::make_shared<servo::ReferenceModel>();
+  model->intrinsics = intrinsics();
+  model->z_ref = 0.25;
+  model->plane = servo::FacePlane::fronto_parallel(0.25);
+  model->edges = edge_model(*box, X_WR.inverse() * X_WO_taught, 0.25);
+  model->features.keypoints = model->edges->keypoints_at(Eigen::Isometry3d::Identity(), model->intrinsics);
+  model->features.descriptors = cv::Mat::zeros(static_cast<int>(model->features.size()), 128, CV_32F);
+  model->stats.resize(model->features.size());
+  servo::VisualServo pipeline(model);
+  const Eigen::Isometry3d X_WO = pose(0.012, -0.004, 0.025, 0, 0, 0.2 + 5 * kDeg);  // moved
+  const Eigen::Isometry3d goal = X_WO * X_WO_taught.inverse() * X_WR;
+  Eigen::Isometry3d X_WC = X_WR * pose(0.02, -0.015, 0.01, 3 * kDeg, -2 * kDeg, 20 * kDeg);
+  int tracked = 0;
+  for (int step = 0; step < 60; ++step) {
+    pipeline.set_pose_prior(X_WC.inverse() * X_WR);
+    const servo::ServoOutput out = pipeline.step(render(box, X_WO, X_WC));
+    ASSERT_TRUE(out.edge_track);
+    tracked += out.edge_track->ok ? 1 : 0;
+    const servo::Vector6d v = out.control.twist.value;
+    ASSERT_TRUE(v.allFinite());
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    if (v.tail<3>().norm() > 0.0)
+      D.linear() = Eigen::AngleAxisd(v.tail<3>().norm(), v.tail<3>().normalized()).toRotationMatrix();
+    D.translation() = v.head<3>();
+    X_WC = X_WC * D;
+  }
+  EXPECT_EQ(tracked, 60);
+  const Errors e = difference(X_WC, goal);
+  EXPECT_LT(e.mm, 1.0);
+  EXPECT_LT(e.deg, 0.5);
+  // Without the object in view there is no track and the law holds.
+  const servo::ServoOutput lost = pipeline.step(render(box, pose(0.5, 0.5, 0.025, 0, 0, 0), X_WC));
+  EXPECT_FALSE(lost.edge_track->ok);
+  EXPECT_TRUE(lost.control.diagnostics.holds());
+  EXPECT_EQ(lost.control.twist.value, servo::Vector6d::Zero());
 }
 
 // The virtual keypoints: at the reference they are the grid's projections with phi 0; a roll of

@@ -177,6 +177,49 @@ TEST(ReferenceModel, FacePlaneAndReferenceViewsRoundTrip) {
   fs::remove(again);
 }
 
+// Format 4: a model tracked by its edges carries its mesh and virtual points, bit exact; a model
+// without one is still written in format 3 (the bytes older builds read).
+TEST(ReferenceModel, AnEdgeModelRoundTripsInFormatFourOthersStayFormatThree) {
+  ReferenceModel model = make_model(4);
+  const fs::path plain = temp_file("plain.txt");
+  model.save(plain);
+  EXPECT_EQ(read_all(plain).rfind("siftservo-reference-model 3\n", 0), 0U);
+  EdgeModel e;
+  e.vertices = {{-0.03, -0.02, 0.3}, {0.03, -0.02, 0.3 + 1.0 / 3.0 * 1e-3}, {0.03, 0.02, 0.3}, {-0.03, 0.02, 0.31}};
+  e.triangles = {{0, 1, 2}, {0, 2, 3}};
+  for (int i = 0; i < 4; ++i) {
+    e.points.emplace_back(0.01 * i, -0.01 / 3.0, 0.3);
+    e.directions.push_back(Eigen::Vector3d(1.0, 0.1 * i, 0.0).normalized());
+  }
+  e.sigma = 3.0 + 1e-13;
+  model.edges = e;
+  const fs::path path = temp_file("edges.txt");
+  model.save(path);
+  EXPECT_EQ(read_all(path).rfind("siftservo-reference-model 4\n", 0), 0U);
+  const ReferenceModel loaded = ReferenceModel::load(path);
+  ASSERT_TRUE(loaded.edges);
+  EXPECT_EQ(loaded.edges->triangles, e.triangles);
+  ASSERT_EQ(loaded.edges->vertices.size(), 4U);
+  EXPECT_TRUE(same_bits(loaded.edges->vertices[1].z(), e.vertices[1].z()));
+  EXPECT_TRUE(same_bits(loaded.edges->directions[3].y(), e.directions[3].y()));
+  EXPECT_TRUE(same_bits(loaded.edges->sigma, e.sigma));
+  const fs::path again = temp_file("edges2.txt");
+  loaded.save(again);
+  EXPECT_EQ(read_all(path), read_all(again));
+  // A triangle naming a vertex that is not there names its problem.
+  std::string text = read_all(path);
+  const std::size_t at = text.find("\ntriangle ") + 1;
+  text.replace(at, text.find('\n', at) - at, "triangle 0 1 7");
+  write_all(path, text);
+  EXPECT_NE(load_error(path).find("vertex index is out of range"), std::string::npos) << load_error(path);
+  // As many virtual points as features.
+  model.edges->points.pop_back();
+  model.edges->directions.pop_back();
+  model.save(path);
+  EXPECT_NE(load_error(path).find("3 virtual points for 4 features"), std::string::npos) << load_error(path);
+  for (const fs::path& p : {plain, path, again}) fs::remove(p);
+}
+
 TEST(ReferenceModel, FormatOneFilesStillLoad) {
   // A file written by the earlier format (no plane line, no reference views): the face is the
   // fronto-parallel plane at z_ref and there are no additional views.
@@ -277,11 +320,11 @@ TEST(ReferenceModel, BrokenFilesThrowNamingFileLineAndProblem) {
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
   EXPECT_NE(message.find("header"), std::string::npos) << message;
   std::string versioned = text;
-  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 4");
+  versioned.replace(0, versioned.find('\n'), "siftservo-reference-model 5");
   write_all(bad, versioned);
   message = load_error(bad);
   EXPECT_NE(message.find(name + ":1:"), std::string::npos) << message;
-  EXPECT_NE(message.find("version 4"), std::string::npos) << message;
+  EXPECT_NE(message.find("version 5"), std::string::npos) << message;
   EXPECT_NE(message.find("teach the model again"), std::string::npos) << message;
 
   // Empty file.

@@ -83,6 +83,9 @@ struct TeachOptions {
   int reference_view_azimuths = 6;
   double reference_view_distance = 1.3;
   int reference_view_verification = 4;
+  /// Model-based tracking for objects SIFT cannot drive: a target whose teaching verifies fewer
+  /// features than this is tracked by its mesh's edges (servo::EdgeTracker) instead; 0: never.
+  int edge_tracking_below = 10;
 };
 
 /// The servo loop's timing (look-then-move with a delay).

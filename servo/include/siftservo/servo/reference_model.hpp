@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "siftservo/servo/edge_tracker.hpp"
 #include "siftservo/servo/planar_pose.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
 #include "siftservo/servo/types.hpp"
@@ -72,24 +73,31 @@ struct ReferenceModel {
   std::vector<double> depths;
   bool planar = true;
   double plane_rms = 0.0;
+  /// Model-based tracking (format 4): the object's mesh in the reference camera frame, for an
+  /// object whose texture kept too few verified features. `features` are then its virtual
+  /// keypoints at the reference (EdgeModel::keypoints_at the identity, zero descriptors): the
+  /// pipeline tracks the mesh's edges instead of matching SIFT. Unset: SIFT.
+  std::optional<EdgeModel> edges;
 
   /// `plane`, or the fronto-parallel plane at z_ref where none was set (distance 0).
   [[nodiscard]] FacePlane face_plane() const {
     return plane.distance > 0.0 ? plane : FacePlane::fronto_parallel(z_ref);
   }
 
-  /// Writes the model in format version 3; the round trip through load() is bit exact.
+  /// Writes the model in format version 3, or 4 with an edge model; the round trip through load()
+  /// is bit exact.
   /// Throws ModelFileError when the file cannot be written.
   void save(const std::filesystem::path& path) const;
 
-  /// Reads a model written by save() (format 3) or by earlier versions (format 2: no SIFT
+  /// Reads a model written by save() (format 3 or 4) or by earlier versions (format 2: no SIFT
   /// settings; format 1: no face plane, no additional views either). Throws ModelFileError naming the file, line and
   /// problem: missing file, wrong header or version, truncated or malformed lines, non-finite numbers, wrong descriptor
   /// length, inconsistent counts.
   [[nodiscard]] static ReferenceModel load(const std::filesystem::path& path);
 };
 
-/// Current file format version written by ReferenceModel::save.
-inline constexpr int kReferenceModelFormatVersion = 3;
+/// The newest file format version ReferenceModel::save writes (4, for a model with an edge model;
+/// others are written in format 3, which builds before the edge model read).
+inline constexpr int kReferenceModelFormatVersion = 4;
 
 }  // namespace siftservo::servo

@@ -19,6 +19,7 @@
 #include <optional>
 
 #include "siftservo/servo/controller.hpp"
+#include "siftservo/servo/edge_tracker.hpp"
 #include "siftservo/servo/matcher.hpp"
 #include "siftservo/servo/reference_model.hpp"
 #include "siftservo/servo/sift_extractor.hpp"
@@ -80,6 +81,10 @@ struct ServoOutput {
   MatchResult matched;     ///< the frame against the reference view's features
   ViewMatch driving;       ///< the matches that drove the law, and of which view (0: the reference view)
   bool sift_frame = true;  ///< `current` came from SIFT on this frame (false: tracked)
+  /// A model with an edge model (ReferenceModel::edges): this frame's track of the mesh; `current`
+  /// holds the virtual keypoints at the tracked pose (none when the track failed), and
+  /// sift_frame is false. Unset for SIFT models.
+  std::optional<EdgeTrack> edge_track;
   ServoTimes times;
 };
 
@@ -110,6 +115,11 @@ class VisualServo {
   /// than `radius` px from its prediction are dropped before the law (another object's features:
   /// an identical copy or a look-alike beside the target). std::nullopt, or reset(), clears it.
   void set_region_prior(const std::optional<Eigen::Matrix3d>& homography, double radius = 0.0);
+  /// Where the kinematics put the reference camera in the current camera frame (X_CR, the object
+  /// where it was taught or last seen), for a model tracked by its edges: the first frame's track
+  /// starts there, later ones from the last track moved by the camera's motion since. Ignored by
+  /// SIFT models. std::nullopt, or reset(), clears it (the track then follows its last pose).
+  void set_pose_prior(const std::optional<Eigen::Isometry3d>& X_CR);
   /// The reference view's matches the region prior dropped in the last step.
   [[nodiscard]] int dropped_by_prior() const { return dropped_by_prior_; }
   /// A 5-DOF arm's aggregated alpha/beta axis, for an arm whose available axis turns (forwarded
@@ -132,6 +142,11 @@ class VisualServo {
   std::shared_ptr<ControlLaw> law_;
   std::optional<Eigen::Matrix3d> prior_;
   double prior_radius_ = 0.0;
+  std::optional<EdgeTracker> edges_;
+  std::optional<Eigen::Isometry3d> pose_prior_;
+  std::optional<Eigen::Isometry3d> offset_;  ///< the last track relative to its frame's pose prior
+  bool acquire_ = true;                      ///< no track to follow: the next search is wide
+  ServoOutput step_edges(const cv::Mat& image);
   int dropped_by_prior_ = 0;
 };
 
