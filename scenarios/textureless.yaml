@@ -1,6 +1,6 @@
 # Objects SIFT cannot drive: a box with four blobs and a small logo on its print, and a box whose
 # print repeats itself (every feature has a twin, so identification keeps none). Teaching verifies fewer than
-# teach.edge_tracking_below (10) features for each, and both are tracked by their mesh's edges
+# teach.edge_tracking_below (16) features for each, and both are tracked by their mesh's edges
 # (the log's status ends in [edges]); the grasp stop (tolerance: capture) ends their servo, and
 # both are grasped.
 seed: 3

@@ -228,7 +228,7 @@ std::string experiment_objects(const RunContext& ctx) {
         "grasp frame (the point between the pads, two standard deviations) inside the capture region that teaching "
         "computes from the gripper and the object (the column: across and along the jaws, yaw). A false convergence "
         "is an approach started with the true grasp frame outside that region. Teaching adapts SIFT "
-        "(the column says what it chose); an object whose teaching keeps fewer than 10 verified features "
+        "(the column says what it chose); an object whose teaching keeps fewer than 16 verified features "
         "(`teach.edge_tracking_below`) is tracked by its mesh's edges instead (servo::EdgeTracker: the pose of the "
         "mesh from the image's edges, started from the taught pose and the kinematics; the perception column), "
         "and one that still cannot be servoed is refused with its reason.\n\n"

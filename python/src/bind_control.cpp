@@ -130,12 +130,21 @@ void bind_control(py::module_& m) {
             info["verified"] = out.driving.result.report.geometry_applied;
             info["view"] = out.driving.view;
             info["sift_frame"] = out.sift_frame;
+            // A model tracked by its edges: "edges" (the track's result) or "sift".
+            info["perception"] = out.edge_track ? "edges" : "sift";
+            if (out.edge_track) {
+              info["edges_ok"] = out.edge_track->ok;
+              info["edges_inliers"] = out.edge_track->inliers;
+              info["edges_samples"] = out.edge_track->samples;
+              info["edges_reason"] = out.edge_track->reason;
+            }
             py::tuple twist_diagnostics = step_result(out.control);
             return py::make_tuple(twist_diagnostics[0], twist_diagnostics[1], info);
           },
           py::arg("image"),
           "One frame (uint8 gray, BGR or BGRA, the model's camera size) -> (twist, diagnostics, info): twist a (6,)\n"
-          "array (camera frame, m and rad per control period); info: detected, matched, verified, view, sift_frame.")
+          "array (camera frame, m and rad per control period); info: detected, matched, verified, view, sift_frame,\n"
+          "perception ('sift' or 'edges'; for edges also edges_ok, edges_inliers, edges_samples, edges_reason).")
       .def("reset", &sv::VisualServo::reset, "Forgets the law's state, the tracked features and the active view.");
 
   py::class_<sv::Moments>(m, "Moments", "The paper's moments of one matched subset, with the error of each feature.")

@@ -2,6 +2,7 @@
 synthetic planar scene, bad inputs."""
 import math
 import os
+import pathlib
 import stat
 
 import cv2
@@ -290,6 +291,16 @@ def test_visual_servo_steps_as_the_parts_wired_by_hand(taught_model, print_image
     assert diagnostics.holds and diagnostics.hold_reason == "no matches" and not twist.any()
     with pytest.raises(ValueError):
         pipeline.step(np.zeros((120, 160), np.uint8))  # not the model's camera size
+
+
+def test_a_model_tracked_by_its_edges_says_so_and_searches_without_its_object():
+    seed = pathlib.Path(__file__).resolve().parents[2] / "fuzz" / "corpus" / "reference_model" / "three_features_edges.model"
+    pipeline = siftservo.VisualServo(siftservo.ReferenceModel.load(str(seed)))
+    twist, diagnostics, info = pipeline.step(np.full((240, 320), 128, np.uint8))
+    assert info["perception"] == "edges" and not info["edges_ok"]
+    assert "contour samples on an image edge" in info["edges_reason"]
+    # Nothing tracked yet: the staged law's search turns the camera (no residual).
+    assert diagnostics.phase == "search" and not twist[:3].any()
 
 
 def test_images_beyond_the_size_limit_are_refused_before_any_copy():

@@ -218,6 +218,11 @@ TEST(ReferenceModel, AnEdgeModelRoundTripsInFormatFourOthersStayFormatThree) {
   model.save(path);
   EXPECT_NE(load_error(path).find("3 virtual points for 4 features"), std::string::npos) << load_error(path);
   for (const fs::path& p : {plain, path, again}) fs::remove(p);
+  // The fuzzer's format-4 seed is a valid file.
+  const ReferenceModel seed = ReferenceModel::load(fs::path(SIFTSERVO_SOURCE_DIR) / "fuzz" / "corpus" /
+                                                   "reference_model" / "three_features_edges.model");
+  ASSERT_TRUE(seed.edges);
+  EXPECT_EQ(seed.edges->triangles.size(), 2U);
 }
 
 TEST(ReferenceModel, FormatOneFilesStillLoad) {

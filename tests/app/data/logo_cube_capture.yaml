@@ -13,6 +13,8 @@ ambient: 0.35
 noise: {sigma: 1}
 episode:
   targets: [target]
+  # SIFT, not the edges its 12 features would get by default: this file tests the grasp stop on SIFT.
+  teach: {edge_tracking_below: 0}
   start:
     displacement: {xyz_mm: [-0.23, 0.36, -10.49], rpy_deg: [-6.84, 0.26, 0.03]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}

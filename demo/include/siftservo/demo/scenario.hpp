@@ -85,7 +85,8 @@ struct TeachOptions {
   int reference_view_verification = 4;
   /// Model-based tracking for objects SIFT cannot drive: a target whose teaching verifies fewer
   /// features than this is tracked by its mesh's edges (servo::EdgeTracker) instead; 0: never.
-  int edge_tracking_below = 10;
+  /// 16: online a frame matches about half the model, and the staged law needs 8.
+  int edge_tracking_below = 16;
 };
 
 /// The servo loop's timing (look-then-move with a delay).
