@@ -13,6 +13,7 @@ add_library(demo STATIC
   src/estimate_bias.cpp
   src/episode.cpp
   src/episode_step.cpp
+  src/episode_teaching.cpp
   src/episode_motion.cpp
   src/episode_pick.cpp
   src/episode_video.cpp

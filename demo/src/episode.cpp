@@ -597,59 +597,6 @@ cv::Mat Episode::Impl::render(long long index) {
                      gripper_->draw_items());
 }
 
-bool Episode::Impl::refused_at_teaching(std::size_t i, const TaughtTarget& taught, TargetOutcome& out) {
-  // Fewer verified features than the law needs to move.
-  const int needed =
-      std::max(s_.control.min_features,
-               controller_options_.kind == servo::ControllerKind::kStaged ? controller_options_.staged.min_matches : 0);
-  if (out.reference_features < needed) {
-    out.min_features_used = 0;
-    out.final_task_error = task_error(i);
-    const servo::IdentificationReport& report = taught.model.report;
-    out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
-                  " verified feature" + (out.reference_features == 1 ? "" : "s") + ", " + std::to_string(needed) +
-                  " needed; ";
-    // Most candidates rejected as ambiguous: the print repeats itself.
-    if (report.candidates >= 20 && 2 * report.after_ambiguity < report.candidates)
-      out.failure += "the texture repeats itself (" + std::to_string(report.candidates - report.after_ambiguity) +
-                     " of " + std::to_string(report.candidates) + " candidates have a twin)";
-    else
-      out.failure += "the texture has too few stable features";
-    return true;
-  }
-  // Nor can a model whose features, all of them in view, could not support a confident
-  // residual: the convergence decision would never accept it. The check asks for a margin:
-  // online a frame matches about half the model, which scales the uncertainty by sqrt(2).
-  servo::ConfidenceOptions margin = controller_options_.confidence;
-  margin.pixel_sigma *= std::numbers::sqrt2;
-  const auto& all = taught.model.features.keypoints;
-  const servo::Confidence c =
-      servo::assess_confidence(all, {}, taught.model.face_plane(), intrinsics_.lambda(), servo::hull_area(all), margin);
-  if (s_.sequencer.stop == SequencerSettings::Stop::kCapture) {
-    // The grasp stop refuses only what cannot be grasped: a grasp frame whose uncertainty, with
-    // every feature in view, leaves no room inside the capture region.
-    std::string why;
-    if (grasp::within_capture(taught.geometry.capture, servo::Vector6d::Zero(), c, 2.0, &why)) return false;
-    out.min_features_used = 0;
-    out.final_task_error = task_error(i);
-    out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
-                  " verified features cannot bring the grasp frame inside its capture region even all in view (" + why +
-                  ", two standard deviations)";
-    return true;
-  }
-  if (!c.high) {
-    out.min_features_used = 0;
-    out.final_task_error = task_error(i);
-    std::string why = c.reason;
-    if (const auto at = why.find("; "); at != std::string::npos) why = why.substr(at + 2, why.size() - at - 3);
-    out.failure = "teaching " + taught.name + " failed: " + std::to_string(out.reference_features) +
-                  " verified features cannot support a confident pose even all in view (" + why +
-                  "); the texture has too few stable features spread over the face";
-    return true;
-  }
-  return false;
-}
-
 void Episode::Impl::finish_target(std::size_t i, const TaughtTarget& taught, const grasp::Sequencer& sequencer,
                                   TargetOutcome& out) {
   if (!arm_fault_.empty() && out.failure.empty()) out.failure = "arm: " + arm_fault_;

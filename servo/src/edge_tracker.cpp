@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -28,19 +29,24 @@ float sample(const cv::Mat& image, double x, double y) {
   return (1.0F - ay) * ((1.0F - ax) * r0[x0] + ax * r0[x0 + 1]) + ay * ((1.0F - ax) * r1[x0] + ax * r1[x0 + 1]);
 }
 
-Eigen::Isometry3d exp_left(const Vector6d& xi, const Eigen::Isometry3d& X) {
+// X exp(xi): a perturbation in the frame R (the object's: camera motion leaves its uncertainty as
+// it is).
+Eigen::Isometry3d exp_right(const Eigen::Isometry3d& X, const Vector6d& xi) {
   Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d w = xi.tail<3>();
   if (w.norm() > 0.0) D.linear() = Eigen::AngleAxisd(w.norm(), w / w.norm()).toRotationMatrix();
   D.translation() = xi.head<3>();
-  return D * X;
+  return X * D;
 }
 
-// The prediction's weight [px^2 per m^2 and per rad^2]: one sample's error of 1 px for 100 mm or
-// 20 deg away from it (a sample's own weight is about (f / Z)^2, ten thousand times more), so it
-// holds only what the contour leaves free and biases the rest by well under 1 %.
-constexpr double kPriorTranslation = 1.0 / (0.1 * 0.1);
-constexpr double kPriorRotation = 1.0 / (0.35 * 0.35);
+// log of a ( translation, rotation vector ) pair, to first order.
+Vector6d log_pose(const Eigen::Isometry3d& D) {
+  Vector6d out;
+  out.head<3>() = D.translation();
+  const Eigen::AngleAxisd aa(D.linear());
+  out.tail<3>() = aa.angle() * aa.axis();
+  return out;
+}
 
 // Tukey's biweight for residual r at scale c.
 double tukey(double r, double c) {
@@ -49,7 +55,28 @@ double tukey(double r, double c) {
   return q * q;
 }
 
+// d(n . pixel(X exp(xi) P)) / d xi: p = X exp(xi) P moves by R (dv + dw x P).
+Eigen::Matrix<double, 1, 6> jacobian_row(const Eigen::Isometry3d& X, const Eigen::Vector3d& P, const Eigen::Vector2d& n,
+                                         const Intrinsics& k) {
+  const Eigen::Vector3d p = X * P;
+  Eigen::Matrix<double, 2, 3> Jp;
+  Jp << k.fx / p.z(), 0.0, -k.fx * p.x() / (p.z() * p.z()), 0.0, k.fy / p.z(), -k.fy * p.y() / (p.z() * p.z());
+  Eigen::Matrix<double, 3, 6> Jx;
+  Jx.leftCols<3>().setIdentity();
+  Jx.rightCols<3>() << 0.0, P.z(), -P.y(), -P.z(), 0.0, P.x(), P.y(), -P.x(), 0.0;
+  return n.transpose() * Jp * X.linear() * Jx;
+}
+
 }  // namespace
+
+Matrix6d EdgeTracker::information_at(const Eigen::Isometry3d& X_CR) const {
+  Matrix6d information = Matrix6d::Zero();
+  for (const Sample& s : contour(X_CR)) {
+    const Eigen::Matrix<double, 1, 6> row = jacobian_row(X_CR, s.P_R, s.normal, intrinsics_);
+    information += row.transpose() * row;
+  }
+  return information / (options_.pixel_sigma * options_.pixel_sigma);
+}
 
 std::vector<Keypoint> EdgeModel::keypoints_at(const Eigen::Isometry3d& X_CR, const Intrinsics& intrinsics) const {
   std::vector<Keypoint> out;
@@ -244,7 +271,8 @@ std::vector<EdgeTracker::Sample> EdgeTracker::contour(const Eigen::Isometry3d& X
   return out;
 }
 
-EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR_predicted, bool acquire) const {
+EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR_predicted, bool acquire,
+                             const Matrix6d& prior_covariance) const {
   EdgeTrack out;
   out.X_CR = X_CR_predicted;
   if (image.empty() || image.cols != intrinsics_.width || image.rows != intrinsics_.height) {
@@ -264,6 +292,21 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
   cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
   cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
 
+  // The prediction as a prior: its information in the fit's units (pixel_sigma^2 P^-1).
+  // None given: a weak one (50 mm, 10 deg), which only keeps the fit from wandering along what
+  // the contour leaves free.
+  Matrix6d prior_information = Matrix6d::Zero();
+  {
+    Vector6d weak;
+    weak << 400.0, 400.0, 400.0, 33.0, 33.0, 33.0;
+    prior_information = weak.asDiagonal();
+  }
+  if (prior_covariance.allFinite() && prior_covariance.norm() > 0.0) {
+    const Eigen::LDLT<Matrix6d> ldlt(prior_covariance);
+    if (ldlt.info() == Eigen::Success && ldlt.isPositive()) prior_information = ldlt.solve(Matrix6d::Identity());
+  }
+  const double s2 = options_.pixel_sigma * options_.pixel_sigma;
+  Matrix6d data_information = Matrix6d::Zero();
   const double first = acquire ? options_.acquire_radius : options_.search_radius;
   const double radii[3] = {first, std::max(3.0, first / 2.5), 3.0};
   Eigen::Isometry3d X = X_CR_predicted;
@@ -314,13 +357,7 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
         const Eigen::Vector3d p = X * found[k].P;
         const Eigen::Vector2d px = project(p, intrinsics_);
         residuals[k] = found[k].n.dot(px - found[k].q);
-        Eigen::Matrix<double, 2, 3> Jp;
-        Jp << intrinsics_.fx / p.z(), 0.0, -intrinsics_.fx * p.x() / (p.z() * p.z()), 0.0, intrinsics_.fy / p.z(),
-            -intrinsics_.fy * p.y() / (p.z() * p.z());
-        Eigen::Matrix<double, 3, 6> Jx;
-        Jx.leftCols<3>().setIdentity();
-        Jx.rightCols<3>() << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
-        rows[k] = found[k].n.transpose() * Jp * Jx;
+        rows[k] = jacobian_row(X, found[k].P, found[k].n, intrinsics_);
       }
       std::vector<double> abs_r(residuals.size());
       for (std::size_t k = 0; k < residuals.size(); ++k) abs_r[k] = std::abs(residuals[k]);
@@ -334,20 +371,17 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
         A += w * rows[k].transpose() * rows[k];
         b += w * rows[k].transpose() * residuals[k];
       }
-      // A weak prior at the prediction holds what the contour does not constrain (a face cut by
-      // the image border, a cylinder's roll) where the kinematics put it.
-      const Eigen::Isometry3d D = X * X_CR_predicted.inverse();
-      Vector6d deviation;
-      deviation.head<3>() = D.translation();
-      const Eigen::AngleAxisd aa(D.linear());
-      deviation.tail<3>() = aa.angle() * aa.axis();
-      Vector6d prior;
-      prior << kPriorTranslation, kPriorTranslation, kPriorTranslation, kPriorRotation, kPriorRotation, kPriorRotation;
-      A.diagonal() += prior;
-      b += prior.cwiseProduct(deviation);
+      // The prediction's prior holds what the contour does not constrain (a face cut by the
+      // image border, a cylinder's turn about its axis, a box's length when its ends are out of
+      // view) where the kinematics and the earlier frames put it.
+      data_information = A / s2;
+      const Vector6d deviation = log_pose(X_CR_predicted.inverse() * X);
+      A += s2 * prior_information;
+      b += s2 * prior_information * deviation;
+      A.diagonal().array() += 1e-9 * (A.trace() / 6.0 + 1e-12);
       const Vector6d xi = -A.ldlt().solve(b);
       if (!xi.allFinite()) break;
-      X = exp_left(xi, X);
+      X = exp_right(X, xi);
       if (xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7) break;
     }
     // What the last fit kept.
@@ -363,6 +397,15 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
     out.rms_px = inliers > 0 ? std::sqrt(sum / inliers) : 0.0;
   }
   out.X_CR = X;
+  // The posterior: what the samples the fit kept say, and the prior.
+  {
+    const Matrix6d information = data_information + prior_information;
+    const Eigen::LDLT<Matrix6d> ldlt(information);
+    out.information = data_information;
+    out.covariance = ldlt.info() == Eigen::Success && ldlt.isPositive()
+                         ? Matrix6d(ldlt.solve(Matrix6d::Identity()))
+                         : Matrix6d(Matrix6d::Identity() * std::numeric_limits<double>::infinity());
+  }
   if (!X.matrix().allFinite()) {
     out.X_CR = X_CR_predicted;
     out.reason = "edges: the fit diverged";

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -63,6 +65,19 @@ VisualServo::VisualServo(std::shared_ptr<const ReferenceModel> model, VisualServ
   if (!law_) throw std::invalid_argument("VisualServo: no control law");
   if (model_->edges) {
     edges_.emplace(*model_->edges, model_->intrinsics);
+    const auto diagonal = [](double t, double r) {
+      Vector6d d;
+      d << t * t, t * t, t * t, r * r, r * r, r * r;
+      return Matrix6d(d.asDiagonal());
+    };
+    initial_covariance_ = initial_edge_covariance(options);
+    step_covariance_ = diagonal(options.edge_step_translation, options.edge_step_rotation);
+    if (!initial_covariance_.allFinite() || !(initial_covariance_.diagonal().minCoeff() > 0.0) ||
+        !step_covariance_.allFinite() || step_covariance_.diagonal().minCoeff() < 0.0)
+      throw std::invalid_argument(
+          "VisualServo: the edge prior's standard deviations must be finite, the first ones > 0");
+    offset_covariance_ = initial_covariance_;
+    confidence_options_ = options.controller.confidence;
     return;
   }
   if (options.tracking) tracker_.emplace(extractor_.options(), matcher_.options(), *options.tracking);
@@ -153,10 +168,14 @@ ServoOutput VisualServo::step_edges(const cv::Mat& image) {
       predicted = offset_ ? *pose_prior_ * *offset_ : *pose_prior_;
     else if (offset_)
       predicted = *offset_;
-    EdgeTrack track = image.empty() ? EdgeTrack{} : edges_->track(image, predicted, acquire_);
+    // The object is static between steps up to step_covariance_: a Kalman filter on its offset.
+    const Matrix6d prior = offset_ ? Matrix6d(offset_covariance_ + step_covariance_) : initial_covariance_;
+    EdgeTrack track = image.empty() ? EdgeTrack{} : edges_->track(image, predicted, acquire_, prior);
     if (image.empty()) track.reason = "edges: no image";
+    offset_covariance_ = prior;
     if (track.ok) {
       offset_ = pose_prior_ ? pose_prior_->inverse() * track.X_CR : track.X_CR;
+      offset_covariance_ = track.covariance;
       acquire_ = false;
       out.current.keypoints = model_->edges->keypoints_at(track.X_CR, model_->intrinsics);
       for (int i = 0; i < static_cast<int>(out.current.keypoints.size()); ++i) {
@@ -177,7 +196,64 @@ ServoOutput VisualServo::step_edges(const cv::Mat& image) {
   const StageClock clock(out.times.control);
   out.control = law_->step(MatchSet{out.driving.result.matches, out.driving.result.report.geometry_applied, 0},
                            out.current.keypoints);
+  // The residual's confidence is the track's own (the virtual keypoints are exact by making).
+  if (out.edge_track->ok) out.control.diagnostics.confidence = edge_confidence(*out.edge_track, confidence_options_);
   return out;
+}
+
+Matrix6d initial_edge_covariance(const VisualServoOptions& o) {
+  Vector6d d;
+  d << o.edge_prior_translation, o.edge_prior_translation, o.edge_prior_height, o.edge_prior_tilt, o.edge_prior_tilt,
+      o.edge_prior_rotation;
+  return Matrix6d(d.cwiseProduct(d).asDiagonal());
+}
+
+Confidence reference_edge_confidence(const ReferenceModel& model, const VisualServoOptions& options,
+                                     double noise_factor) {
+  if (!model.edges) return {};
+  const EdgeTracker tracker(*model.edges, model.intrinsics);
+  const Matrix6d information = tracker.information_at(Eigen::Isometry3d::Identity()) / (noise_factor * noise_factor) +
+                               Matrix6d(initial_edge_covariance(options).diagonal().cwiseInverse().asDiagonal());
+  EdgeTrack whole;
+  whole.ok = true;
+  whole.samples = whole.inliers = static_cast<int>(tracker.contour(Eigen::Isometry3d::Identity()).size());
+  whole.covariance = information.ldlt().solve(Matrix6d::Identity());
+  return edge_confidence(whole, options.controller.confidence);
+}
+
+Confidence edge_confidence(const EdgeTrack& track, const ConfidenceOptions& options) {
+  Confidence c;
+  c.features = track.inliers;
+  c.coverage = 1.0;
+  c.pixel_sigma = 1.0;  // information is the inverse covariance itself
+  const Eigen::LDLT<Matrix6d> ldlt(track.covariance);
+  if (!track.covariance.allFinite() || ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+    c.reason = "edges: the pose is not constrained";
+    return c;
+  }
+  c.information = ldlt.solve(Matrix6d::Identity());
+  for (int k = 0; k < 6; ++k) c.sigma(k) = std::sqrt(std::max(0.0, track.covariance(k, k)));
+  c.sigma_translation = c.sigma.head<3>().maxCoeff();
+  c.sigma_rotation = c.sigma.tail<3>().maxCoeff();
+  c.high = c.sigma_translation <= options.max_sigma_translation && c.sigma_rotation <= options.max_sigma_rotation;
+  if (!c.high) {
+    // The axis furthest beyond its bound.
+    const auto excess = [&](int k) {
+      return c.sigma(k) / (k < 3 ? options.max_sigma_translation : options.max_sigma_rotation);
+    };
+    int worst = 0;
+    for (int k = 1; k < 6; ++k)
+      if (excess(k) > excess(worst)) worst = k;
+    char text[160];
+    if (worst < 3)
+      std::snprintf(text, sizeof text, "the edges leave %s uncertain by %.1f mm (%d contour samples)",
+                    kAxisNames[worst], 1e3 * c.sigma(worst), track.inliers);
+    else
+      std::snprintf(text, sizeof text, "the edges leave %s uncertain by %.2f deg (%d contour samples)",
+                    kAxisNames[worst], c.sigma(worst) * 180.0 / std::numbers::pi, track.inliers);
+    c.reason = text;
+  }
+  return c;
 }
 
 void VisualServo::set_pose_prior(const std::optional<Eigen::Isometry3d>& X_CR) {
@@ -189,6 +265,7 @@ void VisualServo::set_pose_prior(const std::optional<Eigen::Isometry3d>& X_CR) {
 void VisualServo::reset() {
   pose_prior_.reset();
   offset_.reset();
+  offset_covariance_ = initial_covariance_;
   acquire_ = true;
   prior_.reset();
   law_->reset();

@@ -154,6 +154,37 @@ TEST_F(EdgeTrackerTest, ASmoothMeshIsTrackedByItsSilhouette) {
       << "inliers " << t.inliers << " of " << t.samples << ", rms " << t.rms_px;
 }
 
+// A box longer than the view (its ends out of the image): its outline says nothing of where it is
+// along its length. That direction stays at the prediction, with the prior's uncertainty, while
+// the others are measured: the track neither slides along the box nor claims to know.
+TEST_F(EdgeTrackerTest, WhatTheContourLeavesFreeStaysAtThePredictionWithItsUncertainty) {
+  const auto box = sim::make_box_model(Eigen::Vector3d(0.07, 0.3, 0.05), plain(0.6F));
+  const Eigen::Isometry3d X_WO = pose(0, 0, 0.025, 0, 0, 0);
+  const Eigen::Isometry3d X_WR = looking_down(Eigen::Vector3d(0, 0, 0.05), 0.2);
+  const servo::EdgeTracker tracker(edge_model(*box, X_WR.inverse() * X_WO, 0.2), intrinsics());
+  const cv::Mat frame = render(box, X_WO, X_WR);
+  // The prediction 3 mm off across the box (x) and 4 mm along it (y, the camera's -y).
+  const Eigen::Isometry3d predicted = pose(0.003, 0.004, 0.0, 0, 0, 0);
+  servo::Matrix6d prior = servo::Matrix6d::Zero();
+  prior.diagonal() << 4e-4, 4e-4, 2.5e-5, 1.2e-3, 1.2e-3, 0.03;
+  const servo::EdgeTrack t = tracker.track(frame, predicted, false, prior);
+  ASSERT_TRUE(t.ok) << t.reason;
+  EXPECT_LT(std::abs(t.X_CR.translation().x()), 0.5e-3);  // measured
+  EXPECT_NEAR(t.X_CR.translation().y(), 0.004, 0.3e-3);   // held
+  // At the box's top face (0.2 m down the reference camera's axis): its position across the box
+  // is known, along it not (the camera pose's own x trades off against the tilt about y: an orbit
+  // about the face, which the prior's 2 deg of tilt leaves open).
+  const servo::Confidence c = servo::edge_confidence(t, servo::ConfidenceOptions{});
+  const Eigen::Vector3d face(0.0, 0.0, 0.2);
+  servo::Vector6d across, along;
+  across << Eigen::Vector3d::UnitX(), face.cross(Eigen::Vector3d::UnitX());
+  along << Eigen::Vector3d::UnitY(), face.cross(Eigen::Vector3d::UnitY());
+  EXPECT_LT(c.sigma_along(across), 0.5e-3);
+  EXPECT_GT(c.sigma_along(along), 0.9 * std::sqrt(prior(1, 1)));
+  EXPECT_FALSE(c.high);
+  EXPECT_NE(c.reason.find("the edges leave"), std::string::npos) << c.reason;
+}
+
 // Nothing in view to track: the track says so instead of returning the prediction as a pose.
 TEST_F(EdgeTrackerTest, NoObjectInTheImageIsNoTrack) {
   const auto box = sim::make_box_model(Eigen::Vector3d(0.07, 0.11, 0.05), plain(0.6F));

@@ -7,8 +7,9 @@
 // EdgeTrackerOptions::crease_angle, open borders; hidden ones dropped by a ray test against the
 // mesh) are sampled every few pixels; each sample searches along its image normal for the
 // strongest intensity gradient; a robust Gauss-Newton (Tukey weights) moves the pose to bring the
-// samples onto what they found (point-to-line distances). Three rounds of search and fit with a
-// shrinking search range make one frame's track.
+// samples onto what they found (point-to-line distances), with the prediction as a Gaussian prior
+// (what the contour leaves free stays where the kinematics and the earlier frames put it). Three
+// rounds of search and fit with a shrinking search range make one frame's track.
 //
 // The control laws servo on keypoints. EdgeModel::keypoints_at projects virtual points rigidly
 // attached to the object (a grid on the taught face plane) at the tracked pose, with the
@@ -19,6 +20,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <string>
@@ -65,6 +67,11 @@ struct EdgeTrackerOptions {
   int iterations = 6;                                     ///< Gauss-Newton iterations per round
   int min_inliers = 20;                                   ///< a track needs this many samples on edges ...
   double min_inlier_share = 0.35;                         ///< ... and this share of the visible samples
+  /// [px] a sample's localisation noise (the edge's position against the mesh's): the weight of
+  /// the samples against the prediction's prior, and the scale of the track's covariance. 1 px,
+  /// though an edge is found to a few tenths: neighbouring samples of one edge share its errors
+  /// (the mesh's facets against the true outline, the rendering's blur).
+  double pixel_sigma = 1.0;
 };
 
 /// One frame's track.
@@ -74,7 +81,12 @@ struct EdgeTrack {
   int samples = 0;                                         ///< visible contour samples
   int inliers = 0;                                         ///< samples the fit kept (weight above 0.5)
   double rms_px = 0.0;                                     ///< their point-to-edge rms
-  std::string reason;                                      ///< why not ok
+  /// The pose's uncertainty, as perturbations X_CR exp(xi) in R (translation [m], then the
+  /// rotation vector [rad]): `information` what this frame's samples say (pixel_sigma^-2 J^T W
+  /// J), `covariance` the posterior with the prior (infinite where neither constrains).
+  Matrix6d information = Matrix6d::Zero();
+  Matrix6d covariance = Matrix6d::Identity() * std::numeric_limits<double>::infinity();
+  std::string reason;  ///< why not ok
 };
 
 class EdgeTracker {
@@ -82,9 +94,13 @@ class EdgeTracker {
   /// Throws std::invalid_argument for an invalid model or intrinsics.
   EdgeTracker(EdgeModel model, Intrinsics intrinsics, EdgeTrackerOptions options = {});
 
-  /// The pose in `image` (8-bit gray, BGR or BGRA, the intrinsics' size) from the prediction;
-  /// `acquire` widens the first search (no earlier track to follow). Deterministic.
-  [[nodiscard]] EdgeTrack track(const cv::Mat& image, const Eigen::Isometry3d& X_CR_predicted, bool acquire) const;
+  /// The pose in `image` (8-bit gray, BGR or BGRA, the intrinsics' size) from the prediction,
+  /// the maximum a posteriori pose with the prediction as a Gaussian prior of
+  /// `prior_covariance` (perturbations in R as EdgeTrack::covariance; zero: a weak prior of 50 mm
+  /// and 10 deg). `acquire`
+  /// widens the first search (no earlier track to follow). Deterministic.
+  [[nodiscard]] EdgeTrack track(const cv::Mat& image, const Eigen::Isometry3d& X_CR_predicted, bool acquire,
+                                const Matrix6d& prior_covariance = Matrix6d::Zero()) const;
 
   /// The visible contour samples at a pose: points in R and their image normals (for tests and
   /// the annotated frames).
@@ -94,6 +110,9 @@ class EdgeTracker {
     Eigen::Vector2d normal;  ///< unit, in the image
   };
   [[nodiscard]] std::vector<Sample> contour(const Eigen::Isometry3d& X_CR) const;
+  /// What the whole visible contour at X_CR would say of the pose, every sample on its edge
+  /// (pixel_sigma^-2 J^T J, as EdgeTrack::information): the best a track there can do.
+  [[nodiscard]] Matrix6d information_at(const Eigen::Isometry3d& X_CR) const;
 
   [[nodiscard]] const EdgeModel& model() const { return model_; }
 

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <memory>
+#include <numbers>
 #include <opencv2/core.hpp>
 #include <optional>
 
@@ -62,6 +63,18 @@ struct VisualServoOptions {
   /// (SiftSettings::first_octave: 0 skips OpenCV's doubled octave where the verified features do
   /// not come from it); false: `sift.first_octave` as given.
   bool first_octave_from_model = false;
+  /// A model tracked by its edges: the object's pose is filtered as a static object (a Kalman
+  /// filter on its offset from where the pose prior puts it). Standard deviations of that offset
+  /// at the first frame, in the reference camera frame (its z the optical axis, down at the
+  /// taught face): how far an object resting where it was taught may have slid (x, y [m]), risen
+  /// or sunk (z [m]), tilted (about x and y [rad]) and turned on the table (about z [rad]); and of
+  /// its change per step (how far it may move in one control period).
+  double edge_prior_translation = 0.02;
+  double edge_prior_height = 0.005;
+  double edge_prior_tilt = 2.0 * std::numbers::pi / 180.0;
+  double edge_prior_rotation = 10.0 * std::numbers::pi / 180.0;
+  double edge_step_translation = 0.001;
+  double edge_step_rotation = 0.5 * std::numbers::pi / 180.0;
 };
 
 /// CPU and wall time of one step's stages [ms].
@@ -87,6 +100,19 @@ struct ServoOutput {
   std::optional<EdgeTrack> edge_track;
   ServoTimes times;
 };
+
+/// The confidence of a residual estimate from an edge track: the track's posterior covariance
+/// (near the reference, the camera's displacement is the offset of R), high when every axis'
+/// standard deviation is within the options' bounds.
+[[nodiscard]] Confidence edge_confidence(const EdgeTrack& track, const ConfidenceOptions& options);
+
+/// The first frame's covariance of an edge-tracked object's offset (VisualServoOptions::edge_prior_*).
+[[nodiscard]] Matrix6d initial_edge_covariance(const VisualServoOptions& options);
+/// What a model tracked by its edges can resolve at the reference: its whole contour there, each
+/// sample's noise `noise_factor` times EdgeTrackerOptions::pixel_sigma, with the first frame's
+/// prior (VisualServoOptions::edge_prior_*). Teaching's check; low (empty) without an edge model.
+[[nodiscard]] Confidence reference_edge_confidence(const ReferenceModel& model, const VisualServoOptions& options,
+                                                   double noise_factor);
 
 class VisualServo {
  public:
@@ -145,7 +171,10 @@ class VisualServo {
   std::optional<EdgeTracker> edges_;
   std::optional<Eigen::Isometry3d> pose_prior_;
   std::optional<Eigen::Isometry3d> offset_;  ///< the last track relative to its frame's pose prior
-  bool acquire_ = true;                      ///< no track to follow: the next search is wide
+  Matrix6d offset_covariance_ = Matrix6d::Zero();
+  Matrix6d initial_covariance_ = Matrix6d::Zero(), step_covariance_ = Matrix6d::Zero();
+  ConfidenceOptions confidence_options_;
+  bool acquire_ = true;  ///< no track to follow: the next search is wide
   ServoOutput step_edges(const cv::Mat& image);
   int dropped_by_prior_ = 0;
 };
