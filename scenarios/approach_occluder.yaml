@@ -22,4 +22,4 @@ episode:
   start:
     displacement: {xyz_mm: [20, 20, 30], rpy_deg: [0, 5, 15]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.3, 0.0, 0.95]}}

@@ -21,4 +21,4 @@ episode:
   start:
     displacement: {xyz_mm: [-20, 25, 40], rpy_deg: [5, 0, -15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [-0.20, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}
+  sequencer: {tolerance: precision, drop: {xyz: [-0.20, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}

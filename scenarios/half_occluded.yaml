@@ -20,4 +20,4 @@ episode:
   start:
     displacement: {xyz_mm: [-20, 25, 30], rpy_deg: [5, 5, -20]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.3, 0.0, 0.95]}}

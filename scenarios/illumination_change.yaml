@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [-40, 30, 40], rpy_deg: [-10, 8, 40]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.3, 0.0, 0.95]}}

@@ -16,4 +16,4 @@ episode:
   start:
     displacement: {xyz_mm: [30, -25, 40], rpy_deg: [8, -5, 170]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -22,4 +22,4 @@ episode:
     displacement: {xyz_mm: [-20, 15, 30], rpy_deg: [4, 0, -15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   tracking: {enabled: true}
-  sequencer: {lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, 0.0]}}
+  sequencer: {tolerance: precision, lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, 0.0]}}

@@ -34,4 +34,4 @@ episode:
     displacement: {xyz_mm: [-30, -40, 40], rpy_deg: [10, 0, -30]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [-0.30, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}
+  sequencer: {tolerance: precision, drop: {xyz: [-0.30, -0.28, 0.95], spacing: [0.18, 0.0, 0.0]}}

@@ -19,5 +19,5 @@ episode:
     camera_pose: {xyz: [-0.154, 0.0, 0.874], rpy_deg: [115, 0, 90]}
   teach: {reference_views: {tilts_deg: [30, 50, 65], azimuths: 6, distance: 1.3}}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.0, 0.30, 0.95]}}
 

@@ -23,4 +23,4 @@ episode:
     displacement: {xyz_mm: [-50, -60, 50], rpy_deg: [23, 0, -60]}
   controller: {kind: decoupled, gains: [0.25, 0.25, 0.25, 0.25, 0.25, 0.25]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [-0.12, -0.04, 0.93]}}
+  sequencer: {tolerance: precision, drop: {xyz: [-0.12, -0.04, 0.93]}}

@@ -17,4 +17,4 @@ episode:
   start:
     displacement: {xyz_mm: [-20, 30, 60], rpy_deg: [58, 0, 25]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -25,4 +25,4 @@ episode:
   start:
     displacement: {xyz_mm: [30, -30, 40], rpy_deg: [8, -5, 25]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  sequencer: {drop: {xyz: [0.0, -0.28, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.0, -0.28, 0.95]}}

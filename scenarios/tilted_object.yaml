@@ -22,4 +22,4 @@ episode:
     displacement: {xyz_mm: [-25, 20, 35], rpy_deg: [6, -4, 20]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
   teach: {hide_occluders: false}
-  sequencer: {drop: {xyz: [0.3, 0.0, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.3, 0.0, 0.95]}}

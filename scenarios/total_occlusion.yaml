@@ -23,4 +23,4 @@ episode:
   start:
     displacement: {xyz_mm: [-30, -30, 40], rpy_deg: [10, 0, -30]}
   controller: {kind: decoupled, gains: [0.15, 0.15, 0.15, 0.15, 0.15, 0.15]}
-  sequencer: {lost_timeout: 4.0, drop: {xyz: [0.3, 0.0, 0.95]}}
+  sequencer: {tolerance: precision, lost_timeout: 4.0, drop: {xyz: [0.3, 0.0, 0.95]}}

@@ -91,7 +91,8 @@ std::string tray_yaml(std::uint64_t seed, int objects, bool weak) {
       << "  start:\n    displacement: {xyz_mm: [-20, 15, 30], rpy_deg: [4, 0, -15]}\n"
       << "  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}\n"
       << "  tracking: {enabled: true}\n"
-      << "  sequencer: {lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, 0.0]}}\n";
+      << "  sequencer: {tolerance: precision, lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, "
+         "0.0]}}\n";
   return yml.str();
 }
 

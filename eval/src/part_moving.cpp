@@ -42,7 +42,7 @@ std::string moving_yaml(double speed_mm_s, bool feedforward, std::uint64_t seed,
     << start[3] << ", " << start[4] << ", " << start[5] << "]}\n"
     << "  control: {feedforward: " << (feedforward ? "true" : "false")
     << ", period: 0.3333333333333333, latency: 0.3, max_steps: 150}\n"
-    << "  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}\n";
+    << "  sequencer: {tolerance: precision, drop: {xyz: [0.0, 0.30, 0.95]}}\n";
   return y.str();
 }
 

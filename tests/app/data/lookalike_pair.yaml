@@ -18,4 +18,4 @@ episode:
   start:
     displacement: {xyz_mm: [20, -25, 30], rpy_deg: [5, -6, 25]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
-  sequencer: {drop: {xyz: [0.0, 0.30, 0.95]}}
+  sequencer: {tolerance: precision, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -16,3 +16,4 @@ episode:
   start:
     displacement: {xyz_mm: [10, -10, 20], rpy_deg: [0, 5, 20]}
   control: {max_steps: 60}
+  sequencer: {tolerance: precision}

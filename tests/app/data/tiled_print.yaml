@@ -15,3 +15,5 @@ episode:
   start:
     displacement: {xyz_mm: [10, -10, 20], rpy_deg: [0, 5, 20]}
   control: {max_steps: 60}
+  sequencer: {tolerance: precision}
+  teach: {edge_tracking_below: 0}  # SIFT only: the refusal of a print whose features all have twins

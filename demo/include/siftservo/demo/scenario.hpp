@@ -127,12 +127,13 @@ struct SequencerSettings {
   Eigen::Vector3d drop_xyz{0.0, 0.3, 0.95};     ///< [m] palm position at the release (first target)
   Eigen::Vector3d drop_spacing{0.1, 0.0, 0.0};  ///< [m] added per target
   double transfer_speed = 0.12;                 ///< [m/s] palm motion from the drop zone to the next start
-  /// When the servo ends (`episode.sequencer.tolerance`): precision (the paper's positioning
-  /// precision on the camera pose, translation_tolerance and rotation_tolerance, the default) or
-  /// capture (the confident estimate of the grasp frame inside the gripper's capture region,
-  /// grasp::within_capture; teaching then refuses only what cannot be brought inside it).
+  /// When the servo ends (`episode.sequencer.tolerance`): capture (the default: the confident
+  /// estimate of the grasp frame inside the gripper's capture region, grasp::within_capture;
+  /// teaching then refuses only what cannot be brought inside it) or precision (the paper's
+  /// positioning precision on the camera pose, translation_tolerance and rotation_tolerance; the
+  /// committed scenarios and the paper's experiments name it).
   enum class Stop { kPrecision, kCapture };
-  Stop stop = Stop::kPrecision;
+  Stop stop = Stop::kCapture;
 };
 
 /// episode.robot: what carries the gripper and its camera.
