@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-0.2286641818, 0.3617551761, -10.48632892], rpy_deg: [-6.842159033, 0.2567509222, 0.03324067538]}
+    displacement: {xyz_mm: [-15.76664379, 29.99698239, -0.5963691781], rpy_deg: [-10.57578284, 3.129877819, 3.242964339]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-29.62772437, 2.027737799, 22.21961037], rpy_deg: [-5.875514338, 6.830980272, -55.27232046]}
+    displacement: {xyz_mm: [-16.23157966, 16.4427285, -19.56519314], rpy_deg: [-4.086316969, 3.933765589, 35.19722954]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [7.303384925, 19.94085012, 9.605119443], rpy_deg: [3.433054812, -1.782923387, 49.72406411]}
+    displacement: {xyz_mm: [25.04080878, -27.95658565, -7.832649067], rpy_deg: [-0.1964704644, -3.702735632, -48.66151897]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [0.4360565034, 6.053707768, 0.9697727739], rpy_deg: [-3.511635066, -9.697110401, 7.526910646]}
+    displacement: {xyz_mm: [-3.604497671, -5.558811618, 21.35574313], rpy_deg: [4.648777239, -1.053808622, -5.470522944]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-6.03008638, -23.90967305, 39.63710875], rpy_deg: [-0.4997427884, 6.759274553, 22.54336598]}
+    displacement: {xyz_mm: [-29.62772437, 2.027737799, 22.21961037], rpy_deg: [-5.875514338, 6.830980272, -55.27232046]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

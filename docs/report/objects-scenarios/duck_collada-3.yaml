@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-9.794156956, -8.233186692, 2.702967973], rpy_deg: [5.862119985, 5.487817208, -26.84911225]}
+    displacement: {xyz_mm: [7.303384925, 19.94085012, 9.605119443], rpy_deg: [3.433054812, -1.782923387, 49.72406411]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

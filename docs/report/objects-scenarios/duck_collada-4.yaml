@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-29.41898661, 12.97494741, -18.05816554], rpy_deg: [-9.8278431, -8.906903413, -26.3130492]}
+    displacement: {xyz_mm: [0.4360565034, 6.053707768, 0.9697727739], rpy_deg: [-3.511635066, -9.697110401, 7.526910646]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

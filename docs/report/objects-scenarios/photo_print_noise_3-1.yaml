@@ -12,6 +12,6 @@ noise: {sigma: 3}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-15.76664379, 29.99698239, -0.5963691781], rpy_deg: [-10.57578284, 3.129877819, 3.242964339]}
+    displacement: {xyz_mm: [-6.078721146, 9.809762673, 13.13420663], rpy_deg: [3.877118242, 6.60127415, 53.43509302]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 3}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-16.23157966, 16.4427285, -19.56519314], rpy_deg: [-4.086316969, 3.933765589, 35.19722954]}
+    displacement: {xyz_mm: [-3.650003452, -8.635689009, 12.29018582], rpy_deg: [-5.436042595, 7.907616406, 14.621752]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

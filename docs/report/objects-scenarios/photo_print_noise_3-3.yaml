@@ -12,6 +12,6 @@ noise: {sigma: 3}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [25.04080878, -27.95658565, -7.832649067], rpy_deg: [-0.1964704644, -3.702735632, -48.66151897]}
+    displacement: {xyz_mm: [-5.703954931, 1.455845505, 20.50309208], rpy_deg: [5.390289543, -1.57762577, 11.92645228]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 3}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-3.604497671, -5.558811618, 21.35574313], rpy_deg: [4.648777239, -1.053808622, -5.470522944]}
+    displacement: {xyz_mm: [5.876242863, -24.78148878, 12.39816031], rpy_deg: [-6.446145227, -4.294770528, -52.08303606]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [15.83007252, -11.85259921, -8.511302878], rpy_deg: [6.334553429, 8.531051742, 24.18656483]}
+    displacement: {xyz_mm: [-6.986048756, -5.093517841, 16.2136413], rpy_deg: [-2.377699015, 11.24226676, 8.742040215]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [11.24546906, -1.115638106, 21.65378708], rpy_deg: [10.19937406, 5.032167373, 58.24240154]}
+    displacement: {xyz_mm: [-6.03008638, -23.90967305, 39.63710875], rpy_deg: [-0.4997427884, 6.759274553, 22.54336598]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

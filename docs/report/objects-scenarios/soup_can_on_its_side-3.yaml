@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [10.8909986, 8.429753695, 15.73895632], rpy_deg: [-7.437909149, 2.839790019, 7.657776097]}
+    displacement: {xyz_mm: [-9.794156956, -8.233186692, 2.702967973], rpy_deg: [5.862119985, 5.487817208, -26.84911225]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [15.03015753, -10.14048567, 7.275490392], rpy_deg: [5.43688109, -6.439262037, -19.3571058]}
+    displacement: {xyz_mm: [-29.41898661, 12.97494741, -18.05816554], rpy_deg: [-9.8278431, -8.906903413, -26.3130492]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

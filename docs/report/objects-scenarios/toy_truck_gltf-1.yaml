@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-6.078721146, 9.809762673, 13.13420663], rpy_deg: [3.877118242, 6.60127415, 53.43509302]}
+    displacement: {xyz_mm: [29.59926194, 24.90644251, -2.993462669], rpy_deg: [-0.7438395806, 11.87879269, -58.86192294]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

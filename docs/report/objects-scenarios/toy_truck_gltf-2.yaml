@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-3.650003452, -8.635689009, 12.29018582], rpy_deg: [-5.436042595, 7.907616406, 14.621752]}
+    displacement: {xyz_mm: [0.3557073662, 6.919198383, 30.01959342], rpy_deg: [10.13934942, -9.247972964, -54.70519735]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

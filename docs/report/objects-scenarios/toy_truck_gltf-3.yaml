@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [-5.703954931, 1.455845505, 20.50309208], rpy_deg: [5.390289543, -1.57762577, 11.92645228]}
+    displacement: {xyz_mm: [-22.1610275, 3.011715903, 25.69510531], rpy_deg: [-4.080758854, 8.207997655, -52.64010977]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}

@@ -12,6 +12,6 @@ noise: {sigma: 1}
 episode:
   targets: [target]
   start:
-    displacement: {xyz_mm: [5.876242863, -24.78148878, 12.39816031], rpy_deg: [-6.446145227, -4.294770528, -52.08303606]}
+    displacement: {xyz_mm: [-6.556912416, -18.83244078, 17.67800327], rpy_deg: [-10.16107626, 8.108333345, -8.261583661]}
   control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}
   sequencer: {tolerance: capture, drop: {xyz: [0.0, 0.30, 0.95]}}
