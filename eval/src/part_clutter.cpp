@@ -91,7 +91,7 @@ std::string tray_yaml(std::uint64_t seed, int objects, bool weak) {
       << "  start:\n    displacement: {xyz_mm: [-20, 15, 30], rpy_deg: [4, 0, -15]}\n"
       << "  control: {period: 0.3333333333333333, latency: 0.3, max_steps: 150}\n"
       << "  tracking: {enabled: true}\n"
-      << "  sequencer: {lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, "
+      << "  sequencer: {tolerance: precision, lift_height: 0.10, drop: {xyz: [-0.36, -0.22, 1.0], spacing: [0.0, 0.0, "
          "0.0]}}\n";
   return yml.str();
 }
@@ -213,9 +213,11 @@ std::string experiment_clutter(const RunContext& ctx) {
         "pair of tea boxes in every tray, the sparse print (too weak to servo) in every other one, the other boxes and "
         "prints drawn). The demonstrator "
         "clears each tray with the default staged controller on the 6-DOF arm (1 grey level of noise, 3 Hz "
-        "look-then-move, the default grasp stop: the grasp frame's confident estimate inside the gripper's capture "
-        "region; objects whose teaching verifies fewer than 16 SIFT features tracked by their mesh's edges; the "
-        "tracking pipeline: SIFT in the predicted region of the target): the "
+        "look-then-move, the precision stop (named: the grasp stop is the default, but a false convergence here is "
+        "2 mm or 1 deg off), and at the step limit, within four times its tolerances, the grasp stop "
+        "(the "
+        "grasp frame inside the gripper's capture region), the tracking pipeline: SIFT in the predicted region of the "
+        "target): the "
         "next target is the one with nothing resting on it and the jaws' "
         "descent free (pre-shaped to its width and 2 cm a side, shallower where the taught depth would touch a "
         "neighbour), the most of its face in view; what it grasps goes into a bin. A refused object (teaching) "

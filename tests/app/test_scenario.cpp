@@ -194,12 +194,13 @@ TEST(Scenario, SiftFirstOctaveIsReadAndValidated) {
                   "episode.sift.first_octave: expected -1, 0 or model, got '2'");
 }
 
-TEST(Scenario, TheStopIsPrecisionByDefaultOrTheGraspStop) {
-  EXPECT_EQ(load_scenario(scratch("stop_default.yaml", kGood)).sequencer.stop, SequencerSettings::Stop::kPrecision);
+TEST(Scenario, TheStopIsTheGraspStopByDefaultOrThePrecisionStop) {
+  EXPECT_EQ(load_scenario(scratch("stop_default.yaml", kGood)).sequencer.stop, SequencerSettings::Stop::kCapture);
   const std::string at = "  control: {period: 0.25, latency: 0.1}";
-  EXPECT_EQ(load_scenario(scratch("stop_capture.yaml", replaced(kGood, at, at + "\n  sequencer: {tolerance: capture}")))
-                .sequencer.stop,
-            SequencerSettings::Stop::kCapture);
+  EXPECT_EQ(
+      load_scenario(scratch("stop_precision.yaml", replaced(kGood, at, at + "\n  sequencer: {tolerance: precision}")))
+          .sequencer.stop,
+      SequencerSettings::Stop::kPrecision);
   expect_rejected("stop_bad.yaml", replaced(kGood, at, at + "\n  sequencer: {tolerance: loose}"),
                   "episode.sequencer.tolerance: expected precision or capture, got 'loose'");
 }
@@ -468,10 +469,12 @@ namespace {
 
 TEST(RunCommand, ATeachingThatKeepsTooFewFeaturesEndsTheTargetWithTheReason) {
   // An epipolar tolerance of a millionth of a pixel rejects every candidate: the target ends at
-  // once (it used to servo on an empty model until the lost-feature timeout).
+  // once (it used to servo on an empty model until the lost-feature timeout). SIFT only: edge
+  // tracking would take over such a target.
   const auto file =
-      scratch("failed_teach.yaml", replaced(replaced(kGood, "  controller: {kind: decoupled}\n", ""),
-                                            "  control:", "  teach: {epipolar_threshold: 0.000001}\n  control:"));
+      scratch("failed_teach.yaml",
+              replaced(replaced(kGood, "  controller: {kind: decoupled}\n", ""),
+                       "  control:", "  teach: {epipolar_threshold: 0.000001, edge_tracking_below: 0}\n  control:"));
   const auto dir = std::filesystem::path(SIFTSERVO_BINARY_DIR) / "test_output" / "app" / "failed_teach";
   std::filesystem::remove_all(dir);
   const auto [status, output] = test::siftservo("run " + file.string() + " --out " + dir.string() + " --quiet");
