@@ -130,14 +130,7 @@ void bind_control(py::module_& m) {
             info["verified"] = out.driving.result.report.geometry_applied;
             info["view"] = out.driving.view;
             info["sift_frame"] = out.sift_frame;
-            // A model tracked by its edges: "edges" (the track's result) or "sift".
-            info["perception"] = out.edge_track ? "edges" : "sift";
-            if (out.edge_track) {
-              info["edges_ok"] = out.edge_track->ok;
-              info["edges_inliers"] = out.edge_track->inliers;
-              info["edges_samples"] = out.edge_track->samples;
-              info["edges_reason"] = out.edge_track->reason;
-            }
+            add_perception(info, out);
             py::tuple twist_diagnostics = step_result(out.control);
             return py::make_tuple(twist_diagnostics[0], twist_diagnostics[1], info);
           },

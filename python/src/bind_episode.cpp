@@ -358,14 +358,7 @@ class PyEpisode {
     out["status"] = d.status_text();
     out["view"] = p.driving.view;
     out["sift_frame"] = p.sift_frame;
-    // A model tracked by its edges: "edges" (the track's result) or "sift".
-    out["perception"] = p.edge_track ? "edges" : "sift";
-    if (p.edge_track) {
-      out["edges_ok"] = p.edge_track->ok;
-      out["edges_inliers"] = p.edge_track->inliers;
-      out["edges_samples"] = p.edge_track->samples;
-      out["edges_reason"] = p.edge_track->reason;
-    }
+    add_perception(out, p);
     out["axis_error"] = vector_to(d.axis_error);
     // The matches, and their pixels: current (u, v) and reference (u_ref, v_ref), image pixels.
     out["matches"] = matches_to(p.matched.matches);

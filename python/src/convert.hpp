@@ -222,6 +222,18 @@ inline sv::GeometricModel geometric_from(const std::string& name) {
   return *model;
 }
 
+// Which perception a pipeline step used: "perception" ("edges" for a model tracked by its edges,
+// "sift" otherwise) and, for edges, the track's result.
+inline void add_perception(py::dict& info, const sv::ServoOutput& out) {
+  info["perception"] = out.edge_track ? "edges" : "sift";
+  if (out.edge_track) {
+    info["edges_ok"] = out.edge_track->ok;
+    info["edges_inliers"] = out.edge_track->inliers;
+    info["edges_samples"] = out.edge_track->samples;
+    info["edges_reason"] = out.edge_track->reason;
+  }
+}
+
 inline py::dict side_dict(const sv::SideFeatures& s) {
   py::dict d;
   d["f_x"] = s.f_x;
