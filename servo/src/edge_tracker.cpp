@@ -19,6 +19,7 @@ Eigen::Vector2d project(const Eigen::Vector3d& p, const Intrinsics& k) {
 
 // Bilinear sample of a CV_32F image; 0 outside.
 float sample(const cv::Mat& image, double x, double y) {
+  if (!(x >= 0.0 && y >= 0.0 && x < image.cols && y < image.rows)) return 0.0F;  // also NaN
   const int x0 = static_cast<int>(std::floor(x));
   const int y0 = static_cast<int>(std::floor(y));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) return 0.0F;
@@ -263,7 +264,7 @@ std::vector<EdgeTracker::Sample> EdgeTracker::contour(const Eigen::Isometry3d& X
           px.y() > intrinsics_.height - 1 - margin)
         continue;
       if (occluded(o, P)) continue;
-      out.push_back({P, px, Eigen::Vector2d(-dir.y(), dir.x())});
+      out.push_back({P, px, Eigen::Vector2d(-dir.y(), dir.x()), (c.b - c.a).normalized()});
     }
     carried = std::fmod(carried - c.length, step);
     if (carried < 0.0) carried += step;
@@ -311,10 +312,21 @@ EdgeTrack EdgeTracker::track(const cv::Mat& image, const Eigen::Isometry3d& X_CR
   const double radii[3] = {first, std::max(3.0, first / 2.5), 3.0};
   Eigen::Isometry3d X = X_CR_predicted;
   std::vector<double> residuals;
+  // The visible contour at the prediction: its visibility (the ray tests) holds for the frame;
+  // each round projects the same samples at the pose so far.
+  std::vector<Sample> samples = contour(X);
+  out.samples = static_cast<int>(samples.size());
   for (double radius : radii) {
-    // Search: each sample's strongest gradient along its normal.
-    const std::vector<Sample> samples = contour(X);
-    out.samples = static_cast<int>(samples.size());
+    if (radius != radii[0])
+      for (Sample& s : samples) {
+        const Eigen::Vector3d p = X * s.P_R;
+        const Eigen::Vector3d q = X * (s.P_R + 1e-3 * s.direction_R);
+        if (!(p.z() > 1e-3) || !(q.z() > 1e-3)) continue;
+        s.pixel = project(p, intrinsics_);
+        const Eigen::Vector2d d = (project(q, intrinsics_) - s.pixel).normalized();
+        if (d.allFinite()) s.normal = Eigen::Vector2d(-d.y(), d.x());
+      }
+    // Search: each sample's nearest edge along its normal.
     struct Found {
       Eigen::Vector3d P;
       Eigen::Vector2d q, n;

@@ -106,8 +106,9 @@ class EdgeTracker {
   /// the annotated frames).
   struct Sample {
     Eigen::Vector3d P_R;
-    Eigen::Vector2d pixel;   ///< projection, image pixels
-    Eigen::Vector2d normal;  ///< unit, in the image
+    Eigen::Vector2d pixel;                                   ///< projection, image pixels
+    Eigen::Vector2d normal;                                  ///< unit, in the image
+    Eigen::Vector3d direction_R = Eigen::Vector3d::UnitX();  ///< unit, its edge's direction in R
   };
   [[nodiscard]] std::vector<Sample> contour(const Eigen::Isometry3d& X_CR) const;
   /// What the whole visible contour at X_CR would say of the pose, every sample on its edge
