@@ -448,11 +448,17 @@ std::vector<TaughtTarget> teach_scenario(const Scenario& scenario, sim::Renderer
       }
       if (target.reteach_reason.empty()) {
         target.model = servo::ReferenceModel::load(model_file);
-        // A model saved before edge tracking, of an object that now gets it.
-        if (!target.model.edges && static_cast<int>(target.model.features.size()) < scenario.teach.edge_tracking_below)
-          target.reteach_reason = "it has " + std::to_string(target.model.features.size()) +
+        // The perception teaching.edge_tracking_below chooses now (not in the provenance: a model
+        // saved before edge tracking, or with another threshold, is taught again).
+        const int below = scenario.teach.edge_tracking_below;
+        const servo::ReferenceModel& m = target.model;
+        if (!m.edges && static_cast<int>(m.features.size()) < below)
+          target.reteach_reason = "it has " + std::to_string(m.features.size()) +
                                   " verified features and no edge model (edge tracking is used below " +
-                                  std::to_string(scenario.teach.edge_tracking_below) + ")";
+                                  std::to_string(below) + ")";
+        else if (m.edges && m.report.after_verification >= below)
+          target.reteach_reason = "it is tracked by its edges, which teach.edge_tracking_below (" +
+                                  std::to_string(below) + ") no longer asks for";
       }
       if (target.reteach_reason.empty()) {
         target.loaded = true;

@@ -60,6 +60,31 @@ TEST(Textureless, PrintsWithoutStableFeaturesAreGraspedByTheirEdges) {
                           "prints");
 }
 
+// A saved model is reused while teach.edge_tracking_below asks for the same perception, and taught
+// again when it does not (the threshold is not part of the provenance).
+TEST(Textureless, ASavedModelIsTaughtAgainWhenTheThresholdAsksForTheOtherPerception) {
+  const fs::path file = fs::path(SIFTSERVO_SOURCE_DIR) / "scenarios" / "textureless.yaml";
+  const fs::path models = fs::path(SIFTSERVO_BINARY_DIR) / "test_output" / "textureless" / "reuse";
+  fs::remove_all(models);
+  const demo::Scenario edges = demo::load_scenario(file, {});
+  const demo::Scenario sift = demo::load_scenario(file, {{"episode.teach.edge_tracking_below", "0"}});
+  (void)demo::teach_scenario(edges, renderer(), models, true, nullptr);
+  for (const demo::TaughtTarget& t : demo::teach_scenario(edges, renderer(), models, true, nullptr)) {
+    EXPECT_TRUE(t.loaded) << t.name << ": " << t.reteach_reason;
+    EXPECT_TRUE(t.model.edges) << t.name;
+  }
+  for (const demo::TaughtTarget& t : demo::teach_scenario(sift, renderer(), models, true, nullptr)) {
+    EXPECT_FALSE(t.loaded) << t.name;
+    EXPECT_FALSE(t.model.edges) << t.name;
+    EXPECT_NE(t.reteach_reason.find("no longer asks for"), std::string::npos) << t.reteach_reason;
+  }
+  for (const demo::TaughtTarget& t : demo::teach_scenario(edges, renderer(), models, true, nullptr)) {
+    EXPECT_FALSE(t.loaded) << t.name;
+    EXPECT_TRUE(t.model.edges) << t.name;
+    EXPECT_NE(t.reteach_reason.find("no edge model"), std::string::npos) << t.reteach_reason;
+  }
+}
+
 TEST(Textureless, TheDuckIsGraspedByItsSilhouette) {
   const char* duck = "/usr/share/assimp/models/Collada/duck.dae";
   if (!fs::exists(duck)) GTEST_SKIP() << "assimp's test models are not installed";
